@@ -1,0 +1,1 @@
+rolab_module(core SOURCES measurement.cpp DEPS Eigen3::Eigen)

@@ -1,0 +1,54 @@
+#pragma once
+/// @file estimator.h
+/// @brief The estimator interface. An estimator sees only Frames (never truth), plus the start-up
+/// information in EstimatorInit that a user could know in the field.
+#include <string>
+#include <vector>
+
+#include "core/estimate.h"
+#include "core/measurement.h"
+#include "core/measurement_source.h"
+#include "core/pose2.h"
+
+namespace rolab {
+
+/// What an estimator may know before the first frame.
+struct EstimatorInit {
+  double time_s = 0.0;
+  Pose2 initial_pose;                          ///< defines the map frame (origin when unknown)
+  Mat3 initial_cov = Mat3::Identity() * 1e-6;  ///< [m^2, m^2, rad^2]
+  RadioId robot_radio;
+  std::vector<KnownBeacon> known_beacons;      ///< empty for SLAM with unknown beacons
+};
+
+enum class StepStatus : std::uint8_t {
+  kOk = 0,
+  kCovarianceRepaired,  ///< covariance lost symmetry/PD and was repaired
+  kDegenerate,          ///< numerical trouble (e.g. particle depletion); see message
+};
+
+/// Per-frame bookkeeping, returned by value from process(); no exceptions in the hot loop.
+struct StepResult {
+  StepStatus status = StepStatus::kOk;
+  std::string message;
+  int ranges_used = 0;
+  int ranges_rejected = 0;  ///< rejected by the gate (outliers)
+  int ranges_ignored = 0;   ///< unusable (unknown beacon, self-range, ...)
+  double nis_sum = 0.0;     ///< sum of NIS of the ranges used
+};
+
+class Estimator {
+ public:
+  virtual ~Estimator() = default;
+  Estimator() = default;
+  Estimator(const Estimator&) = delete;
+  Estimator& operator=(const Estimator&) = delete;
+
+  virtual std::string name() const = 0;
+  virtual void reset(const EstimatorInit& init) = 0;
+  virtual StepResult process(const Frame& frame) = 0;
+  virtual Estimate estimate() const = 0;
+  virtual BeliefSnapshot snapshot() const = 0;
+};
+
+}  // namespace rolab

@@ -1,0 +1,1 @@
+rolab_module(hw SOURCES dataset.cpp DEPS rolab::core)

@@ -1,0 +1,1 @@
+rolab_module(scenarios SOURCES loader.cpp DEPS rolab::core PRIVATE_DEPS yaml-cpp)

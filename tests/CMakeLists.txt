@@ -1,0 +1,5 @@
+foreach(m core scenarios sim hw estimator eval render tools)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${m}/CMakeLists.txt)
+    add_subdirectory(${m})
+  endif()
+endforeach()
