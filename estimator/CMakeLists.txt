@@ -1,1 +1,1 @@
-# filled in by the estimator work
+rolab_module(estimator SOURCES ekf_localization.cpp registry.cpp DEPS rolab::core)

@@ -1,1 +1,1 @@
-# filled in by the eval work
+rolab_module(eval SOURCES trajectory_metrics.cpp json.cpp DEPS rolab::core)

@@ -1,0 +1,82 @@
+#pragma once
+/// @file range_model.h
+/// @brief The one range model of rolab, used by every estimator and by the offline optimizer.
+///
+///   h(p, b) = ||b - p||                      (true range, robot position p, beacon position b)
+///   corrected(z) = scale * z + offset        (measured range z corrected by the calibration)
+///   residual = h(p, b) - corrected(z)
+///
+/// The templated functor serves Ceres' AutoDiffCostFunction (T = Jet) and plain doubles alike; the
+/// analytic Jacobians come out of the same call that computes the value. The robot antenna sits at
+/// the robot origin. At p == b the range is not differentiable: Jacobians are then set to zero and
+/// callers treat such a range as unusable (isDegenerate()).
+#include <cmath>
+
+#include "core/config.h"
+#include "core/pose2.h"
+#include "core/types.h"
+
+namespace rolab {
+
+using Jac13 = Eigen::Matrix<double, 1, 3>;
+using Jac12 = Eigen::Matrix<double, 1, 2>;
+
+struct RangeModel {
+  /// Below this distance [m] the geometry is degenerate.
+  static constexpr double kMinRange_m = 1e-9;
+
+  /// Generic form for autodiff: range between two 2-D points a and b (pointers to x, y).
+  template <typename T>
+  static T range(const T* a, const T* b) {
+    using std::sqrt;
+    const T dx = b[0] - a[0];
+    const T dy = b[1] - a[1];
+    return sqrt(dx * dx + dy * dy);
+  }
+
+  /// Range from the robot at world_T_robot to a beacon at b. H_range_pose (1x3, over x, y, theta)
+  /// and H_range_beacon (1x2) are filled when non-null.
+  static double range(const Pose2& world_T_robot, const Vec2& b, Jac13* H_range_pose = nullptr,
+                      Jac12* H_range_beacon = nullptr) {
+    const double dx = b.x() - world_T_robot.x;
+    const double dy = b.y() - world_T_robot.y;
+    const double r = std::sqrt(dx * dx + dy * dy);
+    const bool ok = r > kMinRange_m;
+    if (H_range_pose) *H_range_pose << (ok ? -dx / r : 0.0), (ok ? -dy / r : 0.0), 0.0;
+    if (H_range_beacon) *H_range_beacon << (ok ? dx / r : 0.0), (ok ? dy / r : 0.0);
+    return r;
+  }
+
+  /// Range between two points (beacon-to-beacon); Jacobians w.r.t. a and b.
+  static double range(const Vec2& a, const Vec2& b, Jac12* H_range_a = nullptr,
+                      Jac12* H_range_b = nullptr) {
+    const Vec2 d = b - a;
+    const double r = d.norm();
+    const bool ok = r > kMinRange_m;
+    if (H_range_a) *H_range_a = ok ? Jac12(-d.transpose() / r) : Jac12::Zero();
+    if (H_range_b) *H_range_b = ok ? Jac12(d.transpose() / r) : Jac12::Zero();
+    return r;
+  }
+
+  static bool isDegenerate(double r) { return !(r > kMinRange_m); }
+
+  /// Calibrated range from a measured one.
+  static double corrected(double measured_m, const RangeCalibration& cal) {
+    return cal.scale * measured_m + cal.offset_m;
+  }
+
+  /// residual = h - corrected(z), with the Jacobians of h.
+  static double residual(const Pose2& world_T_robot, const Vec2& b, double measured_m,
+                         const RangeCalibration& cal, Jac13* H_pose = nullptr, Jac12* H_beacon = nullptr) {
+    return range(world_T_robot, b, H_pose, H_beacon) - corrected(measured_m, cal);
+  }
+
+  /// Gaussian log-likelihood of a measured range given the true range (for particle weights).
+  static double logLikelihood(double predicted_m, double measured_m, const RangeCalibration& cal,
+                              double sigma_m) {
+    const double e = (corrected(measured_m, cal) - predicted_m) / sigma_m;
+    return -0.5 * e * e - std::log(sigma_m) - 0.5 * std::log(2.0 * M_PI);
+  }
+};
+
+}  // namespace rolab

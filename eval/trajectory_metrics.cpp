@@ -1,0 +1,114 @@
+#include "eval/trajectory_metrics.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace rolab::eval {
+
+Vec2 Rigid2::apply(const Vec2& p) const {
+  const double c = std::cos(angle_rad), s = std::sin(angle_rad);
+  return {c * p.x() - s * p.y() + t.x(), s * p.x() + c * p.y() + t.y()};
+}
+
+Rigid2 alignRigid2(const std::vector<Vec2>& a, const std::vector<Vec2>& b) {
+  Rigid2 out;
+  const std::size_t n = std::min(a.size(), b.size());
+  if (n == 0) return out;
+  Vec2 ma = Vec2::Zero(), mb = Vec2::Zero();
+  for (std::size_t i = 0; i < n; ++i) {
+    ma += a[i];
+    mb += b[i];
+  }
+  ma /= static_cast<double>(n);
+  mb /= static_cast<double>(n);
+  if (n == 1) {
+    out.t = mb - ma;
+    return out;
+  }
+  // In 2-D the optimal rotation has a closed form: atan2 of the summed cross and dot products,
+  // which is what the SVD of the cross-covariance gives, without its reflection case.
+  double sdot = 0.0, scross = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec2 pa = a[i] - ma, pb = b[i] - mb;
+    sdot += pa.dot(pb);
+    scross += pa.x() * pb.y() - pa.y() * pb.x();
+  }
+  out.angle_rad = std::atan2(scross, sdot);
+  const double c = std::cos(out.angle_rad), s = std::sin(out.angle_rad);
+  out.t = mb - Vec2(c * ma.x() - s * ma.y(), s * ma.x() + c * ma.y());
+  return out;
+}
+
+double distanceToPolyline(const Vec2& p, const std::vector<Vec2>& path) {
+  if (path.empty()) return 0.0;
+  if (path.size() == 1) return (p - path[0]).norm();
+  double best2 = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i + 1 < path.size(); ++i) {
+    const Vec2 a = path[i], ab = path[i + 1] - a;
+    const double L2 = ab.squaredNorm();
+    const double u = L2 > 0.0 ? std::clamp((p - a).dot(ab) / L2, 0.0, 1.0) : 0.0;
+    best2 = std::min(best2, (a + u * ab - p).squaredNorm());
+  }
+  return std::sqrt(best2);
+}
+
+void associate(const std::vector<TimedPose>& estimate, const std::vector<TimedPose>& truth,
+               std::vector<Vec2>* est_xy, std::vector<Vec2>* true_xy, double max_gap_s) {
+  est_xy->clear();
+  true_xy->clear();
+  if (truth.empty()) return;
+  constexpr double kSameTime_s = 1e-6;
+  std::size_t j = 0;  // both streams are in time order: one forward sweep
+  for (const auto& e : estimate) {
+    while (j + 1 < truth.size() && truth[j + 1].time_s <= e.time_s + kSameTime_s) ++j;
+    const TimedPose& a = truth[j];
+    Vec2 p;
+    if (std::abs(a.time_s - e.time_s) <= kSameTime_s) {
+      p = a.pose.translation();
+    } else if (j + 1 < truth.size() && a.time_s < e.time_s) {
+      const TimedPose& b = truth[j + 1];
+      if (e.time_s - a.time_s > max_gap_s || b.time_s - e.time_s > max_gap_s) continue;
+      const double u = (e.time_s - a.time_s) / (b.time_s - a.time_s);
+      p = (1.0 - u) * a.pose.translation() + u * b.pose.translation();
+    } else {
+      continue;  // outside the truth's time span
+    }
+    est_xy->push_back(e.pose.translation());
+    true_xy->push_back(p);
+  }
+}
+
+PathMetrics pathMetrics(const std::vector<TimedPose>& estimate, const std::vector<TimedPose>& truth,
+                        double max_gap_s) {
+  PathMetrics m;
+  std::vector<Vec2> est, ref;
+  associate(estimate, truth, &est, &ref, max_gap_s);
+  m.pairs = est.size();
+  if (est.empty()) return m;
+  const Rigid2 T = alignRigid2(est, ref);
+  double se = 0.0, sa = 0.0;
+  for (std::size_t i = 0; i < est.size(); ++i) {
+    se += (est[i] - ref[i]).squaredNorm();
+    sa += (T.apply(est[i]) - ref[i]).squaredNorm();
+  }
+  const double n = static_cast<double>(est.size());
+  m.ate_rmse_m = std::sqrt(se / n);
+  m.ate_rmse_aligned_m = std::sqrt(sa / n);
+  m.final_error_m = (est.back() - ref.back()).norm();
+
+  std::vector<Vec2> path;
+  path.reserve(truth.size());
+  for (const auto& t : truth) path.push_back(t.pose.translation());
+  double sum = 0.0, sum2 = 0.0;
+  for (const auto& p : est) {
+    const double d = distanceToPolyline(p, path);
+    sum += d;
+    sum2 += d * d;
+  }
+  m.xte_mean_m = sum / n;
+  m.xte_std_m = std::sqrt(std::max(0.0, sum2 / n - m.xte_mean_m * m.xte_mean_m));
+  return m;
+}
+
+}  // namespace rolab::eval

@@ -1,0 +1,55 @@
+#pragma once
+/// @file trajectory_metrics.h
+/// @brief Path errors of an estimate against ground truth (eval/ is the only module that sees both).
+///
+/// Definitions (positions only; headings are not scored):
+///  - association: each estimated pose at time t is paired with the truth at t, interpolated
+///    linearly between the two truth samples around t (pairs farther than max_gap_s from truth on
+///    either side are skipped);
+///  - ATE RMSE: sqrt(mean ||p_est - p_true||^2) over the pairs, in the estimator's own frame
+///    (`ate_rmse_m`), and after the best rigid 2-D fit (Umeyama without scale; `ate_rmse_aligned_m`);
+///  - cross-track error (Djugash et al. 2006): distance from each estimated position to the true path
+///    as a polyline, mean and population std (`xte_mean_m`, `xte_std_m`);
+///  - final error: ||p_est - p_true|| at the last pair.
+#include <string>
+#include <vector>
+
+#include "core/pose2.h"
+#include "core/types.h"
+
+namespace rolab::eval {
+
+struct TimedPose {
+  double time_s = 0.0;
+  Pose2 pose;
+};
+
+struct PathMetrics {
+  std::size_t pairs = 0;
+  double ate_rmse_m = 0.0;
+  double ate_rmse_aligned_m = 0.0;
+  double xte_mean_m = 0.0;
+  double xte_std_m = 0.0;
+  double final_error_m = 0.0;
+};
+
+/// Rigid 2-D transform (rotation angle, translation) with R*a + t ≈ b in least squares
+/// (Umeyama 1991, without scale; reflection excluded).
+struct Rigid2 {
+  double angle_rad = 0.0;
+  Vec2 t = Vec2::Zero();
+  Vec2 apply(const Vec2& p) const;
+};
+Rigid2 alignRigid2(const std::vector<Vec2>& a, const std::vector<Vec2>& b);
+
+/// Distance from p to the polyline through `path` (a single point counts as a path).
+double distanceToPolyline(const Vec2& p, const std::vector<Vec2>& path);
+
+/// Pairs estimates with interpolated truth (see file comment).
+void associate(const std::vector<TimedPose>& estimate, const std::vector<TimedPose>& truth,
+               std::vector<Vec2>* est_xy, std::vector<Vec2>* true_xy, double max_gap_s = 1.0);
+
+PathMetrics pathMetrics(const std::vector<TimedPose>& estimate, const std::vector<TimedPose>& truth,
+                        double max_gap_s = 1.0);
+
+}  // namespace rolab::eval
