@@ -1,0 +1,151 @@
+// End-to-end tests of the rolab command line: they run the real binary as a user would.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kRolab = std::string(ROLAB_BINARY_DIR) + "/bin/rolab";
+const std::string kShort = std::string(ROLAB_SOURCE_DIR) + "/tests/tools/short.yaml";
+const std::string kPlaza = std::string(ROLAB_SOURCE_DIR) + "/tests/data/plaza1";
+
+struct TempDir {
+  fs::path path;
+  TempDir() {
+    char tmpl[] = "/tmp/rolab_cli_XXXXXX";
+    path = mkdtemp(tmpl);
+  }
+  ~TempDir() { fs::remove_all(path); }
+};
+
+struct Result {
+  int status;
+  std::string out;
+};
+
+Result runCmd(const std::string& args) {
+  Result r;
+  FILE* p = popen((kRolab + " " + args + " 2>/dev/null").c_str(), "r");
+  char buf[4096];
+  std::size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
+  const int st = pclose(p);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+/// Reads a number that follows "key": in a JSON text (enough for our flat metrics).
+double jsonNumber(const std::string& json, const std::string& key) {
+  const auto k = json.find("\"" + key + "\"");
+  if (k == std::string::npos) return std::nan("");
+  return std::strtod(json.c_str() + json.find(':', k) + 1, nullptr);
+}
+
+TEST(Cli, RunWritesTheRunFolderLayout) {
+  TempDir tmp;
+  const fs::path out = tmp.path / "run";
+  const Result r = runCmd("run " + kShort + " --quiet --out " + out.string());
+  ASSERT_EQ(r.status, 0);
+  EXPECT_EQ(r.out, out.string() + "\n");  // stdout is the run folder
+  for (const char* f : {"scenario.yaml", "dataset/GT.txt", "dataset/DR.txt", "dataset/TD.txt", "dataset/TL.txt",
+                        "truth.tum", "estimates/ekf-loc.tum", "estimates/ekf-loc_beacons.csv", "metrics.json",
+                        "video.mp4", "frames/frame_00000.png"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  EXPECT_FALSE(fs::exists(out.string() + ".partial"));
+  const std::string metrics = slurp(out / "metrics.json");
+  // 120 frames of a well-conditioned localisation problem: the error is a few σ of 0.1 m at most;
+  // the bound of 0.5 m only catches a broken filter or a frame mix-up.
+  EXPECT_LT(jsonNumber(metrics, "ate_rmse_m"), 0.5);
+  EXPECT_GE(jsonNumber(metrics, "xte_mean_m"), 0.0);
+  EXPECT_EQ(jsonNumber(metrics, "steps"), 120.0);
+  // 120 steps, one frame every 4 -> 30 video frames.
+  const auto video = metrics.find("\"video\"");
+  ASSERT_NE(video, std::string::npos);
+  EXPECT_EQ(jsonNumber(metrics.substr(video), "frames"), 30.0);
+  if (std::system("command -v ffprobe >/dev/null 2>&1") == 0) {
+    FILE* p = popen(("ffprobe -v error -count_frames -select_streams v:0 -show_entries stream=codec_name,nb_read_frames "
+                     "-of csv=p=0 " + (out / "video.mp4").string()).c_str(), "r");
+    char buf[256];
+    std::string probe(buf, fread(buf, 1, sizeof buf, p));
+    pclose(p);
+    EXPECT_EQ(probe, "h264,30\n");
+  }
+  EXPECT_TRUE(fs::exists(out / "frames/frame_00029.png"));
+  EXPECT_FALSE(fs::exists(out / "frames/frame_00030.png"));
+}
+
+TEST(Cli, SameSeedIsByteIdenticalDifferentSeedDiffers) {
+  TempDir tmp;
+  const fs::path a = tmp.path / "a", b = tmp.path / "b", c = tmp.path / "c";
+  ASSERT_EQ(runCmd("run " + kShort + " --quiet --no-video --out " + a.string()).status, 0);
+  ASSERT_EQ(runCmd("run " + kShort + " --quiet --no-video --out " + b.string()).status, 0);
+  ASSERT_EQ(runCmd("run " + kShort + " --quiet --no-video --seed 4 --out " + c.string()).status, 0);
+  for (const char* f : {"dataset/GT.txt", "dataset/DR.txt", "dataset/TD.txt", "dataset/TL.txt", "truth.tum",
+                        "estimates/ekf-loc.tum", "scenario.yaml"})
+    EXPECT_EQ(slurp(a / f), slurp(b / f)) << f;
+  EXPECT_NE(slurp(a / "dataset/TD.txt"), slurp(c / "dataset/TD.txt"));
+  EXPECT_NE(slurp(a / "estimates/ekf-loc.tum"), slurp(c / "estimates/ekf-loc.tum"));
+}
+
+TEST(Cli, BadScenarioExitsNonZeroAndWritesNothing) {
+  TempDir tmp;
+  const fs::path bad = tmp.path / "bad.yaml";
+  std::string text = slurp(kShort);
+  text.replace(text.find("sigma_m: 0.1, max_range_m"), 12, "sigma_m: -1.0");
+  std::ofstream(bad) << text;
+  const fs::path out = tmp.path / "run";
+  FILE* p = popen((kRolab + " run " + bad.string() + " --out " + out.string() + " 2>&1").c_str(), "r");
+  char buf[4096];
+  std::string err(buf, fread(buf, 1, sizeof buf, p));
+  const int st = pclose(p);
+  EXPECT_EQ(WEXITSTATUS(st), 2);
+  EXPECT_NE(err.find(bad.string() + ":"), std::string::npos) << err;  // file:line:col
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_FALSE(fs::exists(out.string() + ".partial"));
+}
+
+TEST(Cli, UnknownOptionIsRejectedWithASuggestion) {
+  FILE* p = popen((kRolab + " run " + kShort + " --no-vide 2>&1").c_str(), "r");
+  char buf[4096];
+  std::string err(buf, fread(buf, 1, sizeof buf, p));
+  EXPECT_EQ(WEXITSTATUS(pclose(p)), 2);
+  EXPECT_NE(err.find("did you mean '--no-video'"), std::string::npos) << err;
+}
+
+TEST(Cli, ReplayPlaza1WithKnownBeaconsBeatsThePrototype) {
+  TempDir tmp;
+  const fs::path out = tmp.path / "plaza";
+  const Result r = runCmd("replay " + kPlaza + " --estimator ekf-loc --beacons-known --quiet --set range.scale=0.934 "
+                          "--set range.offset=0.02 --out " + out.string());
+  ASSERT_EQ(r.status, 0);
+  const std::string metrics = slurp(out / "metrics.json");
+  // The bar: a quick gated-EKF prototype reached 0.30 m ATE on these corrected ranges.
+  EXPECT_LT(jsonNumber(metrics, "ate_rmse_m"), 0.30);
+  EXPECT_GT(jsonNumber(metrics, "reordered_ranges"), 0.0);  // TD.txt is not in time order
+}
+
+TEST(Cli, ReplayWithoutBeaconsKnownTellsWhy) {
+  TempDir tmp;
+  FILE* p = popen((kRolab + " replay " + kPlaza + " --estimator ekf-loc --quiet --out " + (tmp.path / "x").string() + " 2>&1").c_str(), "r");
+  char buf[4096];
+  std::string err(buf, fread(buf, 1, sizeof buf, p));
+  EXPECT_NE(WEXITSTATUS(pclose(p)), 0);
+  EXPECT_NE(err.find("known beacon"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(tmp.path / "x"));
+}
+
+}  // namespace

@@ -1,0 +1,46 @@
+// rolab: the range-only SLAM laboratory's command line.
+//
+//   rolab run SCENARIO.yaml [--out DIR] [--seed N] [--no-video] [--set key=value]...
+//   rolab replay DATASET_DIR --estimator NAME [--beacons-known] [--out DIR] [--video] [--set key=value]...
+//
+// This file is the composition root: it is the only place that wires the simulator, the dataset
+// readers, the estimators, evaluation and rendering together.
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "tools/commands.h"
+
+namespace {
+
+const char* kUsage =
+    "rolab - range-only localization and mapping laboratory\n"
+    "\n"
+    "usage: rolab <command> [options]\n"
+    "\n"
+    "commands:\n"
+    "  run      simulate a scenario and run its estimators (rolab run --help)\n"
+    "  replay   run an estimator on a recorded dataset folder (rolab replay --help)\n"
+    "\n"
+    "Each command writes one run folder and prints its path on stdout.\n";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
+    std::fputs(kUsage, args.empty() ? stderr : stdout);
+    return args.empty() ? 2 : 0;
+  }
+  const std::string cmd = args[0];
+  args.erase(args.begin());
+  if (cmd == "run") return rolab::tools::runCommand(args);
+  if (cmd == "replay") return rolab::tools::replayCommand(args);
+  std::fprintf(stderr, "rolab: unknown command '%s'\n\n%s", cmd.c_str(), kUsage);
+  return 2;
+}

@@ -1,0 +1,235 @@
+#include "tools/pipeline.h"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <stdexcept>
+
+#include "render/renderer.h"
+
+namespace rolab::tools {
+
+namespace fs = std::filesystem;
+
+static double nowSeconds() {
+  using namespace std::chrono;
+  return duration<double>(steady_clock::now().time_since_epoch()).count();
+}
+
+void writeFileAtomic(const fs::path& path, const std::string& text) {
+  const fs::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw std::runtime_error("cannot write " + tmp.string());
+    out << text;
+    out.flush();
+    if (!out) throw std::runtime_error("write failed: " + tmp.string());
+  }
+  fs::rename(tmp, path);
+}
+
+void writeTum(const fs::path& path, const std::vector<eval::TimedPose>& poses) {
+  std::string text = "# timestamp tx ty tz qx qy qz qw\n";
+  char line[256];
+  for (const auto& p : poses) {
+    const double h = 0.5 * p.pose.theta;
+    std::snprintf(line, sizeof line, "%.9f %.9f %.9f 0 0 0 %.9f %.9f\n", p.time_s, p.pose.x, p.pose.y, std::sin(h),
+                  std::cos(h));
+    text += line;
+  }
+  writeFileAtomic(path, text);
+}
+
+static void writeBeaconsCsv(const fs::path& path, const Estimate& e) {
+  std::string text = "id,x,y,cov_xx,cov_xy,cov_yy\n";
+  char line[256];
+  for (const auto& b : e.beacons) {
+    std::snprintf(line, sizeof line, "%u,%.9g,%.9g,%.9g,%.9g,%.9g\n", b.id.value, b.mean.x(), b.mean.y(), b.cov(0, 0),
+                  b.cov(0, 1), b.cov(1, 1));
+    text += line;
+  }
+  writeFileAtomic(path, text);
+}
+
+Progress::Progress(std::string what, long total, bool enabled)
+    : what_(std::move(what)), total_(total), enabled_(enabled), tty_(isatty(STDERR_FILENO) == 1), start_s_(nowSeconds()) {}
+
+void Progress::update(long done) {
+  if (!enabled_) return;
+  const double now = nowSeconds();
+  if (now - last_s_ < (tty_ ? 0.1 : 2.0) && done < total_) return;
+  last_s_ = now;
+  const double frac = total_ > 0 ? static_cast<double>(done) / static_cast<double>(total_) : 0.0;
+  const double elapsed = now - start_s_;
+  const double eta = frac > 0.0 ? elapsed * (1.0 - frac) / frac : 0.0;
+  if (tty_) {
+    const int width = 30, filled = static_cast<int>(frac * width);
+    std::fprintf(stderr, "\r%s [%s%s] %ld/%ld %3.0f%% ETA %.0fs ", what_.c_str(), std::string(filled, '#').c_str(),
+                 std::string(width - filled, '.').c_str(), done, total_, 100.0 * frac, eta);
+  } else {
+    std::fprintf(stderr, "%s: %ld/%ld (%.0f%%), %.1f s elapsed, ETA %.0f s\n", what_.c_str(), done, total_, 100.0 * frac,
+                 elapsed, eta);
+  }
+  std::fflush(stderr);
+}
+
+void Progress::finish() {
+  if (!enabled_) return;
+  if (tty_) std::fprintf(stderr, "\n");
+  std::fprintf(stderr, "%s: done in %.1f s\n", what_.c_str(), nowSeconds() - start_s_);
+}
+
+namespace {
+
+/// Draws frames during the run and feeds the encoder; owns the OSMesa context.
+class FrameSink {
+ public:
+  FrameSink(const PipelineOptions& o, const TruthChannel& truth) : o_(o), truth_(truth) {
+    if (!o.output.video) return;
+    renderer_ = std::make_unique<render::Renderer>(o.output.width, o.output.height);
+    // Open the encoder before the run so a missing encoder fails in a second, not after the run.
+    video_ = std::make_unique<render::VideoWriter>(o.run_dir / "video.mp4", o.output.width, o.output.height,
+                                                   o.output.fps);
+    if (o.output.frames) fs::create_directories(o.run_dir / "frames");
+  }
+  bool enabled() const { return renderer_ != nullptr; }
+
+  void draw(long step, double t, const std::vector<EstimatorRun>& runs, const std::vector<Vec2>& true_path,
+            const std::optional<Pose2>& true_pose) {
+    render::RenderScene scene;
+    scene.view_min = o_.view_min;
+    scene.view_max = o_.view_max;
+    scene.walls = truth_.walls;
+    scene.true_path = true_path;
+    scene.has_true_pose = true_pose.has_value();
+    if (true_pose) scene.true_pose = *true_pose;
+    scene.true_beacons = truth_.beacons;
+    scene.time_s = t;
+    scene.step = step;
+    for (const auto& r : runs) {
+      render::EstimatorLayer layer;
+      layer.snapshot = r.estimator->snapshot();
+      layer.snapshot.estimator = r.label;
+      layer.estimated_path.reserve(r.trajectory.size());
+      for (const auto& p : r.trajectory) layer.estimated_path.push_back(p.pose.translation());
+      scene.layers.push_back(std::move(layer));
+    }
+    const render::Image img = renderer_->draw(scene);
+    if (o_.output.frames) {
+      char name[64];
+      std::snprintf(name, sizeof name, "frame_%05ld.png", frame_index_);
+      render::writePng(img, o_.run_dir / "frames" / name);
+    }
+    video_->add(img);
+    ++frame_index_;
+  }
+  long finish() {
+    if (!video_) return 0;
+    video_->close();
+    return video_->framesWritten();
+  }
+
+ private:
+  const PipelineOptions& o_;
+  const TruthChannel& truth_;
+  std::unique_ptr<render::Renderer> renderer_;
+  std::unique_ptr<render::VideoWriter> video_;
+  long frame_index_ = 0;
+};
+
+}  // namespace
+
+PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> runs, const TruthChannel& truth,
+                           const PipelineOptions& options, eval::Json source_meta) {
+  PipelineResult result;
+  fs::create_directories(options.run_dir / "estimates");
+  FrameSink sink(options, truth);
+  std::vector<Vec2> true_path;
+  Progress progress("run", static_cast<long>(source.info().frames_hint), options.progress);
+
+  // Trajectories start with the initial estimate, truth with the truth at that time.
+  if (!runs.empty()) {
+    const Estimate e0 = runs.front().estimator->estimate();
+    if (truth.pose_at) {
+      if (auto p = truth.pose_at(e0.time_s)) {
+        result.truth.push_back({e0.time_s, *p});
+        true_path.push_back(p->translation());
+      }
+    }
+  }
+  for (auto& r : runs) {
+    const Estimate e = r.estimator->estimate();
+    r.trajectory.push_back({e.time_s, e.pose});
+  }
+
+  long step = 0;
+  while (auto frame = source.next()) {
+    ++step;
+    std::optional<Pose2> true_pose;
+    if (truth.pose_at) true_pose = truth.pose_at(frame->time_s);
+    if (true_pose) {
+      result.truth.push_back({frame->time_s, *true_pose});
+      true_path.push_back(true_pose->translation());
+    }
+    for (auto& r : runs) {
+      const double t0 = nowSeconds();
+      const StepResult s = r.estimator->process(*frame);
+      r.ms_total += 1e3 * (nowSeconds() - t0);
+      ++r.steps;
+      r.ranges_used += s.ranges_used;
+      r.ranges_rejected += s.ranges_rejected;
+      r.ranges_ignored += s.ranges_ignored;
+      r.nis_sum += s.nis_sum;
+      if (s.status != StepStatus::kOk) ++r.degenerate_steps;
+      const Estimate e = r.estimator->estimate();
+      r.trajectory.push_back({e.time_s, e.pose});
+    }
+    if (sink.enabled() && (step - 1) % options.output.every_n_steps == 0)
+      sink.draw(step, frame->time_s, runs, true_path, true_pose);
+    progress.update(step);
+  }
+  progress.finish();
+  result.frames = step;
+  const long video_frames = sink.finish();
+
+  // Outputs.
+  if (!result.truth.empty()) writeTum(options.run_dir / "truth.tum", result.truth);
+  eval::Json metrics = eval::Json::object();
+  metrics["estimators"] = eval::Json::object();
+  for (auto& r : runs) {
+    writeTum(options.run_dir / "estimates" / (r.label + ".tum"), r.trajectory);
+    writeBeaconsCsv(options.run_dir / "estimates" / (r.label + "_beacons.csv"), r.estimator->estimate());
+    eval::Json& m = metrics["estimators"][r.label];
+    if (!result.truth.empty()) {
+      const eval::PathMetrics pm = eval::pathMetrics(r.trajectory, result.truth);
+      m["ate_rmse_m"] = pm.ate_rmse_m;
+      m["ate_rmse_aligned_m"] = pm.ate_rmse_aligned_m;
+      m["xte_mean_m"] = pm.xte_mean_m;
+      m["xte_std_m"] = pm.xte_std_m;
+      m["final_error_m"] = pm.final_error_m;
+      m["pairs"] = static_cast<long>(pm.pairs);
+    }
+    m["ms_per_step_mean"] = r.steps > 0 ? r.ms_total / static_cast<double>(r.steps) : 0.0;
+    m["steps"] = r.steps;
+    m["ranges_used"] = r.ranges_used;
+    m["ranges_rejected"] = r.ranges_rejected;
+    m["ranges_ignored"] = r.ranges_ignored;
+    m["nis_mean"] = r.ranges_used > 0 ? r.nis_sum / static_cast<double>(r.ranges_used) : 0.0;
+    m["degenerate_steps"] = r.degenerate_steps;
+  }
+  metrics["source"] = std::move(source_meta);
+  metrics["source"]["frames"] = result.frames;
+  eval::Json diags = eval::Json::array();
+  for (const auto& d : source.diagnostics()) diags.push(d);
+  metrics["source"]["diagnostics"] = diags;
+  if (sink.enabled()) metrics["video"]["frames"] = video_frames;
+  writeFileAtomic(options.run_dir / "metrics.json", metrics.dump());
+  result.metrics = std::move(metrics);
+  result.runs = std::move(runs);
+  return result;
+}
+
+}  // namespace rolab::tools

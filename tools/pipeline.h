@@ -1,0 +1,90 @@
+#pragma once
+/// @file pipeline.h
+/// @brief The composition root's main loop, shared by `rolab run` and `rolab replay`: frames from one
+/// MeasurementSource feed every estimator side by side; truth (from its own channel) is used only
+/// for metrics and drawing; outputs land in a run folder.
+///
+/// Run folder layout (a contract later work extends, never breaks):
+///   scenario.yaml            resolved scenario, seed included (run) / replay.yaml (replay)
+///   dataset/                 GT.txt DR.txt TD.txt TL.txt robot.txt (simulated runs)
+///   truth.tum                ground truth, TUM (t x y z qx qy qz qw), z = 0
+///   estimates/<label>.tum    one trajectory per estimator, same stamps as truth where truth exists
+///   estimates/<label>_beacons.csv  final beacon estimates: id,x,y,cov_xx,cov_xy,cov_yy
+///   metrics.json             {"estimators": {label: {ate_rmse_m, ...}}, "source": {...}}
+///   frames/frame_NNNNN.png   when video is on and frames are kept
+///   video.mp4                H.264, when video is on
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/config.h"
+#include "core/estimator.h"
+#include "core/measurement_source.h"
+#include "eval/json.h"
+#include "eval/trajectory_metrics.h"
+
+namespace rolab::tools {
+
+/// Truth as seen by evaluation and rendering (never by estimators).
+struct TruthChannel {
+  /// True pose at time t, if known (called once per frame, after next()).
+  std::function<std::optional<Pose2>(double t)> pose_at;
+  std::vector<KnownBeacon> beacons;  ///< true beacon positions
+  std::vector<WallConfig> walls;     ///< world geometry to draw
+};
+
+struct PipelineOptions {
+  std::filesystem::path run_dir;  ///< where outputs go (the staging folder; renamed by the caller)
+  OutputConfig output;
+  Vec2 view_min{-10, -10}, view_max{10, 10};
+  bool progress = true;           ///< progress on stderr
+};
+
+struct EstimatorRun {
+  std::string label;
+  std::unique_ptr<Estimator> estimator;
+  std::vector<eval::TimedPose> trajectory;
+  double ms_total = 0.0;
+  long steps = 0;
+  long ranges_used = 0, ranges_rejected = 0, ranges_ignored = 0;
+  double nis_sum = 0.0;
+  int degenerate_steps = 0;
+};
+
+struct PipelineResult {
+  std::vector<eval::TimedPose> truth;
+  std::vector<EstimatorRun> runs;
+  long frames = 0;
+  eval::Json metrics;
+};
+
+/// Runs all estimators over `source`. Each estimator was reset by the caller; `init_time_s` and
+/// the initial estimates start the trajectories. Writes truth.tum, estimates/, metrics.json and,
+/// when asked, frames/ and video.mp4 into options.run_dir. Throws on I/O or encoder failure.
+PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> runs, const TruthChannel& truth,
+                           const PipelineOptions& options, eval::Json source_meta);
+
+/// TUM line writer (8 columns, single spaces, %.9f stamps), z = 0, planar quaternion.
+void writeTum(const std::filesystem::path& path, const std::vector<eval::TimedPose>& poses);
+
+/// Writes `text` to `path` through a temporary file and a rename.
+void writeFileAtomic(const std::filesystem::path& path, const std::string& text);
+
+/// Progress reporter: a bar with ETA on a terminal, plain lines (about every 2 s) otherwise.
+class Progress {
+ public:
+  Progress(std::string what, long total, bool enabled);
+  void update(long done);
+  void finish();
+
+ private:
+  std::string what_;
+  long total_;
+  bool enabled_, tty_;
+  double start_s_, last_s_ = -1e9;
+};
+
+}  // namespace rolab::tools
