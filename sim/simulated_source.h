@@ -32,7 +32,9 @@ class SimulatedSource final : public MeasurementSource {
   std::optional<Frame> next() override;
 
   /// Truth channel. truthHistory() holds the start pose (time 0) and then one sample per frame, at
-  /// the frame's time.
+  /// the frame's time. The pose is the Box2D body's; between contacts it is carried in double
+  /// precision as the exact unicycle step (see sim/physics_world.h), so noise-free odometry
+  /// integrates to it exactly.
   const std::vector<TruthSample>& truthHistory() const;
   /// True beacon positions (static beacons: constant).
   std::vector<KnownBeacon> trueBeacons() const;

@@ -1,0 +1,111 @@
+#include "sim/physics_world.h"
+
+#include <box2d/box2d.h>
+
+#include <algorithm>
+#include <cfloat>
+#include <cmath>
+
+#include "core/assert.h"
+
+namespace rolab::sim {
+namespace {
+// Box2D's solver iteration counts as recommended by its manual for 2.4.
+constexpr int kVelocityIterations = 8;
+constexpr int kPositionIterations = 3;
+// Box2D polygons need a non-degenerate extent; a zero-length wall becomes a small post.
+constexpr double kMinHalfExtentM = 0.005;
+// How far Box2D's float pose may stray from the exact unicycle step and still count as free
+// motion: float rounding is ~1e-7 relative, a wall's push is at least a millimetre per second of
+// blocked speed times dt, far above this.
+constexpr double kFreeMotionTolM = 1e-4;
+constexpr double kFreeMotionTolRad = 1e-5;
+
+b2Vec2 toB2(double x, double y) { return {static_cast<float>(x), static_cast<float>(y)}; }
+}  // namespace
+
+struct PhysicsWorld::Impl {
+  b2World world{b2Vec2(0.0f, 0.0f)};
+  b2Body* robot = nullptr;  // owned by `world`
+  bool last_contact = false;
+
+  bool robotTouching() const {
+    for (const b2ContactEdge* e = robot->GetContactList(); e != nullptr; e = e->next) {
+      if (e->contact->IsTouching()) return true;
+    }
+    return false;
+  }
+};
+
+PhysicsWorld::PhysicsWorld(const WorldConfig& world, const RobotConfig& robot)
+    : impl_(std::make_unique<Impl>()) {
+  for (const WallConfig& wall : world.walls) {
+    const Vec2 d = wall.to - wall.from;
+    const Vec2 c = 0.5 * (wall.from + wall.to);
+    b2BodyDef def;
+    def.type = b2_staticBody;
+    b2Body* body = impl_->world.CreateBody(&def);
+    b2PolygonShape box;
+    box.SetAsBox(static_cast<float>(std::max(0.5 * d.norm(), kMinHalfExtentM)),
+                 static_cast<float>(std::max(0.5 * wall.thickness_m, kMinHalfExtentM)),
+                 toB2(c.x(), c.y()), static_cast<float>(std::atan2(d.y(), d.x())));
+    b2FixtureDef fixture;
+    fixture.shape = &box;
+    fixture.friction = 0.0f;
+    fixture.restitution = 0.0f;
+    body->CreateFixture(&fixture);
+  }
+
+  b2BodyDef def;
+  def.type = b2_dynamicBody;
+  def.position = toB2(robot.start.x, robot.start.y);
+  def.angle = static_cast<float>(robot.start.theta);
+  // Velocities are commanded every step; a sleeping body would only add a state to reason about.
+  def.allowSleep = false;
+  impl_->robot = impl_->world.CreateBody(&def);
+  b2CircleShape circle;
+  circle.m_radius = static_cast<float>(robot.radius_m);
+  b2FixtureDef fixture;
+  fixture.shape = &circle;
+  fixture.density = 1.0f;
+  // No friction: a wall's friction would put a torque on the circle and spin it against the
+  // drive's command, which a driven robot does not do.
+  fixture.friction = 0.0f;
+  fixture.restitution = 0.0f;
+  impl_->robot->CreateFixture(&fixture);
+}
+
+PhysicsWorld::~PhysicsWorld() = default;
+
+bool PhysicsWorld::lastStepHadContact() const { return impl_->last_contact; }
+
+Pose2 PhysicsWorld::step(const Pose2& world_T_robot, const DriveCommand& cmd, double dt_s) {
+  ROLAB_ASSERT(dt_s > 0.0, "dt_s must be positive");
+  b2Body* body = impl_->robot;
+  const double c = std::cos(world_T_robot.theta), s = std::sin(world_T_robot.theta);
+  // The body restarts from the caller's (double) pose each step so that the float body and the
+  // double truth never drift apart.
+  body->SetTransform(toB2(world_T_robot.x, world_T_robot.y),
+                     static_cast<float>(world_T_robot.theta));
+  body->SetLinearVelocity(toB2(cmd.v_mps * c, cmd.v_mps * s));
+  body->SetAngularVelocity(static_cast<float>(cmd.omega_radps));
+  impl_->world.Step(static_cast<float>(dt_s), kVelocityIterations, kPositionIterations);
+
+  // Box2D integrates position then angle with the velocities above (symplectic Euler); this is
+  // the same step in double. Using it while nothing touches the robot keeps the truth free of
+  // float quantization (~1e-6 m at 10 m from the origin), so that noise-free odometry integrates
+  // to the truth exactly instead of accumulating rounding as fake sideways slip.
+  const Pose2 exact(world_T_robot.x + cmd.v_mps * dt_s * c, world_T_robot.y + cmd.v_mps * dt_s * s,
+                    world_T_robot.theta + cmd.omega_radps * dt_s);
+  const b2Vec2 p = body->GetPosition();
+  const double angle = body->GetAngle();
+  const double tol_m =
+      kFreeMotionTolM + 8.0 * FLT_EPSILON * (std::abs(exact.x) + std::abs(exact.y));
+  const bool deflected = std::hypot(p.x - exact.x, p.y - exact.y) > tol_m ||
+                         std::abs(wrapAngle(angle - exact.theta)) > kFreeMotionTolRad;
+  impl_->last_contact = deflected || impl_->robotTouching();
+  if (!impl_->last_contact) return exact;
+  return {p.x, p.y, angle};
+}
+
+}  // namespace rolab::sim

@@ -1,0 +1,39 @@
+#pragma once
+/// @file physics_world.h
+/// @brief The rigid-body side of the simulator: a zero-gravity Box2D world with static walls and
+/// one dynamic circular robot. Box2D stays behind the pimpl; no Box2D type appears here.
+#include <memory>
+
+#include "core/config.h"
+#include "core/pose2.h"
+#include "sim/waypoint_controller.h"
+
+namespace rolab::sim {
+
+/// Each WallConfig becomes a static box (the segment from->to, thickness_m across it); the robot
+/// is a dynamic circle of RobotConfig::radius_m, frictionless and inelastic, so a wall stops the
+/// motion into it and lets the robot slide along it.
+///
+/// The caller owns the true pose. step() returns the pose after one step of the unicycle command:
+/// without contact that is the exact (double precision) unicycle step, move `v·dt` along the
+/// heading and then turn `ω·dt`, which is what Box2D integrates too, only in float; when a wall
+/// touched or deflected the robot it is Box2D's resolved pose.
+class PhysicsWorld {
+ public:
+  PhysicsWorld(const WorldConfig& world, const RobotConfig& robot);
+  ~PhysicsWorld();
+  PhysicsWorld(const PhysicsWorld&) = delete;
+  PhysicsWorld& operator=(const PhysicsWorld&) = delete;
+
+  /// Advances the world by `dt_s` [s] from `world_T_robot` under `cmd`; returns the new true pose.
+  Pose2 step(const Pose2& world_T_robot, const DriveCommand& cmd, double dt_s);
+
+  /// True when the last step() took Box2D's pose because a wall was involved.
+  bool lastStepHadContact() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace rolab::sim
