@@ -1,1 +1,1 @@
-rolab_module(hw SOURCES dataset.cpp DEPS rolab::core)
+rolab_module(hw SOURCES dataset.cpp dataset_source.cpp text_table.cpp DEPS rolab::core)

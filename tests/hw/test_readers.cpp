@@ -1,0 +1,181 @@
+/// Reading the real data sets in tests/data: row counts, ids, and the measured facts of their
+/// READMEs (reordering, dead-reckoning error), plus the Labyrinth odometry convention.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include "hw/dataset.h"
+#include "test_util.h"
+
+namespace rolab::hw {
+namespace {
+
+using test::dataDir;
+
+double rmsPositionError(const std::vector<Pose2>& path, const std::vector<GroundTruthRow>& gt,
+                        std::size_t gt_offset) {
+  double sum = 0.0;
+  for (std::size_t k = 0; k < path.size(); ++k) {
+    const GroundTruthRow& g = gt[k + gt_offset];
+    sum += std::pow(path[k].x - g.x, 2) + std::pow(path[k].y - g.y, 2);
+  }
+  return std::sqrt(sum / static_cast<double>(path.size()));
+}
+
+TEST(Plaza1, LoadsWithDocumentedRowCounts) {
+  const Dataset ds = readPlazaFolder(dataDir("plaza1"));
+  EXPECT_EQ(ds.format, "plaza");
+  EXPECT_EQ(ds.gt.size(), 9658u);
+  EXPECT_EQ(ds.dr.size(), 9657u);
+  EXPECT_EQ(ds.td.size(), 3529u);
+  ASSERT_EQ(ds.tl.size(), 4u);
+  std::set<std::uint32_t> ids;
+  for (const BeaconRow& b : ds.tl) ids.insert(b.id);
+  EXPECT_EQ(ids, (std::set<std::uint32_t>{0, 1, 5, 6}));
+  // No robot.txt in the original data: inferred as the most frequent sender outside TL.
+  EXPECT_EQ(ds.robot_radio, 2u);
+  // First rows, as in the files.
+  EXPECT_DOUBLE_EQ(ds.td[0].time_s, 3858.062);
+  EXPECT_EQ(ds.td[0].receiver, 5u);
+  EXPECT_DOUBLE_EQ(ds.tl[0].x, -46.623234);
+  EXPECT_TRUE(ds.gt[0].has_theta);
+}
+
+TEST(Plaza1, RangesJumpBackTwiceAsTheReadmeSays) {
+  const Dataset ds = readPlazaFolder(dataDir("plaza1"));
+  std::vector<double> times;
+  for (const RangeRow& r : ds.td) times.push_back(r.time_s);
+  // README: back by 64.4 s after row 1988 and by 50.1 s after row 2866 (1-based).
+  std::vector<std::size_t> after_row;
+  for (std::size_t i = 0; i + 1 < times.size(); ++i) {
+    if (times[i + 1] < times[i]) after_row.push_back(i + 1);
+  }
+  EXPECT_EQ(after_row, (std::vector<std::size_t>{1988, 2866}));
+  EXPECT_NEAR(times[1987] - times[1988], 64.375, 1e-9);
+  EXPECT_NEAR(times[2865] - times[2866], 50.125, 1e-9);
+
+  const TimeOrderStats s = timeOrderStats(times);
+  // Measured: the longest non-decreasing subsequence has 3331 of the 3529 rows.
+  EXPECT_EQ(s.reordered, 198u);
+  EXPECT_EQ(s.backward_jumps, 2u);
+  EXPECT_NEAR(s.max_jump_s, 64.375, 1e-9);
+}
+
+TEST(Plaza1, DeadReckoningFromFirstTruthPoseGivesReadmeError) {
+  const Dataset ds = readPlazaFolder(dataDir("plaza1"));
+  // GT row k+1 shares its time with DR row k (GT row 0 is the start pose).
+  for (std::size_t k = 0; k < ds.dr.size(); ++k) ASSERT_EQ(ds.dr[k].time_s, ds.gt[k + 1].time_s);
+  const GroundTruthRow& g0 = ds.gt[0];
+  const auto path = test::integrate(ds.dr, Pose2(g0.x, g0.y, g0.theta));
+  // README: 1.97 m RMS (measured here: 1.9716 m over the 9657 odometry times).
+  EXPECT_NEAR(rmsPositionError(path, ds.gt, 1), 1.97, 0.05);
+}
+
+TEST(Labyrinth, LoadsRangesAnchorsOdometryAndTruth) {
+  const Dataset ds = readLabyrinthFolder(dataDir("labyrinth-uwb"));
+  EXPECT_EQ(ds.format, "labyrinth");
+  EXPECT_EQ(ds.td.size(), 233u);
+  EXPECT_EQ(ds.dr.size(), 233u);
+  EXPECT_EQ(ds.gt.size(), 233u);
+  ASSERT_EQ(ds.tl.size(), 4u);
+  // In order of first appearance; positions as written in the range lines.
+  EXPECT_EQ(ds.tl[0].id, 105u);
+  EXPECT_DOUBLE_EQ(ds.tl[0].x, -0.02);
+  EXPECT_DOUBLE_EQ(ds.tl[0].y, -0.01);
+  EXPECT_EQ(ds.tl[1].id, 107u);
+  EXPECT_EQ(ds.tl[2].id, 108u);
+  EXPECT_EQ(ds.tl[3].id, 109u);
+  EXPECT_DOUBLE_EQ(ds.tl[3].x, 2.385);
+  EXPECT_EQ(ds.robot_radio, 0u);
+  for (const RangeRow& r : ds.td) EXPECT_EQ(r.sender, 0u);
+  EXPECT_DOUBLE_EQ(ds.td[0].range_m, 2.95522014829822);
+  EXPECT_EQ(ds.dr[0].distance_m, 0.0);  // the first odometry line has no interval before it
+  EXPECT_EQ(ds.dr[0].dtheta_rad, 0.0);
+  for (const GroundTruthRow& g : ds.gt) EXPECT_FALSE(g.has_theta);
+  EXPECT_DOUBLE_EQ(ds.gt[0].x, 1.65205474853516);
+  EXPECT_EQ(readDataset(dataDir("labyrinth-uwb")).td.size(), 233u);
+}
+
+// The truth has no heading, so the start heading is fitted: integrating with heading 0 and rotating
+// the path rigidly about the start point is the same as integrating from the rotated heading, and
+// the least-squares rotation has a closed form. Returns the RMS position error after that fit.
+double labyrinthRms(const std::vector<OdometryRow>& dr, const std::vector<GroundTruthRow>& gt) {
+  const auto path = test::integrate(dr, Pose2(gt[0].x, gt[0].y, 0.0));
+  double dot = 0.0, cross = 0.0;
+  for (std::size_t k = 0; k < path.size(); ++k) {
+    const double ax = path[k].x - gt[0].x, ay = path[k].y - gt[0].y;
+    const double bx = gt[k].x - gt[0].x, by = gt[k].y - gt[0].y;
+    dot += ax * bx + ay * by;
+    cross += ax * by - ay * bx;
+  }
+  const double phi = std::atan2(cross, dot);
+  const auto fitted = test::integrate(dr, Pose2(gt[0].x, gt[0].y, phi));
+  return rmsPositionError(fitted, gt, 0);
+}
+
+TEST(Labyrinth, IntegratedOdometryFollowsTruth) {
+  const Dataset ds = readLabyrinthFolder(dataDir("labyrinth-uwb"));
+  for (std::size_t k = 0; k < ds.dr.size(); ++k) ASSERT_EQ(ds.dr[k].time_s, ds.gt[k].time_s);
+  // Measured 0.065 m RMS over a 9.2 m path (0.7 %), as good as wheel odometry gets over 30 s;
+  // 0.10 m leaves margin and is still 10x below what either wrong reading of the file gives.
+  EXPECT_LT(labyrinthRms(ds.dr, ds.gt), 0.10);
+}
+
+TEST(Labyrinth, ChosenOdometryConventionBeatsTheAlternatives) {
+  const Dataset ds = readLabyrinthFolder(dataDir("labyrinth-uwb"));
+  const double chosen = labyrinthRms(ds.dr, ds.gt);
+
+  // Alternative 1: the speeds of line k hold over the interval after it (t_k, t_k+1]. Recover the
+  // speeds from the increments (v_k = d_k / dt_k) and shift them by one interval; the robot is at
+  // rest at the start, so the first moving interval gets speed 0.
+  std::vector<OdometryRow> after = ds.dr;
+  for (std::size_t k = 1; k < ds.dr.size(); ++k) {
+    const double dt = ds.dr[k].time_s - ds.dr[k - 1].time_s;
+    const double prev_dt = k >= 2 ? ds.dr[k - 1].time_s - ds.dr[k - 2].time_s : 1.0;
+    const double scale = k >= 2 ? dt / prev_dt : 0.0;
+    after[k].distance_m = ds.dr[k - 1].distance_m * scale;
+    after[k].dtheta_rad = ds.dr[k - 1].dtheta_rad * scale;
+  }
+  // Measured 0.072 m.
+  EXPECT_LT(chosen, labyrinthRms(after, ds.gt));
+
+  // Alternative 2: the readme's labels taken literally, ω = (right − left) / b = −2 × ours.
+  std::vector<OdometryRow> literal = ds.dr;
+  for (OdometryRow& r : literal) r.dtheta_rad *= -2.0;
+  // Measured 1.04 m: the path turns the wrong way.
+  EXPECT_GT(labyrinthRms(literal, ds.gt), 0.9);
+}
+
+TEST(ReadDataset, DetectsPlazaLayout) {
+  const Dataset ds = readDataset(dataDir("plaza1"));
+  EXPECT_EQ(ds.format, "plaza");
+  EXPECT_EQ(ds.td.size(), 3529u);
+}
+
+TEST(InferRobotRadio, MostFrequentSenderOutsideTl) {
+  const std::vector<RangeRow> td = {{0, 1, 2, 1}, {0, 1, 2, 1}, {0, 1, 2, 1},
+                                    {0, 4, 2, 1}, {0, 4, 2, 1}, {0, 9, 2, 1}};
+  EXPECT_EQ(inferRobotRadio(td, {}), 1u);           // no TL: the most frequent sender
+  EXPECT_EQ(inferRobotRadio(td, {{1, 0, 0}}), 4u);  // 1 is a beacon
+  EXPECT_EQ(inferRobotRadio(td, {{1, 0, 0}, {4, 0, 0}}), 9u);
+  // Ties go to the smaller id.
+  EXPECT_EQ(inferRobotRadio({{0, 7, 2, 1}, {0, 3, 2, 1}}, {}), 3u);
+  // Only beacon senders: an id nobody uses (0 and 1 taken, 2 is the receiver).
+  EXPECT_EQ(inferRobotRadio({{0, 0, 2, 1}, {0, 1, 2, 1}}, {{0, 0, 0}, {1, 0, 0}}), 3u);
+  EXPECT_EQ(inferRobotRadio({}, {}), 0u);
+}
+
+TEST(ReadPlaza, RobotFileOverridesInference) {
+  test::ScratchDir dir;
+  dir.write("DR.txt", "1 0.1 0\n");
+  dir.write("TD.txt", "1 3 0 2.0\n1 3 0 2.0\n1 8 0 2.0\n");
+  dir.write("robot.txt", "# robot radio id\n8\n");
+  EXPECT_EQ(readPlazaFolder(dir.path()).robot_radio, 8u);
+  std::filesystem::remove(dir / "robot.txt");
+  EXPECT_EQ(readPlazaFolder(dir.path()).robot_radio, 3u);
+}
+
+}  // namespace
+}  // namespace rolab::hw
