@@ -30,7 +30,8 @@ class ScenarioError : public std::runtime_error {
 /// (e.g. "sensors.uwb.sigma_m=0.2", "estimators.0.range.scale=0.934", "seed=3"). A key whose first
 /// segment is not a top-level scenario key is applied to every estimator ("range.scale=0.934").
 /// Values are parsed as YAML scalars and validated exactly like the file. Errors point at the
-/// override as "--set:N:COL" (N = position of the override, 1-based).
+/// override as "--set:N:COL" (N = position of the override, 1-based; COL = 1-based column in
+/// "key=value"). A list index one past the end appends an entry ("estimators.1.label=b").
 using Overrides = std::vector<std::string>;
 
 Scenario loadScenarioFile(const std::string& path, const Overrides& overrides = {});
@@ -38,7 +39,8 @@ Scenario loadScenarioString(const std::string& yaml, const std::string& file_for
                             const Overrides& overrides = {});
 
 /// Builds the options of one estimator from overrides alone (for `rolab replay`), validated like an
-/// `estimators:` entry of a scenario: e.g. name "ekf-loc" with {"range.scale=0.934"}.
+/// `estimators:` entry of a scenario: e.g. name "ekf-loc" with {"range.scale=0.934"}. An unknown
+/// name is reported as "estimator: unknown estimator '...'"; override errors as "--set:N:COL".
 EstimatorSpec estimatorFromOverrides(const std::string& name, const Overrides& overrides);
 
 /// Names of the estimators the loader accepts (registered in estimator/).

@@ -97,8 +97,10 @@ class FrameSink {
   }
   bool enabled() const { return renderer_ != nullptr; }
 
+  /// `recent_ranges`: every range measured since the previous drawn frame (a UWB cycle rarely
+  /// falls in exactly the frame that is drawn).
   void draw(long step, double t, const std::vector<EstimatorRun>& runs, const std::vector<Vec2>& true_path,
-            const std::optional<Pose2>& true_pose) {
+            const std::optional<Pose2>& true_pose, const std::vector<RangeMeasurement>& recent_ranges) {
     render::RenderScene scene;
     scene.view_min = o_.view_min;
     scene.view_max = o_.view_max;
@@ -113,6 +115,7 @@ class FrameSink {
       render::EstimatorLayer layer;
       layer.snapshot = r.estimator->snapshot();
       layer.snapshot.estimator = r.label;
+      layer.snapshot.latest_ranges = recent_ranges;
       layer.estimated_path.reserve(r.trajectory.size());
       for (const auto& p : r.trajectory) layer.estimated_path.push_back(p.pose.translation());
       scene.layers.push_back(std::move(layer));
@@ -166,8 +169,10 @@ PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> 
   }
 
   long step = 0;
+  std::vector<RangeMeasurement> recent_ranges;
   while (auto frame = source.next()) {
     ++step;
+    if (sink.enabled()) recent_ranges.insert(recent_ranges.end(), frame->ranges.begin(), frame->ranges.end());
     std::optional<Pose2> true_pose;
     if (truth.pose_at) true_pose = truth.pose_at(frame->time_s);
     if (true_pose) {
@@ -187,8 +192,10 @@ PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> 
       const Estimate e = r.estimator->estimate();
       r.trajectory.push_back({e.time_s, e.pose});
     }
-    if (sink.enabled() && (step - 1) % options.output.every_n_steps == 0)
-      sink.draw(step, frame->time_s, runs, true_path, true_pose);
+    if (sink.enabled() && (step - 1) % options.output.every_n_steps == 0) {
+      sink.draw(step, frame->time_s, runs, true_path, true_pose, recent_ranges);
+      recent_ranges.clear();
+    }
     progress.update(step);
   }
   progress.finish();

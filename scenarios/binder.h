@@ -1,0 +1,349 @@
+#pragma once
+/// @file binder.h
+/// @brief Internal to scenarios/ (yaml-cpp must not leak into other modules): a table-driven
+/// binding between YAML maps and the plain structs of core/config.h.
+///
+/// A Section<T> is a list of Field<T>s. Each field knows its key, how to read and validate its
+/// node into a T, and how to write its value back, so loading, dumping and checking --set paths
+/// all come from one table. Adding a key is one line in a section table:
+///   F::value("rate_hz", &UwbConfig::rate_hz, positive())
+#include <yaml-cpp/yaml.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <string_view>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+#include "core/types.h"
+
+namespace rolab::scenarios::detail {
+
+// --------------------------------------------------------------------------- error positions ----
+
+/// A node that did not come from the file (a --set value, or a map made to hold one) and where
+/// errors inside it are reported.
+struct Origin {
+  YAML::Node root;   ///< the node and everything below it
+  std::string file;  ///< e.g. "--set"
+  int line = 0;      ///< e.g. the 1-based position of the override
+  int column = 1;    ///< 1-based column of the root's first character
+};
+
+/// A node being read: the node, the key it hangs under (none for list entries) and its dotted
+/// path for messages ("sensors.uwb.sigma_m", "beacons.2.id").
+struct Cursor {
+  YAML::Node node;
+  YAML::Node key;
+  std::string path;
+
+  // YAML::Node's operator= writes through to the node it refers to (it does not rebind the
+  // handle), so assigning a Cursor would silently rewrite the tree. Copy-construct instead.
+  Cursor& operator=(const Cursor&) = delete;
+
+  Cursor child(const YAML::Node& child_key, const YAML::Node& child_node,
+               std::string_view name) const;
+  /// The index-th element of a list, or this cursor when there is none.
+  Cursor entry(std::size_t index) const;
+  /// The value under `name` (its first occurrence), or this cursor when the key is absent.
+  Cursor at(std::string_view name) const;
+};
+
+/// Turns a node into a "file:line:col" position and throws ScenarioError there.
+class Reader {
+ public:
+  explicit Reader(std::string file) : file_(std::move(file)) {}
+  void addOrigin(Origin origin) { origins_.push_back(std::move(origin)); }
+
+  /// Throws at the cursor's node, prefixing the message with its path ("robot.speed_mps: ...").
+  [[noreturn]] void fail(const Cursor& at, const std::string& message) const;
+  /// Throws at `node` with the message as is. An empty value is reported at `key` instead,
+  /// because yaml-cpp marks an implicit null at the token after it.
+  [[noreturn]] void failAt(const YAML::Node& node, const std::string& message,
+                           const YAML::Node& key = YAML::Node()) const;
+
+ private:
+  bool locate(const YAML::Node& node, std::string* file, int* line, int* column) const;
+
+  std::string file_;
+  std::vector<Origin> origins_;
+};
+
+/// "nothing", "a list", "a map", "'abc'" or "'7' (quoted, so text)": what the user wrote.
+std::string describe(const YAML::Node& node);
+
+// ---------------------------------------------------------------------------------- codecs ----
+
+// Each value type has readValue (throws on a wrong type), writeValue (reads back exactly) and
+// showValue (for messages). Overloads rather than a traits template: one line per type.
+void readValue(const Reader& reader, const Cursor& at, double& out);
+void readValue(const Reader& reader, const Cursor& at, int& out);
+void readValue(const Reader& reader, const Cursor& at, std::uint32_t& out);
+void readValue(const Reader& reader, const Cursor& at, std::uint64_t& out);
+void readValue(const Reader& reader, const Cursor& at, bool& out);
+void readValue(const Reader& reader, const Cursor& at, std::string& out);
+void readValue(const Reader& reader, const Cursor& at, Vec2& out);
+
+void writeValue(YAML::Emitter& out, double value);
+void writeValue(YAML::Emitter& out, int value);
+void writeValue(YAML::Emitter& out, std::uint32_t value);
+void writeValue(YAML::Emitter& out, std::uint64_t value);
+void writeValue(YAML::Emitter& out, bool value);
+void writeValue(YAML::Emitter& out, const std::string& value);
+void writeValue(YAML::Emitter& out, const Vec2& value);
+
+std::string showValue(double value);
+std::string showValue(int value);
+std::string showValue(std::uint32_t value);
+std::string showValue(std::uint64_t value);
+std::string showValue(const std::string& value);
+std::string showValue(const Vec2& value);
+
+// ---------------------------------------------------------------------------------- checks ----
+
+/// A value check: returns "" when the value is acceptable, else the complete message
+/// ("must be > 0, got -1").
+template <class V>
+using Check = std::function<std::string(const V&)>;
+
+Check<double> positive();
+Check<double> nonNegative();
+Check<double> probability();  ///< in (0, 1]
+Check<int> evenAtLeast(int min);
+Check<std::string> nonEmpty();
+
+template <class I>
+Check<I> atLeast(I min) {
+  return [min](const I& v) {
+    return v >= min ? std::string() : "must be >= " + showValue(min) + ", got " + showValue(v);
+  };
+}
+
+/// Checks a whole list after its entries are read (uniqueness, non-emptiness).
+template <class U>
+using ListCheck = std::function<void(const Reader&, const Cursor& list, const std::vector<U>&)>;
+
+template <class U>
+ListCheck<U> notEmptyList(std::string what) {
+  return [what](const Reader& reader, const Cursor& list, const std::vector<U>& items) {
+    if (items.empty()) reader.fail(list, "expected at least one " + what);
+  };
+}
+
+/// Rejects two entries with the same key(entry). `key_name` is the map key to point at.
+template <class U, class KeyOf>
+ListCheck<U> uniqueBy(std::string key_name, std::string what, KeyOf key_of) {
+  return [key_name, what, key_of](const Reader& reader, const Cursor& list,
+                                  const std::vector<U>& items) {
+    for (std::size_t i = 1; i < items.size(); ++i) {
+      for (std::size_t j = 0; j < i; ++j) {
+        const auto& key = key_of(items[i]);
+        if (key != key_of(items[j])) continue;
+        reader.fail(list.entry(i).at(key_name), "duplicate " + what + " " + showValue(key) +
+                                                    " (also used by " + list.entry(j).path + ")");
+      }
+    }
+  };
+}
+
+// ---------------------------------------------------------------------------------- tables ----
+
+/// What a key holds; --set paths are checked against this without touching any struct.
+enum class Shape { kLeaf, kSection, kSectionList, kLeafList };
+
+class SectionBase;
+
+struct FieldInfo {
+  std::string key;
+  Shape shape = Shape::kLeaf;
+  const SectionBase* child = nullptr;  ///< for kSection and kSectionList
+  bool required = false;
+  bool early = false;  ///< read before the other keys (e.g. version: a newer file's keys differ)
+};
+
+/// The untyped view of a section: its keys and what they hold.
+class SectionBase {
+ public:
+  virtual ~SectionBase() = default;
+  const std::vector<FieldInfo>& fields() const { return infos_; }
+  const FieldInfo* find(std::string_view key) const;
+  std::vector<std::string> keys() const;
+
+ protected:
+  /// One key/value pair of a map being read; field is npos for an unknown key.
+  struct Entry {
+    YAML::Node key, value;
+    std::size_t field;  ///< index into fields(), npos for an unknown key
+    YAML::Node first;   ///< the earlier key of the same name, when repeated
+    bool repeated = false;
+  };
+  /// The map's pairs in document order. Throws only when the node is not a map (null is an empty
+  /// map: "odometry:" with every key commented out keeps the defaults) or a key is not a name.
+  std::vector<Entry> entries(const Reader& reader, const Cursor& at) const;
+  /// Throws for an unknown or repeated key.
+  void checkKey(const Reader& reader, const Entry& entry) const;
+  void checkRequired(const Reader& reader, const Cursor& at, const std::vector<Entry>& seen) const;
+
+  std::vector<FieldInfo> infos_;
+};
+
+template <class T>
+struct Field {
+  FieldInfo info;
+  std::function<void(const Reader&, const Cursor&, T&)> read;
+  std::function<void(YAML::Emitter&, const T&)> write;
+};
+
+template <class T>
+Field<T> required(Field<T> field) {
+  field.info.required = true;
+  return field;
+}
+
+template <class T>
+Field<T> early(Field<T> field) {
+  field.info.early = true;
+  return field;
+}
+
+template <class T>
+class Section : public SectionBase {
+ public:
+  /// Runs after all keys are read: cross-field checks and derived defaults.
+  using Finish = std::function<void(const Reader&, const Cursor&, T&)>;
+
+  explicit Section(std::vector<Field<T>> fields, Finish finish = {})
+      : fields_(std::move(fields)), finish_(std::move(finish)) {
+    for (const Field<T>& f : fields_) infos_.push_back(f.info);
+  }
+
+  /// Reads the map at `at` into `out`; keys that are absent keep out's current values.
+  void read(const Reader& reader, const Cursor& at, T& out) const {
+    const std::vector<Entry> all = entries(reader, at);
+    for (const Entry& e : all) {
+      if (e.field != npos && fields_[e.field].info.early && !e.repeated) readEntry(reader, at, e, out);
+    }
+    for (const Entry& e : all) {
+      checkKey(reader, e);
+      if (!fields_[e.field].info.early) readEntry(reader, at, e, out);
+    }
+    checkRequired(reader, at, all);
+    if (finish_) finish_(reader, at, out);
+  }
+
+  void write(YAML::Emitter& out, const T& value) const {
+    out << YAML::BeginMap;
+    for (const Field<T>& f : fields_) {
+      out << YAML::Key << f.info.key << YAML::Value;
+      f.write(out, value);
+    }
+    out << YAML::EndMap;
+  }
+
+ private:
+  static constexpr std::size_t npos = static_cast<std::size_t>(-1);
+
+  void readEntry(const Reader& reader, const Cursor& at, const Entry& e, T& out) const {
+    fields_[e.field].read(reader, at.child(e.key, e.value, fields_[e.field].info.key), out);
+  }
+
+  std::vector<Field<T>> fields_;
+  Finish finish_;
+};
+
+/// The type a projection reaches inside T (a member pointer or a lambda returning a reference).
+template <class T, class Proj>
+using Member = std::remove_cvref_t<std::invoke_result_t<Proj, T&>>;
+
+/// Field factories for sections over T: `using F = Fields<UwbConfig>;`.
+template <class T>
+struct Fields {
+  /// A scalar (or [x, y]) leaf, read with readValue and checked with `check`.
+  template <class Proj, class V = Member<T, Proj>>
+  static Field<T> value(std::string key, Proj proj, std::type_identity_t<Check<V>> check = {}) {
+    return {FieldInfo{std::move(key)},
+            [proj, check](const Reader& reader, const Cursor& at, T& obj) {
+              V v{};
+              readValue(reader, at, v);
+              if (check) {
+                if (const std::string problem = check(v); !problem.empty()) reader.fail(at, problem);
+              }
+              std::invoke(proj, obj) = std::move(v);
+            },
+            [proj](YAML::Emitter& out, const T& obj) { writeValue(out, std::invoke(proj, obj)); }};
+  }
+
+  /// A nested map read into the struct `proj` reaches (which may be obj itself).
+  template <class Proj, class U = Member<T, Proj>>
+  static Field<T> section(std::string key, Proj proj, const Section<U>& sub) {
+    return {FieldInfo{std::move(key), Shape::kSection, &sub},
+            [proj, &sub](const Reader& reader, const Cursor& at, T& obj) {
+              sub.read(reader, at, std::invoke(proj, obj));
+            },
+            [proj, &sub](YAML::Emitter& out, const T& obj) { sub.write(out, std::invoke(proj, obj)); }};
+  }
+
+  /// A list of maps, each read into a default-constructed U.
+  template <class Proj, class U = typename Member<T, Proj>::value_type>
+  static Field<T> list(std::string key, Proj proj, const Section<U>& sub,
+                       std::type_identity_t<ListCheck<U>> check = {}) {
+    return {FieldInfo{std::move(key), Shape::kSectionList, &sub},
+            [proj, &sub, check](const Reader& reader, const Cursor& at, T& obj) {
+              std::invoke(proj, obj) = readList<U>(reader, at, check, [&sub](const Reader& r, const Cursor& c) {
+                U item{};
+                sub.read(r, c, item);
+                return item;
+              });
+            },
+            [proj, &sub](YAML::Emitter& out, const T& obj) {
+              out << YAML::BeginSeq;
+              for (const U& item : std::invoke(proj, obj)) sub.write(out, item);
+              out << YAML::EndSeq;
+            }};
+  }
+
+  /// A list of leaves (e.g. waypoints [[x, y], ...]).
+  template <class Proj, class V = typename Member<T, Proj>::value_type>
+  static Field<T> values(std::string key, Proj proj, std::type_identity_t<ListCheck<V>> check = {}) {
+    return {FieldInfo{std::move(key), Shape::kLeafList},
+            [proj, check](const Reader& reader, const Cursor& at, T& obj) {
+              std::invoke(proj, obj) = readList<V>(reader, at, check, [](const Reader& r, const Cursor& c) {
+                V v{};
+                readValue(r, c, v);
+                return v;
+              });
+            },
+            [proj](YAML::Emitter& out, const T& obj) {
+              out << YAML::BeginSeq;
+              for (const V& item : std::invoke(proj, obj)) writeValue(out, item);
+              out << YAML::EndSeq;
+            }};
+  }
+
+ private:
+  template <class U, class ReadOne>
+  static std::vector<U> readList(const Reader& reader, const Cursor& at, const ListCheck<U>& check,
+                                 ReadOne read_one) {
+    if (!at.node.IsSequence()) reader.fail(at, "expected a list, got " + describe(at.node));
+    std::vector<U> items;
+    items.reserve(at.node.size());
+    std::size_t index = 0;
+    for (const YAML::Node& element : at.node) {
+      items.push_back(read_one(reader, at.child(YAML::Node(), element, std::to_string(index++))));
+    }
+    if (check) check(reader, at, items);
+    return items;
+  }
+};
+
+/// Appends `more` to `fields` (sections that share a group of keys).
+template <class T>
+std::vector<Field<T>> concat(std::vector<Field<T>> fields, std::vector<Field<T>> more) {
+  for (Field<T>& f : more) fields.push_back(std::move(f));
+  return fields;
+}
+
+}  // namespace rolab::scenarios::detail

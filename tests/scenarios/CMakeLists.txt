@@ -1,0 +1,3 @@
+rolab_add_test(scenarios
+  SOURCES loader_test.cpp errors_test.cpp overrides_test.cpp dump_test.cpp suggest_test.cpp
+  DEPS rolab::scenarios)

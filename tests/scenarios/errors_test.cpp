@@ -1,0 +1,165 @@
+// Rejected files: every error kind, with its exact file:line:col and the key phrase of its message.
+// Positions are 1-based; kMinimal has 11 lines, so appended text starts at line 12.
+#include <gtest/gtest.h>
+
+#include "scenario_fixtures.h"
+
+namespace rolab::scenarios::testing {
+namespace {
+
+struct BadFile {
+  std::string name;
+  std::string yaml;
+  std::string where;
+  std::string phrase;
+};
+
+std::string caseName(const ::testing::TestParamInfo<BadFile>& c) { return c.param.name; }
+
+class RejectedFile : public ::testing::TestWithParam<BadFile> {};
+
+TEST_P(RejectedFile, ReportsPositionAndReason) {
+  EXPECT_TRUE(hasError(errorOf(GetParam().yaml), GetParam().where, GetParam().phrase));
+}
+
+const std::string kUwb = "sensors:\n  uwb:\n";  // lines 12-13; a key under it is on line 14
+const std::string kOutput = "output:\n";         // line 12; a key under it is on line 13
+
+INSTANTIATE_TEST_SUITE_P(
+    Syntax, RejectedFile,
+    ::testing::Values(
+        BadFile{"UnclosedFlowList", kMinimal + "output: {fps: [1, 2}\n", "t.yaml:12:20: ", "illegal flow end"},
+        BadFile{"BadIndentation", replaced(kMinimal, "seed: 3", " seed: 3"), "t.yaml:2:", "illegal map value"},
+        BadFile{"TooDeep", std::string(5000, '['), "t.yaml:1:1: ", "nested deeper than"},
+        BadFile{"EmptyFile", "# nothing here\n", "t.yaml:1:1: ", "the scenario is empty"},
+        BadFile{"TwoDocuments", kMinimal + "---\nversion: 1\n", "t.yaml:12:1: ",
+                "expected one YAML document; a second one starts here"},
+        // yaml-cpp 0.7 loops forever (LoadAll) or drops the text (Load) here: jbeder/yaml-cpp#1040.
+        BadFile{"LeadingComma", "," + kMinimal, "t.yaml:1:1: ", "unexpected ','"},
+        BadFile{"CommaAfterFlowRoot", "{version: 1}\n,\n", "t.yaml:2:1: ", "unexpected ','"}),
+    caseName);
+
+INSTANTIATE_TEST_SUITE_P(
+    Keys, RejectedFile,
+    ::testing::Values(
+        BadFile{"UnknownWithSuggestion", kMinimal + kUwb + "    sigma: 0.2\n", "t.yaml:14:5: ",
+                "unknown key 'sigma'; did you mean 'sigma_m'?"},
+        BadFile{"UnknownListsValidKeys", kMinimal + "colour: red\n", "t.yaml:12:1: ",
+                "unknown key 'colour'; valid keys are: version, name, seed, duration_s, dt_s, world,"},
+        BadFile{"Duplicate", kMinimal + "seed: 4\n", "t.yaml:12:1: ", "duplicate key 'seed' (first given at line 2)"},
+        BadFile{"DuplicateNested", replaced(kMinimal, "  path:\n", "  path:\n    loop: true\n    loop: false\n"),
+                "t.yaml:8:5: ", "duplicate key 'loop'"},
+        BadFile{"NotAName", kMinimal + "[1, 2]: 3\n", "t.yaml:12:1: ", "expected a key name, got a list of 2 entries"}),
+    caseName);
+
+INSTANTIATE_TEST_SUITE_P(
+    Missing, RejectedFile,
+    ::testing::Values(
+        // A missing key is reported at the map that should hold it; the root map starts at 1:1.
+        BadFile{"Version", replaced(kMinimal, "version: 1\n", ""), "t.yaml:1:1: ", "missing required key 'version'"},
+        BadFile{"Seed", replaced(kMinimal, "seed: 3\n", ""), "t.yaml:1:1: ", "missing required key 'seed'"},
+        BadFile{"Duration", replaced(kMinimal, "duration_s: 10\n", ""), "t.yaml:1:1: ", "missing required key 'duration_s'"},
+        BadFile{"Dt", replaced(kMinimal, "dt_s: 0.1\n", ""), "t.yaml:1:1: ", "missing required key 'dt_s'"},
+        BadFile{"Robot", replaced(kMinimal, "robot:\n  path:\n    waypoints: [[1, 0]]\n", ""), "t.yaml:1:1: ",
+                "missing required key 'robot'"},
+        BadFile{"Waypoints", replaced(kMinimal, "waypoints: [[1, 0]]", "loop: true"), "t.yaml:7:5: ",
+                "robot.path: missing required key 'waypoints'"},
+        BadFile{"Beacons", replaced(kMinimal, "beacons:\n  - {id: 1, position: [0, 5]}\n", ""), "t.yaml:1:1: ",
+                "missing required key 'beacons'"},
+        BadFile{"Estimators", replaced(kMinimal, "estimators:\n  - name: ekf-loc\n", ""), "t.yaml:1:1: ",
+                "missing required key 'estimators'"},
+        BadFile{"BeaconId", replaced(kMinimal, "{id: 1, position", "{position"), "t.yaml:9:5: ",
+                "beacons.0: missing required key 'id'"}),
+    caseName);
+
+INSTANTIATE_TEST_SUITE_P(
+    Types, RejectedFile,
+    ::testing::Values(
+        BadFile{"Number", kMinimal + kOutput + "  fps: abc\n", "t.yaml:13:8: ", "output.fps: expected a number, got 'abc'"},
+        BadFile{"QuotedNumber", kMinimal + kOutput + "  fps: \"10\"\n", "t.yaml:13:8: ",
+                "expected a number, got '10' (quoted, so text)"},
+        BadFile{"Infinity", kMinimal + kOutput + "  fps: inf\n", "t.yaml:13:8: ", "expected a finite number, got 'inf'"},
+        BadFile{"Point", replaced(kMinimal, "position: [0, 5]", "position: [0]"), "t.yaml:9:23: ",
+                "beacons.0.position: expected a list of two numbers [x, y], got a list of 1 entry"},
+        BadFile{"PointElement", replaced(kMinimal, "[[1, 0]]", "[[1, x]]"), "t.yaml:7:21: ",
+                "robot.path.waypoints.0: expected a number, got 'x'"},
+        BadFile{"Boolean", kMinimal + kOutput + "  video: yes\n", "t.yaml:13:10: ", "expected true or false, got 'yes'"},
+        BadFile{"IntegerId", replaced(kMinimal, "{id: 1,", "{id: 1.5,"), "t.yaml:9:10: ",
+                "beacons.0.id: expected an integer, got '1.5'"},
+        BadFile{"NegativeSeed", replaced(kMinimal, "seed: 3", "seed: -3"), "t.yaml:2:7: ",
+                "seed: expected an integer in [0, 18446744073709551615], got '-3'"},
+        BadFile{"IntegerVersion", replaced(kMinimal, "version: 1", "version: 1.0"), "t.yaml:1:10: ",
+                "version: expected an integer, got '1.0'"},
+        BadFile{"SectionNotMap", kMinimal + kOutput + "  width: {x: 1}\n", "t.yaml:13:10: ",
+                "output.width: expected an integer, got a map"},
+        BadFile{"EmptyValue", kMinimal + kOutput + "  fps:\n  width: 640\n", "t.yaml:13:3: ",
+                "output.fps: expected a number, got nothing"},
+        BadFile{"ListNotScalar", replaced(kMinimal, "beacons:\n  - {id: 1, position: [0, 5]}", "beacons: 4"),
+                "t.yaml:8:10: ", "beacons: expected a list, got '4'"}),
+    caseName);
+
+INSTANTIATE_TEST_SUITE_P(
+    Ranges, RejectedFile,
+    ::testing::Values(
+        BadFile{"NegativeSigma", kMinimal + kUwb + "    sigma_m: -0.1\n", "t.yaml:14:14: ",
+                "sensors.uwb.sigma_m: must be >= 0, got -0.1"},
+        BadFile{"ZeroRate", kMinimal + kUwb + "    rate_hz: 0\n", "t.yaml:14:14: ", "sensors.uwb.rate_hz: must be > 0, got 0"},
+        BadFile{"ZeroDt", replaced(kMinimal, "dt_s: 0.1", "dt_s: 0"), "t.yaml:4:7: ", "dt_s: must be > 0, got 0"},
+        BadFile{"NegativeDuration", replaced(kMinimal, "duration_s: 10", "duration_s: -5"), "t.yaml:3:13: ",
+                "duration_s: must be > 0, got -5"},
+        BadFile{"GateAboveOne", kMinimal + "    gate: {probability: 1.5}\n", "t.yaml:12:25: ",
+                "estimators.0.gate.probability: must be in (0, 1], got 1.5"},
+        BadFile{"GateZero", kMinimal + "    gate: {probability: 0}\n", "t.yaml:12:25: ", "must be in (0, 1], got 0"},
+        BadFile{"ZeroScale", kMinimal + "    range: {scale: 0}\n", "t.yaml:12:20: ",
+                "estimators.0.range.scale: must be > 0, got 0"},
+        BadFile{"OddWidth", kMinimal + kOutput + "  width: 641\n", "t.yaml:13:10: ",
+                "output.width: must be an even number >= 64, got 641"},
+        BadFile{"SmallHeight", kMinimal + kOutput + "  height: 32\n", "t.yaml:13:11: ",
+                "output.height: must be an even number >= 64, got 32"},
+        BadFile{"ZeroFps", kMinimal + kOutput + "  fps: 0\n", "t.yaml:13:8: ", "output.fps: must be > 0, got 0"},
+        BadFile{"ZeroEveryNSteps", kMinimal + kOutput + "  every_n_steps: 0\n", "t.yaml:13:18: ",
+                "output.every_n_steps: must be >= 1, got 0"},
+        BadFile{"NoWaypoints", replaced(kMinimal, "[[1, 0]]", "[]"), "t.yaml:7:16: ",
+                "robot.path.waypoints: expected at least one waypoint"},
+        BadFile{"BoundsMinNotBelowMax", kMinimal + "world:\n  bounds: {min: [0, 0], max: [5, 0]}\n", "t.yaml:13:30: ",
+                "world.bounds.max: min must be below max in x and in y, got min [0, 0] and max [5, 0]"},
+        BadFile{"ZeroWallThickness", kMinimal + "world:\n  walls:\n    - {from: [0, 0], to: [1, 0], thickness_m: 0}\n",
+                "t.yaml:14:47: ", "world.walls.0.thickness_m: must be > 0, got 0"},
+        BadFile{"ZeroLengthWall", kMinimal + "world:\n  walls:\n    - {from: [1, 0], to: [1, 0]}\n", "t.yaml:14:26: ",
+                "world.walls.0.to: must differ from 'from'"}),
+    caseName);
+
+INSTANTIATE_TEST_SUITE_P(
+    CrossChecks, RejectedFile,
+    ::testing::Values(
+        BadFile{"DuplicateBeaconId",
+                replaced(kMinimal, "  - {id: 1, position: [0, 5]}\n", "  - {id: 1, position: [0, 5]}\n  - {id: 1, position: [5, 5]}\n"),
+                "t.yaml:10:10: ", "beacons.1.id: duplicate beacon id 1 (also used by beacons.0)"},
+        BadFile{"BeaconIdIsRobotRadio", replaced(kMinimal, "{id: 1,", "{id: 100,"), "t.yaml:9:10: ",
+                "beacons.0.id: beacon id 100 is the robot's radio id"},
+        BadFile{"UnknownEstimator", replaced(kMinimal, "name: ekf-loc", "name: ekf-lco"), "t.yaml:11:11: ",
+                "estimators.0.name: unknown estimator 'ekf-lco'; did you mean 'ekf-loc'?"},
+        BadFile{"FarEstimatorName", replaced(kMinimal, "name: ekf-loc", "name: particles"), "t.yaml:11:11: ",
+                "unknown estimator 'particles'; known estimators are: ekf-loc"},
+        // The second entry has no label; it defaults to the name, so the entry itself is at fault.
+        BadFile{"DuplicateLabel", kMinimal + "  - name: ekf-loc\n", "t.yaml:12:5: ",
+                "estimators.1: duplicate estimator label 'ekf-loc' (also used by estimators.0)"},
+        BadFile{"UnsupportedVersion", replaced(kMinimal, "version: 1", "version: 2"), "t.yaml:1:10: ",
+                "unsupported version 2; this rolab reads version 1"},
+        // The version is read first: a newer file's unknown keys are explained by its version.
+        BadFile{"VersionBeforeUnknownKeys", "colour: red\n" + replaced(kMinimal, "version: 1", "version: 2"),
+                "t.yaml:2:10: ", "unsupported version 2"}),
+    caseName);
+
+TEST(ScenarioError, CarriesItsParts) {
+  const ScenarioError e("a.yaml", 3, 7, "bad");
+  EXPECT_STREQ(e.what(), "a.yaml:3:7: bad");
+  EXPECT_EQ(e.file(), "a.yaml");
+  EXPECT_EQ(e.line(), 3);
+  EXPECT_EQ(e.column(), 7);
+  EXPECT_EQ(e.message(), "bad");
+  EXPECT_STREQ(ScenarioError("a.yaml", 0, 0, "unreadable").what(), "a.yaml: unreadable");
+}
+
+}  // namespace
+}  // namespace rolab::scenarios::testing
