@@ -1,6 +1,7 @@
 // End-to-end tests of the rolab command line: they run the real binary as a user would.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
