@@ -131,7 +131,8 @@ TEST(Cli, ReplayPlaza1WithKnownBeaconsBeatsThePrototype) {
   TempDir tmp;
   const fs::path out = tmp.path / "plaza";
   const Result r = runCmd("replay " + kPlaza + " --estimator ekf-loc --beacons-known --quiet --set range.scale=0.934 "
-                          "--set range.offset=0.02 --out " + out.string());
+                          "--set range.offset=0.02 --set range.sigma_m=0.6 --set motion.alpha_dd=0.15 --set motion.alpha_tt=0.0001 "
+                          "--set motion.alpha_td=0.0001 --out " + out.string());
   ASSERT_EQ(r.status, 0);
   const std::string metrics = slurp(out / "metrics.json");
   // The bar: a quick gated-EKF prototype reached 0.30 m ATE on these corrected ranges.
