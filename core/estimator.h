@@ -2,6 +2,7 @@
 /// @file estimator.h
 /// @brief The estimator interface. An estimator sees only Frames (never truth), plus the start-up
 /// information in EstimatorInit that a user could know in the field.
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,7 @@ struct EstimatorInit {
   Mat3 initial_cov = Mat3::Identity() * 1e-6;  ///< [m^2, m^2, rad^2]
   RadioId robot_radio;
   std::vector<KnownBeacon> known_beacons;      ///< empty for SLAM with unknown beacons
+  std::uint64_t seed = 0;                      ///< master seed of a stochastic estimator's RngStreams
 };
 
 enum class StepStatus : std::uint8_t {

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "core/chi2.h"
+#include "estimator/motion_model.h"
 #include "estimator/range_model.h"
 
 namespace rolab {
@@ -33,37 +34,14 @@ void EkfLocalization::reset(const EstimatorInit& init) {
 }
 
 void EkfLocalization::predict(const Odometry& part, double fraction) {
-  // Constant-curvature arc: the chord has length d·sinc(dθ/2) along θ + dθ/2. Unlike the plain
-  // midpoint model, arcs compose exactly, so splitting a frame at range times moves the mean not
-  // at all.
-  const double d = part.distance_m, dth = part.dtheta_rad;
-  const double half = 0.5 * dth;
-  const bool tiny = std::abs(half) < 1e-6;
-  const double sinc = tiny ? 1.0 - half * half / 6.0 : std::sin(half) / half;
-  // d(sinc(u))/du, series near 0
-  const double dsinc = tiny ? -half / 3.0 : (std::cos(half) - sinc) / half;
-  const double chord = d * sinc;
-  const double m = x_(2) + half;
-  const double c = std::cos(m), s = std::sin(m);
-  x_(0) += chord * c;
-  x_(1) += chord * s;
-  x_(2) = wrapAngle(x_(2) + dth);
-
-  // Noise of the whole frame's increment, shared out by the time fraction of this piece, so the
-  // increment noise (in d, dθ) summed over a frame does not depend on how it was split.
-  const auto& a = config_.motion;
-  const double D = std::abs(frame_increment_.distance_m), T = std::abs(frame_increment_.dtheta_rad);
-  const double sd = std::max(a.alpha_dd * D + a.alpha_dt * T, config_.motion_floor_m);
-  const double st = std::max(a.alpha_tt * T + a.alpha_td * D, config_.motion_floor_rad);
-  Mat3 F = Mat3::Identity();
-  F(0, 2) = -chord * s;
-  F(1, 2) = chord * c;
-  Eigen::Matrix<double, 3, 2> G;
-  const double dchord_dth = 0.5 * d * dsinc;
-  G << sinc * c, dchord_dth * c - 0.5 * chord * s,  //
-      sinc * s, dchord_dth * s + 0.5 * chord * c,   //
-      0.0, 1.0;
-  const Eigen::Matrix2d Q = Eigen::Vector2d(sd * sd * fraction, st * st * fraction).asDiagonal();
+  Mat3 F;
+  Mat32 G;
+  arcPredict(x_, part, &F, &G);
+  // The whole frame's increment noise, shared out by this piece's time fraction, so the increment
+  // noise summed over a frame does not depend on how the ranges split it.
+  const Eigen::Vector2d sig = incrementSigma(config_.motion, frame_increment_, config_.motion_floor_m,
+                                             config_.motion_floor_rad);
+  const Eigen::Matrix2d Q = (sig.array().square() * fraction).matrix().asDiagonal();
   P_ = F * P_ * F.transpose() + G * Q * G.transpose();
 }
 
@@ -112,27 +90,19 @@ bool EkfLocalization::updateRange(const RangeMeasurement& z, StepResult& result)
 StepResult EkfLocalization::process(const Frame& frame) {
   StepResult result;
   latest_.clear();
-  const double t0 = time_s_, t1 = frame.time_s;
-  const double span = t1 - t0;
   frame_increment_ = frame.has_odometry ? frame.odometry : Odometry{};
-  double done = 0.0;  // fraction of the frame already predicted
-  auto advanceTo = [&](double t) {
-    const double f = span > 0.0 ? std::clamp((t - t0) / span, 0.0, 1.0) : 1.0;
-    if (f <= done) return;
-    const double piece = f - done;
-    if (frame.has_odometry) {
-      predict({frame_increment_.distance_m * piece, frame_increment_.dtheta_rad * piece}, piece);
-    } else {
-      predictNoOdometry(span * piece);
-    }
-    done = f;
-  };
-  for (const auto& z : frame.ranges) {
-    advanceTo(z.time_s);
-    updateRange(z, result);
-  }
-  advanceTo(t1);
-  time_s_ = t1;
+  const double span = frame.time_s - time_s_;
+  stepThroughFrame(
+      frame, time_s_,
+      [&](const Odometry& piece, double fraction) {
+        if (frame.has_odometry) {
+          predict(piece, fraction);
+        } else {
+          predictNoOdometry(span * fraction);
+        }
+      },
+      [&](const RangeMeasurement& z) { updateRange(z, result); });
+  time_s_ = frame.time_s;
   return result;
 }
 

@@ -3,9 +3,7 @@
 /// @brief EKF range-only localization with known beacons (the Djugash seed's "LOC").
 ///
 /// State q = (x, y, θ) of world_T_robot; covariance P over (x [m], y [m], θ [rad]).
-/// Motion (unicycle on a constant-curvature arc): for an odometry increment (d, dθ)
-///   x' = x + d·sinc(dθ/2)·cos(θ + dθ/2),  y' = y + d·sinc(dθ/2)·sin(θ + dθ/2),  θ' = θ + dθ,
-/// with increment noise std σ_d = α_dd|d| + α_dt|dθ| (floored), σ_θ = α_tt|dθ| + α_td|d| (floored).
+/// Motion: the arc model and α-model increment noise of motion_model.h.
 /// Ranges are applied at their own time stamps: the frame's odometry increment is split in time at
 /// each range, and the increment noise is shared out in proportion to the time fraction, so the
 /// total process noise over a frame does not depend on how many ranges fell inside it.

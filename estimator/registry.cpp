@@ -3,17 +3,25 @@
 #include <stdexcept>
 
 #include "estimator/ekf_localization.h"
+#include "estimator/ekf_slam.h"
+#include "estimator/rbpf_slam.h"
 
 namespace rolab {
 
 const std::vector<std::string>& estimatorNames() {
-  static const std::vector<std::string> names{"ekf-loc"};
+  static const std::vector<std::string> names{"ekf-loc", "ekf-slam", "ekf-slam-b2b", "rbpf"};
   return names;
 }
 
 std::unique_ptr<Estimator> makeEstimator(const EstimatorSpec& spec) {
   const std::string label = spec.label.empty() ? spec.name : spec.label;
   if (spec.name == "ekf-loc") return std::make_unique<EkfLocalization>(spec.ekf, label);
+  if (spec.name == "ekf-slam" || spec.name == "ekf-slam-b2b") {
+    EkfSlamConfig slam = spec.slam;
+    slam.beacon_to_beacon = spec.name == "ekf-slam-b2b";
+    return std::make_unique<EkfSlam>(spec.ekf, slam, label);
+  }
+  if (spec.name == "rbpf") return std::make_unique<RbpfSlam>(spec.ekf, spec.rbpf, label);
   throw std::invalid_argument("unknown estimator '" + spec.name + "'");
 }
 

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <functional>
 #include <sstream>
+#include <utility>
 
 #include "scenarios/binder.h"
 #include "scenarios/document.h"
@@ -57,6 +58,95 @@ detail::Check<std::string> knownEstimator() {
   };
 }
 
+// ------------------------------------------------------------------ simulator value helpers ----
+
+// A probability that may be 0 (an effect switched off) or 1: in [0, 1].
+detail::Check<double> inUnitInterval() {
+  return [](const double& v) {
+    return v >= 0.0 && v <= 1.0 ? std::string() : "must be in [0, 1], got " + detail::showValue(v);
+  };
+}
+
+template <class E>
+using Names = std::vector<std::pair<std::string, E>>;
+
+// An enum spelled as one of a fixed set of names; a typo gets the closest one suggested. `what`
+// names the kind of value in messages ("unknown path type 'circel'; did you mean 'circle'?").
+template <class T, class Proj, class E = detail::Member<T, Proj>>
+detail::Field<T> choice(std::string key, Proj proj, const Names<E>& names, std::string what) {
+  return {detail::FieldInfo{std::move(key)},
+          [proj, &names, what](const Reader& reader, const Cursor& at, T& obj) {
+            std::string text;
+            detail::readValue(reader, at, text);
+            std::vector<std::string> spelled;
+            for (const auto& [name, value] : names) {
+              if (name == text) {
+                std::invoke(proj, obj) = value;
+                return;
+              }
+              spelled.push_back(name);
+            }
+            reader.fail(at, detail::unknownMessage("unknown " + what, text, spelled, "expected one of"));
+          },
+          [proj, &names](YAML::Emitter& out, const T& obj) {
+            for (const auto& [name, value] : names) {
+              if (value == std::invoke(proj, obj)) detail::writeValue(out, name);
+            }
+          }};
+}
+
+const Names<PathKind>& pathKindNames() {
+  static const Names<PathKind> names = {{"waypoints", PathKind::kWaypoints}, {"polygon", PathKind::kPolygon},
+                                        {"circle", PathKind::kCircle},       {"lawnmower", PathKind::kLawnmower},
+                                        {"script", PathKind::kScript}};
+  return names;
+}
+const Names<Axis>& axisNames() {
+  static const Names<Axis> names = {{"x", Axis::kX}, {"y", Axis::kY}};
+  return names;
+}
+const Names<BeaconMotionKind>& beaconMotionNames() {
+  static const Names<BeaconMotionKind> names = {{"static", BeaconMotionKind::kStatic},
+                                                {"waypoints", BeaconMotionKind::kWaypoints},
+                                                {"random_walk", BeaconMotionKind::kRandomWalk}};
+  return names;
+}
+const Names<Polling>& pollingNames() {
+  static const Names<Polling> names = {{"all", Polling::kAll}, {"round_robin", Polling::kRoundRobin}};
+  return names;
+}
+const Names<ExcessDistribution>& excessNames() {
+  static const Names<ExcessDistribution> names = {{"exponential", ExcessDistribution::kExponential},
+                                                  {"uniform", ExcessDistribution::kUniform}};
+  return names;
+}
+
+// A list that a kind of path needs: reported where the list is, or at the map when it is absent.
+void requireEntries(const Reader& reader, const Cursor& at, std::string_view key, bool empty, const std::string& what,
+                    const std::string& why) {
+  if (!empty) return;
+  const Cursor list = at.at(key);
+  if (list.path == at.path) reader.fail(at, "missing required key '" + std::string(key) + "'" + why);
+  reader.fail(list, "expected at least one " + what + why);
+}
+
+// The keys every polled sensor has, after its rate_hz.
+template <class T>
+std::vector<detail::Field<T>> pollingFields() {
+  using F = Fields<T>;
+  return {choice<T>("polling", &T::polling, pollingNames(), "polling"),
+          F::value("jitter_s", &T::jitter_s, nonNegative())};
+}
+
+// Jitter must stay below the slot period, or slots would overtake each other.
+template <class T>
+void checkJitter(const Reader& reader, const Cursor& at, T& sensor) {
+  if (sensor.jitter_s * sensor.rate_hz < 1.0) return;
+  reader.fail(at.at("jitter_s"), "must be below the slot period 1 / rate_hz = " +
+                                     detail::showValue(1.0 / sensor.rate_hz) + " s, got " +
+                                     detail::showValue(sensor.jitter_s));
+}
+
 // ------------------------------------------------------------------------------ the tables ----
 // One function per YAML section; each builds its table once. Keys are written back in this order.
 
@@ -86,7 +176,8 @@ const Section<WallConfig>& wallSection() {
   using F = Fields<WallConfig>;
   static const Section<WallConfig> section(
       {required(F::value("from", &WallConfig::from)), required(F::value("to", &WallConfig::to)),
-       F::value("thickness_m", &WallConfig::thickness_m, positive())},
+       F::value("thickness_m", &WallConfig::thickness_m, positive()),
+       F::value("material", &WallConfig::material)},
       // A zero-length wall has no direction to give it thickness; the simulator cannot build it.
       [](const Reader& reader, const Cursor& at, WallConfig& wall) {
         if (wall.from == wall.to) reader.fail(at.at("to"), "must differ from 'from' (a wall needs a length)");
@@ -94,18 +185,80 @@ const Section<WallConfig>& wallSection() {
   return section;
 }
 
+const Section<MaterialConfig>& materialSection() {
+  using F = Fields<MaterialConfig>;
+  static const Section<MaterialConfig> section({
+      required(F::value("name", &MaterialConfig::name, nonEmpty())),
+      F::value("nlos_bias_m", &MaterialConfig::nlos_bias_m, nonNegative()),
+      F::value("nlos_sigma_m", &MaterialConfig::nlos_sigma_m, nonNegative()),
+  });
+  return section;
+}
+
+// Every wall material must be defined in world.materials (an empty one means the default).
+void checkWallMaterials(const Reader& reader, const Cursor& at, WorldConfig& world) {
+  std::vector<std::string> names;
+  for (const MaterialConfig& m : world.materials) names.push_back(m.name);
+  for (std::size_t i = 0; i < world.walls.size(); ++i) {
+    const std::string& material = world.walls[i].material;
+    if (material.empty() || std::find(names.begin(), names.end(), material) != names.end()) continue;
+    const Cursor where = at.at("walls").entry(i).at("material");
+    if (names.empty()) reader.fail(where, "unknown material '" + material + "'; world.materials defines none");
+    reader.fail(where, detail::unknownMessage("unknown material", material, names, "world.materials defines"));
+  }
+}
+
 const Section<WorldConfig>& worldSection() {
   using F = Fields<WorldConfig>;
   static const Section<WorldConfig> section(
-      {F::section("bounds", self, boundsSection()), F::list("walls", &WorldConfig::walls, wallSection())});
+      {F::section("bounds", self, boundsSection()), F::list("walls", &WorldConfig::walls, wallSection()),
+       F::list("materials", &WorldConfig::materials, materialSection(),
+               detail::uniqueBy<MaterialConfig>("name", "material", [](const MaterialConfig& m) { return m.name; }))},
+      checkWallMaterials);
   return section;
+}
+
+const Section<VelocitySegment>& segmentSection() {
+  using F = Fields<VelocitySegment>;
+  static const Section<VelocitySegment> section({
+      required(F::value("duration_s", &VelocitySegment::duration_s, positive())),
+      F::value("v_mps", &VelocitySegment::v_mps),
+      F::value("omega_radps", &VelocitySegment::omega_radps),
+  });
+  return section;
+}
+
+// Keys a path kind does not use are accepted and ignored, so that a dumped scenario (which lists
+// every key) loads back.
+void checkPath(const Reader& reader, const Cursor& at, RobotConfig& robot) {
+  const PathConfig& path = robot.path;
+  const bool by_waypoints = path.kind == PathKind::kWaypoints || path.kind == PathKind::kPolygon;
+  requireEntries(reader, at, "waypoints", by_waypoints && robot.waypoints.empty(), "waypoint", "");
+  requireEntries(reader, at, "segments", path.kind == PathKind::kScript && path.segments.empty(), "segment",
+                 " (path type 'script')");
+  if (path.kind == PathKind::kLawnmower && !(path.area_min.array() < path.area_max.array()).all()) {
+    reader.fail(at.at("max"), "min must be below max in x and in y, got min " + detail::showValue(path.area_min) +
+                                  " and max " + detail::showValue(path.area_max));
+  }
 }
 
 const Section<RobotConfig>& pathSection() {
   using F = Fields<RobotConfig>;
+  const auto path = [](auto member) {
+    return [member](auto& r) -> auto& { return r.path.*member; };
+  };
   static const Section<RobotConfig> section(
-      {required(F::values("waypoints", &RobotConfig::waypoints, detail::notEmptyList<Vec2>("waypoint"))),
-       F::value("loop", &RobotConfig::loop)});
+      {choice<RobotConfig>("type", path(&PathConfig::kind), pathKindNames(), "path type"),
+       F::values("waypoints", &RobotConfig::waypoints), F::value("loop", &RobotConfig::loop),
+       F::value("dwell_s", path(&PathConfig::dwell_s), nonNegative()),
+       F::value("center", path(&PathConfig::center)),
+       F::value("radius_m", path(&PathConfig::radius_m), positive()),
+       F::value("clockwise", path(&PathConfig::clockwise)),
+       F::value("min", path(&PathConfig::area_min)), F::value("max", path(&PathConfig::area_max)),
+       F::value("spacing_m", path(&PathConfig::spacing_m), positive()),
+       choice<RobotConfig>("lanes", path(&PathConfig::lanes), axisNames(), "lane axis"),
+       F::list("segments", path(&PathConfig::segments), segmentSection())},
+      checkPath);
   return section;
 }
 
@@ -119,30 +272,132 @@ const Section<RobotConfig>& robotSection() {
       F::value("max_turn_rate_radps", &RobotConfig::max_turn_rate_radps, positive()),
       F::value("waypoint_tolerance_m", &RobotConfig::waypoint_tolerance_m, positive()),
       F::value("radius_m", &RobotConfig::radius_m, positive()),
+      F::value("max_accel_mps2", &RobotConfig::max_accel_mps2, nonNegative()),
+      F::value("max_angular_accel_radps2", &RobotConfig::max_angular_accel_radps2, nonNegative()),
   });
   return section;
+}
+
+const Section<BeaconMotionConfig>& beaconMotionSection() {
+  using F = Fields<BeaconMotionConfig>;
+  using M = BeaconMotionConfig;
+  static const Section<BeaconMotionConfig> section(
+      {choice<M>("type", &M::kind, beaconMotionNames(), "beacon motion"), F::values("waypoints", &M::waypoints),
+       F::value("speed_mps", &M::speed_mps, positive()), F::value("loop", &M::loop),
+       F::value("sigma_m_per_sqrt_s", &M::sigma_m_per_sqrt_s, nonNegative()),
+       F::value("radius_m", &M::radius_m, positive())},
+      [](const Reader& reader, const Cursor& at, BeaconMotionConfig& motion) {
+        requireEntries(reader, at, "waypoints", motion.kind == BeaconMotionKind::kWaypoints && motion.waypoints.empty(),
+                       "waypoint", " (a beacon path needs points)");
+      });
+  return section;
+}
+
+// Each off interval is [from, to) in seconds, 0 <= from < to.
+void checkOffIntervals(const Reader& reader, const Cursor& list, const std::vector<Vec2>& intervals) {
+  for (std::size_t i = 0; i < intervals.size(); ++i) {
+    if (intervals[i].x() >= 0.0 && intervals[i].x() < intervals[i].y()) continue;
+    reader.fail(list.entry(i), "expected [from, to] with 0 <= from < to, got " + detail::showValue(intervals[i]));
+  }
 }
 
 const Section<BeaconConfig>& beaconSection() {
   using F = Fields<BeaconConfig>;
   static const Section<BeaconConfig> section(
-      {required(F::value("id", &BeaconConfig::id)), required(F::value("position", &BeaconConfig::position))});
+      {required(F::value("id", &BeaconConfig::id)), required(F::value("position", &BeaconConfig::position)),
+       F::section("motion", &BeaconConfig::motion, beaconMotionSection()),
+       F::values("off_intervals", &BeaconConfig::off_intervals, checkOffIntervals)});
+  return section;
+}
+
+const Section<UwbNlosConfig>& nlosSection() {
+  using F = Fields<UwbNlosConfig>;
+  static const Section<UwbNlosConfig> section({
+      F::value("enabled", &UwbNlosConfig::enabled),
+      F::value("bias_m", &UwbNlosConfig::bias_m, nonNegative()),
+      F::value("sigma_m", &UwbNlosConfig::sigma_m, nonNegative()),
+      F::value("dof", &UwbNlosConfig::dof, detail::atLeast(1)),
+  });
+  return section;
+}
+
+const Section<OutlierConfig>& outlierSection() {
+  using F = Fields<OutlierConfig>;
+  static const Section<OutlierConfig> section(
+      {F::value("probability", &OutlierConfig::probability, inUnitInterval()),
+       choice<OutlierConfig>("distribution", &OutlierConfig::distribution, excessNames(), "distribution"),
+       F::value("mean_m", &OutlierConfig::mean_m, positive()), F::value("min_m", &OutlierConfig::min_m, nonNegative()),
+       F::value("max_m", &OutlierConfig::max_m, nonNegative())},
+      [](const Reader& reader, const Cursor& at, OutlierConfig& outlier) {
+        if (outlier.max_m >= outlier.min_m) return;
+        reader.fail(at.at("max_m"), "must be >= min_m = " + detail::showValue(outlier.min_m) + ", got " +
+                                        detail::showValue(outlier.max_m));
+      });
+  return section;
+}
+
+const Section<DropoutConfig>& dropoutSection() {
+  using F = Fields<DropoutConfig>;
+  static const Section<DropoutConfig> section({
+      F::value("probability_near", &DropoutConfig::probability_near, inUnitInterval()),
+      F::value("probability_far", &DropoutConfig::probability_far, inUnitInterval()),
+      F::value("exponent", &DropoutConfig::exponent, positive()),
+  });
+  return section;
+}
+
+const Section<BeaconRangingConfig>& beaconRangingSection() {
+  using F = Fields<BeaconRangingConfig>;
+  static const Section<BeaconRangingConfig> section(
+      concat({F::value("enabled", &BeaconRangingConfig::enabled),
+              F::value("rate_hz", &BeaconRangingConfig::rate_hz, positive())},
+             pollingFields<BeaconRangingConfig>()),
+      checkJitter<BeaconRangingConfig>);
   return section;
 }
 
 const Section<UwbConfig>& uwbSection() {
   using F = Fields<UwbConfig>;
-  static const Section<UwbConfig> section({
-      F::value("enabled", &UwbConfig::enabled),
-      F::value("rate_hz", &UwbConfig::rate_hz, positive()),
-      F::value("sigma_m", &UwbConfig::sigma_m, nonNegative()),
-      F::value("max_range_m", &UwbConfig::max_range_m, positive()),
-  });
+  static const Section<UwbConfig> section(
+      concat(concat({F::value("enabled", &UwbConfig::enabled), F::value("rate_hz", &UwbConfig::rate_hz, positive()),
+                     F::value("sigma_m", &UwbConfig::sigma_m, nonNegative()),
+                     F::value("max_range_m", &UwbConfig::max_range_m, positive()),
+                     F::value("scale", &UwbConfig::scale, positive()), F::value("offset_m", &UwbConfig::offset_m)},
+                    pollingFields<UwbConfig>()),
+             {F::section("nlos", &UwbConfig::nlos, nlosSection()),
+              F::section("multipath", &UwbConfig::multipath, outlierSection()),
+              F::section("dropout", &UwbConfig::dropout, dropoutSection()),
+              F::section("beacon_to_beacon", &UwbConfig::beacon_to_beacon, beaconRangingSection())}),
+      checkJitter<UwbConfig>);
+  return section;
+}
+
+// The cone is a full angle: a sonar that hears all around has 2π.
+detail::Check<double> beamWidth() {
+  return [](const double& v) {
+    return v > 0.0 && v <= 2.0 * M_PI ? std::string() : "must be in (0, 2π], got " + detail::showValue(v);
+  };
+}
+
+const Section<SonarConfig>& sonarSection() {
+  using F = Fields<SonarConfig>;
+  using S = SonarConfig;
+  static const Section<SonarConfig> section(
+      concat({F::value("enabled", &S::enabled), F::value("rate_hz", &S::rate_hz, positive()),
+              F::value("sigma_m", &S::sigma_m, nonNegative()), F::value("sigma_per_m", &S::sigma_per_m, nonNegative()),
+              F::value("max_range_m", &S::max_range_m, positive()),
+              F::value("beam_width_rad", &S::beam_width_rad, beamWidth()), F::value("heading_rad", &S::heading_rad),
+              F::value("missed_probability", &S::missed_probability, inUnitInterval()),
+              F::section("late", &S::late, outlierSection())},
+             pollingFields<SonarConfig>()),
+      checkJitter<SonarConfig>);
   return section;
 }
 
 const Section<SimConfig>& sensorsSection() {
-  static const Section<SimConfig> section({Fields<SimConfig>::section("uwb", &SimConfig::uwb, uwbSection())});
+  using F = Fields<SimConfig>;
+  static const Section<SimConfig> section(
+      {F::section("uwb", &SimConfig::uwb, uwbSection()), F::section("sonar", &SimConfig::sonar, sonarSection())});
   return section;
 }
 
@@ -159,8 +414,32 @@ std::vector<detail::Field<T>> alphaFields(Proj to_alphas) {
           F::value("alpha_td", alpha(&OdometryNoiseConfig::alpha_td), nonNegative())};
 }
 
-const Section<OdometryNoiseConfig>& odometrySection() {
-  static const Section<OdometryNoiseConfig> section(alphaFields<OdometryNoiseConfig>(self));
+const Section<OdometrySlipConfig>& slipSection() {
+  using F = Fields<OdometrySlipConfig>;
+  static const Section<OdometrySlipConfig> section({
+      F::value("probability", &OdometrySlipConfig::probability, inUnitInterval()),
+      F::value("distance_m", &OdometrySlipConfig::distance_m, nonNegative()),
+      F::value("heading_rad", &OdometrySlipConfig::heading_rad, nonNegative()),
+  });
+  return section;
+}
+
+// A scale error of -1 or less would report no motion or motion backwards.
+detail::Check<double> aboveMinusOne() {
+  return [](const double& v) { return v > -1.0 ? std::string() : "must be > -1, got " + detail::showValue(v); };
+}
+
+// The simulator's odometry: the α-noise plus its systematic errors, side by side in one map.
+const Section<SimConfig>& odometrySection() {
+  using F = Fields<SimConfig>;
+  const auto errors = [](auto member) {
+    return [member](auto& c) -> auto& { return c.odometry_errors.*member; };
+  };
+  static const Section<SimConfig> section(
+      concat(alphaFields<SimConfig>(&SimConfig::odometry),
+             {F::value("scale_error", errors(&OdometryErrorConfig::scale_error), aboveMinusOne()),
+              F::value("heading_drift_radps", errors(&OdometryErrorConfig::heading_drift_radps)),
+              F::section("slip", errors(&OdometryErrorConfig::slip), slipSection())}));
   return section;
 }
 
@@ -198,6 +477,68 @@ const Section<EkfConfig>& initialSection() {
   return section;
 }
 
+const Names<BeaconRepresentation>& representationNames() {
+  static const Names<BeaconRepresentation> names = {{"mc", BeaconRepresentation::kSamples},
+                                                    {"sog", BeaconRepresentation::kMixture}};
+  return names;
+}
+const Names<RbpfProposal>& proposalNames() {
+  static const Names<RbpfProposal> names = {{"standard", RbpfProposal::kStandard}, {"improved", RbpfProposal::kImproved}};
+  return names;
+}
+
+// A weight or probability that may be 0 but not 1: in [0, 1).
+detail::Check<double> fraction() {
+  return [](const double& v) {
+    return v >= 0.0 && v < 1.0 ? std::string() : "must be in [0, 1), got " + detail::showValue(v);
+  };
+}
+
+const Section<RbpfConfig>& rbpfSection() {
+  using F = Fields<RbpfConfig>;
+  using R = RbpfConfig;
+  static const Section<RbpfConfig> section({
+      F::value("particles", &R::particles, detail::atLeast(1)),
+      choice<R>("representation", &R::representation, representationNames(), "beacon representation"),
+      choice<R>("proposal", &R::proposal, proposalNames(), "proposal"),
+      F::value("ring_samples_per_m", &R::ring_samples_per_m, positive()),
+      F::value("ring_max_samples", &R::ring_max_samples, detail::atLeast(1)),
+      F::value("sog_spacing_sigmas", &R::sog_spacing_sigmas, positive()),
+      F::value("negligible_weight", &R::negligible_weight, fraction()),
+      F::value("gaussian_std_m", &R::gaussian_std_m, positive()),
+      F::value("merge_mahalanobis", &R::merge_mahalanobis, nonNegative()),
+      F::value("ess_threshold", &R::ess_threshold, detail::probability()),
+      F::value("outlier_weight", &R::outlier_weight, fraction()),
+      F::value("outlier_range_m", &R::outlier_range_m, positive()),
+      F::value("reinit_after_outliers", &R::reinit_after_outliers, detail::atLeast(0)),
+      F::value("threads", &R::threads, detail::atLeast(0)),
+      F::value("snapshot_particles", &R::snapshot_particles, detail::atLeast(0)),
+      F::value("snapshot_samples", &R::snapshot_samples, detail::atLeast(0)),
+  });
+  return section;
+}
+
+const Section<EkfSlamConfig>& slamSection() {
+  using F = Fields<EkfSlamConfig>;
+  using S = EkfSlamConfig;
+  static const Section<EkfSlamConfig> section({
+      F::value("grid_resolution_m", &S::grid_resolution_m, positive()),
+      F::value("grid_outlier_nats", &S::grid_outlier_nats, positive()),
+      F::value("init_min_ranges", &S::init_min_ranges, detail::atLeast(1)),
+      F::value("init_min_baseline_m", &S::init_min_baseline_m, nonNegative()),
+      F::value("init_separation_m", &S::init_separation_m, positive()),
+      F::value("init_peak_ratio", &S::init_peak_ratio, [](const double& v) {
+        return v > 1.0 ? std::string() : "must be > 1, got " + detail::showValue(v);
+      }),
+      F::value("b2b_sigma_m", &S::b2b_sigma_m, positive()),
+      F::value("estimate_range_scale", &S::estimate_range_scale),
+      F::value("estimate_range_offset", &S::estimate_range_offset),
+      F::value("range_scale_sigma", &S::range_scale_sigma, positive()),
+      F::value("range_offset_sigma_m", &S::range_offset_sigma_m, positive()),
+  });
+  return section;
+}
+
 const Section<EstimatorSpec>& estimatorSection() {
   using F = Fields<EstimatorSpec>;
   static const Section<EstimatorSpec> section(
@@ -212,6 +553,8 @@ const Section<EstimatorSpec>& estimatorSection() {
           F::value("no_odometry_sigma_mps", [](auto& e) -> auto& { return e.ekf.no_odometry_sigma_mps; },
                    nonNegative()),
           F::section("initial", &EstimatorSpec::ekf, initialSection()),
+          F::section("rbpf", &EstimatorSpec::rbpf, rbpfSection()),
+          F::section("slam", &EstimatorSpec::slam, slamSection()),
       },
       [](const Reader&, const Cursor&, EstimatorSpec& spec) {
         if (spec.label.empty()) spec.label = spec.name;
@@ -260,7 +603,7 @@ const Section<Scenario>& scenarioSection() {
                            detail::uniqueBy<BeaconConfig>("id", "beacon id",
                                                           [](const BeaconConfig& b) { return b.id; }))),
           F::section("sensors", &Scenario::sim, sensorsSection()),
-          F::section("odometry", [](auto& s) -> auto& { return s.sim.odometry; }, odometrySection()),
+          F::section("odometry", &Scenario::sim, odometrySection()),
           required(F::list("estimators", &Scenario::estimators, estimatorSection(),
                            detail::uniqueBy<EstimatorSpec>("label", "estimator label",
                                                            [](const EstimatorSpec& e) { return e.label; }))),
@@ -323,7 +666,7 @@ ScenarioError::ScenarioError(std::string file, int line, int column, const std::
 
 const std::vector<std::string>& knownEstimatorNames() {
   // The one list of estimator names the loader accepts; extend it as estimator/ registers more.
-  static const std::vector<std::string> names = {"ekf-loc"};
+  static const std::vector<std::string> names = {"ekf-loc", "ekf-slam", "ekf-slam-b2b", "rbpf"};
   return names;
 }
 

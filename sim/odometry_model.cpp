@@ -12,6 +12,15 @@ Odometry trueIncrement(const Pose2& from, const Pose2& to) {
   return o;
 }
 
+// The slip stream is never drawn from without systematic errors (slip.probability is 0), so its
+// seed does not matter here.
+OdometryModel::OdometryModel(const OdometryNoiseConfig& noise, Rng rng)
+    : OdometryModel(noise, OdometryErrorConfig{}, rng, Rng(0)) {}
+
+OdometryModel::OdometryModel(const OdometryNoiseConfig& noise, const OdometryErrorConfig& errors, Rng noise_rng,
+                             Rng slip_rng)
+    : noise_(noise), errors_(errors), rng_(noise_rng), slip_rng_(slip_rng) {}
+
 double OdometryModel::sigmaDistance(const Odometry& t) const {
   return noise_.alpha_dd * std::abs(t.distance_m) + noise_.alpha_dt * std::abs(t.dtheta_rad);
 }
@@ -20,14 +29,31 @@ double OdometryModel::sigmaHeading(const Odometry& t) const {
   return noise_.alpha_tt * std::abs(t.dtheta_rad) + noise_.alpha_td * std::abs(t.distance_m);
 }
 
-Odometry OdometryModel::measure(const Odometry& truth) {
+Odometry OdometryModel::measure(const Odometry& truth, double dt_s) {
   // Both draws happen before use so their order is fixed by this line, not by the evaluation
   // order of an expression.
   const double n_d = gaussian(rng_);
   const double n_theta = gaussian(rng_);
   Odometry m;
-  m.distance_m = truth.distance_m + sigmaDistance(truth) * n_d;
-  m.dtheta_rad = truth.dtheta_rad + sigmaHeading(truth) * n_theta;
+  // The systematic terms are only applied when set, so that without them the result is truth +
+  // noise bit for bit (adding 0.0 would turn a -0.0 heading change into +0.0).
+  const double d = errors_.scale_error != 0.0 ? (1.0 + errors_.scale_error) * truth.distance_m : truth.distance_m;
+  const double dtheta = errors_.heading_drift_radps != 0.0 ? truth.dtheta_rad + errors_.heading_drift_radps * dt_s
+                                                           : truth.dtheta_rad;
+  m.distance_m = d + sigmaDistance(truth) * n_d;
+  m.dtheta_rad = dtheta + sigmaHeading(truth) * n_theta;
+  last_slipped_ = false;
+  if (errors_.slip.probability > 0.0) {
+    const double u_event = uniform01(slip_rng_);
+    const double u_distance = uniform01(slip_rng_);
+    const double u_heading = uniform01(slip_rng_);
+    const bool moving = truth.distance_m != 0.0 || truth.dtheta_rad != 0.0;
+    if (moving && u_event < errors_.slip.probability) {
+      last_slipped_ = true;
+      m.distance_m += (truth.distance_m < 0.0 ? -1.0 : 1.0) * errors_.slip.distance_m * u_distance;
+      m.dtheta_rad += errors_.slip.heading_rad * (2.0 * u_heading - 1.0);
+    }
+  }
   return m;
 }
 

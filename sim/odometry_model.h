@@ -1,7 +1,7 @@
 #pragma once
 /// @file odometry_model.h
 /// @brief Wheel-odometry sensor model: the true unicycle increment between two poses plus α-model
-/// Gaussian noise (OdometryNoiseConfig).
+/// Gaussian noise (OdometryNoiseConfig) and systematic errors (OdometryErrorConfig).
 #include "core/config.h"
 #include "core/measurement.h"
 #include "core/pose2.h"
@@ -14,15 +14,28 @@ namespace rolab::sim {
 /// Sideways displacement (slip along a wall) is invisible to it, as to real wheel encoders.
 Odometry trueIncrement(const Pose2& from, const Pose2& to);
 
-/// Adds noise to true increments: distance std = alpha_dd·|d| + alpha_dt·|dθ|, heading std =
-/// alpha_tt·|dθ| + alpha_td·|d|, independent Gaussians. Every call draws exactly two normals
-/// (distance first, then heading), also when a std is zero, so the stream stays aligned whatever
-/// the motion.
+/// Turns true increments (d, dθ) over a step of dt into reported ones:
+///   distance = (1 + scale_error)·d + σ_d·N(0,1) + slip_d
+///   dtheta   = dθ + heading_drift_radps·dt + σ_θ·N(0,1) + slip_θ
+/// with σ_d = alpha_dd·|d| + alpha_dt·|dθ| and σ_θ = alpha_tt·|dθ| + alpha_td·|d| (independent
+/// Gaussians). A step in motion (d or dθ non-zero) slips with slip.probability: then
+/// slip_d = sign(d)·U[0, slip.distance_m) (the wheels report more travel than happened) and
+/// slip_θ = U[-slip.heading_rad, slip.heading_rad); otherwise both are 0.
+///
+/// Draws: every call takes exactly two normals from the noise stream (distance first, then
+/// heading), also when a std is zero, and, when slip.probability > 0, exactly three uniforms from
+/// the slip stream (event, distance, heading), whether or not it slips; so each stream stays
+/// aligned whatever the motion and the other effects.
 class OdometryModel {
  public:
-  OdometryModel(const OdometryNoiseConfig& noise, Rng rng) : noise_(noise), rng_(rng) {}
+  /// Noise only (no systematic errors).
+  OdometryModel(const OdometryNoiseConfig& noise, Rng rng);
+  OdometryModel(const OdometryNoiseConfig& noise, const OdometryErrorConfig& errors, Rng noise_rng, Rng slip_rng);
 
-  Odometry measure(const Odometry& truth);
+  /// The reported increment for `truth` over a step of `dt_s` [s].
+  Odometry measure(const Odometry& truth, double dt_s);
+  /// Whether the last measure() slipped.
+  bool lastSlipped() const { return last_slipped_; }
 
   /// Standard deviations [m], [rad] the model uses for `truth`.
   double sigmaDistance(const Odometry& truth) const;
@@ -30,7 +43,10 @@ class OdometryModel {
 
  private:
   OdometryNoiseConfig noise_;
+  OdometryErrorConfig errors_;
   Rng rng_;
+  Rng slip_rng_;
+  bool last_slipped_ = false;
 };
 
 }  // namespace rolab::sim

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cfloat>
 #include <cmath>
+#include <cstdint>
 
 #include "core/assert.h"
 
@@ -21,11 +22,31 @@ constexpr double kMinHalfExtentM = 0.005;
 constexpr double kFreeMotionTolM = 1e-4;
 constexpr double kFreeMotionTolRad = 1e-5;
 
+// Below this a ray has no direction; Box2D asserts on zero-length rays.
+constexpr double kMinRayLengthM = 1e-6;
+
 b2Vec2 toB2(double x, double y) { return {static_cast<float>(x), static_cast<float>(y)}; }
+
+// Collects every wall fixture along the ray. Wall fixtures carry their index + 1 as user data, so
+// the robot's fixture (user data 0) is told apart without a second lookup.
+class WallCollector final : public b2RayCastCallback {
+ public:
+  explicit WallCollector(std::vector<std::size_t>* walls) : walls_(walls) {}
+  float ReportFixture(b2Fixture* fixture, const b2Vec2&, const b2Vec2&, float) override {
+    const std::uintptr_t tag = fixture->GetUserData().pointer;
+    if (tag == 0) return -1.0f;  // the robot: ignore and go on
+    walls_->push_back(static_cast<std::size_t>(tag - 1));
+    return 1.0f;  // do not clip: every wall on the segment counts
+  }
+
+ private:
+  std::vector<std::size_t>* walls_;
+};
 }  // namespace
 
 struct PhysicsWorld::Impl {
   b2World world{b2Vec2(0.0f, 0.0f)};
+  std::size_t wall_count = 0;
   b2Body* robot = nullptr;  // owned by `world`
   bool last_contact = false;
 
@@ -53,7 +74,9 @@ PhysicsWorld::PhysicsWorld(const WorldConfig& world, const RobotConfig& robot)
     fixture.shape = &box;
     fixture.friction = 0.0f;
     fixture.restitution = 0.0f;
+    fixture.userData.pointer = static_cast<std::uintptr_t>(impl_->wall_count + 1);
     body->CreateFixture(&fixture);
+    ++impl_->wall_count;
   }
 
   b2BodyDef def;
@@ -78,6 +101,18 @@ PhysicsWorld::PhysicsWorld(const WorldConfig& world, const RobotConfig& robot)
 PhysicsWorld::~PhysicsWorld() = default;
 
 bool PhysicsWorld::lastStepHadContact() const { return impl_->last_contact; }
+
+std::size_t PhysicsWorld::wallCount() const { return impl_->wall_count; }
+
+void PhysicsWorld::wallsCrossed(const Vec2& a, const Vec2& b, std::vector<std::size_t>* walls) const {
+  ROLAB_ASSERT(walls != nullptr, "walls must not be null");
+  walls->clear();
+  if (impl_->wall_count == 0 || (b - a).norm() < kMinRayLengthM) return;
+  WallCollector collector(walls);
+  impl_->world.RayCast(&collector, toB2(a.x(), a.y()), toB2(b.x(), b.y()));
+  // Box2D reports fixtures in tree order; sorted, the result does not depend on its internals.
+  std::sort(walls->begin(), walls->end());
+}
 
 Pose2 PhysicsWorld::step(const Pose2& world_T_robot, const DriveCommand& cmd, double dt_s) {
   ROLAB_ASSERT(dt_s > 0.0, "dt_s must be positive");

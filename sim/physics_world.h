@@ -2,11 +2,13 @@
 /// @file physics_world.h
 /// @brief The rigid-body side of the simulator: a zero-gravity Box2D world with static walls and
 /// one dynamic circular robot. Box2D stays behind the pimpl; no Box2D type appears here.
+#include <cstddef>
 #include <memory>
+#include <vector>
 
 #include "core/config.h"
 #include "core/pose2.h"
-#include "sim/waypoint_controller.h"
+#include "sim/path_follower.h"
 
 namespace rolab::sim {
 
@@ -30,6 +32,15 @@ class PhysicsWorld {
 
   /// True when the last step() took Box2D's pose because a wall was involved.
   bool lastStepHadContact() const;
+
+  /// Number of walls (indices into WorldConfig::walls).
+  std::size_t wallCount() const;
+  /// Replaces `*walls` with the indices (into WorldConfig::walls, ascending) of the walls the
+  /// segment a -> b enters, found by a Box2D ray cast; the robot's body is ignored. A wall is
+  /// listed once however the segment crosses it. An end point inside a wall counts only from the
+  /// other side (Box2D reports a ray entering a shape, not one leaving it). A segment shorter than
+  /// 1 µm crosses nothing.
+  void wallsCrossed(const Vec2& a, const Vec2& b, std::vector<std::size_t>* walls) const;
 
  private:
   struct Impl;

@@ -1,41 +1,41 @@
 #pragma once
 /// @file uwb_model.h
-/// @brief UWB two-way-ranging model of the robot's radio: periodic ranging cycles, a range to every
-/// beacon in reach per cycle, Gaussian noise.
-#include <cstdint>
-#include <vector>
-
+/// @brief UWB two-way ranging from the robot's radio to the beacons: ranging slots on the
+/// sensor's own clock, all beacons or one beacon per slot, the range error model of
+/// range_channel.h with line of sight from ray casts.
 #include "core/config.h"
 #include "core/ids.h"
-#include "core/measurement.h"
-#include "core/pose2.h"
 #include "core/rng.h"
+#include "sim/range_channel.h"
+#include "sim/range_log.h"
+#include "sim/ranging_schedule.h"
 
 namespace rolab::sim {
 
-/// Ranging cycles happen at t_k = k / rate_hz, k = 1, 2, ... In a cycle the robot ranges every
-/// beacon whose true distance from the robot (its radio sits at the body centre) is at most
-/// max_range_m; r = true distance + sigma_m·N(0,1), clamped to >= 0. One normal is drawn per range
-/// produced. A disabled radio produces nothing and draws nothing.
-///
-/// Walls do not block or bend the signal in this version: every range is line-of-sight. NLOS
-/// (ray casts against walls, positive bias) comes with a later issue.
+/// Slots follow RangingSchedule(rate_hz, jitter_s) with stream "sim.uwb.jitter". In a slot the
+/// robot (its radio sits at the body centre, position interpolated at the slot time) ranges
+/// every beacon (Polling::kAll), or beacon k mod N for slot k (kRoundRobin: a slot whose beacon
+/// is off or out of reach gives nothing, as a real tag's poll times out). A beacon answers when
+/// it is on and its true distance is at most max_range_m; the range then follows RangeChannel
+/// with the stream prefix "sim.uwb". Links get their line of sight from the walls (NLOS effects
+/// only when nlos.enabled). A disabled radio produces nothing and draws nothing.
 class UwbModel {
  public:
-  UwbModel(const UwbConfig& uwb, RadioId robot_radio, std::vector<BeaconConfig> beacons, Rng rng);
+  UwbModel(const UwbConfig& uwb, RadioId robot_radio, const RngStreams& streams, const ObstructionMap& walls);
 
-  /// Appends to `out` the ranges of the cycles in (t0_s, t1_s], sorted by time, for a robot that
-  /// moved from `pose0` (at t0_s) to `pose1` (at t1_s); its position at a cycle is interpolated
-  /// linearly between the two. Calls must cover consecutive intervals.
-  void measure(double t0_s, const Pose2& pose0, double t1_s, const Pose2& pose1,
-               std::vector<RangeMeasurement>* out);
+  /// Appends the ranges of the slots in (step.t0_s, step.t1_s], sorted by time. Calls must cover
+  /// consecutive steps.
+  void measure(const SensorStep& step, RangeLog* log);
 
  private:
-  UwbConfig config_;
+  void rangeBeacon(const SensorStep& step, std::size_t beacon, double time_s, const Vec2& robot, RangeLog* log);
+
+  bool enabled_;
+  Polling polling_;
   RadioId robot_radio_;
-  std::vector<BeaconConfig> beacons_;
-  Rng rng_;
-  std::uint64_t next_cycle_ = 1;
+  const ObstructionMap& walls_;
+  RangingSchedule schedule_;
+  RangeChannel channel_;
 };
 
 }  // namespace rolab::sim

@@ -3,8 +3,11 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <optional>
@@ -176,6 +179,41 @@ void boundsOf(const std::vector<Vec2>& pts, Vec2* lo, Vec2* hi) {
   *hi += margin;
 }
 
+/// The simulator's truth beside the Plaza files of dataset/ (rolab extensions; never read by replay):
+///   range_truth.txt   time sender receiver sensor true_range range los outlier
+///                     one row per TD.txt row, in the same order; sensor 0 = UWB, 1 = sonar;
+///                     los 1 = no wall on the segment; outlier 1 = multipath / late echo
+///   beacon_truth.txt  time id x y on   moving or switching beacons at time 0 and every frame
+/// Formatted like writePlazaFolder (times %.6f, values %.9g, "C" locale via to_chars).
+void writeSimTruth(const sim::SimulatedSource& sim, const fs::path& dir) {
+  std::string text;
+  const auto put = [&text](double v, std::chars_format format, int precision) {
+    char buf[64];
+    text.append(buf, std::to_chars(buf, buf + sizeof buf, v, format, precision).ptr);
+  };
+  const auto time = [&](double t) { put(t, std::chars_format::fixed, 6); };
+  const auto value = [&](double v) {
+    text += ' ';
+    put(v, std::chars_format::general, 9);
+  };
+  const auto integer = [&text](unsigned long v) { text += ' ' + std::to_string(v); };
+  text = "# time sender receiver sensor true_range range los outlier\n";
+  for (const sim::RangeTruth& r : sim.rangeTruth()) {
+    time(r.time_s);
+    integer(r.from.value), integer(r.to.value), integer(static_cast<unsigned long>(r.sensor));
+    value(r.true_range_m), value(r.range_m), integer(r.los), integer(r.outlier);
+    text += '\n';
+  }
+  writeFileAtomic(dir / "range_truth.txt", text);
+  text = "# time id x y on\n";
+  for (const sim::BeaconTruthSample& b : sim.beaconTruth()) {
+    time(b.time_s);
+    integer(b.id.value), value(b.position.x()), value(b.position.y()), integer(b.active);
+    text += '\n';
+  }
+  writeFileAtomic(dir / "beacon_truth.txt", text);
+}
+
 int reportFailure(const char* cmd, const std::exception& e, int status) {
   std::fprintf(stderr, "rolab %s: %s\n", cmd, e.what());
   return status;
@@ -194,11 +232,11 @@ const char* kRunHelp =
     "                   --set sensors.uwb.sigma_m=0.2   --set range.scale=0.95 (every estimator)\n"
     "  --quiet          no progress on stderr\n"
     "\n"
-    "Run folder: scenario.yaml (resolved, seed included), dataset/ (GT DR TD TL), truth.tum,\n"
+    "Run folder: scenario.yaml (resolved, seed included), dataset/ (GT DR TD TL, range_truth, beacon_truth), truth.tum,\n"
     "estimates/<estimator>.tum, metrics.json, frames/, video.mp4.\n";
 
 const char* kReplayHelp =
-    "usage: rolab replay DATASET_DIR --estimator NAME [--beacons-known] [--out DIR] [--video] [--set key=value]...\n"
+    "usage: rolab replay DATASET_DIR --estimator NAME [--beacons-known] [--seed N] [--out DIR] [--video] [--set key=value]...\n"
     "\n"
     "Runs one estimator on a recorded dataset folder (Plaza layout GT/DR/TD/TL.txt, or the Labyrinth\n"
     "layout Indoor_UWB_Input.txt/Indoor_UWB_GT.txt). Ranges are replayed in time order (how many had to be\n"
@@ -208,8 +246,9 @@ const char* kReplayHelp =
     "truth, the heading is that of the first 0.3 m of true motion), else at the origin; this fixes the map\n"
     "frame, so unaligned errors are meaningful. Aligned errors (best rigid 2-D fit) are reported beside them.\n"
     "\n"
-    "  --estimator NAME  one of: ekf-loc\n"
+    "  --estimator NAME  one of: ekf-loc, rbpf\n"
     "  --beacons-known   give the surveyed beacon positions (TL.txt) to the estimator\n"
+    "  --seed N          seed of a stochastic estimator (rbpf), default 1\n"
     "  --out DIR         run folder to create (must not exist); default runs/replay-<dataset>-<estimator>\n"
     "  --video           also write frames/ and video.mp4 (1280x720, one frame per 10 odometry steps)\n"
     "  --set key=value   estimator option, e.g. --set range.scale=0.934 --set range.offset=0.02\n"
@@ -251,6 +290,7 @@ int runCommand(const std::vector<std::string>& argv) {
     base.time_s = 0.0;
     base.initial_pose = scn.sim.robot.start;
     base.robot_radio = sim.info().robot_radio;
+    base.seed = scn.seed;
     std::vector<EstimatorRun> runs;
     for (const auto& spec : scn.estimators) runs.push_back(makeRun(spec, base, sim.info().surveyed));
 
@@ -278,6 +318,7 @@ int runCommand(const std::vector<std::string>& argv) {
     for (const auto& t : sim.truthHistory()) source.recorder().addTruth(t.time_s, t.pose);
     source.recorder().setBeacons(sim.trueBeacons());
     hw::writePlazaFolder(source.recorder().dataset(), dir.staging / "dataset");
+    writeSimTruth(sim, dir.staging / "dataset");
     dir.commit();
   } catch (const std::exception& e) {
     return reportFailure("run", e, 1);
@@ -293,15 +334,21 @@ int replayCommand(const std::vector<std::string>& argv) {
   fs::path run_dir;
   std::vector<std::string> sets;
   bool video = false, quiet = false;
+  std::uint64_t seed = 1;
   try {
-    Args a("replay", argv, {"--beacons-known", "--video", "--quiet", "--help"}, {"--estimator", "--out", "--set"});
+    Args a("replay", argv, {"--beacons-known", "--video", "--quiet", "--help"}, {"--estimator", "--out", "--set", "--seed"});
     if (a.flag("--help")) {
       std::fputs(kReplayHelp, stdout);
       return 0;
     }
     if (a.positional().size() != 1) throw UsageError("expected one dataset folder\n\n" + std::string(kReplayHelp));
     const auto name = a.value("--estimator");
-    if (!name) throw UsageError("--estimator NAME is required (one of: ekf-loc)");
+    if (!name) throw UsageError("--estimator NAME is required (one of: ekf-loc, rbpf)");
+    if (const auto s = a.value("--seed")) {
+      char* end = nullptr;
+      seed = std::strtoull(s->c_str(), &end, 10);
+      if (s->empty() || *end != '\0' || (*s)[0] == '-') throw UsageError("--seed needs a non-negative integer, got '" + *s + "'");
+    }
     sets = a.values("--set");
     spec = scenarios::estimatorFromOverrides(*name, sets);
     spec.beacons_known = a.flag("--beacons-known");
@@ -325,6 +372,7 @@ int replayCommand(const std::vector<std::string>& argv) {
 
     EstimatorInit base;
     base.robot_radio = RadioId(ds.robot_radio);
+    base.seed = seed;
     if (!ds.gt.empty()) {
       base.time_s = ds.gt.front().time_s;
       Pose2 p0(ds.gt.front().x, ds.gt.front().y, ds.gt.front().theta);
@@ -354,6 +402,7 @@ int replayCommand(const std::vector<std::string>& argv) {
       r["dataset"] = dataset_dir;
       r["estimator"] = spec.name;
       r["beacons_known"] = spec.beacons_known;
+      r["seed"] = std::to_string(seed);
       r["set"] = eval::Json::array();
       for (const auto& kv : sets) r["set"].push(kv);
       writeFileAtomic(dir.staging / "replay.json", r.dump());

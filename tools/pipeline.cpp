@@ -191,6 +191,7 @@ PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> 
       if (s.status != StepStatus::kOk) ++r.degenerate_steps;
       const Estimate e = r.estimator->estimate();
       r.trajectory.push_back({e.time_s, e.pose});
+      if (!truth.beacons.empty()) r.beacon_errors.add(step, frame->time_s, e.beacons, truth.beacons);
     }
     if (sink.enabled() && (step - 1) % options.output.every_n_steps == 0) {
       sink.draw(step, frame->time_s, runs, true_path, true_pose, recent_ranges);
@@ -218,6 +219,15 @@ PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> 
       m["xte_std_m"] = pm.xte_std_m;
       m["final_error_m"] = pm.final_error_m;
       m["pairs"] = static_cast<long>(pm.pairs);
+    }
+    if (!truth.beacons.empty()) {
+      const eval::BeaconMetrics bm = eval::beaconMetrics(r.estimator->estimate().beacons, truth.beacons);
+      m["beacons_matched"] = static_cast<long>(bm.matched);
+      m["beacon_rmse_m"] = bm.rmse_m;
+      m["beacon_rmse_aligned_m"] = bm.rmse_aligned_m;
+      m["beacon_nees_mean"] = bm.nees_mean;
+      writeFileAtomic(options.run_dir / "estimates" / (r.label + "_beacon_errors.csv"),
+                      r.beacon_errors.csv(truth.beacons));
     }
     m["ms_per_step_mean"] = r.steps > 0 ? r.ms_total / static_cast<double>(r.steps) : 0.0;
     m["steps"] = r.steps;

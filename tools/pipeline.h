@@ -10,6 +10,7 @@
 ///   truth.tum                ground truth, TUM (t x y z qx qy qz qw), z = 0
 ///   estimates/<label>.tum    one trajectory per estimator, same stamps as truth where truth exists
 ///   estimates/<label>_beacons.csv  final beacon estimates: id,x,y,cov_xx,cov_xy,cov_yy
+///   estimates/<label>_beacon_errors.csv  beacon errors per frame (eval/beacon_metrics.h), with true beacons
 ///   metrics.json             {"estimators": {label: {ate_rmse_m, ...}}, "source": {...}}
 ///   frames/frame_NNNNN.png   when video is on and frames are kept
 ///   video.mp4                H.264, when video is on
@@ -23,6 +24,7 @@
 #include "core/config.h"
 #include "core/estimator.h"
 #include "core/measurement_source.h"
+#include "eval/beacon_metrics.h"
 #include "eval/json.h"
 #include "eval/trajectory_metrics.h"
 
@@ -52,6 +54,7 @@ struct EstimatorRun {
   long ranges_used = 0, ranges_rejected = 0, ranges_ignored = 0;
   double nis_sum = 0.0;
   int degenerate_steps = 0;
+  eval::BeaconErrorSeries beacon_errors;  ///< per frame, when the truth has beacons
 };
 
 struct PipelineResult {

@@ -1,1 +1,7 @@
-rolab_add_test(estimator SOURCES test_range_model.cpp test_ekf_localization.cpp DEPS rolab::estimator)
+rolab_add_test(estimator SOURCES test_range_model.cpp test_ekf_localization.cpp test_ekf_slam.cpp test_map_optimizer.cpp test_mds.cpp
+  test_beacon_pdf.cpp test_rbpf.cpp DEPS rolab::estimator)
+
+# The estimators' scenario as a short headless run, checked like the simulator's scenarios.
+add_test(NAME scenario_blanco_replica
+         COMMAND ${CMAKE_COMMAND} -DROLAB=$<TARGET_FILE:rolab> -DSCENARIO=${PROJECT_SOURCE_DIR}/scenarios/blanco_replica.yaml
+                 -DOUT=${CMAKE_CURRENT_BINARY_DIR}/scenario_runs/blanco_replica -P ${PROJECT_SOURCE_DIR}/tests/sim/run_scenario.cmake)

@@ -1,9 +1,13 @@
 #pragma once
 /// @file sim_test_util.h
 /// @brief Small worlds shared by the sim tests, and a helper to drain a source.
+#include <gtest/gtest.h>
+
 #include <cmath>
+#include <cstddef>
 #include <vector>
 
+#include "core/chi2.h"
 #include "core/config.h"
 #include "core/measurement.h"
 #include "sim/simulated_source.h"
@@ -65,6 +69,57 @@ inline Moments moments(const std::vector<double>& x) {
 /// approximation of the chi-square quantile with N-1 degrees of freedom.
 inline double varianceBound(double var, std::size_t n) {
   return var * 3.29 * std::sqrt(2.0 / static_cast<double>(n - 1));
+}
+
+/// The sample mean of n draws with std `sigma` lies within 4σ/√n of `mean`.
+inline ::testing::AssertionResult meanWithin4Sigma(const Moments& m, double mean, double sigma) {
+  const double bound = 4.0 * sigma / std::sqrt(static_cast<double>(m.n));
+  if (std::abs(m.mean - mean) <= bound) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "sample mean " << m.mean << " of " << m.n << " draws is not within "
+                                       << bound << " (4σ/√N) of " << mean;
+}
+
+/// Gaussian draws: (n−1)s²/σ² is χ²_{n−1}, so s² lies in [σ²χ²(α/2), σ²χ²(1−α/2)]/(n−1) with
+/// probability 1 − α (α = 0.001 here).
+inline ::testing::AssertionResult varianceInChi2Interval(const Moments& m, double var) {
+  const double dof = static_cast<double>(m.n - 1);
+  const double lo = var * chi2Quantile(0.0005, dof) / dof, hi = var * chi2Quantile(0.9995, dof) / dof;
+  if (m.var >= lo && m.var <= hi) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "sample variance " << m.var << " of " << m.n << " draws is outside the "
+                                       << "99.9 % chi-square interval [" << lo << ", " << hi << "] of " << var;
+}
+
+/// Non-Gaussian draws with excess kurtosis κ: Var(s²) ≈ σ⁴(κ/n + 2/(n−1)); s² must lie within
+/// four of its standard deviations of σ².
+inline ::testing::AssertionResult varianceWithin4Sigma(const Moments& m, double var, double excess_kurtosis) {
+  const double n = static_cast<double>(m.n);
+  const double bound = 4.0 * var * std::sqrt(excess_kurtosis / n + 2.0 / (n - 1.0));
+  if (std::abs(m.var - var) <= bound) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "sample variance " << m.var << " of " << m.n << " draws is not within "
+                                       << bound << " of " << var << " (excess kurtosis " << excess_kurtosis << ")";
+}
+
+/// k successes in n Bernoulli(p) trials lie within 4 binomial standard deviations of n·p.
+inline ::testing::AssertionResult countWithin4Sigma(std::size_t k, std::size_t n, double p) {
+  const double expected = static_cast<double>(n) * p;
+  const double bound = 4.0 * std::sqrt(static_cast<double>(n) * p * (1.0 - p));
+  if (std::abs(static_cast<double>(k) - expected) <= bound) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << k << " of " << n << " is not within " << bound << " of " << expected
+                                       << " (p = " << p << ")";
+}
+
+/// The ranges of a drained stream, in order.
+inline std::vector<RangeMeasurement> allRanges(const std::vector<Frame>& frames) {
+  std::vector<RangeMeasurement> out;
+  for (const Frame& f : frames) out.insert(out.end(), f.ranges.begin(), f.ranges.end());
+  return out;
+}
+
+/// A robot that stands still at the origin (its only waypoint is where it starts).
+inline SimConfig standingConfig() {
+  SimConfig c = quietConfig();
+  c.robot.waypoints = {{0.0, 0.0}};
+  return c;
 }
 
 }  // namespace rolab::sim::test

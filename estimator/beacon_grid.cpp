@@ -1,0 +1,96 @@
+#include "estimator/beacon_grid.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace rolab {
+
+BeaconGrid::BeaconGrid(const EkfSlamConfig& config, const Vec2& robot_xy, double first_range_m, double sigma_m)
+    : config_(config), res_(config.grid_resolution_m) {
+  const double half = std::max(first_range_m, 0.0) + 4.0 * sigma_m + res_;
+  nx_ = ny_ = std::max(1, static_cast<int>(std::ceil(2.0 * half / res_)));
+  origin_ = robot_xy - Vec2::Constant(0.5 * nx_ * res_);
+  logl_.assign(static_cast<std::size_t>(nx_) * ny_, 0.0);
+  addRange(robot_xy, first_range_m, sigma_m);
+}
+
+void BeaconGrid::addRange(const Vec2& robot_xy, double range_m, double sigma_m) {
+  const double inv2s2 = 0.5 / (sigma_m * sigma_m);
+  const double cap = config_.grid_outlier_nats;
+  for (int iy = 0; iy < ny_; ++iy) {
+    const double dy = origin_.y() + res_ * (iy + 0.5) - robot_xy.y();
+    double* row = &logl_[static_cast<std::size_t>(iy) * nx_];
+    for (int ix = 0; ix < nx_; ++ix) {
+      const double dx = origin_.x() + res_ * (ix + 0.5) - robot_xy.x();
+      const double e = std::sqrt(dx * dx + dy * dy) - range_m;
+      row[ix] -= std::min(e * e * inv2s2, cap);
+    }
+  }
+  ++ranges_;
+  positions_.push_back(robot_xy);
+}
+
+double BeaconGrid::baseline_m() const {
+  double best = 0.0;
+  // Robot positions come along a path; comparing each with the first and the last few is enough
+  // to see whether the robot has moved, at O(n) cost.
+  for (const auto& p : positions_) {
+    best = std::max(best, (p - positions_.front()).norm());
+    best = std::max(best, (p - positions_.back()).norm());
+  }
+  return best;
+}
+
+std::optional<Gaussian2> BeaconGrid::dominantPeak() const {
+  if (ranges_ < config_.init_min_ranges || baseline_m() < config_.init_min_baseline_m) return std::nullopt;
+  const auto best_it = std::max_element(logl_.begin(), logl_.end());
+  const std::size_t best = static_cast<std::size_t>(best_it - logl_.begin());
+  const double lmax = *best_it;
+  const Vec2 peak = cellCenter(static_cast<int>(best % nx_), static_cast<int>(best / nx_));
+  const double sep2 = config_.init_separation_m * config_.init_separation_m;
+  double rival = -std::numeric_limits<double>::infinity();
+  double w_sum = 0.0;
+  Vec2 mean = Vec2::Zero();
+  for (int iy = 0; iy < ny_; ++iy)
+    for (int ix = 0; ix < nx_; ++ix) {
+      const double l = logl_[static_cast<std::size_t>(iy) * nx_ + ix];
+      const Vec2 c = cellCenter(ix, iy);
+      if ((c - peak).squaredNorm() > sep2) {
+        rival = std::max(rival, l);
+      } else {
+        const double w = std::exp(l - lmax);
+        w_sum += w;
+        mean += w * c;
+      }
+    }
+  if (lmax - rival < std::log(config_.init_peak_ratio)) return std::nullopt;
+  mean /= w_sum;
+  Mat2 cov = Mat2::Zero();
+  for (int iy = 0; iy < ny_; ++iy)
+    for (int ix = 0; ix < nx_; ++ix) {
+      const Vec2 c = cellCenter(ix, iy);
+      if ((c - peak).squaredNorm() > sep2) continue;
+      const Vec2 d = c - mean;
+      cov += std::exp(logl_[static_cast<std::size_t>(iy) * nx_ + ix] - lmax) * d * d.transpose();
+    }
+  cov /= w_sum;
+  // A peak narrower than a cell still has a cell's worth of uncertainty (uniform within the cell).
+  cov += Mat2::Identity() * (res_ * res_ / 12.0);
+  return Gaussian2{mean, cov, 1.0};
+}
+
+std::vector<WeightedPoint> BeaconGrid::samples(std::size_t max_points) const {
+  std::vector<WeightedPoint> out;
+  const double lmax = *std::max_element(logl_.begin(), logl_.end());
+  const double floor = lmax + std::log(1e-6);
+  const std::size_t stride = std::max<std::size_t>(1, logl_.size() / std::max<std::size_t>(1, max_points * 4));
+  for (std::size_t i = 0; i < logl_.size(); i += stride) {
+    if (logl_[i] < floor) continue;
+    out.push_back({cellCenter(static_cast<int>(i % nx_), static_cast<int>(i / nx_)), std::exp(logl_[i] - lmax)});
+    if (out.size() >= max_points) break;
+  }
+  return out;
+}
+
+}  // namespace rolab

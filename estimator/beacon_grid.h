@@ -1,0 +1,47 @@
+#pragma once
+/// @file beacon_grid.h
+/// @brief The 2-D probability grid that initializes a beacon from ranges alone (Djugash et al.
+/// 2006): every range from a known robot position adds a ring of likelihood; once one peak
+/// dominates, the beacon's position is read off as a Gaussian. See EkfSlamConfig for the rules
+/// (grid extent, capped ring log-likelihood, dominance test).
+#include <optional>
+#include <vector>
+
+#include "core/config.h"
+#include "core/estimate.h"
+#include "core/types.h"
+
+namespace rolab {
+
+class BeaconGrid {
+ public:
+  /// Grid around `robot_xy` big enough to hold every point `first_range_m` (+4σ) away.
+  BeaconGrid(const EkfSlamConfig& config, const Vec2& robot_xy, double first_range_m, double sigma_m);
+
+  /// Adds one corrected range measured from `robot_xy`; `sigma_m` already includes the robot's
+  /// position uncertainty.
+  void addRange(const Vec2& robot_xy, double range_m, double sigma_m);
+
+  /// The beacon's Gaussian when the grid has one dominant peak (EkfSlamConfig), else nullopt.
+  std::optional<Gaussian2> dominantPeak() const;
+
+  int ranges() const { return ranges_; }
+  double baseline_m() const;
+  /// Cell centres and their normalized posterior weights above 1e-6 of the peak (for drawing).
+  std::vector<WeightedPoint> samples(std::size_t max_points) const;
+
+  int nx() const { return nx_; }
+  int ny() const { return ny_; }
+  Vec2 cellCenter(int ix, int iy) const { return origin_ + res_ * Vec2(ix + 0.5, iy + 0.5); }
+
+ private:
+  EkfSlamConfig config_;
+  Vec2 origin_;  // lower-left corner [m]
+  double res_;
+  int nx_, ny_;
+  std::vector<double> logl_;  // row-major (iy * nx + ix)
+  int ranges_ = 0;
+  std::vector<Vec2> positions_;  // where ranges were taken, for the baseline test
+};
+
+}  // namespace rolab

@@ -1,0 +1,55 @@
+#pragma once
+/// @file beacon_map.h
+/// @brief One particle's map: beacon id -> its belief, kept sorted by id.
+///
+/// Copy-on-write at the level of single beacons: copying a map copies only the pointers, so after
+/// resampling every child shares its parent's beliefs. set() only re-points this map's entry;
+/// the belief another map points at is never touched (BeaconPdf itself is immutable), so one
+/// particle's update cannot leak into another particle's map.
+#include <algorithm>
+#include <utility>
+#include <vector>
+
+#include "core/ids.h"
+#include "estimator/beacon_pdf.h"
+
+namespace rolab {
+
+class BeaconMap {
+ public:
+  using Entry = std::pair<BeaconId, BeaconPdf::Ptr>;
+
+  /// The belief about `id`, or nullptr when the beacon is not in the map.
+  const BeaconPdf* find(BeaconId id) const {
+    const auto it = lowerBound(id);
+    return it != entries_.end() && it->first == id ? it->second.get() : nullptr;
+  }
+  /// The shared pointer itself (to compare sharing in tests); empty when absent.
+  BeaconPdf::Ptr share(BeaconId id) const {
+    const auto it = lowerBound(id);
+    return it != entries_.end() && it->first == id ? it->second : BeaconPdf::Ptr();
+  }
+  /// Inserts or replaces the belief about `id`.
+  void set(BeaconId id, BeaconPdf::Ptr pdf) {
+    auto it = std::lower_bound(entries_.begin(), entries_.end(), id,
+                               [](const Entry& e, BeaconId v) { return e.first < v; });
+    if (it != entries_.end() && it->first == id) {
+      it->second = std::move(pdf);
+    } else {
+      entries_.insert(it, {id, std::move(pdf)});
+    }
+  }
+  const std::vector<Entry>& entries() const { return entries_; }
+  std::size_t size() const { return entries_.size(); }
+  void clear() { entries_.clear(); }
+
+ private:
+  std::vector<Entry>::const_iterator lowerBound(BeaconId id) const {
+    return std::lower_bound(entries_.begin(), entries_.end(), id,
+                            [](const Entry& e, BeaconId v) { return e.first < v; });
+  }
+
+  std::vector<Entry> entries_;
+};
+
+}  // namespace rolab

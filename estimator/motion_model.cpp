@@ -1,0 +1,37 @@
+#include "estimator/motion_model.h"
+
+#include "core/pose2.h"
+
+namespace rolab {
+
+void arcPredict(Vec3& pose, const Odometry& u, Mat3* F, Mat32* G) {
+  const double d = u.distance_m, half = 0.5 * u.dtheta_rad;
+  const bool tiny = std::abs(half) < 1e-6;
+  // sinc and its derivative by series near 0, where the quotient loses all precision.
+  const double sinc = tiny ? 1.0 - half * half / 6.0 : std::sin(half) / half;
+  const double dsinc = tiny ? -half / 3.0 : (std::cos(half) - sinc) / half;
+  const double chord = d * sinc;
+  const double m = pose(2) + half;
+  const double c = std::cos(m), s = std::sin(m);
+  pose(0) += chord * c;
+  pose(1) += chord * s;
+  pose(2) = wrapAngle(pose(2) + u.dtheta_rad);
+  if (F) {
+    F->setIdentity();
+    (*F)(0, 2) = -chord * s;
+    (*F)(1, 2) = chord * c;
+  }
+  if (G) {
+    const double dchord_dth = 0.5 * d * dsinc;
+    *G << sinc * c, dchord_dth * c - 0.5 * chord * s,  //
+        sinc * s, dchord_dth * s + 0.5 * chord * c,    //
+        0.0, 1.0;
+  }
+}
+
+Eigen::Vector2d incrementSigma(const OdometryNoiseConfig& a, const Odometry& u, double floor_m, double floor_rad) {
+  const double D = std::abs(u.distance_m), T = std::abs(u.dtheta_rad);
+  return {std::max(a.alpha_dd * D + a.alpha_dt * T, floor_m), std::max(a.alpha_tt * T + a.alpha_td * D, floor_rad)};
+}
+
+}  // namespace rolab

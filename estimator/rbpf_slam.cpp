@@ -1,0 +1,403 @@
+#include "estimator/rbpf_slam.h"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <optional>
+#include <stdexcept>
+
+#include "estimator/motion_model.h"
+#include "estimator/range_model.h"
+#include "estimator/resampling.h"
+
+namespace rolab {
+
+namespace {
+
+// A likelihood this small (no outlier component and a range far off every sample) still lets the
+// particle be ranked below the others instead of making its log weight -inf.
+constexpr double kLikelihoodFloor = 1e-300;
+// χ²₁(0.999): ranges with a larger normalized innovation are kept out of the improved proposal,
+// which is Gaussian and would otherwise be dragged by a multipath range; the weights still see them.
+constexpr double kProposalGateChi2 = 10.828;
+// Smallest variance of a proposal axis [m², rad²]: keeps N(u; ·) finite when a floor is 0.
+constexpr double kMinIncrementVariance = 1e-18;
+
+double logGaussian2(const Vec2& x, const Vec2& mean, const Mat2& cov) {
+  const Vec2 d = x - mean;
+  return -0.5 * d.dot(cov.ldlt().solve(d)) - 0.5 * std::log(cov.determinant()) - std::log(2.0 * M_PI);
+}
+
+/// A square root L (L Lᵀ = P) of a symmetric positive semi-definite matrix, tolerant of zeros.
+template <int N>
+Eigen::Matrix<double, N, N> sqrtPsd(const Eigen::Matrix<double, N, N>& P) {
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, N, N>> eig(0.5 * (P + P.transpose()));
+  const Eigen::Matrix<double, N, 1> s = eig.eigenvalues().cwiseMax(0.0).cwiseSqrt();
+  return eig.eigenvectors() * s.asDiagonal();
+}
+
+Vec2 standardNormal2(Rng& rng) {
+  const double a = gaussian(rng);
+  return {a, gaussian(rng)};
+}
+
+}  // namespace
+
+/// The robot's motion over one frame as a function of the time fraction f in [0, 1].
+struct RbpfSlam::FrameMotion {
+  Pose2 start;
+  bool odometry = true;
+  Odometry increment;             // odometry: the drawn (noisy) increment
+  Vec3 walk = Vec3::Zero();       // no odometry: the drawn (dx, dy, dθ) of the whole frame
+
+  Pose2 at(double f) const {
+    if (odometry) return ArcMotion::apply(start, {f * increment.distance_m, f * increment.dtheta_rad});
+    return {start.x + f * walk(0), start.y + f * walk(1), start.theta + f * walk(2)};
+  }
+};
+
+RbpfSlam::RbpfSlam(const EkfConfig& shared, const RbpfConfig& config, std::string name)
+    : shared_(shared),
+      config_(config),
+      name_(std::move(name)),
+      pdf_options_(BeaconPdfOptions::from(shared, config)),
+      pool_(config.threads),
+      resample_rng_(0),
+      ring_rng_(0) {
+  if (config_.particles < 1) throw std::invalid_argument(name_ + ": rbpf.particles must be >= 1");
+  if (!(shared_.range_sigma_m > 0.0)) throw std::invalid_argument(name_ + ": range.sigma_m must be > 0");
+}
+
+void RbpfSlam::reset(const EstimatorInit& init) {
+  time_s_ = init.time_s;
+  robot_radio_ = init.robot_radio;
+  const RngStreams streams(init.seed);
+  const std::size_t n = static_cast<std::size_t>(config_.particles);
+  rngs_.clear();
+  rngs_.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) rngs_.push_back(streams.stream("rbpf.particle", i));
+  resample_rng_ = streams.stream("rbpf.resample");
+  ring_rng_ = streams.stream("rbpf.ring");
+
+  Mat3 P0 = init.initial_cov;
+  P0(0, 0) += shared_.initial_sigma_xy_m * shared_.initial_sigma_xy_m;
+  P0(1, 1) += shared_.initial_sigma_xy_m * shared_.initial_sigma_xy_m;
+  P0(2, 2) += shared_.initial_sigma_theta_rad * shared_.initial_sigma_theta_rad;
+  const Mat3 L = sqrtPsd<3>(P0);
+  BeaconMap known;
+  for (const KnownBeacon& b : init.known_beacons) known.set(b.id, BeaconPdf::gaussian(b.position, Mat2::Zero()));
+
+  particles_.assign(n, RbpfParticle{});
+  for (std::size_t i = 0; i < n; ++i) {
+    Rng& rng = rngs_[i];
+    const double a = gaussian(rng), b = gaussian(rng), c = gaussian(rng);
+    const Vec3 d = L * Vec3(a, b, c);
+    const Pose2& p0 = init.initial_pose;
+    particles_[i].pose = Pose2(p0.x + d(0), p0.y + d(1), p0.theta + d(2));
+    particles_[i].log_weight = -std::log(static_cast<double>(n));
+    particles_[i].map = known;
+  }
+  weights_.assign(n, 1.0 / static_cast<double>(n));
+  last_ess_ = static_cast<double>(n);
+  resample_count_ = 0;
+  latest_.clear();
+  computeEstimate(true);
+}
+
+std::vector<std::optional<RingShape>> RbpfSlam::ringShapes(const std::vector<UsableRange>& ranges) {
+  std::vector<std::optional<RingShape>> shapes(ranges.size());
+  for (std::size_t k = 0; k < ranges.size(); ++k) {
+    // A ring is needed where some particle has not seen the beacon, or may re-enter it (a belief
+    // that is not Gaussian yet); Gaussians never go back to rings.
+    const BeaconId id = ranges[k].beacon;
+    const bool needed = std::any_of(particles_.begin(), particles_.end(), [&](const RbpfParticle& p) {
+      const BeaconPdf* b = p.map.find(id);
+      return b == nullptr || (config_.reinit_after_outliers > 0 && b->kind() != BeaconPdf::Kind::kGaussian);
+    });
+    if (!needed) continue;
+    if (config_.representation == BeaconRepresentation::kSamples) {
+      shapes[k] = RingShape::ofSamples(ranges[k].corrected_m, pdf_options_, ring_rng_);
+    } else {
+      shapes[k] = RingShape::ofGaussians(ranges[k].corrected_m, pdf_options_);
+    }
+  }
+  return shapes;
+}
+
+RbpfSlam::FrameMotion RbpfSlam::drawMotion(const RbpfParticle& p, const Frame& frame, double span_s,
+                                           const std::vector<UsableRange>& ranges, Rng& rng,
+                                           double* log_correction) const {
+  FrameMotion m;
+  m.start = p.pose;
+  *log_correction = 0.0;
+  if (!frame.has_odometry) {
+    m.odometry = false;
+    const double q = shared_.no_odometry_sigma_mps * span_s;
+    const double a = gaussian(rng), b = gaussian(rng), c = gaussian(rng);
+    m.walk = Vec3(q * a, q * b, span_s * c);
+    return m;
+  }
+  const Vec2 u0(frame.odometry.distance_m, frame.odometry.dtheta_rad);
+  const Vec2 sigma = ArcMotion::incrementSigma(shared_.motion, frame.odometry, shared_.motion_floor_m,
+                                               shared_.motion_floor_rad);
+  const Mat2 Q = sigma.array().square().max(kMinIncrementVariance).matrix().asDiagonal();
+
+  Vec2 mean = u0;
+  Mat2 P = Q;
+  bool informed = false;
+  if (config_.proposal == RbpfProposal::kImproved) {
+    const double R = shared_.range_sigma_m * shared_.range_sigma_m;
+    for (const UsableRange& z : ranges) {
+      const BeaconPdf* b = p.map.find(z.beacon);
+      if (b == nullptr || b->kind() != BeaconPdf::Kind::kGaussian) continue;
+      Mat32 G;
+      const Pose2 pose = ArcMotion::apply(p.pose, {z.fraction * mean(0), z.fraction * mean(1)}, nullptr, &G);
+      Jac13 H_pose;
+      Jac12 H_beacon;
+      const double h = RangeModel::range(pose, b->mean(), &H_pose, &H_beacon);
+      if (RangeModel::isDegenerate(h)) continue;
+      const Jac12 H = z.fraction * H_pose * G;  // d range / d u
+      const double R_eff = (H_beacon * b->cov() * H_beacon.transpose())(0, 0) + R;
+      const double S = (H * P * H.transpose())(0, 0) + R_eff;
+      const double nu = z.corrected_m - h;
+      if (nu * nu / S > kProposalGateChi2) continue;
+      const Vec2 K = P * H.transpose() / S;
+      mean += K * nu;
+      const Mat2 IKH = Mat2::Identity() - K * H;
+      P = IKH * P * IKH.transpose() + R_eff * K * K.transpose();
+      informed = true;
+    }
+  }
+  Vec2 u;
+  if (informed) {
+    u = mean + sqrtPsd<2>(P) * standardNormal2(rng);
+    // Exact importance ratio of prior over proposal; the range likelihoods come in afterwards.
+    *log_correction = logGaussian2(u, u0, Q) - logGaussian2(u, mean, P);
+  } else {
+    u = u0 + sigma.cwiseProduct(standardNormal2(rng));
+  }
+  m.increment = {u(0), u(1)};
+  return m;
+}
+
+void RbpfSlam::stepParticle(std::size_t i, const Frame& frame, double span_s, const std::vector<UsableRange>& ranges,
+                            const std::vector<std::optional<RingShape>>& rings) {
+  RbpfParticle& p = particles_[i];
+  Rng& rng = rngs_[i];
+  double log_w = 0.0;
+  const FrameMotion motion = drawMotion(p, frame, span_s, ranges, rng, &log_w);
+  double* inlier = inlier_.data() + i * ranges.size();
+  for (std::size_t k = 0; k < ranges.size(); ++k) {
+    const UsableRange& z = ranges[k];
+    const Vec2 at = motion.at(z.fraction).translation();
+    const BeaconPdf* belief = p.map.find(z.beacon);
+    if (belief == nullptr) {
+      p.map.set(z.beacon, rings[k]->placeAt(at, 2.0 * M_PI * uniform01(rng)));
+      inlier[k] = std::numeric_limits<double>::quiet_NaN();
+      continue;
+    }
+    BeaconPdf::Update u = belief->update(at, z.corrected_m, pdf_options_);
+    log_w += std::log(std::max(u.likelihood, kLikelihoodFloor));
+    inlier[k] = u.inlier_probability;
+    const bool stale_ring = config_.reinit_after_outliers > 0 && u.pdf->kind() != BeaconPdf::Kind::kGaussian &&
+                            u.pdf->outlierRun() >= config_.reinit_after_outliers;
+    if (stale_ring) {
+      p.map.set(z.beacon, rings[k]->placeAt(at, 2.0 * M_PI * uniform01(rng)));
+    } else if (u.pdf.get() != belief) {
+      p.map.set(z.beacon, std::move(u.pdf));
+    }
+  }
+  p.pose = motion.at(1.0);
+  p.log_weight += log_w;
+}
+
+StepResult RbpfSlam::process(const Frame& frame) {
+  StepResult result;
+  latest_.clear();
+  const double t0 = time_s_, span = frame.time_s - t0;
+  std::vector<UsableRange> ranges;
+  ranges.reserve(frame.ranges.size());
+  for (std::size_t k = 0; k < frame.ranges.size(); ++k) {
+    const RangeMeasurement& z = frame.ranges[k];
+    if (z.link != LinkKind::kRobotToBeacon || z.from != robot_radio_ || z.to == robot_radio_ ||
+        !std::isfinite(z.range_m)) {
+      ++result.ranges_ignored;
+      continue;
+    }
+    const double f = span > 0.0 ? std::clamp((z.time_s - t0) / span, 0.0, 1.0) : 1.0;
+    ranges.push_back({z.to, f, RangeModel::corrected(z.range_m, shared_.range), k});
+  }
+  inlier_.assign(particles_.size() * ranges.size(), 0.0);
+  const std::vector<std::optional<RingShape>> rings = ringShapes(ranges);
+  const auto step = [&](std::size_t i) { stepParticle(i, frame, span, ranges, rings); };
+  if (ranges.empty()) {
+    // Motion only: a few hundred nanoseconds per particle, less than waking the workers costs.
+    for (std::size_t i = 0; i < particles_.size(); ++i) step(i);
+  } else {
+    pool_.parallelFor(particles_.size(), step);
+  }
+
+  normalizeWeights(result);
+  // A range counts as used unless the particles, by weight, take it for an outlier.
+  for (std::size_t k = 0; k < ranges.size(); ++k) {
+    double beta = 0.0;
+    bool first_sight = false;
+    for (std::size_t i = 0; i < particles_.size(); ++i) {
+      const double b = inlier_[i * ranges.size() + k];
+      if (std::isnan(b)) {
+        first_sight = true;
+        break;
+      }
+      beta += weights_[i] * b;
+    }
+    if (first_sight || beta >= 0.5) {
+      ++result.ranges_used;
+      latest_.push_back(frame.ranges[ranges[k].frame_index]);
+    } else {
+      ++result.ranges_rejected;
+    }
+  }
+  last_ess_ = effectiveSampleSize(weights_);
+  if (last_ess_ < config_.ess_threshold * static_cast<double>(particles_.size())) resample();
+  time_s_ = frame.time_s;
+  // Without ranges neither the maps nor the weights changed, so neither did the beacon mixtures.
+  computeEstimate(!ranges.empty());
+  return result;
+}
+
+void RbpfSlam::normalizeWeights(StepResult& result) {
+  double max_lw = -std::numeric_limits<double>::infinity();
+  for (const RbpfParticle& p : particles_) max_lw = std::max(max_lw, p.log_weight);
+  double sum = 0.0;
+  for (std::size_t i = 0; i < particles_.size(); ++i) {
+    weights_[i] = std::isfinite(max_lw) ? std::exp(particles_[i].log_weight - max_lw) : 0.0;
+    sum += weights_[i];
+  }
+  if (!(sum > 0.0) || !std::isfinite(sum)) {
+    result.status = StepStatus::kDegenerate;
+    result.message = "all particle weights vanished; weights reset to uniform";
+    std::fill(weights_.begin(), weights_.end(), 1.0);
+    sum = static_cast<double>(weights_.size());
+  }
+  for (std::size_t i = 0; i < particles_.size(); ++i) {
+    weights_[i] /= sum;
+    particles_[i].log_weight = std::log(weights_[i]);
+  }
+}
+
+void RbpfSlam::resample() {
+  const std::vector<std::size_t> parents = systematicResample(weights_, uniform01(resample_rng_));
+  std::vector<RbpfParticle> next;
+  next.reserve(parents.size());
+  // Copying a particle copies its map's pointers only: children share every belief with their
+  // parent until they write to it.
+  for (std::size_t parent : parents) next.push_back(particles_[parent]);
+  const double uniform = 1.0 / static_cast<double>(next.size());
+  for (RbpfParticle& p : next) p.log_weight = std::log(uniform);
+  particles_ = std::move(next);
+  std::fill(weights_.begin(), weights_.end(), uniform);
+  ++resample_count_;
+}
+
+void RbpfSlam::computeEstimate(bool beacons_changed) {
+  Estimate e;
+  e.time_s = time_s_;
+  double x = 0.0, y = 0.0, s = 0.0, c = 0.0;
+  for (std::size_t i = 0; i < particles_.size(); ++i) {
+    const Pose2& q = particles_[i].pose;
+    x += weights_[i] * q.x;
+    y += weights_[i] * q.y;
+    s += weights_[i] * std::sin(q.theta);
+    c += weights_[i] * std::cos(q.theta);
+  }
+  e.pose = Pose2(x, y, std::atan2(s, c));
+  Mat3 P = Mat3::Zero();
+  for (std::size_t i = 0; i < particles_.size(); ++i) {
+    const Pose2& q = particles_[i].pose;
+    const Vec3 d(q.x - e.pose.x, q.y - e.pose.y, wrapAngle(q.theta - e.pose.theta));
+    P += weights_[i] * d * d.transpose();
+  }
+  e.pose_cov = P;
+
+  if (beacons_changed) {
+    beacon_estimates_.clear();
+    // Every particle holds the same beacons (they enter all maps at the same range), so the maps
+    // are walked side by side; the general search is only a fallback.
+    const std::vector<BeaconMap::Entry>& first = particles_.front().map.entries();
+    const bool aligned = std::all_of(particles_.begin(), particles_.end(), [&](const RbpfParticle& p) {
+      const auto& other = p.map.entries();
+      return other.size() == first.size() &&
+             std::equal(other.begin(), other.end(), first.begin(),
+                        [](const BeaconMap::Entry& a, const BeaconMap::Entry& b) { return a.first == b.first; });
+    });
+    std::vector<BeaconId> ids;
+    for (const RbpfParticle& p : particles_) {
+      for (const BeaconMap::Entry& entry : p.map.entries()) ids.push_back(entry.first);
+      if (aligned) break;
+    }
+    std::sort(ids.begin(), ids.end());
+    ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+    std::vector<const BeaconPdf*> beliefs(particles_.size());
+    for (std::size_t j = 0; j < ids.size(); ++j) {
+      for (std::size_t i = 0; i < particles_.size(); ++i)
+        beliefs[i] = aligned ? particles_[i].map.entries()[j].second.get() : particles_[i].map.find(ids[j]);
+      double w_sum = 0.0;
+      Vec2 mean = Vec2::Zero();
+      for (std::size_t i = 0; i < particles_.size(); ++i) {
+        if (beliefs[i] == nullptr) continue;
+        w_sum += weights_[i];
+        mean += weights_[i] * beliefs[i]->mean();
+      }
+      if (!(w_sum > 0.0)) continue;
+      mean /= w_sum;
+      Mat2 cov = Mat2::Zero();
+      for (std::size_t i = 0; i < particles_.size(); ++i) {
+        if (beliefs[i] == nullptr) continue;
+        const Vec2 d = beliefs[i]->mean() - mean;
+        cov += weights_[i] * (beliefs[i]->cov() + d * d.transpose());
+      }
+      beacon_estimates_.push_back({ids[j], mean, cov / w_sum});
+    }
+  }
+  e.beacons = beacon_estimates_;
+  estimate_ = std::move(e);
+}
+
+BeliefSnapshot RbpfSlam::snapshot() const {
+  BeliefSnapshot snap;
+  snap.estimator = name_;
+  snap.estimate = estimate_;
+  snap.latest_ranges = latest_;
+  const std::size_t n = particles_.size();
+  const std::size_t shown = std::min(n, static_cast<std::size_t>(config_.snapshot_particles));
+  snap.particles.reserve(shown);
+  for (std::size_t j = 0; j < shown; ++j) {
+    const std::size_t i = j * n / shown;
+    snap.particles.push_back({particles_[i].pose, weights_[i]});
+  }
+  if (n == 0) return snap;
+  const std::size_t best =
+      static_cast<std::size_t>(std::max_element(weights_.begin(), weights_.end()) - weights_.begin());
+  const std::size_t cap = static_cast<std::size_t>(config_.snapshot_samples);
+  for (const BeaconMap::Entry& entry : particles_[best].map.entries()) {
+    BeaconBelief belief;
+    belief.id = entry.first;
+    const std::vector<WeightedPoint>& samples = entry.second->sampleSet();
+    const std::size_t ns = std::min(samples.size(), cap);
+    belief.samples.reserve(ns);
+    for (std::size_t j = 0; j < ns; ++j) belief.samples.push_back(samples[j * samples.size() / ns]);
+    belief.modes = entry.second->modes();
+    if (belief.modes.size() > cap) {
+      std::partial_sort(belief.modes.begin(), belief.modes.begin() + static_cast<std::ptrdiff_t>(cap),
+                        belief.modes.end(), [](const Gaussian2& a, const Gaussian2& b) { return a.weight > b.weight; });
+      belief.modes.resize(cap);
+    }
+    snap.beacons.push_back(std::move(belief));
+  }
+  return snap;
+}
+
+}  // namespace rolab

@@ -1,0 +1,131 @@
+#pragma once
+/// @file rbpf_slam.h
+/// @brief Range-only SLAM with a Rao-Blackwellized particle filter, "rbpf" (Blanco, González,
+/// Fernández-Madrigal, "A Pure Probabilistic Approach to Range-Only SLAM", ICRA 2008).
+///
+/// The posterior factors as p(x_{0:t}, b_{1:M} | z, u) = p(x_{0:t} | z, u)·Π_j p(b_j | x_{0:t}, z):
+/// particles sample the robot path, and each particle keeps its own independent belief about every
+/// beacon it has seen (BeaconPdf: samples, Gaussian or sum of Gaussians).
+///
+/// One frame, for every particle independently (in parallel):
+///  1. Motion. One noisy increment u for the whole frame; the pose at a range's time is the arc of
+///     the same fraction of u (estimator/motion_model.h), the frame's end pose the whole arc.
+///     - standard proposal: u ~ N(odometry, Q), Q the α-model of EkfConfig::motion;
+///     - improved proposal: the Gaussian N(odometry, Q) over u is first updated by an EKF with the
+///       frame's ranges to beacons that are Gaussian in this particle's map (beacon covariance added
+///       to the range variance, ranges beyond a χ²₁(0.999) gate left out), u is drawn from the
+///       result q(u), and the weight gains the exact importance ratio N(u; odometry, Q) / q(u).
+///     Frames without odometry use a random walk (position std no_odometry_sigma_mps·Δt per axis,
+///     heading std Δt [rad]) and always the standard proposal.
+///  2. Ranges in time order (robot-to-beacon only; beacon-to-beacon and self ranges are ignored),
+///     each corrected by RangeModel::corrected and taken at the pose of its own time:
+///     - a beacon seen for the first time enters this particle's map as a ring around the pose
+///       (samples or Gaussians, RbpfConfig::representation; one ring shape per range, turned by
+///       a random angle of the particle's own) and can be used by the next range;
+///       the weight is unchanged (a flat prior integrates to the same constant in every particle);
+///     - otherwise the weight is multiplied by p(z | pose, belief), the robust likelihood
+///       (estimator/range_likelihood.h) integrated over the belief, and the belief is updated.
+///     - a belief not yet Gaussian whose last reinit_after_outliers ranges all looked like
+///       outliers (its ring came from an outlier) re-enters as a new ring from the current range.
+/// Then the weights are normalized and, when the effective sample size falls below
+/// ess_threshold·N, the particles are resampled systematically (weights become uniform).
+///
+/// StepResult: a range counts as rejected when the weighted mean over the particles of its inlier
+/// probability is below 1/2, else as used (a first sight is used); beacon-to-beacon ranges, ranges
+/// from another radio and non-finite ranges are ignored. No NIS is reported (nis_sum stays 0): a
+/// sample belief has no innovation covariance.
+///
+/// Estimates: the pose is the weighted particle mean (circular mean for θ) with the weighted
+/// covariance; each beacon is the particle mixture of its beliefs,
+///   mean = Σ w_i m_i,   cov = Σ w_i (P_i + (m_i − mean)(m_i − mean)ᵀ),
+/// which is what beacon NEES is computed from.
+///
+/// Randomness: particle slot i draws its motion only from RngStreams(seed).stream("rbpf.particle",
+/// i), resampling only from stream("rbpf.resample") and ring shapes only from stream("rbpf.ring"),
+/// seed = EstimatorInit::seed; the last two are used outside the parallel loop, so results do not
+/// depend on RbpfConfig::threads. A ring shape is drawn once per range and placed, turned, around
+/// every particle that needs it (RingShape). Maps are shared after resampling and copied per beacon on write
+/// (estimator/beacon_map.h).
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/config.h"
+#include "core/estimator.h"
+#include "core/rng.h"
+#include "estimator/beacon_map.h"
+#include "estimator/beacon_pdf.h"
+#include "estimator/thread_pool.h"
+
+namespace rolab {
+
+struct RbpfParticle {
+  Pose2 pose;               ///< world_T_robot at the latest frame
+  double log_weight = 0.0;  ///< normalized so that the weights sum to 1 after each frame
+  BeaconMap map;            ///< this path's beacon beliefs
+};
+
+class RbpfSlam final : public Estimator {
+ public:
+  /// `shared`: range σ and calibration, motion α-model and floors, no-odometry walk, initial
+  /// spread. Throws std::invalid_argument for an option the loader would have rejected.
+  RbpfSlam(const EkfConfig& shared, const RbpfConfig& config, std::string name = "rbpf");
+
+  std::string name() const override { return name_; }
+  /// Particles start at init.initial_pose spread by init.initial_cov (+ EkfConfig::initial_*);
+  /// known beacons, if any, enter every map as Gaussians with zero covariance (localization).
+  void reset(const EstimatorInit& init) override;
+  StepResult process(const Frame& frame) override;
+  Estimate estimate() const override { return estimate_; }
+  /// At most snapshot_particles particles (evenly strided) and, per beacon, the belief of the
+  /// heaviest particle: at most snapshot_samples samples (strided) and modes (heaviest).
+  BeliefSnapshot snapshot() const override;
+
+  const std::vector<RbpfParticle>& particles() const { return particles_; }
+  double lastEffectiveSampleSize() const { return last_ess_; }
+  long resampleCount() const { return resample_count_; }
+  int threads() const { return pool_.threads(); }
+
+ private:
+  struct UsableRange {
+    BeaconId beacon;
+    double fraction = 1.0;     // of the frame's span, at the range's time
+    double corrected_m = 0.0;  // RangeModel::corrected
+    std::size_t frame_index = 0;
+  };
+  struct FrameMotion;
+
+  void stepParticle(std::size_t i, const Frame& frame, double span_s, const std::vector<UsableRange>& ranges,
+                    const std::vector<std::optional<RingShape>>& rings);
+  FrameMotion drawMotion(const RbpfParticle& p, const Frame& frame, double span_s,
+                         const std::vector<UsableRange>& ranges, Rng& rng, double* log_correction) const;
+  /// Per usable range, the ring a particle may need for it (first sight or re-entry), else empty.
+  std::vector<std::optional<RingShape>> ringShapes(const std::vector<UsableRange>& ranges);
+  void normalizeWeights(StepResult& result);
+  void resample();
+  /// Pose mean and covariance always; the beacon mixtures only when `beacons_changed`.
+  void computeEstimate(bool beacons_changed);
+
+  EkfConfig shared_;
+  RbpfConfig config_;
+  std::string name_;
+  BeaconPdfOptions pdf_options_;
+  ThreadPool pool_;
+
+  double time_s_ = 0.0;
+  RadioId robot_radio_;
+  std::vector<RbpfParticle> particles_;
+  std::vector<Rng> rngs_;  // by particle slot, not by lineage: children of one parent diverge
+  Rng resample_rng_;
+  Rng ring_rng_;  // ring shapes, shared by the particles that insert the same range
+  std::vector<double> weights_;
+  std::vector<double> inlier_;  // [particle × usable range] inlier probability, NaN at first sight
+  double last_ess_ = 0.0;
+  long resample_count_ = 0;
+  Estimate estimate_;
+  std::vector<BeaconEstimate> beacon_estimates_;  // the latest beacon mixtures
+  std::vector<RangeMeasurement> latest_;
+};
+
+}  // namespace rolab

@@ -1,0 +1,130 @@
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+
+#include "core/rng.h"
+#include "estimator/beacon_grid.h"
+#include "estimator/ekf_slam.h"
+#include "estimator/range_model.h"
+
+namespace rolab {
+namespace {
+
+TEST(BeaconGrid, BeaconSeenFromThreeRobotPositionsHasOnePeakAtTheBeacon) {
+  // Exact ranges from (0,0), (4,0), (0,4) to a beacon at (3, 5): three rings meet at one point.
+  EkfSlamConfig c;
+  c.grid_resolution_m = 0.05;
+  c.init_min_ranges = 3;
+  c.init_min_baseline_m = 1.0;
+  const Vec2 beacon(3.0, 5.0);
+  const std::vector<Vec2> robot{{0, 0}, {4, 0}, {0, 4}};
+  BeaconGrid grid(c, robot[0], (beacon - robot[0]).norm(), 0.05);
+  EXPECT_FALSE(grid.dominantPeak());  // one ring: no peak yet
+  grid.addRange(robot[1], (beacon - robot[1]).norm(), 0.05);
+  EXPECT_FALSE(grid.dominantPeak());  // two rings: mirror ambiguity (and too few ranges)
+  grid.addRange(robot[2], (beacon - robot[2]).norm(), 0.05);
+  const auto g = grid.dominantPeak();
+  ASSERT_TRUE(g);
+  // The peak is within a cell of the beacon; its σ is of the order of the ring thickness.
+  EXPECT_LT((g->mean - beacon).norm(), c.grid_resolution_m);
+  EXPECT_LT(std::sqrt(g->cov.trace()), 0.2);
+}
+
+TEST(BeaconGrid, TwoPositionsLeaveTheMirrorAmbiguity) {
+  // Ranges only from points on the x axis: beacons at (2, 3) and (2, -3) explain them equally.
+  EkfSlamConfig c;
+  c.init_min_ranges = 2;
+  c.init_min_baseline_m = 0.0;
+  const Vec2 beacon(2.0, 3.0);
+  BeaconGrid grid(c, Vec2(0, 0), beacon.norm(), 0.1);
+  for (double x : {1.0, 2.0, 3.0, 4.0}) grid.addRange(Vec2(x, 0), (beacon - Vec2(x, 0)).norm(), 0.1);
+  EXPECT_FALSE(grid.dominantPeak());
+}
+
+EkfConfig quietEkf() {
+  EkfConfig c;
+  c.range_sigma_m = 0.05;
+  c.motion = {0.01, 0.0, 0.01, 0.005};
+  return c;
+}
+
+/// A robot driving a circle of radius 4 around the origin with exact odometry and ranges drawn
+/// with σ = 0.05 m to beacons; returns the filter after `steps`.
+void driveCircle(EkfSlam& slam, const std::vector<KnownBeacon>& beacons, int steps, double scale = 1.0,
+                 double offset = 0.0, bool b2b = false) {
+  Rng rng = RngStreams(9).stream("test.slam");
+  const double dt = 0.1, v = 1.0, w = 0.25;
+  Pose2 truth(4.0, 0.0, M_PI / 2);
+  for (int k = 1; k <= steps; ++k) {
+    Frame f;
+    f.time_s = k * dt;
+    f.has_odometry = true;
+    f.odometry = {v * dt, w * dt};
+    const double h = 0.5 * w * dt, chord = v * dt * std::sin(h) / h;
+    truth = Pose2(truth.x + chord * std::cos(truth.theta + h), truth.y + chord * std::sin(truth.theta + h),
+                  truth.theta + w * dt);
+    const auto& b = beacons[static_cast<std::size_t>(k) % beacons.size()];
+    const double r = RangeModel::range(truth, b.position) + 0.05 * gaussian(rng);
+    f.ranges.push_back({f.time_s, RadioId(100), b.id, scale * r + offset, SensorKind::kUwb, LinkKind::kRobotToBeacon});
+    if (b2b && k % 5 == 0) {
+      const auto& a = beacons[static_cast<std::size_t>(k / 5) % beacons.size()];
+      const auto& c = beacons[static_cast<std::size_t>(k / 5 + 1) % beacons.size()];
+      const double rb = (a.position - c.position).norm() + 0.05 * gaussian(rng);
+      f.ranges.push_back({f.time_s, a.id, c.id, scale * rb + offset, SensorKind::kUwb, LinkKind::kBeaconToBeacon});
+    }
+    slam.process(f);
+  }
+}
+
+const std::vector<KnownBeacon> kBeacons{{RadioId(1), Vec2(6, 2)}, {RadioId(2), Vec2(-5, 4)}, {RadioId(3), Vec2(1, -6)}};
+
+EstimatorInit startOnCircle() {
+  EstimatorInit init;
+  init.initial_pose = Pose2(4.0, 0.0, M_PI / 2);
+  init.robot_radio = RadioId(100);
+  return init;
+}
+
+TEST(EkfSlam, MapsUnknownBeaconsOnACircle) {
+  EkfSlam slam(quietEkf(), EkfSlamConfig{}, "ekf-slam");
+  slam.reset(startOnCircle());
+  driveCircle(slam, kBeacons, 600);  // 60 s: 2.4 laps
+  for (const auto& b : kBeacons) {
+    const int i = slam.beaconIndex(b.id);
+    ASSERT_GE(i, 0) << "beacon " << b.id.value << " never initialized";
+    const Vec2 err = slam.mean().segment<2>(i) - b.position;
+    // Range-only EKF SLAM is known to be overconfident after initialization, so no NEES bound is
+    // asserted here; 0.5 m is 10 range σ: a filter that maps the wrong mirror image or diverges is
+    // off by metres.
+    EXPECT_LT(err.norm(), 0.5) << "beacon " << b.id.value;
+  }
+}
+
+TEST(EkfSlam, EstimatesAGlobalRangeScale) {
+  // Ranges read 5 % long; the filter starts at scale 1 and must learn 1/1.05 = 0.952.
+  EkfSlamConfig c;
+  c.estimate_range_scale = true;
+  EkfSlam slam(quietEkf(), c, "ekf-slam");
+  slam.reset(startOnCircle());
+  driveCircle(slam, kBeacons, 1500, 1.05);
+  const double sigma = std::sqrt(slam.covariance()(3, 3));
+  EXPECT_NEAR(slam.calibration().scale, 1.0 / 1.05, std::max(4.0 * sigma, 0.005));
+}
+
+TEST(EkfSlam, CovarianceStaysSymmetricPositiveDefinite) {
+  EkfSlamConfig c;
+  c.estimate_range_scale = c.estimate_range_offset = true;
+  EkfConfig e = quietEkf();
+  e.range_sigma_m = 1e-3;
+  e.gate_probability = 1.0;
+  EkfSlam slam(e, c, "ekf-slam-b2b");
+  slam.reset(startOnCircle());
+  driveCircle(slam, kBeacons, 1200, 1.0, 0.0, true);
+  const MatX& P = slam.covariance();
+  EXPECT_EQ(P.rows(), 3 + 2 + 2 * 3);
+  EXPECT_LT((P - P.transpose()).norm(), 1e-12 * P.norm());
+  EXPECT_GT(Eigen::SelfAdjointEigenSolver<MatX>(P).eigenvalues().minCoeff(), 0.0);
+}
+
+}  // namespace
+}  // namespace rolab

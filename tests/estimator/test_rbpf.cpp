@@ -1,0 +1,329 @@
+// The Rao-Blackwellized particle filter: resampling, copy-on-write maps, thread independence,
+// the proposals, and a small SLAM run.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+#include <set>
+
+#include "core/rng.h"
+#include "estimator/beacon_map.h"
+#include "estimator/motion_model.h"
+#include "estimator/range_model.h"
+#include "estimator/rbpf_slam.h"
+#include "estimator/resampling.h"
+
+namespace rolab {
+namespace {
+
+RangeMeasurement rangeTo(std::uint32_t beacon, double r, double t) {
+  return {t, RadioId(100), RadioId(beacon), r, SensorKind::kUwb, LinkKind::kRobotToBeacon};
+}
+
+EstimatorInit initAt(const Pose2& p, std::vector<KnownBeacon> known = {}, std::uint64_t seed = 1) {
+  EstimatorInit init;
+  init.initial_pose = p;
+  init.initial_cov = Mat3::Identity() * 1e-10;
+  init.robot_radio = RadioId(100);
+  init.known_beacons = std::move(known);
+  init.seed = seed;
+  return init;
+}
+
+// ---------------------------------------------------------------------------------- resampling ----
+
+TEST(Resampling, EffectiveSampleSize) {
+  // Expected: N for uniform weights, 1 for one particle, 2 for two equal halves.
+  EXPECT_DOUBLE_EQ(effectiveSampleSize(std::vector<double>(8, 0.125)), 8.0);
+  EXPECT_DOUBLE_EQ(effectiveSampleSize({0.0, 1.0, 0.0}), 1.0);
+  EXPECT_DOUBLE_EQ(effectiveSampleSize({0.5, 0.0, 0.5, 0.0}), 2.0);
+}
+
+TEST(Resampling, SystematicCopiesFollowTheWeights) {
+  // N = 10. Systematic resampling picks particle i floor(N w_i) or ceil(N w_i) times for every
+  // offset u0, and N w_i times on average: copies = floor + Bernoulli(frac(N w_i)), so over T
+  // offsets the mean is within 4·sqrt(p(1 − p)/T) of N w_i (p = frac(N w_i)).
+  const std::vector<double> w{0.01, 0.04, 0.25, 0.005, 0.095, 0.3, 0.0, 0.15, 0.1, 0.05};
+  const std::size_t n = w.size();
+  const int T = 20000;
+  std::vector<long> total(n, 0);
+  Rng rng = RngStreams(9).stream("test.resample");
+  for (int t = 0; t < T; ++t) {
+    const std::vector<std::size_t> parents = systematicResample(w, uniform01(rng));
+    ASSERT_EQ(parents.size(), n);
+    std::vector<int> copies(n, 0);
+    for (std::size_t p : parents) ++copies[p];
+    for (std::size_t i = 0; i < n; ++i) {
+      const double expected = static_cast<double>(n) * w[i];
+      ASSERT_GE(copies[i], std::floor(expected - 1e-9)) << i;
+      ASSERT_LE(copies[i], std::ceil(expected + 1e-9)) << i;
+      total[i] += copies[i];
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    const double expected = static_cast<double>(n) * w[i];
+    const double p = expected - std::floor(expected + 1e-9);
+    EXPECT_NEAR(static_cast<double>(total[i]) / T, expected, 4.0 * std::sqrt(p * (1.0 - p) / T) + 1e-9) << i;
+  }
+}
+
+// ------------------------------------------------------------------------------ copy-on-write ----
+
+TEST(BeaconMapCow, UpdatingOneCopyLeavesTheOtherAlone) {
+  // Two maps share one belief after a copy; an update through one map re-points only that map.
+  BeaconMap a;
+  a.set(BeaconId(1), BeaconPdf::gaussian(Vec2(3, 4), Mat2::Identity()));
+  const BeaconMap b = a;
+  ASSERT_EQ(a.share(BeaconId(1)).get(), b.share(BeaconId(1)).get());
+  BeaconPdfOptions o;
+  o.sigma_m = 0.1;
+  a.set(BeaconId(1), a.find(BeaconId(1))->update(Vec2::Zero(), 4.0, o).pdf);
+  EXPECT_NE(a.share(BeaconId(1)).get(), b.share(BeaconId(1)).get());
+  EXPECT_EQ(b.find(BeaconId(1))->mean(), Vec2(3, 4));
+  EXPECT_EQ(b.find(BeaconId(1))->cov(), Mat2::Identity());
+  EXPECT_NE(a.find(BeaconId(1))->mean(), Vec2(3, 4));
+}
+
+/// A deep copy of what a belief says, to compare before and after.
+struct BeliefContent {
+  Vec2 mean;
+  Mat2 cov;
+  std::vector<WeightedPoint> samples;
+  bool operator==(const BeliefContent& o) const {
+    if (mean != o.mean || cov != o.cov || samples.size() != o.samples.size()) return false;
+    for (std::size_t i = 0; i < samples.size(); ++i)
+      if (samples[i].p != o.samples[i].p || samples[i].weight != o.samples[i].weight) return false;
+    return true;
+  }
+};
+
+TEST(RbpfCow, ResampledParticlesShareBeliefsAndNeverSeeEachOthersWrites) {
+  // Two beacons, unknown; noisy odometry (σ_d = 0.25 m per frame against σ = 0.05 m ranges) so that
+  // the weights spread; resampling whenever ESS < N (ess_threshold 1). After two frames the
+  // children of one parent share its beliefs; a third frame writes to them. Expected: every belief
+  // that existed before the third frame reads exactly as before (no write leaked into a belief
+  // another particle holds), and every particle holds new beliefs.
+  EkfConfig shared;
+  shared.range_sigma_m = 0.05;
+  shared.motion = {0.5, 0.0, 0.0, 0.1};
+  RbpfConfig cfg;
+  cfg.particles = 40;
+  cfg.ess_threshold = 1.0;
+  cfg.threads = 2;
+  RbpfSlam pf(shared, cfg);
+  pf.reset(initAt(Pose2(0, 0, 0)));
+  const Vec2 beacons[] = {Vec2(3, 4), Vec2(-2, 5)};
+  auto frameAt = [&](int k) {
+    Frame f;
+    f.time_s = 0.5 * k;
+    f.has_odometry = true;
+    f.odometry = {0.5, 0.0};
+    const Pose2 truth(0.5 * k, 0, 0);
+    for (std::uint32_t j = 0; j < 2; ++j)
+      f.ranges.push_back(rangeTo(j + 1, RangeModel::range(truth, beacons[j]), f.time_s));
+    return f;
+  };
+  pf.process(frameAt(1));
+  pf.process(frameAt(2));
+  ASSERT_GE(pf.resampleCount(), 1);
+  std::map<const BeaconPdf*, std::pair<BeaconPdf::Ptr, BeliefContent>> before;
+  std::vector<std::vector<const BeaconPdf*>> held;
+  for (const RbpfParticle& p : pf.particles()) {
+    held.emplace_back();
+    for (const auto& [id, pdf] : p.map.entries()) {
+      before[pdf.get()] = {pdf, {pdf->mean(), pdf->cov(), pdf->sampleSet()}};
+      held.back().push_back(pdf.get());
+    }
+  }
+  ASSERT_LT(before.size(), 2 * pf.particles().size());  // some beliefs are shared
+
+  pf.process(frameAt(3));
+  for (const auto& [raw, kept] : before) EXPECT_TRUE(BeliefContent({kept.first->mean(), kept.first->cov(), kept.first->sampleSet()}) == kept.second);
+  // Every particle wrote both beliefs in frame 3, and a write never touches a belief in place:
+  // every belief held now is a new object.
+  for (const RbpfParticle& p : pf.particles())
+    for (const auto& [id, pdf] : p.map.entries()) EXPECT_EQ(before.count(pdf.get()), 0u);
+}
+
+// ---------------------------------------------------------------------------- determinism ----
+
+std::vector<Frame> circleFrames(const std::vector<Vec2>& beacons, int frames, double sigma, std::uint64_t seed,
+                                std::vector<Pose2>* truth) {
+  // A robot on a circle of radius 3 (0.3 m and 0.1 rad per frame, exact arcs), ranges to every
+  // beacon every second frame with Gaussian noise σ, odometry noise from the α-model below.
+  Rng rng = RngStreams(seed).stream("test.data");
+  OdometryNoiseConfig alpha{0.02, 0.0, 0.02, 0.01};
+  std::vector<Frame> out;
+  Pose2 x(3.0, 0.0, M_PI / 2);
+  if (truth) truth->assign(1, x);
+  for (int k = 1; k <= frames; ++k) {
+    const Odometry u{0.3, 0.1};
+    x = ArcMotion::apply(x, u);
+    if (truth) truth->push_back(x);
+    Frame f;
+    f.time_s = 0.1 * k;
+    f.has_odometry = true;
+    const Vec2 s = ArcMotion::incrementSigma(alpha, u, 0.0, 0.0);
+    const double a = gaussian(rng), b = gaussian(rng);
+    f.odometry = {u.distance_m + s(0) * a, u.dtheta_rad + s(1) * b};
+    if (k % 2 == 0) {
+      for (std::size_t j = 0; j < beacons.size(); ++j) {
+        const double r = RangeModel::range(x, beacons[j]) + sigma * gaussian(rng);
+        f.ranges.push_back(rangeTo(static_cast<std::uint32_t>(j + 1), r, f.time_s));
+      }
+    }
+    out.push_back(std::move(f));
+  }
+  return out;
+}
+
+TEST(RbpfDeterminism, ResultsDoNotDependOnTheThreadCount) {
+  // The same frames with 1 and 3 threads: every particle pose and weight and the estimate are
+  // bit-identical (each particle draws from its own stream; reductions run in index order).
+  const std::vector<Vec2> beacons{Vec2(4, 4), Vec2(-4, 3), Vec2(0, -5)};
+  const std::vector<Frame> frames = circleFrames(beacons, 40, 0.05, 4, nullptr);
+  EkfConfig shared;
+  shared.range_sigma_m = 0.05;
+  RbpfConfig cfg;
+  cfg.particles = 64;
+  std::vector<RbpfParticle> result[2];
+  Estimate estimates[2];
+  for (int t = 0; t < 2; ++t) {
+    cfg.threads = t == 0 ? 1 : 3;
+    RbpfSlam pf(shared, cfg);
+    ASSERT_EQ(pf.threads(), cfg.threads);
+    pf.reset(initAt(Pose2(3.0, 0.0, M_PI / 2)));
+    for (const Frame& f : frames) pf.process(f);
+    result[t] = pf.particles();
+    estimates[t] = pf.estimate();
+  }
+  for (std::size_t i = 0; i < result[0].size(); ++i) {
+    EXPECT_EQ(result[0][i].pose.x, result[1][i].pose.x);
+    EXPECT_EQ(result[0][i].pose.theta, result[1][i].pose.theta);
+    EXPECT_EQ(result[0][i].log_weight, result[1][i].log_weight);
+  }
+  ASSERT_EQ(estimates[0].beacons.size(), 3u);
+  for (std::size_t j = 0; j < 3; ++j) EXPECT_EQ(estimates[0].beacons[j].mean, estimates[1].beacons[j].mean);
+}
+
+// ---------------------------------------------------------------------------------- proposals ----
+
+/// One frame of localization with known beacons: the posterior mean and covariance of the pose,
+/// and the effective sample size, from `particles` particles under `proposal`.
+struct OneFrame {
+  Estimate estimate;
+  double ess = 0.0;
+};
+OneFrame oneFrame(RbpfProposal proposal, int particles) {
+  // Start (0, 0, 0) exactly; odometry (1, 0) with σ_d = 0.1, σ_θ = 0.05 (α_dd = 0.1, α_td = 0.05);
+  // exact ranges from the true pose (1, 0) to three surveyed beacons, σ = 0.05.
+  EkfConfig shared;
+  shared.range_sigma_m = 0.05;
+  shared.motion = {0.1, 0.0, 0.0, 0.05};
+  RbpfConfig cfg;
+  cfg.particles = particles;
+  cfg.proposal = proposal;
+  cfg.ess_threshold = 1e-6;  // keep the weights: no resampling
+  cfg.outlier_weight = 0.0;
+  const std::vector<KnownBeacon> known{{BeaconId(1), Vec2(10, 0)}, {BeaconId(2), Vec2(0, 10)}, {BeaconId(3), Vec2(-10, 1)}};
+  RbpfSlam pf(shared, cfg);
+  pf.reset(initAt(Pose2(0, 0, 0), known, 7));
+  Frame f;
+  f.time_s = 1.0;
+  f.has_odometry = true;
+  f.odometry = {1.0, 0.0};
+  for (const KnownBeacon& b : known) f.ranges.push_back(rangeTo(b.id.value, RangeModel::range(Pose2(1, 0, 0), b.position), 1.0));
+  pf.process(f);
+  return {pf.estimate(), pf.lastEffectiveSampleSize()};
+}
+
+TEST(RbpfProposal, ImprovedAndStandardAgreeOnThePosterior) {
+  // Both are importance samplers of the same posterior: their weighted means differ by no more than
+  // 4 combined standard errors sqrt(var/ESS) per axis; the improved one wastes far fewer particles.
+  const int n = 20000;
+  const OneFrame s = oneFrame(RbpfProposal::kStandard, n), i = oneFrame(RbpfProposal::kImproved, n);
+  for (int a = 0; a < 3; ++a) {
+    const double se = std::sqrt(s.estimate.pose_cov(a, a) / s.ess + i.estimate.pose_cov(a, a) / i.ess);
+    const double ms[3] = {s.estimate.pose.x, s.estimate.pose.y, s.estimate.pose.theta};
+    const double mi[3] = {i.estimate.pose.x, i.estimate.pose.y, i.estimate.pose.theta};
+    EXPECT_NEAR(ms[a], mi[a], 4.0 * se) << "axis " << a;
+  }
+  // Standard: the ranges (σ 0.05) cut the odometry spread (σ_d 0.1) about in half, so ESS is well
+  // below N; the improved proposal samples the posterior of d directly (ESS near N; the heading,
+  // unseen by ranges, is sampled from its prior in both).
+  EXPECT_LT(s.ess, 0.7 * n);
+  EXPECT_GT(i.ess, 0.9 * n);
+}
+
+// ----------------------------------------------------------------------------------- SLAM run ----
+
+TEST(RbpfSlamRun, MapsUnknownBeaconsOnACircle) {
+  // 120 frames (two laps of a radius-3 circle), ranges σ = 0.05 to four unknown beacons, every
+  // representation. Expected: every beacon mapped, each within 4σ = 0.2 m of the truth (after
+  // dozens of ranges from all around, the posterior std of a beacon is well below σ).
+  const std::vector<Vec2> beacons{Vec2(4, 4), Vec2(-4, 3), Vec2(0, -5), Vec2(5, -2)};
+  std::vector<Pose2> truth;
+  const std::vector<Frame> frames = circleFrames(beacons, 120, 0.05, 2, &truth);
+  for (const BeaconRepresentation representation : {BeaconRepresentation::kSamples, BeaconRepresentation::kMixture}) {
+    EkfConfig shared;
+    shared.range_sigma_m = 0.05;
+    RbpfConfig cfg;
+    cfg.particles = 100;
+    cfg.representation = representation;
+    RbpfSlam pf(shared, cfg);
+    pf.reset(initAt(truth.front()));
+    for (const Frame& f : frames) EXPECT_EQ(pf.process(f).status, StepStatus::kOk);
+    const Estimate e = pf.estimate();
+    ASSERT_EQ(e.beacons.size(), 4u) << static_cast<int>(representation);
+    for (const BeaconEstimate& b : e.beacons) {
+      EXPECT_LT((b.mean - beacons[b.id.value - 1]).norm(), 0.2) << static_cast<int>(representation) << " beacon " << b.id.value;
+    }
+    EXPECT_LT((e.pose.translation() - truth.back().translation()).norm(), 0.2) << static_cast<int>(representation);
+    const BeliefSnapshot snap = pf.snapshot();
+    EXPECT_EQ(snap.particles.size(), 100u);
+    EXPECT_EQ(snap.beacons.size(), 4u);
+  }
+}
+
+TEST(RbpfSlamRun, IgnoresBeaconToBeaconAndForeignRanges) {
+  // Expected: a beacon-to-beacon range and a range sent by another radio are ignored, not mapped.
+  EkfConfig shared;
+  RbpfConfig cfg;
+  cfg.particles = 8;
+  RbpfSlam pf(shared, cfg);
+  pf.reset(initAt(Pose2()));
+  Frame f;
+  f.time_s = 0.1;
+  RangeMeasurement b2b = rangeTo(1, 3.0, 0.1);
+  b2b.from = RadioId(2);
+  b2b.link = LinkKind::kBeaconToBeacon;
+  RangeMeasurement foreign = rangeTo(1, 3.0, 0.1);
+  foreign.from = RadioId(7);
+  f.ranges = {b2b, foreign};
+  const StepResult r = pf.process(f);
+  EXPECT_EQ(r.ranges_ignored, 2);
+  EXPECT_TRUE(pf.estimate().beacons.empty());
+}
+
+TEST(RbpfSnapshot, CapsParticlesAndSamples) {
+  // 300 particles, caps 50 particles and 20 samples: the snapshot holds 50 particles and at most
+  // 20 samples for the one beacon (a fresh ring of ~300 samples).
+  EkfConfig shared;
+  RbpfConfig cfg;
+  cfg.particles = 300;
+  cfg.snapshot_particles = 50;
+  cfg.snapshot_samples = 20;
+  RbpfSlam pf(shared, cfg);
+  pf.reset(initAt(Pose2()));
+  Frame f;
+  f.time_s = 0.1;
+  f.ranges = {rangeTo(1, 5.0, 0.1)};
+  pf.process(f);
+  const BeliefSnapshot s = pf.snapshot();
+  EXPECT_EQ(s.particles.size(), 50u);
+  ASSERT_EQ(s.beacons.size(), 1u);
+  EXPECT_EQ(s.beacons[0].samples.size(), 20u);
+}
+
+}  // namespace
+}  // namespace rolab

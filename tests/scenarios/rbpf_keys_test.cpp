@@ -1,0 +1,122 @@
+// The particle filter's keys (estimators.N.rbpf): defaults, values, --set, round trip, rejections
+// with file:line:col, and scenarios/blanco_replica.yaml. kMinimal has 11 lines, so appended text
+// starts at line 12.
+#include <gtest/gtest.h>
+
+#include "scenario_fixtures.h"
+
+namespace rolab::scenarios::testing {
+namespace {
+
+const std::string kRbpf = replaced(kMinimal, "  - name: ekf-loc\n", "  - name: rbpf\n    beacons_known: false\n");
+
+TEST(RbpfKeys, NameIsKnownAndDefaultsComeFromTheConfig) {
+  const Scenario s = loadScenarioString(kRbpf, "t.yaml");
+  ASSERT_EQ(s.estimators.size(), 1u);
+  EXPECT_EQ(s.estimators[0].name, "rbpf");
+  EXPECT_FALSE(s.estimators[0].beacons_known);
+  const RbpfConfig& c = s.estimators[0].rbpf;
+  const RbpfConfig d;
+  EXPECT_EQ(c.particles, d.particles);
+  EXPECT_EQ(c.representation, BeaconRepresentation::kSamples);
+  EXPECT_EQ(c.proposal, RbpfProposal::kStandard);
+  EXPECT_EQ(c.gaussian_std_m, d.gaussian_std_m);
+  EXPECT_EQ(c.outlier_weight, d.outlier_weight);
+}
+
+TEST(RbpfKeys, EveryKeyIsRead) {
+  const Scenario s = loadScenarioString(kRbpf +
+                                            "    rbpf:\n"
+                                            "      particles: 250\n"
+                                            "      representation: sog\n"
+                                            "      proposal: improved\n"
+                                            "      ring_samples_per_m: 30\n"
+                                            "      ring_max_samples: 900\n"
+                                            "      sog_spacing_sigmas: 1.5\n"
+                                            "      negligible_weight: 0.001\n"
+                                            "      gaussian_std_m: 0.25\n"
+                                            "      merge_mahalanobis: 0.7\n"
+                                            "      ess_threshold: 0.4\n"
+                                            "      outlier_weight: 0.1\n"
+                                            "      outlier_range_m: 60\n"
+                                            "      reinit_after_outliers: 0\n"
+                                            "      threads: 2\n"
+                                            "      snapshot_particles: 30\n"
+                                            "      snapshot_samples: 40\n",
+                                        "t.yaml");
+  const RbpfConfig& c = s.estimators[0].rbpf;
+  EXPECT_EQ(c.particles, 250);
+  EXPECT_EQ(c.representation, BeaconRepresentation::kMixture);
+  EXPECT_EQ(c.proposal, RbpfProposal::kImproved);
+  EXPECT_EQ(c.ring_samples_per_m, 30.0);
+  EXPECT_EQ(c.ring_max_samples, 900);
+  EXPECT_EQ(c.sog_spacing_sigmas, 1.5);
+  EXPECT_EQ(c.negligible_weight, 0.001);
+  EXPECT_EQ(c.gaussian_std_m, 0.25);
+  EXPECT_EQ(c.merge_mahalanobis, 0.7);
+  EXPECT_EQ(c.ess_threshold, 0.4);
+  EXPECT_EQ(c.outlier_weight, 0.1);
+  EXPECT_EQ(c.outlier_range_m, 60.0);
+  EXPECT_EQ(c.reinit_after_outliers, 0);
+  EXPECT_EQ(c.threads, 2);
+  EXPECT_EQ(c.snapshot_particles, 30);
+  EXPECT_EQ(c.snapshot_samples, 40);
+  // The dump writes them back and reads the same.
+  const std::string once = dumpScenario(s);
+  EXPECT_EQ(dumpScenario(loadScenarioString(once, "dump.yaml")), once);
+  EXPECT_NE(once.find("representation: \"sog\""), std::string::npos);
+}
+
+TEST(RbpfKeys, SetOverridesReachEveryEstimator) {
+  const Scenario s = loadScenarioString(kRbpf, "t.yaml", {"rbpf.particles=40", "rbpf.representation=sog"});
+  EXPECT_EQ(s.estimators[0].rbpf.particles, 40);
+  EXPECT_EQ(s.estimators[0].rbpf.representation, BeaconRepresentation::kMixture);
+  const EstimatorSpec e = estimatorFromOverrides("rbpf", {"rbpf.proposal=improved", "range.sigma_m=0.5"});
+  EXPECT_EQ(e.name, "rbpf");
+  EXPECT_EQ(e.rbpf.proposal, RbpfProposal::kImproved);
+  EXPECT_EQ(e.ekf.range_sigma_m, 0.5);
+}
+
+struct BadKey {
+  std::string text, where, phrase;
+};
+
+class RbpfRejects : public ::testing::TestWithParam<BadKey> {};
+
+TEST_P(RbpfRejects, WithPosition) {
+  EXPECT_TRUE(hasError(errorOf(kRbpf + "    rbpf:\n" + GetParam().text), GetParam().where, GetParam().phrase));
+}
+
+// Line 14 is the key under rbpf; columns point at the value.
+INSTANTIATE_TEST_SUITE_P(
+    Values, RbpfRejects,
+    ::testing::Values(BadKey{"      particles: 0\n", "t.yaml:14:18: ", "estimators.0.rbpf.particles: must be >= 1, got 0"},
+                      BadKey{"      representation: sogg\n", "t.yaml:14:23: ",
+                             "unknown beacon representation 'sogg'; did you mean 'sog'?"},
+                      BadKey{"      proposal: optimal\n", "t.yaml:14:17: ",
+                             "unknown proposal 'optimal'; expected one of: standard, improved"},
+                      BadKey{"      ess_threshold: 0\n", "t.yaml:14:22: ", "must be in (0, 1]"},
+                      BadKey{"      outlier_weight: 1\n", "t.yaml:14:23: ", "must be in [0, 1), got 1"},
+                      BadKey{"      ring_samples_per_m: -2\n", "t.yaml:14:27: ", "must be > 0"},
+                      BadKey{"      threads: -1\n", "t.yaml:14:16: ", "must be >= 0, got -1"},
+                      BadKey{"      particle: 10\n", "t.yaml:14:7: ", "unknown key 'particle'; did you mean 'particles'?"}));
+
+TEST(RbpfKeys, BlancoReplicaLoads) {
+  const Scenario s = loadScenarioFile(std::string(ROLAB_SOURCE_DIR) + "/scenarios/blanco_replica.yaml");
+  EXPECT_EQ(s.sim.beacons.size(), 15u);
+  EXPECT_TRUE(s.sim.robot.loop);
+  EXPECT_EQ(s.sim.robot.waypoints.size(), 16u);
+  // 160 ranging cycles.
+  EXPECT_DOUBLE_EQ(s.sim.duration_s * s.sim.uwb.rate_hz, 160.0);
+  // The same frames for both beacon representations.
+  ASSERT_EQ(s.estimators.size(), 2u);
+  for (const EstimatorSpec& e : s.estimators) {
+    EXPECT_EQ(e.name, "rbpf");
+    EXPECT_FALSE(e.beacons_known);
+  }
+  EXPECT_EQ(s.estimators[0].rbpf.representation, BeaconRepresentation::kSamples);
+  EXPECT_EQ(s.estimators[1].rbpf.representation, BeaconRepresentation::kMixture);
+}
+
+}  // namespace
+}  // namespace rolab::scenarios::testing
