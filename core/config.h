@@ -89,6 +89,7 @@ enum class BeaconMotionKind : std::uint8_t {
   kStatic,      ///< stays at BeaconConfig::position
   kWaypoints,   ///< drives from position through waypoints at speed_mps (and back when loop)
   kRandomWalk,  ///< Brownian motion around position, reflected at radius_m
+  kCarried,     ///< mounted on a second robot that starts at position and follows carrier.path
 };
 
 struct BeaconMotionConfig {
@@ -98,6 +99,12 @@ struct BeaconMotionConfig {
   bool loop = false;                 ///< waypoints: return to position and go round again
   double sigma_m_per_sqrt_s = 0.1;   ///< [m/√s] random walk: per-axis std after t is σ·√t, >= 0
   double radius_m = 2.0;             ///< [m] random walk: stays within this of position, > 0
+  /// carried: the second robot (a Box2D body of carrier.radius_m that collides with the walls,
+  /// not with the main robot), with its own path source and limits. Its start pose is
+  /// (BeaconConfig::position, heading_rad); carrier.start and carrier.radio_id are unused (the
+  /// beacon's id is the radio it carries).
+  RobotConfig carrier = {};
+  double heading_rad = 0.0;          ///< [rad] carried: the second robot's initial heading
 };
 
 struct BeaconConfig {
@@ -310,6 +317,19 @@ struct EkfSlamConfig {
   bool estimate_range_offset = false; ///< add a global range offset [m] to the state
   double range_scale_sigma = 0.1;     ///< prior σ of the scale state (starts at range.scale), > 0
   double range_offset_sigma_m = 0.5;  ///< [m] prior σ of the offset state (starts at range.offset), > 0
+  // ekf-improved-map (estimator/ekf_improved_map.h):
+  /// Which SLAM run gives the prior (q̂, P): false = SLAM1 (no beacon-to-beacon ranges in the EKF,
+  /// so the optimizer counts each of them once), true = SLAM2 (as in the seed's pipeline; the
+  /// optimizer then uses ranges the prior already holds a second time).
+  bool map_prior_b2b = false;
+  std::string map_robust_loss = "cauchy";  ///< "none" (the seed's J exactly), "huber" or "cauchy"
+  double map_robust_scale_m = 0.3;         ///< [m] where the loss bends, > 0
+  // ekf-mds (estimator/ekf_mds.h):
+  double mds_stop_min_s = 1.0;           ///< [s] a stop this long is a corner (virtual node), > 0
+  double mds_stop_max_speed_mps = 0.02;  ///< [m/s] odometry speed below which the robot stands, > 0
+  int mds_min_corners = 3;               ///< corners the patched map must hold to initialize, >= 3
+  double mds_max_fit_rms_m = 1.0;        ///< [m] largest RMS of the corners' fit onto dead reckoning, > 0
+  double mds_init_sigma_m = 0.3;         ///< [m] floor of the σ an MDS-placed beacon enters with, > 0
 };
 
 struct EstimatorSpec {

@@ -3,6 +3,7 @@
 /// @brief The estimator interface. An estimator sees only Frames (never truth), plus the start-up
 /// information in EstimatorInit that a user could know in the field.
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,13 @@ struct EstimatorInit {
   RadioId robot_radio;
   std::vector<KnownBeacon> known_beacons;      ///< empty for SLAM with unknown beacons
   std::uint64_t seed = 0;                      ///< master seed of a stochastic estimator's RngStreams
+};
+
+/// One pose of a trajectory an estimator revises at the end (Estimator::finish).
+struct RevisedPose {
+  double time_s = 0.0;
+  Pose2 pose;                         ///< world_T_robot
+  Mat3 pose_cov = Mat3::Identity();   ///< over (x [m], y [m], theta [rad])
 };
 
 enum class StepStatus : std::uint8_t {
@@ -51,6 +59,12 @@ class Estimator {
   virtual StepResult process(const Frame& frame) = 0;
   virtual Estimate estimate() const = 0;
   virtual BeliefSnapshot snapshot() const = 0;
+  /// Called once, after the last frame. Online estimators return nothing (the default): their
+  /// trajectory is what estimate() said after each frame. Two-pass methods (an offline map
+  /// optimization followed by localization, a late initialization replayed from the start) return
+  /// their final trajectory: the initial estimate, then one pose per processed frame, in order.
+  /// Either way estimate() afterwards is the final answer, map included.
+  virtual std::optional<std::vector<RevisedPose>> finish() { return std::nullopt; }
 };
 
 }  // namespace rolab

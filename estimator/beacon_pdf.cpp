@@ -1,5 +1,6 @@
 #include "estimator/beacon_pdf.h"
 
+#include <Eigen/Cholesky>
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
@@ -126,6 +127,50 @@ ModeUpdate robustEkf(const Gaussian2& g, const Vec2& robot, double z, const Beac
   return u;
 }
 
+/// The Laplace fit of the ranges a sample belief absorbed (see the header): robust Gauss-Newton
+/// from `start`, each range weighted by its inlier probability at the current estimate (a
+/// multipath range then pulls with weight ~0 instead of dragging the mode). Returns false, leaving
+/// the outputs alone, when the information matrix is singular (fewer than two independent
+/// directions), the iteration does not settle, or it leaves the samples' neighbourhood (it ran off
+/// to another basin): the caller falls back to the moment fit then.
+bool laplaceFit(const std::vector<BeaconPdf::RangeRecord>& history, const Vec2& start, const Mat2& start_cov,
+                const BeaconPdfOptions& o, Vec2* mean, Mat2* cov) {
+  constexpr int kMaxIterations = 20;
+  constexpr double kStep2 = 1e-12;  // [m²] converged when the last step is below 1 µm
+  // Leaving the samples: farther than this Mahalanobis distance under the sum of both covariances.
+  constexpr double kMaxDistance2 = 100.0;
+  const double var = o.sigma_m * o.sigma_m;
+  if (history.size() < 2) return false;
+  Vec2 m = start;
+  Mat2 A = Mat2::Zero();
+  bool converged = false;
+  for (int it = 0; it < kMaxIterations && !converged; ++it) {
+    A.setZero();
+    Vec2 g = Vec2::Zero();
+    for (const BeaconPdf::RangeRecord& r : history) {
+      Jac12 H;
+      const double h = RangeModel::range(r.robot, m, nullptr, &H);
+      if (RangeModel::isDegenerate(h)) continue;
+      const double nu = r.range_m - h;
+      const double beta = o.likelihood.inlierProbability(RobustRangeLikelihood::inlierDensity(nu, var));
+      A += (beta / var) * H.transpose() * H;
+      g += (beta / var) * H.transpose() * nu;
+    }
+    if (!(A.determinant() > 0.0)) return false;
+    const Vec2 step = A.ldlt().solve(g);
+    if (!step.allFinite()) return false;
+    m += step;
+    converged = step.squaredNorm() < kStep2;
+  }
+  if (!converged) return false;
+  const Mat2 P = A.inverse();
+  const Vec2 d = m - start;
+  if (!P.allFinite() || !(d.dot((P + start_cov).inverse() * d) < kMaxDistance2)) return false;
+  *mean = m;
+  *cov = 0.5 * (P + P.transpose());
+  return true;
+}
+
 }  // namespace
 
 double largestEigenvalue(const Mat2& m) {
@@ -156,6 +201,7 @@ RingShape RingShape::ofSamples(double radius_m, const BeaconPdfOptions& o, Rng& 
   const int n = static_cast<int>(std::clamp(wanted, static_cast<double>(BeaconPdf::kMinRingSamples),
                                             static_cast<double>(std::max(o.ring_max_samples, BeaconPdf::kMinRingSamples))));
   RingShape shape;
+  shape.radius_m_ = radius_m;
   shape.points_.resize(static_cast<std::size_t>(n));
   const double w = 1.0 / n;
   for (int i = 0; i < n; ++i) {
@@ -179,6 +225,7 @@ RingShape RingShape::ofGaussians(double radius_m, const BeaconPdfOptions& o) {
   const double s = 2.0 * M_PI * r / k_modes;
   const double along = std::max(0.5 * s, 1e-6), across = o.sigma_m;
   RingShape shape;
+  shape.radius_m_ = radius_m;
   shape.modes_.resize(static_cast<std::size_t>(k_modes));
   for (int k = 0; k < k_modes; ++k) {
     const double phi = 2.0 * M_PI * k / k_modes;
@@ -198,14 +245,17 @@ BeaconPdf::Ptr RingShape::placeAt(const Vec2& centre, double turn_rad) const {
   if (modes_.empty()) {
     std::vector<WeightedPoint> points = points_;
     for (WeightedPoint& p : points) p.p = centre + turn * p.p;
-    return BeaconPdf::samples(std::move(points), cell_variance_m2_);
+    // Every sample of the ring stands for 2πr/n of its length: the ring's total weight is 2πr.
+    return BeaconPdf::fromSamples(std::move(points), cell_variance_m2_, {{centre, radius_m_}},
+                                  std::log(2.0 * M_PI * std::max(radius_m_, RangeModel::kMinRange_m)), 0, nullptr);
   }
   std::vector<Gaussian2> modes = modes_;
   for (Gaussian2& g : modes) {
     g.mean = centre + turn * g.mean;
     g.cov = turn * g.cov * turn.transpose();
   }
-  return BeaconPdf::mixture(std::move(modes));
+  return BeaconPdf::fromModes(std::move(modes), {{centre, radius_m_}},
+                              std::log(2.0 * M_PI * std::max(radius_m_, RangeModel::kMinRange_m)), 0, nullptr);
 }
 
 BeaconPdf::Ptr BeaconPdf::ringOfSamples(const Vec2& centre, double radius_m, const BeaconPdfOptions& o, Rng& rng) {
@@ -217,18 +267,23 @@ BeaconPdf::Ptr BeaconPdf::ringOfGaussians(const Vec2& centre, double radius_m, c
 }
 
 BeaconPdf::Ptr BeaconPdf::gaussian(const Vec2& mean, const Mat2& cov) {
-  return fromModes({Gaussian2{mean, cov, 1.0}}, 0, nullptr);
+  return fromModes({Gaussian2{mean, cov, 1.0}}, {}, 0.0, 0, nullptr);
 }
 
-BeaconPdf::Ptr BeaconPdf::samples(std::vector<WeightedPoint> points, double cell_variance_m2) {
-  return fromSamples(std::move(points), cell_variance_m2, 0, nullptr);
+BeaconPdf::Ptr BeaconPdf::samples(std::vector<WeightedPoint> points, double cell_variance_m2,
+                                  std::vector<RangeRecord> history) {
+  return fromSamples(std::move(points), cell_variance_m2, std::move(history), 0.0, 0, nullptr);
 }
 
-BeaconPdf::Ptr BeaconPdf::mixture(std::vector<Gaussian2> modes) { return fromModes(std::move(modes), 0, nullptr); }
+BeaconPdf::Ptr BeaconPdf::mixture(std::vector<Gaussian2> modes) {
+  return fromModes(std::move(modes), {}, 0.0, 0, nullptr);
+}
 
-BeaconPdf::Ptr BeaconPdf::fromSamples(std::vector<WeightedPoint> points, double cell_variance_m2, int outlier_run,
+BeaconPdf::Ptr BeaconPdf::fromSamples(std::vector<WeightedPoint> points, double cell_variance_m2,
+                                      std::vector<RangeRecord> history, double log_mass, int outlier_run,
                                       const BeaconPdfOptions* switch_options) {
   auto pdf = std::make_shared<BeaconPdf>(Token{});
+  pdf->log_mass_ = log_mass;
   pdf->outlier_run_ = outlier_run;
   pdf->cell_variance_m2_ = cell_variance_m2;
   pruneAndNormalize(points, switch_options ? switch_options->negligible_weight : 0.0,
@@ -238,15 +293,20 @@ BeaconPdf::Ptr BeaconPdf::fromSamples(std::vector<WeightedPoint> points, double 
   const double limit = switch_options ? switch_options->gaussian_std_m : 0.0;
   if (switch_options && largestEigenvalue(pdf->cov_) < limit * limit) {
     pdf->kind_ = Kind::kGaussian;
+    // The moment fit stays where the Laplace fit fails (see the header).
+    laplaceFit(history, pdf->mean_, pdf->cov_, *switch_options, &pdf->mean_, &pdf->cov_);
     return pdf;
   }
   pdf->kind_ = Kind::kSamples;
   pdf->samples_ = std::move(points);
+  pdf->history_ = std::move(history);
   return pdf;
 }
 
-BeaconPdf::Ptr BeaconPdf::fromModes(std::vector<Gaussian2> modes, int outlier_run, const BeaconPdfOptions* options) {
+BeaconPdf::Ptr BeaconPdf::fromModes(std::vector<Gaussian2> modes, std::vector<RangeRecord> history, double log_mass,
+                                    int outlier_run, const BeaconPdfOptions* options) {
   auto pdf = std::make_shared<BeaconPdf>(Token{});
+  pdf->log_mass_ = log_mass;
   pdf->outlier_run_ = outlier_run;
   const auto weight = [](Gaussian2& g) -> double& { return g.weight; };
   pruneAndNormalize(modes, options ? options->negligible_weight : 0.0, weight);
@@ -262,6 +322,7 @@ BeaconPdf::Ptr BeaconPdf::fromModes(std::vector<Gaussian2> modes, int outlier_ru
   }
   pdf->kind_ = Kind::kMixture;
   pdf->modes_ = std::move(modes);
+  pdf->history_ = std::move(history);
   return pdf;
 }
 
@@ -294,7 +355,49 @@ BeaconPdf::Update BeaconPdf::updateSamples(const Vec2& robot, double z, const Be
   }
   if (!(total > 0.0)) return {shared_from_this(), 0.0, 0.0};
   const double beta = inlier / total;
-  return {fromSamples(std::move(next), cell_variance_m2_, beta < 0.5 ? outlier_run_ + 1 : 0, &o), total, beta};
+  std::vector<RangeRecord> history = history_;
+  if (history.size() < kMaxRangeHistory) history.push_back({robot, z});
+  return {fromSamples(std::move(next), cell_variance_m2_, std::move(history), log_mass_ + std::log(total),
+                      beta < 0.5 ? outlier_run_ + 1 : 0, &o),
+          total, beta};
+}
+
+BeaconPdf::Ptr BeaconPdf::withRing(const BeaconPdf& ring, const BeaconPdfOptions& o) const {
+  if (kind_ == Kind::kMixture) return withModeRing(ring, o);
+  if (kind_ != Kind::kSamples || ring.kind_ != Kind::kSamples || history_.empty() || ring.history_.empty() ||
+      history_.size() >= kMaxRangeHistory ||
+      samples_.size() + ring.samples_.size() > 4 * static_cast<std::size_t>(std::max(o.ring_max_samples, 1)))
+    return shared_from_this();
+  const double var = o.sigma_m * o.sigma_m;
+  // Log weights of both sets on one scale; the ring's own range (last in the history) is left out
+  // for its samples, which were drawn from it.
+  std::vector<WeightedPoint> points;
+  std::vector<double> log_w;
+  points.reserve(samples_.size() + ring.samples_.size());
+  log_w.reserve(points.capacity());
+  for (const WeightedPoint& s : samples_) {
+    points.push_back(s);
+    log_w.push_back(log_mass_ + std::log(s.weight));
+  }
+  const std::size_t earlier = history_.size() - 1;
+  for (const WeightedPoint& s : ring.samples_) {
+    double lw = ring.log_mass_ + std::log(s.weight);
+    for (std::size_t i = 0; i < earlier; ++i) {
+      const RangeRecord& r = history_[i];
+      lw += std::log(o.likelihood.mixture(RobustRangeLikelihood::inlierDensity(r.range_m - RangeModel::range(r.robot, s.p), var)));
+    }
+    points.push_back(s);
+    log_w.push_back(lw);
+  }
+  const double top = *std::max_element(log_w.begin(), log_w.end());
+  if (!std::isfinite(top)) return shared_from_this();
+  double sum = 0.0;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    points[i].weight = std::exp(log_w[i] - top);
+    sum += points[i].weight;
+  }
+  return fromSamples(std::move(points), std::max(cell_variance_m2_, ring.cell_variance_m2_), history_,
+                     top + std::log(sum), outlier_run_, &o);
 }
 
 BeaconPdf::Update BeaconPdf::updateGaussian(const Vec2& robot, double z, const BeaconPdfOptions& o) const {
@@ -322,7 +425,46 @@ BeaconPdf::Update BeaconPdf::updateMixture(const Vec2& robot, double z, const Be
   }
   if (!(total > 0.0)) return {shared_from_this(), 0.0, 0.0};
   const double beta = inlier / total;
-  return {fromModes(std::move(next), beta < 0.5 ? outlier_run_ + 1 : 0, &o), total, beta};
+  std::vector<RangeRecord> history = history_;
+  if (history.size() < kMaxRangeHistory) history.push_back({robot, z});
+  return {fromModes(std::move(next), std::move(history), log_mass_ + std::log(total), beta < 0.5 ? outlier_run_ + 1 : 0,
+                    &o),
+          total, beta};
+}
+
+BeaconPdf::Ptr BeaconPdf::withModeRing(const BeaconPdf& ring, const BeaconPdfOptions& o) const {
+  if (ring.kind_ != Kind::kMixture || history_.empty() || ring.history_.empty() ||
+      history_.size() >= kMaxRangeHistory || modes_.size() + ring.modes_.size() > kMaxUnionModes)
+    return shared_from_this();
+  std::vector<Gaussian2> modes;
+  std::vector<double> log_w;
+  modes.reserve(modes_.size() + ring.modes_.size());
+  log_w.reserve(modes.capacity());
+  for (const Gaussian2& g : modes_) {
+    modes.push_back(g);
+    log_w.push_back(log_mass_ + std::log(g.weight));
+  }
+  // Each new mode absorbs the earlier ranges in their order, as if its ring had come first.
+  const std::size_t earlier = history_.size() - 1;
+  for (const Gaussian2& g0 : ring.modes_) {
+    Gaussian2 g{g0.mean, g0.cov, 1.0};
+    double lw = ring.log_mass_ + std::log(g0.weight);
+    for (std::size_t i = 0; i < earlier && std::isfinite(lw); ++i) {
+      const ModeUpdate u = robustEkf(g, history_[i].robot, history_[i].range_m, o);
+      lw += std::log(u.likelihood);
+      g = {u.posterior.mean, u.posterior.cov, 1.0};
+    }
+    modes.push_back(g);
+    log_w.push_back(lw);
+  }
+  const double top = *std::max_element(log_w.begin(), log_w.end());
+  if (!std::isfinite(top)) return shared_from_this();
+  double sum = 0.0;
+  for (std::size_t i = 0; i < modes.size(); ++i) {
+    modes[i].weight = std::exp(log_w[i] - top);
+    sum += modes[i].weight;
+  }
+  return fromModes(std::move(modes), history_, top + std::log(sum), outlier_run_, &o);
 }
 
 std::vector<Gaussian2> BeaconPdf::modes() const {

@@ -10,6 +10,17 @@
 /// Samples and mixtures become one Gaussian once the largest std of their Gaussian fit is below
 /// BeaconPdfOptions::gaussian_std_m (a mixture also when one mode is left).
 ///
+/// The Gaussian that samples become is not the moment fit of the samples but the Laplace fit of
+/// the ranges they absorbed: a sample belief keeps its ranges (robot position, corrected range; at
+/// most kMaxRangeHistory, the first one the ring's), and at the switch a robust Gauss-Newton
+/// (iteratively reweighted by each range's inlier probability) started at the sample mean finds
+/// the mode of Π_k p(z_k | b), whose covariance is (Σ_k β_k H_kᵀH_k / σ²)⁻¹. Why: the samples never
+/// move, so by the time their fit is small only a handful carry weight (a ring of radius 5 m at 20
+/// samples per metre keeps 2 to 20 of its 630, effective size 1 to 4), and the moment fit of a
+/// handful is far too small and off-centre (2-D NEES 14 to 35 at the switch with the robot path
+/// known, against 2). The sample mean only has to land in the right basin. Without ranges (samples
+/// made by BeaconPdf::samples) or when Gauss-Newton fails, the moment fit is used.
+///
 /// Every range is weighed with the robust likelihood of estimator/range_likelihood.h. For a
 /// Gaussian (or a mode) the range's posterior is a two-component mixture, "inlier: EKF update" with
 /// probability β and "outlier: no update" with 1 − β; it is reduced to one Gaussian by moment
@@ -21,6 +32,7 @@
 /// effect). update() returns a new one, so particles that share a belief after resampling hold the
 /// same shared_ptr<const BeaconPdf> until one of them writes, and then only its own pointer moves
 /// (copy-on-write). Safe to read from many threads at once.
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -66,9 +78,20 @@ class BeaconPdf : public std::enable_shared_from_this<BeaconPdf> {
   static Ptr ringOfGaussians(const Vec2& centre, double radius_m, const BeaconPdfOptions& o);
   /// A Gaussian belief (cov may be zero: a surveyed beacon the updates leave where it is).
   static Ptr gaussian(const Vec2& mean, const Mat2& cov);
+  /// One range a sample belief has absorbed: robot position [m, world] and corrected range [m].
+  struct RangeRecord {
+    Vec2 robot = Vec2::Zero();
+    double range_m = 0.0;
+  };
+  /// A sample belief keeps at most this many ranges for its Laplace fit; later ones are not kept
+  /// (the fit then knows less than the samples do, which errs on the wide side).
+  static constexpr std::size_t kMaxRangeHistory = 256;
+
   /// Samples with the given weights (normalized here; they must not all be zero).
-  /// `cell_variance_m2` is the sampling resolution added to the Gaussian fit (see cov()).
-  static Ptr samples(std::vector<WeightedPoint> points, double cell_variance_m2 = 0.0);
+  /// `cell_variance_m2` is the sampling resolution added to the Gaussian fit (see cov());
+  /// `history` the ranges that made these samples (see the file comment), empty if none.
+  static Ptr samples(std::vector<WeightedPoint> points, double cell_variance_m2 = 0.0,
+                     std::vector<RangeRecord> history = {});
   /// A mixture with the given modes (weights normalized here).
   static Ptr mixture(std::vector<Gaussian2> modes);
 
@@ -92,29 +115,59 @@ class BeaconPdf : public std::enable_shared_from_this<BeaconPdf> {
   const std::vector<WeightedPoint>& sampleSet() const { return samples_; }
   /// The modes: one for kGaussian, several (weights summing to 1) for kMixture, none for kSamples.
   std::vector<Gaussian2> modes() const;
+  /// A sample or mixture belief after a range that contradicts it (inlier probability < 1/2):
+  /// its samples (modes) plus `ring`, a ring of the same kind placed around the robot with that
+  /// range (RingShape::placeAt), so that the hypothesis "the earlier ranges were the outliers,
+  /// this one is right" has samples (modes) of its own. Why: a ring is all a belief can ever be
+  /// about, so a ring started by a multipath range would otherwise only ever settle where later
+  /// ranges happen to cross it (on the Blanco replica with 5 % outliers: 3 to 4 m off).
+  /// Called on the posterior of that range (this range last in the history). Each sample keeps
+  /// the weight of the importance sampler that drew it: Π_i p(z_i | s) over the ranges its own
+  /// ring did not come from, times its share of that ring's length (2πr/n), so that two rings'
+  /// weights are comparable; a new mode is run through the robust EKF of every earlier range and
+  /// weighed by the product of their predictive likelihoods, times 2πr/K. A ring from an outlier
+  /// then carries the outlier floor of every earlier range and is pruned at once; a ring from a
+  /// true range takes over from one started by an outlier. Returns this belief itself when it is
+  /// neither samples nor a mixture, `ring` is of another kind, the history is full, or the union
+  /// would exceed 4·ring_max_samples samples (4·kMaxUnionModes modes).
+  Ptr withRing(const BeaconPdf& ring, const BeaconPdfOptions& o) const;
+
+  /// Most modes a mixture may reach by withRing().
+  static constexpr std::size_t kMaxUnionModes = 1024;
+
+  /// The ranges a sample or mixture belief has absorbed, its ring's first (empty for a Gaussian
+  /// and for beliefs made by samples() or mixture() without one).
+  const std::vector<RangeRecord>& rangeHistory() const { return history_; }
   /// How many of the latest ranges in a row had inlier probability < 1/2.
   int outlierRun() const { return outlier_run_; }
   double cellVariance() const { return cell_variance_m2_; }
 
  private:
+  friend class RingShape;  // places rings through fromSamples, with their mass
   struct Token {};  // make_shared needs a public constructor; the token keeps it private in effect
 
  public:
   explicit BeaconPdf(Token) {}
 
  private:
-  static Ptr fromSamples(std::vector<WeightedPoint> points, double cell_variance_m2, int outlier_run,
-                         const BeaconPdfOptions* switch_options);
-  static Ptr fromModes(std::vector<Gaussian2> modes, int outlier_run, const BeaconPdfOptions* options);
+  static Ptr fromSamples(std::vector<WeightedPoint> points, double cell_variance_m2, std::vector<RangeRecord> history,
+                         double log_mass, int outlier_run, const BeaconPdfOptions* switch_options);
+  static Ptr fromModes(std::vector<Gaussian2> modes, std::vector<RangeRecord> history, double log_mass,
+                       int outlier_run, const BeaconPdfOptions* options);
   Update updateSamples(const Vec2& robot, double z, const BeaconPdfOptions& o) const;
   Update updateGaussian(const Vec2& robot, double z, const BeaconPdfOptions& o) const;
   Update updateMixture(const Vec2& robot, double z, const BeaconPdfOptions& o) const;
+  Ptr withModeRing(const BeaconPdf& ring, const BeaconPdfOptions& o) const;
 
   Kind kind_ = Kind::kGaussian;
   Vec2 mean_ = Vec2::Zero();
   Mat2 cov_ = Mat2::Zero();
   std::vector<WeightedPoint> samples_;
   std::vector<Gaussian2> modes_;  // kMixture only; a Gaussian is mean_ and cov_
+  std::vector<RangeRecord> history_;  // kSamples and kMixture only
+  // kSamples, kMixture: log of the total weight before normalization (ring length times the
+  // marginal likelihood of every later range), to weigh one ring against another.
+  double log_mass_ = 0.0;
   double cell_variance_m2_ = 0.0;
   int outlier_run_ = 0;
 };
@@ -136,10 +189,12 @@ class RingShape {
   /// 2πk/K on the circle of radius r, each with std σ across the ring and s/2 along it
   /// (s = 2πr/K, the actual spacing).
   static RingShape ofGaussians(double radius_m, const BeaconPdfOptions& o);
-  /// The belief of the ring turned by `turn_rad` and centred at `centre` [m, world frame].
+  /// The belief of the ring turned by `turn_rad` and centred at `centre` [m, world frame]. A sample
+  /// ring records its range (centre, radius) as the first of its range history.
   BeaconPdf::Ptr placeAt(const Vec2& centre, double turn_rad = 0.0) const;
 
  private:
+  double radius_m_ = 0.0;
   std::vector<WeightedPoint> points_;  // offsets from the centre (samples)
   std::vector<Gaussian2> modes_;       // offsets from the centre (mixture)
   double cell_variance_m2_ = 0.0;

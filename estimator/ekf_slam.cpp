@@ -54,6 +54,12 @@ RangeCalibration EkfSlam::calibration() const {
   return c;
 }
 
+void EkfSlam::addBeaconPrior(BeaconId id, const Gaussian2& g) {
+  if (beacons_.contains(id)) return;
+  pending_.erase(id);
+  addBeacon(id, g);
+}
+
 void EkfSlam::addBeacon(BeaconId id, const Gaussian2& g) {
   const int n = static_cast<int>(x_.size());
   x_.conservativeResize(n + 2);

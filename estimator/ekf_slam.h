@@ -40,6 +40,10 @@ class EkfSlam final : public Estimator {
   int beaconIndex(BeaconId id) const;
   /// Current range calibration (the state's when estimated).
   RangeCalibration calibration() const;
+  /// Puts beacon `id` into the state now with prior `g` and no cross-covariance (an external
+  /// initialization, e.g. MDS); ranges gathered in its grid so far are dropped. No-op when the
+  /// beacon is already in the state.
+  void addBeaconPrior(BeaconId id, const Gaussian2& g);
 
  private:
   struct Entry {

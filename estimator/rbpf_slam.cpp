@@ -115,7 +115,7 @@ std::vector<std::optional<RingShape>> RbpfSlam::ringShapes(const std::vector<Usa
     const BeaconId id = ranges[k].beacon;
     const bool needed = std::any_of(particles_.begin(), particles_.end(), [&](const RbpfParticle& p) {
       const BeaconPdf* b = p.map.find(id);
-      return b == nullptr || (config_.reinit_after_outliers > 0 && b->kind() != BeaconPdf::Kind::kGaussian);
+      return b == nullptr || b->kind() != BeaconPdf::Kind::kGaussian;
     });
     if (!needed) continue;
     if (config_.representation == BeaconRepresentation::kSamples) {
@@ -206,6 +206,10 @@ void RbpfSlam::stepParticle(std::size_t i, const Frame& frame, double span_s, co
                             u.pdf->outlierRun() >= config_.reinit_after_outliers;
     if (stale_ring) {
       p.map.set(z.beacon, rings[k]->placeAt(at, 2.0 * M_PI * uniform01(rng)));
+    } else if (u.inlier_probability < 0.5 && belief->kind() != BeaconPdf::Kind::kGaussian &&
+               u.pdf->kind() == belief->kind()) {
+      // The samples contradict this range: it may be the right one and their ring the outlier.
+      p.map.set(z.beacon, u.pdf->withRing(*rings[k]->placeAt(at, 2.0 * M_PI * uniform01(rng)), pdf_options_));
     } else if (u.pdf.get() != belief) {
       p.map.set(z.beacon, std::move(u.pdf));
     }

@@ -2,14 +2,16 @@
 
 #include <stdexcept>
 
+#include "estimator/ekf_improved_map.h"
 #include "estimator/ekf_localization.h"
+#include "estimator/ekf_mds.h"
 #include "estimator/ekf_slam.h"
 #include "estimator/rbpf_slam.h"
 
 namespace rolab {
 
 const std::vector<std::string>& estimatorNames() {
-  static const std::vector<std::string> names{"ekf-loc", "ekf-slam", "ekf-slam-b2b", "rbpf"};
+  static const std::vector<std::string> names{"ekf-loc", "ekf-slam", "ekf-slam-b2b", "ekf-improved-map", "ekf-mds", "rbpf"};
   return names;
 }
 
@@ -21,6 +23,8 @@ std::unique_ptr<Estimator> makeEstimator(const EstimatorSpec& spec) {
     slam.beacon_to_beacon = spec.name == "ekf-slam-b2b";
     return std::make_unique<EkfSlam>(spec.ekf, slam, label);
   }
+  if (spec.name == "ekf-improved-map") return std::make_unique<EkfImprovedMap>(spec.ekf, spec.slam, label);
+  if (spec.name == "ekf-mds") return std::make_unique<EkfMds>(spec.ekf, spec.slam, label);
   if (spec.name == "rbpf") return std::make_unique<RbpfSlam>(spec.ekf, spec.rbpf, label);
   throw std::invalid_argument("unknown estimator '" + spec.name + "'");
 }

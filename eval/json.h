@@ -4,6 +4,7 @@
 /// insertion order so files are byte-stable; doubles print with 17 significant digits (round trip),
 /// non-finite numbers as null.
 #include <map>
+#include <limits>
 #include <string>
 #include <variant>
 #include <vector>
@@ -32,6 +33,20 @@ class Json {
   Json& push(Json v);
   bool isObject() const;
   std::string dump(int indent = 2) const;
+  /// Object member `key`, or nullptr (not an object, or no such key).
+  const Json* find(const std::string& key) const {
+    const Object* o = std::get_if<Object>(&v_);
+    if (o == nullptr) return nullptr;
+    for (const auto& [k, v] : *o) {
+      if (k == key) return &v;
+    }
+    return nullptr;
+  }
+  /// The number, or NaN when this is not a number.
+  double number() const {
+    const double* d = std::get_if<double>(&v_);
+    return d != nullptr ? *d : std::numeric_limits<double>::quiet_NaN();
+  }
 
  private:
   using Object = std::vector<std::pair<std::string, Json>>;

@@ -1,5 +1,6 @@
 #include "eval/trajectory_metrics.h"
 
+#include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -109,6 +110,24 @@ PathMetrics pathMetrics(const std::vector<TimedPose>& estimate, const std::vecto
   m.xte_mean_m = sum / n;
   m.xte_std_m = std::sqrt(std::max(0.0, sum2 / n - m.xte_mean_m * m.xte_mean_m));
   return m;
+}
+
+double affineAlignedRmse(const std::vector<Vec2>& a, const std::vector<Vec2>& b) {
+  const std::size_t n = std::min(a.size(), b.size());
+  if (n < 3) return std::numeric_limits<double>::quiet_NaN();
+  Eigen::MatrixXd M(n, 3);
+  Eigen::MatrixXd B(n, 2);
+  for (std::size_t i = 0; i < n; ++i) {
+    M.row(static_cast<Eigen::Index>(i)) << a[i].x(), a[i].y(), 1.0;
+    B.row(static_cast<Eigen::Index>(i)) << b[i].x(), b[i].y();
+  }
+  // Collinear (or coincident) a: rank < 3, no unique affine map. The rank test is relative to the
+  // spread of the points so that it does not depend on the map's units or size.
+  const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(M);
+  if (qr.rank() < 3) return std::numeric_limits<double>::quiet_NaN();
+  const Eigen::MatrixXd X = qr.solve(B);
+  const Eigen::MatrixXd R = M * X - B;
+  return std::sqrt(R.rowwise().squaredNorm().sum() / static_cast<double>(n));
 }
 
 }  // namespace rolab::eval

@@ -42,6 +42,11 @@ struct Rigid2 {
 };
 Rigid2 alignRigid2(const std::vector<Vec2>& a, const std::vector<Vec2>& b);
 
+/// RMS of ||A·a_i + t − b_i|| after the least-squares affine fit (A any 2×2, 6 parameters) of
+/// points a onto b, as the Djugash seed reports map errors. NaN with fewer than 3 pairs or when
+/// the a_i are collinear (the fit is not unique).
+double affineAlignedRmse(const std::vector<Vec2>& a, const std::vector<Vec2>& b);
+
 /// Distance from p to the polyline through `path` (a single point counts as a path).
 double distanceToPolyline(const Vec2& p, const std::vector<Vec2>& path);
 

@@ -56,9 +56,18 @@ std::vector<RangeRow> parsePlazaTd(const TextTable& t) {
   std::vector<RangeRow> rows;
   rows.reserve(t.lines().size());
   for (const Line& l : t.lines()) {
-    t.expectFields(l, 4, 4, {"time [s]", "sender", "receiver", "range [m]"});
-    rows.push_back({t.number(l, 0, "time [s]"), t.id(l, 1, "sender"), t.id(l, 2, "receiver"),
-                    t.nonNegative(l, 3, "range [m]")});
+    t.expectFields(l, 4, 5, {"time [s]", "sender", "receiver", "range [m]", "sensor"});
+    RangeRow r{t.number(l, 0, "time [s]"), t.id(l, 1, "sender"), t.id(l, 2, "receiver"),
+               t.nonNegative(l, 3, "range [m]")};
+    if (l.fields.size() == 5) {
+      const std::string_view kind = l.fields[4].text;
+      if (kind == "sonar") {
+        r.sensor = SensorKind::kSonar;
+      } else if (kind != "uwb") {
+        t.fail(l, l.fields[4], "sensor 'uwb' or 'sonar'");
+      }
+    }
+    rows.push_back(r);
   }
   return rows;
 }
@@ -324,6 +333,11 @@ class RowWriter {
     out_.append(buf.data(), res.ptr);
     return *this;
   }
+  RowWriter& word(std::string_view w) {
+    separate();
+    out_ += w;
+    return *this;
+  }
   void endRow() {
     out_ += '\n';
     at_row_start_ = true;
@@ -384,7 +398,9 @@ void writePlazaFolder(const Dataset& ds, const fs::path& dir) {
       throw DatasetError((dir / "TD.txt").string() + ": row " + std::to_string(i + 1) +
                          ": cannot write a negative range");
     }
-    td.time(r.time_s, i).id(r.sender).id(r.receiver).value(r.range_m, i).endRow();
+    td.time(r.time_s, i).id(r.sender).id(r.receiver).value(r.range_m, i);
+    if (r.sensor == SensorKind::kSonar) td.word("sonar");
+    td.endRow();
   }
   RowWriter tl(dir / "TL.txt", "beacon_id x[m] y[m]");
   std::set<std::uint32_t> seen;

@@ -3,7 +3,9 @@
 /// @brief The dataset folder: rolab's interchange format, in the layout of the CMU Plaza data.
 ///   GT.txt    time x y heading        ground-truth poses (at odometry times)
 ///   DR.txt    time distance dheading  odometry increments since the previous row
-///   TD.txt    time sender receiver range  ranges; sender = robot radio for robot ranges
+///   TD.txt    time sender receiver range [sensor]  ranges; sender = robot radio for robot ranges;
+///             sensor "uwb" (the default when the column is absent, as in Plaza) or "sonar"; the
+///             writer adds the column only to sonar rows, so UWB-only folders keep Plaza's 4 columns
 ///   TL.txt    id x y                  surveyed / true beacon positions
 ///   robot.txt id                      (rolab extension) the robot's radio id
 /// Whitespace separated (spaces or tabs), one row per line, SI units. A line whose first non-blank
@@ -54,6 +56,7 @@ struct RangeRow {
   std::uint32_t sender = 0;
   std::uint32_t receiver = 0;
   double range_m = 0.0;  ///< [m] as measured, >= 0
+  SensorKind sensor = SensorKind::kUwb;  ///< TD.txt's optional 5th column: "uwb" (default) or "sonar"
 };
 struct BeaconRow {
   std::uint32_t id = 0;

@@ -182,7 +182,7 @@ void DatasetRecorder::addFrame(const Frame& frame) {
     ds_.dr.push_back({frame.time_s, frame.odometry.distance_m, frame.odometry.dtheta_rad});
   }
   for (const RangeMeasurement& m : frame.ranges) {
-    ds_.td.push_back({m.time_s, m.from.value, m.to.value, m.range_m});
+    ds_.td.push_back({m.time_s, m.from.value, m.to.value, m.range_m, m.sensor});
   }
 }
 

@@ -108,7 +108,8 @@ const Names<Axis>& axisNames() {
 const Names<BeaconMotionKind>& beaconMotionNames() {
   static const Names<BeaconMotionKind> names = {{"static", BeaconMotionKind::kStatic},
                                                 {"waypoints", BeaconMotionKind::kWaypoints},
-                                                {"random_walk", BeaconMotionKind::kRandomWalk}};
+                                                {"random_walk", BeaconMotionKind::kRandomWalk},
+                                                {"carried", BeaconMotionKind::kCarried}};
   return names;
 }
 const Names<Polling>& pollingNames() {
@@ -242,23 +243,32 @@ void checkPath(const Reader& reader, const Cursor& at, RobotConfig& robot) {
   }
 }
 
-const Section<RobotConfig>& pathSection() {
+std::vector<detail::Field<RobotConfig>> pathFields() {
   using F = Fields<RobotConfig>;
   const auto path = [](auto member) {
     return [member](auto& r) -> auto& { return r.path.*member; };
   };
-  static const Section<RobotConfig> section(
-      {choice<RobotConfig>("type", path(&PathConfig::kind), pathKindNames(), "path type"),
-       F::values("waypoints", &RobotConfig::waypoints), F::value("loop", &RobotConfig::loop),
-       F::value("dwell_s", path(&PathConfig::dwell_s), nonNegative()),
-       F::value("center", path(&PathConfig::center)),
-       F::value("radius_m", path(&PathConfig::radius_m), positive()),
-       F::value("clockwise", path(&PathConfig::clockwise)),
-       F::value("min", path(&PathConfig::area_min)), F::value("max", path(&PathConfig::area_max)),
-       F::value("spacing_m", path(&PathConfig::spacing_m), positive()),
-       choice<RobotConfig>("lanes", path(&PathConfig::lanes), axisNames(), "lane axis"),
-       F::list("segments", path(&PathConfig::segments), segmentSection())},
-      checkPath);
+  return {choice<RobotConfig>("type", path(&PathConfig::kind), pathKindNames(), "path type"),
+          F::values("waypoints", &RobotConfig::waypoints), F::value("loop", &RobotConfig::loop),
+          F::value("dwell_s", path(&PathConfig::dwell_s), nonNegative()),
+          F::value("center", path(&PathConfig::center)),
+          F::value("radius_m", path(&PathConfig::radius_m), positive()),
+          F::value("clockwise", path(&PathConfig::clockwise)),
+          F::value("min", path(&PathConfig::area_min)), F::value("max", path(&PathConfig::area_max)),
+          F::value("spacing_m", path(&PathConfig::spacing_m), positive()),
+          choice<RobotConfig>("lanes", path(&PathConfig::lanes), axisNames(), "lane axis"),
+          F::list("segments", path(&PathConfig::segments), segmentSection())};
+}
+
+const Section<RobotConfig>& pathSection() {
+  static const Section<RobotConfig> section(pathFields(), checkPath);
+  return section;
+}
+
+// A carrier's path is checked by the beacon motion only when the motion is 'carried', so that a
+// dumped static beacon (which lists the unused carrier keys with their defaults) loads back.
+const Section<RobotConfig>& carrierPathSection() {
+  static const Section<RobotConfig> section(pathFields());
   return section;
 }
 
@@ -278,6 +288,22 @@ const Section<RobotConfig>& robotSection() {
   return section;
 }
 
+// The second robot that carries a beacon: the robot section without radio_id and start (the
+// beacon's id and position stand for them).
+const Section<RobotConfig>& carrierSection() {
+  using F = Fields<RobotConfig>;
+  static const Section<RobotConfig> section({
+      F::section("path", self, carrierPathSection()),
+      F::value("speed_mps", &RobotConfig::speed_mps, positive()),
+      F::value("max_turn_rate_radps", &RobotConfig::max_turn_rate_radps, positive()),
+      F::value("waypoint_tolerance_m", &RobotConfig::waypoint_tolerance_m, positive()),
+      F::value("radius_m", &RobotConfig::radius_m, positive()),
+      F::value("max_accel_mps2", &RobotConfig::max_accel_mps2, nonNegative()),
+      F::value("max_angular_accel_radps2", &RobotConfig::max_angular_accel_radps2, nonNegative()),
+  });
+  return section;
+}
+
 const Section<BeaconMotionConfig>& beaconMotionSection() {
   using F = Fields<BeaconMotionConfig>;
   using M = BeaconMotionConfig;
@@ -285,10 +311,20 @@ const Section<BeaconMotionConfig>& beaconMotionSection() {
       {choice<M>("type", &M::kind, beaconMotionNames(), "beacon motion"), F::values("waypoints", &M::waypoints),
        F::value("speed_mps", &M::speed_mps, positive()), F::value("loop", &M::loop),
        F::value("sigma_m_per_sqrt_s", &M::sigma_m_per_sqrt_s, nonNegative()),
-       F::value("radius_m", &M::radius_m, positive())},
+       F::value("radius_m", &M::radius_m, positive()), F::value("heading_rad", &M::heading_rad),
+       F::section("carrier", &M::carrier, carrierSection())},
       [](const Reader& reader, const Cursor& at, BeaconMotionConfig& motion) {
         requireEntries(reader, at, "waypoints", motion.kind == BeaconMotionKind::kWaypoints && motion.waypoints.empty(),
                        "waypoint", " (a beacon path needs points)");
+        if (motion.kind == BeaconMotionKind::kCarried) {
+          const Cursor carrier = at.at("carrier");
+          if (carrier.path == at.path) {
+            reader.fail(at, "missing required key 'carrier' (beacon motion 'carried' needs the second robot)");
+          }
+          const Cursor path = carrier.at("path");
+          if (path.path == carrier.path) reader.fail(carrier, "missing required key 'path'");
+          checkPath(reader, path, motion.carrier);
+        }
       });
   return section;
 }
@@ -535,6 +571,18 @@ const Section<EkfSlamConfig>& slamSection() {
       F::value("estimate_range_offset", &S::estimate_range_offset),
       F::value("range_scale_sigma", &S::range_scale_sigma, positive()),
       F::value("range_offset_sigma_m", &S::range_offset_sigma_m, positive()),
+      F::value("map_prior_b2b", &S::map_prior_b2b),
+      F::value("map_robust_loss", &S::map_robust_loss, [](const std::string& v) {
+        return v == "none" || v == "huber" || v == "cauchy"
+                   ? std::string()
+                   : "unknown robust loss '" + v + "'; expected one of: none, huber, cauchy";
+      }),
+      F::value("map_robust_scale_m", &S::map_robust_scale_m, positive()),
+      F::value("mds_stop_min_s", &S::mds_stop_min_s, positive()),
+      F::value("mds_stop_max_speed_mps", &S::mds_stop_max_speed_mps, positive()),
+      F::value("mds_min_corners", &S::mds_min_corners, detail::atLeast(3)),
+      F::value("mds_max_fit_rms_m", &S::mds_max_fit_rms_m, positive()),
+      F::value("mds_init_sigma_m", &S::mds_init_sigma_m, positive()),
   });
   return section;
 }
@@ -666,7 +714,7 @@ ScenarioError::ScenarioError(std::string file, int line, int column, const std::
 
 const std::vector<std::string>& knownEstimatorNames() {
   // The one list of estimator names the loader accepts; extend it as estimator/ registers more.
-  static const std::vector<std::string> names = {"ekf-loc", "ekf-slam", "ekf-slam-b2b", "rbpf"};
+  static const std::vector<std::string> names = {"ekf-loc", "ekf-slam", "ekf-slam-b2b", "ekf-improved-map", "ekf-mds", "rbpf"};
   return names;
 }
 

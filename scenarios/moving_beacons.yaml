@@ -3,6 +3,8 @@
 # What it exercises:
 # - a beacon carried along a line and back (waypoint motion at 0.3 m/s, looping);
 # - a beacon drifting in a random walk (Brownian, 0.05 m/√s, kept within 1.5 m of its start);
+# - a beacon carried by a second robot driving a 4 m square at 0.4 m/s (it collides with walls like
+#   the main robot, not with it);
 # - a beacon switched off for 30 s and again for 10 s;
 # - beacon-to-beacon ranges between the beacons in reach (1 Hz, every pair);
 # - a circular robot path (centre (0, 0), radius 8 m).
@@ -37,6 +39,15 @@ beacons:
   - id: 6
     position: [0.0, 10.0]
     motion: {type: random_walk, sigma_m_per_sqrt_s: 0.05, radius_m: 1.5}
+  - id: 8
+    position: [-2.0, -2.0]
+    motion:
+      type: carried
+      heading_rad: 0.0
+      carrier:
+        path: {type: polygon, waypoints: [[2.0, -2.0], [2.0, 2.0], [-2.0, 2.0], [-2.0, -2.0]], loop: true}
+        speed_mps: 0.4
+        max_turn_rate_radps: 1.0
   - id: 7
     position: [0.0, -11.0]
     off_intervals: [[30.0, 60.0], [90.0, 100.0]]    # [s] [from, to)

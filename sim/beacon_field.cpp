@@ -7,10 +7,20 @@
 
 namespace rolab::sim {
 
-BeaconField::BeaconField(const std::vector<BeaconConfig>& beacons, const RngStreams& streams) {
+BeaconField::BeaconField(const std::vector<BeaconConfig>& beacons, const WorldConfig& world,
+                         const RngStreams& streams) {
   beacons_.reserve(beacons.size());
   for (const BeaconConfig& c : beacons) {
-    Beacon b{c, {}, {}, streams.stream("sim.beacon.walk", c.id), c.position, c.position};
+    Beacon b{c, {}, {}, streams.stream("sim.beacon.walk", c.id), c.position, c.position, {}, {}, {}, {}};
+    if (c.motion.kind == BeaconMotionKind::kCarried) {
+      RobotConfig carrier = c.motion.carrier;
+      carrier.start = Pose2(c.position.x(), c.position.y(), c.motion.heading_rad);
+      carrier.radio_id = c.id;
+      b.carrier_world = std::make_unique<PhysicsWorld>(world, carrier);
+      b.carrier_follower = makePathFollower(carrier);
+      b.carrier_limiter = std::make_unique<DriveLimiter>(carrier);
+      b.carrier_pose = carrier.start;
+    }
     if (c.motion.kind == BeaconMotionKind::kWaypoints) {
       b.path.push_back(c.position);
       b.path.insert(b.path.end(), c.motion.waypoints.begin(), c.motion.waypoints.end());
@@ -73,6 +83,12 @@ void BeaconField::advance(double t0_s, double t1_s) {
           p = b.config.position + (folded / r) * off;
         }
         b.now = p;
+        break;
+      }
+      case BeaconMotionKind::kCarried: {
+        const DriveCommand cmd = b.carrier_limiter->apply(b.carrier_follower->update(b.carrier_pose, t0_s, dt), dt);
+        b.carrier_pose = b.carrier_world->step(b.carrier_pose, cmd, dt);
+        b.now = Vec2(b.carrier_pose.x, b.carrier_pose.y);
         break;
       }
     }

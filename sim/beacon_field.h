@@ -3,12 +3,16 @@
 /// @brief The beacons of a simulation: where each one is and whether it is switched on, at any
 /// time inside the current step.
 #include <cstddef>
+#include <memory>
 #include <vector>
 
 #include "core/config.h"
 #include "core/ids.h"
 #include "core/rng.h"
 #include "core/types.h"
+#include "sim/drive_limiter.h"
+#include "sim/path_follower.h"
+#include "sim/physics_world.h"
 
 namespace rolab::sim {
 
@@ -20,10 +24,13 @@ namespace rolab::sim {
 /// otherwise). A random-walk beacon moves by σ·√dt·(N(0,1), N(0,1)) per step, reflected back into
 /// the disc of radius_m around its start; its stream is "sim.beacon.walk" with the beacon's radio
 /// id as index, so adding or reordering beacons leaves the other walks unchanged. A beacon is off
-/// at time t when t lies in one of its [from, to) intervals.
+/// at time t when t lies in one of its [from, to) intervals. A carried beacon rides on a second
+/// robot: its own path source and DriveLimiter, and its own Box2D world holding the same walls
+/// (so it collides with walls but not with the main robot), stepped with the main robot's dt;
+/// the beacon's position is that robot's centre.
 class BeaconField {
  public:
-  BeaconField(const std::vector<BeaconConfig>& beacons, const RngStreams& streams);
+  BeaconField(const std::vector<BeaconConfig>& beacons, const WorldConfig& world, const RngStreams& streams);
 
   std::size_t size() const { return beacons_.size(); }
   RadioId id(std::size_t i) const { return RadioId(beacons_[i].config.id); }
@@ -49,6 +56,11 @@ class BeaconField {
     Rng walk_rng;
     Vec2 before = Vec2::Zero();    // at the step's start
     Vec2 now = Vec2::Zero();       // at the step's end
+    // carried: the second robot
+    std::unique_ptr<PhysicsWorld> carrier_world;
+    std::unique_ptr<PathFollower> carrier_follower;
+    std::unique_ptr<DriveLimiter> carrier_limiter;
+    Pose2 carrier_pose;
   };
 
   static Vec2 alongPath(const Beacon& b, double t_s);

@@ -46,7 +46,7 @@ struct SimulatedSource::Impl {
         follower(makePathFollower(c.robot)),
         limiter(c.robot),
         odometry(c.odometry, c.odometry_errors, streams.stream("sim.odometry"), streams.stream("sim.odometry.slip")),
-        beacon_field(c.beacons, streams),
+        beacon_field(c.beacons, c.world, streams),
         uwb(c.uwb, RadioId(c.robot.radio_id), streams, walls),
         beacon_ranging(c.uwb, c.beacons, streams, walls),
         sonar(c.sonar, RadioId(c.robot.radio_id), streams, walls),

@@ -19,6 +19,7 @@
 #include "render/renderer.h"
 #include "scenarios/loader.h"
 #include "sim/simulated_source.h"
+#include "tools/live.h"
 #include "tools/pipeline.h"
 
 namespace rolab::tools {
@@ -257,6 +258,64 @@ const char* kReplayHelp =
 
 }  // namespace
 
+eval::Json simulateToRunDir(const Scenario& scn, const fs::path& run_dir, bool quiet) {
+  StagedDir dir(run_dir);
+  writeFileAtomic(dir.staging / "scenario.yaml", scenarios::dumpScenario(scn));
+  sim::SimulatedSource sim(scn.sim, scn.seed);
+  RecordingSource source(sim);
+
+  EstimatorInit base;
+  base.time_s = 0.0;
+  base.initial_pose = scn.sim.robot.start;
+  base.robot_radio = sim.info().robot_radio;
+  base.seed = scn.seed;
+  std::vector<EstimatorRun> runs;
+  for (const auto& spec : scn.estimators) runs.push_back(makeRun(spec, base, sim.info().surveyed));
+
+  TruthChannel truth;
+  truth.pose_at = [&sim](double t) -> std::optional<Pose2> {
+    const auto& h = sim.truthHistory();
+    if (!h.empty() && std::abs(h.back().time_s - t) < 1e-9) return h.back().pose;
+    return std::nullopt;
+  };
+  truth.beacons = sim.trueBeacons();
+  truth.walls = scn.sim.world.walls;
+  if (!sim.beaconTruth().empty()) {
+    // Moving or switching beacons: their latest samples (all taken at the current frame's time)
+    // replace the start positions.
+    truth.beacons_at = [&sim](double) {
+      std::vector<KnownBeacon> now = sim.trueBeacons();
+      const auto& samples = sim.beaconTruth();
+      const double latest = samples.back().time_s;
+      for (auto it = samples.rbegin(); it != samples.rend() && it->time_s == latest; ++it) {
+        for (KnownBeacon& b : now) {
+          if (b.id == it->id) b.position = it->position;
+        }
+      }
+      return now;
+    };
+  }
+
+  PipelineOptions opt;
+  opt.run_dir = dir.staging;
+  opt.output = scn.output;
+  opt.view_min = scn.sim.world.bounds_min;
+  opt.view_max = scn.sim.world.bounds_max;
+  opt.progress = !quiet;
+  eval::Json meta = eval::Json::object();
+  meta["kind"] = "simulation";
+  meta["scenario"] = scn.source_path;
+  meta["seed"] = std::to_string(scn.seed);
+  const PipelineResult result = runPipeline(source, std::move(runs), truth, opt, meta);
+
+  for (const auto& t : sim.truthHistory()) source.recorder().addTruth(t.time_s, t.pose);
+  source.recorder().setBeacons(sim.trueBeacons());
+  hw::writePlazaFolder(source.recorder().dataset(), dir.staging / "dataset");
+  writeSimTruth(sim, dir.staging / "dataset");
+  dir.commit();
+  return result.metrics;
+}
+
 int runCommand(const std::vector<std::string>& argv) {
   Scenario scn;
   fs::path run_dir;
@@ -281,45 +340,7 @@ int runCommand(const std::vector<std::string>& argv) {
   }
 
   try {
-    StagedDir dir(run_dir);
-    writeFileAtomic(dir.staging / "scenario.yaml", scenarios::dumpScenario(scn));
-    sim::SimulatedSource sim(scn.sim, scn.seed);
-    RecordingSource source(sim);
-
-    EstimatorInit base;
-    base.time_s = 0.0;
-    base.initial_pose = scn.sim.robot.start;
-    base.robot_radio = sim.info().robot_radio;
-    base.seed = scn.seed;
-    std::vector<EstimatorRun> runs;
-    for (const auto& spec : scn.estimators) runs.push_back(makeRun(spec, base, sim.info().surveyed));
-
-    TruthChannel truth;
-    truth.pose_at = [&sim](double t) -> std::optional<Pose2> {
-      const auto& h = sim.truthHistory();
-      if (!h.empty() && std::abs(h.back().time_s - t) < 1e-9) return h.back().pose;
-      return std::nullopt;
-    };
-    truth.beacons = sim.trueBeacons();
-    truth.walls = scn.sim.world.walls;
-
-    PipelineOptions opt;
-    opt.run_dir = dir.staging;
-    opt.output = scn.output;
-    opt.view_min = scn.sim.world.bounds_min;
-    opt.view_max = scn.sim.world.bounds_max;
-    opt.progress = !quiet;
-    eval::Json meta = eval::Json::object();
-    meta["kind"] = "simulation";
-    meta["scenario"] = scn.source_path;
-    meta["seed"] = std::to_string(scn.seed);
-    runPipeline(source, std::move(runs), truth, opt, meta);
-
-    for (const auto& t : sim.truthHistory()) source.recorder().addTruth(t.time_s, t.pose);
-    source.recorder().setBeacons(sim.trueBeacons());
-    hw::writePlazaFolder(source.recorder().dataset(), dir.staging / "dataset");
-    writeSimTruth(sim, dir.staging / "dataset");
-    dir.commit();
+    simulateToRunDir(scn, run_dir, quiet);
   } catch (const std::exception& e) {
     return reportFailure("run", e, 1);
   }
@@ -389,6 +410,9 @@ int replayCommand(const std::vector<std::string>& argv) {
       base.initial_pose = p0;
     } else if (!ds.dr.empty()) {
       base.time_s = ds.dr.front().time_s;
+    } else {
+      // No truth and no odometry: a bare tag recording (rolab live). Start as live did.
+      startBareTag(base, tl);
     }
 
     hw::DatasetSource source(ds, "dataset " + dataset_dir);

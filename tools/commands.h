@@ -2,10 +2,20 @@
 /// @file commands.h
 /// @brief The rolab sub-commands. Each returns the process exit status: 0 success, 1 failure
 /// during the run, 2 bad usage or bad input (nothing written).
+#include <filesystem>
 #include <string>
 #include <vector>
 
+#include "core/config.h"
+#include "eval/json.h"
+
 namespace rolab::tools {
+/// Simulates `scn` and runs its estimators into the run folder `run_dir` (staged beside it and
+/// renamed when complete; it must not exist). Returns metrics.json's content. Throws on failure.
+/// `rolab run` and `rolab table` share it.
+eval::Json simulateToRunDir(const Scenario& scn, const std::filesystem::path& run_dir, bool quiet);
+/// rolab table SCENARIO: the Djugash seed's results table (five methods on the same frames).
+int tableCommand(const std::vector<std::string>& args);
 int runCommand(const std::vector<std::string>& args);
 int replayCommand(const std::vector<std::string>& args);
 }  // namespace rolab::tools

@@ -2,6 +2,9 @@
 //
 //   rolab run SCENARIO.yaml [--out DIR] [--seed N] [--no-video] [--set key=value]...
 //   rolab replay DATASET_DIR --estimator NAME [--beacons-known] [--out DIR] [--video] [--set key=value]...
+//   rolab study STUDY.yaml --out DIR [--jobs N] [--shard K/N]
+//   rolab merge DIR... --out DIR
+//   rolab live --device SPEC [--estimator NAME] [--record DIR] [--duration S]
 //
 // This file is the composition root: it is the only place that wires the simulator, the dataset
 // readers, the estimators, evaluation and rendering together.
@@ -15,6 +18,8 @@
 #include <vector>
 
 #include "tools/commands.h"
+#include "tools/study.h"
+#include "tools/live.h"
 
 namespace {
 
@@ -26,6 +31,10 @@ const char* kUsage =
     "commands:\n"
     "  run      simulate a scenario and run its estimators (rolab run --help)\n"
     "  replay   run an estimator on a recorded dataset folder (rolab replay --help)\n"
+    "  study    Monte-Carlo study of a scenario over seeds and variations (rolab study --help)\n"
+    "  merge    combine the shard folders of one study into its summary (rolab merge --help)\n"
+    "  live     run an estimator on a UWB/sonar device or a capture of one (rolab live --help)\n"
+    "  table    the Djugash seed's results table: five EKF methods over seeds (rolab table --help)\n"
     "\n"
     "Each command writes one run folder and prints its path on stdout.\n";
 
@@ -41,6 +50,10 @@ int main(int argc, char** argv) {
   args.erase(args.begin());
   if (cmd == "run") return rolab::tools::runCommand(args);
   if (cmd == "replay") return rolab::tools::replayCommand(args);
+  if (cmd == "study") return rolab::tools::studyCommand(args);
+  if (cmd == "merge") return rolab::tools::mergeCommand(args);
+  if (cmd == "live") return rolab::tools::liveCommand(args);
+  if (cmd == "table") return rolab::tools::tableCommand(args);
   std::fprintf(stderr, "rolab: unknown command '%s'\n\n%s", cmd.c_str(), kUsage);
   return 2;
 }

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <Eigen/Cholesky>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -54,6 +55,28 @@ static void writeBeaconsCsv(const fs::path& path, const Estimate& e) {
   writeFileAtomic(path, text);
 }
 
+// One row of estimates/<label>_pose_errors.csv (layout in pipeline.h).
+static void appendPoseError(std::string& text, long step, double time_s, const Estimate& e, const Pose2& truth,
+                            double ms_step) {
+  const Vec3 err(e.pose.x - truth.x, e.pose.y - truth.y, wrapAngle(e.pose.theta - truth.theta));
+  // NEES only where the covariance is positive definite: a failed Cholesky means the filter's own
+  // uncertainty is not a usable metric, and an empty cell says so instead of a huge number.
+  std::string nees;
+  const Eigen::LLT<Mat3> llt(e.pose_cov);
+  if (llt.info() == Eigen::Success && e.pose_cov.allFinite()) {
+    const double v = err.dot(llt.solve(err));
+    if (std::isfinite(v)) {
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "%.9g", v);
+      nees = buf;
+    }
+  }
+  char line[256];
+  std::snprintf(line, sizeof line, "%ld,%.6f,%.9g,%.9g,%.9g,%.9g,%s,%.4f\n", step, time_s, err(0), err(1), err(2),
+                std::hypot(err(0), err(1)), nees.c_str(), ms_step);
+  text += line;
+}
+
 Progress::Progress(std::string what, long total, bool enabled)
     : what_(std::move(what)), total_(total), enabled_(enabled), tty_(isatty(STDERR_FILENO) == 1), start_s_(nowSeconds()) {}
 
@@ -100,7 +123,8 @@ class FrameSink {
   /// `recent_ranges`: every range measured since the previous drawn frame (a UWB cycle rarely
   /// falls in exactly the frame that is drawn).
   void draw(long step, double t, const std::vector<EstimatorRun>& runs, const std::vector<Vec2>& true_path,
-            const std::optional<Pose2>& true_pose, const std::vector<RangeMeasurement>& recent_ranges) {
+            const std::optional<Pose2>& true_pose, const std::vector<RangeMeasurement>& recent_ranges,
+            const std::vector<KnownBeacon>& true_beacons) {
     render::RenderScene scene;
     scene.view_min = o_.view_min;
     scene.view_max = o_.view_max;
@@ -108,7 +132,7 @@ class FrameSink {
     scene.true_path = true_path;
     scene.has_true_pose = true_pose.has_value();
     if (true_pose) scene.true_pose = *true_pose;
-    scene.true_beacons = truth_.beacons;
+    scene.true_beacons = true_beacons;
     scene.time_s = t;
     scene.step = step;
     for (const auto& r : runs) {
@@ -170,19 +194,27 @@ PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> 
 
   long step = 0;
   std::vector<RangeMeasurement> recent_ranges;
+  std::vector<KnownBeacon> beacons_now = truth.beacons;
+  std::vector<std::optional<Pose2>> step_truth;          // per step, for revised trajectories
+  std::vector<std::vector<double>> step_ms(runs.size());  // per run and step
   while (auto frame = source.next()) {
     ++step;
     if (sink.enabled()) recent_ranges.insert(recent_ranges.end(), frame->ranges.begin(), frame->ranges.end());
     std::optional<Pose2> true_pose;
     if (truth.pose_at) true_pose = truth.pose_at(frame->time_s);
+    if (truth.beacons_at) beacons_now = truth.beacons_at(frame->time_s);
+    step_truth.push_back(true_pose);
     if (true_pose) {
       result.truth.push_back({frame->time_s, *true_pose});
       true_path.push_back(true_pose->translation());
     }
-    for (auto& r : runs) {
+    for (std::size_t k = 0; k < runs.size(); ++k) {
+      EstimatorRun& r = runs[k];
       const double t0 = nowSeconds();
       const StepResult s = r.estimator->process(*frame);
-      r.ms_total += 1e3 * (nowSeconds() - t0);
+      const double ms_step = 1e3 * (nowSeconds() - t0);
+      step_ms[k].push_back(ms_step);
+      r.ms_total += ms_step;
       ++r.steps;
       r.ranges_used += s.ranges_used;
       r.ranges_rejected += s.ranges_rejected;
@@ -191,10 +223,11 @@ PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> 
       if (s.status != StepStatus::kOk) ++r.degenerate_steps;
       const Estimate e = r.estimator->estimate();
       r.trajectory.push_back({e.time_s, e.pose});
-      if (!truth.beacons.empty()) r.beacon_errors.add(step, frame->time_s, e.beacons, truth.beacons);
+      if (true_pose) appendPoseError(r.pose_errors_csv, step, frame->time_s, e, *true_pose, ms_step);
+      if (!beacons_now.empty()) r.beacon_errors.add(step, frame->time_s, e.beacons, beacons_now);
     }
     if (sink.enabled() && (step - 1) % options.output.every_n_steps == 0) {
-      sink.draw(step, frame->time_s, runs, true_path, true_pose, recent_ranges);
+      sink.draw(step, frame->time_s, runs, true_path, true_pose, recent_ranges, beacons_now);
       recent_ranges.clear();
     }
     progress.update(step);
@@ -203,6 +236,32 @@ PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> 
   result.frames = step;
   const long video_frames = sink.finish();
 
+  // Two-pass estimators revise their trajectory now; the per-step pose errors follow it (the
+  // per-step beacon errors stay those of the online pass: the revision is one final map).
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    EstimatorRun& r = runs[k];
+    const double t0 = nowSeconds();
+    const auto revised = r.estimator->finish();
+    r.finish_ms = 1e3 * (nowSeconds() - t0);
+    if (!revised) continue;
+    if (revised->size() != static_cast<std::size_t>(step) + 1) {
+      throw std::runtime_error(r.label + ": revised trajectory has " + std::to_string(revised->size()) +
+                               " poses, expected " + std::to_string(step + 1) + " (initial + one per frame)");
+    }
+    r.trajectory.clear();
+    r.pose_errors_csv.clear();
+    for (std::size_t i = 0; i < revised->size(); ++i) {
+      const RevisedPose& p = (*revised)[i];
+      r.trajectory.push_back({p.time_s, p.pose});
+      if (i == 0 || !step_truth[i - 1]) continue;
+      Estimate e;
+      e.time_s = p.time_s;
+      e.pose = p.pose;
+      e.pose_cov = p.pose_cov;
+      appendPoseError(r.pose_errors_csv, static_cast<long>(i), p.time_s, e, *step_truth[i - 1], step_ms[k][i - 1]);
+    }
+  }
+
   // Outputs.
   if (!result.truth.empty()) writeTum(options.run_dir / "truth.tum", result.truth);
   eval::Json metrics = eval::Json::object();
@@ -210,6 +269,10 @@ PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> 
   for (auto& r : runs) {
     writeTum(options.run_dir / "estimates" / (r.label + ".tum"), r.trajectory);
     writeBeaconsCsv(options.run_dir / "estimates" / (r.label + "_beacons.csv"), r.estimator->estimate());
+    if (!result.truth.empty()) {
+      writeFileAtomic(options.run_dir / "estimates" / (r.label + "_pose_errors.csv"),
+                      "step,time_s,err_x_m,err_y_m,err_theta_rad,pos_error_m,nees_pose,ms_step\n" + r.pose_errors_csv);
+    }
     eval::Json& m = metrics["estimators"][r.label];
     if (!result.truth.empty()) {
       const eval::PathMetrics pm = eval::pathMetrics(r.trajectory, result.truth);
@@ -220,16 +283,29 @@ PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> 
       m["final_error_m"] = pm.final_error_m;
       m["pairs"] = static_cast<long>(pm.pairs);
     }
-    if (!truth.beacons.empty()) {
-      const eval::BeaconMetrics bm = eval::beaconMetrics(r.estimator->estimate().beacons, truth.beacons);
+    if (!beacons_now.empty()) {
+      const eval::BeaconMetrics bm = eval::beaconMetrics(r.estimator->estimate().beacons, beacons_now);
       m["beacons_matched"] = static_cast<long>(bm.matched);
       m["beacon_rmse_m"] = bm.rmse_m;
       m["beacon_rmse_aligned_m"] = bm.rmse_aligned_m;
+      {
+        std::vector<Vec2> est, tru;
+        for (const BeaconEstimate& b : r.estimator->estimate().beacons) {
+          for (const KnownBeacon& t : beacons_now) {
+            if (t.id == b.id) {
+              est.push_back(b.mean);
+              tru.push_back(t.position);
+            }
+          }
+        }
+        m["beacon_rmse_affine_m"] = eval::affineAlignedRmse(est, tru);
+      }
       m["beacon_nees_mean"] = bm.nees_mean;
       writeFileAtomic(options.run_dir / "estimates" / (r.label + "_beacon_errors.csv"),
-                      r.beacon_errors.csv(truth.beacons));
+                      r.beacon_errors.csv(beacons_now));
     }
     m["ms_per_step_mean"] = r.steps > 0 ? r.ms_total / static_cast<double>(r.steps) : 0.0;
+    m["finish_ms"] = r.finish_ms;
     m["steps"] = r.steps;
     m["ranges_used"] = r.ranges_used;
     m["ranges_rejected"] = r.ranges_rejected;

@@ -11,6 +11,13 @@
 ///   estimates/<label>.tum    one trajectory per estimator, same stamps as truth where truth exists
 ///   estimates/<label>_beacons.csv  final beacon estimates: id,x,y,cov_xx,cov_xy,cov_yy
 ///   estimates/<label>_beacon_errors.csv  beacon errors per frame (eval/beacon_metrics.h), with true beacons
+///   estimates/<label>_pose_errors.csv    robot pose errors, one row per frame that has truth:
+///       step,time_s,err_x_m,err_y_m,err_theta_rad,pos_error_m,nees_pose,ms_step
+///     error = estimate − truth in the world frame (err_theta_rad wrapped to (−π, π]);
+///     pos_error_m = ||(err_x_m, err_y_m)||; nees_pose = eᵀ P⁻¹ e with the estimator's 3×3 pose
+///     covariance P over (x, y, θ) (χ² with 3 degrees of freedom for a consistent filter), empty
+///     when P is not positive definite; ms_step = wall-clock time of that process() call [ms], the
+///     one column that differs between runs of the same seed. Numbers %.9g, times %.6f.
 ///   metrics.json             {"estimators": {label: {ate_rmse_m, ...}}, "source": {...}}
 ///   frames/frame_NNNNN.png   when video is on and frames are kept
 ///   video.mp4                H.264, when video is on
@@ -34,7 +41,11 @@ namespace rolab::tools {
 struct TruthChannel {
   /// True pose at time t, if known (called once per frame, after next()).
   std::function<std::optional<Pose2>(double t)> pose_at;
-  std::vector<KnownBeacon> beacons;  ///< true beacon positions
+  std::vector<KnownBeacon> beacons;  ///< true beacon positions (of moving beacons: at the start)
+  /// True beacon positions at time t (called once per frame, after next()), for worlds whose
+  /// beacons move; when empty, `beacons` hold at every time. Beacon errors per frame, the final
+  /// beacon metrics and the drawn true beacons use it.
+  std::function<std::vector<KnownBeacon>(double t)> beacons_at;
   std::vector<WallConfig> walls;     ///< world geometry to draw
 };
 
@@ -55,6 +66,8 @@ struct EstimatorRun {
   double nis_sum = 0.0;
   int degenerate_steps = 0;
   eval::BeaconErrorSeries beacon_errors;  ///< per frame, when the truth has beacons
+  double finish_ms = 0.0;                 ///< [ms] Estimator::finish() (the offline pass of two-pass methods)
+  std::string pose_errors_csv;            ///< rows of estimates/<label>_pose_errors.csv (no header)
 };
 
 struct PipelineResult {

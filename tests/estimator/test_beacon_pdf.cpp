@@ -2,6 +2,7 @@
 // Gaussian, the sum-of-Gaussians ring and its pruning and merging.
 #include <gtest/gtest.h>
 
+#include <Eigen/LU>
 #include <cmath>
 
 #include "core/rng.h"
@@ -162,6 +163,68 @@ TEST(BeaconSamples, RingConvergesAndSwitchesNearTheBeacon) {
   ASSERT_EQ(b->kind(), BeaconPdf::Kind::kGaussian);
   EXPECT_LT(std::sqrt(largestEigenvalue(b->cov())), 0.2);
   EXPECT_LT((b->mean() - beacon).norm(), 4.0 * 0.05);
+}
+
+TEST(BeaconSamples, SwitchGivesTheLaplaceFitOfTheRanges) {
+  // Beacon at (3, 4); exact ranges (no outlier component, σ = 0.1) from (0, 0), (6, 0), (3, -2)
+  // in the history and a fourth from (0, 8) with the update. Samples: a tight cloud around
+  // (3.05, 3.97), off the beacon, so that their moment fit is small and the switch happens.
+  // Expected: the Gaussian is the Gauss-Newton answer, mean (3, 4) (exact ranges), covariance
+  // (Σ_k H_kᵀH_k / σ²)⁻¹ with H_k the unit vector from robot k to the beacon; not the moment fit.
+  BeaconPdfOptions o = options(0.1);
+  o.gaussian_std_m = 0.3;
+  const Vec2 beacon(3.0, 4.0);
+  const Vec2 robots[] = {Vec2(0, 0), Vec2(6, 0), Vec2(3, -2), Vec2(0, 8)};
+  std::vector<BeaconPdf::RangeRecord> history;
+  for (int k = 0; k < 3; ++k) history.push_back({robots[k], (beacon - robots[k]).norm()});
+  const auto pdf = BeaconPdf::samples({{Vec2(3.05, 3.97), 1.0}, {Vec2(3.06, 3.96), 1.0}, {Vec2(3.04, 3.98), 1.0}},
+                                      1e-4, history);
+  const BeaconPdf::Update u = pdf->update(robots[3], (beacon - robots[3]).norm(), o);
+  ASSERT_EQ(u.pdf->kind(), BeaconPdf::Kind::kGaussian);
+  Mat2 A = Mat2::Zero();
+  for (const Vec2& r : robots) {
+    const Vec2 h = (beacon - r).normalized();
+    A += h * h.transpose() / 0.01;
+  }
+  const Mat2 expected = A.inverse();
+  EXPECT_NEAR((u.pdf->mean() - beacon).norm(), 0.0, 1e-9);
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < 2; ++j) EXPECT_NEAR(u.pdf->cov()(i, j), expected(i, j), 1e-9 * expected.norm()) << i << j;
+}
+
+TEST(BeaconSamples, SwitchedGaussianIsConsistent) {
+  // The robot drives a radius-5 circle around the origin (0.04 rad per range, position known)
+  // and ranges a beacon at (1.5, -3) with σ = 0.1 (outlier weight 0.05, as the filter's default)
+  // from a ring of 20 samples per metre, switching below 0.3 m. Over T = 200 independent trials
+  // the 2-D NEES of the Gaussian right after the switch must average inside the two-sided 95 %
+  // χ² bounds [χ²(0.025, 2T), χ²(0.975, 2T)] / T = [1.732, 2.287]. (The moment fit of the few
+  // samples that carry weight by then averages about 3; a correct Laplace fit about 2.)
+  BeaconPdfOptions o = options(0.1, 0.05);
+  o.ring_samples_per_m = 20.0;
+  o.negligible_weight = 1e-5;
+  o.gaussian_std_m = 0.3;
+  const Vec2 beacon(1.5, -3.0);
+  const int T = 200;
+  double nees_sum = 0.0;
+  int switched = 0;
+  for (int t = 0; t < T; ++t) {
+    Rng rng = RngStreams(1000 + static_cast<std::uint64_t>(t)).stream("test.switch");
+    BeaconPdf::Ptr b;
+    for (int step = 0; step < 160 && (b == nullptr || b->kind() != BeaconPdf::Kind::kGaussian); ++step) {
+      const double a = 0.04 * step;
+      const Vec2 robot(5.0 * std::cos(a), 5.0 * std::sin(a));
+      const double z = (beacon - robot).norm() + 0.1 * gaussian(rng);
+      b = b == nullptr ? BeaconPdf::ringOfSamples(robot, z, o, rng) : b->update(robot, z, o).pdf;
+    }
+    if (b->kind() != BeaconPdf::Kind::kGaussian) continue;
+    ++switched;
+    const Vec2 d = b->mean() - beacon;
+    nees_sum += d.dot(b->cov().inverse() * d);
+  }
+  ASSERT_EQ(switched, T);
+  const double anees = nees_sum / T;
+  EXPECT_GT(anees, 1.732);
+  EXPECT_LT(anees, 2.287);
 }
 
 TEST(BeaconGaussian, EkfUpdateHasTheLinearAnswer) {

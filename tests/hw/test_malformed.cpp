@@ -50,10 +50,12 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(
         // Line "3858.062 2 5" has 12 characters: the missing 4th field would start at column 13.
         BadCase{"TooFewFields", "plaza", {{"TD.txt", "3858.062 2 5\n"}}, "TD.txt",
-                ":1:13: expected range [m] (field 4 of 4), got end of line"},
-        BadCase{"TooManyFields", "plaza", {{"TD.txt", "1 2 5 3.0 7\n"}}, "TD.txt",
-                ":1:11: expected end of line after 4 fields (time [s] sender receiver range [m]), "
+                ":1:13: expected range [m] (field 4 of 5), got end of line"},
+        BadCase{"TooManyFields", "plaza", {{"TD.txt", "1 2 5 3.0 sonar 7\n"}}, "TD.txt",
+                ":1:17: expected end of line after 5 fields (time [s] sender receiver range [m] sensor), "
                 "got '7'"},
+        BadCase{"UnknownSensor", "plaza", {{"TD.txt", "1 2 5 3.0 7\n"}}, "TD.txt",
+                ":1:11: expected sensor 'uwb' or 'sonar', got '7'"},
         BadCase{"NonNumeric", "plaza", {{"TD.txt", "1 2 5 abc\n"}}, "TD.txt",
                 ":1:7: expected a number for range [m], got 'abc'"},
         BadCase{"TrailingJunk", "plaza", {{"DR.txt", "1 0.1x 0\n"}}, "DR.txt",

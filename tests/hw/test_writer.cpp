@@ -38,6 +38,7 @@ void expectEqualToPrintedPrecision(const Dataset& a, const Dataset& b) {
     EXPECT_EQ(a.td[i].sender, b.td[i].sender);
     EXPECT_EQ(a.td[i].receiver, b.td[i].receiver);
     EXPECT_TRUE(closeG9(a.td[i].range_m, b.td[i].range_m)) << "TD row " << i;
+    EXPECT_EQ(a.td[i].sensor, b.td[i].sensor) << "TD row " << i;
   }
   ASSERT_EQ(a.tl.size(), b.tl.size());
   for (std::size_t i = 0; i < a.tl.size(); ++i) {
@@ -82,7 +83,7 @@ TEST(WritePlaza, ExactBytesOfASmallDataset) {
   ds.robot_radio = 7;
   ds.gt = {{0.5, 1.0, -2.25, 0.1, true}, {1.0, 3.0, 4.0, 0.0, false}};
   ds.dr = {{1.0, 0.123456789012, -1e-5}};
-  ds.td = {{0.75, 7, 1, 12.5}, {0.25, 1, 3, 4.0}};
+  ds.td = {{0.75, 7, 1, 12.5}, {0.25, 1, 3, 4.0}, {1.5, 7, 3, 2.5, SensorKind::kSonar}};
   ds.tl = {{1, -46.623234, 11.025549}, {3, 0.0, 1e7}};
   test::ScratchDir dir;
   writePlazaFolder(ds, dir.path());
@@ -92,7 +93,7 @@ TEST(WritePlaza, ExactBytesOfASmallDataset) {
   EXPECT_EQ(test::readBytes(dir / "DR.txt"),
             "# time[s] distance[m] heading_change[rad]\n1.000000 0.123456789 -1e-05\n");
   EXPECT_EQ(test::readBytes(dir / "TD.txt"),
-            "# time[s] sender receiver range[m]\n0.750000 7 1 12.5\n0.250000 1 3 4\n");
+            "# time[s] sender receiver range[m]\n0.750000 7 1 12.5\n0.250000 1 3 4\n1.500000 7 3 2.5 sonar\n");
   EXPECT_EQ(test::readBytes(dir / "TL.txt"),
             "# beacon_id x[m] y[m]\n1 -46.623234 11.025549\n3 0 10000000\n");
   EXPECT_EQ(test::readBytes(dir / "robot.txt"), "# robot radio id\n7\n");

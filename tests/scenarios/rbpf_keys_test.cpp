@@ -118,5 +118,36 @@ TEST(RbpfKeys, BlancoReplicaLoads) {
   EXPECT_EQ(s.estimators[1].rbpf.representation, BeaconRepresentation::kMixture);
 }
 
+TEST(RbpfKeys, BlancoOutliersIsTheReplicaWithMultipath) {
+  // The outlier scenario changes only the multipath of the UWB ranges: 5 %, uniform excess in
+  // [0.5, 5] m. Everything the estimators see otherwise (beacons, path, rates, estimators) matches.
+  const Scenario r = loadScenarioFile(std::string(ROLAB_SOURCE_DIR) + "/scenarios/blanco_replica.yaml");
+  const Scenario o = loadScenarioFile(std::string(ROLAB_SOURCE_DIR) + "/scenarios/blanco_outliers.yaml");
+  EXPECT_EQ(r.sim.uwb.multipath.probability, 0.0);
+  EXPECT_EQ(o.sim.uwb.multipath.probability, 0.05);
+  EXPECT_EQ(o.sim.uwb.multipath.distribution, ExcessDistribution::kUniform);
+  EXPECT_EQ(o.sim.uwb.multipath.min_m, 0.5);
+  EXPECT_EQ(o.sim.uwb.multipath.max_m, 5.0);
+  ASSERT_EQ(o.sim.beacons.size(), r.sim.beacons.size());
+  for (std::size_t j = 0; j < r.sim.beacons.size(); ++j) EXPECT_EQ(o.sim.beacons[j].position, r.sim.beacons[j].position);
+  EXPECT_EQ(o.sim.duration_s, r.sim.duration_s);
+  EXPECT_EQ(o.sim.uwb.sigma_m, r.sim.uwb.sigma_m);
+  EXPECT_EQ(o.sim.uwb.max_range_m, r.sim.uwb.max_range_m);
+  ASSERT_EQ(o.estimators.size(), r.estimators.size());
+  for (std::size_t k = 0; k < r.estimators.size(); ++k) {
+    EXPECT_EQ(o.estimators[k].label, r.estimators[k].label);
+    EXPECT_EQ(o.estimators[k].rbpf.representation, r.estimators[k].rbpf.representation);
+    EXPECT_EQ(o.estimators[k].rbpf.particles, r.estimators[k].rbpf.particles);
+  }
+}
+
+TEST(RbpfKeys, RepresentationMcBySet) {
+  // The spellings: mc (samples) and sog (sum of Gaussians), by --set as in the file.
+  const Scenario s = loadScenarioString(kRbpf, "t.yaml", {"rbpf.representation=sog"});
+  EXPECT_EQ(s.estimators[0].rbpf.representation, BeaconRepresentation::kMixture);
+  const Scenario m = loadScenarioString(kRbpf, "t.yaml", {"rbpf.representation=mc"});
+  EXPECT_EQ(m.estimators[0].rbpf.representation, BeaconRepresentation::kSamples);
+}
+
 }  // namespace
 }  // namespace rolab::scenarios::testing

@@ -160,6 +160,11 @@ TEST(SimKeys, ShippedSimulatorScenariosLoad) {
   EXPECT_TRUE(loadScenarioFile(dir + "djugash_replica.yaml").sim.uwb.beacon_to_beacon.enabled);
   EXPECT_TRUE(loadScenarioFile(dir + "indoor_nlos.yaml").sim.uwb.nlos.enabled);
   EXPECT_EQ(loadScenarioFile(dir + "moving_beacons.yaml").sim.beacons.at(4).motion.kind, BeaconMotionKind::kWaypoints);
+  const BeaconConfig carried = loadScenarioFile(dir + "moving_beacons.yaml").sim.beacons.at(6);
+  EXPECT_EQ(carried.motion.kind, BeaconMotionKind::kCarried);
+  EXPECT_EQ(carried.motion.carrier.path.kind, PathKind::kPolygon);
+  EXPECT_EQ(carried.motion.carrier.waypoints.size(), 4u);
+  EXPECT_EQ(carried.motion.carrier.speed_mps, 0.4);
   EXPECT_TRUE(loadScenarioFile(dir + "sonar.yaml").sim.sonar.enabled);
 }
 
@@ -240,6 +245,13 @@ INSTANTIATE_TEST_SUITE_P(
                "robot.path.radius_m: must be > 0, got 0"},
         BadSim{"NegativeAcceleration", replaced(kMinimal, "  path:\n", "  max_accel_mps2: -1\n  path:\n"),
                "t.yaml:6:19: ", "robot.max_accel_mps2: must be >= 0, got -1"},
+        BadSim{"CarriedWithoutCarrier",
+               replaced(kMinimal, kBeacon, "  - {id: 1, position: [0, 5], motion: {type: carried}}"), "t.yaml:9:39: ",
+               "beacons.0.motion: missing required key 'carrier' (beacon motion 'carried' needs the second robot)"},
+        BadSim{"CarrierPolygonWithoutWaypoints",
+               replaced(kMinimal, kBeacon,
+                        "  - {id: 1, position: [0, 5], motion: {type: carried, carrier: {path: {type: polygon}}}}"),
+               "t.yaml:9:71: ", "beacons.0.motion.carrier.path: missing required key 'waypoints'"},
         BadSim{"OffIntervalBackwards", replaced(kMinimal, kBeacon, "  - {id: 1, position: [0, 5], off_intervals: [[5, 2]]}"),
                "t.yaml:9:47: ", "beacons.0.off_intervals.0: expected [from, to] with 0 <= from < to, got [5, 2]"}),
     caseName);

@@ -172,6 +172,52 @@ TEST(MovingBeacons, RandomWalkStaysInsideItsRadius) {
   EXPECT_GT(farthest, 0.4);  // and it does explore the disc
 }
 
+// A beacon on a second robot driving a circle of radius 3 m around (0, 6) at 0.5 m/s: it stays on
+// the circle (within the follower's millimetres), goes round at the commanded speed, and a wall
+// across its circle stops it there.
+TEST(MovingBeacons, CarriedBeaconFollowsTheSecondRobotsPath) {
+  SimConfig c = standingConfig();
+  BeaconConfig b{9, {3.0, 6.0}};
+  b.motion.kind = BeaconMotionKind::kCarried;
+  b.motion.heading_rad = M_PI / 2.0;  // on the circle, facing along it (counter-clockwise)
+  b.motion.carrier.path.kind = PathKind::kCircle;
+  b.motion.carrier.path.center = {0.0, 6.0};
+  b.motion.carrier.path.radius_m = 3.0;
+  b.motion.carrier.speed_mps = 0.5;
+  c.beacons = {b};
+  c.duration_s = 20.0;
+  SimulatedSource source(c, 1);
+  const auto ranges = allRanges(drain(source));
+  const auto& truth = source.beaconTruth();
+  ASSERT_EQ(truth.size(), 201u);
+  double path_m = 0.0;
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    EXPECT_NEAR((truth[i].position - Vec2(0.0, 6.0)).norm(), 3.0, 0.01) << "t = " << truth[i].time_s;
+    if (i > 0) path_m += (truth[i].position - truth[i - 1].position).norm();
+  }
+  EXPECT_NEAR(path_m, 0.5 * 20.0, 0.05);  // chords of 5 cm steps on a 3 m circle: 1e-5 relative short
+  // Ranges are to the carrier's true position at their time.
+  std::size_t checked = 0;
+  for (const RangeMeasurement& m : ranges) {
+    for (const BeaconTruthSample& s : truth) {
+      if (std::abs(s.time_s - m.time_s) < 1e-9) {
+        EXPECT_NEAR(m.range_m, s.position.norm(), 1e-9);
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GT(checked, 10u);
+
+  // A wall across the circle's top stops the carrier there: it never gets above the wall.
+  c.world.walls = {{{-5.0, 8.5}, {5.0, 8.5}, 0.2}};
+  SimulatedSource walled(c, 1);
+  drain(walled);
+  double highest = -1e9;
+  for (const BeaconTruthSample& s : walled.beaconTruth()) highest = std::max(highest, s.position.y());
+  EXPECT_LT(highest, 8.5 - 0.1 - c.beacons[0].motion.carrier.radius_m + 1e-3);
+  EXPECT_GT(highest, 8.0);
+}
+
 TEST(SwitchingBeacons, OffBeaconsNeitherAnswerNorSend) {
   SimConfig c = networkConfig();
   c.uwb.enabled = true;  // robot ranges too

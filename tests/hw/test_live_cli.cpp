@@ -1,0 +1,131 @@
+/// `rolab live` end to end, through the real binary: a capture of a moving DWM1001 tag runs live
+/// with --record; `rolab replay` of the recorded dataset and `rolab live` of the recorded capture
+/// give byte-identical estimates; bad usage is exit status 2 with a clear message.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "hw/transport.h"
+#include "test_util.h"
+
+namespace rolab::hw {
+namespace {
+
+const std::string kRolab = std::string(ROLAB_BINARY_DIR) + "/bin/rolab";
+
+struct Result {
+  int status;
+  std::string out, err;
+};
+
+Result rolab(const std::string& args, const test::ScratchDir& dir) {
+  const auto err = dir / "stderr.txt";
+  Result r;
+  FILE* p = popen((kRolab + " " + args + " 2>" + err.string()).c_str(), "r");
+  char buf[4096];
+  std::size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
+  const int st = pclose(p);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  r.err = test::readBytes(err);
+  return r;
+}
+
+/// A tag circling inside four anchors, one lec line every 100 ms (stamps as a live session has
+/// them), reads cut at 50 bytes.
+void writeTagCapture(const std::filesystem::path& path) {
+  CaptureWriter w(path, "dwm1001:/dev/ttyACM0,mode=passive");
+  const double ax[4] = {0, 8, 8, 0}, ay[4] = {0, 0, 6, 6};
+  const unsigned id[4] = {0x022E, 0x9280, 0xDCAE, 0x5431};
+  for (int k = 0; k < 150; ++k) {
+    const double t = 0.1 * k, x = 4 + 2.5 * std::cos(0.3 * t), y = 3 + 2 * std::sin(0.3 * t);
+    std::string line = "DIST,4";
+    char buf[96];
+    for (int i = 0; i < 4; ++i) {
+      std::snprintf(buf, sizeof buf, ",AN%d,%04X,%.2f,%.2f,0.00,%.2f", i, id[i], ax[i], ay[i],
+                    std::hypot(x - ax[i], y - ay[i]));
+      line += buf;
+    }
+    line += "\r\n";
+    for (std::size_t i = 0; i < line.size(); i += 50) {
+      const std::string piece = line.substr(i, 50);
+      w.record('R', 100000LL * (k + 1) + static_cast<std::int64_t>(i), std::span(reinterpret_cast<const std::uint8_t*>(piece.data()), piece.size()));
+    }
+    if (k % 10 == 0) w.record('T', 100000LL * (k + 1) + 60000, {});
+  }
+}
+
+TEST(LiveCli, RecordThenReplayGivesTheSameEstimates) {
+  test::ScratchDir dir;
+  writeTagCapture(dir / "tag.rlc");
+  const auto rec = dir / "rec";
+  const Result live = rolab("live --device capture:" + (dir / "tag.rlc").string() + " --record " + rec.string(), dir);
+  ASSERT_EQ(live.status, 0) << live.err;
+  // One estimate line per frame, then the record folder.
+  EXPECT_NE(live.out.find("t=0.100000 x="), std::string::npos) << live.out.substr(0, 200);
+  EXPECT_EQ(live.out.substr(live.out.size() - rec.string().size() - 1), rec.string() + "\n");
+  EXPECT_NE(live.err.find("frames_ok=150 ranges=600"), std::string::npos) << live.err;
+  for (const char* f : {"capture.rlc", "dataset/TD.txt", "dataset/TL.txt", "dataset/robot.txt", "estimates/ekf-loc.tum",
+                        "metrics.json", "live.json"})
+    EXPECT_TRUE(std::filesystem::exists(rec / f)) << f;
+  EXPECT_FALSE(std::filesystem::exists(rec.string() + ".partial"));
+
+  const Result replay =
+      rolab("replay " + (rec / "dataset").string() + " --estimator ekf-loc --beacons-known --quiet --out " +
+                (dir / "replay").string(),
+            dir);
+  ASSERT_EQ(replay.status, 0) << replay.err;
+  const std::string live_tum = test::readBytes(rec / "estimates/ekf-loc.tum");
+  EXPECT_EQ(test::readBytes(dir / "replay/estimates/ekf-loc.tum"), live_tum);
+  // 151 poses: the start and one per frame; the last is near the tag's true last position.
+  EXPECT_EQ(std::count(live_tum.begin(), live_tum.end(), '\n'), 1 + 151);
+
+  // The recorded capture replays live to the same estimates too.
+  const Result again = rolab("live --quiet --device capture:" + (rec / "capture.rlc").string() + " --record " +
+                                 (dir / "again").string(),
+                             dir);
+  ASSERT_EQ(again.status, 0) << again.err;
+  EXPECT_EQ(test::readBytes(dir / "again/estimates/ekf-loc.tum"), live_tum);
+  EXPECT_EQ(test::readBytes(dir / "again/capture.rlc"), test::readBytes(rec / "capture.rlc"));
+}
+
+TEST(LiveCli, DurationStopsTheStream) {
+  test::ScratchDir dir;
+  writeTagCapture(dir / "tag.rlc");
+  const Result r = rolab("live --device capture:" + (dir / "tag.rlc").string() + " --duration 5", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  // Frames at 0.1, 0.2, ... 5.0 s (the read stamped 5.0 s + 50 µs ends the stream).
+  EXPECT_NE(r.out.find("t=5.000000"), std::string::npos);
+  EXPECT_EQ(r.out.find("t=5.100000"), std::string::npos);
+}
+
+TEST(LiveCli, BadUsageIsStatusTwoWithAClearMessage) {
+  test::ScratchDir dir;
+  Result r = rolab("live", dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("--device SPEC is required"), std::string::npos) << r.err;
+  r = rolab("live --device dwm1002:/dev/ttyACM0", dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("expected a decoder (dwm1001, linktrack, pulson, maxbotix) or capture, got 'dwm1002'"),
+            std::string::npos)
+      << r.err;
+  r = rolab("live --device dwm1001:/dev/rolab-no-such-tty", dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("/dev/rolab-no-such-tty: cannot open"), std::string::npos) << r.err;
+  r = rolab("live --device linktrack:/dev/null --duration -1", dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("--duration needs a positive number"), std::string::npos) << r.err;
+  r = rolab("live --devcie x", dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("unknown option '--devcie'"), std::string::npos) << r.err;
+  // A device without anchor positions, for an estimator that needs them.
+  dir.write("sonar.bin", "R1234\r");
+  r = rolab("live --device maxbotix:raw:" + (dir / "sonar.bin").string(), dir);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("add anchors=FILE"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace rolab::hw

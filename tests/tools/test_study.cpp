@@ -1,0 +1,410 @@
+// Monte-Carlo studies (rolab study / rolab merge) and the per-frame pose errors they read: the
+// statistics on their own, then the real binary on the shipped example study.
+#include <gtest/gtest.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "core/chi2.h"
+#include "scenarios/loader.h"
+#include "scenarios/study.h"
+#include "tools/study.h"
+
+namespace fs = std::filesystem;
+using rolab::tools::study::AneesSeries;
+
+namespace {
+
+const std::string kRolab = std::string(ROLAB_BINARY_DIR) + "/bin/rolab";
+const std::string kStudies = std::string(ROLAB_SOURCE_DIR) + "/scenarios/studies";
+const std::string kExample = kStudies + "/ekf_loc_consistency.yaml";
+const std::string kBenign = kStudies + "/benign_loc.yaml";
+
+struct TempDir {
+  fs::path path;
+  TempDir() {
+    char tmpl[] = "/tmp/rolab_study_XXXXXX";
+    path = mkdtemp(tmpl);
+  }
+  ~TempDir() { fs::remove_all(path); }
+};
+
+struct Result {
+  int status;
+  std::string out, err;
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+Result rolab(const std::string& args) {
+  char tmpl[] = "/tmp/rolab_study_err_XXXXXX";
+  const int fd = mkstemp(tmpl);
+  close(fd);
+  Result r;
+  FILE* p = popen((kRolab + " " + args + " 2>" + tmpl).c_str(), "r");
+  char buf[4096];
+  std::size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
+  const int st = pclose(p);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  r.err = slurp(tmpl);
+  fs::remove(tmpl);
+  return r;
+}
+
+/// summary.csv as variation -> column -> text.
+std::map<std::string, std::map<std::string, std::string>> summaryCsv(const fs::path& dir) {
+  std::istringstream in(slurp(dir / "summary.csv"));
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> header;
+  std::stringstream hs(line);
+  for (std::string c; std::getline(hs, c, ',');) header.push_back(c);
+  std::map<std::string, std::map<std::string, std::string>> rows;
+  while (std::getline(in, line)) {
+    std::vector<std::string> f;
+    std::stringstream ls(line);
+    for (std::string c; std::getline(ls, c, ',');) f.push_back(c);
+    f.resize(header.size());
+    for (std::size_t i = 0; i < header.size(); ++i) rows[f[0]][header[i]] = f[i];
+  }
+  return rows;
+}
+
+/// A study file in `dir` on the benign scenario (absolute path), with extra YAML lines.
+fs::path writeStudy(const fs::path& dir, const std::string& name, int runs, const std::string& extra) {
+  const fs::path p = dir / (name + ".yaml");
+  std::ofstream(p) << "version: 1\nname: " << name << "\nscenario: " << kBenign << "\nruns: " << runs
+                   << "\nseed: 11\ndivergence_threshold_m: 1.0\nburn_in_s: 5\n"
+                   << extra;
+  return p;
+}
+
+const char* kTwoVariations =
+    "variations:\n"
+    "  - {name: nominal, set: []}\n"
+    "  - {name: noisy, set: [sensors.uwb.sigma_m=0.2, range.sigma_m=0.2]}\n";
+
+void expectSameSummaries(const fs::path& a, const fs::path& b) {
+  for (const char* f : {"summary.json", "summary.csv", "summary.md", "anees.csv"}) {
+    ASSERT_TRUE(fs::exists(a / f)) << a / f;
+    ASSERT_TRUE(fs::exists(b / f)) << b / f;
+    EXPECT_EQ(slurp(a / f), slurp(b / f)) << f;
+  }
+}
+
+// ------------------------------------------------------------------------------ statistics ----
+
+TEST(StudyStats, PercentileInterpolatesBetweenOrderStatistics) {
+  using rolab::tools::study::percentile;
+  // Expected: h = 0.95·(5−1) = 3.8 -> 4 + 0.8·(5 − 4) = 4.8 (NumPy's default "linear").
+  EXPECT_DOUBLE_EQ(percentile({5, 1, 4, 2, 3}, 0.95), 4.8);
+  EXPECT_DOUBLE_EQ(percentile({3, 1, 2}, 0.5), 2.0);
+  EXPECT_DOUBLE_EQ(percentile({7}, 0.95), 7.0);
+  EXPECT_TRUE(std::isnan(percentile({}, 0.5)));
+  const auto s = rolab::tools::study::describe({1, 2, 3, 10});
+  EXPECT_DOUBLE_EQ(s.mean, 4.0);
+  EXPECT_DOUBLE_EQ(s.median, 2.5);
+}
+
+TEST(StudyStats, AneesBoundsMatchTheChiSquareTable) {
+  AneesSeries series(3);
+  for (int run = 0; run < 50; ++run) {
+    series.add(1, 0.1, 3.0, 1);  // mean 3: inside
+    series.add(2, 0.2, 4.0, 1);  // mean 4: above the upper bound 3.716
+  }
+  const auto points = series.points();
+  ASSERT_EQ(points.size(), 2u);
+  EXPECT_EQ(points[0].count, 50);
+  EXPECT_DOUBLE_EQ(points[0].anees, 3.0);
+  // docs/EVALUATION.md C1: N = 50, n = 3 -> [2.360, 3.716].
+  EXPECT_NEAR(points[0].lower, 2.360, 5e-4);
+  EXPECT_NEAR(points[0].upper, 3.716, 5e-4);
+  EXPECT_DOUBLE_EQ(AneesSeries::insideFraction(points), 0.5);
+}
+
+TEST(StudyStats, ShardsPartitionTheRuns) {
+  using rolab::tools::study::inShard;
+  using rolab::tools::study::parseShard;
+  for (long unit = 0; unit < 100; ++unit) {
+    int owners = 0;
+    for (int k = 1; k <= 3; ++k) owners += inShard(unit, parseShard(std::to_string(k) + "/3")) ? 1 : 0;
+    EXPECT_EQ(owners, 1) << unit;
+  }
+  for (const char* bad : {"0/3", "4/3", "3", "a/b", "1/0", "-1/2"}) EXPECT_THROW(parseShard(bad), std::invalid_argument) << bad;
+}
+
+TEST(StudyStats, RunSeedsDependOnTheRunNotTheVariation) {
+  using rolab::scenarios::runSeed;
+  EXPECT_EQ(runSeed(11, 3), runSeed(11, 3));
+  EXPECT_NE(runSeed(11, 3), runSeed(11, 4));
+  EXPECT_NE(runSeed(11, 3), runSeed(12, 3));
+}
+
+// ------------------------------------------------------------------------------ study files ----
+
+TEST(StudyFile, BadOverrideIsReportedWhereTheStudyFileWritesIt) {
+  TempDir tmp;
+  // Line 10 holds the override; 'sigma' is not a key of sensors.uwb.
+  const fs::path p = writeStudy(tmp.path, "bad", 2,
+                                "variations:\n"
+                                "  - name: typo\n"
+                                "    set: [sensors.uwb.sigma=0.2]\n");
+  try {
+    rolab::scenarios::loadStudyFile(p.string());
+    FAIL() << "expected an error";
+  } catch (const rolab::scenarios::ScenarioError& e) {
+    EXPECT_EQ(e.file(), p.string());
+    EXPECT_EQ(e.line(), 10);
+    EXPECT_GE(e.column(), 11);  // inside "sensors.uwb.sigma=0.2", which starts at column 11
+    EXPECT_NE(std::string(e.what()).find("did you mean 'sigma_m'"), std::string::npos) << e.what();
+  }
+}
+
+TEST(StudyFile, UnknownKeyAndMissingKeysAreRejected) {
+  TempDir tmp;
+  const fs::path p = writeStudy(tmp.path, "typo", 2, "runz: 3\n");
+  try {
+    rolab::scenarios::loadStudyFile(p.string());
+    FAIL() << "expected an error";
+  } catch (const rolab::scenarios::ScenarioError& e) {
+    EXPECT_EQ(e.line(), 8);
+    EXPECT_NE(std::string(e.what()).find("did you mean 'runs'"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(rolab::scenarios::loadStudyString("version: 1\nscenario: x.yaml\n", "s.yaml"), rolab::scenarios::ScenarioError);
+  const fs::path zero = writeStudy(tmp.path, "zero", 0, "");
+  EXPECT_THROW(rolab::scenarios::loadStudyFile(zero.string()), rolab::scenarios::ScenarioError);
+}
+
+TEST(StudyFile, GridExpandsToEveryCombination) {
+  TempDir tmp;
+  const fs::path p = writeStudy(tmp.path, "grid", 2,
+                                std::string(kTwoVariations) +
+                                    "grid:\n  - {key: sensors.uwb.rate_hz, values: [5, 10]}\n"
+                                    "  - {key: range.gate.probability, values: [0.99, 0.999, 1]}\n");
+  // range.gate.probability is not a key (gate is a sibling of range): rejected before any run.
+  EXPECT_THROW(rolab::scenarios::loadStudyFile(p.string()), rolab::scenarios::ScenarioError);
+  const fs::path ok = writeStudy(tmp.path, "grid2", 2,
+                                 std::string(kTwoVariations) +
+                                     "grid:\n  - {key: sensors.uwb.rate_hz, values: [5, 10]}\n"
+                                     "  - {key: gate.probability, values: [0.99, 0.999, 1]}\n");
+  const auto spec = rolab::scenarios::loadStudyFile(ok.string());
+  ASSERT_EQ(spec.variations.size(), 2u * 2u * 3u);
+  EXPECT_EQ(spec.variations[1].name, "nominal,sensors.uwb.rate_hz=5,gate.probability=0.999");
+  EXPECT_EQ(spec.variations[1].overrides.back(), "gate.probability=0.999");
+}
+
+// ---------------------------------------------------------------------------- pose errors ----
+
+TEST(PoseErrors, RowsAreEstimateMinusTruthWithNees) {
+  TempDir tmp;
+  const fs::path out = tmp.path / "run";
+  ASSERT_EQ(rolab("run " + kBenign + " --quiet --no-video --out " + out.string()).status, 0);
+  std::istringstream csv(slurp(out / "estimates/ekf-loc_pose_errors.csv"));
+  std::istringstream est(slurp(out / "estimates/ekf-loc.tum")), truth(slurp(out / "truth.tum"));
+  std::string line, e_line, t_line;
+  std::getline(csv, line);
+  EXPECT_EQ(line, "step,time_s,err_x_m,err_y_m,err_theta_rad,pos_error_m,nees_pose,ms_step");
+  for (int skip = 0; skip < 2; ++skip) {  // the TUM comment and the initial pose (step 0)
+    std::getline(est, e_line);
+    std::getline(truth, t_line);
+  }
+  long rows = 0;
+  while (std::getline(csv, line) && std::getline(est, e_line) && std::getline(truth, t_line)) {
+    ++rows;
+    long step;
+    double t, ex, ey, eth, pos, nees;
+    ASSERT_EQ(std::sscanf(line.c_str(), "%ld,%lf,%lf,%lf,%lf,%lf,%lf", &step, &t, &ex, &ey, &eth, &pos, &nees), 7) << line;
+    double te, xe, ye, tt, xt, yt;
+    std::sscanf(e_line.c_str(), "%lf %lf %lf", &te, &xe, &ye);
+    std::sscanf(t_line.c_str(), "%lf %lf %lf", &tt, &xt, &yt);
+    EXPECT_EQ(step, rows);
+    EXPECT_NEAR(t, te, 1e-6);
+    // The TUM files round to 1e-9 m, the CSV to 9 significant digits.
+    EXPECT_NEAR(ex, xe - xt, 1e-8 + 1e-8 * std::abs(ex));
+    EXPECT_NEAR(ey, ye - yt, 1e-8 + 1e-8 * std::abs(ey));
+    EXPECT_NEAR(pos, std::hypot(ex, ey), 1e-8);
+    EXPECT_GE(nees, 0.0);
+  }
+  EXPECT_EQ(rows, 200);  // 20 s at dt 0.1 s
+}
+
+// --------------------------------------------------------------------------- the example ----
+
+TEST(Study, ConsistentFilterPassesAndOverconfidentFilterFails) {
+  TempDir tmp;
+  const fs::path out = tmp.path / "study";
+  const Result r = rolab("study " + kExample + " --out " + out.string() + " --jobs 2 --no-plots --quiet");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.out, out.string() + "\n");
+  auto rows = summaryCsv(out);
+  ASSERT_EQ(rows.count("nominal"), 1u);
+  ASSERT_EQ(rows.count("overconfident"), 1u);
+  EXPECT_EQ(rows["nominal"]["finished"], "50");
+  EXPECT_EQ(rows["nominal"]["failed"], "0");
+  EXPECT_NEAR(std::stod(rows["nominal"]["anees_pose_lower"]), 2.360, 5e-4);
+  // A consistent filter keeps the ANEES inside its 95 % bounds at ~95 % of the steps; the
+  // acceptance line of the issue is 90 %.
+  EXPECT_GE(std::stod(rows["nominal"]["anees_pose_inside"]), 0.90);
+  // σ/3 everywhere: covariances 9× too small, ANEES ~9× too large, outside nearly always.
+  EXPECT_LT(std::stod(rows["overconfident"]["anees_pose_inside"]), 0.90);
+  EXPECT_GT(std::stod(rows["overconfident"]["anees_pose_mean"]), std::stod(rows["overconfident"]["anees_pose_upper"]));
+  // The filter's ranges agree with its own σ only in the nominal case: NIS per range ~1 vs ~9.
+  EXPECT_LT(std::stod(rows["nominal"]["nis_mean"]), 1.2);
+  EXPECT_GT(std::stod(rows["overconfident"]["nis_mean"]), 2.0);
+
+  // Any run reproduces alone with the recorded command and seed.
+  const std::string entry = slurp(out / "runs/v001/r00007/entry.json");
+  const auto c = entry.find("\"command\": \"rolab run ");
+  ASSERT_NE(c, std::string::npos) << entry;
+  const auto start = c + std::string("\"command\": \"rolab").size();
+  const std::string args = entry.substr(start, entry.find('"', start) - start);
+  const fs::path alone = tmp.path / "alone";
+  ASSERT_EQ(rolab(args + " --quiet --out " + alone.string()).status, 0) << args;
+  EXPECT_EQ(slurp(alone / "estimates/ekf-loc.tum"), slurp(out / "runs/v001/r00007/run/estimates/ekf-loc.tum"));
+  EXPECT_EQ(slurp(alone / "dataset/TD.txt"), slurp(out / "runs/v001/r00007/run/dataset/TD.txt"));
+  // Common random numbers: run 7 of both variations saw the same simulated ranges.
+  EXPECT_EQ(slurp(out / "runs/v000/r00007/run/dataset/TD.txt"), slurp(out / "runs/v001/r00007/run/dataset/TD.txt"));
+}
+
+TEST(Study, ShardsMergeIntoTheUnshardedSummary) {
+  TempDir tmp;
+  const fs::path study = writeStudy(tmp.path, "shards", 7, kTwoVariations);
+  const fs::path whole = tmp.path / "whole";
+  ASSERT_EQ(rolab("study " + study.string() + " --out " + whole.string() + " --jobs 2 --no-plots --quiet").status, 0);
+  std::string shards;
+  for (int k = 1; k <= 3; ++k) {
+    const fs::path dir = tmp.path / ("shard" + std::to_string(k));
+    const Result r = rolab("study " + study.string() + " --out " + dir.string() + " --shard " + std::to_string(k) +
+                           "/3 --jobs 1 --no-plots --quiet");
+    ASSERT_EQ(r.status, 0) << r.err;
+    shards += " " + dir.string();
+  }
+  // Two shards are not the whole study.
+  const Result partial = rolab("merge " + (tmp.path / "shard1").string() + " " + (tmp.path / "shard3").string() +
+                               " --out " + (tmp.path / "partial").string() + " --no-plots");
+  EXPECT_EQ(partial.status, 2);
+  EXPECT_NE(partial.err.find("runs are in none of the folders"), std::string::npos) << partial.err;
+  EXPECT_FALSE(fs::exists(tmp.path / "partial"));
+  const fs::path merged = tmp.path / "merged";
+  const Result m = rolab("merge" + shards + " --out " + merged.string() + " --no-plots");
+  ASSERT_EQ(m.status, 0) << m.err;
+  expectSameSummaries(whole, merged);
+  // A folder of another study is refused.
+  const fs::path other = writeStudy(tmp.path, "other", 7, "");
+  ASSERT_EQ(rolab("study " + other.string() + " --out " + (tmp.path / "o").string() + " --no-plots --quiet").status, 0);
+  const Result mixed = rolab("merge" + shards + " " + (tmp.path / "o").string() + " --out " + (tmp.path / "mixed").string());
+  EXPECT_EQ(mixed.status, 2);
+  EXPECT_NE(mixed.err.find("different study"), std::string::npos) << mixed.err;
+}
+
+TEST(Study, KilledAndResumedGivesTheUninterruptedSummary) {
+  TempDir tmp;
+  const fs::path study = writeStudy(tmp.path, "resume", 30, kTwoVariations);
+  const fs::path whole = tmp.path / "whole", killed = tmp.path / "killed";
+  ASSERT_EQ(rolab("study " + study.string() + " --out " + whole.string() + " --jobs 2 --no-plots --quiet").status, 0);
+
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const int null = open("/dev/null", O_WRONLY);
+    dup2(null, 1);
+    dup2(null, 2);
+    execl(kRolab.c_str(), kRolab.c_str(), "study", study.c_str(), "--out", killed.c_str(), "--jobs", "1", "--no-plots",
+          static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // Kill it (SIGKILL: no chance to clean up) once a few runs have landed; polling, not timing.
+  const auto landed = [&] {
+    long n = 0;
+    std::error_code ec;
+    if (fs::is_directory(killed / "runs/v000", ec))
+      for (const auto& e : fs::directory_iterator(killed / "runs/v000", ec))
+        n += fs::exists(e.path() / "entry.json") ? 1 : 0;
+    return n;
+  };
+  int status = 0;
+  bool exited = false;
+  while (landed() < 5) {
+    if (waitpid(pid, &status, WNOHANG) == pid) {
+      exited = true;
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  ASSERT_FALSE(exited) << "the study ended before it could be killed";
+  kill(pid, SIGKILL);
+  waitpid(pid, &status, 0);
+  EXPECT_FALSE(fs::exists(killed / "summary.json"));
+  EXPECT_LT(landed(), 30);
+
+  const Result resumed = rolab("study " + study.string() + " --out " + killed.string() + " --jobs 2 --no-plots");
+  ASSERT_EQ(resumed.status, 0) << resumed.err;
+  EXPECT_EQ(resumed.err.find(", 60 to do"), std::string::npos) << resumed.err;  // finished runs were skipped
+  expectSameSummaries(whole, killed);
+  // Nothing left to do: a third start only rewrites the same summary.
+  const Result again = rolab("study " + study.string() + " --out " + killed.string() + " --no-plots");
+  ASSERT_EQ(again.status, 0);
+  EXPECT_NE(again.err.find(", 0 to do"), std::string::npos) << again.err;
+  expectSameSummaries(whole, killed);
+}
+
+TEST(Study, FailingAndHangingRunsAreRecordedAndTheStudyGoesOn) {
+  TempDir tmp;
+  const fs::path study = writeStudy(tmp.path, "failing", 3,
+                                    "time_limit_s: 1\n"
+                                    "variations:\n"
+                                    "  - {name: ok, set: []}\n"
+                                    "  - {name: throws, set: [beacons_known=false]}\n"
+                                    "  - {name: hangs, set: [duration_s=1e7]}\n");
+  const fs::path out = tmp.path / "study";
+  const Result r = rolab("study " + study.string() + " --out " + out.string() + " --jobs 2 --no-plots");
+  ASSERT_EQ(r.status, 0) << r.err;
+  auto rows = summaryCsv(out);
+  EXPECT_EQ(rows["ok"]["finished"], "3");
+  EXPECT_EQ(rows["throws"]["failed"], "3");
+  EXPECT_EQ(rows["hangs"]["failed"], "3");
+  const std::string summary = slurp(out / "summary.json");
+  EXPECT_NE(summary.find("needs known beacon positions"), std::string::npos);  // ekf-loc's own message
+  EXPECT_NE(summary.find("time limit of 1 s exceeded"), std::string::npos);
+  EXPECT_NE(r.err.find("run 0 failed"), std::string::npos) << r.err;
+}
+
+TEST(Study, BadArgumentsAndForeignFoldersAreRefused) {
+  TempDir tmp;
+  const fs::path study = writeStudy(tmp.path, "args", 2, "");
+  EXPECT_EQ(rolab("study " + study.string()).status, 2);  // --out missing
+  EXPECT_EQ(rolab("study " + study.string() + " --out " + (tmp.path / "a").string() + " --shard 4/3").status, 2);
+  EXPECT_EQ(rolab("study " + study.string() + " --out " + (tmp.path / "a").string() + " --jobs 0").status, 2);
+  fs::create_directories(tmp.path / "full");
+  std::ofstream(tmp.path / "full/notes.txt") << "mine";
+  const Result r = rolab("study " + study.string() + " --out " + (tmp.path / "full").string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("not empty"), std::string::npos) << r.err;
+  // A folder started with another study is not resumed with this one.
+  ASSERT_EQ(rolab("study " + study.string() + " --out " + (tmp.path / "b").string() + " --no-plots --quiet").status, 0);
+  const fs::path other = writeStudy(tmp.path, "args", 3, "");
+  const Result d = rolab("study " + other.string() + " --out " + (tmp.path / "b").string() + " --no-plots");
+  EXPECT_EQ(d.status, 2);
+  EXPECT_NE(d.err.find("different study"), std::string::npos) << d.err;
+}
+
+}  // namespace

@@ -1,0 +1,157 @@
+#!/usr/bin/python3
+"""Plots of one run folder (rolab run / rolab replay), written as PNGs into RUN_DIR/plots/.
+
+    /usr/bin/python3 tools/plot_run.py RUN_DIR
+
+Per estimator label found in RUN_DIR/estimates/:
+  <label>_beacon_errors.png  from <label>_beacon_errors.csv: the unaligned error of every beacon
+                             over time (a line per beacon, starting when it enters the map, as in
+                             Blanco et al., ICRA 2008, fig. 5) and their RMS;
+  <label>_pose.png           from <label>_pose_errors.csv, when the run has it: position error,
+                             pose NEES with the two-sided 95 % χ² bounds of one run (n = 3:
+                             [χ²(0.025, 3), χ²(0.975, 3)] = [0.216, 9.348]) and milliseconds per step.
+Needs numpy and matplotlib (Debian python3-numpy, python3-matplotlib). The output is deterministic:
+fixed size and dpi, the Agg backend, no creation date or software version in the files.
+"""
+import csv
+import math
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+# Same bytes for the same data: no timestamps or version strings, fixed hash salt for SVG ids.
+matplotlib.rcParams["svg.hashsalt"] = "rolab"
+matplotlib.rcParams["path.simplify"] = False
+PNG_METADATA = {"Software": None}
+FIGSIZE = (8.0, 4.5)  # inches
+DPI = 120
+# Two-sided 95 % bounds of the NEES of one 3-D state (x, y, θ): chi2.ppf([0.025, 0.975], 3).
+NEES3_BOUNDS = (0.2158, 9.3484)
+
+
+def read_csv(path):
+    """Columns of a CSV file as lists of floats (empty cells -> NaN); returns (header, columns)."""
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    if not rows:
+        raise ValueError(f"{path}:1:1: empty file, expected a header line")
+    header = rows[0]
+    cols = {h: [] for h in header}
+    for line_no, row in enumerate(rows[1:], start=2):
+        if len(row) != len(header):
+            raise ValueError(f"{path}:{line_no}:1: {len(row)} fields, expected {len(header)} as in the header")
+        for h, cell in zip(header, row):
+            try:
+                cols[h].append(float(cell) if cell != "" else math.nan)
+            except ValueError:
+                raise ValueError(f"{path}:{line_no}: column {h!r}: expected a number, got {cell!r}") from None
+    return header, cols
+
+
+def save(fig, path):
+    fig.savefig(path, dpi=DPI, metadata=PNG_METADATA)
+    plt.close(fig)
+
+
+def plot_beacon_errors(path, label, out_path):
+    header, cols = read_csv(path)
+    for needed in ("time_s", "rmse_m"):
+        if needed not in cols:
+            raise ValueError(f"{path}:1:1: no column {needed!r} in the header")
+    t = cols["time_s"]
+    beacons = [h for h in header if h.startswith("e_")]
+    fig, ax = plt.subplots(figsize=FIGSIZE)
+    cmap = plt.get_cmap("tab20")
+    for k, h in enumerate(beacons):
+        if all(math.isnan(v) for v in cols[h]):
+            continue
+        ax.plot(t, cols[h], lw=0.9, color=cmap(k % 20), label=f"#{h[2:]}")
+    ax.plot(t, cols["rmse_m"], lw=2.2, color="black", label="RMS")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("beacon error, unaligned [m]")
+    finals = [v for v in cols["rmse_m"] if not math.isnan(v)]
+    final = f", final RMS {finals[-1]:.3f} m" if finals else ""
+    ax.set_title(f"{label}: beacon errors over time{final}")
+    ax.set_yscale("log")
+    ax.grid(True, which="both", lw=0.3, alpha=0.5)
+    ax.legend(fontsize=7, ncol=2, loc="upper right", frameon=False)
+    fig.tight_layout()
+    save(fig, out_path)
+
+
+def plot_pose(path, label, out_path):
+    _, cols = read_csv(path)
+    for needed in ("time_s", "pos_error_m", "nees_pose", "ms_step"):
+        if needed not in cols:
+            raise ValueError(f"{path}:1:1: no column {needed!r} in the header")
+    t = cols["time_s"]
+    fig, axes = plt.subplots(3, 1, figsize=(FIGSIZE[0], 1.6 * FIGSIZE[1]), sharex=True)
+    axes[0].plot(t, cols["pos_error_m"], lw=0.9, color="tab:blue")
+    axes[0].set_ylabel("position error [m]")
+    axes[0].set_title(f"{label}: pose errors")
+    nees = cols["nees_pose"]
+    axes[1].plot(t, nees, lw=0.7, color="tab:red", label="NEES (x, y, θ)")
+    for b in NEES3_BOUNDS:
+        axes[1].axhline(b, color="black", lw=0.8, ls="--")
+    finite = [v for v in nees if not math.isnan(v)]
+    inside = sum(NEES3_BOUNDS[0] <= v <= NEES3_BOUNDS[1] for v in finite)
+    if finite:
+        axes[1].set_title(f"NEES inside the 95 % bounds [{NEES3_BOUNDS[0]:.3f}, {NEES3_BOUNDS[1]:.3f}] "
+                          f"at {100.0 * inside / len(finite):.1f} % of the steps", fontsize=9)
+    axes[1].set_yscale("log")
+    axes[1].set_ylabel("pose NEES")
+    axes[2].plot(t, cols["ms_step"], lw=0.6, color="tab:green")
+    ms = [v for v in cols["ms_step"] if not math.isnan(v)]
+    if ms:
+        axes[2].set_title(f"mean {sum(ms) / len(ms):.3f} ms per step", fontsize=9)
+    axes[2].set_ylabel("ms per step")
+    axes[2].set_xlabel("time [s]")
+    for ax in axes:
+        ax.grid(True, lw=0.3, alpha=0.5)
+    fig.tight_layout()
+    save(fig, out_path)
+
+
+def main(argv):
+    if len(argv) != 2 or argv[1] in ("-h", "--help"):
+        print(__doc__.strip())
+        return 0 if len(argv) == 2 else 2
+    run_dir = argv[1]
+    est_dir = os.path.join(run_dir, "estimates")
+    if not os.path.isdir(est_dir):
+        print(f"{run_dir}: not a run folder (no estimates/)", file=sys.stderr)
+        return 1
+    names = sorted(os.listdir(est_dir))
+    labels = sorted({n[: -len(".tum")] for n in names if n.endswith(".tum")} |
+                    {n[: -len("_beacon_errors.csv")] for n in names if n.endswith("_beacon_errors.csv")})
+    out_dir = os.path.join(run_dir, "plots")
+    os.makedirs(out_dir, exist_ok=True)
+    written = []
+    try:
+        for label in labels:
+            be = os.path.join(est_dir, f"{label}_beacon_errors.csv")
+            if os.path.exists(be):
+                out = os.path.join(out_dir, f"{label}_beacon_errors.png")
+                plot_beacon_errors(be, label, out)
+                written.append(out)
+            pe = os.path.join(est_dir, f"{label}_pose_errors.csv")
+            if os.path.exists(pe):
+                out = os.path.join(out_dir, f"{label}_pose.png")
+                plot_pose(pe, label, out)
+                written.append(out)
+    except ValueError as e:
+        print(e, file=sys.stderr)
+        return 1
+    for w in written:
+        print(w)
+    if not written:
+        print(f"{run_dir}: nothing to plot (no <label>_beacon_errors.csv or <label>_pose_errors.csv)", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
