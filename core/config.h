@@ -317,6 +317,22 @@ struct EkfSlamConfig {
   bool estimate_range_offset = false; ///< add a global range offset [m] to the state
   double range_scale_sigma = 0.1;     ///< prior σ of the scale state (starts at range.scale), > 0
   double range_offset_sigma_m = 0.5;  ///< [m] prior σ of the offset state (starts at range.offset), > 0
+  /// Add an odometry heading-rate drift b [rad/s] to the state: the robot turns by dθ − b·Δt for a
+  /// reported dθ. It is observed through the ranges, and directly while the robot stands still
+  /// (reported |d| < still_max_speed_mps·Δt and |dθ| < still_max_turn_radps·Δt over a frame):
+  /// then the true turn is 0, so dθ/Δt measures b (σ: the α-model's σ_θ of the frame over Δt).
+  bool estimate_heading_drift = false;
+  double heading_drift_sigma_radps = 0.01;        ///< [rad/s] prior σ of b (starts at 0), > 0
+  double heading_drift_walk_radps = 1e-4;         ///< [rad/s/√s] random walk of b, >= 0
+  double still_max_speed_mps = 0.005;             ///< [m/s] > 0
+  double still_max_turn_radps = 0.05;             ///< [rad/s] > 0
+  /// 2: after the run, EKF-SLAM runs again over the same frames from the initial pose with every
+  /// beacon of the first pass in the state from the start, each with σ = second_pass_sigma_m
+  /// around its first-pass position (finish() returns the second pass's trajectory). The first
+  /// pass fixes its map frame from dead reckoning at initialization time; the second anchors the
+  /// map to the start, where the robot pose is known. 1: one online pass.
+  int passes = 1;
+  double second_pass_sigma_m = 4.0;  ///< [m] > 0
   // ekf-improved-map (estimator/ekf_improved_map.h):
   /// Which SLAM run gives the prior (q̂, P): false = SLAM1 (no beacon-to-beacon ranges in the EKF,
   /// so the optimizer counts each of them once), true = SLAM2 (as in the seed's pipeline; the

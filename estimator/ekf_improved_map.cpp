@@ -41,6 +41,8 @@ BeliefSnapshot EkfImprovedMap::snapshot() const {
 }
 
 std::optional<std::vector<RevisedPose>> EkfImprovedMap::finish() {
+  // With slam.passes = 2 the prior is the second SLAM pass's map (anchored to the start).
+  slam_->finish();
   const Estimate slam_end = slam_->estimate();
   std::vector<BeaconId> ids;
   for (const BeaconEstimate& b : slam_end.beacons) ids.push_back(b.id);

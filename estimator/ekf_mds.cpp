@@ -218,6 +218,9 @@ std::optional<std::vector<RevisedPose>> EkfMds::finish() {
     if (init_report_.message.empty()) init_report_.message = "no corner set qualified";
     startEkf({});  // SLAM2 with grid initialization only
   }
+  // slam.passes = 2: the EKF's second pass over every frame (it kept them all: startEkf replayed
+  // the early ones through it).
+  if (auto second = ekf_slam_->finish()) return second;
   return trajectory_;
 }
 

@@ -16,10 +16,13 @@ EkfSlam::EkfSlam(const EkfConfig& ekf, const EkfSlamConfig& slam, std::string na
 }
 
 void EkfSlam::reset(const EstimatorInit& init) {
+  init_ = init;
+  kept_.clear();
   time_s_ = init.time_s;
   int n = 3;
   scale_index_ = slam_.estimate_range_scale ? n++ : -1;
   offset_index_ = slam_.estimate_range_offset ? n++ : -1;
+  drift_index_ = slam_.estimate_heading_drift ? n++ : -1;
   x_ = VecX::Zero(n);
   P_ = MatX::Zero(n, n);
   x_.head<3>() << init.initial_pose.x, init.initial_pose.y, init.initial_pose.theta;
@@ -35,6 +38,7 @@ void EkfSlam::reset(const EstimatorInit& init) {
     x_(offset_index_) = ekf_.range.offset_m;
     P_(offset_index_, offset_index_) = slam_.range_offset_sigma_m * slam_.range_offset_sigma_m;
   }
+  if (drift_index_ >= 0) P_(drift_index_, drift_index_) = slam_.heading_drift_sigma_radps * slam_.heading_drift_sigma_radps;
   beacons_.clear();
   order_.clear();
   pending_.clear();
@@ -76,12 +80,30 @@ void EkfSlam::predict(const Odometry& piece, double fraction) {
   Vec3 pose = x_.head<3>();
   Mat3 F;
   Mat32 G;
-  arcPredict(pose, piece, &F, &G);
-  x_.head<3>() = pose;
   const Eigen::Vector2d sig = incrementSigma(ekf_.motion, frame_increment_, ekf_.motion_floor_m, ekf_.motion_floor_rad);
   const Eigen::Matrix2d Q = (sig.array().square() * fraction).matrix().asDiagonal();
-  // Only the robot rows and columns change: O(n) instead of a full F P Fᵀ.
   const int n = static_cast<int>(x_.size());
+  if (drift_index_ >= 0) {
+    // The turn is dθ − ω_b·Δt; the drift enters the pose like the turn does, times −Δt. With T the
+    // transition (robot rows [F … Fb …], the rest identity): P' = T P Tᵀ + G Q Gᵀ, where the new
+    // robot rows M = F·P(0:3, :) + Fb·P(d, :) give P'(0:3, j≥3) = M(:, j) and
+    // P'(0:3, 0:3) = M(:, 0:3) Fᵀ + M(:, d) Fbᵀ + G Q Gᵀ.
+    const double dt = span_s_ * fraction;
+    const int d = drift_index_;
+    arcPredict(pose, Odometry{piece.distance_m, piece.dtheta_rad - x_(d) * dt}, &F, &G);
+    x_.head<3>() = pose;
+    const Vec3 Fb = -dt * G.col(1);
+    const MatX M = F * P_.topRows(3) + Fb * P_.row(d);
+    const Mat3 top = M.leftCols(3) * F.transpose() + M.col(d) * Fb.transpose() + G * Q * G.transpose();
+    P_.topRows(3) = M;
+    P_.leftCols(3) = M.transpose();
+    P_.topLeftCorner<3, 3>() = 0.5 * (top + top.transpose());
+    P_(d, d) += slam_.heading_drift_walk_radps * slam_.heading_drift_walk_radps * dt;
+    return;
+  }
+  arcPredict(pose, piece, &F, &G);
+  x_.head<3>() = pose;
+  // Only the robot rows and columns change: O(n) instead of a full F P Fᵀ.
   P_.topLeftCorner<3, 3>() = F * P_.topLeftCorner<3, 3>() * F.transpose() + G * Q * G.transpose();
   if (n > 3) {
     P_.topRightCorner(3, n - 3) = F * P_.topRightCorner(3, n - 3);
@@ -188,10 +210,12 @@ void EkfSlam::beaconRange(const RangeMeasurement& z, StepResult& result) {
 }
 
 StepResult EkfSlam::process(const Frame& frame) {
+  if (slam_.passes == 2) kept_.push_back(frame);
   StepResult result;
   latest_.clear();
   frame_increment_ = frame.has_odometry ? frame.odometry : Odometry{};
   const double span = frame.time_s - time_s_;
+  span_s_ = span;
   stepThroughFrame(
       frame, time_s_,
       [&](const Odometry& piece, double fraction) {
@@ -209,6 +233,16 @@ StepResult EkfSlam::process(const Frame& frame) {
         }
       });
   time_s_ = frame.time_s;
+  if (drift_index_ >= 0 && frame.has_odometry && span > 0.0 &&
+      std::abs(frame.odometry.distance_m) < slam_.still_max_speed_mps * span &&
+      std::abs(frame.odometry.dtheta_rad) < slam_.still_max_turn_radps * span) {
+    // Standing still: the true turn is 0, so the reported rate measures the drift.
+    const double sigma_theta =
+        incrementSigma(ekf_.motion, frame.odometry, ekf_.motion_floor_m, ekf_.motion_floor_rad)(1);
+    StepResult scratch;  // not a range: keep it out of the range counts and NIS
+    update(frame.odometry.dtheta_rad / span - x_(drift_index_), {{drift_index_, 1.0}},
+           std::pow(sigma_theta / span, 2), scratch);
+  }
   return result;
 }
 
@@ -232,6 +266,44 @@ BeliefSnapshot EkfSlam::snapshot() const {
   for (const auto& b : s.estimate.beacons) s.beacons.push_back({b.id, {}, {Gaussian2{b.mean, b.cov, 1.0}}});
   for (const auto& [id, grid] : pending_) s.beacons.push_back({id, grid->samples(2000), {}});
   return s;
+}
+
+std::optional<std::vector<RevisedPose>> EkfSlam::finish() {
+  if (slam_.passes != 2) return std::nullopt;
+  EkfSlamConfig one = slam_;
+  one.passes = 1;
+  EkfConfig ekf = ekf_;
+  // The calibration states (when estimated) restart from the first pass's values.
+  ekf.range = calibration();
+  EkfSlam second(ekf, one, name_);
+  second.reset(init_);
+  const double var = slam_.second_pass_sigma_m * slam_.second_pass_sigma_m;
+  for (const BeaconId id : order_) {
+    if (second.beaconIndex(id) >= 0) continue;  // a known beacon, already in its state
+    second.addBeaconPrior(id, Gaussian2{x_.segment<2>(beacons_.at(id)), var * Mat2::Identity(), 1.0});
+  }
+  std::vector<RevisedPose> revised;
+  revised.reserve(kept_.size() + 1);
+  const auto push = [&revised](const Estimate& e) { revised.push_back({e.time_s, e.pose, e.pose_cov}); };
+  push(second.estimate());
+  for (const Frame& f : kept_) {
+    second.process(f);
+    push(second.estimate());
+  }
+  // Take the second pass's state (configuration stays: slam_.passes = 2, ekf_ as given).
+  time_s_ = second.time_s_;
+  x_ = std::move(second.x_);
+  P_ = std::move(second.P_);
+  scale_index_ = second.scale_index_;
+  offset_index_ = second.offset_index_;
+  drift_index_ = second.drift_index_;
+  beacons_ = std::move(second.beacons_);
+  order_ = std::move(second.order_);
+  pending_ = std::move(second.pending_);
+  latest_ = std::move(second.latest_);
+  kept_.clear();
+  kept_.shrink_to_fit();
+  return revised;
 }
 
 }  // namespace rolab

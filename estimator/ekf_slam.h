@@ -2,8 +2,9 @@
 /// @file ekf_slam.h
 /// @brief EKF range-only SLAM (the Djugash seed's SLAM1, and SLAM2 with beacon-to-beacon ranges).
 ///
-/// State q = [x y θ | s o | b1x b1y | b2x b2y | ...]: the robot pose, optionally a global range scale s
-/// and offset o (EkfSlamConfig::estimate_range_*; absent when not estimated), then every beacon that
+/// State q = [x y θ | s o | ω_b | b1x b1y | b2x b2y | ...]: the robot pose, optionally a global range
+/// scale s and offset o (EkfSlamConfig::estimate_range_*; absent when not estimated) and an odometry
+/// heading-rate drift ω_b (estimate_heading_drift; see EkfSlamConfig), then every beacon that
 /// has been initialized, in order of initialization. A range z from the robot to beacon b is the
 /// pseudo-measurement 0 = s·z + o − ‖b − p‖ + v with v ~ N(0, σ²) (s, o fixed at range.scale and
 /// range.offset when not estimated); a beacon-to-beacon range the same between two beacons, with
@@ -33,9 +34,16 @@ class EkfSlam final : public Estimator {
   StepResult process(const Frame& frame) override;
   Estimate estimate() const override;
   BeliefSnapshot snapshot() const override;
+  /// With slam.passes = 2: runs the second pass (see EkfSlamConfig::passes) over the kept frames
+  /// and takes its state, so every accessor describes the second pass afterwards; returns its
+  /// trajectory. One pass: nothing.
+  std::optional<std::vector<RevisedPose>> finish() override;
 
   const VecX& mean() const { return x_; }
   const MatX& covariance() const { return P_; }
+  /// Estimated heading-rate drift [rad/s] (0 when not estimated) and its state index (or -1).
+  double headingDrift() const { return drift_index_ >= 0 ? x_(drift_index_) : 0.0; }
+  int headingDriftIndex() const { return drift_index_; }
   /// Index of beacon `id`'s x coordinate in the state, or -1.
   int beaconIndex(BeaconId id) const;
   /// Current range calibration (the state's when estimated).
@@ -68,11 +76,14 @@ class EkfSlam final : public Estimator {
   Odometry frame_increment_;
   VecX x_;
   MatX P_;
-  int scale_index_ = -1, offset_index_ = -1;
+  int scale_index_ = -1, offset_index_ = -1, drift_index_ = -1;
+  double span_s_ = 0.0;  // duration of the frame being processed
   std::map<BeaconId, int> beacons_;             // id -> index of x in the state
   std::vector<BeaconId> order_;                 // initialization order
   std::map<BeaconId, std::unique_ptr<BeaconGrid>> pending_;
   std::vector<RangeMeasurement> latest_;
+  EstimatorInit init_;
+  std::vector<Frame> kept_;  // slam.passes = 2: every frame, until finish()
 };
 
 }  // namespace rolab

@@ -26,7 +26,10 @@
 ///     - otherwise the weight is multiplied by p(z | pose, belief), the robust likelihood
 ///       (estimator/range_likelihood.h) integrated over the belief, and the belief is updated.
 ///     - a belief not yet Gaussian whose last reinit_after_outliers ranges all looked like
-///       outliers (its ring came from an outlier) re-enters as a new ring from the current range.
+///       outliers (its ring came from an outlier) re-enters as a new ring from the current range;
+///     - otherwise a belief not yet Gaussian that a range contradicts (inlier probability < 1/2)
+///       gains a second ring from that range, weighed against the earlier ranges
+///       (BeaconPdf::withRing), so that a ring started by a multipath range can be replaced.
 /// Then the weights are normalized and, when the effective sample size falls below
 /// ess_threshold·N, the particles are resampled systematically (weights become uniform).
 ///

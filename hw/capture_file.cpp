@@ -73,7 +73,8 @@ void CaptureWriter::record(char kind, std::int64_t t_us, std::span<const std::ui
   const auto n = static_cast<std::uint32_t>(bytes.size());
   for (int i = 0; i < 4; ++i) h[9 + i] = static_cast<std::uint8_t>(n >> (8 * i));
   const bool ok = std::fwrite(h, 1, sizeof h, f_) == sizeof h &&
-                  std::fwrite(bytes.data(), 1, bytes.size(), f_) == bytes.size() && std::fflush(f_) == 0;
+                  (bytes.empty() || std::fwrite(bytes.data(), 1, bytes.size(), f_) == bytes.size()) &&
+                  std::fflush(f_) == 0;
   if (!ok) throw TransportError(path_.string() + ": write failed: " + std::strerror(errno));
 }
 

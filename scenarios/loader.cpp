@@ -571,6 +571,15 @@ const Section<EkfSlamConfig>& slamSection() {
       F::value("estimate_range_offset", &S::estimate_range_offset),
       F::value("range_scale_sigma", &S::range_scale_sigma, positive()),
       F::value("range_offset_sigma_m", &S::range_offset_sigma_m, positive()),
+      F::value("estimate_heading_drift", &S::estimate_heading_drift),
+      F::value("heading_drift_sigma_radps", &S::heading_drift_sigma_radps, positive()),
+      F::value("heading_drift_walk_radps", &S::heading_drift_walk_radps, nonNegative()),
+      F::value("still_max_speed_mps", &S::still_max_speed_mps, positive()),
+      F::value("still_max_turn_radps", &S::still_max_turn_radps, positive()),
+      F::value("passes", &S::passes, [](const int& v) {
+        return v == 1 || v == 2 ? std::string() : "must be 1 or 2, got " + std::to_string(v);
+      }),
+      F::value("second_pass_sigma_m", &S::second_pass_sigma_m, positive()),
       F::value("map_prior_b2b", &S::map_prior_b2b),
       F::value("map_robust_loss", &S::map_robust_loss, [](const std::string& v) {
         return v == "none" || v == "huber" || v == "cauchy"

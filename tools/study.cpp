@@ -846,7 +846,7 @@ void writeSummary(const StudyInfo& s, const Summary& sum, const fs::path& out) {
     }
 
     md += "| " + g.variation + " | " + g.estimator + " | " + std::to_string(g.finished) + " / " +
-          std::to_string(g.failed) + " | " + mdNum(100.0 * rate, "%.0f") + " % | " + mdStats(path) + " | " +
+          std::to_string(g.failed) + " | " + (std::isfinite(rate) ? mdNum(100.0 * rate, "%.0f") + " %" : "–") + " | " + mdStats(path) + " | " +
           mdStats(bea) + " | " + mdAnees(pose) + " | " + mdAnees(beacon) + " | " + mdNum(nis, "%.2f") + " [" +
           mdNum(nb.first, "%.2f") + ", " + mdNum(nb.second, "%.2f") + "] |\n";
   }

@@ -111,9 +111,99 @@ TEST(EkfSlam, EstimatesAGlobalRangeScale) {
   EXPECT_NEAR(slam.calibration().scale, 1.0 / 1.05, std::max(4.0 * sigma, 0.005));
 }
 
+// Odometry that reads 10 % long and a wide motion model: by the time the first pass initializes
+// its beacons the dead-reckoned pose is off, and its map sits in that offset frame. The second
+// pass has every beacon from the start (σ = 4 m around the first pass's map) while the pose is
+// still known, so its map is anchored to the start: its unaligned beacon error must be smaller.
+TEST(EkfSlam, SecondPassAnchorsTheMapToTheStart) {
+  EkfConfig e = quietEkf();
+  e.motion = {0.1, 0.0, 0.05, 0.01};
+  EkfSlamConfig one;
+  one.init_min_ranges = 30;
+  one.init_min_baseline_m = 6.0;
+  EkfSlamConfig two = one;
+  two.passes = 2;
+  EkfSlam a(e, one, "ekf-slam"), b(e, two, "ekf-slam");
+  // The same frames for both.
+  a.reset(startOnCircle());
+  b.reset(startOnCircle());
+  Rng rng = RngStreams(21).stream("test.slam.passes");
+  const double dt = 0.1, v = 1.0, w = 0.25;
+  Pose2 truth(4.0, 0.0, M_PI / 2);
+  long frames = 0;
+  for (int k = 1; k <= 900; ++k, ++frames) {
+    Frame f;
+    f.time_s = k * dt;
+    f.has_odometry = true;
+    f.odometry = {1.1 * v * dt, w * dt};
+    const double h = 0.5 * w * dt, chord = v * dt * std::sin(h) / h;
+    truth = Pose2(truth.x + chord * std::cos(truth.theta + h), truth.y + chord * std::sin(truth.theta + h),
+                  truth.theta + w * dt);
+    const auto& bc = kBeacons[static_cast<std::size_t>(k) % kBeacons.size()];
+    f.ranges.push_back({f.time_s, RadioId(100), bc.id, RangeModel::range(truth, bc.position) + 0.05 * gaussian(rng),
+                        SensorKind::kUwb, LinkKind::kRobotToBeacon});
+    a.process(f);
+    b.process(f);
+  }
+  EXPECT_FALSE(a.finish().has_value());
+  const auto revised = b.finish();
+  ASSERT_TRUE(revised.has_value());
+  EXPECT_EQ(revised->size(), static_cast<std::size_t>(frames) + 1);
+  const auto rms = [](const EkfSlam& s) {
+    double sum = 0.0;
+    for (const auto& bc : kBeacons) {
+      const int i = s.beaconIndex(bc.id);
+      EXPECT_GE(i, 0);
+      if (i >= 0) sum += (s.mean().segment<2>(i) - bc.position).squaredNorm();
+    }
+    return std::sqrt(sum / static_cast<double>(kBeacons.size()));
+  };
+  EXPECT_LT(rms(b), rms(a)) << "first pass " << rms(a) << " m, second " << rms(b) << " m";
+  // The second pass's state is the filter's now: its last pose is the revised trajectory's.
+  EXPECT_NEAR(revised->back().pose.x, b.mean()(0), 1e-12);
+}
+
+// A gyro that drifts 0.02 rad/s: the reported turn is the true one plus 0.02·Δt. The robot drives
+// the circle and stands still for 10 s every 20 s; the stops measure the drift directly, so the
+// estimate must land within 4σ of it (σ the filter's own), and the path must stay on the circle.
+TEST(EkfSlam, EstimatesAHeadingDriftFromStandstills) {
+  constexpr double kDrift = 0.02;  // [rad/s]
+  EkfSlamConfig c;
+  c.estimate_heading_drift = true;
+  EkfConfig e = quietEkf();
+  EkfSlam slam(e, c, "ekf-slam");
+  slam.reset(startOnCircle());
+  Rng rng = RngStreams(31).stream("test.slam.drift");
+  const double dt = 0.1, v = 1.0, w = 0.25;
+  Pose2 truth(4.0, 0.0, M_PI / 2);
+  for (int k = 1; k <= 1500; ++k) {
+    const bool standing = (k / 100) % 3 == 2;  // 10 s of every 30 s
+    Frame f;
+    f.time_s = k * dt;
+    f.has_odometry = true;
+    const double tv = standing ? 0.0 : v, tw = standing ? 0.0 : w;
+    f.odometry = {tv * dt, tw * dt + kDrift * dt};
+    if (!standing) {
+      const double h = 0.5 * tw * dt, chord = tv * dt * std::sin(h) / h;
+      truth = Pose2(truth.x + chord * std::cos(truth.theta + h), truth.y + chord * std::sin(truth.theta + h),
+                    truth.theta + tw * dt);
+    }
+    const auto& b = kBeacons[static_cast<std::size_t>(k) % kBeacons.size()];
+    f.ranges.push_back({f.time_s, RadioId(100), b.id, RangeModel::range(truth, b.position) + 0.05 * gaussian(rng),
+                        SensorKind::kUwb, LinkKind::kRobotToBeacon});
+    slam.process(f);
+  }
+  const int d = slam.headingDriftIndex();
+  ASSERT_GE(d, 0);
+  const double sigma = std::sqrt(slam.covariance()(d, d));
+  EXPECT_NEAR(slam.headingDrift(), kDrift, 4.0 * sigma);
+  EXPECT_LT(sigma, 0.25 * kDrift);  // and it is actually resolved, not just inside a wide prior
+  EXPECT_LT(std::abs(wrapAngle(slam.mean()(2) - truth.theta)), 0.05);
+}
+
 TEST(EkfSlam, CovarianceStaysSymmetricPositiveDefinite) {
   EkfSlamConfig c;
-  c.estimate_range_scale = c.estimate_range_offset = true;
+  c.estimate_range_scale = c.estimate_range_offset = c.estimate_heading_drift = true;
   EkfConfig e = quietEkf();
   e.range_sigma_m = 1e-3;
   e.gate_probability = 1.0;
@@ -121,7 +211,7 @@ TEST(EkfSlam, CovarianceStaysSymmetricPositiveDefinite) {
   slam.reset(startOnCircle());
   driveCircle(slam, kBeacons, 1200, 1.0, 0.0, true);
   const MatX& P = slam.covariance();
-  EXPECT_EQ(P.rows(), 3 + 2 + 2 * 3);
+  EXPECT_EQ(P.rows(), 3 + 2 + 1 + 2 * 3);
   EXPECT_LT((P - P.transpose()).norm(), 1e-12 * P.norm());
   EXPECT_GT(Eigen::SelfAdjointEigenSolver<MatX>(P).eigenvalues().minCoeff(), 0.0);
 }

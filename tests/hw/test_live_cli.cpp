@@ -63,8 +63,9 @@ TEST(LiveCli, RecordThenReplayGivesTheSameEstimates) {
   const auto rec = dir / "rec";
   const Result live = rolab("live --device capture:" + (dir / "tag.rlc").string() + " --record " + rec.string(), dir);
   ASSERT_EQ(live.status, 0) << live.err;
-  // One estimate line per frame, then the record folder.
-  EXPECT_NE(live.out.find("t=0.100000 x="), std::string::npos) << live.out.substr(0, 200);
+  // One estimate line per frame (stamped by the read that ends the line: 124-byte lines in 50-byte
+  // reads 50 µs apart end at +100 µs), then the record folder.
+  EXPECT_EQ(live.out.rfind("t=0.100100 x=", 0), 0u) << live.out.substr(0, 200);
   EXPECT_EQ(live.out.substr(live.out.size() - rec.string().size() - 1), rec.string() + "\n");
   EXPECT_NE(live.err.find("frames_ok=150 ranges=600"), std::string::npos) << live.err;
   for (const char* f : {"capture.rlc", "dataset/TD.txt", "dataset/TL.txt", "dataset/robot.txt", "estimates/ekf-loc.tum",
@@ -94,11 +95,12 @@ TEST(LiveCli, RecordThenReplayGivesTheSameEstimates) {
 TEST(LiveCli, DurationStopsTheStream) {
   test::ScratchDir dir;
   writeTagCapture(dir / "tag.rlc");
-  const Result r = rolab("live --device capture:" + (dir / "tag.rlc").string() + " --duration 5", dir);
+  const Result r = rolab("live --device capture:" + (dir / "tag.rlc").string() + " --duration 5.0002", dir);
   ASSERT_EQ(r.status, 0) << r.err;
-  // Frames at 0.1, 0.2, ... 5.0 s (the read stamped 5.0 s + 50 µs ends the stream).
-  EXPECT_NE(r.out.find("t=5.000000"), std::string::npos);
-  EXPECT_EQ(r.out.find("t=5.100000"), std::string::npos);
+  // Frames at 0.1001, 0.2001, ... 5.0001 s; the first read past 5.0002 s ends the stream.
+  EXPECT_NE(r.out.find("t=5.000100"), std::string::npos) << r.out.substr(r.out.size() - 200);
+  EXPECT_EQ(r.out.find("t=5.100100"), std::string::npos);
+  EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 50);
 }
 
 TEST(LiveCli, BadUsageIsStatusTwoWithAClearMessage) {
