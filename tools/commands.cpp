@@ -247,7 +247,7 @@ const char* kReplayHelp =
     "truth, the heading is that of the first 0.3 m of true motion), else at the origin; this fixes the map\n"
     "frame, so unaligned errors are meaningful. Aligned errors (best rigid 2-D fit) are reported beside them.\n"
     "\n"
-    "  --estimator NAME  one of: ekf-loc, rbpf\n"
+    "  --estimator NAME  one of: ekf-loc, ekf-slam, ekf-slam-b2b, ekf-improved-map, ekf-mds, rbpf\n"
     "  --beacons-known   give the surveyed beacon positions (TL.txt) to the estimator\n"
     "  --seed N          seed of a stochastic estimator (rbpf), default 1\n"
     "  --out DIR         run folder to create (must not exist); default runs/replay-<dataset>-<estimator>\n"
@@ -364,7 +364,7 @@ int replayCommand(const std::vector<std::string>& argv) {
     }
     if (a.positional().size() != 1) throw UsageError("expected one dataset folder\n\n" + std::string(kReplayHelp));
     const auto name = a.value("--estimator");
-    if (!name) throw UsageError("--estimator NAME is required (one of: ekf-loc, rbpf)");
+    if (!name) throw UsageError("--estimator NAME is required (one of: ekf-loc, ekf-slam, ekf-slam-b2b, ekf-improved-map, ekf-mds, rbpf)");
     if (const auto s = a.value("--seed")) {
       char* end = nullptr;
       seed = std::strtoull(s->c_str(), &end, 10);
