@@ -180,4 +180,23 @@ class DatasetRecorder {
   Dataset ds_;
 };
 
+/// A MeasurementSource that passes `inner`'s frames through unchanged and records each into a
+/// DatasetRecorder (a run's or a live recording's dataset/). Does not own `inner`.
+class RecordingSource final : public MeasurementSource {
+ public:
+  explicit RecordingSource(MeasurementSource& inner) : inner_(inner), recorder_(inner.info().robot_radio.value) {}
+  const SourceInfo& info() const override { return inner_.info(); }
+  std::optional<Frame> next() override {
+    auto f = inner_.next();
+    if (f) recorder_.addFrame(*f);
+    return f;
+  }
+  std::vector<std::string> diagnostics() const override { return inner_.diagnostics(); }
+  DatasetRecorder& recorder() { return recorder_; }
+
+ private:
+  MeasurementSource& inner_;
+  DatasetRecorder recorder_;
+};
+
 }  // namespace rolab::hw

@@ -1,5 +1,7 @@
 #include "scenarios/binder.h"
 
+#include <yaml-cpp/depthguard.h>
+
 #include <algorithm>
 #include <cctype>
 #include <charconv>
@@ -289,6 +291,17 @@ void SectionBase::checkRequired(const Reader& reader, const Cursor& at, const st
     const bool present = std::any_of(seen.begin(), seen.end(), [i](const Entry& e) { return e.field == i; });
     if (!present) reader.fail(at, "missing required key '" + infos_[i].key + "'");
   }
+}
+
+ScenarioError fromYaml(const std::string& file, const YAML::Exception& e) {
+  std::string message = e.msg;
+  // yaml-cpp 0.7 gives its nesting guard the text "bad file", which sends people looking at the
+  // file system instead of at the brackets.
+  if (const auto* deep = dynamic_cast<const YAML::DeepRecursion*>(&e)) {
+    message = "nested deeper than " + std::to_string(deep->depth() - 1) + " levels";
+  }
+  if (e.mark.is_null()) return ScenarioError(file, 0, 0, message);
+  return ScenarioError(file, e.mark.line + 1, e.mark.column + 1, message);
 }
 
 }  // namespace rolab::scenarios::detail

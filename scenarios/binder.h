@@ -20,7 +20,15 @@
 
 #include "core/types.h"
 
+namespace rolab::scenarios {
+class ScenarioError;
+}
+
 namespace rolab::scenarios::detail {
+
+/// A yaml-cpp parse error as a ScenarioError at its 1-based line and column (0:0 when yaml-cpp
+/// gives no position). yaml-cpp 0.7 calls its nesting guard "bad file"; that one is reworded.
+ScenarioError fromYaml(const std::string& file, const YAML::Exception& e);
 
 // --------------------------------------------------------------------------- error positions ----
 

@@ -672,23 +672,13 @@ const Section<Scenario>& scenarioSection() {
 
 // ------------------------------------------------------------------------------ loading ----
 
-ScenarioError fromYaml(const std::string& file, const YAML::Exception& e) {
-  std::string message = e.msg;
-  // yaml-cpp 0.7 gives its nesting guard the text "bad file", which sends people looking at the
-  // file system instead of at the brackets.
-  if (const auto* deep = dynamic_cast<const YAML::DeepRecursion*>(&e)) {
-    message = "nested deeper than " + std::to_string(deep->depth() - 1) + " levels";
-  }
-  if (e.mark.is_null()) return ScenarioError(file, 0, 0, message);
-  return ScenarioError(file, e.mark.line + 1, e.mark.column + 1, message);
-}
 
 YAML::Node parseDocument(const std::string& yaml, const std::string& file) {
   YAML::Node root;
   try {
     root.reset(detail::loadOneDocument(yaml));
   } catch (const YAML::Exception& e) {
-    throw fromYaml(file, e);
+    throw detail::fromYaml(file, e);
   }
   if (root.IsNull()) {
     throw ScenarioError(file, 1, 1, "the scenario is empty; it needs at least version, seed, duration_s, "
@@ -708,7 +698,7 @@ auto translatingYamlErrors(const std::string& file, Body body) {
   try {
     return body();
   } catch (const YAML::Exception& e) {
-    throw fromYaml(file, e);
+    throw detail::fromYaml(file, e);
   }
 }
 

@@ -89,14 +89,6 @@ const Section<StudyFile>& studySection() {
   return section;
 }
 
-ScenarioError fromYaml(const std::string& file, const YAML::Exception& e) {
-  std::string message = e.msg;
-  if (const auto* deep = dynamic_cast<const YAML::DeepRecursion*>(&e)) {
-    message = "nested deeper than " + std::to_string(deep->depth() - 1) + " levels";
-  }
-  if (e.mark.is_null()) return ScenarioError(file, 0, 0, message);
-  return ScenarioError(file, e.mark.line + 1, e.mark.column + 1, message);
-}
 
 /// Where one override of a variation was written, to turn "--set:N:COL" into a study position.
 struct OverrideSource {
@@ -254,7 +246,7 @@ StudySpec loadStudyString(const std::string& yaml, const std::string& file_for_e
                                          "' (the path is relative to the study file's folder)");
     }
   } catch (const YAML::Exception& e) {
-    throw fromYaml(file_for_errors, e);
+    throw detail::fromYaml(file_for_errors, e);
   }
   validateVariations(expanded, file.spec);
   for (Expanded& e : expanded) file.spec.variations.push_back(std::move(e.variation));

@@ -107,23 +107,6 @@ class Args {
   std::map<std::string, std::vector<std::string>> values_;
 };
 
-/// Records every frame that passes through into a Dataset (the run folder's dataset/).
-class RecordingSource final : public MeasurementSource {
- public:
-  explicit RecordingSource(MeasurementSource& inner) : inner_(inner), recorder_(inner.info().robot_radio.value) {}
-  const SourceInfo& info() const override { return inner_.info(); }
-  std::optional<Frame> next() override {
-    auto f = inner_.next();
-    if (f) recorder_.addFrame(*f);
-    return f;
-  }
-  std::vector<std::string> diagnostics() const override { return inner_.diagnostics(); }
-  hw::DatasetRecorder& recorder() { return recorder_; }
-
- private:
-  MeasurementSource& inner_;
-  hw::DatasetRecorder recorder_;
-};
 
 /// The final run folder: --out if given (must not exist), else runs/<stem>, runs/<stem>-2, ...
 fs::path chooseRunDir(const std::optional<std::string>& out, const std::string& stem) {
@@ -262,7 +245,7 @@ eval::Json simulateToRunDir(const Scenario& scn, const fs::path& run_dir, bool q
   StagedDir dir(run_dir);
   writeFileAtomic(dir.staging / "scenario.yaml", scenarios::dumpScenario(scn));
   sim::SimulatedSource sim(scn.sim, scn.seed);
-  RecordingSource source(sim);
+  hw::RecordingSource source(sim);
 
   EstimatorInit base;
   base.time_s = 0.0;

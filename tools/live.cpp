@@ -81,23 +81,6 @@ class PrintingEstimator final : public Estimator {
   bool quiet_;
 };
 
-/// Records the frames that pass (the dataset/ of the record folder).
-class Tap final : public MeasurementSource {
- public:
-  explicit Tap(MeasurementSource& inner) : inner_(inner), recorder_(inner.info().robot_radio.value) {}
-  const SourceInfo& info() const override { return inner_.info(); }
-  std::optional<Frame> next() override {
-    auto f = inner_.next();
-    if (f) recorder_.addFrame(*f);
-    return f;
-  }
-  std::vector<std::string> diagnostics() const override { return inner_.diagnostics(); }
-  hw::DatasetRecorder& recorder() { return recorder_; }
-
- private:
-  MeasurementSource& inner_;
-  hw::DatasetRecorder recorder_;
-};
 
 double parseSeconds(const std::string& s) {
   char* end = nullptr;
@@ -232,7 +215,7 @@ int liveCommand(const std::vector<std::string>& argv) {
     std::vector<EstimatorRun> runs;
     runs.push_back(std::move(run));
 
-    Tap tap(*source);
+    hw::RecordingSource tap(*source);
     PipelineOptions popt;
     popt.run_dir = staging;
     popt.output.video = false;
