@@ -245,6 +245,13 @@ struct RangeCalibration {
   double offset_m = 0.0;///< [m]
 };
 
+/// Which ranges share one online scale/offset pair (EkfSlamConfig::range_calibration_per).
+enum class RangeCalibrationScope : std::uint8_t {
+  kGlobal,  ///< "global": one pair for every range
+  kSensor,  ///< "sensor": one pair per sensor kind (UWB, sonar)
+  kBeacon,  ///< "beacon": one pair per beacon
+};
+
 /// Options shared by the EKF family. Process noise follows the same α-model as the simulator's
 /// odometry (plus a floor, so a standing robot keeps a little uncertainty).
 struct EkfConfig {
@@ -313,8 +320,13 @@ struct EkfSlamConfig {
   double init_peak_ratio = 100.0;   ///< > 1
   bool beacon_to_beacon = false;    ///< use beacon-to-beacon ranges as EKF updates (ekf-slam-b2b sets it)
   double b2b_sigma_m = 0.1;         ///< [m] σ of a beacon-to-beacon range, > 0
-  bool estimate_range_scale = false;  ///< add a global range scale factor to the state
-  bool estimate_range_offset = false; ///< add a global range offset [m] to the state
+  // Online sensor biases (estimator/sensor_bias.h). ekf-loc reads these keys too.
+  bool estimate_range_scale = false;  ///< add range scale factor(s) to the state
+  bool estimate_range_offset = false; ///< add range offset(s) [m] to the state
+  /// How many scale/offset pairs: one for every range, one per sensor kind (uwb, sonar), or one
+  /// per beacon (for the robot's ranges to it; beacon-to-beacon ranges then use the fixed
+  /// range.scale/range.offset, since neither end is the robot's radio).
+  RangeCalibrationScope range_calibration_per = RangeCalibrationScope::kGlobal;
   double range_scale_sigma = 0.1;     ///< prior σ of the scale state (starts at range.scale), > 0
   double range_offset_sigma_m = 0.5;  ///< [m] prior σ of the offset state (starts at range.offset), > 0
   /// Add an odometry heading-rate drift b [rad/s] to the state: the robot turns by dθ − b·Δt for a

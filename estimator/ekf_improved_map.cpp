@@ -89,7 +89,9 @@ std::optional<std::vector<RevisedPose>> EkfImprovedMap::finish() {
   // frames, so the revised trajectory lines up with the online one stamp for stamp.
   EstimatorInit loc_init = init_;
   loc_init.known_beacons = map;
-  EkfLocalization loc(ekf_, name_);
+  // The bias states (when estimated) carry on from where SLAM left them.
+  EkfLocalization loc(ekf_, slam_config_, name_);
+  loc.setCalibrationRestart(slam_->calibrations());
   loc.reset(loc_init);
   const auto push = [&revised](const Estimate& e) { revised.push_back({e.time_s, e.pose, e.pose_cov}); };
   push(loc.estimate());

@@ -12,7 +12,10 @@
 namespace rolab {
 
 EkfLocalization::EkfLocalization(const EkfConfig& config, std::string name)
-    : config_(config), name_(std::move(name)) {
+    : EkfLocalization(config, EkfSlamConfig{}, std::move(name)) {}
+
+EkfLocalization::EkfLocalization(const EkfConfig& config, const EkfSlamConfig& bias, std::string name)
+    : config_(config), name_(std::move(name)), bias_(bias, config.range) {
   gate_chi2_ = config_.gate_probability >= 1.0 ? std::numeric_limits<double>::infinity()
                                                 : chi2Quantile(config_.gate_probability, 1.0);
 }
@@ -21,6 +24,7 @@ void EkfLocalization::reset(const EstimatorInit& init) {
   if (init.known_beacons.empty())
     throw std::invalid_argument(name_ + " needs known beacon positions (surveyed beacons)");
   time_s_ = init.time_s;
+  x_ = VecX::Zero(3);
   x_ << init.initial_pose.x, init.initial_pose.y, init.initial_pose.theta;
   P_ = init.initial_cov;
   P_(0, 0) += config_.initial_sigma_xy_m * config_.initial_sigma_xy_m;
@@ -31,27 +35,27 @@ void EkfLocalization::reset(const EstimatorInit& init) {
   beacon_list_ = init.known_beacons;
   for (const auto& b : init.known_beacons) beacons_[b.id] = b.position;
   latest_.clear();
+  bias_.reset(x_, P_, restart_);
 }
 
 void EkfLocalization::predict(const Odometry& part, double fraction) {
-  Mat3 F;
-  Mat32 G;
-  arcPredict(x_, part, &F, &G);
   // The whole frame's increment noise, shared out by this piece's time fraction, so the increment
   // noise summed over a frame does not depend on how the ranges split it.
   const Eigen::Vector2d sig = incrementSigma(config_.motion, frame_increment_, config_.motion_floor_m,
                                              config_.motion_floor_rad);
-  const Eigen::Matrix2d Q = (sig.array().square() * fraction).matrix().asDiagonal();
-  P_ = F * P_ * F.transpose() + G * Q * G.transpose();
+  const Mat2 Q = (sig.array().square() * fraction).matrix().asDiagonal();
+  predictPose(x_, P_, part, Q, span_s_ * fraction, bias_.driftIndex(), bias_.driftWalk());
 }
 
-void EkfLocalization::predictNoOdometry(double dt_s) {
-  // A tag without odometry: position random walk; heading is unobservable from ranges alone and
-  // irrelevant to them, so it only keeps a generous variance.
-  const double q = config_.no_odometry_sigma_mps * dt_s;
-  P_(0, 0) += q * q;
-  P_(1, 1) += q * q;
-  P_(2, 2) += dt_s * dt_s;
+void EkfLocalization::predictNoOdometry(double span_s, double fraction) {
+  // A tag without odometry: the position moves at a random speed (σ no_odometry_sigma_mps over the
+  // frame), so a frame adds (σ·Δt)² of variance; a piece of it adds that share of it by its time
+  // fraction, so the frame's total does not depend on how its ranges split it (as for odometry).
+  // Heading is unobservable from ranges alone and irrelevant to them: it keeps a generous variance.
+  const double q2 = std::pow(config_.no_odometry_sigma_mps * span_s, 2) * fraction;
+  P_(0, 0) += q2;
+  P_(1, 1) += q2;
+  P_(2, 2) += span_s * span_s * fraction;
 }
 
 bool EkfLocalization::updateRange(const RangeMeasurement& z, StepResult& result) {
@@ -61,28 +65,22 @@ bool EkfLocalization::updateRange(const RangeMeasurement& z, StepResult& result)
     return false;
   }
   const Pose2 pose(x_(0), x_(1), x_(2));
-  Jac13 H;
-  const double h = RangeModel::range(pose, it->second, &H);
+  Jac13 H_p;
+  const double h = RangeModel::range(pose, it->second, &H_p);
   if (RangeModel::isDegenerate(h)) {
     ++result.ranges_ignored;
     return false;
   }
-  const double nu = RangeModel::corrected(z.range_m, config_.range) - h;
-  const double R = config_.range_sigma_m * config_.range_sigma_m;
-  const double S = (H * P_ * H.transpose())(0, 0) + R;
-  const double nis = nu * nu / S;
-  if (nis > gate_chi2_) {
+  std::vector<SparseEntry> H{{0, H_p(0)}, {1, H_p(1)}};
+  const double c = bias_.corrected(z, x_, P_, &H);
+  const std::optional<double> nis =
+      sparseUpdate(x_, P_, c - h, H, config_.range_sigma_m * config_.range_sigma_m, gate_chi2_);
+  if (!nis) {
     ++result.ranges_rejected;
     return false;
   }
-  const Eigen::Vector3d K = P_ * H.transpose() / S;
-  x_ += K * nu;
-  x_(2) = wrapAngle(x_(2));
-  const Mat3 IKH = Mat3::Identity() - K * H;
-  P_ = IKH * P_ * IKH.transpose() + K * R * K.transpose();  // Joseph form: stays PD
-  P_ = 0.5 * (P_ + P_.transpose());
   ++result.ranges_used;
-  result.nis_sum += nis;
+  result.nis_sum += *nis;
   latest_.push_back(z);
   return true;
 }
@@ -92,17 +90,24 @@ StepResult EkfLocalization::process(const Frame& frame) {
   latest_.clear();
   frame_increment_ = frame.has_odometry ? frame.odometry : Odometry{};
   const double span = frame.time_s - time_s_;
+  span_s_ = span;
   stepThroughFrame(
       frame, time_s_,
       [&](const Odometry& piece, double fraction) {
         if (frame.has_odometry) {
           predict(piece, fraction);
         } else {
-          predictNoOdometry(span * fraction);
+          predictNoOdometry(span, fraction);
         }
       },
       [&](const RangeMeasurement& z) { updateRange(z, result); });
   time_s_ = frame.time_s;
+  if (frame.has_odometry) {
+    bias_.observeStandstill(
+        x_, P_, frame, span,
+        incrementSigma(config_.motion, frame.odometry, config_.motion_floor_m, config_.motion_floor_rad)(1),
+        gate_chi2_);
+  }
   return result;
 }
 
@@ -110,7 +115,7 @@ Estimate EkfLocalization::estimate() const {
   Estimate e;
   e.time_s = time_s_;
   e.pose = Pose2(x_(0), x_(1), x_(2));
-  e.pose_cov = P_;
+  e.pose_cov = P_.topLeftCorner<3, 3>();
   for (const auto& b : beacon_list_) e.beacons.push_back({b.id, b.position, Mat2::Zero()});
   return e;
 }

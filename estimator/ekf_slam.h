@@ -2,16 +2,17 @@
 /// @file ekf_slam.h
 /// @brief EKF range-only SLAM (the Djugash seed's SLAM1, and SLAM2 with beacon-to-beacon ranges).
 ///
-/// State q = [x y θ | s o | ω_b | b1x b1y | b2x b2y | ...]: the robot pose, optionally a global range
-/// scale s and offset o (EkfSlamConfig::estimate_range_*; absent when not estimated) and an odometry
-/// heading-rate drift ω_b (estimate_heading_drift; see EkfSlamConfig), then every beacon that
-/// has been initialized, in order of initialization. A range z from the robot to beacon b is the
-/// pseudo-measurement 0 = s·z + o − ‖b − p‖ + v with v ~ N(0, σ²) (s, o fixed at range.scale and
-/// range.offset when not estimated); a beacon-to-beacon range the same between two beacons, with
-/// σ = slam.b2b_sigma_m. Ranges to beacons not yet in the state go to that beacon's BeaconGrid
-/// (beacon_grid.h) until its peak dominates; the beacon then enters with the grid's Gaussian and
-/// zero cross-covariance. Motion and the time-splitting of frames are those of motion_model.h.
-/// Every update is gated (χ²₁) and uses the Joseph form, O(n²) per range for n state entries.
+/// State q = [x y θ | biases | b1x b1y | b2x b2y | ...]: the robot pose, the online sensor biases
+/// of sensor_bias.h (range scale/offset pairs, heading-rate drift; none unless configured; the
+/// global pair and the drift come first, per-sensor and per-beacon pairs enter at their first
+/// range), and every beacon that has been initialized, in order of initialization. A range z from
+/// the robot to beacon b is the pseudo-measurement 0 = s·z + o − ‖b − p‖ + v with v ~ N(0, σ²)
+/// ((s, o) its pair, or the fixed range.scale and range.offset); a beacon-to-beacon range the same
+/// between two beacons, with σ = slam.b2b_sigma_m. Ranges to beacons not yet in the state go to
+/// that beacon's BeaconGrid (beacon_grid.h) until its peak dominates; the beacon then enters with
+/// the grid's Gaussian and zero cross-covariance. Motion and the time-splitting of frames are
+/// those of motion_model.h. Every update is gated (χ²₁) and uses the Joseph form, O(n²) per range
+/// for n state entries.
 #include <map>
 #include <memory>
 #include <optional>
@@ -21,6 +22,7 @@
 #include "core/config.h"
 #include "core/estimator.h"
 #include "estimator/beacon_grid.h"
+#include "estimator/sensor_bias.h"
 
 namespace rolab {
 
@@ -42,31 +44,30 @@ class EkfSlam final : public Estimator {
   const VecX& mean() const { return x_; }
   const MatX& covariance() const { return P_; }
   /// Estimated heading-rate drift [rad/s] (0 when not estimated) and its state index (or -1).
-  double headingDrift() const { return drift_index_ >= 0 ? x_(drift_index_) : 0.0; }
-  int headingDriftIndex() const { return drift_index_; }
+  double headingDrift() const { return bias_.drift(x_); }
+  int headingDriftIndex() const { return bias_.driftIndex(); }
   /// Index of beacon `id`'s x coordinate in the state, or -1.
   int beaconIndex(BeaconId id) const;
-  /// Current range calibration (the state's when estimated).
-  RangeCalibration calibration() const;
+  /// Calibration of beacon-to-beacon UWB ranges (the state's when estimated; see sensor_bias.h).
+  RangeCalibration calibration() const { return bias_.beaconToBeaconCalibration(x_); }
+  /// Every estimated range calibration pair by key (sensor_bias.h); empty when none is estimated.
+  std::map<SensorBias::Key, RangeCalibration> calibrations() const { return bias_.calibrations(x_); }
+  /// Restarts the estimated calibration pairs from these values at the next reset() (a second
+  /// pass, or localization after mapping).
+  void setCalibrationRestart(std::map<SensorBias::Key, RangeCalibration> start) { restart_ = std::move(start); }
   /// Puts beacon `id` into the state now with prior `g` and no cross-covariance (an external
   /// initialization, e.g. MDS); ranges gathered in its grid so far are dropped. No-op when the
   /// beacon is already in the state.
   void addBeaconPrior(BeaconId id, const Gaussian2& g);
 
  private:
-  struct Entry {
-    int index;
-    double value;
-  };
   void predict(const Odometry& piece, double fraction);
-  void predictNoOdometry(double dt_s);
+  void predictNoOdometry(double span_s, double fraction);
   void robotRange(const RangeMeasurement& z, StepResult& result);
   void beaconRange(const RangeMeasurement& z, StepResult& result);
   /// Scalar EKF update with a sparse Jacobian; returns false when gated out.
-  bool update(double innovation, const std::vector<Entry>& H, double R, StepResult& result);
+  bool update(double innovation, const std::vector<SparseEntry>& H, double R, StepResult& result);
   void addBeacon(BeaconId id, const Gaussian2& g);
-  /// Fills the calibration part of a Jacobian for measured range z and returns s·z + o.
-  double correctedRange(double z, std::vector<Entry>* H) const;
 
   EkfConfig ekf_;
   EkfSlamConfig slam_;
@@ -76,7 +77,8 @@ class EkfSlam final : public Estimator {
   Odometry frame_increment_;
   VecX x_;
   MatX P_;
-  int scale_index_ = -1, offset_index_ = -1, drift_index_ = -1;
+  SensorBias bias_;
+  std::map<SensorBias::Key, RangeCalibration> restart_;
   double span_s_ = 0.0;  // duration of the frame being processed
   std::map<BeaconId, int> beacons_;             // id -> index of x in the state
   std::vector<BeaconId> order_;                 // initialization order

@@ -17,7 +17,7 @@ const std::vector<std::string>& estimatorNames() {
 
 std::unique_ptr<Estimator> makeEstimator(const EstimatorSpec& spec) {
   const std::string label = spec.label.empty() ? spec.name : spec.label;
-  if (spec.name == "ekf-loc") return std::make_unique<EkfLocalization>(spec.ekf, label);
+  if (spec.name == "ekf-loc") return std::make_unique<EkfLocalization>(spec.ekf, spec.slam, label);
   if (spec.name == "ekf-slam" || spec.name == "ekf-slam-b2b") {
     EkfSlamConfig slam = spec.slam;
     slam.beacon_to_beacon = spec.name == "ekf-slam-b2b";

@@ -554,6 +554,13 @@ const Section<RbpfConfig>& rbpfSection() {
   return section;
 }
 
+const Names<RangeCalibrationScope>& calibrationScopeNames() {
+  static const Names<RangeCalibrationScope> names = {{"global", RangeCalibrationScope::kGlobal},
+                                                     {"sensor", RangeCalibrationScope::kSensor},
+                                                     {"beacon", RangeCalibrationScope::kBeacon}};
+  return names;
+}
+
 const Section<EkfSlamConfig>& slamSection() {
   using F = Fields<EkfSlamConfig>;
   using S = EkfSlamConfig;
@@ -569,6 +576,7 @@ const Section<EkfSlamConfig>& slamSection() {
       F::value("b2b_sigma_m", &S::b2b_sigma_m, positive()),
       F::value("estimate_range_scale", &S::estimate_range_scale),
       F::value("estimate_range_offset", &S::estimate_range_offset),
+      choice<S>("range_calibration_per", &S::range_calibration_per, calibrationScopeNames(), "calibration scope"),
       F::value("range_scale_sigma", &S::range_scale_sigma, positive()),
       F::value("range_offset_sigma_m", &S::range_offset_sigma_m, positive()),
       F::value("estimate_heading_drift", &S::estimate_heading_drift),

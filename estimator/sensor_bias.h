@@ -1,0 +1,109 @@
+#pragma once
+/// @file sensor_bias.h
+/// @brief Online sensor-bias states of the EKF family (ekf-loc, ekf-slam and what builds on them),
+/// and the sparse scalar EKF update they share.
+///
+/// The biases live in the estimator's state vector x (covariance P) beside the robot pose
+/// x(0:3) = (x [m], y [m], θ [rad]); SensorBias only keeps their indices. Options are the
+/// EkfSlamConfig keys estimate_range_scale/offset, range_calibration_per and estimate_heading_drift
+/// with their priors.
+///
+/// Range calibration: a measured range z of link L is used as c = s_L·z + o_L, where (s_L, o_L) is
+/// the pair of L's scope — one pair for every range, one per sensor kind, or one per beacon
+/// (robot-to-beacon ranges; beacon-to-beacon ranges then use the fixed EkfConfig::range). A pair's
+/// entries are states when estimated (each starts at the fixed calibration, or at the restart
+/// value given to reset(), with the configured prior σ), the fixed values otherwise. The global
+/// pair enters the state at reset(); per-sensor and per-beacon pairs enter at their first range.
+///
+/// Heading-rate drift ω_b [rad/s]: the robot turns by dθ − ω_b·Δt for a reported dθ; ω_b follows a
+/// random walk (heading_drift_walk_radps). Standing still (reported |d| < still_max_speed_mps·Δt
+/// and |dθ| < still_max_turn_radps·Δt over a frame) the true turn is 0, so dθ/Δt observes ω_b
+/// directly with σ = the α-model's σ_θ of the frame over Δt.
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/config.h"
+#include "core/measurement.h"
+#include "core/types.h"
+
+namespace rolab {
+
+/// One non-zero entry of a scalar measurement's Jacobian row.
+struct SparseEntry {
+  int index;
+  double value;
+};
+
+/// Scalar EKF update with innovation ν, sparse Jacobian H of the predicted measurement, noise
+/// variance R: x += K ν (x(2) wrapped), Joseph-form P update (kept symmetric), O(n²) for n states.
+/// Returns the NIS ν²/S, or nothing (x, P untouched) when ν²/S > gate_chi2 (or is NaN).
+std::optional<double> sparseUpdate(VecX& x, MatX& P, double nu, const std::vector<SparseEntry>& H, double R,
+                                   double gate_chi2);
+
+/// Appends one state with the given value and variance, uncorrelated with the rest; returns its index.
+int appendState(VecX& x, MatX& P, double value, double variance);
+
+/// Arc prediction of the pose x(0:3) through odometry piece `u` with increment covariance Q
+/// (distance, turn) over Δt = dt_s; with drift state index d ≥ 0 the turn is u.dθ − x(d)·Δt, the
+/// drift's cross-covariances are propagated and its variance grows by walk²·Δt. Only the rows and
+/// columns of the pose change: O(n).
+void predictPose(VecX& x, MatX& P, const Odometry& u, const Mat2& Q, double dt_s, int drift_index,
+                 double drift_walk_radps);
+
+class SensorBias {
+ public:
+  /// Key of a calibration pair: "all", "uwb"/"sonar", or "beacon <id>".
+  using Key = std::string;
+
+  SensorBias() = default;
+  SensorBias(const EkfSlamConfig& config, const RangeCalibration& fixed);
+
+  /// Appends the states that exist from the start (the global pair, the drift) to x/P, which hold
+  /// the pose (and possibly more) already. `restart` gives start values per key (e.g. a previous
+  /// pass's calibrations()); per-sensor and per-beacon pairs named there enter at their first range
+  /// with those values.
+  void reset(VecX& x, MatX& P, const std::map<Key, RangeCalibration>& restart = {});
+
+  /// The corrected range s·z + o of z; appends −z and −1 for the estimated entries of its pair to
+  /// H (for g = h − (s·z + o)), creating the pair in x/P first when it is new.
+  double corrected(const RangeMeasurement& z, VecX& x, MatX& P, std::vector<SparseEntry>* H);
+  /// The corrected range with the current values, without touching the state.
+  double correctedNow(const RangeMeasurement& z, const VecX& x) const;
+
+  /// Calibration of the pair z would use (the fixed one when that pair does not exist yet).
+  RangeCalibration calibrationFor(const RangeMeasurement& z, const VecX& x) const;
+  /// Every pair in the state, by key (empty when no range bias is estimated).
+  std::map<Key, RangeCalibration> calibrations(const VecX& x) const;
+  /// Calibration of beacon-to-beacon UWB ranges (for the offline map optimizer).
+  RangeCalibration beaconToBeaconCalibration(const VecX& x) const;
+
+  int driftIndex() const { return drift_index_; }
+  double drift(const VecX& x) const { return drift_index_ >= 0 ? x(drift_index_) : 0.0; }
+  double driftWalk() const { return config_.heading_drift_walk_radps; }
+
+  /// When the frame shows a standstill, updates the drift with dθ/Δt (no-op otherwise or without a
+  /// drift state). `sigma_theta_rad` is the α-model σ of the frame's turn; gated at gate_chi2.
+  void observeStandstill(VecX& x, MatX& P, const Frame& frame, double span_s, double sigma_theta_rad,
+                         double gate_chi2) const;
+
+ private:
+  struct Pair {
+    int scale = -1;   // state index, or -1 when not estimated
+    int offset = -1;
+  };
+  Key keyOf(const RangeMeasurement& z) const;
+  bool estimatesRange() const { return config_.estimate_range_scale || config_.estimate_range_offset; }
+  Pair addPair(const Key& key, VecX& x, MatX& P);
+  RangeCalibration valueOf(const Pair& p, const VecX& x) const;
+
+  EkfSlamConfig config_;
+  RangeCalibration fixed_;
+  std::map<Key, RangeCalibration> restart_;
+  std::map<Key, Pair> pairs_;
+  int drift_index_ = -1;
+};
+
+}  // namespace rolab
