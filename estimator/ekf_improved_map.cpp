@@ -1,6 +1,7 @@
 #include "estimator/ekf_improved_map.h"
 
 #include "estimator/ekf_localization.h"
+#include "estimator/replay.h"
 
 namespace rolab {
 
@@ -77,8 +78,6 @@ std::optional<std::vector<RevisedPose>> EkfImprovedMap::finish() {
     }
   }
 
-  std::vector<RevisedPose> revised;
-  revised.reserve(frames_.size() + 1);
   if (map.empty()) {
     // Nothing mapped: there is nothing to localize against, and SLAM's trajectory is the answer.
     // It was reported frame by frame already, so say "no revision".
@@ -93,12 +92,7 @@ std::optional<std::vector<RevisedPose>> EkfImprovedMap::finish() {
   EkfLocalization loc(ekf_, slam_config_, name_);
   loc.setCalibrationRestart(slam_->calibrations());
   loc.reset(loc_init);
-  const auto push = [&revised](const Estimate& e) { revised.push_back({e.time_s, e.pose, e.pose_cov}); };
-  push(loc.estimate());
-  for (const Frame& f : frames_) {
-    loc.process(f);
-    push(loc.estimate());
-  }
+  std::vector<RevisedPose> revised = replayFrames(loc, frames_);
   final_ = loc.estimate();
   final_->beacons = beacons;
   frames_.clear();

@@ -7,6 +7,7 @@
 #include "estimator/mds.h"
 #include "estimator/motion_model.h"
 #include "estimator/range_model.h"
+#include "estimator/replay.h"
 
 namespace rolab {
 
@@ -178,12 +179,8 @@ void EkfMds::startEkf(const std::map<BeaconId, Gaussian2>& priors) {
   init.known_beacons.clear();
   ekf_slam_->reset(init);
   for (const auto& [id, g] : priors) ekf_slam_->addBeaconPrior(id, g);
-  trajectory_.resize(1);
-  for (const Frame& f : frames_) {
-    ekf_slam_->process(f);
-    const Estimate e = ekf_slam_->estimate();
-    trajectory_.push_back({e.time_s, e.pose, e.pose_cov});
-  }
+  trajectory_.resize(1);  // the initial pose stays; the rest is the EKF's
+  appendReplay(*ekf_slam_, frames_, trajectory_);
   frames_.clear();
   frames_.shrink_to_fit();
 }

@@ -6,6 +6,7 @@
 #include "core/chi2.h"
 #include "estimator/motion_model.h"
 #include "estimator/range_model.h"
+#include "estimator/replay.h"
 
 namespace rolab {
 
@@ -209,14 +210,7 @@ std::optional<std::vector<RevisedPose>> EkfSlam::finish() {
     if (second.beaconIndex(id) >= 0) continue;  // a known beacon, already in its state
     second.addBeaconPrior(id, Gaussian2{x_.segment<2>(beacons_.at(id)), var * Mat2::Identity(), 1.0});
   }
-  std::vector<RevisedPose> revised;
-  revised.reserve(kept_.size() + 1);
-  const auto push = [&revised](const Estimate& e) { revised.push_back({e.time_s, e.pose, e.pose_cov}); };
-  push(second.estimate());
-  for (const Frame& f : kept_) {
-    second.process(f);
-    push(second.estimate());
-  }
+  std::vector<RevisedPose> revised = replayFrames(second, kept_);
   // Take the second pass's state (configuration stays: slam_.passes = 2, ekf_ as given).
   time_s_ = second.time_s_;
   x_ = std::move(second.x_);
