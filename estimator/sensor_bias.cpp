@@ -26,7 +26,15 @@ std::optional<double> sparseUpdate(VecX& x, MatX& P, double nu, const std::vecto
   P.noalias() -= K * PHt.transpose();
   P.noalias() -= PHt * K.transpose();
   P.noalias() += (S * K) * K.transpose();
-  P = 0.5 * (P + P.transpose());
+  // Symmetrize in place: P = ½(P + Pᵀ) as one expression reads entries it has already written
+  // (or needs a full temporary).
+  for (int j = 1; j < n; ++j) {
+    for (int i = 0; i < j; ++i) {
+      const double m = 0.5 * (P(i, j) + P(j, i));
+      P(i, j) = m;
+      P(j, i) = m;
+    }
+  }
   return nis;
 }
 
