@@ -44,6 +44,28 @@ find_package(Ceres REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 
+# MRPT interop (tools/mrpt: rolab-rawlog, dataset folder <-> MRPT rawlog). Optional: AUTO builds it
+# when Debian's libmrpt-dev is installed, ON requires it, OFF never builds it. rolab itself never links MRPT.
+set(ROLAB_MRPT AUTO CACHE STRING "MRPT interop tools: AUTO (when libmrpt-dev is found), ON (required) or OFF")
+set_property(CACHE ROLAB_MRPT PROPERTY STRINGS AUTO ON OFF)
+set(ROLAB_MRPT_ENABLED OFF)
+if(ROLAB_MRPT STREQUAL "AUTO")
+  find_package(mrpt-obs QUIET)
+  find_package(mrpt-maps QUIET)
+  if(mrpt-obs_FOUND AND mrpt-maps_FOUND)
+    set(ROLAB_MRPT_ENABLED ON)
+  else()
+    message(STATUS "ROLAB_MRPT=AUTO: MRPT (mrpt-obs, mrpt-maps) not found, MRPT interop not built (apt-get install libmrpt-dev)")
+  endif()
+elseif(ROLAB_MRPT)
+  find_package(mrpt-obs REQUIRED)
+  find_package(mrpt-maps REQUIRED)
+  set(ROLAB_MRPT_ENABLED ON)
+endif()
+if(ROLAB_MRPT_ENABLED)
+  message(STATUS "MRPT interop: building rolab-rawlog (mrpt-obs ${mrpt-obs_VERSION})")
+endif()
+
 # One static library per module; the include root is the repository root ("core/pose2.h").
 function(rolab_module name)
   cmake_parse_arguments(M "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})

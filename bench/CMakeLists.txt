@@ -1,8 +1,20 @@
 # Google Benchmark suites: built by default, never run by the tests.
 # Run e.g. build/bin/bench_sim --benchmark_min_time=1 (Release builds only give meaningful numbers).
-foreach(b sim render)
+# bench_<name> links rolab::<name>, or the libraries in bench_libs_<name> when set.
+set(bench_libs_range_model rolab::estimator Ceres::ceres)
+set(bench_libs_ekf rolab::estimator)
+set(bench_libs_rbpf rolab::estimator)
+foreach(b sim render range_model ekf rbpf)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_${b}.cpp)
     add_executable(bench_${b} bench_${b}.cpp)
-    target_link_libraries(bench_${b} PRIVATE rolab::${b} benchmark::benchmark rolab_warnings)
+    if(DEFINED bench_libs_${b})
+      target_link_libraries(bench_${b} PRIVATE ${bench_libs_${b}} benchmark::benchmark rolab_warnings)
+    else()
+      target_link_libraries(bench_${b} PRIVATE rolab::${b} benchmark::benchmark rolab_warnings)
+    endif()
   endif()
 endforeach()
+
+# Peak memory of a 1000-particle, 50-beacon RBPF run, copy-on-write maps against deep copies.
+add_executable(rbpf_memory ${PROJECT_SOURCE_DIR}/tools/bench/rbpf_memory.cpp)
+target_link_libraries(rbpf_memory PRIVATE rolab::estimator rolab::sim rolab_warnings)

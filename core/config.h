@@ -296,6 +296,7 @@ struct RbpfConfig {
   int threads = 0;                    ///< worker threads, >= 0; 0: one per core. Results do not depend on it
   int snapshot_particles = 200;       ///< at most this many particles in a belief snapshot, >= 0
   int snapshot_samples = 400;         ///< at most this many samples (and modes) per beacon in a snapshot, >= 0
+  bool deep_copy_maps = false;        ///< at resampling give every particle its own copy of every belief instead of sharing them copy-on-write; same results, more memory (to measure what sharing saves)
 };
 
 /// One estimator to run: a registered name and its options.
@@ -370,6 +371,19 @@ struct EstimatorSpec {
 };
 
 // ---------------------------------------------------------------------------------- outputs ----
+/// How several estimators share a frame (output.layout).
+enum class FrameLayout : std::uint8_t {
+  kOverlay,     ///< "overlay": all estimators drawn in one view
+  kSideBySide,  ///< "side-by-side": one panel per estimator (same world window), truth in each
+};
+
+/// When a run writes beliefs.bin (render/belief_log.h), for `rolab render RUN_DIR`.
+enum class BeliefLogMode : std::uint8_t {
+  kAuto,  ///< "auto": when video is on (then the log is what the frames are drawn from anyway)
+  kOn,    ///< "true": always, one record every every_n_steps steps
+  kOff,   ///< "false": never
+};
+
 struct OutputConfig {
   bool video = true;      ///< write frames/ and video.mp4
   bool frames = true;     ///< keep the PNG frame sequence (when video is on)
@@ -377,6 +391,10 @@ struct OutputConfig {
   int height = 720;       ///< [px] even, >= 64
   double fps = 10.0;      ///< [1/s] > 0
   int every_n_steps = 1;  ///< draw one frame every N simulation steps, >= 1
+  FrameLayout layout = FrameLayout::kOverlay;
+  BeliefLogMode log_beliefs = BeliefLogMode::kAuto;
+  bool gif = false;       ///< also write video.gif (when video is on)
+  bool plots = true;      ///< run tools/plot_run.py on the run folder (needs python3-matplotlib)
 };
 
 /// A whole scenario, as loaded and validated.

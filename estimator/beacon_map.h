@@ -7,6 +7,7 @@
 /// the belief another map points at is never touched (BeaconPdf itself is immutable), so one
 /// particle's update cannot leak into another particle's map.
 #include <algorithm>
+#include <memory>
 #include <utility>
 #include <vector>
 
@@ -40,6 +41,11 @@ class BeaconMap {
     }
   }
   const std::vector<Entry>& entries() const { return entries_; }
+  /// Replaces every belief by a copy of its own, so that this map shares nothing with any other
+  /// (what copy-on-write avoids; RbpfConfig::deep_copy_maps uses it to measure the saving).
+  void deepCopy() {
+    for (Entry& e : entries_) e.second = std::make_shared<BeaconPdf>(*e.second);
+  }
   std::size_t size() const { return entries_.size(); }
   void clear() { entries_.clear(); }
 

@@ -299,6 +299,8 @@ void RbpfSlam::resample() {
   // Copying a particle copies its map's pointers only: children share every belief with their
   // parent until they write to it.
   for (std::size_t parent : parents) next.push_back(particles_[parent]);
+  if (config_.deep_copy_maps)
+    for (RbpfParticle& p : next) p.map.deepCopy();
   const double uniform = 1.0 / static_cast<double>(next.size());
   for (RbpfParticle& p : next) p.log_weight = std::log(uniform);
   particles_ = std::move(next);

@@ -20,14 +20,19 @@ Rgb darker(const Rgb& c, double factor) {
   return {s(c.r), s(c.g), s(c.b)};
 }
 
-GlPainter::GlPainter(int width, int height, int supersample, double size_scale)
+GlPainter::GlPainter(const PanelRect& panel, int image_height, int supersample, double size_scale)
     : supersample_(supersample), size_scale_(size_scale) {
-  glViewport(0, 0, width * supersample, height * supersample);
+  // GL counts framebuffer rows from the bottom, the panel from the top.
+  const int s = supersample;
+  const int fb_y = (image_height - panel.y - panel.height) * s;
+  glViewport(panel.x * s, fb_y, panel.width * s, panel.height * s);
+  glScissor(panel.x * s, fb_y, panel.width * s, panel.height * s);
+  glEnable(GL_SCISSOR_TEST);  // also limits glClear to the panel
   // Projection in output-pixel units with y down, so callers work in the same coordinates as
   // worldToPixel and the supersampled framebuffer stays invisible to them.
   glMatrixMode(GL_PROJECTION);
   glLoadIdentity();
-  glOrtho(0.0, width, height, 0.0, -1.0, 1.0);
+  glOrtho(0.0, panel.width, panel.height, 0.0, -1.0, 1.0);
   glMatrixMode(GL_MODELVIEW);
   glLoadIdentity();
   glDisable(GL_DEPTH_TEST);

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/types.h"
+#include "render/layout.h"
 #include "render/renderer.h"
 
 namespace rolab::render::detail {
@@ -26,9 +27,11 @@ Rgb darker(const Rgb& c, double factor);
 
 class GlPainter {
  public:
-  /// Prepares the current context for a width x height pixel canvas rendered into a framebuffer
-  /// `supersample` times larger; sizes passed later are multiplied by `size_scale` (UI scale).
-  GlPainter(int width, int height, int supersample, double size_scale);
+  /// Prepares the current context to paint `panel` of an image `image_height` pixels high,
+  /// rendered into a framebuffer `supersample` times larger; coordinates passed later are pixels of
+  /// the panel (origin at its top-left corner), and nothing outside the panel is touched (scissor).
+  /// Sizes passed later are multiplied by `size_scale` (UI scale).
+  GlPainter(const PanelRect& panel, int image_height, int supersample, double size_scale);
 
   void clear(const Rgb& c);
   /// Open (or closed) polyline of the given width [px, before UI scaling].
@@ -46,7 +49,7 @@ class GlPainter {
   /// Size [px] of a UI element after UI scaling, as the caller sees it on the output image.
   double scaled(double px) const { return px * size_scale_; }
   /// Waits for GL and throws RenderError if it reported an error.
-  void finish();
+  static void finish();
 
  private:
   void upload(const std::vector<Vec2>& pts);

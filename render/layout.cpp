@@ -47,6 +47,23 @@ double niceLengthAtMost(double max_m) {
   return best;
 }
 
+std::vector<PanelRect> panelGrid(int n, int width, int height, const Vec2& view_extent) {
+  std::vector<PanelRect> out;
+  if (n < 1 || width <= 0 || height <= 0) return out;
+  int best_cols = 1;
+  double best_scale = -1.0;
+  for (int c = 1; c <= n; ++c) {
+    const int rows = (n + c - 1) / c;
+    const double scale = std::min((width / c) / view_extent.x(), (height / rows) / view_extent.y());
+    if (scale > best_scale) best_scale = scale, best_cols = c;
+  }
+  const int rows = (n + best_cols - 1) / best_cols;
+  const int pw = width / best_cols, ph = height / rows;
+  const int x0 = (width - best_cols * pw) / 2, y0 = (height - rows * ph) / 2;
+  for (int i = 0; i < n; ++i) out.push_back({x0 + (i % best_cols) * pw, y0 + (i / best_cols) * ph, pw, ph});
+  return out;
+}
+
 int circleSegments(double radius_px) {
   const double n = 2.0 * M_PI * std::max(radius_px, 0.0) / 3.0;
   return static_cast<int>(std::clamp(n, 24.0, 1440.0));

@@ -30,6 +30,20 @@ class ViewTransform {
   double bottom_ = 0.0;    ///< [px] bottom edge of the view window (y down)
 };
 
+/// A panel of the output image [px]: left column x, top row y (rows counted from the top).
+struct PanelRect {
+  int x = 0;
+  int y = 0;
+  int width = 0;
+  int height = 0;
+};
+
+/// n >= 1 equal panels on a grid inside a width x height image, row-major from the top left: the
+/// column count c in 1..n (rows = ceil(n / c)) that maximizes the letter-boxed scale
+/// min(panel_w / view_w, panel_h / view_h) of a view window of size `view_extent` [m] (the first
+/// such c on ties). Panel sizes are floor(width / c) x floor(height / rows); the grid is centred.
+std::vector<PanelRect> panelGrid(int n, int width, int height, const Vec2& view_extent);
+
 /// Smallest spacing of the form {1, 5} x 10^k [m] whose pixel size is at least min_px.
 double gridSpacing(double pixels_per_metre, double min_px);
 

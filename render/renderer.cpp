@@ -58,32 +58,35 @@ struct ScaleBar {
 /// Draws everything that lives in GL, back to front. Text comes later, on the read-back image.
 class SceneDrawer {
  public:
-  SceneDrawer(const RenderScene& scene, const RenderStyle& style, const ViewTransform& t, GlPainter& p)
-      : scene_(scene), style_(style), t_(t), p_(p) {}
+  /// `layers`: indices into scene.layers drawn in this panel (colour = index).
+  SceneDrawer(const RenderScene& scene, const std::vector<std::size_t>& layers, const RenderStyle& style,
+              const ViewTransform& t, GlPainter& p)
+      : scene_(scene), layers_(layers), style_(style), t_(t), p_(p) {}
 
   ScaleBar drawAll() {
     background();
     gridAndFrame();
     walls();
     trueBeacons();
-    if (!scene_.layers.empty()) rangeRings(scene_.layers.front().snapshot);
-    for (std::size_t i = 0; i < scene_.layers.size(); ++i) particles(scene_.layers[i].snapshot, layerColour(style_, i));
-    for (std::size_t i = 0; i < scene_.layers.size(); ++i) beaconBeliefs(scene_.layers[i].snapshot, layerColour(style_, i));
-    for (std::size_t i = 0; i < scene_.layers.size(); ++i) beaconEstimates(scene_.layers[i].snapshot, layerColour(style_, i));
+    if (!layers_.empty()) rangeRings(layer(layers_.front()).snapshot);
+    for (std::size_t i : layers_) particles(layer(i).snapshot, layerColour(style_, i));
+    for (std::size_t i : layers_) beaconBeliefs(layer(i).snapshot, layerColour(style_, i));
+    for (std::size_t i : layers_) beaconEstimates(layer(i).snapshot, layerColour(style_, i));
     p_.polyline(toPixels(t_, scene_.true_path), withAlpha(style_.truth), style_.path_width_px);
-    for (std::size_t i = 0; i < scene_.layers.size(); ++i) {
-      p_.polyline(toPixels(t_, scene_.layers[i].estimated_path), withAlpha(layerColour(style_, i)), style_.path_width_px);
+    for (std::size_t i : layers_) {
+      p_.polyline(toPixels(t_, layer(i).estimated_path), withAlpha(layerColour(style_, i)), style_.path_width_px);
     }
-    for (std::size_t i = 0; i < scene_.layers.size(); ++i) {
-      const Estimate& e = scene_.layers[i].snapshot.estimate;
+    for (std::size_t i : layers_) {
+      const Estimate& e = layer(i).snapshot.estimate;
       ellipse(e.pose.translation(), e.pose_cov.topLeftCorner<2, 2>(), withAlpha(layerColour(style_, i)), style_.ellipse_width_px);
     }
     if (scene_.has_true_pose) poseTriangle(scene_.true_pose, style_.truth);
-    for (std::size_t i = 0; i < scene_.layers.size(); ++i) poseTriangle(scene_.layers[i].snapshot.estimate.pose, layerColour(style_, i));
+    for (std::size_t i : layers_) poseTriangle(layer(i).snapshot.estimate.pose, layerColour(style_, i));
     return scaleBar();
   }
 
  private:
+  const EstimatorLayer& layer(std::size_t i) const { return scene_.layers[i]; }
   Vec2 viewMinPx() const { return t_.toPixel(t_.viewMin()); }  // lower-left corner
   Vec2 viewMaxPx() const { return t_.toPixel(t_.viewMax()); }  // upper-right corner
 
@@ -224,6 +227,7 @@ class SceneDrawer {
   }
 
   const RenderScene& scene_;
+  const std::vector<std::size_t>& layers_;
   const RenderStyle& style_;
   const ViewTransform& t_;
   GlPainter& p_;
@@ -263,6 +267,57 @@ std::string formatLength(double m) {
   return buf;
 }
 
+/// GL's bottom-up RGBA rows to the image's top-down RGB rows in one pass (no temporaries).
+void flipRgbaToRgb(const cv::Mat& rgba, cv::Mat& rgb) {
+  const int h = rgba.rows, w = rgba.cols;
+  for (int y = 0; y < h; ++y) {
+    const std::uint8_t* src = rgba.ptr<std::uint8_t>(h - 1 - y);
+    std::uint8_t* dst = rgb.ptr<std::uint8_t>(y);
+    for (int x = 0; x < w; ++x, src += 4, dst += 3) {
+      dst[0] = src[0];
+      dst[1] = src[1];
+      dst[2] = src[2];
+    }
+  }
+}
+
+/// Status line, layer names, scale-bar label and beacon ids of one panel, on the read-back image.
+void drawText(const RenderScene& scene, const std::vector<std::size_t>& layers, const ScaleBar& bar, double ui,
+              const detail::PanelRect& rect, const RenderStyle& style, cv::Mat& image) {
+  cv::Mat img = image(cv::Rect(rect.x, rect.y, rect.width, rect.height));  // shares the pixels
+  const ViewTransform transform(scene.view_min, scene.view_max, rect.width, rect.height);
+  TextOverlay text(img, ui);
+  const int pad = static_cast<int>(std::lround(8.0 * ui));
+  const int line = text.size("Ag").height + pad;
+  char status[96];
+  std::snprintf(status, sizeof status, "t = %.1f s   step %ld", scene.time_s, scene.step);
+  std::vector<std::pair<std::string, Rgb>> lines{{status, style.text}};
+  for (std::size_t i : layers) {
+    const std::string& name = scene.layers[i].snapshot.estimator;
+    lines.emplace_back(name.empty() ? "layer " + std::to_string(i) : name, layerColour(style, i));
+  }
+  int panel_w = 0;
+  for (const auto& l : lines) panel_w = std::max(panel_w, text.size(l.first).width);
+  text.panel(cv::Rect(0, 0, panel_w + 2 * pad, static_cast<int>(lines.size()) * line + pad), style.background);
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    text.put(lines[i].first, cv::Point(pad, static_cast<int>(i + 1) * line), lines[i].second);
+  }
+
+  text.put(formatLength(bar.length_m),
+           cv::Point(static_cast<int>(std::lround(bar.left_px.x() + 6.0 * ui)), static_cast<int>(std::lround(bar.left_px.y() - 4.0 * ui))),
+           style.text);
+
+  if (style.beacon_labels) {
+    const double off = 0.5 * style.beacon_size_px * ui + 3.0 * ui;
+    for (const KnownBeacon& b : scene.true_beacons) {
+      const Vec2 c = transform.toPixel(b.position);
+      if (c.x() < -50.0 || c.y() < -50.0 || c.x() > rect.width + 50.0 || c.y() > rect.height + 50.0) continue;
+      text.put(std::to_string(b.id.value), cv::Point(static_cast<int>(std::lround(c.x() + off)), static_cast<int>(std::lround(c.y() - off))),
+               style.true_beacon);
+    }
+  }
+}
+
 }  // namespace
 
 Vec2 worldToPixel(const RenderScene& scene, int width, int height, const Vec2& p) {
@@ -274,6 +329,7 @@ struct Renderer::Impl {
   int height = 0;
   RenderStyle style;
   std::vector<std::uint8_t> framebuffer;  // RGBA, bottom row first (OSMesa's default order)
+  cv::Mat small;                          // reused: the box-filtered framebuffer when supersampling
   OSMesaContext ctx = nullptr;
 
   int fbWidth() const { return width * style.supersample; }
@@ -321,62 +377,57 @@ const RenderStyle& Renderer::style() const { return impl_->style; }
 
 Image Renderer::draw(const RenderScene& scene) {
   Impl& m = *impl_;
-  const ViewTransform transform(scene.view_min, scene.view_max, m.width, m.height);
+  // Validates the view window before any GL work (throws RenderError).
+  (void)ViewTransform(scene.view_min, scene.view_max, m.width, m.height);
   // Re-bind every frame: another Renderer in this thread may have made its context current.
   if (OSMesaMakeCurrent(m.ctx, m.framebuffer.data(), GL_UNSIGNED_BYTE, m.fbWidth(), m.fbHeight()) != GL_TRUE) {
     throw RenderError("render: OSMesaMakeCurrent failed");
   }
-  const double ui = uiScale(m.style, m.height);
-  GlPainter painter(m.width, m.height, m.style.supersample, ui);
-  const ScaleBar bar = SceneDrawer(scene, m.style, transform, painter).drawAll();
-  painter.finish();
+  // One panel with every layer, or one panel per layer.
+  struct Panel {
+    detail::PanelRect rect;
+    std::vector<std::size_t> layers;
+    ScaleBar bar;
+    double ui = 1.0;
+  };
+  std::vector<Panel> panels;
+  if (scene.layout == FrameLayout::kSideBySide && scene.layers.size() > 1) {
+    const auto grid = detail::panelGrid(static_cast<int>(scene.layers.size()), m.width, m.height,
+                                        scene.view_max - scene.view_min);
+    for (std::size_t i = 0; i < grid.size(); ++i) panels.push_back({grid[i], {i}, {}, 1.0});
+  } else {
+    Panel all{{0, 0, m.width, m.height}, {}, {}, 1.0};
+    for (std::size_t i = 0; i < scene.layers.size(); ++i) all.layers.push_back(i);
+    panels.push_back(std::move(all));
+  }
+  if (panels.size() > 1) {
+    // Grid leftovers and gaps between panels: letterbox colour.
+    glDisable(GL_SCISSOR_TEST);
+    glClearColor(m.style.letterbox.r / 255.0f, m.style.letterbox.g / 255.0f, m.style.letterbox.b / 255.0f, 1.0f);
+    glClear(GL_COLOR_BUFFER_BIT);
+  }
+  for (Panel& pn : panels) {
+    pn.ui = uiScale(m.style, pn.rect.height);
+    const ViewTransform transform(scene.view_min, scene.view_max, pn.rect.width, pn.rect.height);
+    GlPainter painter(pn.rect, m.height, m.style.supersample, pn.ui);
+    pn.bar = SceneDrawer(scene, pn.layers, m.style, transform, painter).drawAll();
+  }
+  GlPainter::finish();
 
   Image out;
   out.width = m.width;
   out.height = m.height;
   out.rgb.resize(static_cast<std::size_t>(m.width) * m.height * 3);
   cv::Mat fb(m.fbHeight(), m.fbWidth(), CV_8UC4, m.framebuffer.data());
-  cv::Mat rgb;
-  cv::cvtColor(fb, rgb, cv::COLOR_RGBA2RGB);
-  if (m.style.supersample > 1) {
-    cv::Mat small;
-    // INTER_AREA with an integer factor is an exact box average of each s x s block.
-    cv::resize(rgb, small, cv::Size(m.width, m.height), 0.0, 0.0, cv::INTER_AREA);
-    rgb = small;
-  }
   cv::Mat img(m.height, m.width, CV_8UC3, out.rgb.data());
-  cv::flip(rgb, img, 0);  // GL rows run bottom-up, Image rows top-down
-
-  TextOverlay text(img, ui);
-  const int pad = static_cast<int>(std::lround(8.0 * ui));
-  const int line = text.size("Ag").height + pad;
-  char status[96];
-  std::snprintf(status, sizeof status, "t = %.1f s   step %ld", scene.time_s, scene.step);
-  std::vector<std::pair<std::string, Rgb>> lines{{status, m.style.text}};
-  for (std::size_t i = 0; i < scene.layers.size(); ++i) {
-    const std::string& name = scene.layers[i].snapshot.estimator;
-    lines.emplace_back(name.empty() ? "layer " + std::to_string(i) : name, layerColour(m.style, i));
+  if (m.style.supersample > 1) {
+    // INTER_AREA with an integer factor is an exact box average of each s x s block.
+    cv::resize(fb, m.small, cv::Size(m.width, m.height), 0.0, 0.0, cv::INTER_AREA);
+    flipRgbaToRgb(m.small, img);
+  } else {
+    flipRgbaToRgb(fb, img);
   }
-  int panel_w = 0;
-  for (const auto& l : lines) panel_w = std::max(panel_w, text.size(l.first).width);
-  text.panel(cv::Rect(0, 0, panel_w + 2 * pad, static_cast<int>(lines.size()) * line + pad), m.style.background);
-  for (std::size_t i = 0; i < lines.size(); ++i) {
-    text.put(lines[i].first, cv::Point(pad, static_cast<int>(i + 1) * line), lines[i].second);
-  }
-
-  text.put(formatLength(bar.length_m),
-           cv::Point(static_cast<int>(std::lround(bar.left_px.x() + 6.0 * ui)), static_cast<int>(std::lround(bar.left_px.y() - 4.0 * ui))),
-           m.style.text);
-
-  if (m.style.beacon_labels) {
-    const double off = 0.5 * m.style.beacon_size_px * ui + 3.0 * ui;
-    for (const KnownBeacon& b : scene.true_beacons) {
-      const Vec2 c = transform.toPixel(b.position);
-      if (c.x() < -50.0 || c.y() < -50.0 || c.x() > m.width + 50.0 || c.y() > m.height + 50.0) continue;
-      text.put(std::to_string(b.id.value), cv::Point(static_cast<int>(std::lround(c.x() + off)), static_cast<int>(std::lround(c.y() - off))),
-               m.style.true_beacon);
-    }
-  }
+  for (const Panel& pn : panels) drawText(scene, pn.layers, pn.bar, pn.ui, pn.rect, m.style, img);
   return out;
 }
 

@@ -90,11 +90,16 @@ struct EstimatorLayer {
 };
 
 /// Everything drawn in one frame. Truth is optional (empty vectors draw nothing).
+/// Layout kOverlay draws every layer in one view. kSideBySide gives each layer its own panel of a
+/// grid (see detail::panelGrid: the columns x rows that show the view window largest), all with the
+/// same world window, the truth drawn in each, and the layer's label as the panel title; a layer
+/// keeps its colour (its index in `layers`) in its panel.
 /// Per layer draw() paints the estimated path and pose, the 2-sigma pose ellipse (xy block of
 /// Estimate::pose_cov), beacon estimates (cross + 2-sigma ellipse; the ellipse is skipped when the
 /// cov is not positive semi-definite with a positive largest eigenvalue), beacon-belief samples
 /// (opacity by weight) and modes (2-sigma ellipses), and particles. Only the first layer's
-/// robot-to-beacon latest ranges are drawn, as circles around that layer's estimated position.
+/// robot-to-beacon latest ranges are drawn, as circles around that layer's estimated position (in
+/// side-by-side, each panel's layer's).
 struct RenderScene {
   Vec2 view_min{-10.0, -10.0};  ///< [m] world window to show
   Vec2 view_max{10.0, 10.0};
@@ -106,6 +111,7 @@ struct RenderScene {
   std::vector<EstimatorLayer> layers;  ///< first layer is the main one (range rings)
   double time_s = 0.0;
   long step = 0;
+  FrameLayout layout = FrameLayout::kOverlay;
 };
 
 /// Owns one OSMesa context (software rasterizer: needs no display and no GPU) and its
@@ -161,6 +167,33 @@ class VideoWriter {
   void add(const Image& frame);
   long framesWritten() const;
   /// Finishes the file. Idempotent. A video closed with no frame is deleted (no empty files).
+  void close();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Animated GIF (GIF89a, loops forever) for slides; OpenCV cannot write GIF, so this is its own
+/// small encoder. Colours go to a fixed 6 x 7 x 6 RGB palette (levels 0..255 evenly spaced,
+/// nearest level per channel, no dithering); frames wider than `max_width` are box-filtered down
+/// to it (aspect ratio kept; 0: never). The frame delay is round(100 / fps) hundredths of a
+/// second, at least 2 (viewers treat shorter delays as 10). Deterministic: the same frames give the
+/// same bytes. The constructor throws RenderError for a non-positive size or fps or a missing
+/// parent directory; a GIF closed with no frame is deleted, and a failed write removes the file.
+class GifWriter {
+ public:
+  GifWriter(const std::filesystem::path& path, int width, int height, double fps, int max_width = 640);
+  ~GifWriter();  ///< closes (never throws)
+  GifWriter(const GifWriter&) = delete;
+  GifWriter& operator=(const GifWriter&) = delete;
+  /// Appends one frame of the constructor's width x height; throws RenderError otherwise.
+  void add(const Image& frame);
+  long framesWritten() const;
+  int gifWidth() const;   ///< [px] after downscaling
+  int gifHeight() const;
+  int delayCentiseconds() const;
+  /// Writes the trailer and closes. Idempotent.
   void close();
 
  private:

@@ -550,6 +550,7 @@ const Section<RbpfConfig>& rbpfSection() {
       F::value("threads", &R::threads, detail::atLeast(0)),
       F::value("snapshot_particles", &R::snapshot_particles, detail::atLeast(0)),
       F::value("snapshot_samples", &R::snapshot_samples, detail::atLeast(0)),
+      F::value("deep_copy_maps", &R::deep_copy_maps),
   });
   return section;
 }
@@ -627,6 +628,17 @@ const Section<EstimatorSpec>& estimatorSection() {
   return section;
 }
 
+const Names<FrameLayout>& frameLayoutNames() {
+  static const Names<FrameLayout> names = {{"overlay", FrameLayout::kOverlay}, {"side-by-side", FrameLayout::kSideBySide}};
+  return names;
+}
+// "true"/"false" as well as "auto": the key reads like the other output switches.
+const Names<BeliefLogMode>& beliefLogModeNames() {
+  static const Names<BeliefLogMode> names = {
+      {"auto", BeliefLogMode::kAuto}, {"true", BeliefLogMode::kOn}, {"false", BeliefLogMode::kOff}};
+  return names;
+}
+
 const Section<OutputConfig>& outputSection() {
   using F = Fields<OutputConfig>;
   static const Section<OutputConfig> section({
@@ -637,6 +649,10 @@ const Section<OutputConfig>& outputSection() {
       F::value("height", &OutputConfig::height, detail::evenAtLeast(64)),
       F::value("fps", &OutputConfig::fps, positive()),
       F::value("every_n_steps", &OutputConfig::every_n_steps, detail::atLeast(1)),
+      choice<OutputConfig>("layout", &OutputConfig::layout, frameLayoutNames(), "frame layout"),
+      choice<OutputConfig>("log_beliefs", &OutputConfig::log_beliefs, beliefLogModeNames(), "log_beliefs value"),
+      F::value("gif", &OutputConfig::gif),
+      F::value("plots", &OutputConfig::plots),
   });
   return section;
 }

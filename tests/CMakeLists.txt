@@ -4,3 +4,6 @@ foreach(m ${ROLAB_TEST_MODULES})
     add_subdirectory(${m})
   endif()
 endforeach()
+if(ROLAB_MRPT_ENABLED)
+  add_subdirectory(mrpt)  # converter tests, only with MRPT
+endif()

@@ -21,6 +21,8 @@
 #include "sim/simulated_source.h"
 #include "tools/live.h"
 #include "tools/pipeline.h"
+#include "tools/render_cmd.h"
+#include "tools/staged_dir.h"
 
 namespace rolab::tools {
 
@@ -120,26 +122,6 @@ fs::path chooseRunDir(const std::optional<std::string>& out, const std::string& 
   return p;
 }
 
-/// Outputs are built in a staging folder and renamed into place at the end, so an interrupted or
-/// failed run never leaves a folder that looks complete.
-struct StagedDir {
-  fs::path final_dir, staging;
-  explicit StagedDir(fs::path f) : final_dir(std::move(f)) {
-    staging = final_dir.string() + ".partial";
-    fs::remove_all(staging);
-    fs::create_directories(staging);
-  }
-  void commit() {
-    fs::rename(staging, final_dir);
-    committed = true;
-  }
-  ~StagedDir() {
-    std::error_code ec;
-    if (!committed) fs::remove_all(staging, ec);
-  }
-  bool committed = false;
-};
-
 EstimatorRun makeRun(const EstimatorSpec& spec, const EstimatorInit& base, const std::vector<KnownBeacon>& surveyed) {
   EstimatorRun run;
   run.label = spec.label.empty() ? spec.name : spec.label;
@@ -204,7 +186,7 @@ int reportFailure(const char* cmd, const std::exception& e, int status) {
 }
 
 const char* kRunHelp =
-    "usage: rolab run SCENARIO.yaml [--out DIR] [--seed N] [--no-video] [--set key=value]...\n"
+    "usage: rolab run SCENARIO.yaml [--out DIR] [--seed N] [--no-video] [--no-plots] [--set key=value]...\n"
     "\n"
     "Simulates SCENARIO and runs every estimator it lists on the same frames.\n"
     "Writes a run folder (default runs/<scenario>-seed<N>, numbered if it exists) and prints its path.\n"
@@ -212,12 +194,16 @@ const char* kRunHelp =
     "  --out DIR        run folder to create (must not exist)\n"
     "  --seed N         master seed (overrides the scenario's seed)\n"
     "  --no-video       no frames/ and no video.mp4\n"
+    "  --no-plots       do not call tools/plot_run.py (output.plots=false)\n"
     "  --set key=value  override a scenario value, validated like the file, e.g.\n"
     "                   --set sensors.uwb.sigma_m=0.2   --set range.scale=0.95 (every estimator)\n"
     "  --quiet          no progress on stderr\n"
     "\n"
     "Run folder: scenario.yaml (resolved, seed included), dataset/ (GT DR TD TL, range_truth, beacon_truth), truth.tum,\n"
-    "estimates/<estimator>.tum, metrics.json, frames/, video.mp4.\n";
+    "estimates/<estimator>.tum, metrics.json, frames/, video.mp4 (video.gif with output.gif), beliefs.bin (the\n"
+    "belief log `rolab render` draws from; output.log_beliefs auto|true|false, auto = with video), plots/*.png\n"
+    "(tools/plot_run.py with /usr/bin/python3 and matplotlib; output.plots). Output keys: output.layout\n"
+    "overlay|side-by-side, output.gif, output.width/height/fps/every_n_steps, output.frames.\n";
 
 const char* kReplayHelp =
     "usage: rolab replay DATASET_DIR --estimator NAME [--beacons-known] [--seed N] [--out DIR] [--video] [--set key=value]...\n"
@@ -234,7 +220,8 @@ const char* kReplayHelp =
     "  --beacons-known   give the surveyed beacon positions (TL.txt) to the estimator\n"
     "  --seed N          seed of a stochastic estimator (rbpf), default 1\n"
     "  --out DIR         run folder to create (must not exist); default runs/replay-<dataset>-<estimator>\n"
-    "  --video           also write frames/ and video.mp4 (1280x720, one frame per 10 odometry steps)\n"
+    "  --video           also write frames/, video.mp4 and beliefs.bin (1280x720, one frame per 10 odometry steps)\n"
+    "  --no-plots        do not call tools/plot_run.py (plots/*.png)\n"
     "  --set key=value   estimator option, e.g. --set range.scale=0.934 --set range.offset=0.02\n"
     "                    --set range.sigma_m=0.5 --set gate.probability=0.999\n"
     "  --quiet           no progress on stderr\n";
@@ -295,6 +282,7 @@ eval::Json simulateToRunDir(const Scenario& scn, const fs::path& run_dir, bool q
   source.recorder().setBeacons(sim.trueBeacons());
   hw::writePlazaFolder(source.recorder().dataset(), dir.staging / "dataset");
   writeSimTruth(sim, dir.staging / "dataset");
+  if (scn.output.plots) plotRun(dir.staging, "run");  // before the rename: a folder that exists is whole
   dir.commit();
   return result.metrics;
 }
@@ -304,7 +292,7 @@ int runCommand(const std::vector<std::string>& argv) {
   fs::path run_dir;
   bool quiet = false;
   try {
-    Args a("run", argv, {"--no-video", "--quiet", "--help"}, {"--out", "--seed", "--set"});
+    Args a("run", argv, {"--no-video", "--no-plots", "--quiet", "--help"}, {"--out", "--seed", "--set"});
     if (a.flag("--help")) {
       std::fputs(kRunHelp, stdout);
       return 0;
@@ -314,6 +302,7 @@ int runCommand(const std::vector<std::string>& argv) {
     if (auto s = a.value("--seed")) sets.push_back("seed=" + *s);
     scn = scenarios::loadScenarioFile(a.positional()[0], sets);
     if (a.flag("--no-video")) scn.output.video = false;
+    if (a.flag("--no-plots")) scn.output.plots = false;
     quiet = a.flag("--quiet");
     run_dir = chooseRunDir(a.value("--out"), scn.name + "-seed" + std::to_string(scn.seed));
   } catch (const UsageError& e) {
@@ -337,10 +326,10 @@ int replayCommand(const std::vector<std::string>& argv) {
   hw::Dataset ds;
   fs::path run_dir;
   std::vector<std::string> sets;
-  bool video = false, quiet = false;
+  bool video = false, quiet = false, plots = true;
   std::uint64_t seed = 1;
   try {
-    Args a("replay", argv, {"--beacons-known", "--video", "--quiet", "--help"}, {"--estimator", "--out", "--set", "--seed"});
+    Args a("replay", argv, {"--beacons-known", "--video", "--no-plots", "--quiet", "--help"}, {"--estimator", "--out", "--set", "--seed"});
     if (a.flag("--help")) {
       std::fputs(kReplayHelp, stdout);
       return 0;
@@ -357,6 +346,7 @@ int replayCommand(const std::vector<std::string>& argv) {
     spec = scenarios::estimatorFromOverrides(*name, sets);
     spec.beacons_known = a.flag("--beacons-known");
     video = a.flag("--video");
+    plots = !a.flag("--no-plots");
     quiet = a.flag("--quiet");
     dataset_dir = a.positional()[0];
     ds = hw::readDataset(dataset_dir);
@@ -449,6 +439,7 @@ int replayCommand(const std::vector<std::string>& argv) {
     meta["format"] = ds.format;
     meta["reordered_ranges"] = static_cast<long>(source.reorderedRanges());
     const PipelineResult res = runPipeline(source, std::move(runs), truth, opt, meta);
+    if (plots) plotRun(dir.staging, "replay");
     dir.commit();
     if (!quiet && !res.truth.empty()) {
       for (const auto& r : res.runs) {

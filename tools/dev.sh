@@ -5,7 +5,8 @@
 #   bash tools/dev.sh run      # install + build + rolab run scenarios/default.yaml (prints the run folder)
 #   bash tools/dev.sh test     # install + build + the whole test suite (ctest)
 #   bash tools/dev.sh build    # install + build only
-# Options (after the mode): --sanitize (ASan+UBSan build in build-asan/), --debug.
+# Options (after the mode): --sanitize (ASan+UBSan build in build-asan/), --debug,
+#   --mrpt (also install Debian's MRPT and require the MRPT interop: rolab-rawlog, tools/bench/vs_mrpt).
 set -euo pipefail
 
 mode=${1:-run}
@@ -13,10 +14,12 @@ shift || true
 build_dir=build
 build_type=Release
 cmake_extra=()
+with_mrpt=0
 for opt in "$@"; do
   case "$opt" in
     --sanitize) build_dir=build-asan; build_type=RelWithDebInfo; cmake_extra+=(-DROLAB_SANITIZE=ON) ;;
     --debug) build_type=Debug ;;
+    --mrpt) with_mrpt=1; cmake_extra+=(-DROLAB_MRPT=ON) ;;
     *) echo "dev.sh: unknown option '$opt'" >&2; exit 2 ;;
   esac
 done
@@ -27,6 +30,7 @@ cd "$root"
 packages=(build-essential cmake ninja-build pkg-config git
   libbox2d-dev libeigen3-dev libopencv-dev libosmesa6-dev libyaml-cpp-dev libgtest-dev libgmock-dev
   libceres-dev libbenchmark-dev libboost-dev ffmpeg python3-matplotlib python3-numpy)
+[ "$with_mrpt" -eq 1 ] && packages+=(libmrpt-dev mrpt-apps mrpt-common)  # optional
 
 missing=()
 for p in "${packages[@]}"; do

@@ -5,6 +5,7 @@
 //   rolab study STUDY.yaml --out DIR [--jobs N] [--shard K/N]
 //   rolab merge DIR... --out DIR
 //   rolab live --device SPEC [--estimator NAME] [--record DIR] [--duration S]
+//   rolab render RUN_DIR [--layout overlay|side-by-side] [--fps F] [--width W --height H] [--gif] [--every N] [--out DIR]
 //
 // This file is the composition root: it is the only place that wires the simulator, the dataset
 // readers, the estimators, evaluation and rendering together.
@@ -20,6 +21,7 @@
 #include "tools/commands.h"
 #include "tools/study.h"
 #include "tools/live.h"
+#include "tools/render_cmd.h"
 
 namespace {
 
@@ -35,6 +37,7 @@ const char* kUsage =
     "  merge    combine the shard folders of one study into its summary (rolab merge --help)\n"
     "  live     run an estimator on a UWB/sonar device or a capture of one (rolab live --help)\n"
     "  table    the Djugash seed's results table: five EKF methods over seeds (rolab table --help)\n"
+    "  render   draw a run folder's frames again from its belief log, other size/layout/GIF (rolab render --help)\n"
     "\n"
     "Each command writes one run folder and prints its path on stdout.\n";
 
@@ -54,6 +57,7 @@ int main(int argc, char** argv) {
   if (cmd == "merge") return rolab::tools::mergeCommand(args);
   if (cmd == "live") return rolab::tools::liveCommand(args);
   if (cmd == "table") return rolab::tools::tableCommand(args);
+  if (cmd == "render") return rolab::tools::renderCommand(args);
   std::fprintf(stderr, "rolab: unknown command '%s'\n\n%s", cmd.c_str(), kUsage);
   return 2;
 }

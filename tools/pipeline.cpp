@@ -9,6 +9,7 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "render/belief_log.h"
 #include "render/renderer.h"
 
 namespace rolab::tools {
@@ -107,43 +108,70 @@ void Progress::finish() {
 
 namespace {
 
-/// Draws frames during the run and feeds the encoder; owns the OSMesa context.
+/// Logs the belief snapshots of every drawn frame (beliefs.bin) and draws the frames from those
+/// records (render/belief_log.h), so `rolab render` can redraw them exactly; feeds the encoders
+/// and owns the OSMesa context.
 class FrameSink {
  public:
-  FrameSink(const PipelineOptions& o, const TruthChannel& truth) : o_(o), truth_(truth) {
+  FrameSink(const PipelineOptions& o, const TruthChannel& truth, const std::vector<EstimatorRun>& runs) : o_(o) {
+    const bool log = o.output.log_beliefs == BeliefLogMode::kOn || (o.output.log_beliefs == BeliefLogMode::kAuto && o.output.video);
+    if (!o.output.video && !log) return;
+    render::BeliefLogHeader h;
+    h.view_min = o.view_min;
+    h.view_max = o.view_max;
+    h.width = o.output.width;
+    h.height = o.output.height;
+    h.fps = o.output.fps;
+    h.every_n_steps = o.output.every_n_steps;
+    h.layout = o.output.layout;
+    for (const auto& r : runs) h.labels.push_back(r.label);
+    h.walls = truth.walls;
+    scenes_ = std::make_unique<render::LogSceneBuilder>(h);
+    if (log) log_ = std::make_unique<render::BeliefLogWriter>(o.run_dir / render::kBeliefLogFile, h);
+    path_sizes_.assign(runs.size(), 0);
     if (!o.output.video) return;
     renderer_ = std::make_unique<render::Renderer>(o.output.width, o.output.height);
-    // Open the encoder before the run so a missing encoder fails in a second, not after the run.
+    // Open the encoders before the run so a missing encoder fails in a second, not after the run.
     video_ = std::make_unique<render::VideoWriter>(o.run_dir / "video.mp4", o.output.width, o.output.height,
                                                    o.output.fps);
+    if (o.output.gif) gif_ = std::make_unique<render::GifWriter>(o.run_dir / "video.gif", o.output.width, o.output.height, o.output.fps);
     if (o.output.frames) fs::create_directories(o.run_dir / "frames");
   }
-  bool enabled() const { return renderer_ != nullptr; }
+  /// Drawing or logging (then recent ranges must be collected).
+  bool enabled() const { return scenes_ != nullptr; }
+  bool drawing() const { return renderer_ != nullptr; }
 
   /// `recent_ranges`: every range measured since the previous drawn frame (a UWB cycle rarely
   /// falls in exactly the frame that is drawn).
   void draw(long step, double t, const std::vector<EstimatorRun>& runs, const std::vector<Vec2>& true_path,
             const std::optional<Pose2>& true_pose, const std::vector<RangeMeasurement>& recent_ranges,
             const std::vector<KnownBeacon>& true_beacons) {
-    render::RenderScene scene;
-    scene.view_min = o_.view_min;
-    scene.view_max = o_.view_max;
-    scene.walls = truth_.walls;
-    scene.true_path = true_path;
-    scene.has_true_pose = true_pose.has_value();
-    if (true_pose) scene.true_pose = *true_pose;
-    scene.true_beacons = true_beacons;
-    scene.time_s = t;
-    scene.step = step;
-    for (const auto& r : runs) {
-      render::EstimatorLayer layer;
-      layer.snapshot = r.estimator->snapshot();
-      layer.snapshot.estimator = r.label;
-      layer.snapshot.latest_ranges = recent_ranges;
-      layer.estimated_path.reserve(r.trajectory.size());
-      for (const auto& p : r.trajectory) layer.estimated_path.push_back(p.pose.translation());
-      scene.layers.push_back(std::move(layer));
+    render::BeliefLogRecord rec;
+    rec.step = step;
+    rec.time_s = t;
+    rec.has_true_pose = true_pose.has_value();
+    if (true_pose) rec.true_pose = *true_pose;
+    rec.true_path_tail.assign(true_path.begin() + static_cast<std::ptrdiff_t>(true_path_size_), true_path.end());
+    true_path_size_ = true_path.size();
+    rec.true_beacons = true_beacons;
+    rec.ranges = recent_ranges;
+    for (std::size_t k = 0; k < runs.size(); ++k) {
+      const EstimatorRun& r = runs[k];
+      BeliefSnapshot snap = r.estimator->snapshot();
+      render::BeliefLogLayer layer;
+      layer.estimate = std::move(snap.estimate);
+      layer.particles = std::move(snap.particles);
+      layer.beacons = std::move(snap.beacons);
+      for (std::size_t i = path_sizes_[k]; i < r.trajectory.size(); ++i) layer.path_tail.push_back(r.trajectory[i].pose.translation());
+      path_sizes_[k] = r.trajectory.size();
+      rec.layers.push_back(std::move(layer));
     }
+    // Drawn from the record as a reader decodes it, logged or not, so every frame of a run is the
+    // frame `rolab render` draws from beliefs.bin.
+    const render::BeliefLogRecord logged =
+        log_ ? log_->append(rec) : render::decodeRecord(render::encodeRecord(rec), rec.layers.size(), "frame");
+    const render::RenderScene scene = scenes_->next(logged);
+    if (!renderer_) return;
     const render::Image img = renderer_->draw(scene);
     if (o_.output.frames) {
       char name[64];
@@ -151,19 +179,27 @@ class FrameSink {
       render::writePng(img, o_.run_dir / "frames" / name);
     }
     video_->add(img);
+    if (gif_) gif_->add(img);
     ++frame_index_;
   }
   long finish() {
+    if (log_) log_->close();
+    if (gif_) gif_->close();
     if (!video_) return 0;
     video_->close();
     return video_->framesWritten();
   }
+  std::uint64_t logBytes() const { return log_ ? log_->bytesWritten() : 0; }
 
  private:
   const PipelineOptions& o_;
-  const TruthChannel& truth_;
+  std::unique_ptr<render::LogSceneBuilder> scenes_;
+  std::unique_ptr<render::BeliefLogWriter> log_;
   std::unique_ptr<render::Renderer> renderer_;
   std::unique_ptr<render::VideoWriter> video_;
+  std::unique_ptr<render::GifWriter> gif_;
+  std::size_t true_path_size_ = 0;
+  std::vector<std::size_t> path_sizes_;
   long frame_index_ = 0;
 };
 
@@ -173,7 +209,7 @@ PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> 
                            const PipelineOptions& options, eval::Json source_meta) {
   PipelineResult result;
   fs::create_directories(options.run_dir / "estimates");
-  FrameSink sink(options, truth);
+  FrameSink sink(options, truth, runs);
   std::vector<Vec2> true_path;
   Progress progress("run", static_cast<long>(source.info().frames_hint), options.progress);
 
@@ -318,7 +354,8 @@ PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> 
   eval::Json diags = eval::Json::array();
   for (const auto& d : source.diagnostics()) diags.push(d);
   metrics["source"]["diagnostics"] = diags;
-  if (sink.enabled()) metrics["video"]["frames"] = video_frames;
+  if (sink.drawing()) metrics["video"]["frames"] = video_frames;
+  if (sink.logBytes() > 0) metrics["belief_log"]["bytes"] = static_cast<long>(sink.logBytes());
   writeFileAtomic(options.run_dir / "metrics.json", metrics.dump());
   result.metrics = std::move(metrics);
   result.runs = std::move(runs);

@@ -21,6 +21,9 @@
 ///   metrics.json             {"estimators": {label: {ate_rmse_m, ...}}, "source": {...}}
 ///   frames/frame_NNNNN.png   when video is on and frames are kept
 ///   video.mp4                H.264, when video is on
+///   video.gif                when video and output.gif are on (render::GifWriter)
+///   beliefs.bin              belief log of every drawn frame (render/belief_log.h), per output.log_beliefs
+///   plots/*.png              tools/plot_run.py, when output.plots is on and matplotlib is present
 #include <filesystem>
 #include <functional>
 #include <memory>

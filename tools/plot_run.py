@@ -10,6 +10,9 @@ Per estimator label found in RUN_DIR/estimates/:
   <label>_pose.png           from <label>_pose_errors.csv, when the run has it: position error,
                              pose NEES with the two-sided 95 % χ² bounds of one run (n = 3:
                              [χ²(0.025, 3), χ²(0.975, 3)] = [0.216, 9.348]) and milliseconds per step.
+`rolab run` and `rolab replay` call this script on every run folder (before it is renamed into
+place) unless output.plots is false or --no-plots is given; a copy sits beside the rolab binary.
+Exit status 3 means matplotlib is missing (one line on stderr; the run itself does not fail).
 Needs numpy and matplotlib (Debian python3-numpy, python3-matplotlib). The output is deterministic:
 fixed size and dpi, the Agg backend, no creation date or software version in the files.
 """
@@ -18,10 +21,16 @@ import math
 import os
 import sys
 
-import matplotlib
+try:
+    import matplotlib
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+except ImportError:
+    # Exit status 3 tells rolab run "no matplotlib": this line is the one warning the user sees.
+    sys.stderr.write("plot_run.py: plots skipped: matplotlib is not installed for " + sys.executable +
+                     " (apt-get install python3-matplotlib)\n")
+    sys.exit(3)
 
 # Same bytes for the same data: no timestamps or version strings, fixed hash salt for SVG ids.
 matplotlib.rcParams["svg.hashsalt"] = "rolab"

@@ -477,7 +477,7 @@ fs::path unitDir(const fs::path& root, int variation, int run) {
 std::string runCommandLine(const StudyInfo& s, int variation, std::uint64_t seed) {
   std::string cmd = "rolab run " + shellQuote(s.scenario_path) + " --seed " + std::to_string(seed);
   for (const auto& o : s.variations[static_cast<std::size_t>(variation)].overrides) cmd += " --set " + shellQuote(o);
-  return cmd + " --no-video";
+  return cmd + " --no-video --no-plots";
 }
 
 // ------------------------------------------------------------------------- run records ----
@@ -970,7 +970,8 @@ std::string lastLine(const fs::path& p) {
 /// and dies with the study (PR_SET_PDEATHSIG).
 pid_t startRun(const StudyInfo& s, Job& job) {
   fs::create_directories(job.staging);
-  std::vector<std::string> args = {s.scenario_path, "--quiet", "--no-video", "--seed", std::to_string(job.seed)};
+  // --no-plots: the study plots its summary; per-run plots would cost seconds of Python per run.
+  std::vector<std::string> args = {s.scenario_path, "--quiet", "--no-video", "--no-plots", "--seed", std::to_string(job.seed)};
   for (const auto& o : s.variations[static_cast<std::size_t>(job.variation)].overrides) {
     args.push_back("--set");
     args.push_back(o);

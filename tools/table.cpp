@@ -155,6 +155,7 @@ int tableCommand(const std::vector<std::string>& argv) {
       Scenario scn = base;
       scn.seed = s0 + static_cast<std::uint64_t>(k);
       scn.output.video = false;
+      scn.output.plots = false;  // many runs, read by the table; plots would only cost time
       const EstimatorSpec settings = base.estimators.front();
       scn.estimators.clear();
       for (const Column* c : columns) {

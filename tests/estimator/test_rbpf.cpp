@@ -206,6 +206,79 @@ TEST(RbpfDeterminism, ResultsDoNotDependOnTheThreadCount) {
   for (std::size_t j = 0; j < 3; ++j) EXPECT_EQ(estimates[0].beacons[j].mean, estimates[1].beacons[j].mean);
 }
 
+TEST(RbpfDeepCopyMaps, SameResultsNoSharing) {
+  // rbpf.deep_copy_maps copies every belief at resampling instead of sharing it. Expected: the
+  // same particles, weights and estimate bit for bit (a copy reads like the original), and after
+  // the run no belief object is held by two map entries, while the copy-on-write run, after
+  // resampling, has fewer distinct beliefs than entries. Ranges only every second frame, so the
+  // frames between a resampling and the next ranges leave the children sharing.
+  const std::vector<Vec2> beacons{Vec2(4, 4), Vec2(-4, 3), Vec2(0, -5)};
+  const std::vector<Frame> frames = circleFrames(beacons, 41, 0.05, 4, nullptr);
+  EkfConfig shared;
+  shared.range_sigma_m = 0.05;
+  shared.motion = {0.1, 0.0, 0.05, 0.05};
+  RbpfConfig cfg;
+  cfg.particles = 64;
+  cfg.ess_threshold = 1.0;  // resample after every frame with ranges
+  cfg.threads = 1;
+  std::vector<RbpfParticle> result[2];
+  Estimate estimates[2];
+  std::size_t distinct[2] = {0, 0}, entries[2] = {0, 0};
+  long resamplings[2] = {0, 0};
+  for (int d = 0; d < 2; ++d) {
+    cfg.deep_copy_maps = d == 1;
+    RbpfSlam pf(shared, cfg);
+    pf.reset(initAt(Pose2(3.0, 0.0, M_PI / 2)));
+    for (const Frame& f : frames) pf.process(f);
+    result[d] = pf.particles();
+    estimates[d] = pf.estimate();
+    resamplings[d] = pf.resampleCount();
+    std::set<const BeaconPdf*> seen;
+    for (const RbpfParticle& p : pf.particles())
+      for (const auto& [id, pdf] : p.map.entries()) {
+        seen.insert(pdf.get());
+        ++entries[d];
+      }
+    distinct[d] = seen.size();
+  }
+  ASSERT_GT(resamplings[0], 0);
+  EXPECT_EQ(resamplings[0], resamplings[1]);
+  ASSERT_EQ(result[0].size(), result[1].size());
+  for (std::size_t i = 0; i < result[0].size(); ++i) {
+    EXPECT_EQ(result[0][i].pose.x, result[1][i].pose.x);
+    EXPECT_EQ(result[0][i].pose.y, result[1][i].pose.y);
+    EXPECT_EQ(result[0][i].pose.theta, result[1][i].pose.theta);
+    EXPECT_EQ(result[0][i].log_weight, result[1][i].log_weight);
+  }
+  ASSERT_EQ(estimates[0].beacons.size(), 3u);
+  ASSERT_EQ(estimates[1].beacons.size(), 3u);
+  for (std::size_t j = 0; j < 3; ++j) {
+    EXPECT_EQ(estimates[0].beacons[j].mean, estimates[1].beacons[j].mean);
+    EXPECT_EQ(estimates[0].beacons[j].cov, estimates[1].beacons[j].cov);
+  }
+  EXPECT_EQ(entries[0], 64u * 3u);
+  EXPECT_EQ(entries[1], 64u * 3u);
+  EXPECT_LT(distinct[0], entries[0]);   // copy-on-write: children still share
+  EXPECT_EQ(distinct[1], entries[1]);   // deep copies: nothing shared
+}
+
+TEST(BeaconMapCow, DeepCopyOwnsEveryBelief) {
+  // After deepCopy() a map holds new objects that read exactly like the ones it shared.
+  BeaconMap a;
+  a.set(BeaconId(1), BeaconPdf::gaussian(Vec2(3, 4), Mat2::Identity()));
+  a.set(BeaconId(2), BeaconPdf::samples({{Vec2(1, 1), 0.25}, {Vec2(2, 1), 0.75}}));
+  BeaconMap b = a;
+  b.deepCopy();
+  ASSERT_EQ(b.size(), 2u);
+  for (const auto& [id, pdf] : a.entries()) {
+    const BeaconPdf::Ptr copy = b.share(id);
+    EXPECT_NE(copy.get(), pdf.get());
+    EXPECT_EQ(copy->kind(), pdf->kind());
+    EXPECT_TRUE(BeliefContent({copy->mean(), copy->cov(), copy->sampleSet()}) ==
+                BeliefContent({pdf->mean(), pdf->cov(), pdf->sampleSet()}));
+  }
+}
+
 // ---------------------------------------------------------------------------------- proposals ----
 
 /// One frame of localization with known beacons: the posterior mean and covariance of the pose,

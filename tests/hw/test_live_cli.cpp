@@ -74,7 +74,7 @@ TEST(LiveCli, RecordThenReplayGivesTheSameEstimates) {
   EXPECT_FALSE(std::filesystem::exists(rec.string() + ".partial"));
 
   const Result replay =
-      rolab("replay " + (rec / "dataset").string() + " --estimator ekf-loc --beacons-known --quiet --out " +
+      rolab("replay " + (rec / "dataset").string() + " --estimator ekf-loc --beacons-known --quiet --no-plots --out " +
                 (dir / "replay").string(),
             dir);
   ASSERT_EQ(replay.status, 0) << replay.err;

@@ -149,6 +149,13 @@ TEST(RbpfKeys, RepresentationMcBySet) {
   EXPECT_EQ(m.estimators[0].rbpf.representation, BeaconRepresentation::kSamples);
 }
 
+TEST(RbpfKeys, DeepCopyMaps) {
+  // Off by default (copy-on-write); on from the file and by --set.
+  EXPECT_FALSE(loadScenarioString(kRbpf, "t.yaml").estimators[0].rbpf.deep_copy_maps);
+  EXPECT_TRUE(loadScenarioString(kRbpf + "    rbpf:\n      deep_copy_maps: true\n", "t.yaml").estimators[0].rbpf.deep_copy_maps);
+  EXPECT_TRUE(loadScenarioString(kRbpf, "t.yaml", {"rbpf.deep_copy_maps=true"}).estimators[0].rbpf.deep_copy_maps);
+}
+
 // The online-bias scope (slam.range_calibration_per): default, values, --set, dump round trip,
 // and a misspelt value rejected with its position.
 TEST(SlamKeys, RangeCalibrationScope) {

@@ -2,7 +2,7 @@
 # dataset folder with the simulator's truth files. Called as
 #   cmake -DROLAB=<rolab> -DSCENARIO=<file.yaml> -DOUT=<scratch dir> -P run_scenario.cmake
 file(REMOVE_RECURSE ${OUT})
-execute_process(COMMAND ${ROLAB} run ${SCENARIO} --no-video --quiet --set duration_s=5 --out ${OUT}
+execute_process(COMMAND ${ROLAB} run ${SCENARIO} --no-video --no-plots --quiet --set duration_s=5 --out ${OUT}
                 RESULT_VARIABLE status ERROR_VARIABLE errors)
 if(NOT status EQUAL 0)
   message(FATAL_ERROR "rolab run ${SCENARIO} failed (${status}): ${errors}")

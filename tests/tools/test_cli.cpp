@@ -92,9 +92,9 @@ TEST(Cli, RunWritesTheRunFolderLayout) {
 TEST(Cli, SameSeedIsByteIdenticalDifferentSeedDiffers) {
   TempDir tmp;
   const fs::path a = tmp.path / "a", b = tmp.path / "b", c = tmp.path / "c";
-  ASSERT_EQ(runCmd("run " + kShort + " --quiet --no-video --out " + a.string()).status, 0);
-  ASSERT_EQ(runCmd("run " + kShort + " --quiet --no-video --out " + b.string()).status, 0);
-  ASSERT_EQ(runCmd("run " + kShort + " --quiet --no-video --seed 4 --out " + c.string()).status, 0);
+  ASSERT_EQ(runCmd("run " + kShort + " --quiet --no-video --no-plots --out " + a.string()).status, 0);
+  ASSERT_EQ(runCmd("run " + kShort + " --quiet --no-video --no-plots --out " + b.string()).status, 0);
+  ASSERT_EQ(runCmd("run " + kShort + " --quiet --no-video --no-plots --seed 4 --out " + c.string()).status, 0);
   for (const char* f : {"dataset/GT.txt", "dataset/DR.txt", "dataset/TD.txt", "dataset/TL.txt", "truth.tum",
                         "estimates/ekf-loc.tum", "scenario.yaml"})
     EXPECT_EQ(slurp(a / f), slurp(b / f)) << f;
@@ -130,7 +130,7 @@ TEST(Cli, UnknownOptionIsRejectedWithASuggestion) {
 TEST(Cli, ReplayPlaza1WithKnownBeaconsBeatsThePrototype) {
   TempDir tmp;
   const fs::path out = tmp.path / "plaza";
-  const Result r = runCmd("replay " + kPlaza + " --estimator ekf-loc --beacons-known --quiet --set range.scale=0.934 "
+  const Result r = runCmd("replay " + kPlaza + " --estimator ekf-loc --beacons-known --quiet --no-plots --set range.scale=0.934 "
                           "--set range.offset=0.02 --set range.sigma_m=0.6 --set motion.alpha_dd=0.15 --set motion.alpha_tt=0.0001 "
                           "--set motion.alpha_td=0.0001 --out " + out.string());
   ASSERT_EQ(r.status, 0);

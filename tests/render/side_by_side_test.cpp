@@ -1,0 +1,132 @@
+/// Side-by-side layout: one panel per estimator with the same world window and the truth in each;
+/// a layer's items appear only in its own panel. And the grid that panels are laid out on.
+#include <gtest/gtest.h>
+
+#include "render/layout.h"
+#include "render/renderer.h"
+#include "test_support.h"
+
+namespace rolab::render {
+namespace {
+
+using test::hasColourNear;
+
+constexpr int kW = 640;
+constexpr int kH = 320;  // two 320 x 320 panels for a square view
+
+/// Two estimators: a beacon ellipse each around the same mean, A's 2-sigma semi-axes 1.0 x 0.4 m,
+/// B's 2.0 x 0.8 m (major along x), so in the overlay both rings are visible.
+RenderScene twoLayerScene(FrameLayout layout) {
+  RenderScene s;
+  s.view_min = {-5.0, -5.0};
+  s.view_max = {5.0, 5.0};
+  s.true_beacons.push_back({BeaconId(3), {-3.3, 3.3}});
+  s.layout = layout;
+  for (int k = 0; k < 2; ++k) {
+    EstimatorLayer l;
+    l.snapshot.estimator = std::string(1, static_cast<char>('A' + k));  // "A", "B"
+    const double f = k == 0 ? 1.0 : 2.0;
+    l.snapshot.estimate.pose = Pose2(-3.3, -3.3, 0.0);
+    l.snapshot.estimate.pose_cov = Mat3::Identity() * 1e-4;
+    l.snapshot.estimate.beacons.push_back({BeaconId(3), {0.55, 0.55}, (Mat2() << 0.25 * f * f, 0.0, 0.0, 0.04 * f * f).finished()});
+    s.layers.push_back(l);
+  }
+  return s;
+}
+
+/// Where world point p lands in panel `panel` (panels of kH x kH side by side).
+Vec2 inPanel(const RenderScene& s, int panel, const Vec2& p) {
+  RenderScene one = s;
+  return worldToPixel(one, kH, kH, p) + Vec2(panel * kH, 0.0);
+}
+
+int countColour(const Image& img, int x0, int x1, const Rgb& c) {
+  int n = 0;
+  for (int y = 0; y < img.height; ++y) {
+    for (int x = x0; x < x1; ++x) {
+      const std::uint8_t* p = img.at(x, y);
+      n += p[0] == c.r && p[1] == c.g && p[2] == c.b;
+    }
+  }
+  return n;
+}
+
+TEST(SideBySide, EachPanelShowsOnlyItsEstimatorsEllipseAndTheTruth) {
+  test::runHeadless();
+  const RenderStyle style;
+  const Rgb a = style.layer_colors[0], b = style.layer_colors[1];
+  Renderer r(kW, kH, style);
+  const RenderScene s = twoLayerScene(FrameLayout::kSideBySide);
+  const Image img = r.draw(s);
+  const Vec2 a_ring(0.55 + 1.0, 0.55), b_ring(0.55 + 2.0, 0.55);  // ends of the major axes
+  // Left panel: A's ring where it must be, B's nowhere.
+  EXPECT_TRUE(hasColourNear(img, inPanel(s, 0, a_ring), a));
+  EXPECT_FALSE(hasColourNear(img, inPanel(s, 0, b_ring), b));
+  EXPECT_EQ(countColour(img, 0, kH, b), 0);
+  EXPECT_GT(countColour(img, 0, kH, a), 100);  // a ring of ~60 px circumference x 2 px, a cross, a pose
+  // Right panel: the other way round.
+  EXPECT_TRUE(hasColourNear(img, inPanel(s, 1, b_ring), b));
+  EXPECT_FALSE(hasColourNear(img, inPanel(s, 1, a_ring), a));
+  EXPECT_EQ(countColour(img, kH, kW, a), 0);
+  // The truth is drawn in both panels.
+  EXPECT_EQ(test::pixelAt(img, inPanel(s, 0, {-3.3, 3.3})), style.true_beacon);
+  EXPECT_EQ(test::pixelAt(img, inPanel(s, 1, {-3.3, 3.3})), style.true_beacon);
+}
+
+TEST(SideBySide, OverlayDrawsBothEllipsesInOneView) {
+  test::runHeadless();
+  const RenderStyle style;
+  Renderer r(kW, kH, style);
+  const RenderScene s = twoLayerScene(FrameLayout::kOverlay);
+  const Image img = r.draw(s);
+  // One 320 x 320 view centred: 160 px letterbox on the left.
+  const Vec2 a_px = worldToPixel(s, kW, kH, {1.55, 0.55}), b_px = worldToPixel(s, kW, kH, {2.55, 0.55});
+  EXPECT_NEAR(a_px.x(), 160.0 + 6.55 * 32.0, 1e-9);
+  EXPECT_TRUE(hasColourNear(img, a_px, style.layer_colors[0]));
+  EXPECT_TRUE(hasColourNear(img, b_px, style.layer_colors[1]));
+}
+
+TEST(SideBySide, OneLayerSideBySideIsTheOverlay) {
+  test::runHeadless();
+  Renderer r(kW, kH);
+  RenderScene s = twoLayerScene(FrameLayout::kSideBySide);
+  s.layers.resize(1);
+  const Image side = r.draw(s);
+  s.layout = FrameLayout::kOverlay;
+  EXPECT_EQ(side.rgb, r.draw(s).rgb);
+}
+
+TEST(PanelGrid, PicksTheGridThatShowsTheViewLargest) {
+  using detail::panelGrid;
+  // Square view in 1280 x 720: two panels side by side (640 x 720 -> 640 px) beat stacked (360 px).
+  auto g = panelGrid(2, 1280, 720, {10.0, 10.0});
+  ASSERT_EQ(g.size(), 2u);
+  EXPECT_EQ(g[0].x, 0);
+  EXPECT_EQ(g[1].x, 640);
+  EXPECT_EQ(g[0].width, 640);
+  EXPECT_EQ(g[0].height, 720);
+  // A wide view (4:1) in 1280 x 720: stacked (1280 x 360 -> 90 px/m) beats side by side (64 px/m).
+  g = panelGrid(2, 1280, 720, {20.0, 5.0});
+  EXPECT_EQ(g[1].x, 0);
+  EXPECT_EQ(g[1].y, 360);
+  // Four square views in 1280 x 720: 4 x 1 gives 320 px, 2 x 2 gives 360 px.
+  g = panelGrid(4, 1280, 720, {1.0, 1.0});
+  ASSERT_EQ(g.size(), 4u);
+  EXPECT_EQ(g[0].width, 640);
+  EXPECT_EQ(g[0].height, 360);
+  EXPECT_EQ(g[3].x, 640);
+  EXPECT_EQ(g[3].y, 360);
+  // Three square views in 1001 x 601: 3 x 1 gives 333 px (2 x 2: 300, 1 x 3: 200); the integer
+  // leftover (1001 - 3 * 333 = 2 px) is split to centre the grid.
+  g = panelGrid(3, 1001, 601, {1.0, 1.0});
+  ASSERT_EQ(g.size(), 3u);
+  EXPECT_EQ(g[0].width, 333);
+  EXPECT_EQ(g[0].height, 601);
+  EXPECT_EQ(g[0].x, 1);
+  EXPECT_EQ(g[2].x, 1 + 2 * 333);
+  EXPECT_EQ(g[2].y, 0);
+  EXPECT_TRUE(panelGrid(0, 100, 100, {1.0, 1.0}).empty());
+}
+
+}  // namespace
+}  // namespace rolab::render
