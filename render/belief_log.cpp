@@ -118,9 +118,11 @@ std::string encodeRecord(const BeliefLogRecord& r) {
   o.u32(r.true_beacons.size());
   for (const KnownBeacon& b : r.true_beacons) o.u32(b.id.value), o.f64(b.position.x()), o.f64(b.position.y());
   o.u32(r.ranges.size());
-  for (const RangeMeasurement& m : r.ranges) {
+  for (std::size_t i = 0; i < r.ranges.size(); ++i) {
+    const RangeMeasurement& m = r.ranges[i];
     o.f64(m.time_s), o.u32(m.from.value), o.u32(m.to.value), o.f64(m.range_m);
     o.u8(static_cast<unsigned>(m.sensor)), o.u8(static_cast<unsigned>(m.link));
+    o.u8(i < r.range_nlos.size() && r.range_nlos[i] ? 1 : 0);
   }
   for (const BeliefLogLayer& l : r.layers) {
     const Estimate& e = l.estimate;
@@ -167,15 +169,22 @@ BeliefLogRecord decodeRecord(const std::string& payload, std::size_t layers, con
     const double x = in.f64();
     b.position = Vec2(x, in.f64());
   }
-  r.ranges.resize(in.count(26, "range"));
-  for (RangeMeasurement& m : r.ranges) {
+  r.ranges.resize(in.count(27, "range"));
+  bool any_nlos = false;
+  std::vector<std::uint8_t> nlos(r.ranges.size(), 0);
+  for (std::size_t i = 0; i < r.ranges.size(); ++i) {
+    RangeMeasurement& m = r.ranges[i];
     m.time_s = in.f64();
     m.from = RadioId(in.u32());
     m.to = RadioId(in.u32());
     m.range_m = in.f64();
     m.sensor = static_cast<SensorKind>(in.u8());
     m.link = static_cast<LinkKind>(in.u8());
+    nlos[i] = in.u8() ? 1 : 0;
+    any_nlos = any_nlos || nlos[i];
   }
+  // Empty when every link was line-of-sight, as the writer's callers leave it.
+  if (any_nlos) r.range_nlos = std::move(nlos);
   r.layers.resize(layers);
   for (BeliefLogLayer& l : r.layers) {
     Estimate& e = l.estimate;
@@ -357,6 +366,9 @@ RenderScene LogSceneBuilder::next(const BeliefLogRecord& r) {
   scene.has_true_pose = r.has_true_pose;
   scene.true_pose = r.true_pose;
   scene.true_beacons = r.true_beacons;
+  for (std::size_t k = 0; k < r.ranges.size() && k < r.range_nlos.size(); ++k) {
+    if (r.range_nlos[k]) scene.nlos_ranges.push_back(r.ranges[k]);
+  }
   scene.time_s = r.time_s;
   scene.step = r.step;
   for (std::size_t i = 0; i < r.layers.size() && i < paths_.size(); ++i) {
@@ -367,7 +379,10 @@ RenderScene LogSceneBuilder::next(const BeliefLogRecord& r) {
     layer.snapshot.estimate = l.estimate;
     layer.snapshot.particles = l.particles;
     layer.snapshot.beacons = l.beacons;
-    layer.snapshot.latest_ranges = r.ranges;
+    for (std::size_t k = 0; k < r.ranges.size(); ++k) {
+      if (k < r.range_nlos.size() && r.range_nlos[k]) continue;  // drawn as scene.nlos_ranges
+      layer.snapshot.latest_ranges.push_back(r.ranges[k]);
+    }
     layer.estimated_path = paths_[i];
     scene.layers.push_back(std::move(layer));
   }

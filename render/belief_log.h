@@ -19,7 +19,7 @@
 ///
 ///   header:
 ///     magic      8 bytes "ROLABBLF"
-///     version    u32 (= 1)
+///     version    u32 (= 2; 2 added the per-range nlos flag)
 ///     view       f64 min_x, min_y, max_x, max_y            [m] world window the run drew
 ///     drawing    u32 width, u32 height [px], f64 fps, u32 every_n_steps, u8 layout (0 overlay,
 ///                1 side-by-side)                            the run's output settings
@@ -31,8 +31,10 @@
 ///       u8 has_true_pose, f64 x, y, theta                   [m, m, rad]
 ///       true path tail    n x (f64 x, y)                    true positions since the previous record
 ///       true beacons      n x (u32 id, f64 x, y)            at this frame's time
-///       ranges            n x (f64 time_s, u32 from, u32 to, f64 range_m, u8 sensor, u8 link)
-///                                                         measured since the previous record
+///       ranges            n x (f64 time_s, u32 from, u32 to, f64 range_m, u8 sensor, u8 link,
+///                              u8 nlos)                   measured since the previous record;
+///                                                         nlos = 1: the link was not line-of-sight
+///                                                         (simulator truth), 0: it was or unknown
 ///       per label, in header order:
 ///         estimate        f64 time_s, x, y, theta, 9 x f64 pose_cov (row-major),
 ///                         n x (u32 id, f64 mean_x, mean_y, cov_xx, cov_xy, cov_yy)
@@ -57,7 +59,7 @@
 
 namespace rolab::render {
 
-inline constexpr std::uint32_t kBeliefLogVersion = 1;
+inline constexpr std::uint32_t kBeliefLogVersion = 2;
 inline constexpr const char* kBeliefLogFile = "beliefs.bin";  ///< name inside a run folder
 
 /// What stays the same for every frame of a run.
@@ -90,6 +92,9 @@ struct BeliefLogRecord {
   std::vector<Vec2> true_path_tail;            ///< [m] true positions since the previous record
   std::vector<KnownBeacon> true_beacons;       ///< at time_s
   std::vector<RangeMeasurement> ranges;        ///< measured since the previous record
+  /// Parallel to `ranges` (or empty: all line-of-sight or unknown): 1 where the link was not
+  /// line-of-sight (truth, for drawing NLOS links differently; estimators never see it).
+  std::vector<std::uint8_t> range_nlos;
   std::vector<BeliefLogLayer> layers;          ///< one per header label
 };
 

@@ -139,13 +139,17 @@ class SceneDrawer {
 
   void rangeRings(const BeliefSnapshot& s) {
     const Vec2 centre = s.estimate.pose.translation();
-    for (const RangeMeasurement& r : s.latest_ranges) {
-      // A beacon-to-beacon range has no robot end; its circle would be centred on the wrong point.
-      if (r.link != LinkKind::kRobotToBeacon || !(r.range_m > 0.0) || !std::isfinite(r.range_m)) continue;
-      // A circle is the radius-1 ellipse of cov = r^2 I.
-      p_.polyline(toPixels(t_, detail::ellipsePolygon(centre, Mat2::Identity() * (r.range_m * r.range_m), 1.0, t_.pixelsPerMetre())),
-                  withAlpha(style_.range, style_.range_alpha), style_.range_width_px, true);
-    }
+    const auto rings = [&](const std::vector<RangeMeasurement>& ranges, const Rgb& colour) {
+      for (const RangeMeasurement& r : ranges) {
+        // A beacon-to-beacon range has no robot end; its circle would be centred on the wrong point.
+        if (r.link != LinkKind::kRobotToBeacon || !(r.range_m > 0.0) || !std::isfinite(r.range_m)) continue;
+        // A circle is the radius-1 ellipse of cov = r^2 I.
+        p_.polyline(toPixels(t_, detail::ellipsePolygon(centre, Mat2::Identity() * (r.range_m * r.range_m), 1.0, t_.pixelsPerMetre())),
+                    withAlpha(colour, style_.range_alpha), style_.range_width_px, true);
+      }
+    };
+    rings(s.latest_ranges, style_.range);
+    rings(scene_.nlos_ranges, style_.nlos_range);
   }
 
   void particles(const BeliefSnapshot& s, const Rgb& colour) {
@@ -306,6 +310,56 @@ void drawText(const RenderScene& scene, const std::vector<std::size_t>& layers, 
   text.put(formatLength(bar.length_m),
            cv::Point(static_cast<int>(std::lround(bar.left_px.x() + 6.0 * ui)), static_cast<int>(std::lround(bar.left_px.y() - 4.0 * ui))),
            style.text);
+
+  if (style.legend) {
+    // A key of the symbols, drawn with the same colours as the scene (the layer's own colour for
+    // what an estimator draws), in the lower right corner where the scale bar is not.
+    enum class Glyph { kLine, kSquare, kCross, kDots, kRing };
+    struct Key {
+      Glyph glyph;
+      Rgb colour;
+      const char* label;
+    };
+    const Rgb est = layers.empty() ? style.text : layerColour(style, layers.front());
+    std::vector<Key> keys{{Glyph::kLine, style.truth, "true path"},
+                          {Glyph::kSquare, style.true_beacon, "true beacon"},
+                          {Glyph::kCross, est, "beacon estimate, 2-sigma ellipse"},
+                          {Glyph::kDots, est, "particles, beacon samples"},
+                          {Glyph::kRing, style.range, "latest ranges"}};
+    if (!scene.walls.empty() || !scene.nlos_ranges.empty()) keys.push_back({Glyph::kRing, style.nlos_range, "latest ranges, NLOS"});
+    const int glyph = static_cast<int>(std::lround(18.0 * ui));
+    const int thick = ui < 1.5 ? 1 : 2;
+    int label_w = 0;
+    for (const Key& k : keys) label_w = std::max(label_w, text.size(k.label).width);
+    const int box_w = 3 * pad + glyph + label_w, box_h = static_cast<int>(keys.size()) * line + pad;
+    const int x0 = img.cols - box_w - pad, y0 = img.rows - box_h - pad;
+    text.panel(cv::Rect(x0, y0, box_w, box_h), style.background);
+    const int half_text = text.size("Ag").height / 2;
+    for (std::size_t i = 0; i < keys.size(); ++i) {
+      const int base = y0 + static_cast<int>(i + 1) * line;
+      const cv::Point c(x0 + pad + glyph / 2, base - half_text);
+      const cv::Scalar col = toScalar(keys[i].colour);
+      switch (keys[i].glyph) {
+        case Glyph::kLine:
+          cv::line(img, c - cv::Point(glyph / 2, 0), c + cv::Point(glyph / 2, 0), col, 2 * thick);
+          break;
+        case Glyph::kSquare:
+          cv::rectangle(img, c - cv::Point(glyph / 4, glyph / 4), c + cv::Point(glyph / 4, glyph / 4), col, cv::FILLED);
+          break;
+        case Glyph::kCross:
+          cv::drawMarker(img, c, col, cv::MARKER_TILTED_CROSS, glyph * 2 / 3, thick);
+          cv::ellipse(img, c, cv::Size(glyph / 2, glyph / 4), 0.0, 0.0, 360.0, col, thick, cv::LINE_AA);
+          break;
+        case Glyph::kDots:
+          for (int d = -1; d <= 1; ++d) cv::circle(img, c + cv::Point(d * glyph / 3, (d % 2) * 2), std::max(1, thick), col, cv::FILLED);
+          break;
+        case Glyph::kRing:
+          cv::circle(img, c, glyph / 2 - 1, col, thick, cv::LINE_AA);
+          break;
+      }
+      text.put(keys[i].label, cv::Point(x0 + 2 * pad + glyph, base), style.text);
+    }
+  }
 
   if (style.beacon_labels) {
     const double off = 0.5 * style.beacon_size_px * ui + 3.0 * ui;

@@ -36,6 +36,10 @@ struct Rgb {
   friend constexpr bool operator==(const Rgb&, const Rgb&) = default;
 };
 
+/// Blue, red, purple, teal: the layer colours a RenderStyle starts with. (A function, not a
+/// braced member initializer: GCC 12 warns falsely, -Wmaybe-uninitialized, on copies of that.)
+inline std::vector<Rgb> defaultLayerColors() { return {{30, 90, 210}, {215, 50, 40}, {140, 60, 175}, {0, 140, 140}}; }
+
 /// Colours and sizes of everything draw() paints. Sizes are in pixels at a 720-pixel-high image;
 /// they are multiplied by the UI scale (see ui_scale). Opaque items are painted in exactly these
 /// colours (tests rely on it); translucent ones are blended over what lies beneath.
@@ -48,10 +52,11 @@ struct RenderStyle {
   Rgb truth{30, 150, 60};          ///< true path and true pose
   Rgb true_beacon{25, 25, 25};     ///< true beacon squares
   Rgb range{235, 125, 20};         ///< latest-range circles (drawn with range_alpha)
+  Rgb nlos_range{185, 30, 160};    ///< latest ranges whose link was not line-of-sight (range_alpha)
   Rgb text{20, 20, 20};            ///< time / step text, scale-bar label
   /// One colour per estimator layer (path, pose, pose ellipse, beacon estimates, samples,
   /// particles); layers beyond the list reuse it cyclically. Must not be empty.
-  std::vector<Rgb> layer_colors{{30, 90, 210}, {215, 50, 40}, {140, 60, 175}, {0, 140, 140}};
+  std::vector<Rgb> layer_colors = defaultLayerColors();
   double range_alpha = 0.35;       ///< [0, 1] opacity of range circles
   double particle_alpha = 0.45;    ///< [0, 1] opacity of particle points
   double sample_alpha_min = 0.12;  ///< [0, 1] opacity of the lightest beacon sample (weight -> 0)
@@ -72,6 +77,7 @@ struct RenderStyle {
   /// 2 = smooth edges for videos, about 2.5x the frame time at 1280 x 720). Must be 1..4.
   int supersample = 1;
   bool beacon_labels = true;       ///< write each true beacon's id next to its square
+  bool legend = true;              ///< a key of the symbols in the lower right corner of each panel
 };
 
 /// 8-bit RGB image, rows top to bottom, 3 bytes per pixel.
@@ -109,6 +115,9 @@ struct RenderScene {
   Pose2 true_pose;
   std::vector<KnownBeacon> true_beacons;
   std::vector<EstimatorLayer> layers;  ///< first layer is the main one (range rings)
+  /// Latest ranges whose link was not line-of-sight (truth: the simulator's walls crossed). Drawn
+  /// like a layer's latest_ranges, around each panel's main estimate, but in style.nlos_range.
+  std::vector<RangeMeasurement> nlos_ranges;
   double time_s = 0.0;
   long step = 0;
   FrameLayout layout = FrameLayout::kOverlay;

@@ -250,6 +250,13 @@ eval::Json simulateToRunDir(const Scenario& scn, const fs::path& run_dir, bool q
   };
   truth.beacons = sim.trueBeacons();
   truth.walls = scn.sim.world.walls;
+  truth.frame_nlos = [&sim](std::size_t n) {
+    // rangeTruth() holds one record per range handed out, in stream order: the frame's are last.
+    const auto& all = sim.rangeTruth();
+    std::vector<std::uint8_t> nlos;
+    for (std::size_t i = all.size() - std::min(n, all.size()); i < all.size(); ++i) nlos.push_back(all[i].los ? 0 : 1);
+    return nlos;
+  };
   if (!sim.beaconTruth().empty()) {
     // Moving or switching beacons: their latest samples (all taken at the current frame's time)
     // replace the start positions.

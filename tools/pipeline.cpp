@@ -145,7 +145,7 @@ class FrameSink {
   /// falls in exactly the frame that is drawn).
   void draw(long step, double t, const std::vector<EstimatorRun>& runs, const std::vector<Vec2>& true_path,
             const std::optional<Pose2>& true_pose, const std::vector<RangeMeasurement>& recent_ranges,
-            const std::vector<KnownBeacon>& true_beacons) {
+            const std::vector<std::uint8_t>& recent_nlos, const std::vector<KnownBeacon>& true_beacons) {
     render::BeliefLogRecord rec;
     rec.step = step;
     rec.time_s = t;
@@ -155,6 +155,7 @@ class FrameSink {
     true_path_size_ = true_path.size();
     rec.true_beacons = true_beacons;
     rec.ranges = recent_ranges;
+    if (std::find(recent_nlos.begin(), recent_nlos.end(), 1) != recent_nlos.end()) rec.range_nlos = recent_nlos;
     for (std::size_t k = 0; k < runs.size(); ++k) {
       const EstimatorRun& r = runs[k];
       BeliefSnapshot snap = r.estimator->snapshot();
@@ -230,12 +231,18 @@ PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> 
 
   long step = 0;
   std::vector<RangeMeasurement> recent_ranges;
+  std::vector<std::uint8_t> recent_nlos;  // parallel to recent_ranges (truth, for drawing)
   std::vector<KnownBeacon> beacons_now = truth.beacons;
   std::vector<std::optional<Pose2>> step_truth;          // per step, for revised trajectories
   std::vector<std::vector<double>> step_ms(runs.size());  // per run and step
   while (auto frame = source.next()) {
     ++step;
-    if (sink.enabled()) recent_ranges.insert(recent_ranges.end(), frame->ranges.begin(), frame->ranges.end());
+    if (sink.enabled()) {
+      recent_ranges.insert(recent_ranges.end(), frame->ranges.begin(), frame->ranges.end());
+      std::vector<std::uint8_t> nlos = truth.frame_nlos ? truth.frame_nlos(frame->ranges.size()) : std::vector<std::uint8_t>{};
+      nlos.resize(frame->ranges.size(), 0);
+      recent_nlos.insert(recent_nlos.end(), nlos.begin(), nlos.end());
+    }
     std::optional<Pose2> true_pose;
     if (truth.pose_at) true_pose = truth.pose_at(frame->time_s);
     if (truth.beacons_at) beacons_now = truth.beacons_at(frame->time_s);
@@ -263,8 +270,9 @@ PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> 
       if (!beacons_now.empty()) r.beacon_errors.add(step, frame->time_s, e.beacons, beacons_now);
     }
     if (sink.enabled() && (step - 1) % options.output.every_n_steps == 0) {
-      sink.draw(step, frame->time_s, runs, true_path, true_pose, recent_ranges, beacons_now);
+      sink.draw(step, frame->time_s, runs, true_path, true_pose, recent_ranges, recent_nlos, beacons_now);
       recent_ranges.clear();
+      recent_nlos.clear();
     }
     progress.update(step);
   }

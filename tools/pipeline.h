@@ -50,6 +50,10 @@ struct TruthChannel {
   /// beacon metrics and the drawn true beacons use it.
   std::function<std::vector<KnownBeacon>(double t)> beacons_at;
   std::vector<WallConfig> walls;     ///< world geometry to draw
+  /// For the n ranges of the frame just read (called once per frame, after next(), when frames
+  /// are drawn or logged): 1 where the link was not line-of-sight, 0 where it was. Unset: unknown
+  /// (real data), every range drawn as line-of-sight.
+  std::function<std::vector<std::uint8_t>(std::size_t n)> frame_nlos;
 };
 
 struct PipelineOptions {

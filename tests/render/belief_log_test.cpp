@@ -165,6 +165,28 @@ TEST(BeliefLog, SceneBuilderConcatenatesPathTails) {
   EXPECT_EQ(s.walls.size(), 1u);
 }
 
+// NLOS flags (truth, for drawing) survive the encoding, and the scene builder moves the NLOS
+// ranges out of the layers' latest ranges into scene.nlos_ranges.
+TEST(BeliefLog, NlosFlagsRoundTripAndSplitTheRanges) {
+  BeliefLogRecord r = record(1);
+  RangeMeasurement extra = r.ranges.at(0);
+  extra.range_m = 4.25;
+  extra.to = RadioId(42);
+  r.ranges.push_back(extra);
+  r.range_nlos = {0, 1};
+  const BeliefLogRecord back = decodeRecord(encodeRecord(r), r.layers.size(), "t");
+  EXPECT_EQ(back.range_nlos, r.range_nlos);
+  LogSceneBuilder b(header());
+  const RenderScene s = b.next(back);
+  ASSERT_EQ(s.nlos_ranges.size(), 1u);
+  EXPECT_EQ(s.nlos_ranges[0].to, RadioId(42));
+  ASSERT_EQ(s.layers[0].snapshot.latest_ranges.size(), 1u);
+  EXPECT_EQ(s.layers[0].snapshot.latest_ranges[0].to, r.ranges[0].to);
+  // All line-of-sight: the flags come back empty, as writers leave them.
+  r.range_nlos = {0, 0};
+  EXPECT_TRUE(decodeRecord(encodeRecord(r), r.layers.size(), "t").range_nlos.empty());
+}
+
 std::string expectThrowMessage(const std::function<void()>& f) {
   try {
     f();

@@ -192,5 +192,43 @@ TEST_F(RendererTest, EmptySceneDrawsBackgroundAndFrame) {
   EXPECT_EQ(pixelAt(img, worldToPixel(empty, 320, 240, {7.5, 7.5})), style_.background);
 }
 
+// A range over a link that was not line-of-sight is drawn in the NLOS colour, the others in the
+// range colour: the 3 m ring (line-of-sight) keeps its colour, a 2 m NLOS ring around the same
+// estimate shows the NLOS blend and no range blend where it passes.
+TEST_F(RendererTest, NlosRangesAreDrawnInTheirOwnColour) {
+  RangeMeasurement nlos;
+  nlos.range_m = 2.0;
+  scene_.nlos_ranges.push_back(nlos);
+  Renderer r(kW, kH);
+  const Image img = r.draw(scene_);
+  const Rgb nlos_blend = blend(style_.background, style_.nlos_range, style_.range_alpha);
+  const Rgb range_blend = blend(style_.background, style_.range, style_.range_alpha);
+  EXPECT_TRUE(test::hasColourNear(img, px({-7.5, 1.5}), nlos_blend, 1, 3));  // 2 m left of the estimate
+  EXPECT_FALSE(test::hasColourNear(img, px({-7.5, 1.5}), range_blend, 1, 3));
+  EXPECT_TRUE(test::hasColourNear(img, px({-2.5, 1.5}), range_blend, 1, 3));   // the 3 m ring as before
+  EXPECT_FALSE(test::hasColourNear(img, px({-2.5, 1.5}), nlos_blend, 1, 3));
+}
+
+// The legend is drawn in the lower right corner of the panel (and only with style.legend): the
+// "true beacon" key is a filled square in the true-beacon colour there.
+TEST_F(RendererTest, LegendSitsInTheLowerRightCorner) {
+  Renderer with(kW, kH);
+  RenderStyle none;
+  none.legend = false;
+  Renderer without(kW, kH, none);
+  const Image a = with.draw(scene_), b = without.draw(scene_);
+  int differ = 0, outside = 0;
+  for (int y = 0; y < kH; ++y) {
+    for (int x = 0; x < kW; ++x) {
+      if (!(pixelAt(a, Vec2(x, y)) == pixelAt(b, Vec2(x, y)))) {
+        ++differ;
+        if (x < kW / 2 || y < kH / 2) ++outside;
+      }
+    }
+  }
+  EXPECT_GT(differ, 500);
+  EXPECT_EQ(outside, 0);
+}
+
 }  // namespace
 }  // namespace rolab::render
