@@ -47,16 +47,6 @@ void EkfLocalization::predict(const Odometry& part, double fraction) {
   predictPose(x_, P_, part, Q, span_s_ * fraction, bias_.driftIndex(), bias_.driftWalk());
 }
 
-void EkfLocalization::predictNoOdometry(double span_s, double fraction) {
-  // A tag without odometry: the position moves at a random speed (σ no_odometry_sigma_mps over the
-  // frame), so a frame adds (σ·Δt)² of variance; a piece of it adds that share of it by its time
-  // fraction, so the frame's total does not depend on how its ranges split it (as for odometry).
-  // Heading is unobservable from ranges alone and irrelevant to them: it keeps a generous variance.
-  const double q2 = std::pow(config_.no_odometry_sigma_mps * span_s, 2) * fraction;
-  P_(0, 0) += q2;
-  P_(1, 1) += q2;
-  P_(2, 2) += span_s * span_s * fraction;
-}
 
 bool EkfLocalization::updateRange(const RangeMeasurement& z, StepResult& result) {
   const auto it = beacons_.find(z.to);
@@ -97,7 +87,7 @@ StepResult EkfLocalization::process(const Frame& frame) {
         if (frame.has_odometry) {
           predict(piece, fraction);
         } else {
-          predictNoOdometry(span, fraction);
+          addNoOdometryNoise(P_, config_.no_odometry_sigma_mps, span, fraction);
         }
       },
       [&](const RangeMeasurement& z) { updateRange(z, result); });

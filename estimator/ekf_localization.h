@@ -47,7 +47,6 @@ class EkfLocalization final : public Estimator {
 
  private:
   void predict(const Odometry& increment_part, double fraction);
-  void predictNoOdometry(double span_s, double fraction);
   bool updateRange(const RangeMeasurement& z, StepResult& result);
 
   EkfConfig config_;

@@ -64,16 +64,6 @@ void EkfSlam::predict(const Odometry& piece, double fraction) {
   predictPose(x_, P_, piece, Q, span_s_ * fraction, bias_.driftIndex(), bias_.driftWalk());
 }
 
-void EkfSlam::predictNoOdometry(double span_s, double fraction) {
-  // A tag without odometry: the position moves at a random speed (σ no_odometry_sigma_mps over the
-  // frame), so a frame adds (σ·Δt)² of variance; a piece of it adds that share of it by its time
-  // fraction, so the frame's total does not depend on how its ranges split it (as for odometry).
-  // Heading is unobservable from ranges alone and irrelevant to them: it keeps a generous variance.
-  const double q2 = std::pow(ekf_.no_odometry_sigma_mps * span_s, 2) * fraction;
-  P_(0, 0) += q2;
-  P_(1, 1) += q2;
-  P_(2, 2) += span_s * span_s * fraction;
-}
 
 bool EkfSlam::update(double nu, const std::vector<SparseEntry>& H, double R, StepResult& result) {
   const std::optional<double> nis = sparseUpdate(x_, P_, nu, H, R, gate_chi2_);
@@ -156,7 +146,7 @@ StepResult EkfSlam::process(const Frame& frame) {
         if (frame.has_odometry) {
           predict(piece, fraction);
         } else {
-          predictNoOdometry(span, fraction);
+          addNoOdometryNoise(P_, ekf_.no_odometry_sigma_mps, span, fraction);
         }
       },
       [&](const RangeMeasurement& z) {

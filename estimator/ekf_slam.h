@@ -62,7 +62,6 @@ class EkfSlam final : public Estimator {
 
  private:
   void predict(const Odometry& piece, double fraction);
-  void predictNoOdometry(double span_s, double fraction);
   void robotRange(const RangeMeasurement& z, StepResult& result);
   void beaconRange(const RangeMeasurement& z, StepResult& result);
   /// Scalar EKF update with a sparse Jacobian; returns false when gated out.

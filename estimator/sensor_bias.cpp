@@ -80,6 +80,13 @@ void predictPose(VecX& x, MatX& P, const Odometry& u, const Mat2& Q, double dt_s
   }
 }
 
+void addNoOdometryNoise(MatX& P, double sigma_mps, double span_s, double fraction) {
+  const double q2 = std::pow(sigma_mps * span_s, 2) * fraction;
+  P(0, 0) += q2;
+  P(1, 1) += q2;
+  P(2, 2) += span_s * span_s * fraction;
+}
+
 SensorBias::SensorBias(const EkfSlamConfig& config, const RangeCalibration& fixed) : config_(config), fixed_(fixed) {}
 
 void SensorBias::reset(VecX& x, MatX& P, const std::map<Key, RangeCalibration>& restart) {

@@ -53,6 +53,13 @@ int appendState(VecX& x, MatX& P, double value, double variance);
 void predictPose(VecX& x, MatX& P, const Odometry& u, const Mat2& Q, double dt_s, int drift_index,
                  double drift_walk_radps);
 
+/// Process noise of a frame without odometry (a tag with no wheels): the position moves at a random
+/// speed of σ = sigma_mps over the frame, so a whole frame adds (σ·span)² to var x and var y, and
+/// span² [rad²] to var θ (heading is unobservable from ranges and irrelevant to them); a piece of
+/// the frame adds that share by its time `fraction`, so the frame's total does not depend on how
+/// its ranges split it (as for odometry).
+void addNoOdometryNoise(MatX& P, double sigma_mps, double span_s, double fraction);
+
 class SensorBias {
  public:
   /// Key of a calibration pair: "all", "uwb"/"sonar", or "beacon <id>".

@@ -9,29 +9,16 @@
 
 #include "hw/transport.h"
 #include "test_util.h"
+#include "tests/support/cli.h"
 
 namespace rolab::hw {
 namespace {
 
 const std::string kRolab = std::string(ROLAB_BINARY_DIR) + "/bin/rolab";
 
-struct Result {
-  int status;
-  std::string out, err;
-};
+using Result = rolab::test::CommandResult;
 
-Result rolab(const std::string& args, const test::ScratchDir& dir) {
-  const auto err = dir / "stderr.txt";
-  Result r;
-  FILE* p = popen((kRolab + " " + args + " 2>" + err.string()).c_str(), "r");
-  char buf[4096];
-  std::size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-  const int st = pclose(p);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  r.err = test::readBytes(err);
-  return r;
-}
+Result rolab(const std::string& args) { return rolab::test::runCommand(kRolab + " " + args); }
 
 /// A tag circling inside four anchors, one lec line every 100 ms (stamps as a live session has
 /// them), reads cut at 50 bytes.
@@ -61,7 +48,7 @@ TEST(LiveCli, RecordThenReplayGivesTheSameEstimates) {
   test::ScratchDir dir;
   writeTagCapture(dir / "tag.rlc");
   const auto rec = dir / "rec";
-  const Result live = rolab("live --device capture:" + (dir / "tag.rlc").string() + " --record " + rec.string(), dir);
+  const Result live = rolab("live --device capture:" + (dir / "tag.rlc").string() + " --record " + rec.string());
   ASSERT_EQ(live.status, 0) << live.err;
   // One estimate line per frame (stamped by the read that ends the line: 124-byte lines in 50-byte
   // reads 50 µs apart end at +100 µs), then the record folder.
@@ -75,8 +62,7 @@ TEST(LiveCli, RecordThenReplayGivesTheSameEstimates) {
 
   const Result replay =
       rolab("replay " + (rec / "dataset").string() + " --estimator ekf-loc --beacons-known --quiet --no-plots --out " +
-                (dir / "replay").string(),
-            dir);
+                (dir / "replay").string());
   ASSERT_EQ(replay.status, 0) << replay.err;
   const std::string live_tum = test::readBytes(rec / "estimates/ekf-loc.tum");
   EXPECT_EQ(test::readBytes(dir / "replay/estimates/ekf-loc.tum"), live_tum);
@@ -85,8 +71,7 @@ TEST(LiveCli, RecordThenReplayGivesTheSameEstimates) {
 
   // The recorded capture replays live to the same estimates too.
   const Result again = rolab("live --quiet --device capture:" + (rec / "capture.rlc").string() + " --record " +
-                                 (dir / "again").string(),
-                             dir);
+                                 (dir / "again").string());
   ASSERT_EQ(again.status, 0) << again.err;
   EXPECT_EQ(test::readBytes(dir / "again/estimates/ekf-loc.tum"), live_tum);
   EXPECT_EQ(test::readBytes(dir / "again/capture.rlc"), test::readBytes(rec / "capture.rlc"));
@@ -95,7 +80,7 @@ TEST(LiveCli, RecordThenReplayGivesTheSameEstimates) {
 TEST(LiveCli, DurationStopsTheStream) {
   test::ScratchDir dir;
   writeTagCapture(dir / "tag.rlc");
-  const Result r = rolab("live --device capture:" + (dir / "tag.rlc").string() + " --duration 5.0002", dir);
+  const Result r = rolab("live --device capture:" + (dir / "tag.rlc").string() + " --duration 5.0002");
   ASSERT_EQ(r.status, 0) << r.err;
   // Frames at 0.1001, 0.2001, ... 5.0001 s; the first read past 5.0002 s ends the stream.
   EXPECT_NE(r.out.find("t=5.000100"), std::string::npos) << r.out.substr(r.out.size() - 200);
@@ -105,26 +90,26 @@ TEST(LiveCli, DurationStopsTheStream) {
 
 TEST(LiveCli, BadUsageIsStatusTwoWithAClearMessage) {
   test::ScratchDir dir;
-  Result r = rolab("live", dir);
+  Result r = rolab("live");
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find("--device SPEC is required"), std::string::npos) << r.err;
-  r = rolab("live --device dwm1002:/dev/ttyACM0", dir);
+  r = rolab("live --device dwm1002:/dev/ttyACM0");
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find("expected a decoder (dwm1001, linktrack, pulson, maxbotix) or capture, got 'dwm1002'"),
             std::string::npos)
       << r.err;
-  r = rolab("live --device dwm1001:/dev/rolab-no-such-tty", dir);
+  r = rolab("live --device dwm1001:/dev/rolab-no-such-tty");
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find("/dev/rolab-no-such-tty: cannot open"), std::string::npos) << r.err;
-  r = rolab("live --device linktrack:/dev/null --duration -1", dir);
+  r = rolab("live --device linktrack:/dev/null --duration -1");
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find("--duration needs a positive number"), std::string::npos) << r.err;
-  r = rolab("live --devcie x", dir);
+  r = rolab("live --devcie x");
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find("unknown option '--devcie'"), std::string::npos) << r.err;
   // A device without anchor positions, for an estimator that needs them.
   dir.write("sonar.bin", "R1234\r");
-  r = rolab("live --device maxbotix:raw:" + (dir / "sonar.bin").string(), dir);
+  r = rolab("live --device maxbotix:raw:" + (dir / "sonar.bin").string());
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.err.find("add anchors=FILE"), std::string::npos) << r.err;
 }

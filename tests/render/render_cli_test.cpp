@@ -16,6 +16,7 @@
 
 #include "render/belief_log.h"
 #include "render/renderer.h"
+#include "tests/support/cli.h"
 
 namespace fs = std::filesystem;
 
@@ -26,36 +27,13 @@ const std::string kRolab = std::string(ROLAB_BINARY_DIR) + "/bin/rolab";
 // Two estimators (ekf-loc, rbpf-mc): particles, beacon samples and modes in every frame.
 const std::string kShort = std::string(ROLAB_SOURCE_DIR) + "/tests/render/short_rbpf.yaml";
 
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    char tmpl[] = "/tmp/rolab_render_cli_XXXXXX";
-    path = mkdtemp(tmpl);
-  }
-  ~TempDir() { fs::remove_all(path); }
-};
-
-struct Result {
-  int status = -1;
-  std::string out, err;
-};
+using rolab::test::TempDir;
+using Result = rolab::test::CommandResult;
 
 /// Runs rolab with DISPLAY unset (rendering must not need one); captures stdout and stderr.
 /// `env`: extra VAR=value settings.
-Result rolab(const std::string& args, const fs::path& err_file, const std::string& env = "") {
-  Result r;
-  const std::string cmd = "env -u DISPLAY " + env + " " + kRolab + " " + args + " 2>" + err_file.string();
-  FILE* p = popen(cmd.c_str(), "r");
-  char buf[4096];
-  std::size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-  const int st = pclose(p);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  std::ifstream in(err_file);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  r.err = ss.str();
-  return r;
+Result rolab(const std::string& args, const std::string& env = "") {
+  return rolab::test::runCommand("env -u DISPLAY " + env + " " + kRolab + " " + args);
 }
 
 /// One short run shared by the tests (video on, 320 x 240, a frame every 4 steps: 30 frames).
@@ -64,14 +42,14 @@ class RenderCli : public ::testing::Test {
   static void SetUpTestSuite() {
     tmp_ = new TempDir;
     run_ = tmp_->path / "run";
-    const Result r = rolab("run " + kShort + " --quiet --no-plots --out " + run_.string(), tmp_->path / "err.txt");
+    const Result r = rolab("run " + kShort + " --quiet --no-plots --out " + run_.string());
     ASSERT_EQ(r.status, 0) << r.err;
   }
   static void TearDownTestSuite() {
     delete tmp_;
     tmp_ = nullptr;
   }
-  Result render(const std::string& args) { return rolab("render " + args, tmp_->path / "err.txt"); }
+  Result render(const std::string& args) { return rolab("render " + args); }
 
   static TempDir* tmp_;
   static fs::path run_;
@@ -167,12 +145,11 @@ TEST_F(RenderCli, ClearErrorsForMissingTruncatedAndUnknownLogs) {
 
 TEST_F(RenderCli, NoLogWithoutVideoUnderAutoAndALogWhenAskedFor) {
   const fs::path quiet = tmp_->path / "novideo";
-  Result r = rolab("run " + kShort + " --quiet --no-plots --no-video --out " + quiet.string(), tmp_->path / "err.txt");
+  Result r = rolab("run " + kShort + " --quiet --no-plots --no-video --out " + quiet.string());
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_FALSE(fs::exists(quiet / "beliefs.bin"));
   const fs::path logged = tmp_->path / "logonly";
-  r = rolab("run " + kShort + " --quiet --no-plots --no-video --set output.log_beliefs=true --out " + logged.string(),
-            tmp_->path / "err.txt");
+  r = rolab("run " + kShort + " --quiet --no-plots --no-video --set output.log_beliefs=true --out " + logged.string());
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_FALSE(fs::exists(logged / "video.mp4"));
   // The same frames are logged with or without video: the file is the same byte for byte.
@@ -188,13 +165,13 @@ TEST_F(RenderCli, MissingEncoderIsAClearErrorAndLeavesNothing) {
   // OpenCV's switch for its FFmpeg backend: without it there is no H.264 encoder.
   const std::string no_ffmpeg = "OPENCV_VIDEOIO_PRIORITY_FFMPEG=0";
   const fs::path run = tmp_->path / "noenc_run";
-  Result r = rolab("run " + kShort + " --quiet --no-plots --out " + run.string(), tmp_->path / "err.txt", no_ffmpeg);
+  Result r = rolab("run " + kShort + " --quiet --no-plots --out " + run.string(), no_ffmpeg);
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.err.find("no H.264 encoder"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(run));
   EXPECT_FALSE(fs::exists(run.string() + ".partial"));
   const fs::path out = tmp_->path / "noenc_render";
-  r = rolab("render " + run_.string() + " --quiet --out " + out.string(), tmp_->path / "err.txt", no_ffmpeg);
+  r = rolab("render " + run_.string() + " --quiet --out " + out.string(), no_ffmpeg);
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.err.find("no H.264 encoder"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(out));
@@ -206,7 +183,7 @@ bool pythonHasMatplotlib() { return std::system("/usr/bin/python3 -c 'import mat
 TEST_F(RenderCli, RunWritesPlotsOfTheRunFolder) {
   if (!pythonHasMatplotlib()) GTEST_SKIP() << "/usr/bin/python3 has no matplotlib";
   const fs::path run = tmp_->path / "plots_run";
-  const Result r = rolab("run " + kShort + " --quiet --no-video --out " + run.string(), tmp_->path / "err.txt");
+  const Result r = rolab("run " + kShort + " --quiet --no-video --out " + run.string());
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_EQ(r.out, run.string() + "\n");  // the script's own output does not reach rolab's stdout
   // Beacon errors over time (960 x 540: 8 x 4.5 in at 120 dpi) and position error / NEES / ms per
@@ -227,7 +204,7 @@ TEST_F(RenderCli, MissingMatplotlibWarnsOnceAndTheRunSucceeds) {
   fs::copy_file(fs::path(ROLAB_SOURCE_DIR) / "tools" / "plot_run.py", fake / "plot_run.py");
   std::ofstream(fake / "matplotlib.py") << "raise ImportError('no matplotlib here')\n";
   const fs::path run = tmp_->path / "noplots_run";
-  const Result r = rolab("run " + kShort + " --quiet --no-video --out " + run.string(), tmp_->path / "err.txt",
+  const Result r = rolab("run " + kShort + " --quiet --no-video --out " + run.string(),
                          "ROLAB_PLOT_RUN_SCRIPT=" + (fake / "plot_run.py").string());
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_TRUE(fs::exists(run / "metrics.json"));

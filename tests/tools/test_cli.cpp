@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include "tests/support/cli.h"
 
 namespace fs = std::filesystem;
 
@@ -17,30 +18,10 @@ const std::string kRolab = std::string(ROLAB_BINARY_DIR) + "/bin/rolab";
 const std::string kShort = std::string(ROLAB_SOURCE_DIR) + "/tests/tools/short.yaml";
 const std::string kPlaza = std::string(ROLAB_SOURCE_DIR) + "/tests/data/plaza1";
 
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    char tmpl[] = "/tmp/rolab_cli_XXXXXX";
-    path = mkdtemp(tmpl);
-  }
-  ~TempDir() { fs::remove_all(path); }
-};
+using rolab::test::TempDir;
+using Result = rolab::test::CommandResult;
 
-struct Result {
-  int status;
-  std::string out;
-};
-
-Result runCmd(const std::string& args) {
-  Result r;
-  FILE* p = popen((kRolab + " " + args + " 2>/dev/null").c_str(), "r");
-  char buf[4096];
-  std::size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-  const int st = pclose(p);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
-}
+Result runCmd(const std::string& args) { return rolab::test::runCommand(kRolab + " " + args); }
 
 std::string slurp(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);

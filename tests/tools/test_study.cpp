@@ -22,6 +22,7 @@
 #include "scenarios/loader.h"
 #include "scenarios/study.h"
 #include "tools/study.h"
+#include "tests/support/cli.h"
 
 namespace fs = std::filesystem;
 using rolab::tools::study::AneesSeries;
@@ -33,19 +34,8 @@ const std::string kStudies = std::string(ROLAB_SOURCE_DIR) + "/scenarios/studies
 const std::string kExample = kStudies + "/ekf_loc_consistency.yaml";
 const std::string kBenign = kStudies + "/benign_loc.yaml";
 
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    char tmpl[] = "/tmp/rolab_study_XXXXXX";
-    path = mkdtemp(tmpl);
-  }
-  ~TempDir() { fs::remove_all(path); }
-};
-
-struct Result {
-  int status;
-  std::string out, err;
-};
+using rolab::test::TempDir;
+using Result = rolab::test::CommandResult;
 
 std::string slurp(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -54,21 +44,7 @@ std::string slurp(const fs::path& p) {
   return ss.str();
 }
 
-Result rolab(const std::string& args) {
-  char tmpl[] = "/tmp/rolab_study_err_XXXXXX";
-  const int fd = mkstemp(tmpl);
-  close(fd);
-  Result r;
-  FILE* p = popen((kRolab + " " + args + " 2>" + tmpl).c_str(), "r");
-  char buf[4096];
-  std::size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-  const int st = pclose(p);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  r.err = slurp(tmpl);
-  fs::remove(tmpl);
-  return r;
-}
+Result rolab(const std::string& args) { return rolab::test::runCommand(kRolab + " " + args); }
 
 /// summary.csv as variation -> column -> text.
 std::map<std::string, std::map<std::string, std::string>> summaryCsv(const fs::path& dir) {
