@@ -29,8 +29,8 @@ using rolab::bench::replay;
 using rolab::bench::spiralBeacons;
 using rolab::bench::startInit;
 
-constexpr std::size_t kRangesPerFrame = 4;
-constexpr double kRangeSigma_m = 0.1;
+using rolab::bench::kRangeSigma_m;
+using rolab::bench::kRangesPerFrame;
 
 void BM_EkfSlamStep(benchmark::State& state) {
   const std::size_t n = static_cast<std::size_t>(state.range(0));

@@ -26,6 +26,10 @@
 
 namespace rolab::bench {
 
+/// The estimator benchmarks' frames: this many ranges per frame, with this noise σ [m].
+inline constexpr std::size_t kRangesPerFrame = 4;
+inline constexpr double kRangeSigma_m = 0.1;
+
 constexpr std::size_t kLapFrames = 320;
 constexpr double kDt_s = 0.1;
 constexpr double kCircleRadius_m = 5.0;

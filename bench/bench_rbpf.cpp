@@ -35,8 +35,8 @@ using rolab::bench::replay;
 using rolab::bench::spiralBeacons;
 using rolab::bench::startInit;
 
-constexpr std::size_t kRangesPerFrame = 4;
-constexpr double kRangeSigma_m = 0.1;
+using rolab::bench::kRangeSigma_m;
+using rolab::bench::kRangesPerFrame;
 
 EkfConfig sharedConfig() {
   EkfConfig c;

@@ -272,19 +272,26 @@ const Section<RobotConfig>& carrierPathSection() {
   return section;
 }
 
+// Speed, turn and acceleration limits and body size: the same keys for the robot and a carrier.
+std::vector<detail::Field<RobotConfig>> withMotionLimits(std::vector<detail::Field<RobotConfig>> fields) {
+  using F = Fields<RobotConfig>;
+  for (const auto& f : {F::value("speed_mps", &RobotConfig::speed_mps, positive()),
+                  F::value("max_turn_rate_radps", &RobotConfig::max_turn_rate_radps, positive()),
+                  F::value("waypoint_tolerance_m", &RobotConfig::waypoint_tolerance_m, positive()),
+                  F::value("radius_m", &RobotConfig::radius_m, positive()),
+                  F::value("max_accel_mps2", &RobotConfig::max_accel_mps2, nonNegative()),
+                  F::value("max_angular_accel_radps2", &RobotConfig::max_angular_accel_radps2, nonNegative())})
+    fields.push_back(f);
+  return fields;
+}
+
 const Section<RobotConfig>& robotSection() {
   using F = Fields<RobotConfig>;
-  static const Section<RobotConfig> section({
+  static const Section<RobotConfig> section(withMotionLimits({
       F::value("radio_id", &RobotConfig::radio_id),
       F::section("start", &RobotConfig::start, poseSection()),
       required(F::section("path", self, pathSection())),
-      F::value("speed_mps", &RobotConfig::speed_mps, positive()),
-      F::value("max_turn_rate_radps", &RobotConfig::max_turn_rate_radps, positive()),
-      F::value("waypoint_tolerance_m", &RobotConfig::waypoint_tolerance_m, positive()),
-      F::value("radius_m", &RobotConfig::radius_m, positive()),
-      F::value("max_accel_mps2", &RobotConfig::max_accel_mps2, nonNegative()),
-      F::value("max_angular_accel_radps2", &RobotConfig::max_angular_accel_radps2, nonNegative()),
-  });
+  }));
   return section;
 }
 
@@ -292,15 +299,9 @@ const Section<RobotConfig>& robotSection() {
 // beacon's id and position stand for them).
 const Section<RobotConfig>& carrierSection() {
   using F = Fields<RobotConfig>;
-  static const Section<RobotConfig> section({
+  static const Section<RobotConfig> section(withMotionLimits({
       F::section("path", self, carrierPathSection()),
-      F::value("speed_mps", &RobotConfig::speed_mps, positive()),
-      F::value("max_turn_rate_radps", &RobotConfig::max_turn_rate_radps, positive()),
-      F::value("waypoint_tolerance_m", &RobotConfig::waypoint_tolerance_m, positive()),
-      F::value("radius_m", &RobotConfig::radius_m, positive()),
-      F::value("max_accel_mps2", &RobotConfig::max_accel_mps2, nonNegative()),
-      F::value("max_angular_accel_radps2", &RobotConfig::max_angular_accel_radps2, nonNegative()),
-  });
+  }));
   return section;
 }
 
