@@ -27,6 +27,9 @@ set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 
 add_library(rolab_warnings INTERFACE)
 target_compile_options(rolab_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow=local -Wno-unused-parameter)
+# No errno from math functions: lets sqrt be inlined and vectorized (the particle filter's sample
+# loops); rolab never reads errno after a math call, and results are unchanged (sqrt is exact).
+target_compile_options(rolab_warnings INTERFACE -fno-math-errno)
 if(ROLAB_STRICT_FP)
   target_compile_options(rolab_warnings INTERFACE -ffp-contract=off)
 endif()

@@ -148,7 +148,7 @@ void ringPlace(benchmark::State& state, bool samples) {
   std::size_t size = 0;
   for (auto _ : state) {
     const BeaconPdf::Ptr pdf = shape.placeAt(Vec2(1.0, 2.0), 2.0 * M_PI * uniform01(rng));
-    size = samples ? pdf->sampleSet().size() : pdf->modes().size();
+    size = samples ? pdf->sampleCount() : pdf->modes().size();
     benchmark::DoNotOptimize(pdf.get());
   }
   state.counters[samples ? "samples" : "modes"] = static_cast<double>(size);
@@ -174,10 +174,10 @@ void ringUpdate(benchmark::State& state, bool samples) {
   std::size_t after = 0;
   for (auto _ : state) {
     const BeaconPdf::Update u = prior->update(robot, z, o);
-    after = samples ? u.pdf->sampleSet().size() : u.pdf->modes().size();
+    after = samples ? u.pdf->sampleCount() : u.pdf->modes().size();
     benchmark::DoNotOptimize(u.likelihood);
   }
-  state.counters["before"] = static_cast<double>(samples ? prior->sampleSet().size() : prior->modes().size());
+  state.counters["before"] = static_cast<double>(samples ? prior->sampleCount() : prior->modes().size());
   state.counters["after"] = static_cast<double>(after);
 }
 void BM_McReweight(benchmark::State& state) { ringUpdate(state, true); }

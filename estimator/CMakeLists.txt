@@ -3,3 +3,7 @@ rolab_module(estimator
     map_optimizer.cpp mds.cpp ekf_improved_map.cpp ekf_mds.cpp
   DEPS rolab::core Threads::Threads
   PRIVATE_DEPS Ceres::ceres)
+# The sample loops of the beacon beliefs vectorize only when comparisons may be evaluated for
+# every lane (the range cut-off of expNonPositive): no floating-point traps are ever enabled in
+# rolab, and no result changes (no reassociation, no contraction).
+set_source_files_properties(beacon_pdf.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)

@@ -41,10 +41,11 @@ class BeaconMap {
     }
   }
   const std::vector<Entry>& entries() const { return entries_; }
-  /// Replaces every belief by a copy of its own, so that this map shares nothing with any other
-  /// (what copy-on-write avoids; RbpfConfig::deep_copy_maps uses it to measure the saving).
+  /// Replaces every belief by a copy of its own, ring positions included, so that this map shares
+  /// nothing with any other (what copy-on-write avoids; RbpfConfig::deep_copy_maps uses it to
+  /// measure the saving).
   void deepCopy() {
-    for (Entry& e : entries_) e.second = std::make_shared<BeaconPdf>(*e.second);
+    for (Entry& e : entries_) e.second = e.second->deepCopy();
   }
   std::size_t size() const { return entries_.size(); }
   void clear() { entries_.clear(); }

@@ -4,25 +4,14 @@
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
+#include "core/fast_exp.h"
 #include "estimator/range_model.h"
 
 namespace rolab {
 
 namespace {
-
-/// Weighted mean and covariance of points whose weights sum to 1.
-void sampleMoments(const std::vector<WeightedPoint>& points, Vec2* mean, Mat2* cov) {
-  Vec2 m = Vec2::Zero();
-  for (const WeightedPoint& s : points) m += s.weight * s.p;
-  Mat2 c = Mat2::Zero();
-  for (const WeightedPoint& s : points) {
-    const Vec2 d = s.p - m;
-    c += s.weight * d * d.transpose();
-  }
-  *mean = m;
-  *cov = c;
-}
 
 /// Mixture mean and covariance of modes whose weights sum to 1.
 void mixtureMoments(const std::vector<Gaussian2>& modes, Vec2* mean, Mat2* cov) {
@@ -202,15 +191,25 @@ RingShape RingShape::ofSamples(double radius_m, const BeaconPdfOptions& o, Rng& 
                                             static_cast<double>(std::max(o.ring_max_samples, BeaconPdf::kMinRingSamples))));
   RingShape shape;
   shape.radius_m_ = radius_m;
-  shape.points_.resize(static_cast<std::size_t>(n));
-  const double w = 1.0 / n;
+  auto points = std::make_shared<RingPoints>();
+  points->x.resize(static_cast<std::size_t>(n));
+  points->y.resize(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) {
     // Stratified angles: every arc of 2π/n gets exactly one sample, so the ring has no gaps a
     // later range could fall into by chance.
     const double phi = 2.0 * M_PI * (i + uniform01(rng)) / n;
     const double rho = std::abs(radius_m + o.sigma_m * gaussian(rng));
-    shape.points_[static_cast<std::size_t>(i)] = {rho * Vec2(std::cos(phi), std::sin(phi)), w};
+    points->x[static_cast<std::size_t>(i)] = rho * std::cos(phi);
+    points->y[static_cast<std::size_t>(i)] = rho * std::sin(phi);
   }
+  Vec2 m = Vec2::Zero();
+  for (std::size_t i = 0; i < points->size(); ++i) m += (*points)[i];
+  m /= n;
+  Mat2 c = Mat2::Zero();
+  for (std::size_t i = 0; i < points->size(); ++i) c += ((*points)[i] - m) * ((*points)[i] - m).transpose();
+  shape.points_mean_ = m;
+  shape.points_cov_ = c / n;
+  shape.points_ = std::move(points);
   // The cell variance keeps the Gaussian fit of a few surviving samples from being narrower than
   // the sampling can resolve.
   const double s = circumference / n;
@@ -242,12 +241,25 @@ BeaconPdf::Ptr RingShape::placeAt(const Vec2& centre, double turn_rad) const {
   const double c = std::cos(turn_rad), s = std::sin(turn_rad);
   Mat2 turn;
   turn << c, -s, s, c;
-  if (modes_.empty()) {
-    std::vector<WeightedPoint> points = points_;
-    for (WeightedPoint& p : points) p.p = centre + turn * p.p;
+  if (points_) {
     // Every sample of the ring stands for 2πr/n of its length: the ring's total weight is 2πr.
-    return BeaconPdf::fromSamples(std::move(points), cell_variance_m2_, {{centre, radius_m_}},
-                                  std::log(2.0 * M_PI * std::max(radius_m_, RangeModel::kMinRange_m)), 0, nullptr);
+    // Nothing per sample is copied: the belief points at this shape's positions, with uniform
+    // weights and every sample alive, and its moments are this shape's, turned and moved.
+    auto pdf = std::make_shared<BeaconPdf>(BeaconPdf::Token{});
+    pdf->kind_ = BeaconPdf::Kind::kSamples;
+    pdf->log_mass_ = std::log(2.0 * M_PI * std::max(radius_m_, RangeModel::kMinRange_m));
+    pdf->cell_variance_m2_ = cell_variance_m2_;
+    BeaconPdf::SamplePiece piece;
+    piece.points = points_;
+    piece.centre = centre;
+    piece.cos_turn = c;
+    piece.sin_turn = s;
+    piece.uniform_weight = 1.0 / static_cast<double>(points_->size());
+    pdf->mean_ = piece.toWorld(points_mean_);
+    pdf->cov_ = turn * points_cov_ * turn.transpose() + cell_variance_m2_ * Mat2::Identity();
+    pdf->pieces_.push_back(std::move(piece));
+    pdf->history_.push_back({centre, radius_m_});
+    return pdf;
   }
   std::vector<Gaussian2> modes = modes_;
   for (Gaussian2& g : modes) {
@@ -282,13 +294,117 @@ BeaconPdf::Ptr BeaconPdf::mixture(std::vector<Gaussian2> modes) {
 BeaconPdf::Ptr BeaconPdf::fromSamples(std::vector<WeightedPoint> points, double cell_variance_m2,
                                       std::vector<RangeRecord> history, double log_mass, int outlier_run,
                                       const BeaconPdfOptions* switch_options) {
+  // Explicit points are one piece of their own, in the world frame (centre 0, no turn).
+  auto positions = std::make_shared<RingPoints>();
+  SamplePiece piece;
+  piece.weight.reserve(points.size());
+  for (const WeightedPoint& q : points) {
+    positions->push_back(q.p);
+    piece.weight.push_back(q.weight);
+  }
+  piece.points = std::move(positions);
+  std::vector<SamplePiece> pieces;
+  pieces.push_back(std::move(piece));
+  return fromPieces(std::move(pieces), cell_variance_m2, std::move(history), log_mass, outlier_run, switch_options);
+}
+
+BeaconPdf::Ptr BeaconPdf::fromPieces(std::vector<SamplePiece> pieces, double cell_variance_m2,
+                                     std::vector<RangeRecord> history, double log_mass, int outlier_run,
+                                     const BeaconPdfOptions* switch_options, const std::vector<PieceSums>* sums) {
   auto pdf = std::make_shared<BeaconPdf>(Token{});
   pdf->log_mass_ = log_mass;
   pdf->outlier_run_ = outlier_run;
   pdf->cell_variance_m2_ = cell_variance_m2;
-  pruneAndNormalize(points, switch_options ? switch_options->negligible_weight : 0.0,
-                    [](WeightedPoint& s) -> double& { return s.weight; });
-  sampleMoments(points, &pdf->mean_, &pdf->cov_);
+  // Prune below the fraction of the largest weight and take the moments of the survivors: per
+  // piece in its ring frame about a point near the samples (cancellation-free once a ring has
+  // collapsed far from its centre), then turned into the world and combined. When the caller's
+  // sums show that nothing falls below the cut, no pass over the samples is needed at all: the
+  // weights are stored as they are, with their total (see weight_total_).
+  for (SamplePiece& piece : pieces)
+    if (piece.weight.empty()) piece.weight.assign(piece.size(), piece.uniform_weight);
+  const bool have_sums = sums != nullptr && sums->size() == pieces.size();
+  double w_max = 0.0, w_min = std::numeric_limits<double>::infinity();
+  if (have_sums) {
+    for (const PieceSums& s : *sums) {
+      w_max = std::max(w_max, s.w_max);
+      w_min = std::min(w_min, s.w_min);
+    }
+  } else {
+    for (const SamplePiece& piece : pieces)
+      for (double w : piece.weight) w_max = std::max(w_max, w);
+  }
+  const double cut = (switch_options ? switch_options->negligible_weight : 0.0) * w_max;
+  const bool prune = !have_sums || !(w_min >= cut) || !(w_min > 0.0);
+  struct Moments {
+    double w = 0.0;
+    Vec2 mean = Vec2::Zero();  // world
+    Mat2 cov = Mat2::Zero();   // world
+  };
+  std::vector<Moments> moments;
+  moments.reserve(pieces.size());
+  double total = 0.0;
+  std::size_t kept_pieces = 0;
+  for (std::size_t p = 0; p < pieces.size(); ++p) {
+    SamplePiece& piece = pieces[p];
+    PieceSums s;
+    if (!prune) {
+      s = (*sums)[p];
+    } else {
+      const RingPoints& pts = *piece.points;
+      const std::uint32_t* old_index = piece.index ? piece.index->data() : nullptr;
+      auto index = std::make_shared<std::vector<std::uint32_t>>();
+      index->reserve(piece.weight.size());
+      std::size_t out = 0;
+      double s0 = 0.0, sx = 0.0, sy = 0.0, sxx = 0.0, sxy = 0.0, syy = 0.0;
+      for (std::size_t j = 0; j < piece.weight.size(); ++j) {
+        const double w = piece.weight[j];
+        if (!(w >= cut) || !(w > 0.0)) continue;
+        const std::uint32_t at = old_index ? old_index[j] : static_cast<std::uint32_t>(j);
+        const Vec2 q = pts[at];
+        if (out == 0) s.shift = q;
+        const double dx = q.x() - s.shift.x(), dy = q.y() - s.shift.y();
+        s0 += w;
+        sx += w * dx;
+        sy += w * dy;
+        sxx += w * dx * dx;
+        sxy += w * dx * dy;
+        syy += w * dy * dy;
+        piece.weight[out] = w;
+        index->push_back(at);
+        ++out;
+      }
+      // The index is shared by the beliefs that follow until the next pruning; kept only when
+      // something is gone (a piece whose every point survives needs none).
+      if (out < piece.weight.size()) {
+        piece.weight.resize(out);
+        piece.index = std::move(index);
+      }
+      s.s0 = s0;
+      s.s1 = Vec2(sx, sy);
+      s.s2 << sxx, sxy, sxy, syy;
+    }
+    if (piece.weight.empty() || !(s.s0 > 0.0)) continue;
+    const Vec2 m = s.s1 / s.s0;
+    const Mat2 c_ring = s.s2 / s.s0 - m * m.transpose();
+    Mat2 turn;
+    turn << piece.cos_turn, -piece.sin_turn, piece.sin_turn, piece.cos_turn;
+    moments.push_back({s.s0, piece.toWorld(s.shift + m), turn * c_ring * turn.transpose()});
+    total += s.s0;
+    if (kept_pieces != p) pieces[kept_pieces] = std::move(piece);
+    ++kept_pieces;
+  }
+  pieces.resize(kept_pieces);
+  if (total > 0.0) {
+    Vec2 mean = Vec2::Zero();
+    for (const Moments& m : moments) mean += (m.w / total) * m.mean;
+    Mat2 cov = Mat2::Zero();
+    for (const Moments& m : moments) {
+      const Vec2 d = m.mean - mean;
+      cov += (m.w / total) * (m.cov + d * d.transpose());
+    }
+    pdf->mean_ = mean;
+    pdf->cov_ = 0.5 * (cov + cov.transpose());
+  }
   pdf->cov_ += cell_variance_m2 * Mat2::Identity();
   const double limit = switch_options ? switch_options->gaussian_std_m : 0.0;
   if (switch_options && largestEigenvalue(pdf->cov_) < limit * limit) {
@@ -298,9 +414,50 @@ BeaconPdf::Ptr BeaconPdf::fromSamples(std::vector<WeightedPoint> points, double 
     return pdf;
   }
   pdf->kind_ = Kind::kSamples;
-  pdf->samples_ = std::move(points);
+  pdf->pieces_ = std::move(pieces);
+  pdf->weight_total_ = total;
   pdf->history_ = std::move(history);
   return pdf;
+}
+
+std::size_t BeaconPdf::sampleCount() const {
+  std::size_t n = 0;
+  for (const SamplePiece& piece : pieces_) n += piece.size();
+  return n;
+}
+
+std::size_t BeaconPdf::ownedSampleBytes() const {
+  std::size_t bytes = pieces_.capacity() * sizeof(SamplePiece);
+  for (const SamplePiece& piece : pieces_) bytes += piece.weight.capacity() * sizeof(double);
+  return bytes;
+}
+
+std::vector<WeightedPoint> BeaconPdf::sampleSet(std::size_t max_count) const {
+  const std::size_t n = sampleCount();
+  const std::size_t shown = std::min(n, max_count);
+  std::vector<WeightedPoint> out;
+  out.reserve(shown);
+  std::size_t base = 0;  // global index of the first sample of the current piece
+  std::size_t piece_at = 0;
+  for (std::size_t k = 0; k < shown; ++k) {
+    const std::size_t j = shown == n ? k : k * n / shown;
+    while (j >= base + pieces_[piece_at].size()) base += pieces_[piece_at++].size();
+    const SamplePiece& piece = pieces_[piece_at];
+    const std::size_t local = j - base;
+    const std::size_t at = piece.index ? (*piece.index)[local] : local;
+    const double w = piece.weight.empty() ? piece.uniform_weight : piece.weight[local];
+    out.push_back({piece.toWorld((*piece.points)[at]), w / weight_total_});
+  }
+  return out;
+}
+
+BeaconPdf::Ptr BeaconPdf::deepCopy() const {
+  auto copy = std::make_shared<BeaconPdf>(*this);
+  for (SamplePiece& piece : copy->pieces_) {
+    piece.points = std::make_shared<RingPoints>(*piece.points);
+    if (piece.index) piece.index = std::make_shared<std::vector<std::uint32_t>>(*piece.index);
+  }
+  return copy;
 }
 
 BeaconPdf::Ptr BeaconPdf::fromModes(std::vector<Gaussian2> modes, std::vector<RangeRecord> history, double log_mass,
@@ -340,25 +497,110 @@ BeaconPdf::Update BeaconPdf::update(const Vec2& robot, double corrected_range_m,
   return updateMixture(robot, corrected_range_m, o);
 }
 
+namespace {
+
+/// Pass 1 of a reweighting, the costly part and free of reductions so that it vectorizes:
+/// out[j] = (1 − ε)·N(z; |s_j − robot|, σ²) for the piece's samples (robot in the ring's frame).
+/// (Surviving samples of a pruned ring are first gathered into a contiguous buffer: a loop that
+/// loads through the index does not vectorize.)
+void inlierDensities(const double* px, const double* py, std::size_t n, double rx, double ry, double z,
+                     double half_inv_var, double a_in, double* out) {
+  for (std::size_t j = 0; j < n; ++j) {
+    const double dx = px[j] - rx, dy = py[j] - ry;
+    const double nu = z - std::sqrt(dx * dx + dy * dy);
+    out[j] = a_in * expNonPositive(-half_inv_var * nu * nu);
+  }
+}
+
+/// Pass 2: new weights w·(in + εu)/W in place of the densities (W the old total, so the new ones
+/// sum to the likelihood: they neither drift nor need a normalizing pass), and the sums of the
+/// update — the likelihood, the inlier mass, the moments of the new weights about `shift` in the
+/// ring frame — with the smallest and largest new weight (whether anything is to be pruned).
+template <bool kUniform>
+void reweigh(const double* px, const double* py, const double* w_in, double uniform_w, double inv_total, std::size_t n,
+             double b_out, const Vec2& shift, double* io, BeaconPdf::PieceSums* sums, double* inlier) {
+  double s0 = 0.0, sx = 0.0, sy = 0.0, sxx = 0.0, sxy = 0.0, syy = 0.0, in_sum = 0.0;
+  double w_min = std::numeric_limits<double>::infinity(), w_max = 0.0;
+  for (std::size_t j = 0; j < n; ++j) {
+    const double w = (kUniform ? uniform_w : w_in[j]) * inv_total;
+    const double in = io[j];
+    const double wn = w * (in + b_out);
+    io[j] = wn;
+    in_sum += w * in;
+    const double dx = px[j] - shift.x(), dy = py[j] - shift.y();
+    s0 += wn;
+    sx += wn * dx;
+    sy += wn * dy;
+    sxx += wn * dx * dx;
+    sxy += wn * dx * dy;
+    syy += wn * dy * dy;
+    w_min = std::min(w_min, wn);
+    w_max = std::max(w_max, wn);
+  }
+  sums->s0 = s0;
+  sums->shift = shift;
+  sums->s1 = Vec2(sx, sy);
+  sums->s2 << sxx, sxy, sxy, syy;
+  sums->w_min = w_min;
+  sums->w_max = w_max;
+  *inlier += in_sum;
+}
+
+}  // namespace
+
 BeaconPdf::Update BeaconPdf::updateSamples(const Vec2& robot, double z, const BeaconPdfOptions& o) const {
   const double var = o.sigma_m * o.sigma_m;
-  const double keep = 1.0 - o.likelihood.outlier_weight;
-  std::vector<WeightedPoint> next;
-  next.reserve(samples_.size());
+  const double a_in = (1.0 - o.likelihood.outlier_weight) / std::sqrt(2.0 * M_PI * var);
+  const double b_out = o.likelihood.outlier_weight * o.likelihood.outlier_density;
+  const double half_inv_var = 0.5 / var;
+  const double inv_total = 1.0 / weight_total_;
+  std::vector<SamplePiece> next(pieces_.size());
+  std::vector<PieceSums> sums(pieces_.size());
   double total = 0.0, inlier = 0.0;
-  for (const WeightedPoint& s : samples_) {
-    const double n_in = RobustRangeLikelihood::inlierDensity(z - RangeModel::range(robot, s.p), var);
-    const double w = s.weight * o.likelihood.mixture(n_in);
-    total += w;
-    inlier += s.weight * keep * n_in;
-    next.push_back({s.p, w});
+  thread_local std::vector<double> gathered_x, gathered_y;
+  for (std::size_t p = 0; p < pieces_.size(); ++p) {
+    const SamplePiece& piece = pieces_[p];
+    SamplePiece& out = next[p];
+    out.points = piece.points;
+    out.centre = piece.centre;
+    out.cos_turn = piece.cos_turn;
+    out.sin_turn = piece.sin_turn;
+    out.index = piece.index;  // shared until a pruning changes it
+    const std::size_t n = piece.size();
+    out.weight.resize(n);  // not zeroed (SampleWeights): pass 1 writes every entry
+    const Vec2 q = piece.toRing(robot);
+    const double* px = piece.points->x.data();
+    const double* py = piece.points->y.data();
+    if (piece.index) {
+      gathered_x.resize(n);
+      gathered_y.resize(n);
+      const std::uint32_t* idx = piece.index->data();
+      for (std::size_t j = 0; j < n; ++j) {
+        gathered_x[j] = px[idx[j]];
+        gathered_y[j] = py[idx[j]];
+      }
+      px = gathered_x.data();
+      py = gathered_y.data();
+    }
+    double* io = out.weight.data();
+    inlierDensities(px, py, n, q.x(), q.y(), z, half_inv_var, a_in, io);
+    // The moments are taken about the belief's mean (in this ring's frame): the samples of a ring
+    // that has collapsed sit far from its centre but close to that mean.
+    const Vec2 shift = piece.toRing(mean_);
+    PieceSums& s = sums[p];
+    if (piece.weight.empty()) {
+      reweigh<true>(px, py, nullptr, piece.uniform_weight, inv_total, n, b_out, shift, io, &s, &inlier);
+    } else {
+      reweigh<false>(px, py, piece.weight.data(), 0.0, inv_total, n, b_out, shift, io, &s, &inlier);
+    }
+    total += s.s0;
   }
   if (!(total > 0.0)) return {shared_from_this(), 0.0, 0.0};
   const double beta = inlier / total;
   std::vector<RangeRecord> history = history_;
   if (history.size() < kMaxRangeHistory) history.push_back({robot, z});
-  return {fromSamples(std::move(next), cell_variance_m2_, std::move(history), log_mass_ + std::log(total),
-                      beta < 0.5 ? outlier_run_ + 1 : 0, &o),
+  return {fromPieces(std::move(next), cell_variance_m2_, std::move(history), log_mass_ + std::log(total),
+                     beta < 0.5 ? outlier_run_ + 1 : 0, &o, &sums),
           total, beta};
 }
 
@@ -366,38 +608,50 @@ BeaconPdf::Ptr BeaconPdf::withRing(const BeaconPdf& ring, const BeaconPdfOptions
   if (kind_ == Kind::kMixture) return withModeRing(ring, o);
   if (kind_ != Kind::kSamples || ring.kind_ != Kind::kSamples || history_.empty() || ring.history_.empty() ||
       history_.size() >= kMaxRangeHistory ||
-      samples_.size() + ring.samples_.size() > 4 * static_cast<std::size_t>(std::max(o.ring_max_samples, 1)))
+      sampleCount() + ring.sampleCount() > 4 * static_cast<std::size_t>(std::max(o.ring_max_samples, 1)))
     return shared_from_this();
   const double var = o.sigma_m * o.sigma_m;
   // Log weights of both sets on one scale; the ring's own range (last in the history) is left out
-  // for its samples, which were drawn from it.
-  std::vector<WeightedPoint> points;
-  std::vector<double> log_w;
-  points.reserve(samples_.size() + ring.samples_.size());
-  log_w.reserve(points.capacity());
-  for (const WeightedPoint& s : samples_) {
-    points.push_back(s);
-    log_w.push_back(log_mass_ + std::log(s.weight));
-  }
+  // for its samples, which were drawn from it. The ring's pieces keep sharing their positions.
+  std::vector<SamplePiece> pieces = pieces_;
+  pieces.insert(pieces.end(), ring.pieces_.begin(), ring.pieces_.end());
+  std::vector<std::vector<double>> log_w(pieces.size());
+  double top = -std::numeric_limits<double>::infinity();
   const std::size_t earlier = history_.size() - 1;
-  for (const WeightedPoint& s : ring.samples_) {
-    double lw = ring.log_mass_ + std::log(s.weight);
-    for (std::size_t i = 0; i < earlier; ++i) {
-      const RangeRecord& r = history_[i];
-      lw += std::log(o.likelihood.mixture(RobustRangeLikelihood::inlierDensity(r.range_m - RangeModel::range(r.robot, s.p), var)));
+  std::vector<Vec2> robots(earlier);  // the earlier ranges' robot positions in a ring piece's frame
+  for (std::size_t p = 0; p < pieces.size(); ++p) {
+    const SamplePiece& piece = pieces[p];
+    const bool from_ring = p >= pieces_.size();
+    const double log_mass = from_ring ? ring.log_mass_ : log_mass_;
+    const double log_total = std::log(from_ring ? ring.weight_total_ : weight_total_);
+    if (from_ring)
+      for (std::size_t i = 0; i < earlier; ++i) robots[i] = piece.toRing(history_[i].robot);
+    std::vector<double>& lw = log_w[p];
+    lw.resize(piece.size());
+    for (std::size_t j = 0; j < lw.size(); ++j) {
+      double l = log_mass + std::log(piece.weight.empty() ? piece.uniform_weight : piece.weight[j]) - log_total;
+      if (from_ring) {
+        const Vec2 q = (*piece.points)[piece.index ? (*piece.index)[j] : j];
+        for (std::size_t i = 0; i < earlier; ++i)
+          l += std::log(o.likelihood.mixture(
+              RobustRangeLikelihood::inlierDensity(history_[i].range_m - (q - robots[i]).norm(), var)));
+      }
+      lw[j] = l;
+      top = std::max(top, l);
     }
-    points.push_back(s);
-    log_w.push_back(lw);
   }
-  const double top = *std::max_element(log_w.begin(), log_w.end());
   if (!std::isfinite(top)) return shared_from_this();
   double sum = 0.0;
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    points[i].weight = std::exp(log_w[i] - top);
-    sum += points[i].weight;
+  for (std::size_t p = 0; p < pieces.size(); ++p) {
+    SampleWeights& w = pieces[p].weight;
+    w.resize(log_w[p].size());
+    for (std::size_t j = 0; j < w.size(); ++j) {
+      w[j] = std::exp(log_w[p][j] - top);
+      sum += w[j];
+    }
   }
-  return fromSamples(std::move(points), std::max(cell_variance_m2_, ring.cell_variance_m2_), history_,
-                     top + std::log(sum), outlier_run_, &o);
+  return fromPieces(std::move(pieces), std::max(cell_variance_m2_, ring.cell_variance_m2_), history_,
+                    top + std::log(sum), outlier_run_, &o);
 }
 
 BeaconPdf::Update BeaconPdf::updateGaussian(const Vec2& robot, double z, const BeaconPdfOptions& o) const {

@@ -32,9 +32,19 @@
 /// effect). update() returns a new one, so particles that share a belief after resampling hold the
 /// same shared_ptr<const BeaconPdf> until one of them writes, and then only its own pointer moves
 /// (copy-on-write). Safe to read from many threads at once.
+///
+/// Sample storage: the positions of a ring's samples are made once per range (RingShape) and
+/// shared, read-only, by every particle that places that ring; a particle's belief holds only where
+/// it put the ring (centre and turn), which of the ring's samples survive, and their weights
+/// (12 bytes per sample, 8 while none is pruned, none at all until the first reweighting). A
+/// range is weighed in the ring's own frame (the robot's position turned into it once per range),
+/// so no sample is ever moved. Why: at first sight every particle needs the whole ring, thousands
+/// of samples, and copying them per particle was most of the memory and time of a step.
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "core/config.h"
@@ -44,6 +54,40 @@
 #include "estimator/range_likelihood.h"
 
 namespace rolab {
+
+/// Allocator that leaves new elements default-initialized (for double: not written), so that a
+/// weight array sized for a pass that writes every entry is not first zeroed.
+template <class T>
+struct DefaultInitAllocator : std::allocator<T> {
+  template <class U>
+  struct rebind {
+    using other = DefaultInitAllocator<U>;
+  };
+  DefaultInitAllocator() = default;
+  template <class U>
+  DefaultInitAllocator(const DefaultInitAllocator<U>&) noexcept {}
+  template <class U>
+  void construct(U* p) noexcept(std::is_nothrow_default_constructible_v<U>) {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <class U, class... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+};
+using SampleWeights = std::vector<double, DefaultInitAllocator<double>>;
+
+/// A ring's sample positions [m, ring frame], made once per range and shared read-only by every
+/// belief that places the ring; coordinates in two arrays (the sample loops vectorize over them).
+struct RingPoints {
+  std::vector<double> x, y;
+  std::size_t size() const { return x.size(); }
+  Vec2 operator[](std::size_t i) const { return {x[i], y[i]}; }
+  void push_back(const Vec2& p) {
+    x.push_back(p.x());
+    y.push_back(p.y());
+  }
+};
 
 /// What every beacon belief needs to know, taken once from the configs.
 struct BeaconPdfOptions {
@@ -111,8 +155,24 @@ class BeaconPdf : public std::enable_shared_from_this<BeaconPdf> {
   /// cell variance times I for samples; the mixture moments for modes.
   const Vec2& mean() const { return mean_; }
   const Mat2& cov() const { return cov_; }
-  /// The samples (kSamples, weights summing to 1; empty otherwise).
-  const std::vector<WeightedPoint>& sampleSet() const { return samples_; }
+  /// The samples in the world frame (kSamples, weights summing to 1; empty otherwise), at most
+  /// `max_count` of them, evenly strided (sample j·n/max_count), in storage order. Made on call.
+  std::vector<WeightedPoint> sampleSet(std::size_t max_count = static_cast<std::size_t>(-1)) const;
+  /// Number of samples (kSamples; 0 otherwise).
+  std::size_t sampleCount() const;
+  /// Bytes this belief owns for its samples (their weights), not counting what it may share with
+  /// other beliefs: the ring positions and survivor indices, which visitShared() hands to
+  /// `visit(const void* block, std::size_t bytes)` (count each block once).
+  std::size_t ownedSampleBytes() const;
+  template <class Visit>
+  void visitShared(Visit&& visit) const {
+    for (const SamplePiece& piece : pieces_) {
+      visit(piece.points.get(), piece.points->size() * 2 * sizeof(double));
+      if (piece.index) visit(piece.index.get(), piece.index->size() * sizeof(std::uint32_t));
+    }
+  }
+  /// A copy sharing nothing with this one, the ring positions included (RbpfConfig::deep_copy_maps).
+  Ptr deepCopy() const;
   /// The modes: one for kGaussian, several (weights summing to 1) for kMixture, none for kSamples.
   std::vector<Gaussian2> modes() const;
   /// A sample or mixture belief after a range that contradicts it (inlier probability < 1/2):
@@ -154,6 +214,43 @@ class BeaconPdf : public std::enable_shared_from_this<BeaconPdf> {
                          double log_mass, int outlier_run, const BeaconPdfOptions* switch_options);
   static Ptr fromModes(std::vector<Gaussian2> modes, std::vector<RangeRecord> history, double log_mass,
                        int outlier_run, const BeaconPdfOptions* options);
+  /// Samples of one placed ring: world position of sample j = centre + R(turn)·(*points)[index[j]].
+  struct SamplePiece {
+    std::shared_ptr<const RingPoints> points;  // shared ring positions (ring frame) [m]
+    Vec2 centre = Vec2::Zero();                       // [m, world]
+    double cos_turn = 1.0, sin_turn = 0.0;
+    // The surviving points, ascending; null: all of them. Shared by the beliefs that follow this
+    // one until a pruning removes more.
+    std::shared_ptr<const std::vector<std::uint32_t>> index;
+    SampleWeights weight;  // per survivor, not normalized (see weight_total_); empty: uniform_weight each
+    double uniform_weight = 0.0;
+    std::size_t size() const { return !weight.empty() ? weight.size() : index ? index->size() : points->size(); }
+    /// World position of a ring-frame point, and a world point in the ring frame.
+    Vec2 toWorld(const Vec2& q) const {
+      return centre + Vec2(cos_turn * q.x() - sin_turn * q.y(), sin_turn * q.x() + cos_turn * q.y());
+    }
+    Vec2 toRing(const Vec2& w) const {
+      const Vec2 d = w - centre;
+      return {cos_turn * d.x() + sin_turn * d.y(), -sin_turn * d.x() + cos_turn * d.y()};
+    }
+  };
+ public:
+  /// Sums of a piece's (unnormalized) weights w_j and points q_j (ring frame), when the caller
+  /// has them: s0 = Σw, s1 = Σw(q − shift), s2 = Σw(q − shift)(q − shift)ᵀ, and min/max w.
+  struct PieceSums {
+    double s0 = 0.0;
+    Vec2 shift = Vec2::Zero();
+    Vec2 s1 = Vec2::Zero();
+    Mat2 s2 = Mat2::Zero();
+    double w_min = 0.0, w_max = 0.0;
+  };
+
+ private:
+  /// Prunes, normalizes and takes the moments; `sums` (one per piece, optional) spare the pass
+  /// over the samples when nothing is to be pruned.
+  static Ptr fromPieces(std::vector<SamplePiece> pieces, double cell_variance_m2, std::vector<RangeRecord> history,
+                        double log_mass, int outlier_run, const BeaconPdfOptions* switch_options,
+                        const std::vector<PieceSums>* sums = nullptr);
   Update updateSamples(const Vec2& robot, double z, const BeaconPdfOptions& o) const;
   Update updateGaussian(const Vec2& robot, double z, const BeaconPdfOptions& o) const;
   Update updateMixture(const Vec2& robot, double z, const BeaconPdfOptions& o) const;
@@ -162,7 +259,11 @@ class BeaconPdf : public std::enable_shared_from_this<BeaconPdf> {
   Kind kind_ = Kind::kGaussian;
   Vec2 mean_ = Vec2::Zero();
   Mat2 cov_ = Mat2::Zero();
-  std::vector<WeightedPoint> samples_;
+  std::vector<SamplePiece> pieces_;  // kSamples only: one piece per placed ring (two or more after withRing)
+  // kSamples: the sum of the stored weights over all pieces (a sample's probability is its weight
+  // over this). Stored weights are the previous ones times the range's likelihood over the previous
+  // total, so they sum to the last likelihood: bounded, and never rescaled in a pass of their own.
+  double weight_total_ = 1.0;
   std::vector<Gaussian2> modes_;  // kMixture only; a Gaussian is mean_ and cov_
   std::vector<RangeRecord> history_;  // kSamples and kMixture only
   // kSamples, kMixture: log of the total weight before normalization (ring length times the
@@ -190,13 +291,18 @@ class RingShape {
   /// (s = 2πr/K, the actual spacing).
   static RingShape ofGaussians(double radius_m, const BeaconPdfOptions& o);
   /// The belief of the ring turned by `turn_rad` and centred at `centre` [m, world frame]. A sample
-  /// ring records its range (centre, radius) as the first of its range history.
+  /// ring records its range (centre, radius) as the first of its range history. O(1) for samples:
+  /// the belief shares this shape's positions (see BeaconPdf, "Sample storage").
   BeaconPdf::Ptr placeAt(const Vec2& centre, double turn_rad = 0.0) const;
+  /// Samples (0 for a mixture ring) or modes of the ring.
+  std::size_t size() const { return points_ ? points_->size() : modes_.size(); }
 
  private:
   double radius_m_ = 0.0;
-  std::vector<WeightedPoint> points_;  // offsets from the centre (samples)
-  std::vector<Gaussian2> modes_;       // offsets from the centre (mixture)
+  std::shared_ptr<const RingPoints> points_;  // offsets from the centre (samples), shared by placements
+  Vec2 points_mean_ = Vec2::Zero();                  // their equally weighted mean and covariance
+  Mat2 points_cov_ = Mat2::Zero();
+  std::vector<Gaussian2> modes_;  // offsets from the centre (mixture)
   double cell_variance_m2_ = 0.0;
 };
 

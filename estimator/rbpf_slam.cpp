@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <mutex>
 #include <optional>
 #include <stdexcept>
 
@@ -65,8 +66,7 @@ RbpfSlam::RbpfSlam(const EkfConfig& shared, const RbpfConfig& config, std::strin
       name_(std::move(name)),
       pdf_options_(BeaconPdfOptions::from(shared, config)),
       pool_(config.threads),
-      resample_rng_(0),
-      ring_rng_(0) {
+      resample_rng_(0) {
   if (config_.particles < 1) throw std::invalid_argument(name_ + ": rbpf.particles must be >= 1");
   if (!(shared_.range_sigma_m > 0.0)) throw std::invalid_argument(name_ + ": range.sigma_m must be > 0");
 }
@@ -80,7 +80,8 @@ void RbpfSlam::reset(const EstimatorInit& init) {
   rngs_.reserve(n);
   for (std::size_t i = 0; i < n; ++i) rngs_.push_back(streams.stream("rbpf.particle", i));
   resample_rng_ = streams.stream("rbpf.resample");
-  ring_rng_ = streams.stream("rbpf.ring");
+  seed_ = init.seed;
+  ranges_seen_ = 0;
 
   Mat3 P0 = init.initial_cov;
   P0(0, 0) += shared_.initial_sigma_xy_m * shared_.initial_sigma_xy_m;
@@ -107,25 +108,45 @@ void RbpfSlam::reset(const EstimatorInit& init) {
   computeEstimate(true);
 }
 
-std::vector<std::optional<RingShape>> RbpfSlam::ringShapes(const std::vector<UsableRange>& ranges) {
-  std::vector<std::optional<RingShape>> shapes(ranges.size());
-  for (std::size_t k = 0; k < ranges.size(); ++k) {
-    // A ring is needed where some particle has not seen the beacon, or may re-enter it (a belief
-    // that is not Gaussian yet); Gaussians never go back to rings.
-    const BeaconId id = ranges[k].beacon;
-    const bool needed = std::any_of(particles_.begin(), particles_.end(), [&](const RbpfParticle& p) {
-      const BeaconPdf* b = p.map.find(id);
-      return b == nullptr || b->kind() != BeaconPdf::Kind::kGaussian;
+/// The ring shapes of one frame's usable ranges, each made on first request (std::call_once: the
+/// particles run in parallel) from its own stream, so that a frame whose beacons are all mapped as
+/// Gaussians, or whose rings no particle needs, draws nothing.
+class RbpfSlam::FrameRings {
+ public:
+  FrameRings(const std::vector<UsableRange>& ranges, const RngStreams& streams, std::uint64_t first_stream,
+             const BeaconPdfOptions& options, BeaconRepresentation representation)
+      : ranges_(ranges),
+        streams_(streams),
+        first_stream_(first_stream),
+        options_(options),
+        representation_(representation),
+        slots_(std::make_unique<Slot[]>(ranges.size())) {}
+
+  const RingShape& operator[](std::size_t k) {
+    Slot& slot = slots_[k];
+    std::call_once(slot.once, [&] {
+      if (representation_ == BeaconRepresentation::kSamples) {
+        Rng rng = streams_.stream("rbpf.ring", first_stream_ + k);
+        slot.shape = RingShape::ofSamples(ranges_[k].corrected_m, options_, rng);
+      } else {
+        slot.shape = RingShape::ofGaussians(ranges_[k].corrected_m, options_);
+      }
     });
-    if (!needed) continue;
-    if (config_.representation == BeaconRepresentation::kSamples) {
-      shapes[k] = RingShape::ofSamples(ranges[k].corrected_m, pdf_options_, ring_rng_);
-    } else {
-      shapes[k] = RingShape::ofGaussians(ranges[k].corrected_m, pdf_options_);
-    }
+    return *slot.shape;
   }
-  return shapes;
-}
+
+ private:
+  struct Slot {
+    std::once_flag once;
+    std::optional<RingShape> shape;
+  };
+  const std::vector<UsableRange>& ranges_;
+  const RngStreams& streams_;
+  std::uint64_t first_stream_;
+  const BeaconPdfOptions& options_;
+  BeaconRepresentation representation_;
+  std::unique_ptr<Slot[]> slots_;
+};
 
 RbpfSlam::FrameMotion RbpfSlam::drawMotion(const RbpfParticle& p, const Frame& frame, double span_s,
                                            const std::vector<UsableRange>& ranges, Rng& rng,
@@ -184,7 +205,7 @@ RbpfSlam::FrameMotion RbpfSlam::drawMotion(const RbpfParticle& p, const Frame& f
 }
 
 void RbpfSlam::stepParticle(std::size_t i, const Frame& frame, double span_s, const std::vector<UsableRange>& ranges,
-                            const std::vector<std::optional<RingShape>>& rings) {
+                            FrameRings& rings) {
   RbpfParticle& p = particles_[i];
   Rng& rng = rngs_[i];
   double log_w = 0.0;
@@ -195,7 +216,7 @@ void RbpfSlam::stepParticle(std::size_t i, const Frame& frame, double span_s, co
     const Vec2 at = motion.at(z.fraction).translation();
     const BeaconPdf* belief = p.map.find(z.beacon);
     if (belief == nullptr) {
-      p.map.set(z.beacon, rings[k]->placeAt(at, 2.0 * M_PI * uniform01(rng)));
+      p.map.set(z.beacon, rings[k].placeAt(at, 2.0 * M_PI * uniform01(rng)));
       inlier[k] = std::numeric_limits<double>::quiet_NaN();
       continue;
     }
@@ -205,11 +226,11 @@ void RbpfSlam::stepParticle(std::size_t i, const Frame& frame, double span_s, co
     const bool stale_ring = config_.reinit_after_outliers > 0 && u.pdf->kind() != BeaconPdf::Kind::kGaussian &&
                             u.pdf->outlierRun() >= config_.reinit_after_outliers;
     if (stale_ring) {
-      p.map.set(z.beacon, rings[k]->placeAt(at, 2.0 * M_PI * uniform01(rng)));
+      p.map.set(z.beacon, rings[k].placeAt(at, 2.0 * M_PI * uniform01(rng)));
     } else if (u.inlier_probability < 0.5 && belief->kind() != BeaconPdf::Kind::kGaussian &&
                u.pdf->kind() == belief->kind()) {
       // The samples contradict this range: it may be the right one and their ring the outlier.
-      p.map.set(z.beacon, u.pdf->withRing(*rings[k]->placeAt(at, 2.0 * M_PI * uniform01(rng)), pdf_options_));
+      p.map.set(z.beacon, u.pdf->withRing(*rings[k].placeAt(at, 2.0 * M_PI * uniform01(rng)), pdf_options_));
     } else if (u.pdf.get() != belief) {
       p.map.set(z.beacon, std::move(u.pdf));
     }
@@ -235,7 +256,9 @@ StepResult RbpfSlam::process(const Frame& frame) {
     ranges.push_back({z.to, f, RangeModel::corrected(z.range_m, shared_.range), k});
   }
   inlier_.assign(particles_.size() * ranges.size(), 0.0);
-  const std::vector<std::optional<RingShape>> rings = ringShapes(ranges);
+  const RngStreams streams(seed_);
+  FrameRings rings(ranges, streams, ranges_seen_, pdf_options_, config_.representation);
+  ranges_seen_ += ranges.size();
   const auto step = [&](std::size_t i) { stepParticle(i, frame, span, ranges, rings); };
   if (ranges.empty()) {
     // Motion only: a few hundred nanoseconds per particle, less than waking the workers costs.
@@ -391,10 +414,7 @@ BeliefSnapshot RbpfSlam::snapshot() const {
   for (const BeaconMap::Entry& entry : particles_[best].map.entries()) {
     BeaconBelief belief;
     belief.id = entry.first;
-    const std::vector<WeightedPoint>& samples = entry.second->sampleSet();
-    const std::size_t ns = std::min(samples.size(), cap);
-    belief.samples.reserve(ns);
-    for (std::size_t j = 0; j < ns; ++j) belief.samples.push_back(samples[j * samples.size() / ns]);
+    belief.samples = entry.second->sampleSet(cap);
     belief.modes = entry.second->modes();
     if (belief.modes.size() > cap) {
       std::partial_sort(belief.modes.begin(), belief.modes.begin() + static_cast<std::ptrdiff_t>(cap),

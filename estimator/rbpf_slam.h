@@ -44,11 +44,14 @@
 /// which is what beacon NEES is computed from.
 ///
 /// Randomness: particle slot i draws its motion only from RngStreams(seed).stream("rbpf.particle",
-/// i), resampling only from stream("rbpf.resample") and ring shapes only from stream("rbpf.ring"),
-/// seed = EstimatorInit::seed; the last two are used outside the parallel loop, so results do not
-/// depend on RbpfConfig::threads. A ring shape is drawn once per range and placed, turned, around
-/// every particle that needs it (RingShape). Maps are shared after resampling and copied per beacon on write
-/// (estimator/beacon_map.h).
+/// i), resampling only from stream("rbpf.resample") (outside the parallel loop), and the ring shape
+/// of the k-th usable range since reset only from stream("rbpf.ring", k), seed =
+/// EstimatorInit::seed. A ring shape is drawn only when a particle first needs it (first sight,
+/// re-entry or a contradicting range), once per range, by whichever worker gets there first, and
+/// placed, turned, around every particle that needs it (RingShape); since its draws depend only on
+/// k, results do not depend on RbpfConfig::threads. Maps are shared after resampling and copied
+/// per beacon on write (estimator/beacon_map.h).
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
@@ -98,13 +101,12 @@ class RbpfSlam final : public Estimator {
     std::size_t frame_index = 0;
   };
   struct FrameMotion;
+  class FrameRings;
 
   void stepParticle(std::size_t i, const Frame& frame, double span_s, const std::vector<UsableRange>& ranges,
-                    const std::vector<std::optional<RingShape>>& rings);
+                    FrameRings& rings);
   FrameMotion drawMotion(const RbpfParticle& p, const Frame& frame, double span_s,
                          const std::vector<UsableRange>& ranges, Rng& rng, double* log_correction) const;
-  /// Per usable range, the ring a particle may need for it (first sight or re-entry), else empty.
-  std::vector<std::optional<RingShape>> ringShapes(const std::vector<UsableRange>& ranges);
   void normalizeWeights(StepResult& result);
   void resample();
   /// Pose mean and covariance always; the beacon mixtures only when `beacons_changed`.
@@ -121,7 +123,8 @@ class RbpfSlam final : public Estimator {
   std::vector<RbpfParticle> particles_;
   std::vector<Rng> rngs_;  // by particle slot, not by lineage: children of one parent diverge
   Rng resample_rng_;
-  Rng ring_rng_;  // ring shapes, shared by the particles that insert the same range
+  std::uint64_t seed_ = 0;
+  std::uint64_t ranges_seen_ = 0;  // usable ranges before this frame: names each range's ring stream
   std::vector<double> weights_;
   std::vector<double> inlier_;  // [particle × usable range] inlier probability, NaN at first sight
   double last_ess_ = 0.0;

@@ -12,6 +12,11 @@
 namespace rolab {
 namespace {
 
+// Sample likelihoods are evaluated to single precision (core/fast_exp.h: relative error below
+// 2.5e-7 each). A sum of positive terms keeps that relative bound; a ratio of two such (a
+// normalized weight, an inlier probability) at most doubles it.
+constexpr double kSampleRel = 2.5e-7;
+
 BeaconPdfOptions options(double sigma, double outlier_weight = 0.0) {
   BeaconPdfOptions o;
   o.sigma_m = sigma;
@@ -105,10 +110,13 @@ TEST(BeaconSamples, ReweightingMatchesTheClosedForm) {
     inlier += pts[i].weight * 0.9 * n_in[i];
   }
   const BeaconPdf::Update u = pdf->update(Vec2::Zero(), z, o);
-  EXPECT_NEAR(u.likelihood, total, 1e-12 * total);
-  EXPECT_NEAR(u.inlier_probability, inlier / total, 1e-12);
+  EXPECT_NEAR(u.likelihood, total, kSampleRel * total);
+  EXPECT_NEAR(u.inlier_probability, inlier / total, 2.0 * kSampleRel * inlier / total);
   ASSERT_EQ(u.pdf->sampleSet().size(), 3u);
-  for (int i = 0; i < 3; ++i) EXPECT_NEAR(u.pdf->sampleSet()[i].weight, pts[i].weight * f[i] / total, 1e-12);
+  for (int i = 0; i < 3; ++i) {
+    const double expected = pts[i].weight * f[i] / total;
+    EXPECT_NEAR(u.pdf->sampleSet()[i].weight, expected, 2.0 * kSampleRel * expected);
+  }
   // The belief that was updated is untouched (beliefs are immutable).
   EXPECT_DOUBLE_EQ(pdf->sampleSet()[0].weight, 0.2);
 }
@@ -122,7 +130,8 @@ TEST(BeaconSamples, NegligibleSamplesArePruned) {
   const auto pdf = BeaconPdf::samples({{Vec2(5.0, 0.0), 1.0}, {Vec2(5.4, 0.0), 1.0}, {Vec2(5.6, 0.0), 1.0}});
   const BeaconPdf::Update u = pdf->update(Vec2::Zero(), 5.0, o);
   ASSERT_EQ(u.pdf->sampleSet().size(), 2u);
-  EXPECT_NEAR(u.pdf->sampleSet()[1].weight / u.pdf->sampleSet()[0].weight, std::exp(-8.0), 1e-12);
+  EXPECT_NEAR(u.pdf->sampleSet()[1].weight / u.pdf->sampleSet()[0].weight, std::exp(-8.0),
+              2.0 * kSampleRel * std::exp(-8.0));
 }
 
 TEST(BeaconSamples, SwitchToAGaussianWhenTheFitIsSmall) {
@@ -140,8 +149,9 @@ TEST(BeaconSamples, SwitchToAGaussianWhenTheFitIsSmall) {
   // Exact weights: the outer two are at range sqrt(100.04), so slightly down-weighted.
   const double e = 10.0 - std::sqrt(100.04), ratio = std::exp(-0.5 * e * e / 0.25);
   const double w_out = ratio / (1.0 + 2.0 * ratio);
-  EXPECT_NEAR(u.pdf->mean().x(), 0.0, 1e-12);
-  EXPECT_NEAR(u.pdf->cov()(0, 0), 2.0 * w_out * 0.04 + 1e-4, 1e-12);
+  // The outer weights are ratios (2 × kSampleRel each), the variance their sum times 0.04.
+  EXPECT_NEAR(u.pdf->mean().x(), 0.0, 0.2 * 2.0 * (2.0 * kSampleRel * w_out));
+  EXPECT_NEAR(u.pdf->cov()(0, 0), 2.0 * w_out * 0.04 + 1e-4, 2.0 * w_out * 0.04 * 2.0 * kSampleRel);
   EXPECT_NEAR(u.pdf->cov()(1, 1), 1e-4, 1e-12);
   ASSERT_EQ(u.pdf->modes().size(), 1u);
 }

@@ -11,7 +11,8 @@
 // Per run it prints peak RSS (getrusage ru_maxrss of the child, as the kernel accounts it: the
 // binary and libraries included), the RSS before the filter was built, and the beacon beliefs
 // held by the particles' maps: distinct objects (shared ones counted once) against particle ×
-// beacon entries, and the bytes of their samples, modes and range histories, at the end and at
+// beacon entries, and the bytes of their samples (weights; the shared ring positions and survivor
+// indices once each), modes and range histories, at the end and at
 // the frame where that byte count peaked. Then, with --maps both, the deep/cow ratios.
 //
 //   build/bin/rbpf_memory                       # both, 1000 particles, 50 beacons
@@ -156,14 +157,17 @@ struct BeliefCount {
 
 BeliefCount countBeliefs(const RbpfSlam& pf, std::unordered_set<const BeaconPdf*>& seen) {
   seen.clear();
+  std::unordered_set<const void*> shared;  // ring positions and survivor indices, each counted once
   BeliefCount c;
   for (const RbpfParticle& p : pf.particles()) {
     for (const BeaconMap::Entry& e : p.map.entries()) {
       ++c.entries;
       const BeaconPdf* b = e.second.get();
       if (!seen.insert(b).second) continue;
-      c.bytes += sizeof(BeaconPdf) + b->sampleSet().size() * sizeof(WeightedPoint) +
-                 b->rangeHistory().size() * sizeof(BeaconPdf::RangeRecord);
+      c.bytes += sizeof(BeaconPdf) + b->ownedSampleBytes() + b->rangeHistory().size() * sizeof(BeaconPdf::RangeRecord);
+      b->visitShared([&](const void* block, std::size_t bytes) {
+        if (shared.insert(block).second) c.bytes += bytes;
+      });
       if (b->kind() == BeaconPdf::Kind::kMixture) c.bytes += b->modes().size() * sizeof(Gaussian2);
     }
   }
