@@ -4,6 +4,7 @@
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "core/fast_exp.h"
@@ -349,6 +350,41 @@ BeaconPdf::Ptr BeaconPdf::fromPieces(std::vector<SamplePiece> pieces, double cel
     PieceSums s;
     if (!prune) {
       s = (*sums)[p];
+    } else if (have_sums) {
+      // The caller's sums cover every sample: take out the few that are pruned instead of summing
+      // the many that survive again.
+      s = (*sums)[p];
+      const RingPoints& pts = *piece.points;
+      const std::uint32_t* old_index = piece.index ? piece.index->data() : nullptr;
+      auto index = std::make_shared<std::vector<std::uint32_t>>();
+      index->reserve(piece.weight.size());
+      std::size_t out = 0;
+      double s0 = 0.0, sx = 0.0, sy = 0.0, sxx = 0.0, sxy = 0.0, syy = 0.0;  // of the pruned
+      for (std::size_t j = 0; j < piece.weight.size(); ++j) {
+        const double w = piece.weight[j];
+        const std::uint32_t at = old_index ? old_index[j] : static_cast<std::uint32_t>(j);
+        if (w >= cut && w > 0.0) {
+          piece.weight[out++] = w;
+          index->push_back(at);
+          continue;
+        }
+        const double dx = pts.x[at] - s.shift.x(), dy = pts.y[at] - s.shift.y();
+        s0 += w;
+        sx += w * dx;
+        sy += w * dy;
+        sxx += w * dx * dx;
+        sxy += w * dx * dy;
+        syy += w * dy * dy;
+      }
+      if (out < piece.weight.size()) {
+        piece.weight.resize(out);
+        piece.index = std::move(index);
+      }
+      s.s0 -= s0;
+      s.s1 -= Vec2(sx, sy);
+      Mat2 pruned_s2;
+      pruned_s2 << sxx, sxy, sxy, syy;
+      s.s2 -= pruned_s2;
     } else {
       const RingPoints& pts = *piece.points;
       const std::uint32_t* old_index = piece.index ? piece.index->data() : nullptr;
@@ -516,34 +552,68 @@ void inlierDensities(const double* px, const double* py, std::size_t n, double r
 /// sum to the likelihood: they neither drift nor need a normalizing pass), and the sums of the
 /// update — the likelihood, the inlier mass, the moments of the new weights about `shift` in the
 /// ring frame — with the smallest and largest new weight (whether anything is to be pruned).
+/// Written with two-lane vectors (GCC's vector extension, SSE2 on x86-64): the compiler does not
+/// vectorize floating-point reductions by itself, since that reorders the sums. The order here is
+/// fixed (even samples in lane 0, odd in lane 1, then the lanes added, then the odd last sample),
+/// so results are the same on every machine.
+using V2 = double __attribute__((vector_size(16)));
+inline V2 load2(const double* p) {
+  V2 v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
 template <bool kUniform>
 void reweigh(const double* px, const double* py, const double* w_in, double uniform_w, double inv_total, std::size_t n,
              double b_out, const Vec2& shift, double* io, BeaconPdf::PieceSums* sums, double* inlier) {
-  double s0 = 0.0, sx = 0.0, sy = 0.0, sxx = 0.0, sxy = 0.0, syy = 0.0, in_sum = 0.0;
-  double w_min = std::numeric_limits<double>::infinity(), w_max = 0.0;
-  for (std::size_t j = 0; j < n; ++j) {
-    const double w = (kUniform ? uniform_w : w_in[j]) * inv_total;
-    const double in = io[j];
-    const double wn = w * (in + b_out);
-    io[j] = wn;
+  const V2 zero = {0.0, 0.0};
+  V2 s0 = zero, sx = zero, sy = zero, sxx = zero, sxy = zero, syy = zero, in_sum = zero;
+  const double inf = std::numeric_limits<double>::infinity();
+  V2 w_min = {inf, inf}, w_max = zero;
+  const V2 b = {b_out, b_out}, inv = {inv_total, inv_total}, hx = {shift.x(), shift.x()}, hy = {shift.y(), shift.y()};
+  const V2 wu = {uniform_w * inv_total, uniform_w * inv_total};
+  std::size_t j = 0;
+  for (; j + 2 <= n; j += 2) {
+    const V2 w = kUniform ? wu : load2(w_in + j) * inv;
+    const V2 in = load2(io + j);
+    const V2 wn = w * (in + b);
+    std::memcpy(io + j, &wn, sizeof wn);
     in_sum += w * in;
-    const double dx = px[j] - shift.x(), dy = py[j] - shift.y();
+    const V2 dx = load2(px + j) - hx, dy = load2(py + j) - hy;
     s0 += wn;
     sx += wn * dx;
     sy += wn * dy;
     sxx += wn * dx * dx;
     sxy += wn * dx * dy;
     syy += wn * dy * dy;
-    w_min = std::min(w_min, wn);
-    w_max = std::max(w_max, wn);
+    w_min = wn < w_min ? wn : w_min;
+    w_max = wn > w_max ? wn : w_max;
   }
-  sums->s0 = s0;
+  double t0 = s0[0] + s0[1], tx = sx[0] + sx[1], ty = sy[0] + sy[1], txx = sxx[0] + sxx[1], txy = sxy[0] + sxy[1],
+         tyy = syy[0] + syy[1], tin = in_sum[0] + in_sum[1];
+  double lo = std::min(w_min[0], w_min[1]), hi = std::max(w_max[0], w_max[1]);
+  for (; j < n; ++j) {
+    const double w = (kUniform ? uniform_w : w_in[j]) * inv_total;
+    const double in = io[j];
+    const double wn = w * (in + b_out);
+    io[j] = wn;
+    tin += w * in;
+    const double dx = px[j] - shift.x(), dy = py[j] - shift.y();
+    t0 += wn;
+    tx += wn * dx;
+    ty += wn * dy;
+    txx += wn * dx * dx;
+    txy += wn * dx * dy;
+    tyy += wn * dy * dy;
+    lo = std::min(lo, wn);
+    hi = std::max(hi, wn);
+  }
+  sums->s0 = t0;
   sums->shift = shift;
-  sums->s1 = Vec2(sx, sy);
-  sums->s2 << sxx, sxy, sxy, syy;
-  sums->w_min = w_min;
-  sums->w_max = w_max;
-  *inlier += in_sum;
+  sums->s1 = Vec2(tx, ty);
+  sums->s2 << txx, txy, txy, tyy;
+  sums->w_min = lo;
+  sums->w_max = hi;
+  *inlier += tin;
 }
 
 }  // namespace
@@ -557,7 +627,7 @@ BeaconPdf::Update BeaconPdf::updateSamples(const Vec2& robot, double z, const Be
   std::vector<SamplePiece> next(pieces_.size());
   std::vector<PieceSums> sums(pieces_.size());
   double total = 0.0, inlier = 0.0;
-  thread_local std::vector<double> gathered_x, gathered_y;
+  thread_local SampleWeights gathered_x, gathered_y;  // not zeroed on resize: filled at once
   for (std::size_t p = 0; p < pieces_.size(); ++p) {
     const SamplePiece& piece = pieces_[p];
     SamplePiece& out = next[p];

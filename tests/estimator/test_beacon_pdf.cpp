@@ -134,6 +134,39 @@ TEST(BeaconSamples, NegligibleSamplesArePruned) {
               2.0 * kSampleRel * std::exp(-8.0));
 }
 
+TEST(BeaconSamples, MomentsAreThoseOfTheSurvivingSamples) {
+  // A ring (r = 5, σ = 0.1) reweighed by ranges from two other places, with pruning: after each
+  // update the belief's mean and covariance must be the weighted moments of the samples it still
+  // holds (plus the cell variance), however they were computed (the update sums every sample and
+  // takes the pruned ones out again). The arcs left are ~1 m from the ring's centre-to-arc
+  // direction, so the moments are O(1) m²; 1e-9 allows rounding only.
+  BeaconPdfOptions o = options(0.1, 0.05);
+  o.negligible_weight = 1e-5;
+  Rng rng = RngStreams(5).stream("test.ring");
+  BeaconPdf::Ptr b = BeaconPdf::ringOfSamples(Vec2(1.0, 2.0), 5.0, o, rng);
+  const std::size_t n0 = b->sampleCount();
+  const Vec2 beacon = Vec2(1.0, 2.0) + 5.0 * Vec2(0.6, 0.8);
+  for (const Vec2& robot : {Vec2(3.0, 1.0), Vec2(-1.0, 4.0)}) {
+    b = b->update(robot, (beacon - robot).norm(), o).pdf;
+    ASSERT_EQ(b->kind(), BeaconPdf::Kind::kSamples);
+    const std::vector<WeightedPoint> pts = b->sampleSet();
+    ASSERT_EQ(pts.size(), b->sampleCount());
+    Vec2 m = Vec2::Zero();
+    double w_sum = 0.0;
+    for (const WeightedPoint& q : pts) {
+      m += q.weight * q.p;
+      w_sum += q.weight;
+    }
+    Mat2 c = Mat2::Zero();
+    for (const WeightedPoint& q : pts) c += q.weight * (q.p - m) * (q.p - m).transpose();
+    c += b->cellVariance() * Mat2::Identity();
+    EXPECT_NEAR(w_sum, 1.0, 1e-12);
+    EXPECT_LT((b->mean() - m).norm(), 1e-9);
+    EXPECT_LT((b->cov() - c).norm(), 1e-9);
+  }
+  EXPECT_LT(b->sampleCount(), n0 / 2);  // the ranges did prune
+}
+
 TEST(BeaconSamples, SwitchToAGaussianWhenTheFitIsSmall) {
   // Samples at (-0.2, 0), (0, 0), (0.2, 0), equal weights, cell variance 1e-4; a range from
   // (0, 10) of 10.0 weighs them almost alike. Fit: mean (0, 0), var_x = 0.08/3 + 1e-4,
