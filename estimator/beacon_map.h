@@ -4,8 +4,9 @@
 ///
 /// Copy-on-write at the level of single beacons: copying a map copies only the pointers, so after
 /// resampling every child shares its parent's beliefs. set() only re-points this map's entry;
-/// the belief another map points at is never touched (BeaconPdf itself is immutable), so one
-/// particle's update cannot leak into another particle's map.
+/// the belief another map points at is never touched (a shared BeaconPdf is never written), so
+/// one particle's update cannot leak into another particle's map. A belief this map alone holds
+/// may be written in place (writable()).
 #include <algorithm>
 #include <memory>
 #include <utility>
@@ -29,6 +30,17 @@ class BeaconMap {
   BeaconPdf::Ptr share(BeaconId id) const {
     const auto it = lowerBound(id);
     return it != entries_.end() && it->first == id ? it->second : BeaconPdf::Ptr();
+  }
+  /// The belief about `id` for writing in place (BeaconPdf::updateInPlace) when this map is its
+  /// only holder, else nullptr (absent, or shared with another map or a caller: then it must be
+  /// replaced through set(), copy-on-write). Each particle's map is written by one thread only,
+  /// and a belief only this map holds cannot be copied by anyone meanwhile, so the count is exact.
+  BeaconPdf* writable(BeaconId id) {
+    const auto it = std::lower_bound(entries_.begin(), entries_.end(), id,
+                                     [](const Entry& e, BeaconId v) { return e.first < v; });
+    if (it == entries_.end() || it->first != id || it->second.use_count() != 1) return nullptr;
+    // Every belief is made non-const (std::make_shared<BeaconPdf>), so writing through it is sound.
+    return const_cast<BeaconPdf*>(it->second.get());
   }
   /// Inserts or replaces the belief about `id`.
   void set(BeaconId id, BeaconPdf::Ptr pdf) {

@@ -313,6 +313,21 @@ BeaconPdf::Ptr BeaconPdf::fromPieces(std::vector<SamplePiece> pieces, double cel
                                      std::vector<RangeRecord> history, double log_mass, int outlier_run,
                                      const BeaconPdfOptions* switch_options, const std::vector<PieceSums>* sums) {
   auto pdf = std::make_shared<BeaconPdf>(Token{});
+  pdf->assignPieces(std::move(pieces), cell_variance_m2, std::move(history), log_mass, outlier_run, switch_options,
+                    sums);
+  return pdf;
+}
+
+void BeaconPdf::assignPieces(std::vector<SamplePiece> pieces, double cell_variance_m2, std::vector<RangeRecord> history,
+                             double log_mass, int outlier_run, const BeaconPdfOptions* switch_options,
+                             const std::vector<PieceSums>* sums) {
+  BeaconPdf* pdf = this;
+  pdf->pieces_.clear();
+  pdf->history_.clear();
+  pdf->modes_.clear();
+  pdf->mean_ = Vec2::Zero();
+  pdf->cov_ = Mat2::Zero();
+  pdf->weight_total_ = 1.0;
   pdf->log_mass_ = log_mass;
   pdf->outlier_run_ = outlier_run;
   pdf->cell_variance_m2_ = cell_variance_m2;
@@ -447,13 +462,12 @@ BeaconPdf::Ptr BeaconPdf::fromPieces(std::vector<SamplePiece> pieces, double cel
     pdf->kind_ = Kind::kGaussian;
     // The moment fit stays where the Laplace fit fails (see the header).
     laplaceFit(history, pdf->mean_, pdf->cov_, *switch_options, &pdf->mean_, &pdf->cov_);
-    return pdf;
+    return;
   }
   pdf->kind_ = Kind::kSamples;
   pdf->pieces_ = std::move(pieces);
   pdf->weight_total_ = total;
   pdf->history_ = std::move(history);
-  return pdf;
 }
 
 std::size_t BeaconPdf::sampleCount() const {
@@ -524,9 +538,29 @@ BeaconPdf::Ptr BeaconPdf::fromModes(std::vector<Gaussian2> modes, std::vector<Ra
 BeaconPdf::Update BeaconPdf::update(const Vec2& robot, double corrected_range_m, const BeaconPdfOptions& o) const {
   switch (kind_) {
     case Kind::kSamples:
-      return updateSamples(robot, corrected_range_m, o);
+      // Not in place: this belief is left as it is (updateSamples only writes *this in place).
+      return const_cast<BeaconPdf*>(this)->updateSamples(robot, corrected_range_m, o, false);
     case Kind::kGaussian:
       return updateGaussian(robot, corrected_range_m, o);
+    case Kind::kMixture:
+      break;
+  }
+  return updateMixture(robot, corrected_range_m, o);
+}
+
+BeaconPdf::Update BeaconPdf::updateInPlace(const Vec2& robot, double corrected_range_m, const BeaconPdfOptions& o) {
+  switch (kind_) {
+    case Kind::kSamples:
+      return updateSamples(robot, corrected_range_m, o, true);
+    case Kind::kGaussian: {
+      const ModeUpdate u = robustEkf(Gaussian2{mean_, cov_, 1.0}, robot, corrected_range_m, o);
+      if (!(u.likelihood > 0.0)) return {shared_from_this(), 0.0, 0.0};
+      const double beta = (1.0 - o.likelihood.outlier_weight) * u.inlier_density / u.likelihood;
+      mean_ = u.posterior.mean;
+      cov_ = u.posterior.cov;
+      outlier_run_ = beta < 0.5 ? outlier_run_ + 1 : 0;
+      return {shared_from_this(), u.likelihood, beta};
+    }
     case Kind::kMixture:
       break;
   }
@@ -548,7 +582,7 @@ void inlierDensities(const double* px, const double* py, std::size_t n, double r
   }
 }
 
-/// Pass 2: new weights w·(in + εu)/W in place of the densities (W the old total, so the new ones
+/// Pass 2: new weights w·(in + εu)/W from the densities (W the old total, so the new ones
 /// sum to the likelihood: they neither drift nor need a normalizing pass), and the sums of the
 /// update — the likelihood, the inlier mass, the moments of the new weights about `shift` in the
 /// ring frame — with the smallest and largest new weight (whether anything is to be pruned).
@@ -564,7 +598,8 @@ inline V2 load2(const double* p) {
 }
 template <bool kUniform>
 void reweigh(const double* px, const double* py, const double* w_in, double uniform_w, double inv_total, std::size_t n,
-             double b_out, const Vec2& shift, double* io, BeaconPdf::PieceSums* sums, double* inlier) {
+             double b_out, const Vec2& shift, const double* dens, double* w_out, BeaconPdf::PieceSums* sums,
+             double* inlier) {
   const V2 zero = {0.0, 0.0};
   V2 s0 = zero, sx = zero, sy = zero, sxx = zero, sxy = zero, syy = zero, in_sum = zero;
   const double inf = std::numeric_limits<double>::infinity();
@@ -574,9 +609,9 @@ void reweigh(const double* px, const double* py, const double* w_in, double unif
   std::size_t j = 0;
   for (; j + 2 <= n; j += 2) {
     const V2 w = kUniform ? wu : load2(w_in + j) * inv;
-    const V2 in = load2(io + j);
+    const V2 in = load2(dens + j);
     const V2 wn = w * (in + b);
-    std::memcpy(io + j, &wn, sizeof wn);
+    std::memcpy(w_out + j, &wn, sizeof wn);
     in_sum += w * in;
     const V2 dx = load2(px + j) - hx, dy = load2(py + j) - hy;
     s0 += wn;
@@ -593,9 +628,9 @@ void reweigh(const double* px, const double* py, const double* w_in, double unif
   double lo = std::min(w_min[0], w_min[1]), hi = std::max(w_max[0], w_max[1]);
   for (; j < n; ++j) {
     const double w = (kUniform ? uniform_w : w_in[j]) * inv_total;
-    const double in = io[j];
+    const double in = dens[j];
     const double wn = w * (in + b_out);
-    io[j] = wn;
+    w_out[j] = wn;
     tin += w * in;
     const double dx = px[j] - shift.x(), dy = py[j] - shift.y();
     t0 += wn;
@@ -618,26 +653,37 @@ void reweigh(const double* px, const double* py, const double* w_in, double unif
 
 }  // namespace
 
-BeaconPdf::Update BeaconPdf::updateSamples(const Vec2& robot, double z, const BeaconPdfOptions& o) const {
+BeaconPdf::Update BeaconPdf::updateSamples(const Vec2& robot, double z, const BeaconPdfOptions& o, bool in_place) {
   const double var = o.sigma_m * o.sigma_m;
   const double a_in = (1.0 - o.likelihood.outlier_weight) / std::sqrt(2.0 * M_PI * var);
   const double b_out = o.likelihood.outlier_weight * o.likelihood.outlier_density;
   const double half_inv_var = 0.5 / var;
   const double inv_total = 1.0 / weight_total_;
-  std::vector<SamplePiece> next(pieces_.size());
+  // In place, the new weights of every piece go to scratch first (the belief must stay as it was
+  // if the likelihood underflows); otherwise straight into the new belief's own arrays.
+  std::vector<SamplePiece> next(in_place ? 0 : pieces_.size());
+  thread_local std::vector<SampleWeights> scratch;
+  if (in_place && scratch.size() < pieces_.size()) scratch.resize(pieces_.size());
   std::vector<PieceSums> sums(pieces_.size());
   double total = 0.0, inlier = 0.0;
-  thread_local SampleWeights gathered_x, gathered_y;  // not zeroed on resize: filled at once
+  thread_local SampleWeights gathered_x, gathered_y, densities;  // not zeroed on resize: filled at once
   for (std::size_t p = 0; p < pieces_.size(); ++p) {
     const SamplePiece& piece = pieces_[p];
-    SamplePiece& out = next[p];
-    out.points = piece.points;
-    out.centre = piece.centre;
-    out.cos_turn = piece.cos_turn;
-    out.sin_turn = piece.sin_turn;
-    out.index = piece.index;  // shared until a pruning changes it
     const std::size_t n = piece.size();
-    out.weight.resize(n);  // not zeroed (SampleWeights): pass 1 writes every entry
+    double* w_out;
+    if (in_place) {
+      scratch[p].resize(n);
+      w_out = scratch[p].data();
+    } else {
+      SamplePiece& out = next[p];
+      out.points = piece.points;
+      out.centre = piece.centre;
+      out.cos_turn = piece.cos_turn;
+      out.sin_turn = piece.sin_turn;
+      out.index = piece.index;  // shared until a pruning changes it
+      out.weight.resize(n);     // not zeroed (SampleWeights): written below
+      w_out = out.weight.data();
+    }
     const Vec2 q = piece.toRing(robot);
     const double* px = piece.points->x.data();
     const double* py = piece.points->y.data();
@@ -652,26 +698,46 @@ BeaconPdf::Update BeaconPdf::updateSamples(const Vec2& robot, double z, const Be
       px = gathered_x.data();
       py = gathered_y.data();
     }
-    double* io = out.weight.data();
-    inlierDensities(px, py, n, q.x(), q.y(), z, half_inv_var, a_in, io);
+    densities.resize(n);
+    inlierDensities(px, py, n, q.x(), q.y(), z, half_inv_var, a_in, densities.data());
     // The moments are taken about the belief's mean (in this ring's frame): the samples of a ring
     // that has collapsed sit far from its centre but close to that mean.
     const Vec2 shift = piece.toRing(mean_);
     PieceSums& s = sums[p];
     if (piece.weight.empty()) {
-      reweigh<true>(px, py, nullptr, piece.uniform_weight, inv_total, n, b_out, shift, io, &s, &inlier);
+      reweigh<true>(px, py, nullptr, piece.uniform_weight, inv_total, n, b_out, shift, densities.data(), w_out, &s,
+                    &inlier);
     } else {
-      reweigh<false>(px, py, piece.weight.data(), 0.0, inv_total, n, b_out, shift, io, &s, &inlier);
+      reweigh<false>(px, py, piece.weight.data(), 0.0, inv_total, n, b_out, shift, densities.data(), w_out, &s, &inlier);
     }
     total += s.s0;
   }
   if (!(total > 0.0)) return {shared_from_this(), 0.0, 0.0};
   const double beta = inlier / total;
-  std::vector<RangeRecord> history = history_;
+  const int outlier_run = beta < 0.5 ? outlier_run_ + 1 : 0;
+  if (!in_place) {
+    std::vector<RangeRecord> history = history_;
+    if (history.size() < kMaxRangeHistory) history.push_back({robot, z});
+    return {fromPieces(std::move(next), cell_variance_m2_, std::move(history), log_mass_ + std::log(total), outlier_run,
+                       &o, &sums),
+            total, beta};
+  }
+  std::vector<SamplePiece> pieces = std::move(pieces_);
+  for (std::size_t p = 0; p < pieces.size(); ++p) {
+    SampleWeights& w = pieces[p].weight;
+    const SampleWeights& fresh = scratch[p];
+    // A belief that pruning has left far smaller than its array gives the memory back.
+    if (w.capacity() > 4 * fresh.size()) {
+      SampleWeights(fresh.begin(), fresh.end()).swap(w);
+    } else {
+      w.assign(fresh.begin(), fresh.end());
+    }
+  }
+  std::vector<RangeRecord> history = std::move(history_);
   if (history.size() < kMaxRangeHistory) history.push_back({robot, z});
-  return {fromPieces(std::move(next), cell_variance_m2_, std::move(history), log_mass_ + std::log(total),
-                     beta < 0.5 ? outlier_run_ + 1 : 0, &o, &sums),
-          total, beta};
+  assignPieces(std::move(pieces), cell_variance_m2_, std::move(history), log_mass_ + std::log(total), outlier_run, &o,
+               &sums);
+  return {shared_from_this(), total, beta};
 }
 
 BeaconPdf::Ptr BeaconPdf::withRing(const BeaconPdf& ring, const BeaconPdfOptions& o) const {

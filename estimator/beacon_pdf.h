@@ -28,10 +28,12 @@
 ///   m' = m + β·Kν,   P' = β·P⁺ + (1 − β)·P + β(1 − β)·(Kν)(Kν)ᵀ,
 /// with P⁺ the Joseph-form EKF covariance, ν = z − ||m − p||, S = H P Hᵀ + σ².
 ///
-/// Ownership and sharing: a BeaconPdf never changes after it is made (all members const in
-/// effect). update() returns a new one, so particles that share a belief after resampling hold the
-/// same shared_ptr<const BeaconPdf> until one of them writes, and then only its own pointer moves
-/// (copy-on-write). Safe to read from many threads at once.
+/// Ownership and sharing: a belief that more than one map holds never changes. update() returns a
+/// new one, so particles that share a belief after resampling hold the same
+/// shared_ptr<const BeaconPdf> until one of them writes, and then only its own pointer moves
+/// (copy-on-write). A belief held by one map only is updated in place (updateInPlace, through
+/// BeaconMap::writable): nobody else can see it, and the step allocates nothing for it. Safe to
+/// read from many threads at once.
 ///
 /// Sample storage: the positions of a ring's samples are made once per range (RingShape) and
 /// shared, read-only, by every particle that places that ring; a particle's belief holds only where
@@ -149,6 +151,10 @@ class BeaconPdf : public std::enable_shared_from_this<BeaconPdf> {
   /// Gaussians and mixtures, each p the robust likelihood. If the likelihood underflows to zero
   /// (possible only without an outlier component) the belief is returned unchanged.
   Update update(const Vec2& robot, double corrected_range_m, const BeaconPdfOptions& o) const;
+  /// The same update written into this belief (samples and Gaussians; a mixture gets a new one),
+  /// returning this belief as Update::pdf. Only for a belief nobody else holds (one map's entry,
+  /// BeaconMap::writable): then no reader can see the change, and the step allocates nothing.
+  Update updateInPlace(const Vec2& robot, double corrected_range_m, const BeaconPdfOptions& o);
 
   Kind kind() const { return kind_; }
   /// Mean [m] and covariance [m²] of the belief: the weighted sample mean and covariance plus the
@@ -251,7 +257,12 @@ class BeaconPdf : public std::enable_shared_from_this<BeaconPdf> {
   static Ptr fromPieces(std::vector<SamplePiece> pieces, double cell_variance_m2, std::vector<RangeRecord> history,
                         double log_mass, int outlier_run, const BeaconPdfOptions* switch_options,
                         const std::vector<PieceSums>* sums = nullptr);
-  Update updateSamples(const Vec2& robot, double z, const BeaconPdfOptions& o) const;
+  /// Fills this belief as fromPieces() describes (all its sample state is replaced).
+  void assignPieces(std::vector<SamplePiece> pieces, double cell_variance_m2, std::vector<RangeRecord> history,
+                    double log_mass, int outlier_run, const BeaconPdfOptions* switch_options,
+                    const std::vector<PieceSums>* sums);
+  /// `in_place`: write the posterior into this belief, else into a new one (this one untouched).
+  Update updateSamples(const Vec2& robot, double z, const BeaconPdfOptions& o, bool in_place);
   Update updateGaussian(const Vec2& robot, double z, const BeaconPdfOptions& o) const;
   Update updateMixture(const Vec2& robot, double z, const BeaconPdfOptions& o) const;
   Ptr withModeRing(const BeaconPdf& ring, const BeaconPdfOptions& o) const;

@@ -220,15 +220,18 @@ void RbpfSlam::stepParticle(std::size_t i, const Frame& frame, double span_s, co
       inlier[k] = std::numeric_limits<double>::quiet_NaN();
       continue;
     }
-    BeaconPdf::Update u = belief->update(at, z.corrected_m, pdf_options_);
+    const BeaconPdf::Kind kind_before = belief->kind();
+    BeaconPdf* own = p.map.writable(z.beacon);
+    BeaconPdf::Update u = own != nullptr ? own->updateInPlace(at, z.corrected_m, pdf_options_)
+                                         : belief->update(at, z.corrected_m, pdf_options_);
     log_w += std::log(std::max(u.likelihood, kLikelihoodFloor));
     inlier[k] = u.inlier_probability;
     const bool stale_ring = config_.reinit_after_outliers > 0 && u.pdf->kind() != BeaconPdf::Kind::kGaussian &&
                             u.pdf->outlierRun() >= config_.reinit_after_outliers;
     if (stale_ring) {
       p.map.set(z.beacon, rings[k].placeAt(at, 2.0 * M_PI * uniform01(rng)));
-    } else if (u.inlier_probability < 0.5 && belief->kind() != BeaconPdf::Kind::kGaussian &&
-               u.pdf->kind() == belief->kind()) {
+    } else if (u.inlier_probability < 0.5 && kind_before != BeaconPdf::Kind::kGaussian &&
+               u.pdf->kind() == kind_before) {
       // The samples contradict this range: it may be the right one and their ring the outlier.
       p.map.set(z.beacon, u.pdf->withRing(*rings[k].placeAt(at, 2.0 * M_PI * uniform01(rng)), pdf_options_));
     } else if (u.pdf.get() != belief) {

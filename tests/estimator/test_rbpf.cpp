@@ -97,6 +97,50 @@ struct BeliefContent {
   }
 };
 
+TEST(BeaconMapCow, OnlyAnUnsharedBeliefIsWritableAndInPlaceEqualsCopy) {
+  // writable() gives a belief only to the one map that holds it alone; an update written in place
+  // is the same, number for number, as the update into a new belief (samples with pruning, then a
+  // Gaussian), and the other map's shared belief is never touched.
+  BeaconPdfOptions o;
+  o.sigma_m = 0.1;
+  o.ring_samples_per_m = 20.0;
+  o.negligible_weight = 1e-5;
+  o.gaussian_std_m = 0.15;
+  o.likelihood = RobustRangeLikelihood(0.05, 20.0);
+  Rng rng = RngStreams(2).stream("test.ring");
+  const Vec2 beacon(3.0, 4.0);
+  BeaconMap a;
+  a.set(BeaconId(1), BeaconPdf::ringOfSamples(Vec2::Zero(), 5.0, o, rng));
+  BeaconMap b = a;
+  EXPECT_EQ(a.writable(BeaconId(1)), nullptr);  // shared with b
+  EXPECT_EQ(a.writable(BeaconId(2)), nullptr);  // absent
+  const BeliefContent shared{b.find(BeaconId(1))->mean(), b.find(BeaconId(1))->cov(), b.find(BeaconId(1))->sampleSet()};
+  BeaconPdf::Ptr copy = a.share(BeaconId(1));
+  a.set(BeaconId(1), copy->update(Vec2(2.0, 0.0), (beacon - Vec2(2.0, 0.0)).norm(), o).pdf);  // a now owns its own
+  copy.reset();
+  EXPECT_TRUE(BeliefContent({b.find(BeaconId(1))->mean(), b.find(BeaconId(1))->cov(), b.find(BeaconId(1))->sampleSet()}) ==
+              shared);
+  bool saw_gaussian = false;
+  for (const Vec2& robot : {Vec2(-1.0, 1.0), Vec2(0.0, 6.0), Vec2(5.0, 1.0), Vec2(6.0, 5.0), Vec2(1.0, 8.0)}) {
+    const double z = (beacon - robot).norm();
+    const BeaconPdf::Update expected = a.find(BeaconId(1))->update(robot, z, o);
+    BeaconPdf* own = a.writable(BeaconId(1));
+    ASSERT_NE(own, nullptr);
+    const BeaconPdf::Update u = own->updateInPlace(robot, z, o);
+    EXPECT_EQ(u.pdf.get(), own);
+    EXPECT_EQ(u.likelihood, expected.likelihood);
+    EXPECT_EQ(u.inlier_probability, expected.inlier_probability);
+    EXPECT_EQ(u.pdf->kind(), expected.pdf->kind());
+    EXPECT_TRUE(BeliefContent({u.pdf->mean(), u.pdf->cov(), u.pdf->sampleSet()}) ==
+                BeliefContent({expected.pdf->mean(), expected.pdf->cov(), expected.pdf->sampleSet()}));
+    EXPECT_EQ(u.pdf->rangeHistory().size(), expected.pdf->rangeHistory().size());
+    saw_gaussian = saw_gaussian || u.pdf->kind() == BeaconPdf::Kind::kGaussian;
+  }
+  EXPECT_TRUE(saw_gaussian);
+  EXPECT_TRUE(BeliefContent({b.find(BeaconId(1))->mean(), b.find(BeaconId(1))->cov(), b.find(BeaconId(1))->sampleSet()}) ==
+              shared);
+}
+
 TEST(RbpfCow, ResampledParticlesShareBeliefsAndNeverSeeEachOthersWrites) {
   // Two beacons, unknown; noisy odometry (σ_d = 0.25 m per frame against σ = 0.05 m ranges) so that
   // the weights spread; resampling whenever ESS < N (ess_threshold 1). After two frames the
