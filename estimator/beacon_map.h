@@ -8,6 +8,7 @@
 /// one particle's update cannot leak into another particle's map. A belief this map alone holds
 /// may be written in place (writable()).
 #include <algorithm>
+#include <atomic>
 #include <memory>
 #include <utility>
 #include <vector>
@@ -39,6 +40,9 @@ class BeaconMap {
     const auto it = std::lower_bound(entries_.begin(), entries_.end(), id,
                                      [](const Entry& e, BeaconId v) { return e.first < v; });
     if (it == entries_.end() || it->first != id || it->second.use_count() != 1) return nullptr;
+    // The count fell to 1 when another map, maybe on another thread, dropped its pointer after its
+    // last read; use_count() is a relaxed load, so this fence orders those reads before our writes.
+    std::atomic_thread_fence(std::memory_order_acquire);
     // Every belief is made non-const (std::make_shared<BeaconPdf>), so writing through it is sound.
     return const_cast<BeaconPdf*>(it->second.get());
   }

@@ -365,24 +365,28 @@ void BeaconPdf::assignPieces(std::vector<SamplePiece> pieces, double cell_varian
     PieceSums s;
     if (!prune) {
       s = (*sums)[p];
-    } else if (have_sums) {
-      // The caller's sums cover every sample: take out the few that are pruned instead of summing
-      // the many that survive again.
-      s = (*sums)[p];
+    } else {
+      // Compaction. With the caller's sums (they cover every sample), take out the few that are
+      // pruned instead of summing the many that survive again; without, sum the survivors about
+      // the first of them.
+      if (have_sums) s = (*sums)[p];
       const RingPoints& pts = *piece.points;
       const std::uint32_t* old_index = piece.index ? piece.index->data() : nullptr;
       auto index = std::make_shared<std::vector<std::uint32_t>>();
       index->reserve(piece.weight.size());
       std::size_t out = 0;
-      double s0 = 0.0, sx = 0.0, sy = 0.0, sxx = 0.0, sxy = 0.0, syy = 0.0;  // of the pruned
+      double s0 = 0.0, sx = 0.0, sy = 0.0, sxx = 0.0, sxy = 0.0, syy = 0.0;  // pruned ones, or survivors
       for (std::size_t j = 0; j < piece.weight.size(); ++j) {
         const double w = piece.weight[j];
         const std::uint32_t at = old_index ? old_index[j] : static_cast<std::uint32_t>(j);
-        if (w >= cut && w > 0.0) {
-          piece.weight[out++] = w;
+        const bool keep = w >= cut && w > 0.0;
+        if (keep) {
+          piece.weight[out] = w;
           index->push_back(at);
-          continue;
+          if (!have_sums && out == 0) s.shift = pts[at];
+          ++out;
         }
+        if (keep == have_sums) continue;
         const double dx = pts.x[at] - s.shift.x(), dy = pts.y[at] - s.shift.y();
         s0 += w;
         sx += w * dx;
@@ -391,48 +395,23 @@ void BeaconPdf::assignPieces(std::vector<SamplePiece> pieces, double cell_varian
         sxy += w * dx * dy;
         syy += w * dy * dy;
       }
-      if (out < piece.weight.size()) {
-        piece.weight.resize(out);
-        piece.index = std::move(index);
-      }
-      s.s0 -= s0;
-      s.s1 -= Vec2(sx, sy);
-      Mat2 pruned_s2;
-      pruned_s2 << sxx, sxy, sxy, syy;
-      s.s2 -= pruned_s2;
-    } else {
-      const RingPoints& pts = *piece.points;
-      const std::uint32_t* old_index = piece.index ? piece.index->data() : nullptr;
-      auto index = std::make_shared<std::vector<std::uint32_t>>();
-      index->reserve(piece.weight.size());
-      std::size_t out = 0;
-      double s0 = 0.0, sx = 0.0, sy = 0.0, sxx = 0.0, sxy = 0.0, syy = 0.0;
-      for (std::size_t j = 0; j < piece.weight.size(); ++j) {
-        const double w = piece.weight[j];
-        if (!(w >= cut) || !(w > 0.0)) continue;
-        const std::uint32_t at = old_index ? old_index[j] : static_cast<std::uint32_t>(j);
-        const Vec2 q = pts[at];
-        if (out == 0) s.shift = q;
-        const double dx = q.x() - s.shift.x(), dy = q.y() - s.shift.y();
-        s0 += w;
-        sx += w * dx;
-        sy += w * dy;
-        sxx += w * dx * dx;
-        sxy += w * dx * dy;
-        syy += w * dy * dy;
-        piece.weight[out] = w;
-        index->push_back(at);
-        ++out;
-      }
       // The index is shared by the beliefs that follow until the next pruning; kept only when
       // something is gone (a piece whose every point survives needs none).
       if (out < piece.weight.size()) {
         piece.weight.resize(out);
         piece.index = std::move(index);
       }
-      s.s0 = s0;
-      s.s1 = Vec2(sx, sy);
-      s.s2 << sxx, sxy, sxy, syy;
+      Mat2 s2;
+      s2 << sxx, sxy, sxy, syy;
+      if (have_sums) {
+        s.s0 -= s0;
+        s.s1 -= Vec2(sx, sy);
+        s.s2 -= s2;
+      } else {
+        s.s0 = s0;
+        s.s1 = Vec2(sx, sy);
+        s.s2 = s2;
+      }
     }
     if (piece.weight.empty() || !(s.s0 > 0.0)) continue;
     const Vec2 m = s.s1 / s.s0;
