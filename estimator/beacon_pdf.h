@@ -37,8 +37,9 @@
 ///
 /// Sample storage: the positions of a ring's samples are made once per range (RingShape) and
 /// shared, read-only, by every particle that places that ring; a particle's belief holds only where
-/// it put the ring (centre and turn), which of the ring's samples survive, and their weights
-/// (12 bytes per sample, 8 while none is pruned, none at all until the first reweighting). A
+/// it put the ring (centre and turn), which of the ring's samples survive (an index array shared
+/// by the beliefs that follow until the next pruning), and their weights (8 bytes per sample of
+/// its own, none at all until the first reweighting). A
 /// range is weighed in the ring's own frame (the robot's position turned into it once per range),
 /// so no sample is ever moved. Why: at first sight every particle needs the whole ring, thousands
 /// of samples, and copying them per particle was most of the memory and time of a step.
