@@ -212,7 +212,15 @@ std::string showValue(int value) { return std::to_string(value); }
 std::string showValue(std::uint32_t value) { return std::to_string(value); }
 std::string showValue(std::uint64_t value) { return std::to_string(value); }
 std::string showValue(const std::string& value) { return "'" + value + "'"; }
-std::string showValue(const Vec2& value) { return "[" + shortest(value.x()) + ", " + shortest(value.y()) + "]"; }
+std::string showValue(const Vec2& value) {
+  // Appended piece by piece: `"[" + std::string(...)` makes GCC 12 warn falsely (-Wrestrict).
+  std::string s = "[";
+  s += shortest(value.x());
+  s += ", ";
+  s += shortest(value.y());
+  s += ']';
+  return s;
+}
 
 // ------------------------------------------------------------------------------------ checks ----
 

@@ -64,7 +64,13 @@ std::vector<Step> resolve(const SectionBase& schema, const std::string& key,
   for (std::size_t i = 0; i < segments.size(); ++i) {
     const Segment& segment = segments[i];
     const std::string so_far = key.substr(0, static_cast<std::size_t>(segment.column) - 1);
-    if (!section) failSet(n, segment.column, "'" + so_far.substr(0, so_far.size() - 1) + "' has no sub-keys");
+    if (!section) {
+      // Appended, not `"'" + std::string(...)`: that makes GCC 12 warn falsely (-Wrestrict).
+      std::string message = "'";
+      message += so_far.substr(0, so_far.size() - 1);
+      message += "' has no sub-keys";
+      failSet(n, segment.column, message);
+    }
     const FieldInfo* info = section->find(segment.text);
     if (!info) failSet(n, segment.column, unknownKeyMessage(segment.text, section->keys()));
     const bool is_list = info->shape == Shape::kSectionList || info->shape == Shape::kLeafList;
