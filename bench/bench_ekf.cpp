@@ -24,6 +24,7 @@
 namespace {
 
 using namespace rolab;
+using rolab::bench::benchEkfConfig;
 using rolab::bench::lapFrames;
 using rolab::bench::replay;
 using rolab::bench::spiralBeacons;
@@ -32,26 +33,30 @@ using rolab::bench::startInit;
 using rolab::bench::kRangeSigma_m;
 using rolab::bench::kRangesPerFrame;
 
+/// Times one frame per iteration through `filter`, and sets the per_range and used counters.
+template <class Filter>
+void stepFrames(benchmark::State& state, Filter& filter, std::vector<Frame>& lap) {
+  std::size_t step = 0, ranges = 0, used = 0;
+  for (auto _ : state) {
+    const StepResult r = filter.process(replay(lap, step++));
+    ranges += kRangesPerFrame;
+    used += static_cast<std::size_t>(r.ranges_used);
+  }
+  state.counters["per_range"] =
+      benchmark::Counter(static_cast<double>(ranges), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["used"] = ranges > 0 ? static_cast<double>(used) / static_cast<double>(ranges) : 0.0;
+}
+
 void BM_EkfSlamStep(benchmark::State& state) {
   const std::size_t n = static_cast<std::size_t>(state.range(0));
   const std::vector<KnownBeacon> beacons = spiralBeacons(n);
   std::vector<Frame> lap = lapFrames(beacons, kRangesPerFrame, kRangeSigma_m);
-  EkfConfig ekf;
-  ekf.range_sigma_m = kRangeSigma_m;
-  EkfSlam slam(ekf, EkfSlamConfig{}, "ekf-slam");
+  EkfSlam slam(benchEkfConfig(), EkfSlamConfig{}, "ekf-slam");
   slam.reset(startInit());
   for (const KnownBeacon& b : beacons) slam.addBeaconPrior(b.id, Gaussian2{b.position, Mat2::Identity() * 0.25, 1.0});
-  std::size_t step = 0, ranges = 0, used = 0;
-  for (auto _ : state) {
-    const StepResult r = slam.process(replay(lap, step++));
-    ranges += kRangesPerFrame;
-    used += static_cast<std::size_t>(r.ranges_used);
-  }
+  stepFrames(state, slam, lap);
   state.SetComplexityN(static_cast<int64_t>(n));
   state.counters["state"] = static_cast<double>(slam.mean().size());
-  state.counters["per_range"] =
-      benchmark::Counter(static_cast<double>(ranges), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
-  state.counters["used"] = ranges > 0 ? static_cast<double>(used) / static_cast<double>(ranges) : 0.0;
 }
 BENCHMARK(BM_EkfSlamStep)
     ->ArgName("beacons")
@@ -67,19 +72,9 @@ void BM_EkfLocStep(benchmark::State& state) {
   const std::size_t n = static_cast<std::size_t>(state.range(0));
   const std::vector<KnownBeacon> beacons = spiralBeacons(n);
   std::vector<Frame> lap = lapFrames(beacons, kRangesPerFrame, kRangeSigma_m);
-  EkfConfig ekf;
-  ekf.range_sigma_m = kRangeSigma_m;
-  EkfLocalization loc(ekf);
+  EkfLocalization loc(benchEkfConfig());
   loc.reset(startInit(beacons));
-  std::size_t step = 0, ranges = 0, used = 0;
-  for (auto _ : state) {
-    const StepResult r = loc.process(replay(lap, step++));
-    ranges += kRangesPerFrame;
-    used += static_cast<std::size_t>(r.ranges_used);
-  }
-  state.counters["per_range"] =
-      benchmark::Counter(static_cast<double>(ranges), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
-  state.counters["used"] = ranges > 0 ? static_cast<double>(used) / static_cast<double>(ranges) : 0.0;
+  stepFrames(state, loc, lap);
 }
 BENCHMARK(BM_EkfLocStep)->ArgName("beacons")->Arg(4)->Arg(20)->Unit(benchmark::kMicrosecond);
 

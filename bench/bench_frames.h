@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/config.h"
 #include "core/measurement.h"
 #include "core/estimator.h"
 #include "core/measurement_source.h"
@@ -29,6 +30,13 @@ namespace rolab::bench {
 /// The estimator benchmarks' frames: this many ranges per frame, with this noise σ [m].
 inline constexpr std::size_t kRangesPerFrame = 4;
 inline constexpr double kRangeSigma_m = 0.1;
+
+/// The shared estimator options of every estimator benchmark: defaults, with the frames' σ.
+inline EkfConfig benchEkfConfig() {
+  EkfConfig c;
+  c.range_sigma_m = kRangeSigma_m;
+  return c;
+}
 
 constexpr std::size_t kLapFrames = 320;
 constexpr double kDt_s = 0.1;

@@ -30,6 +30,7 @@
 namespace {
 
 using namespace rolab;
+using rolab::bench::benchEkfConfig;
 using rolab::bench::lapFrames;
 using rolab::bench::replay;
 using rolab::bench::spiralBeacons;
@@ -38,11 +39,6 @@ using rolab::bench::startInit;
 using rolab::bench::kRangeSigma_m;
 using rolab::bench::kRangesPerFrame;
 
-EkfConfig sharedConfig() {
-  EkfConfig c;
-  c.range_sigma_m = kRangeSigma_m;
-  return c;
-}
 
 RbpfConfig rbpfConfig(int particles, int threads = 1,
                       BeaconRepresentation representation = BeaconRepresentation::kSamples) {
@@ -57,7 +53,7 @@ RbpfConfig rbpfConfig(int particles, int threads = 1,
 void rbpfStep(benchmark::State& state, int particles, std::size_t beacons, int threads) {
   const std::vector<KnownBeacon> known = spiralBeacons(beacons);
   std::vector<Frame> lap = lapFrames(known, kRangesPerFrame, kRangeSigma_m);
-  RbpfSlam pf(sharedConfig(), rbpfConfig(particles, threads));
+  RbpfSlam pf(benchEkfConfig(), rbpfConfig(particles, threads));
   pf.reset(startInit(known));
   std::size_t step = 0;
   for (auto _ : state) benchmark::DoNotOptimize(pf.process(replay(lap, step++)).ranges_used);
@@ -107,7 +103,7 @@ BENCHMARK(BM_RbpfStepThreads)->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmar
 void BM_RbpfRingInsertion(benchmark::State& state) {
   const auto representation = state.range(0) == 0 ? BeaconRepresentation::kSamples : BeaconRepresentation::kMixture;
   const int particles = static_cast<int>(state.range(1));
-  RbpfSlam pf(sharedConfig(), rbpfConfig(particles, 1, representation));
+  RbpfSlam pf(benchEkfConfig(), rbpfConfig(particles, 1, representation));
   std::vector<KnownBeacon> far = {{BeaconId(1), Vec2(0.0, 0.0)}};
   std::vector<Frame> lap = lapFrames(far, 1, kRangeSigma_m);
   const EstimatorInit init = startInit();
@@ -124,7 +120,7 @@ BENCHMARK(BM_RbpfRingInsertion)
     ->ArgsProduct({{0, 1}, {100, 1000}})
     ->Unit(benchmark::kMicrosecond);
 
-BeaconPdfOptions pdfOptions() { return BeaconPdfOptions::from(sharedConfig(), RbpfConfig{}); }
+BeaconPdfOptions pdfOptions() { return BeaconPdfOptions::from(benchEkfConfig(), RbpfConfig{}); }
 
 // One ring shape per range (drawn once, shared by the particles): Monte-Carlo samples (radius
 // argument in m; 10 samples per metre of circumference by default).

@@ -37,8 +37,7 @@ class BeaconMap {
   /// replaced through set(), copy-on-write). Each particle's map is written by one thread only,
   /// and a belief only this map holds cannot be copied by anyone meanwhile, so the count is exact.
   BeaconPdf* writable(BeaconId id) {
-    const auto it = std::lower_bound(entries_.begin(), entries_.end(), id,
-                                     [](const Entry& e, BeaconId v) { return e.first < v; });
+    const auto it = lowerBound(id);
     if (it == entries_.end() || it->first != id || it->second.use_count() != 1) return nullptr;
     // The count fell to 1 when another map, maybe on another thread, dropped its pointer after its
     // last read; use_count() is a relaxed load, so this fence orders those reads before our writes.
@@ -48,8 +47,7 @@ class BeaconMap {
   }
   /// Inserts or replaces the belief about `id`.
   void set(BeaconId id, BeaconPdf::Ptr pdf) {
-    auto it = std::lower_bound(entries_.begin(), entries_.end(), id,
-                               [](const Entry& e, BeaconId v) { return e.first < v; });
+    const auto it = entries_.begin() + (lowerBound(id) - entries_.cbegin());
     if (it != entries_.end() && it->first == id) {
       it->second = std::move(pdf);
     } else {

@@ -161,6 +161,27 @@ bool laplaceFit(const std::vector<BeaconPdf::RangeRecord>& history, const Vec2& 
   return true;
 }
 
+/// Weighted sums of points' offsets (dx, dy) from a reference point: Σw, Σw·d, Σw·d·dᵀ. T is
+/// double, or a two-lane vector for the reweighting loop (then each lane sums every other sample).
+template <class T>
+struct MomentSums {
+  T s0{}, sx{}, sy{}, sxx{}, sxy{}, syy{};
+  void add(T w, T dx, T dy) {
+    s0 += w;
+    sx += w * dx;
+    sy += w * dy;
+    sxx += w * dx * dx;
+    sxy += w * dx * dy;
+    syy += w * dy * dy;
+  }
+  Vec2 first() const { return {sx, sy}; }
+  Mat2 second() const {
+    Mat2 m;
+    m << sxx, sxy, sxy, syy;
+    return m;
+  }
+};
+
 }  // namespace
 
 double largestEigenvalue(const Mat2& m) {
@@ -375,7 +396,7 @@ void BeaconPdf::assignPieces(std::vector<SamplePiece> pieces, double cell_varian
       auto index = std::make_shared<std::vector<std::uint32_t>>();
       index->reserve(piece.weight.size());
       std::size_t out = 0;
-      double s0 = 0.0, sx = 0.0, sy = 0.0, sxx = 0.0, sxy = 0.0, syy = 0.0;  // pruned ones, or survivors
+      MomentSums<double> acc;  // of the pruned ones, or of the survivors
       for (std::size_t j = 0; j < piece.weight.size(); ++j) {
         const double w = piece.weight[j];
         const std::uint32_t at = old_index ? old_index[j] : static_cast<std::uint32_t>(j);
@@ -387,13 +408,7 @@ void BeaconPdf::assignPieces(std::vector<SamplePiece> pieces, double cell_varian
           ++out;
         }
         if (keep == have_sums) continue;
-        const double dx = pts.x[at] - s.shift.x(), dy = pts.y[at] - s.shift.y();
-        s0 += w;
-        sx += w * dx;
-        sy += w * dy;
-        sxx += w * dx * dx;
-        sxy += w * dx * dy;
-        syy += w * dy * dy;
+        acc.add(w, pts.x[at] - s.shift.x(), pts.y[at] - s.shift.y());
       }
       // The index is shared by the beliefs that follow until the next pruning; kept only when
       // something is gone (a piece whose every point survives needs none).
@@ -401,16 +416,14 @@ void BeaconPdf::assignPieces(std::vector<SamplePiece> pieces, double cell_varian
         piece.weight.resize(out);
         piece.index = std::move(index);
       }
-      Mat2 s2;
-      s2 << sxx, sxy, sxy, syy;
       if (have_sums) {
-        s.s0 -= s0;
-        s.s1 -= Vec2(sx, sy);
-        s.s2 -= s2;
+        s.s0 -= acc.s0;
+        s.s1 -= acc.first();
+        s.s2 -= acc.second();
       } else {
-        s.s0 = s0;
-        s.s1 = Vec2(sx, sy);
-        s.s2 = s2;
+        s.s0 = acc.s0;
+        s.s1 = acc.first();
+        s.s2 = acc.second();
       }
     }
     if (piece.weight.empty() || !(s.s0 > 0.0)) continue;
@@ -517,8 +530,7 @@ BeaconPdf::Ptr BeaconPdf::fromModes(std::vector<Gaussian2> modes, std::vector<Ra
 BeaconPdf::Update BeaconPdf::update(const Vec2& robot, double corrected_range_m, const BeaconPdfOptions& o) const {
   switch (kind_) {
     case Kind::kSamples:
-      // Not in place: this belief is left as it is (updateSamples only writes *this in place).
-      return const_cast<BeaconPdf*>(this)->updateSamples(robot, corrected_range_m, o, false);
+      return updateSamples(robot, corrected_range_m, o, nullptr);
     case Kind::kGaussian:
       return updateGaussian(robot, corrected_range_m, o);
     case Kind::kMixture:
@@ -530,7 +542,7 @@ BeaconPdf::Update BeaconPdf::update(const Vec2& robot, double corrected_range_m,
 BeaconPdf::Update BeaconPdf::updateInPlace(const Vec2& robot, double corrected_range_m, const BeaconPdfOptions& o) {
   switch (kind_) {
     case Kind::kSamples:
-      return updateSamples(robot, corrected_range_m, o, true);
+      return updateSamples(robot, corrected_range_m, o, this);
     case Kind::kGaussian: {
       const ModeUpdate u = robustEkf(Gaussian2{mean_, cov_, 1.0}, robot, corrected_range_m, o);
       if (!(u.likelihood > 0.0)) return {shared_from_this(), 0.0, 0.0};
@@ -580,7 +592,8 @@ void reweigh(const double* px, const double* py, const double* w_in, double unif
              double b_out, const Vec2& shift, const double* dens, double* w_out, BeaconPdf::PieceSums* sums,
              double* inlier) {
   const V2 zero = {0.0, 0.0};
-  V2 s0 = zero, sx = zero, sy = zero, sxx = zero, sxy = zero, syy = zero, in_sum = zero;
+  MomentSums<V2> lanes;
+  V2 in_sum = zero;
   const double inf = std::numeric_limits<double>::infinity();
   V2 w_min = {inf, inf}, w_max = zero;
   const V2 b = {b_out, b_out}, inv = {inv_total, inv_total}, hx = {shift.x(), shift.x()}, hy = {shift.y(), shift.y()};
@@ -592,18 +605,13 @@ void reweigh(const double* px, const double* py, const double* w_in, double unif
     const V2 wn = w * (in + b);
     std::memcpy(w_out + j, &wn, sizeof wn);
     in_sum += w * in;
-    const V2 dx = load2(px + j) - hx, dy = load2(py + j) - hy;
-    s0 += wn;
-    sx += wn * dx;
-    sy += wn * dy;
-    sxx += wn * dx * dx;
-    sxy += wn * dx * dy;
-    syy += wn * dy * dy;
+    lanes.add(wn, load2(px + j) - hx, load2(py + j) - hy);
     w_min = wn < w_min ? wn : w_min;
     w_max = wn > w_max ? wn : w_max;
   }
-  double t0 = s0[0] + s0[1], tx = sx[0] + sx[1], ty = sy[0] + sy[1], txx = sxx[0] + sxx[1], txy = sxy[0] + sxy[1],
-         tyy = syy[0] + syy[1], tin = in_sum[0] + in_sum[1];
+  MomentSums<double> t{lanes.s0[0] + lanes.s0[1],   lanes.sx[0] + lanes.sx[1],   lanes.sy[0] + lanes.sy[1],
+                       lanes.sxx[0] + lanes.sxx[1], lanes.sxy[0] + lanes.sxy[1], lanes.syy[0] + lanes.syy[1]};
+  double tin = in_sum[0] + in_sum[1];
   double lo = std::min(w_min[0], w_min[1]), hi = std::max(w_max[0], w_max[1]);
   for (; j < n; ++j) {
     const double w = (kUniform ? uniform_w : w_in[j]) * inv_total;
@@ -611,20 +619,14 @@ void reweigh(const double* px, const double* py, const double* w_in, double unif
     const double wn = w * (in + b_out);
     w_out[j] = wn;
     tin += w * in;
-    const double dx = px[j] - shift.x(), dy = py[j] - shift.y();
-    t0 += wn;
-    tx += wn * dx;
-    ty += wn * dy;
-    txx += wn * dx * dx;
-    txy += wn * dx * dy;
-    tyy += wn * dy * dy;
+    t.add(wn, px[j] - shift.x(), py[j] - shift.y());
     lo = std::min(lo, wn);
     hi = std::max(hi, wn);
   }
-  sums->s0 = t0;
+  sums->s0 = t.s0;
   sums->shift = shift;
-  sums->s1 = Vec2(tx, ty);
-  sums->s2 << txx, txy, txy, tyy;
+  sums->s1 = t.first();
+  sums->s2 = t.second();
   sums->w_min = lo;
   sums->w_max = hi;
   *inlier += tin;
@@ -632,7 +634,9 @@ void reweigh(const double* px, const double* py, const double* w_in, double unif
 
 }  // namespace
 
-BeaconPdf::Update BeaconPdf::updateSamples(const Vec2& robot, double z, const BeaconPdfOptions& o, bool in_place) {
+BeaconPdf::Update BeaconPdf::updateSamples(const Vec2& robot, double z, const BeaconPdfOptions& o,
+                                           BeaconPdf* target) const {
+  const bool in_place = target != nullptr;
   const double var = o.sigma_m * o.sigma_m;
   const double a_in = (1.0 - o.likelihood.outlier_weight) / std::sqrt(2.0 * M_PI * var);
   const double b_out = o.likelihood.outlier_weight * o.likelihood.outlier_density;
@@ -701,22 +705,22 @@ BeaconPdf::Update BeaconPdf::updateSamples(const Vec2& robot, double z, const Be
                        &o, &sums),
             total, beta};
   }
-  std::vector<SamplePiece> pieces = std::move(pieces_);
+  std::vector<SamplePiece> pieces = std::move(target->pieces_);
   for (std::size_t p = 0; p < pieces.size(); ++p) {
     SampleWeights& w = pieces[p].weight;
     const SampleWeights& fresh = scratch[p];
-    // A belief that pruning has left far smaller than its array gives the memory back.
+    // An array that earlier prunings left far larger than its samples gives the memory back.
     if (w.capacity() > 4 * fresh.size()) {
       SampleWeights(fresh.begin(), fresh.end()).swap(w);
     } else {
       w.assign(fresh.begin(), fresh.end());
     }
   }
-  std::vector<RangeRecord> history = std::move(history_);
+  std::vector<RangeRecord> history = std::move(target->history_);
   if (history.size() < kMaxRangeHistory) history.push_back({robot, z});
-  assignPieces(std::move(pieces), cell_variance_m2_, std::move(history), log_mass_ + std::log(total), outlier_run, &o,
-               &sums);
-  return {shared_from_this(), total, beta};
+  target->assignPieces(std::move(pieces), cell_variance_m2_, std::move(history), log_mass_ + std::log(total),
+                       outlier_run, &o, &sums);
+  return {target->shared_from_this(), total, beta};
 }
 
 BeaconPdf::Ptr BeaconPdf::withRing(const BeaconPdf& ring, const BeaconPdfOptions& o) const {

@@ -262,8 +262,8 @@ class BeaconPdf : public std::enable_shared_from_this<BeaconPdf> {
   void assignPieces(std::vector<SamplePiece> pieces, double cell_variance_m2, std::vector<RangeRecord> history,
                     double log_mass, int outlier_run, const BeaconPdfOptions* switch_options,
                     const std::vector<PieceSums>* sums);
-  /// `in_place`: write the posterior into this belief, else into a new one (this one untouched).
-  Update updateSamples(const Vec2& robot, double z, const BeaconPdfOptions& o, bool in_place);
+  /// The posterior goes into a new belief, or with `target` (this belief, not const) into it.
+  Update updateSamples(const Vec2& robot, double z, const BeaconPdfOptions& o, BeaconPdf* target) const;
   Update updateGaussian(const Vec2& robot, double z, const BeaconPdfOptions& o) const;
   Update updateMixture(const Vec2& robot, double z, const BeaconPdfOptions& o) const;
   Ptr withModeRing(const BeaconPdf& ring, const BeaconPdfOptions& o) const;
@@ -306,8 +306,6 @@ class RingShape {
   /// ring records its range (centre, radius) as the first of its range history. O(1) for samples:
   /// the belief shares this shape's positions (see BeaconPdf, "Sample storage").
   BeaconPdf::Ptr placeAt(const Vec2& centre, double turn_rad = 0.0) const;
-  /// Samples (0 for a mixture ring) or modes of the ring.
-  std::size_t size() const { return points_ ? points_->size() : modes_.size(); }
 
  private:
   double radius_m_ = 0.0;
