@@ -7,3 +7,15 @@ endforeach()
 if(ROLAB_MRPT_ENABLED)
   add_subdirectory(mrpt)  # converter tests, only with MRPT
 endif()
+
+# Behaviour lock: every README command writes the same bytes as the reference digests (Release only:
+# the reference is a Release build's; an optimization level may legitimately reorder floating point).
+# A change that means to move numbers rewrites the reference with --write and says so in its commit.
+if(CMAKE_BUILD_TYPE STREQUAL "Release")
+  find_package(Python3 COMPONENTS Interpreter REQUIRED)
+  add_test(NAME ReadmeDigests.EveryReadmeCommandWritesTheReferenceBytes
+    COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/readme_digests.py --bin ${CMAKE_BINARY_DIR}/bin
+            --set full --check ${PROJECT_SOURCE_DIR}/tests/data/readme_digests.txt
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(ReadmeDigests.EveryReadmeCommandWritesTheReferenceBytes PROPERTIES TIMEOUT 600)
+endif()
