@@ -25,18 +25,29 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 
+option(ROLAB_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
+
+# Diagnostics only: what the compiler should complain about. Code generation is rolab_codegen.
 add_library(rolab_warnings INTERFACE)
-target_compile_options(rolab_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow=local -Wno-unused-parameter)
+target_compile_options(rolab_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow=local)
+if(ROLAB_WERROR)
+  target_compile_options(rolab_warnings INTERFACE -Werror)
+endif()
+
+# Code generation shared by every target, tests and benchmarks included (results must not depend on
+# which target computed them).
+add_library(rolab_codegen INTERFACE)
 # No errno from math functions: lets sqrt be inlined and vectorized (the particle filter's sample
 # loops); rolab never reads errno after a math call, and results are unchanged (sqrt is exact).
-target_compile_options(rolab_warnings INTERFACE -fno-math-errno)
+target_compile_options(rolab_codegen INTERFACE -fno-math-errno)
 if(ROLAB_STRICT_FP)
-  target_compile_options(rolab_warnings INTERFACE -ffp-contract=off)
+  target_compile_options(rolab_codegen INTERFACE -ffp-contract=off)
 endif()
 if(ROLAB_SANITIZE)
-  target_compile_options(rolab_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
-  target_link_options(rolab_warnings INTERFACE -fsanitize=address,undefined)
+  target_compile_options(rolab_codegen INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  target_link_options(rolab_codegen INTERFACE -fsanitize=address,undefined)
 endif()
+# Every target of the project links both, PRIVATE (rolab_module, rolab_add_test, the executables).
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
@@ -47,7 +58,7 @@ find_package(Ceres REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 
-# MRPT interop (tools/mrpt: rolab-rawlog, dataset folder <-> MRPT rawlog). Optional: AUTO builds it
+# MRPT interop (interop/: rolab-rawlog, dataset folder <-> MRPT rawlog). Optional: AUTO builds it
 # when Debian's libmrpt-dev is installed, ON requires it, OFF never builds it. rolab itself never links MRPT.
 set(ROLAB_MRPT AUTO CACHE STRING "MRPT interop tools: AUTO (when libmrpt-dev is found), ON (required) or OFF")
 set_property(CACHE ROLAB_MRPT PROPERTY STRINGS AUTO ON OFF)
@@ -75,7 +86,7 @@ function(rolab_module name)
   add_library(rolab_${name} STATIC ${M_SOURCES})
   add_library(rolab::${name} ALIAS rolab_${name})
   target_include_directories(rolab_${name} PUBLIC ${PROJECT_SOURCE_DIR})
-  target_link_libraries(rolab_${name} PUBLIC ${M_DEPS} PRIVATE rolab_warnings ${M_PRIVATE_DEPS})
+  target_link_libraries(rolab_${name} PUBLIC ${M_DEPS} PRIVATE rolab_warnings rolab_codegen ${M_PRIVATE_DEPS})
 endfunction()
 
 add_subdirectory(core)
@@ -86,6 +97,9 @@ add_subdirectory(estimator)
 add_subdirectory(eval)
 add_subdirectory(render)
 add_subdirectory(tools)
+if(ROLAB_MRPT_ENABLED)
+  add_subdirectory(interop)  # rolab-rawlog: MRPT rawlog <-> dataset folder
+endif()
 if(ROLAB_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()
@@ -98,7 +112,7 @@ if(ROLAB_BUILD_TESTS)
   function(rolab_add_test name)
     cmake_parse_arguments(T "" "" "SOURCES;DEPS" ${ARGN})
     add_executable(test_${name} ${T_SOURCES})
-    target_link_libraries(test_${name} PRIVATE ${T_DEPS} GTest::gtest GTest::gtest_main rolab_warnings)
+    target_link_libraries(test_${name} PRIVATE ${T_DEPS} GTest::gtest GTest::gtest_main rolab_warnings rolab_codegen)
     target_compile_definitions(test_${name} PRIVATE
       ROLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}" ROLAB_BINARY_DIR="${CMAKE_BINARY_DIR}")
     gtest_discover_tests(test_${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

@@ -176,7 +176,7 @@ class RawFileSource final : public ByteSource {
  public:
   RawFileSource(const std::filesystem::path& path, int baud = 115200, std::size_t chunk = 64);
   ReadResult read(std::span<std::uint8_t> buf, int timeout_ms) override;
-  std::int64_t write(std::span<const std::uint8_t> bytes) override { return t_us_; }
+  std::int64_t write(std::span<const std::uint8_t> /*bytes*/) override { return t_us_; }  // a file takes no input
   std::string describe() const override { return "raw file " + path_.string(); }
 
  private:

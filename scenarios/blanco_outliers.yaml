@@ -55,7 +55,7 @@ odometry:                 # alpha model: std_d = a_dd|d| + a_dt|dth|, std_th = a
   alpha_td: 0.01
 estimators:               # the same frames for both beacon representations
   - name: rbpf
-    label: rbpf-mc          # the seed's method: Monte-Carlo rings, then Gaussians
+    label: rbpf-mc          # Blanco et al. 2008's method: Monte-Carlo rings, then Gaussians
     beacons_known: false
     range: {sigma_m: 0.1, scale: 1.0, offset: 0.0}
     motion: {alpha_dd: 0.02, alpha_dt: 0.0, alpha_tt: 0.02, alpha_td: 0.01}

@@ -5,15 +5,15 @@
 # Path: a circle of radius 5 m around the origin, approximated by 16 waypoints (22.5° apart) driven
 # counter-clockwise in a loop at 0.4 m/s, starting on the circle at (5, 0) heading north; one lap is
 # 31.4 m, about 79 s. 80 s in all.
-# Sensing: 160 UWB ranging cycles (2 Hz, the seed's 160 time steps), σ = 0.1 m, to every beacon
-# within 8 m, so beacons enter the map at different times as in the seed's "Added #k" marks; the
-# beacon ids are the seed's 0..14. Odometry: the usual α-model, one increment per 0.1 s frame
+# Sensing: 160 UWB ranging cycles (2 Hz, the 160 time steps of Blanco et al. 2008), σ = 0.1 m, to every beacon
+# within 8 m, so beacons enter the map at different times as in the paper's "Added #k" marks; the
+# beacon ids are the paper's 0..14. Odometry: the usual α-model, one increment per 0.1 s frame
 # (800 frames; 5 per ranging cycle). The frames are short because the simulator moves the robot
 # along its heading and then turns it in each step while the estimators drive arcs: at 0.5 s steps
 # that difference alone rotates the dead-reckoned path by dθ/2 = 0.02 rad (0.13 m ATE), at 0.1 s by
 # 0.004 rad (0.03 m).
 # Estimators: rbpf with unknown beacons (beacons_known: false), 100 particles, once with Monte-Carlo
-# rings (rbpf-mc, the seed's method) and once with rings of Gaussians (rbpf-sog), on the same frames.
+# rings (rbpf-mc, the paper's method) and once with rings of Gaussians (rbpf-sog), on the same frames.
 # Errors are meaningful unaligned: the map frame is fixed by the known start pose.
 #
 #   build/bin/rolab run scenarios/blanco_replica.yaml --no-video
@@ -67,7 +67,7 @@ odometry:                 # alpha model: std_d = a_dd|d| + a_dt|dth|, std_th = a
   alpha_td: 0.01
 estimators:               # the same frames for both beacon representations
   - name: rbpf
-    label: rbpf-mc          # the seed's method: Monte-Carlo rings, then Gaussians
+    label: rbpf-mc          # Blanco et al. 2008's method: Monte-Carlo rings, then Gaussians
     beacons_known: false
     range: {sigma_m: 0.1, scale: 1.0, offset: 0.0}
     motion: {alpha_dd: 0.02, alpha_dt: 0.0, alpha_tt: 0.02, alpha_td: 0.01}

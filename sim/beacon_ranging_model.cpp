@@ -46,7 +46,7 @@ void BeaconRangingModel::rangePair(const SensorStep& step, std::size_t i, std::s
 void BeaconRangingModel::measure(const SensorStep& step, RangeLog* log) {
   ROLAB_ASSERT(log != nullptr && step.beacons != nullptr, "log and beacons must be given");
   if (!enabled_ || n_ < 2) return;
-  schedule_.forEachSlotIn(step.t0_s, step.t1_s, [&](std::uint64_t slot, double time_s) {
+  schedule_.forEachSlotUntil(step.t1_s, [&](std::uint64_t slot, double time_s) {
     if (polling_ == Polling::kRoundRobin) {
       const std::size_t sender = static_cast<std::size_t>(slot % n_);
       for (std::size_t j = 0; j < n_; ++j) {

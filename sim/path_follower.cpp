@@ -25,7 +25,7 @@ CircleFollower::CircleFollower(const RobotConfig& robot)
   ROLAB_ASSERT(radius_m_ > 0.0, "circle radius must be positive");
 }
 
-DriveCommand CircleFollower::update(const Pose2& world_T_robot, double t_s, double dt_s) {
+DriveCommand CircleFollower::update(const Pose2& world_T_robot, double /*t_s*/, double dt_s) {
   ROLAB_ASSERT(dt_s > 0.0, "dt_s must be positive");
   const Vec2 r = world_T_robot.translation() - center_;
   const double polar = std::atan2(r.y(), r.x());
@@ -52,7 +52,7 @@ ScriptFollower::ScriptFollower(const RobotConfig& robot)
   }
 }
 
-DriveCommand ScriptFollower::update(const Pose2& world_T_robot, double t_s, double dt_s) {
+DriveCommand ScriptFollower::update(const Pose2& /*world_T_robot*/, double t_s, double /*dt_s*/) {
   if (segments_.empty()) return {};
   const double total = ends_s_.back();
   double t = t_s;

@@ -17,11 +17,12 @@ class RangingSchedule {
  public:
   RangingSchedule(double rate_hz, double jitter_s, Rng jitter_rng);
 
-  /// Calls fn(k, time_s) for each slot whose time lies in (t0_s, t1_s], in order. Calls must
-  /// cover consecutive intervals. A slot a rounding error past t1_s (k / rate_hz and the frame's
-  /// k'·dt computed differently) belongs to this interval and is stamped t1_s.
+  /// Calls fn(k, time_s) for each slot not visited yet whose time is at most t1_s, in order: called
+  /// once per step with the step's end, it visits the slots in (t0_s, t1_s] of that step. A slot a
+  /// rounding error past t1_s (k / rate_hz and the frame's k'·dt computed differently) belongs to
+  /// this step and is stamped t1_s.
   template <class Fn>
-  void forEachSlotIn(double t0_s, double t1_s, Fn&& fn) {
+  void forEachSlotUntil(double t1_s, Fn&& fn) {
     for (;; advance()) {
       if (next_time_s_ > t1_s + kTimeEpsS) break;
       fn(next_slot_, next_time_s_ < t1_s ? next_time_s_ : t1_s);

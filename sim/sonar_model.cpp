@@ -40,7 +40,7 @@ void SonarModel::measure(const SensorStep& step, RangeLog* log) {
   ROLAB_ASSERT(log != nullptr && step.beacons != nullptr, "log and beacons must be given");
   if (!enabled_) return;
   const std::size_t n = step.beacons->size();
-  schedule_.forEachSlotIn(step.t0_s, step.t1_s, [&](std::uint64_t slot, double time_s) {
+  schedule_.forEachSlotUntil(step.t1_s, [&](std::uint64_t slot, double time_s) {
     const Pose2 robot = step.poseAt(time_s);
     forEachPolled(polling_, slot, n, [&](std::size_t i) { ping(step, i, time_s, robot, log); });
   });

@@ -28,7 +28,7 @@ void UwbModel::measure(const SensorStep& step, RangeLog* log) {
   ROLAB_ASSERT(step.t1_s > step.t0_s, "time must increase");
   if (!enabled_) return;
   const std::size_t n = step.beacons->size();
-  schedule_.forEachSlotIn(step.t0_s, step.t1_s, [&](std::uint64_t slot, double time_s) {
+  schedule_.forEachSlotUntil(step.t1_s, [&](std::uint64_t slot, double time_s) {
     const Vec2 robot = step.poseAt(time_s).translation();
     forEachPolled(polling_, slot, n, [&](std::size_t i) { rangeBeacon(step, i, time_s, robot, log); });
   });

@@ -3,7 +3,7 @@ add_library(rolab_tools STATIC pipeline.cpp commands.cpp study.cpp live.cpp tabl
 add_library(rolab::tools ALIAS rolab_tools)
 target_include_directories(rolab_tools PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rolab_tools PUBLIC rolab::core rolab::scenarios rolab::sim rolab::hw rolab::estimator
-                      rolab::eval rolab::render PRIVATE rolab_warnings)
+                      rolab::eval rolab::render PRIVATE rolab_warnings rolab_codegen)
 
 # rolab study calls tools/plot_study.py; a copy beside the binary, the source folder as fallback.
 target_compile_definitions(rolab_tools PRIVATE ROLAB_TOOLS_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
@@ -12,8 +12,4 @@ configure_file(plot_study.py ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/plot_study.py COP
 configure_file(plot_run.py ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/plot_run.py COPYONLY)
 
 add_executable(rolab main.cpp)
-target_link_libraries(rolab PRIVATE rolab::tools rolab_warnings)
-
-if(ROLAB_MRPT_ENABLED)
-  add_subdirectory(mrpt)  # rolab-rawlog: MRPT rawlog <-> dataset folder
-endif()
+target_link_libraries(rolab PRIVATE rolab::tools rolab_warnings rolab_codegen)

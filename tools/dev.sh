@@ -3,7 +3,7 @@
 # then runs the default scenario or the test suite.
 #
 #   bash tools/dev.sh run      # install + build + rolab run scenarios/default.yaml (prints the run folder)
-#   bash tools/dev.sh test     # install + build + the whole test suite (ctest)
+#   bash tools/dev.sh test     # install + build with warnings as errors + the whole test suite (ctest)
 #   bash tools/dev.sh build    # install + build only
 # Options (after the mode): --sanitize (ASan+UBSan build in build-asan/), --debug,
 #   --mrpt (also install Debian's MRPT and require the MRPT interop: rolab-rawlog, tools/bench/vs_mrpt).
@@ -45,6 +45,9 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 jobs=$(nproc 2>/dev/null || echo 2)
+# The test mode is the gate CI runs: a compiler warning fails it (ROLAB_WERROR). Other modes leave the
+# option as the build folder has it, so switching modes does not rebuild everything.
+[ "$mode" = test ] && cmake_extra+=(-DROLAB_WERROR=ON)
 cmake -S . -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE="$build_type" "${cmake_extra[@]}" >&2
 cmake --build "$build_dir" -j "$jobs" >&2
 

@@ -93,9 +93,12 @@ def strip_timings(value):
     return value
 
 
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
 def normalized(path, folder):
     with open(path, "rb") as f:
-        data = f.read().replace(os.path.abspath(folder).encode(), b"OUT")
+        data = f.read().replace(os.path.abspath(folder).encode(), b"OUT").replace(ROOT.encode(), b"ROOT")
     name = os.path.basename(path)
     if name.endswith(".json"):
         return json.dumps(strip_timings(json.loads(data)), sort_keys=True).encode()
@@ -147,7 +150,7 @@ def main():
     ap.add_argument("--keep", help="keep the run folders under this folder")
     args = ap.parse_args()
     rolab = os.path.abspath(os.path.join(args.bin, "rolab"))
-    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    root = ROOT
     chosen = [c for c in COMMANDS if args.set == "full" or c[2] == "quick"]
     if args.only:
         labels = set(args.only.split(","))

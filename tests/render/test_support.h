@@ -1,6 +1,6 @@
 #pragma once
 /// @file test_support.h
-/// @brief Helpers shared by the render tests: a scratch directory and pixel look-ups.
+/// @brief Helpers shared by the render tests: pixel look-ups (and the common scratch folder).
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -11,6 +11,7 @@
 #include <string>
 
 #include "render/renderer.h"
+#include "tests/support/scratch_dir.h"
 
 namespace rolab::render {
 
@@ -21,25 +22,7 @@ inline void PrintTo(const Rgb& c, std::ostream* os) {
 
 namespace test {
 
-/// A fresh directory under the system temp dir, removed with everything in it on destruction.
-class ScratchDir {
- public:
-  explicit ScratchDir(const std::string& tag)
-      : path_(std::filesystem::temp_directory_path() / ("rolab_render_" + tag + "_" + std::to_string(::getpid()))) {
-    std::filesystem::remove_all(path_);
-    std::filesystem::create_directories(path_);
-  }
-  ~ScratchDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  ScratchDir(const ScratchDir&) = delete;
-  ScratchDir& operator=(const ScratchDir&) = delete;
-  const std::filesystem::path& path() const { return path_; }
-
- private:
-  std::filesystem::path path_;
-};
+using ::rolab::test::ScratchDir;
 
 /// Colour of the pixel that contains continuous pixel coordinate px.
 inline Rgb pixelAt(const Image& img, const Vec2& px) {

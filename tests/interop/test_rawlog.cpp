@@ -1,4 +1,4 @@
-// Dataset folder <-> MRPT rawlog converters (tools/mrpt/rawlog_io.h).
+// Dataset folder <-> MRPT rawlog converters (interop/rawlog_io.h).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -22,7 +22,7 @@
 #include <mrpt/serialization/CArchive.h>
 
 #include "hw/dataset.h"
-#include "tools/mrpt/rawlog_io.h"
+#include "interop/rawlog_io.h"
 
 namespace {
 namespace fs = std::filesystem;
@@ -72,19 +72,19 @@ TEST(Rawlog, PlazaRoundTripEqualsOriginalWithinFloatPrecision) {
   const hw::Dataset orig = hw::readDataset(kPlaza);
   const fs::path dir = tempDir("plaza");
   const fs::path rawlog = dir / "plaza1.rawlog";
-  const auto rep = mrptio::writeRawlog(orig, rawlog, {});
+  const auto rep = interop::writeRawlog(orig, rawlog, {});
   EXPECT_EQ(rep.pairs, orig.dr.size());  // every Plaza range lies inside the odometry's time span
   EXPECT_EQ(rep.trailing_pair, 0U);
   EXPECT_EQ(rep.ranges, orig.td.size());
   EXPECT_EQ(rep.skipped_b2b, 0U);
-  const auto side = mrptio::writeTruthFiles(orig, rawlog);
+  const auto side = interop::writeTruthFiles(orig, rawlog);
   ASSERT_EQ(side.size(), 2U);
 
-  mrptio::ImportOptions io;
-  io.beacon_truth = mrptio::beaconTruthPath(rawlog);
-  io.path_truth = mrptio::pathTruthPath(rawlog);
-  mrptio::ImportReport ir;
-  const hw::Dataset back = mrptio::readRawlog(rawlog, io, &ir);
+  interop::ImportOptions io;
+  io.beacon_truth = interop::beaconTruthPath(rawlog);
+  io.path_truth = interop::pathTruthPath(rawlog);
+  interop::ImportReport ir;
+  const hw::Dataset back = interop::readRawlog(rawlog, io, &ir);
   EXPECT_EQ(ir.format, "actions-sensoryframes");
   EXPECT_EQ(ir.entries, 2 * orig.dr.size());
   EXPECT_LT(ir.max_lateral_m, 1e-12);  // arcs written, arcs read: rounding only
@@ -130,8 +130,8 @@ TEST(Rawlog, PlazaRoundTripEqualsOriginalWithinFloatPrecision) {
 TEST(Rawlog, ExportIsByteDeterministic) {
   const hw::Dataset orig = hw::readDataset(kPlaza);
   const fs::path dir = tempDir("determinism");
-  mrptio::writeRawlog(orig, dir / "a.rawlog", {});
-  mrptio::writeRawlog(orig, dir / "b.rawlog", {});
+  interop::writeRawlog(orig, dir / "a.rawlog", {});
+  interop::writeRawlog(orig, dir / "b.rawlog", {});
   const std::string a = slurp(dir / "a.rawlog");
   EXPECT_GT(a.size(), 100000U);
   EXPECT_TRUE(a == slurp(dir / "b.rawlog"));
@@ -151,14 +151,14 @@ TEST(Rawlog, EdgeRowsOfTheDatasetContract) {
            {2.0, 9, 3, 1.0, SensorKind::kSonar},   // sonar, at the second row's time
            {2.5, 9, 4, 6.0, SensorKind::kUwb}};    // after the last row: a trailing pair
   const fs::path dir = tempDir("edges");
-  const auto rep = mrptio::writeRawlog(ds, dir / "e.rawlog", {});
+  const auto rep = interop::writeRawlog(ds, dir / "e.rawlog", {});
   EXPECT_EQ(rep.pairs, 3U);
   EXPECT_EQ(rep.trailing_pair, 1U);
   EXPECT_EQ(rep.skipped_b2b, 1U);
   EXPECT_EQ(rep.ranges, 4U);
-  mrptio::ImportOptions io;
+  interop::ImportOptions io;
   io.robot_radio = 9;
-  const hw::Dataset back = mrptio::readRawlog(dir / "e.rawlog", io);
+  const hw::Dataset back = interop::readRawlog(dir / "e.rawlog", io);
   ASSERT_EQ(back.dr.size(), 3U);
   EXPECT_NEAR(back.dr[1].distance_m, -0.25, kDoubleRel * 0.25);  // reversing keeps its sign
   EXPECT_NEAR(back.dr[1].dtheta_rad, -0.2, kAngleAbs);
@@ -219,17 +219,17 @@ TEST(Rawlog, TurnThenMoveIncrementsSplitExactly) {
       arch << acts << sf;
     }
   }
-  mrptio::ImportReport one;
-  const hw::Dataset approx = mrptio::readRawlog(rawlog, {}, &one);
+  interop::ImportReport one;
+  const hw::Dataset approx = interop::readRawlog(rawlog, {}, &one);
   EXPECT_EQ(approx.dr.size(), 72U);
   // The arc's chord points along dφ/2, the increment's along dφ: the ends are 2·0.2·sin(dφ/4) apart.
   EXPECT_NEAR(one.max_lateral_m, 0.4 * std::sin(dphi / 4), 1e-12);
   EXPECT_FALSE(one.notes.empty());
 
-  mrptio::ImportOptions io;
+  interop::ImportOptions io;
   io.split_turns = true;
-  mrptio::ImportReport two;
-  const hw::Dataset exact = mrptio::readRawlog(rawlog, io, &two);
+  interop::ImportReport two;
+  const hw::Dataset exact = interop::readRawlog(rawlog, io, &two);
   EXPECT_EQ(two.steps, 72U);
   EXPECT_EQ(two.split_steps, 72U);
   ASSERT_EQ(exact.dr.size(), 144U);
@@ -254,18 +254,18 @@ TEST(Rawlog, TurnThenMoveIncrementsSplitExactly) {
 TEST(Rawlog, BadInputNamesTheFileAndTheProblem) {
   const fs::path dir = tempDir("bad");
   try {
-    mrptio::readRawlog(dir / "missing.rawlog", {});
+    interop::readRawlog(dir / "missing.rawlog", {});
     FAIL() << "no error for a missing file";
-  } catch (const mrptio::RawlogError& e) {
+  } catch (const interop::RawlogError& e) {
     EXPECT_NE(std::string(e.what()).find("missing.rawlog: no such file"), std::string::npos) << e.what();
   }
   {
     std::ofstream(dir / "text.rawlog") << "this is not a rawlog\n";
   }
   try {
-    mrptio::readRawlog(dir / "text.rawlog", {});
+    interop::readRawlog(dir / "text.rawlog", {});
     FAIL() << "no error for a text file";
-  } catch (const mrptio::RawlogError& e) {
+  } catch (const interop::RawlogError& e) {
     EXPECT_NE(std::string(e.what()).find("text.rawlog: entry 1: expected a serialized MRPT object"), std::string::npos)
         << e.what();
   }
@@ -273,38 +273,38 @@ TEST(Rawlog, BadInputNamesTheFileAndTheProblem) {
     std::ofstream(dir / "gt.txt") << "% beacons\n0 1.5 2.5 0\n1 3.0 x 0\n";
   }
   try {
-    mrptio::readBeaconTruth(dir / "gt.txt");
+    interop::readBeaconTruth(dir / "gt.txt");
     FAIL() << "no error for a bad number";
-  } catch (const mrptio::RawlogError& e) {
+  } catch (const interop::RawlogError& e) {
     EXPECT_NE(std::string(e.what()).find("gt.txt:3:7: expected y [m], got 'x'"), std::string::npos) << e.what();
   }
   // A truncated rawlog: the first half of a valid one.
   hw::Dataset ds = hw::readDataset(kPlaza);
-  mrptio::writeRawlog(ds, dir / "full.rawlog", {});
+  interop::writeRawlog(ds, dir / "full.rawlog", {});
   const std::string full = slurp(dir / "full.rawlog");
   {
     std::ofstream(dir / "cut.rawlog", std::ios::binary) << full.substr(0, full.size() / 2 + 7);
   }
   try {
-    mrptio::readRawlog(dir / "cut.rawlog", {});
+    interop::readRawlog(dir / "cut.rawlog", {});
     FAIL() << "no error for a truncated rawlog";
-  } catch (const mrptio::RawlogError& e) {
+  } catch (const interop::RawlogError& e) {
     EXPECT_NE(std::string(e.what()).find("cut.rawlog: entry "), std::string::npos) << e.what();
   }
   // A DR.txt whose times go backwards cannot be paired with ranges.
   ds.dr[5].time_s = ds.dr[3].time_s;
-  EXPECT_THROW(mrptio::writeRawlog(ds, dir / "x.rawlog", {}), mrptio::RawlogError);
+  EXPECT_THROW(interop::writeRawlog(ds, dir / "x.rawlog", {}), interop::RawlogError);
   fs::remove_all(dir);
 }
 
 // MRPT's own RO-SLAM demo (package mrpt-common) -> dataset folder -> `rolab replay` runs on it.
 TEST(Rawlog, DemoRawlogImportsAndReplays) {
   if (!fs::exists(kDemo)) GTEST_SKIP() << kDemo << " not installed (apt-get install mrpt-common)";
-  mrptio::ImportOptions io;
+  interop::ImportOptions io;
   io.beacon_truth = kDemoTruth;
   io.restamp_dt_s = 1.0;
-  mrptio::ImportReport ir;
-  const hw::Dataset ds = mrptio::readRawlog(kDemo, io, &ir);
+  interop::ImportReport ir;
+  const hw::Dataset ds = interop::readRawlog(kDemo, io, &ir);
   EXPECT_EQ(ir.format, "actions-sensoryframes");
   // The demo starts with a sensory frame and ends with an action: 100 of each, 99 pairs (what
   // rbpf-slam processes), or 101 steps when nothing is left out.
@@ -313,13 +313,13 @@ TEST(Rawlog, DemoRawlogImportsAndReplays) {
   EXPECT_EQ(ds.dr.size(), 101U);
   EXPECT_EQ(ds.dr.front().distance_m, 0.0);
   io.pairs_only = true;
-  mrptio::ImportReport pr;
-  const hw::Dataset pairs = mrptio::readRawlog(kDemo, io, &pr);
+  interop::ImportReport pr;
+  const hw::Dataset pairs = interop::readRawlog(kDemo, io, &pr);
   EXPECT_EQ(pairs.dr.size(), 99U);
   EXPECT_EQ(pr.unpaired, 2U);
   io.split_turns = true;
-  mrptio::ImportReport sr;
-  const hw::Dataset split = mrptio::readRawlog(kDemo, io, &sr);
+  interop::ImportReport sr;
+  const hw::Dataset split = interop::readRawlog(kDemo, io, &sr);
   EXPECT_EQ(sr.steps, 99U);
   EXPECT_GT(sr.split_steps, 90U);  // every step that moves turns first
   EXPECT_EQ(split.dr.size(), 99U + sr.split_steps);

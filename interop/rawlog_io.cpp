@@ -1,4 +1,4 @@
-#include "tools/mrpt/rawlog_io.h"
+#include "interop/rawlog_io.h"
 
 #include <algorithm>
 #include <cmath>
@@ -20,7 +20,7 @@
 #include <mrpt/poses/CPose2D.h>
 #include <mrpt/serialization/CArchive.h>
 
-namespace rolab::mrptio {
+namespace rolab::interop {
 namespace fs = std::filesystem;
 using mrpt::obs::CActionCollection;
 using mrpt::obs::CActionRobotMovement2D;
@@ -593,4 +593,4 @@ hw::Dataset readRawlog(const fs::path& rawlog, const ImportOptions& opt, ImportR
   return ds;
 }
 
-}  // namespace rolab::mrptio
+}  // namespace rolab::interop

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "hw/dataset.h"
-#include "tools/mrpt/rawlog_io.h"
+#include "interop/rawlog_io.h"
 
 namespace {
 namespace fs = std::filesystem;
@@ -60,7 +60,7 @@ double numberArg(const std::string& flag, const std::string& text) {
   return v;
 }
 
-void printImport(const mrptio::ImportReport& r) {
+void printImport(const interop::ImportReport& r) {
   std::fprintf(stderr,
                "rawlog: format %s, %zu objects, %zu steps, %zu ranges (%zu invalid dropped), %zu other objects skipped, %zu unpaired left out, %zu steps split\n"
                "rawlog: range stdError %.4g m; odometry poseChange std (mean over steps) x %.4g m, y %.4g m, phi %.4g rad\n",
@@ -78,8 +78,8 @@ int run(int argc, char** argv) {
   }
   const std::string cmd = args[0];
   std::vector<std::string> pos;
-  mrptio::ExportOptions eo;
-  mrptio::ImportOptions io;
+  interop::ExportOptions eo;
+  interop::ImportOptions io;
   for (std::size_t i = 1; i < args.size(); ++i) {
     const std::string& a = args[i];
     auto value = [&]() -> const std::string& {
@@ -116,17 +116,17 @@ int run(int argc, char** argv) {
   if (cmd == "export") {
     if (pos.size() != 2) usageError("export: expected DATASET_DIR OUT.rawlog");
     const hw::Dataset ds = hw::readDataset(pos[0]);
-    mrptio::ExportReport rep;
+    interop::ExportReport rep;
     try {
-      rep = mrptio::writeRawlog(ds, pos[1], eo);
-    } catch (const mrptio::RawlogError& e) {
+      rep = interop::writeRawlog(ds, pos[1], eo);
+    } catch (const interop::RawlogError& e) {
       // Row errors name the dataset file ("DR.txt row 6: ..."): say which folder.
       const std::string what = e.what();
-      throw mrptio::RawlogError(what.rfind("DR.txt", 0) == 0 || what.rfind("TD.txt", 0) == 0
+      throw interop::RawlogError(what.rfind("DR.txt", 0) == 0 || what.rfind("TD.txt", 0) == 0
                                     ? (fs::path(pos[0]) / what).string()
                                     : what);
     }
-    const auto side = mrptio::writeTruthFiles(ds, pos[1]);
+    const auto side = interop::writeTruthFiles(ds, pos[1]);
     std::fprintf(stderr, "rawlog: %zu pairs, %zu ranges%s; %zu beacon-to-beacon ranges left out\n", rep.pairs, rep.ranges,
                  rep.trailing_pair ? " (the last pair carries ranges after the last odometry row)" : "", rep.skipped_b2b);
     for (const auto& p : side) std::fprintf(stderr, "rawlog: wrote %s\n", p.string().c_str());
@@ -136,8 +136,8 @@ int run(int argc, char** argv) {
   if (cmd == "import") {
     if (pos.size() != 2) usageError("import: expected IN.rawlog OUT_DIR");
     if (fs::exists(pos[1])) usageError("import: " + pos[1] + " already exists");
-    mrptio::ImportReport rep;
-    const hw::Dataset ds = mrptio::readRawlog(pos[0], io, &rep);
+    interop::ImportReport rep;
+    const hw::Dataset ds = interop::readRawlog(pos[0], io, &rep);
     printImport(rep);
     // Written beside and renamed when whole, so that a folder that exists is complete.
     const fs::path partial = pos[1] + ".partial";
@@ -149,8 +149,8 @@ int run(int argc, char** argv) {
   }
   if (cmd == "info") {
     if (pos.size() != 1) usageError("info: expected IN.rawlog");
-    mrptio::ImportReport rep;
-    mrptio::readRawlog(pos[0], io, &rep);
+    interop::ImportReport rep;
+    interop::readRawlog(pos[0], io, &rep);
     printImport(rep);
     return 0;
   }

@@ -59,7 +59,7 @@
 
 #include "hw/dataset.h"
 
-namespace rolab::mrptio {
+namespace rolab::interop {
 
 class RawlogError : public std::runtime_error {
  public:
@@ -159,4 +159,4 @@ struct PathTruthRow {
 };
 std::vector<PathTruthRow> readPathTruth(const std::filesystem::path& file);
 
-}  // namespace rolab::mrptio
+}  // namespace rolab::interop

@@ -2,7 +2,7 @@
 // (the default) and with deep copies of every map at resampling (rbpf.deep_copy_maps), each run in
 // a child process of its own so that each peak is that run's alone.
 //
-// The run (fixed, in code; the seed's Blanco geometry scaled up): a robot drives a circle of
+// The run (fixed, in code; the geometry of Blanco et al. 2008 scaled up): a robot drives a circle of
 // radius 5 m around the origin at 0.4 m/s for `--duration` s (0.1 s frames, α-model odometry
 // noise), ranging by UWB (σ = 0.1 m, 2 Hz, every beacon within 8 m) `--beacons` beacons on a
 // sunflower spiral of radius 12 m, none known; the RBPF (`--particles`, Monte-Carlo rings by

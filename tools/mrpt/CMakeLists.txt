@@ -1,5 +1,0 @@
-# MRPT interop, built only when ROLAB_MRPT finds libmrpt-dev (top-level CMakeLists.txt).
-rolab_module(mrpt SOURCES rawlog_io.cpp DEPS rolab::hw mrpt::obs)
-
-add_executable(rolab-rawlog rawlog_main.cpp)
-target_link_libraries(rolab-rawlog PRIVATE rolab::mrpt rolab_warnings)
