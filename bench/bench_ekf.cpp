@@ -24,28 +24,7 @@
 namespace {
 
 using namespace rolab;
-using rolab::bench::benchEkfConfig;
-using rolab::bench::lapFrames;
-using rolab::bench::replay;
-using rolab::bench::spiralBeacons;
-using rolab::bench::startInit;
-
-using rolab::bench::kRangeSigma_m;
-using rolab::bench::kRangesPerFrame;
-
-/// Times one frame per iteration through `filter`, and sets the per_range and used counters.
-template <class Filter>
-void stepFrames(benchmark::State& state, Filter& filter, std::vector<Frame>& lap) {
-  std::size_t step = 0, ranges = 0, used = 0;
-  for (auto _ : state) {
-    const StepResult r = filter.process(replay(lap, step++));
-    ranges += kRangesPerFrame;
-    used += static_cast<std::size_t>(r.ranges_used);
-  }
-  state.counters["per_range"] =
-      benchmark::Counter(static_cast<double>(ranges), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
-  state.counters["used"] = ranges > 0 ? static_cast<double>(used) / static_cast<double>(ranges) : 0.0;
-}
+using namespace rolab::bench;
 
 void BM_EkfSlamStep(benchmark::State& state) {
   const std::size_t n = static_cast<std::size_t>(state.range(0));

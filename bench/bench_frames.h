@@ -12,6 +12,8 @@
 ///
 /// Frames hold their own times; replay() rewrites them so that time increases strictly however
 /// many laps a benchmark runs (estimators require increasing frame times).
+#include <benchmark/benchmark.h>
+
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -102,6 +104,22 @@ inline EstimatorInit startInit(std::vector<KnownBeacon> known = {}, std::uint64_
   init.known_beacons = std::move(known);
   init.seed = seed;
   return init;
+}
+
+/// Times one frame of `lap` per iteration through `filter`, sets the per_range (time per range)
+/// and used (share of ranges the filter used) counters, and returns the number of frames stepped.
+template <class Filter>
+std::size_t stepFrames(benchmark::State& state, Filter& filter, std::vector<Frame>& lap) {
+  std::size_t step = 0, ranges = 0, used = 0;
+  for (auto _ : state) {
+    const StepResult r = filter.process(replay(lap, step++));
+    ranges += kRangesPerFrame;
+    used += static_cast<std::size_t>(r.ranges_used);
+  }
+  state.counters["per_range"] =
+      benchmark::Counter(static_cast<double>(ranges), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["used"] = ranges > 0 ? static_cast<double>(used) / static_cast<double>(ranges) : 0.0;
+  return step;
 }
 
 }  // namespace rolab::bench

@@ -30,14 +30,7 @@
 namespace {
 
 using namespace rolab;
-using rolab::bench::benchEkfConfig;
-using rolab::bench::lapFrames;
-using rolab::bench::replay;
-using rolab::bench::spiralBeacons;
-using rolab::bench::startInit;
-
-using rolab::bench::kRangeSigma_m;
-using rolab::bench::kRangesPerFrame;
+using namespace rolab::bench;
 
 
 RbpfConfig rbpfConfig(int particles, int threads = 1,
@@ -55,11 +48,8 @@ void rbpfStep(benchmark::State& state, int particles, std::size_t beacons, int t
   std::vector<Frame> lap = lapFrames(known, kRangesPerFrame, kRangeSigma_m);
   RbpfSlam pf(benchEkfConfig(), rbpfConfig(particles, threads));
   pf.reset(startInit(known));
-  std::size_t step = 0;
-  for (auto _ : state) benchmark::DoNotOptimize(pf.process(replay(lap, step++)).ranges_used);
-  state.counters["per_range"] = benchmark::Counter(static_cast<double>(step * kRangesPerFrame),
-                                                   benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
-  state.counters["resampled"] = step > 0 ? static_cast<double>(pf.resampleCount()) / static_cast<double>(step) : 0.0;
+  const std::size_t steps = stepFrames(state, pf, lap);
+  state.counters["resampled"] = steps > 0 ? static_cast<double>(pf.resampleCount()) / static_cast<double>(steps) : 0.0;
 }
 
 void BM_RbpfStepParticles(benchmark::State& state) {

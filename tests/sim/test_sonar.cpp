@@ -11,14 +11,7 @@
 namespace rolab::sim {
 namespace {
 
-using test::allRanges;
-using test::countWithin4Sigma;
-using test::drain;
-using test::meanWithin4Sigma;
-using test::moments;
-using test::standingConfig;
-using test::varianceInChi2Interval;
-using test::varianceWithin4Sigma;
+using namespace test;  // sim_test_util.h: worlds, draining, moment checks
 
 // A standing robot facing +x with only the sonar on (noise-free, 2 Hz, 6 m, 0.5 rad cone).
 SimConfig sonarConfig() {

@@ -14,14 +14,7 @@
 namespace rolab::sim {
 namespace {
 
-using test::allRanges;
-using test::countWithin4Sigma;
-using test::drain;
-using test::meanWithin4Sigma;
-using test::moments;
-using test::standingConfig;
-using test::varianceInChi2Interval;
-using test::varianceWithin4Sigma;
+using namespace test;  // sim_test_util.h: worlds, draining, moment checks
 
 // A standing robot at the origin, one beacon 10 m out on +x behind a wall at x = 5, one on +y in
 // the clear; noise-free, NLOS on.
