@@ -10,7 +10,7 @@
 #include <set>
 #include <system_error>
 
-#include "hw/text_table.h"
+#include "hw/detail/text_table.h"
 
 namespace rolab::hw {
 

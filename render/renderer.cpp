@@ -11,8 +11,8 @@
 #include <string>
 #include <utility>
 
-#include "render/gl_painter.h"
-#include "render/layout.h"
+#include "render/detail/gl_painter.h"
+#include "render/detail/layout.h"
 
 namespace rolab::render {
 

@@ -4,7 +4,7 @@
 #include <Eigen/LU>
 #include <cmath>
 
-#include "render/layout.h"
+#include "render/detail/layout.h"
 #include "render/renderer.h"
 
 namespace rolab::render::detail {

@@ -2,7 +2,7 @@
 /// a layer's items appear only in its own panel. And the grid that panels are laid out on.
 #include <gtest/gtest.h>
 
-#include "render/layout.h"
+#include "render/detail/layout.h"
 #include "render/renderer.h"
 #include "test_support.h"
 

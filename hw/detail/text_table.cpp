@@ -1,4 +1,4 @@
-#include "hw/text_table.h"
+#include "hw/detail/text_table.h"
 
 #include <charconv>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "render/layout.h"
+#include "render/detail/layout.h"
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>

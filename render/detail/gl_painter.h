@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "core/types.h"
-#include "render/layout.h"
+#include "render/detail/layout.h"
 #include "render/renderer.h"
 
 namespace rolab::render::detail {

@@ -1,4 +1,4 @@
-#include "render/gl_painter.h"
+#include "render/detail/gl_painter.h"
 
 #include <GL/gl.h>
 
