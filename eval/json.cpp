@@ -2,6 +2,11 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
 
 namespace rolab::eval {
 
@@ -32,6 +37,189 @@ Json& Json::push(Json v) {
   auto& items = std::get<Array>(v_);
   items.push_back(std::move(v));
   return items.back();
+}
+
+const std::string& Json::text() const {
+  static const std::string kEmpty;
+  const std::string* s = std::get_if<std::string>(&v_);
+  return s != nullptr ? *s : kEmpty;
+}
+
+const Json::Array& Json::items() const {
+  static const Array kEmpty;
+  const Array* a = std::get_if<Array>(&v_);
+  return a != nullptr ? *a : kEmpty;
+}
+
+const Json::Object& Json::members() const {
+  static const Object kEmpty;
+  const Object* o = std::get_if<Object>(&v_);
+  return o != nullptr ? *o : kEmpty;
+}
+
+// A recursive-descent reader; fail() turns the offset into line:column for the message.
+class Json::Parser {
+ public:
+  Parser(const std::string& text, const std::string& where) : s_(text), where_(where) {}
+  Json parse() {
+    Json v = value(0);
+    skip();
+    if (i_ != s_.size()) fail("unexpected text after the JSON value");
+    return v;
+  }
+
+ private:
+  [[noreturn]] void fail(const std::string& what) const {
+    int line = 1, col = 1;
+    for (std::size_t k = 0; k < i_ && k < s_.size(); ++k) {
+      if (s_[k] == '\n') {
+        ++line;
+        col = 1;
+      } else {
+        ++col;
+      }
+    }
+    throw std::runtime_error(where_ + ":" + std::to_string(line) + ":" + std::to_string(col) + ": " + what);
+  }
+  void skip() {
+    while (i_ < s_.size() && (s_[i_] == ' ' || s_[i_] == '\n' || s_[i_] == '\t' || s_[i_] == '\r')) ++i_;
+  }
+  bool eat(const char* word) {
+    const std::size_t n = std::strlen(word);
+    if (s_.compare(i_, n, word) != 0) return false;
+    i_ += n;
+    return true;
+  }
+  bool at(char c) const { return i_ < s_.size() && s_[i_] == c; }
+  void appendUtf8(std::string& out, unsigned code) {
+    if (code < 0x80) {
+      out += static_cast<char>(code);
+    } else if (code < 0x800) {
+      out += static_cast<char>(0xC0 | (code >> 6));
+      out += static_cast<char>(0x80 | (code & 0x3F));
+    } else {
+      out += static_cast<char>(0xE0 | (code >> 12));
+      out += static_cast<char>(0x80 | ((code >> 6) & 0x3F));
+      out += static_cast<char>(0x80 | (code & 0x3F));
+    }
+  }
+  std::string str() {
+    ++i_;  // opening quote
+    std::string out;
+    while (i_ < s_.size() && s_[i_] != '"') {
+      const char c = s_[i_++];
+      if (c != '\\') {
+        out += c;
+        continue;
+      }
+      if (i_ >= s_.size()) fail("unterminated string");
+      const char e = s_[i_++];
+      switch (e) {
+        case 'n': out += '\n'; break;
+        case 't': out += '\t'; break;
+        case 'r': out += '\r'; break;
+        case 'b': out += '\b'; break;
+        case 'f': out += '\f'; break;
+        case 'u': {
+          if (i_ + 4 > s_.size()) fail("bad \\u escape");
+          const std::string hex = s_.substr(i_, 4);
+          char* end = nullptr;
+          const unsigned long code = std::strtoul(hex.c_str(), &end, 16);
+          if (end != hex.c_str() + 4) fail("bad \\u escape");
+          i_ += 4;
+          appendUtf8(out, static_cast<unsigned>(code));
+          break;
+        }
+        default: out += e;
+      }
+    }
+    if (i_ >= s_.size()) fail("unterminated string");
+    ++i_;
+    return out;
+  }
+  Json object(int depth) {
+    ++i_;
+    Json out = Json::object();
+    Object& o = std::get<Object>(out.v_);
+    skip();
+    if (at('}')) {
+      ++i_;
+      return out;
+    }
+    for (;;) {
+      skip();
+      if (!at('"')) fail("expected a key in quotes");
+      std::string key = str();
+      skip();
+      if (!at(':')) fail("expected ':'");
+      ++i_;
+      o.emplace_back(std::move(key), value(depth + 1));
+      skip();
+      if (at(',')) {
+        ++i_;
+        continue;
+      }
+      if (at('}')) {
+        ++i_;
+        return out;
+      }
+      fail("expected ',' or '}'");
+    }
+  }
+  Json array(int depth) {
+    ++i_;
+    Json out = Json::array();
+    Array& a = std::get<Array>(out.v_);
+    skip();
+    if (at(']')) {
+      ++i_;
+      return out;
+    }
+    for (;;) {
+      a.push_back(value(depth + 1));
+      skip();
+      if (at(',')) {
+        ++i_;
+        continue;
+      }
+      if (at(']')) {
+        ++i_;
+        return out;
+      }
+      fail("expected ',' or ']'");
+    }
+  }
+  Json value(int depth) {
+    if (depth > 64) fail("nested too deeply");
+    skip();
+    if (i_ >= s_.size()) fail("unexpected end of the file");
+    if (at('{')) return object(depth);
+    if (at('[')) return array(depth);
+    if (at('"')) return Json(str());
+    if (eat("true")) return Json(true);
+    if (eat("false")) return Json(false);
+    if (eat("null")) return Json();
+    const char* begin = s_.c_str() + i_;
+    char* end = nullptr;
+    const double d = std::strtod(begin, &end);
+    if (end == begin) fail("expected a JSON value");
+    i_ += static_cast<std::size_t>(end - begin);
+    return Json(d);
+  }
+
+  const std::string& s_;
+  const std::string& where_;
+  std::size_t i_ = 0;
+};
+
+Json Json::parse(const std::string& text, const std::string& where) { return Parser(text, where).parse(); }
+
+Json Json::parseFile(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot read " + path.string());
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return parse(ss.str(), path.string());
 }
 
 static void escapeTo(std::string& out, const std::string& s) {

@@ -1,5 +1,5 @@
 # The composition root: the only target that links every module.
-add_library(rolab_tools STATIC pipeline.cpp commands.cpp study.cpp live.cpp table.cpp render_cmd.cpp)
+add_library(rolab_tools STATIC cli.cpp process.cpp pipeline.cpp commands.cpp study.cpp study_runs.cpp live.cpp table.cpp render_cmd.cpp)
 add_library(rolab::tools ALIAS rolab_tools)
 target_include_directories(rolab_tools PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rolab_tools PUBLIC rolab::core rolab::scenarios rolab::sim rolab::hw rolab::estimator
@@ -8,7 +8,7 @@ target_link_libraries(rolab_tools PUBLIC rolab::core rolab::scenarios rolab::sim
 # rolab study calls tools/plot_study.py; a copy beside the binary, the source folder as fallback.
 target_compile_definitions(rolab_tools PRIVATE ROLAB_TOOLS_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 configure_file(plot_study.py ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/plot_study.py COPYONLY)
-# rolab run calls tools/plot_run.py the same way (tools/render_cmd.h).
+# rolab run calls tools/plot_run.py the same way (tools/process.h).
 configure_file(plot_run.py ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/plot_run.py COPYONLY)
 
 add_executable(rolab main.cpp)

@@ -3,7 +3,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -16,12 +15,14 @@
 #include "eval/json.h"
 #include "estimator/registry.h"
 #include "hw/dataset.h"
+#include "hw/estimator_start.h"
 #include "render/renderer.h"
 #include "scenarios/loader.h"
 #include "sim/simulated_source.h"
-#include "tools/live.h"
+#include "sim/truth_writer.h"
+#include "tools/cli.h"
 #include "tools/pipeline.h"
-#include "tools/render_cmd.h"
+#include "tools/process.h"
 #include "tools/staged_dir.h"
 
 namespace rolab::tools {
@@ -30,85 +31,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-/// Usage errors: reported as "rolab <cmd>: message" with exit status 2.
-struct UsageError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
-
-/// A small option parser: declared flags and valued options, positionals, repeated --set.
-class Args {
- public:
-  Args(std::string cmd, const std::vector<std::string>& args, std::vector<std::string> flags,
-       std::vector<std::string> valued)
-      : cmd_(std::move(cmd)), flags_(std::move(flags)), valued_(std::move(valued)) {
-    for (std::size_t i = 0; i < args.size(); ++i) {
-      const std::string& a = args[i];
-      if (a.rfind("--", 0) != 0 || a == "--") {
-        positional_.push_back(a);
-        continue;
-      }
-      std::string key = a, value;
-      const auto eq = a.find('=');
-      const bool inline_value = eq != std::string::npos;
-      if (inline_value) {
-        key = a.substr(0, eq);
-        value = a.substr(eq + 1);
-      }
-      if (std::find(flags_.begin(), flags_.end(), key) != flags_.end()) {
-        if (inline_value) throw UsageError(key + " takes no value");
-        set_flags_.push_back(key);
-      } else if (std::find(valued_.begin(), valued_.end(), key) != valued_.end()) {
-        if (!inline_value) {
-          if (i + 1 >= args.size()) throw UsageError(key + " needs a value");
-          value = args[++i];
-        }
-        values_[key].push_back(value);
-      } else {
-        throw UsageError("unknown option '" + key + "'" + suggest(key));
-      }
-    }
-  }
-  bool flag(const std::string& f) const { return std::find(set_flags_.begin(), set_flags_.end(), f) != set_flags_.end(); }
-  std::optional<std::string> value(const std::string& k) const {
-    auto it = values_.find(k);
-    if (it == values_.end()) return std::nullopt;
-    if (it->second.size() > 1) throw UsageError(k + " given more than once");
-    return it->second.front();
-  }
-  std::vector<std::string> values(const std::string& k) const {
-    auto it = values_.find(k);
-    return it == values_.end() ? std::vector<std::string>{} : it->second;
-  }
-  const std::vector<std::string>& positional() const { return positional_; }
-
- private:
-  std::string suggest(const std::string& key) const {
-    std::string best;
-    std::size_t best_d = 3;
-    auto consider = [&](const std::string& c) {
-      // Levenshtein distance, small strings only.
-      std::vector<std::size_t> prev(c.size() + 1), cur(c.size() + 1);
-      for (std::size_t j = 0; j <= c.size(); ++j) prev[j] = j;
-      for (std::size_t i = 1; i <= key.size(); ++i) {
-        cur[0] = i;
-        for (std::size_t j = 1; j <= c.size(); ++j)
-          cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (key[i - 1] == c[j - 1] ? 0 : 1)});
-        std::swap(prev, cur);
-      }
-      if (prev[c.size()] < best_d) {
-        best_d = prev[c.size()];
-        best = c;
-      }
-    };
-    for (const auto& f : flags_) consider(f);
-    for (const auto& v : valued_) consider(v);
-    return best.empty() ? "" : "; did you mean '" + best + "'?";
-  }
-  std::string cmd_;
-  std::vector<std::string> flags_, valued_, positional_, set_flags_;
-  std::map<std::string, std::vector<std::string>> values_;
-};
-
+/// tools/plot_run.py draws plots/*.png of a run folder.
+const PlotScript kPlotRun{"plot_run.py", "ROLAB_PLOT_RUN_SCRIPT", "the run folder is complete"};
 
 /// The final run folder: --out if given (must not exist), else runs/<stem>, runs/<stem>-2, ...
 fs::path chooseRunDir(const std::optional<std::string>& out, const std::string& stem) {
@@ -143,46 +67,6 @@ void boundsOf(const std::vector<Vec2>& pts, Vec2* lo, Vec2* hi) {
   const Vec2 margin = ((*hi - *lo) * 0.08).cwiseMax(Vec2(1.0, 1.0));
   *lo -= margin;
   *hi += margin;
-}
-
-/// The simulator's truth beside the Plaza files of dataset/ (rolab extensions; never read by replay):
-///   range_truth.txt   time sender receiver sensor true_range range los outlier
-///                     one row per TD.txt row, in the same order; sensor 0 = UWB, 1 = sonar;
-///                     los 1 = no wall on the segment; outlier 1 = multipath / late echo
-///   beacon_truth.txt  time id x y on   moving or switching beacons at time 0 and every frame
-/// Formatted like writePlazaFolder (times %.6f, values %.9g, "C" locale via to_chars).
-void writeSimTruth(const sim::SimulatedSource& sim, const fs::path& dir) {
-  std::string text;
-  const auto put = [&text](double v, std::chars_format format, int precision) {
-    char buf[64];
-    text.append(buf, std::to_chars(buf, buf + sizeof buf, v, format, precision).ptr);
-  };
-  const auto time = [&](double t) { put(t, std::chars_format::fixed, 6); };
-  const auto value = [&](double v) {
-    text += ' ';
-    put(v, std::chars_format::general, 9);
-  };
-  const auto integer = [&text](unsigned long v) { text += ' ' + std::to_string(v); };
-  text = "# time sender receiver sensor true_range range los outlier\n";
-  for (const sim::RangeTruth& r : sim.rangeTruth()) {
-    time(r.time_s);
-    integer(r.from.value), integer(r.to.value), integer(static_cast<unsigned long>(r.sensor));
-    value(r.true_range_m), value(r.range_m), integer(r.los), integer(r.outlier);
-    text += '\n';
-  }
-  writeFileAtomic(dir / "range_truth.txt", text);
-  text = "# time id x y on\n";
-  for (const sim::BeaconTruthSample& b : sim.beaconTruth()) {
-    time(b.time_s);
-    integer(b.id.value), value(b.position.x()), value(b.position.y()), integer(b.active);
-    text += '\n';
-  }
-  writeFileAtomic(dir / "beacon_truth.txt", text);
-}
-
-int reportFailure(const char* cmd, const std::exception& e, int status) {
-  std::fprintf(stderr, "rolab %s: %s\n", cmd, e.what());
-  return status;
 }
 
 const char* kRunHelp =
@@ -288,8 +172,9 @@ eval::Json simulateToRunDir(const Scenario& scn, const fs::path& run_dir, bool q
   for (const auto& t : sim.truthHistory()) source.recorder().addTruth(t.time_s, t.pose);
   source.recorder().setBeacons(sim.trueBeacons());
   hw::writePlazaFolder(source.recorder().dataset(), dir.staging / "dataset");
-  writeSimTruth(sim, dir.staging / "dataset");
-  if (scn.output.plots) plotRun(dir.staging, "run");  // before the rename: a folder that exists is whole
+  writeFileAtomic(dir.staging / "dataset" / "range_truth.txt", sim::rangeTruthText(sim.rangeTruth()));
+  writeFileAtomic(dir.staging / "dataset" / "beacon_truth.txt", sim::beaconTruthText(sim.beaconTruth()));
+  if (scn.output.plots) runPlotScript(kPlotRun, dir.staging, "run");  // before the rename: a folder that exists is whole
   dir.commit();
   return result.metrics;
 }
@@ -299,22 +184,23 @@ int runCommand(const std::vector<std::string>& argv) {
   fs::path run_dir;
   bool quiet = false;
   try {
-    Args a("run", argv, {"--no-video", "--no-plots", "--quiet", "--help"}, {"--out", "--seed", "--set"});
+    const Args a("run", argv, {{"--no-video", "--no-plots", "--quiet", "--help"}, {"--out", "--seed"}, {"--set"}});
     if (a.flag("--help")) {
       std::fputs(kRunHelp, stdout);
       return 0;
     }
     if (a.positional().size() != 1) throw UsageError("expected one scenario file\n\n" + std::string(kRunHelp));
     std::vector<std::string> sets = a.values("--set");
-    if (auto s = a.value("--seed")) sets.push_back("seed=" + *s);
+    if (auto s = a.value("--seed")) {
+      parseSeed("--seed", *s);  // the message names the option; the scenario gets the text as typed
+      sets.push_back("seed=" + *s);
+    }
     scn = scenarios::loadScenarioFile(a.positional()[0], sets);
     if (a.flag("--no-video")) scn.output.video = false;
     if (a.flag("--no-plots")) scn.output.plots = false;
     quiet = a.flag("--quiet");
     run_dir = chooseRunDir(a.value("--out"), scn.name + "-seed" + std::to_string(scn.seed));
-  } catch (const UsageError& e) {
-    return reportFailure("run", e, 2);
-  } catch (const std::exception& e) {  // scenario errors: file:line:col: message
+  } catch (const std::exception& e) {  // usage and scenario errors (file:line:col: message)
     return reportFailure("run", e, 2);
   }
 
@@ -336,7 +222,8 @@ int replayCommand(const std::vector<std::string>& argv) {
   bool video = false, quiet = false, plots = true;
   std::uint64_t seed = 1;
   try {
-    Args a("replay", argv, {"--beacons-known", "--video", "--no-plots", "--quiet", "--help"}, {"--estimator", "--out", "--set", "--seed"});
+    const Args a("replay", argv,
+                 {{"--beacons-known", "--video", "--no-plots", "--quiet", "--help"}, {"--estimator", "--out", "--seed"}, {"--set"}});
     if (a.flag("--help")) {
       std::fputs(kReplayHelp, stdout);
       return 0;
@@ -344,11 +231,7 @@ int replayCommand(const std::vector<std::string>& argv) {
     if (a.positional().size() != 1) throw UsageError("expected one dataset folder\n\n" + std::string(kReplayHelp));
     const auto name = a.value("--estimator");
     if (!name) throw UsageError("--estimator NAME is required (one of: ekf-loc, ekf-slam, ekf-slam-b2b, ekf-improved-map, ekf-mds, rbpf)");
-    if (const auto s = a.value("--seed")) {
-      char* end = nullptr;
-      seed = std::strtoull(s->c_str(), &end, 10);
-      if (s->empty() || *end != '\0' || (*s)[0] == '-') throw UsageError("--seed needs a non-negative integer, got '" + *s + "'");
-    }
+    seed = a.seed("--seed", 1);
     sets = a.values("--set");
     spec = scenarios::estimatorFromOverrides(*name, sets);
     spec.beacons_known = a.flag("--beacons-known");
@@ -374,26 +257,7 @@ int replayCommand(const std::vector<std::string>& argv) {
     EstimatorInit base;
     base.robot_radio = RadioId(ds.robot_radio);
     base.seed = seed;
-    if (!ds.gt.empty()) {
-      base.time_s = ds.gt.front().time_s;
-      Pose2 p0(ds.gt.front().x, ds.gt.front().y, ds.gt.front().theta);
-      if (!ds.gt.front().has_theta) {
-        // Position-only truth: take the heading of the first 0.3 m of true motion.
-        for (const auto& r : ds.gt) {
-          const Vec2 d(r.x - p0.x, r.y - p0.y);
-          if (d.norm() > 0.3) {
-            p0.theta = std::atan2(d.y(), d.x());
-            break;
-          }
-        }
-      }
-      base.initial_pose = p0;
-    } else if (!ds.dr.empty()) {
-      base.time_s = ds.dr.front().time_s;
-    } else {
-      // No truth and no odometry: a bare tag recording (rolab live). Start as live did.
-      startBareTag(base, tl);
-    }
+    hw::startOnDataset(base, ds, tl);
 
     hw::DatasetSource source(ds, "dataset " + dataset_dir);
     for (const auto& d : source.diagnostics()) std::fprintf(stderr, "rolab replay: %s\n", d.c_str());
@@ -446,7 +310,7 @@ int replayCommand(const std::vector<std::string>& argv) {
     meta["format"] = ds.format;
     meta["reordered_ranges"] = static_cast<long>(source.reorderedRanges());
     const PipelineResult res = runPipeline(source, std::move(runs), truth, opt, meta);
-    if (plots) plotRun(dir.staging, "replay");
+    if (plots) runPlotScript(kPlotRun, dir.staging, "replay");
     dir.commit();
     if (!quiet && !res.truth.empty()) {
       for (const auto& r : res.runs) {

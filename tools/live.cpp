@@ -7,15 +7,17 @@
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
-#include <numbers>
 #include <stdexcept>
 
 #include "estimator/registry.h"
 #include "eval/json.h"
 #include "hw/dataset.h"
 #include "hw/device_source.h"
+#include "hw/estimator_start.h"
 #include "scenarios/loader.h"
+#include "tools/cli.h"
 #include "tools/pipeline.h"
+#include "tools/staged_dir.h"
 
 namespace rolab::tools {
 
@@ -25,10 +27,6 @@ namespace {
 
 std::atomic<bool> g_stop{false};
 extern "C" void onSignal(int) { g_stop.store(true); }
-
-struct UsageError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
 
 const char* kLiveHelp =
     "usage: rolab live --device SPEC [--estimator NAME] [--record DIR] [--duration S] [--seed N]\n"
@@ -82,27 +80,7 @@ class PrintingEstimator final : public Estimator {
 };
 
 
-double parseSeconds(const std::string& s) {
-  char* end = nullptr;
-  const double v = std::strtod(s.c_str(), &end);
-  if (s.empty() || *end != '\0' || !(v > 0) || !std::isfinite(v))
-    throw UsageError("--duration needs a positive number of seconds, got '" + s + "'");
-  return v;
-}
-
 }  // namespace
-
-void startBareTag(EstimatorInit& init, const std::vector<KnownBeacon>& surveyed) {
-  if (surveyed.empty()) return;
-  Vec2 c = Vec2::Zero();
-  for (const auto& b : surveyed) c += b.position;
-  c /= static_cast<double>(surveyed.size());
-  double r = 1.0;
-  for (const auto& b : surveyed) r = std::max(r, (b.position - c).norm());
-  init.initial_pose = Pose2(c.x(), c.y(), 0.0);
-  init.initial_cov = Mat3::Zero();
-  init.initial_cov.diagonal() << r * r, r * r, std::numbers::pi * std::numbers::pi;
-}
 
 int liveCommand(const std::vector<std::string>& argv) {
   std::string device, estimator = "ekf-loc";
@@ -114,68 +92,36 @@ int liveCommand(const std::vector<std::string>& argv) {
   hw::DeviceSpec spec;
   EstimatorSpec est;
   try {
-    for (std::size_t i = 0; i < argv.size(); ++i) {
-      std::string a = argv[i], value;
-      const auto eq = a.find('=');
-      const bool inline_value = a.rfind("--", 0) == 0 && eq != std::string::npos;
-      if (inline_value) {
-        value = a.substr(eq + 1);
-        a = a.substr(0, eq);
-      }
-      const auto take = [&]() -> std::string {
-        if (inline_value) return value;
-        if (i + 1 >= argv.size()) throw UsageError(a + " needs a value");
-        return argv[++i];
-      };
-      if (a == "--help" || a == "-h") {
-        std::fputs(kLiveHelp, stdout);
-        return 0;
-      } else if (a == "--device") {
-        device = take();
-      } else if (a == "--estimator") {
-        estimator = take();
-      } else if (a == "--record") {
-        record = take();
-      } else if (a == "--duration") {
-        duration = parseSeconds(take());
-      } else if (a == "--set") {
-        sets.push_back(take());
-      } else if (a == "--seed") {
-        const std::string s = take();
-        char* end = nullptr;
-        seed = std::strtoull(s.c_str(), &end, 10);
-        if (s.empty() || *end != '\0' || s[0] == '-') throw UsageError("--seed needs a non-negative integer, got '" + s + "'");
-      } else if (a == "--quiet") {
-        quiet = true;
-      } else {
-        throw UsageError("unknown option '" + a + "' (see rolab live --help)");
-      }
+    const Args a("live", argv,
+                 {{"--quiet", "--help"}, {"--device", "--estimator", "--record", "--duration", "--seed"}, {"--set"}});
+    if (a.flag("--help")) {
+      std::fputs(kLiveHelp, stdout);
+      return 0;
     }
+    if (!a.positional().empty())
+      throw UsageError("unexpected argument '" + a.positional()[0] + "' (see rolab live --help)");
+    device = a.value("--device").value_or("");
+    estimator = a.value("--estimator").value_or(estimator);
+    record = a.value("--record");
+    if (const auto d = a.value("--duration")) duration = parsePositive("--duration", *d, "seconds");
+    sets = a.values("--set");
+    seed = a.seed("--seed", seed);
+    quiet = a.flag("--quiet");
     if (device.empty()) throw UsageError("--device SPEC is required, e.g. --device dwm1001:/dev/ttyACM0\n\n" + std::string(kLiveHelp));
     spec = hw::parseDeviceSpec(device);
     est = scenarios::estimatorFromOverrides(estimator, sets);
     if (record && fs::exists(*record))
       throw UsageError("record folder '" + *record + "' already exists; remove it or choose another --record");
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "rolab live: %s\n", e.what());
-    return 2;
+    return reportFailure("live", e, 2);
   }
 
-  // Outputs go to DIR.partial (renamed when complete) or, without --record, to a scratch folder.
-  const fs::path staging = record ? fs::path(*record + ".partial")
-                                  : fs::temp_directory_path() / ("rolab_live_" + std::to_string(::getpid()));
-  std::error_code ec;
-  fs::remove_all(staging, ec);
-  struct Cleanup {
-    fs::path dir;
-    bool keep = false;
-    ~Cleanup() {
-      std::error_code e;
-      if (!keep) fs::remove_all(dir, e);
-    }
-  } cleanup{staging};
   try {
-    fs::create_directories(staging);
+    // Outputs go to DIR.partial (renamed when complete) or, without --record, to a scratch folder
+    // that is never committed (the destructor removes it).
+    StagedDir dir(record ? fs::path(*record)
+                         : fs::temp_directory_path() / ("rolab_live_" + std::to_string(::getpid())));
+    const fs::path& staging = dir.staging;
     g_stop.store(false);
     std::signal(SIGINT, onSignal);
     std::signal(SIGTERM, onSignal);
@@ -187,11 +133,9 @@ int liveCommand(const std::vector<std::string>& argv) {
     try {
       source = hw::openDevice(spec, opt);
     } catch (const hw::TransportError& e) {
-      std::fprintf(stderr, "rolab live: %s\n", e.what());
-      return 2;
+      return reportFailure("live", e, 2);
     } catch (const hw::DeviceSpecError& e) {
-      std::fprintf(stderr, "rolab live: %s\n", e.what());
-      return 2;
+      return reportFailure("live", e, 2);
     }
     const SourceInfo& info = source->info();
     if (!quiet) {
@@ -202,7 +146,7 @@ int liveCommand(const std::vector<std::string>& argv) {
     init.robot_radio = info.robot_radio;
     init.seed = seed;
     init.known_beacons = info.surveyed;
-    startBareTag(init, info.surveyed);
+    hw::startBareTag(init, info.surveyed);
     EstimatorRun run;
     run.label = est.label.empty() ? est.name : est.label;
     run.estimator = std::make_unique<PrintingEstimator>(makeEstimator(est), quiet);
@@ -236,13 +180,11 @@ int liveCommand(const std::vector<std::string>& argv) {
       j["set"] = eval::Json::array();
       for (const auto& kv : sets) j["set"].push(kv);
       writeFileAtomic(staging / "live.json", j.dump());
-      fs::rename(staging, *record);
-      cleanup.keep = true;
+      dir.commit();
       std::printf("%s\n", record->c_str());
     }
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "rolab live: %s\n", e.what());
-    return 1;
+    return reportFailure("live", e, 1);
   }
   return 0;
 }

@@ -21,17 +21,8 @@
 #include <string>
 #include <vector>
 
-#include "core/estimator.h"
-
 namespace rolab::tools {
 
 int liveCommand(const std::vector<std::string>& args);
-
-/// The start of an estimator on a stream without truth or odometry (a bare tag): at the centroid of
-/// the known beacons, position σ = the largest beacon distance from it (at least 1 m), heading
-/// unknown (σ = π), so the first ranges are not gated away wherever the tag is. Leaves `init`
-/// unchanged when there are no known beacons. Used by `live` and by `replay` of such a dataset, so
-/// both start the same way.
-void startBareTag(EstimatorInit& init, const std::vector<KnownBeacon>& surveyed);
 
 }  // namespace rolab::tools

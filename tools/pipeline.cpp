@@ -2,13 +2,13 @@
 
 #include <unistd.h>
 
-#include <Eigen/Cholesky>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <stdexcept>
 
+#include "eval/consistency.h"
 #include "render/belief_log.h"
 #include "render/renderer.h"
 
@@ -60,17 +60,12 @@ static void writeBeaconsCsv(const fs::path& path, const Estimate& e) {
 static void appendPoseError(std::string& text, long step, double time_s, const Estimate& e, const Pose2& truth,
                             double ms_step) {
   const Vec3 err(e.pose.x - truth.x, e.pose.y - truth.y, wrapAngle(e.pose.theta - truth.theta));
-  // NEES only where the covariance is positive definite: a failed Cholesky means the filter's own
-  // uncertainty is not a usable metric, and an empty cell says so instead of a huge number.
+  // An empty cell where the filter's covariance gives no NEES (eval::poseNees), not a huge number.
   std::string nees;
-  const Eigen::LLT<Mat3> llt(e.pose_cov);
-  if (llt.info() == Eigen::Success && e.pose_cov.allFinite()) {
-    const double v = err.dot(llt.solve(err));
-    if (std::isfinite(v)) {
-      char buf[32];
-      std::snprintf(buf, sizeof buf, "%.9g", v);
-      nees = buf;
-    }
+  if (const auto v = eval::poseNees(e.pose, e.pose_cov, truth)) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.9g", *v);
+    nees = buf;
   }
   char line[256];
   std::snprintf(line, sizeof line, "%ld,%.6f,%.9g,%.9g,%.9g,%.9g,%s,%.4f\n", step, time_s, err(0), err(1), err(2),

@@ -10,7 +10,7 @@ Reads STUDY_DIR/summary.json and STUDY_DIR/anees.csv and writes into STUDY_DIR/p
   nees_beacons.png  the same for beacons (n = 2), when an estimator maps beacons with covariances
   errors.png        distributions over runs of the path error (RMS position error of a run) and of
                     the final position error, one box per variation and estimator
-Exit status 3 when matplotlib is missing (rolab study prints how to install it).
+Exit status 3 when matplotlib is missing (this script prints how to install it).
 """
 import csv
 import json

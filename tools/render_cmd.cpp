@@ -1,19 +1,15 @@
 #include "tools/render_cmd.h"
 
-#include <fcntl.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <memory>
 #include <optional>
 #include <stdexcept>
 
 #include "render/belief_log.h"
 #include "render/renderer.h"
+#include "tools/cli.h"
 #include "tools/staged_dir.h"
 
 namespace rolab::tools {
@@ -42,20 +38,6 @@ const char* kRenderHelp =
     "  --no-frames      no PNG frames, only the video(s)\n"
     "  --quiet          no progress on stderr\n";
 
-struct UsageError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
-
-long parseLong(const std::string& opt, const std::string& v, long min) {
-  char* end = nullptr;
-  errno = 0;
-  const long n = std::strtol(v.c_str(), &end, 10);
-  if (v.empty() || *end != '\0' || errno != 0 || n < min) {
-    throw UsageError(opt + " needs an integer >= " + std::to_string(min) + ", got '" + v + "'");
-  }
-  return n;
-}
-
 struct RenderOptions {
   fs::path run_dir, out;
   std::optional<FrameLayout> layout;
@@ -67,50 +49,27 @@ struct RenderOptions {
 
 RenderOptions parse(const std::vector<std::string>& args) {
   RenderOptions o;
-  std::vector<std::string> positional;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    std::string a = args[i], value;
-    const auto eq = a.find('=');
-    const bool inline_value = a.rfind("--", 0) == 0 && eq != std::string::npos;
-    if (inline_value) value = a.substr(eq + 1), a = a.substr(0, eq);
-    auto val = [&]() -> std::string {
-      if (inline_value) return value;
-      if (i + 1 >= args.size()) throw UsageError(a + " needs a value");
-      return args[++i];
-    };
-    if (a == "--help" || a == "-h") {
-      o.help = true;
-    } else if (a == "--gif") {
-      o.gif = true;
-    } else if (a == "--no-frames") {
-      o.frames = false;
-    } else if (a == "--quiet") {
-      o.quiet = true;
-    } else if (a == "--out") {
-      o.out = val();
-    } else if (a == "--layout") {
-      const std::string v = val();
-      if (v == "overlay") o.layout = FrameLayout::kOverlay;
-      else if (v == "side-by-side") o.layout = FrameLayout::kSideBySide;
-      else throw UsageError("--layout must be overlay or side-by-side, got '" + v + "'");
-    } else if (a == "--fps") {
-      const std::string v = val();
-      char* end = nullptr;
-      const double f = std::strtod(v.c_str(), &end);
-      if (v.empty() || *end != '\0' || !(f > 0.0) || !std::isfinite(f)) throw UsageError("--fps needs a positive number, got '" + v + "'");
-      o.fps = f;
-    } else if (a == "--width" || a == "--height") {
-      const long n = parseLong(a, val(), 64);
-      if (n % 2 != 0 || n > 16384) throw UsageError(a + " must be even and at most 16384, got " + std::to_string(n));
-      (a == "--width" ? o.width : o.height) = static_cast<int>(n);
-    } else if (a == "--every") {
-      o.every = parseLong(a, val(), 1);
-    } else if (a.rfind("--", 0) == 0) {
-      throw UsageError("unknown option '" + a + "' (rolab render --help lists them)");
-    } else {
-      positional.push_back(a);
-    }
+  const Args a("render", args,
+               {{"--help", "--gif", "--no-frames", "--quiet"}, {"--out", "--layout", "--fps", "--width", "--height", "--every"}, {}});
+  o.help = a.flag("--help");
+  o.gif = a.flag("--gif");
+  o.frames = !a.flag("--no-frames");
+  o.quiet = a.flag("--quiet");
+  o.out = a.value("--out").value_or("");
+  if (const auto v = a.value("--layout")) {
+    if (*v == "overlay") o.layout = FrameLayout::kOverlay;
+    else if (*v == "side-by-side") o.layout = FrameLayout::kSideBySide;
+    else throw UsageError("--layout must be overlay or side-by-side, got '" + *v + "'");
   }
+  if (const auto v = a.value("--fps")) o.fps = parsePositive("--fps", *v);
+  for (const char* size : {"--width", "--height"}) {
+    if (!a.value(size)) continue;
+    const long n = a.whole(size, 0, 64);
+    if (n % 2 != 0 || n > 16384) throw UsageError(std::string(size) + " must be even and at most 16384, got " + std::to_string(n));
+    (std::string(size) == "--width" ? o.width : o.height) = static_cast<int>(n);
+  }
+  o.every = a.whole("--every", 1, 1);
+  const std::vector<std::string>& positional = a.positional();
   if (o.help) return o;
   if (positional.size() != 1) throw UsageError("expected one run folder\n\n" + std::string(kRenderHelp));
   if (o.width.has_value() != o.height.has_value()) throw UsageError("--width and --height go together");
@@ -121,12 +80,6 @@ RenderOptions parse(const std::vector<std::string>& args) {
   return o;
 }
 
-
-std::string selfDir() {
-  std::error_code ec;
-  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
-  return ec ? std::string() : p.parent_path().string();
-}
 
 }  // namespace
 
@@ -141,8 +94,7 @@ int renderCommand(const std::vector<std::string>& args) {
     }
     reader = std::make_unique<render::BeliefLogReader>(o.run_dir / render::kBeliefLogFile);
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "rolab render: %s\n", e.what());
-    return 2;
+    return reportFailure("render", e, 2);
   }
   try {
     const render::BeliefLogHeader& h = reader->header();
@@ -179,64 +131,10 @@ int renderCommand(const std::vector<std::string>& args) {
     out.commit();
     if (!o.quiet) std::fprintf(stderr, "rolab render: %ld frames (%dx%d, %g fps)\n", drawn, width, height, fps);
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "rolab render: %s\n", e.what());
-    return 1;
+    return reportFailure("render", e, 1);
   }
   std::printf("%s\n", o.out.string().c_str());
   return 0;
-}
-
-bool plotRun(const fs::path& run_dir, const std::string& cmd) {
-  std::vector<fs::path> candidates;
-  if (const char* env = std::getenv("ROLAB_PLOT_RUN_SCRIPT")) candidates.emplace_back(env);
-  if (const std::string d = selfDir(); !d.empty()) candidates.push_back(fs::path(d) / "plot_run.py");
-#ifdef ROLAB_TOOLS_DIR
-  candidates.push_back(fs::path(ROLAB_TOOLS_DIR) / "plot_run.py");
-#endif
-  fs::path script;
-  for (const auto& c : candidates) {
-    std::error_code ec;
-    if (fs::is_regular_file(c, ec)) {
-      script = c;
-      break;
-    }
-  }
-  if (script.empty()) {
-    std::fprintf(stderr, "rolab %s: plots skipped: plot_run.py not found beside rolab or in tools/ (set ROLAB_PLOT_RUN_SCRIPT)\n",
-                 cmd.c_str());
-    return false;
-  }
-  // Debian's /usr/bin/python3 has python3-matplotlib; another python3 first on PATH may not.
-  const std::string python = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
-  std::fflush(stdout);
-  std::fflush(stderr);
-  const pid_t pid = fork();
-  if (pid < 0) {
-    std::fprintf(stderr, "rolab %s: plots skipped: cannot start %s\n", cmd.c_str(), python.c_str());
-    return false;
-  }
-  if (pid == 0) {
-    // The script lists the PNGs it wrote on stdout; rolab's stdout is the run folder alone.
-    const int null = open("/dev/null", O_WRONLY);
-    if (null >= 0) dup2(null, STDOUT_FILENO);
-    execlp(python.c_str(), python.c_str(), script.c_str(), run_dir.c_str(), static_cast<char*>(nullptr));
-    _exit(127);
-  }
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-  }
-  if (!WIFEXITED(status) || WEXITSTATUS(status) == 127) {
-    std::fprintf(stderr, "rolab %s: plots skipped: could not run %s (install python3 and python3-matplotlib)\n", cmd.c_str(),
-                 python.c_str());
-    return false;
-  }
-  if (WEXITSTATUS(status) == 3) return false;  // the script said matplotlib is missing (one line)
-  if (WEXITSTATUS(status) != 0) {
-    std::fprintf(stderr, "rolab %s: plot_run.py failed (exit status %d); the run folder is complete\n", cmd.c_str(),
-                 WEXITSTATUS(status));
-    return false;
-  }
-  return true;
 }
 
 }  // namespace rolab::tools

@@ -2,7 +2,10 @@
 /// @file staged_dir.h
 /// @brief An output folder built as FINAL.partial and renamed to FINAL by commit(), so an
 /// interrupted or failed command never leaves a folder that looks complete. Without commit() the
-/// destructor removes the staging folder. Used by `rolab run`/`replay` and `rolab render`.
+/// destructor removes the staging folder. Used by `rolab run`/`replay`/`render`/`table`/`merge`
+/// and `rolab live --record` (without --record, live's scratch folder is one never committed).
+/// A study's runs are staged as FINAL.partial-PID by the study's pool instead (tools/study_runs.h),
+/// which renames or removes them itself when each child ends.
 #include <filesystem>
 #include <system_error>
 #include <utility>

@@ -36,7 +36,9 @@
 ///    the χ²_M bounds for the M ranges.
 /// Summaries hold no times, paths or host data and are sorted by variation, estimator and run, so
 /// sharded + merged, interrupted + resumed and uninterrupted studies give byte-identical files.
-#include <cstdint>
+///
+/// Where the parts live: the folder's data and the summary in eval/study_summary.h, the
+/// statistics in eval/consistency.h, the runs as child processes in tools/study_runs.h.
 #include <string>
 #include <vector>
 
@@ -45,51 +47,4 @@ namespace rolab::tools {
 int studyCommand(const std::vector<std::string>& args);
 int mergeCommand(const std::vector<std::string>& args);
 
-namespace study {
-
-/// Slice K of N (1-based K).
-struct Shard {
-  int index = 1;
-  int count = 1;
-};
-/// Parses "K/N" with 1 <= K <= N; throws std::invalid_argument with the reason.
-Shard parseShard(const std::string& text);
-bool inShard(long unit, const Shard& shard);
-
-/// Linear-interpolation percentile (p in [0, 1]) of `values`; NaN when empty.
-double percentile(std::vector<double> values, double p);
-
-struct Stats {
-  double mean, median, p95;  ///< NaN when there are no values
-};
-Stats describe(const std::vector<double>& values);
-
-/// Per-step ANEES: add() the NEES sum and count of one run at a step, in run order.
-class AneesSeries {
- public:
-  explicit AneesSeries(int dim) : dim_(dim) {}
-  void add(long step, double time_s, double nees_sum, long count);
-  struct Point {
-    long step;
-    double time_s;
-    long count;      ///< N_k: NEES values averaged at this step
-    double anees;    ///< mean NEES
-    double lower, upper;  ///< two-sided 95 % bounds for N_k
-  };
-  /// In step order.
-  std::vector<Point> points() const;
-  /// Fraction of steps with a value whose ANEES is within its bounds (NaN without steps).
-  static double insideFraction(const std::vector<Point>& points);
-  int dim() const { return dim_; }
-
- private:
-  struct Acc {
-    double time_s = 0.0, sum = 0.0;
-    long count = 0;
-  };
-  int dim_;
-  std::vector<std::pair<long, Acc>> steps_;  // sorted by step
-};
-
-}  // namespace study
 }  // namespace rolab::tools

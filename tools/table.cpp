@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -12,9 +13,10 @@
 
 #include "estimator/registry.h"
 #include "scenarios/loader.h"
-#include "scenarios/suggest.h"
+#include "tools/cli.h"
 #include "tools/commands.h"
 #include "tools/pipeline.h"
+#include "tools/staged_dir.h"
 
 namespace rolab::tools {
 
@@ -85,9 +87,7 @@ struct Mean {
   }
 };
 
-[[noreturn]] void usage(const std::string& message) {
-  throw std::invalid_argument(message);
-}
+[[noreturn]] void usage(const std::string& message) { throw UsageError(message); }
 
 }  // namespace
 
@@ -99,50 +99,28 @@ int tableCommand(const std::vector<std::string>& argv) {
   bool quiet = false;
   Scenario base;
   fs::path out_dir;
+  std::unique_ptr<StagedDir> staged;
   try {
-    const std::vector<std::string> options = {"--seeds", "--first-seed", "--out", "--set", "--quiet", "--help"};
-    for (std::size_t i = 0; i < argv.size(); ++i) {
-      const std::string& a = argv[i];
-      const auto value = [&]() -> std::string {
-        if (i + 1 >= argv.size()) usage("option " + a + " needs a value");
-        return argv[++i];
-      };
-      if (a == "--help" || a == "-h") {
-        std::fputs(kTableHelp, stdout);
-        return 0;
-      } else if (a == "--quiet") {
-        quiet = true;
-      } else if (a == "--seeds") {
-        const std::string v = value();
-        std::size_t used = 0;
-        seeds = std::stol(v, &used);
-        if (used != v.size() || seeds < 1) usage("--seeds: expected an integer >= 1, got '" + v + "'");
-      } else if (a == "--first-seed") {
-        const std::string v = value();
-        std::size_t used = 0;
-        first_seed = std::stoull(v, &used);
-        if (used != v.size()) usage("--first-seed: expected an integer >= 0, got '" + v + "'");
-      } else if (a == "--out") {
-        out = value();
-      } else if (a == "--set") {
-        sets.push_back(value());
-      } else if (a.rfind("--", 0) == 0) {
-        const auto near = scenarios::detail::closestMatch(a, options);
-        usage("unknown option '" + a + "'" + (near ? "; did you mean '" + *near + "'?" : ""));
-      } else if (!scenario_path) {
-        scenario_path = a;
-      } else {
-        usage("expected one scenario file, got '" + *scenario_path + "' and '" + a + "'");
-      }
+    const Args a("table", argv, {{"--quiet", "--help"}, {"--seeds", "--first-seed", "--out"}, {"--set"}});
+    if (a.flag("--help")) {
+      std::fputs(kTableHelp, stdout);
+      return 0;
     }
+    quiet = a.flag("--quiet");
+    seeds = a.whole("--seeds", seeds, 1);
+    if (const auto s = a.value("--first-seed")) first_seed = parseSeed("--first-seed", *s);
+    out = a.value("--out");
+    sets = a.values("--set");
+    const auto& positional = a.positional();
+    if (positional.size() > 1) usage("expected one scenario file, got '" + positional[0] + "' and '" + positional[1] + "'");
+    if (!positional.empty()) scenario_path = positional[0];
     if (!scenario_path) usage("expected a scenario file\n\n" + std::string(kTableHelp));
     base = scenarios::loadScenarioFile(*scenario_path, sets);
     if (base.estimators.empty()) usage(*scenario_path + ": the scenario lists no estimator to take settings from");
     out_dir = out ? fs::path(*out) : fs::path("runs") / ("table-" + base.name);
     if (fs::exists(out_dir)) usage("output folder '" + out_dir.string() + "' already exists; remove it or choose another --out");
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "rolab table: %s\n", e.what());
-    return 2;
+    return reportFailure("table", e, 2);
   }
 
   const std::uint64_t s0 = first_seed.value_or(base.seed);
@@ -150,7 +128,8 @@ int tableCommand(const std::vector<std::string>& argv) {
   std::vector<const Column*> columns;
   for (const Column& c : kColumns) columns.push_back(&c);
   try {
-    fs::create_directories(out_dir);
+    // Built as DIR.partial and renamed when the table is written: a table folder that exists is whole.
+    staged = std::make_unique<StagedDir>(out_dir);
     for (long k = 0; k < seeds; ++k) {
       Scenario scn = base;
       scn.seed = s0 + static_cast<std::uint64_t>(k);
@@ -168,7 +147,7 @@ int tableCommand(const std::vector<std::string>& argv) {
         scn.estimators.push_back(e);
       }
       const eval::Json metrics =
-          simulateToRunDir(scn, out_dir / ("seed-" + std::to_string(scn.seed)), /*quiet=*/true);
+          simulateToRunDir(scn, staged->staging / ("seed-" + std::to_string(scn.seed)), /*quiet=*/true);
       const eval::Json* est = metrics.find("estimators");
       for (const Column* c : columns) {
         const eval::Json* m = est != nullptr ? est->find(c->estimator) : nullptr;
@@ -181,8 +160,7 @@ int tableCommand(const std::vector<std::string>& argv) {
       if (!quiet) std::fprintf(stderr, "table: seed %llu done (%ld/%ld)\n", static_cast<unsigned long long>(scn.seed), k + 1, seeds);
     }
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "rolab table: %s\n", e.what());
-    return 1;
+    return reportFailure("table", e, 1);
   }
 
   // The seed's layout: methods across, metrics down; means over seeds in metres.
@@ -237,11 +215,11 @@ int tableCommand(const std::vector<std::string>& argv) {
   text += "\nthe seed (Djugash et al., ICRA 2006, real data): XTE 0.143/0.110, 0.189/0.160, 0.184/0.148, "
           "0.160/0.139, 0.189/0.161; RMS -, 0.177, 0.171, 0.124, 0.224\n";
   try {
-    writeFileAtomic(out_dir / "table.md", md);
-    writeFileAtomic(out_dir / "table.csv", csv);
+    writeFileAtomic(staged->staging / "table.md", md);
+    writeFileAtomic(staged->staging / "table.csv", csv);
+    staged->commit();
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "rolab table: %s\n", e.what());
-    return 1;
+    return reportFailure("table", e, 1);
   }
   std::fputs(text.c_str(), stdout);
   return 0;

@@ -103,7 +103,7 @@ TEST(LiveCli, BadUsageIsStatusTwoWithAClearMessage) {
   EXPECT_NE(r.err.find("/dev/rolab-no-such-tty: cannot open"), std::string::npos) << r.err;
   r = rolab("live --device linktrack:/dev/null --duration -1");
   EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.err.find("--duration needs a positive number"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--duration expects a positive number of seconds, got '-1'"), std::string::npos) << r.err;
   r = rolab("live --devcie x");
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find("unknown option '--devcie'"), std::string::npos) << r.err;

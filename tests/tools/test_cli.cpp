@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 #include "tests/support/cli.h"
 
 namespace fs = std::filesystem;
@@ -129,6 +130,78 @@ TEST(Cli, ReplayWithoutBeaconsKnownTellsWhy) {
   EXPECT_NE(WEXITSTATUS(pclose(p)), 0);
   EXPECT_NE(err.find("known beacon"), std::string::npos) << err;
   EXPECT_FALSE(fs::exists(tmp.path / "x"));
+}
+
+// ------------------------------------------------------------------ one command-line layer ----
+// Every command parses its options with tools/cli.h: the same mistake, the same message.
+
+struct UsageCase {
+  std::string args, message;
+};
+
+void expectUsageErrors(const std::vector<UsageCase>& cases) {
+  for (const UsageCase& c : cases) {
+    const Result r = runCmd(c.args);
+    EXPECT_EQ(r.status, 2) << c.args;
+    EXPECT_EQ(r.err, c.message + "\n") << c.args;
+    EXPECT_EQ(r.out, "") << c.args;
+  }
+}
+
+TEST(CliLayer, ABadNumberNamesTheOptionInEveryCommand) {
+  TempDir tmp;
+  const std::string out = (tmp.path / "x").string();
+  expectUsageErrors({
+      {"run " + kShort + " --seed=abc", "rolab run: --seed expects a whole number >= 0, got 'abc'"},
+      {"replay " + kPlaza + " --estimator=ekf-loc --seed=-3", "rolab replay: --seed expects a whole number >= 0, got '-3'"},
+      {"table " + kShort + " --seeds abc", "rolab table: --seeds expects a whole number >= 1, got 'abc'"},
+      {"table " + kShort + " --seeds=0", "rolab table: --seeds expects a whole number >= 1, got '0'"},
+      {"table " + kShort + " --first-seed=x", "rolab table: --first-seed expects a whole number >= 0, got 'x'"},
+      {"study s.yaml --out=" + out + " --jobs=many", "rolab study: --jobs expects a whole number from 1 to 4096, got 'many'"},
+      {"live --device=linktrack:/dev/null --duration=-1",
+       "rolab live: --duration expects a positive number of seconds, got '-1'"},
+      {"live --device linktrack:/dev/null --seed 1.5", "rolab live: --seed expects a whole number >= 0, got '1.5'"},
+      {"render " + out + " --every=0", "rolab render: --every expects a whole number >= 1, got '0'"},
+      {"render " + out + " --fps=fast", "rolab render: --fps expects a positive number, got 'fast'"},
+  });
+}
+
+TEST(CliLayer, ATypoGetsDidYouMeanAndAnythingElseTheHelpHint) {
+  expectUsageErrors({
+      {"run " + kShort + " --no-vidoe", "rolab run: unknown option '--no-vidoe'; did you mean '--no-video'?"},
+      {"replay " + kPlaza + " --estimater ekf-loc", "rolab replay: unknown option '--estimater'; did you mean '--estimator'?"},
+      {"table " + kShort + " --seed=3", "rolab table: unknown option '--seed'; did you mean '--seeds'?"},
+      {"study s.yaml --job 2", "rolab study: unknown option '--job'; did you mean '--jobs'?"},
+      {"merge a --ot b", "rolab merge: unknown option '--ot'; did you mean '--out'?"},
+      {"live --devcie x", "rolab live: unknown option '--devcie'; did you mean '--device'?"},
+      {"render r --fsp 3", "rolab render: unknown option '--fsp'; did you mean '--fps'?"},
+      {"run " + kShort + " --frobnicate", "rolab run: unknown option '--frobnicate' (see rolab run --help)"},
+      {"table " + kShort + " --frobnicate=1", "rolab table: unknown option '--frobnicate' (see rolab table --help)"},
+      {"render r --frobnicate", "rolab render: unknown option '--frobnicate' (see rolab render --help)"},
+  });
+}
+
+TEST(CliLayer, ValuesFlagsAndRepeatsFollowOneRule) {
+  expectUsageErrors({
+      {"run " + kShort + " --quiet=yes", "rolab run: --quiet takes no value"},
+      {"table " + kShort + " --out", "rolab table: --out needs a value"},
+      {"live --device a --device b", "rolab live: --device given more than once"},
+      {"render r --out a --out=b", "rolab render: --out given more than once"},
+      {"merge /rolab-no-such-study --out=/rolab-no-such-merge",
+       "rolab merge: /rolab-no-such-study is not a study folder (no study.json)"},
+  });
+}
+
+TEST(CliLayer, KeyEqualsValueMeansTheSameAsKeySpaceValue) {
+  TempDir tmp;
+  const fs::path a = tmp.path / "a", b = tmp.path / "b", t = tmp.path / "t";
+  ASSERT_EQ(runCmd("run " + kShort + " --quiet --no-video --no-plots --seed 4 --set range.sigma_m=0.2 --out " + a.string()).status, 0);
+  ASSERT_EQ(runCmd("run " + kShort + " --quiet --no-video --no-plots --seed=4 --set=range.sigma_m=0.2 --out=" + b.string()).status, 0);
+  for (const char* f : {"dataset/TD.txt", "estimates/ekf-loc.tum", "scenario.yaml"}) EXPECT_EQ(slurp(a / f), slurp(b / f)) << f;
+  const Result r = runCmd("table " + kShort + " --quiet --seeds=1 --first-seed=3 --out=" + t.string());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(fs::exists(t / "seed-3" / "metrics.json"));
+  EXPECT_NE(r.out.find("1 seed (3..3)"), std::string::npos) << r.out;
 }
 
 }  // namespace

@@ -18,14 +18,11 @@
 #include <thread>
 #include <vector>
 
-#include "core/chi2.h"
 #include "scenarios/loader.h"
 #include "scenarios/study.h"
-#include "tools/study.h"
 #include "tests/support/cli.h"
 
 namespace fs = std::filesystem;
-using rolab::tools::study::AneesSeries;
 
 namespace {
 
@@ -88,45 +85,6 @@ void expectSameSummaries(const fs::path& a, const fs::path& b) {
 }
 
 // ------------------------------------------------------------------------------ statistics ----
-
-TEST(StudyStats, PercentileInterpolatesBetweenOrderStatistics) {
-  using rolab::tools::study::percentile;
-  // Expected: h = 0.95·(5−1) = 3.8 -> 4 + 0.8·(5 − 4) = 4.8 (NumPy's default "linear").
-  EXPECT_DOUBLE_EQ(percentile({5, 1, 4, 2, 3}, 0.95), 4.8);
-  EXPECT_DOUBLE_EQ(percentile({3, 1, 2}, 0.5), 2.0);
-  EXPECT_DOUBLE_EQ(percentile({7}, 0.95), 7.0);
-  EXPECT_TRUE(std::isnan(percentile({}, 0.5)));
-  const auto s = rolab::tools::study::describe({1, 2, 3, 10});
-  EXPECT_DOUBLE_EQ(s.mean, 4.0);
-  EXPECT_DOUBLE_EQ(s.median, 2.5);
-}
-
-TEST(StudyStats, AneesBoundsMatchTheChiSquareTable) {
-  AneesSeries series(3);
-  for (int run = 0; run < 50; ++run) {
-    series.add(1, 0.1, 3.0, 1);  // mean 3: inside
-    series.add(2, 0.2, 4.0, 1);  // mean 4: above the upper bound 3.716
-  }
-  const auto points = series.points();
-  ASSERT_EQ(points.size(), 2u);
-  EXPECT_EQ(points[0].count, 50);
-  EXPECT_DOUBLE_EQ(points[0].anees, 3.0);
-  // docs/EVALUATION.md C1: N = 50, n = 3 -> [2.360, 3.716].
-  EXPECT_NEAR(points[0].lower, 2.360, 5e-4);
-  EXPECT_NEAR(points[0].upper, 3.716, 5e-4);
-  EXPECT_DOUBLE_EQ(AneesSeries::insideFraction(points), 0.5);
-}
-
-TEST(StudyStats, ShardsPartitionTheRuns) {
-  using rolab::tools::study::inShard;
-  using rolab::tools::study::parseShard;
-  for (long unit = 0; unit < 100; ++unit) {
-    int owners = 0;
-    for (int k = 1; k <= 3; ++k) owners += inShard(unit, parseShard(std::to_string(k) + "/3")) ? 1 : 0;
-    EXPECT_EQ(owners, 1) << unit;
-  }
-  for (const char* bad : {"0/3", "4/3", "3", "a/b", "1/0", "-1/2"}) EXPECT_THROW(parseShard(bad), std::invalid_argument) << bad;
-}
 
 TEST(StudyStats, RunSeedsDependOnTheRunNotTheVariation) {
   using rolab::scenarios::runSeed;

@@ -1,8 +1,8 @@
-#include "scenarios/suggest.h"
+#include "core/suggest.h"
 
 #include <gtest/gtest.h>
 
-namespace rolab::scenarios::detail {
+namespace rolab {
 namespace {
 
 TEST(Suggest, EditDistance) {
@@ -30,4 +30,4 @@ TEST(Suggest, MessageListsKeysWhenNothingIsClose) {
 }
 
 }  // namespace
-}  // namespace rolab::scenarios::detail
+}  // namespace rolab

@@ -1,9 +1,9 @@
-#include "scenarios/suggest.h"
+#include "core/suggest.h"
 
 #include <algorithm>
 #include <numeric>
 
-namespace rolab::scenarios::detail {
+namespace rolab {
 
 std::size_t editDistance(std::string_view a, std::string_view b) {
   // One rolling row is enough: each cell only needs its left, upper and upper-left neighbours.
@@ -50,4 +50,4 @@ std::string unknownKeyMessage(std::string_view typed, const std::vector<std::str
   return unknownMessage("unknown key", typed, candidates, "valid keys are");
 }
 
-}  // namespace rolab::scenarios::detail
+}  // namespace rolab
