@@ -137,16 +137,32 @@ class Json::Parser {
     ++i_;
     return out;
   }
-  Json object(int depth) {
+  /// The elements of an object or array up to `close`, each read by each(); at the opening bracket.
+  template <class Each>
+  void elements(char close, Each each) {
     ++i_;
-    Json out = Json::object();
-    Object& o = std::get<Object>(out.v_);
     skip();
-    if (at('}')) {
+    if (at(close)) {
       ++i_;
-      return out;
+      return;
     }
     for (;;) {
+      each();
+      skip();
+      if (at(',')) {
+        ++i_;
+      } else if (at(close)) {
+        ++i_;
+        return;
+      } else {
+        fail(std::string("expected ',' or '") + close + "'");
+      }
+    }
+  }
+  Json object(int depth) {
+    Json out = Json::object();
+    Object& o = std::get<Object>(out.v_);
+    elements('}', [&] {
       skip();
       if (!at('"')) fail("expected a key in quotes");
       std::string key = str();
@@ -154,40 +170,14 @@ class Json::Parser {
       if (!at(':')) fail("expected ':'");
       ++i_;
       o.emplace_back(std::move(key), value(depth + 1));
-      skip();
-      if (at(',')) {
-        ++i_;
-        continue;
-      }
-      if (at('}')) {
-        ++i_;
-        return out;
-      }
-      fail("expected ',' or '}'");
-    }
+    });
+    return out;
   }
   Json array(int depth) {
-    ++i_;
     Json out = Json::array();
     Array& a = std::get<Array>(out.v_);
-    skip();
-    if (at(']')) {
-      ++i_;
-      return out;
-    }
-    for (;;) {
-      a.push_back(value(depth + 1));
-      skip();
-      if (at(',')) {
-        ++i_;
-        continue;
-      }
-      if (at(']')) {
-        ++i_;
-        return out;
-      }
-      fail("expected ',' or ']'");
-    }
+    elements(']', [&] { a.push_back(value(depth + 1)); });
+    return out;
   }
   Json value(int depth) {
     if (depth > 64) fail("nested too deeply");

@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "core/suggest.h"
 #include "tools/commands.h"
 #include "tools/study.h"
 #include "tools/live.h"
@@ -58,6 +59,8 @@ int main(int argc, char** argv) {
   if (cmd == "live") return rolab::tools::liveCommand(args);
   if (cmd == "table") return rolab::tools::tableCommand(args);
   if (cmd == "render") return rolab::tools::renderCommand(args);
-  std::fprintf(stderr, "rolab: unknown command '%s'\n\n%s", cmd.c_str(), kUsage);
+  const auto near = rolab::closestMatch(cmd, {"run", "replay", "study", "merge", "live", "table", "render"});
+  std::fprintf(stderr, "rolab: unknown command '%s'%s\n\n%s", cmd.c_str(),
+               near ? ("; did you mean '" + *near + "'?").c_str() : "", kUsage);
   return 2;
 }

@@ -1,6 +1,6 @@
 rolab_add_test(hw
   SOURCES test_readers.cpp test_malformed.cpp test_writer.cpp test_source.cpp
-          test_decoders.cpp test_fuzz_corpus.cpp test_transport.cpp
+          test_decoders.cpp test_fuzz_corpus.cpp test_transport.cpp test_estimator_start.cpp
   DEPS rolab::hw)
 target_link_libraries(test_hw PRIVATE util)  # openpty
 # Devices end to end (pty → serial → decoder → EKF → replays); needs an estimator.

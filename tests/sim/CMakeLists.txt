@@ -1,6 +1,6 @@
 rolab_add_test(sim
   SOURCES test_motion.cpp test_sensors.cpp test_determinism.cpp test_uwb_effects.cpp test_sonar.cpp test_beacons.cpp
-          test_kinematics.cpp test_golden.cpp
+          test_kinematics.cpp test_golden.cpp test_truth_writer.cpp
   DEPS rolab::sim)
 
 # Every simulator scenario runs as a short headless test (5 simulated seconds, no video).

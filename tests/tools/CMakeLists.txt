@@ -2,3 +2,4 @@ rolab_add_test(tools SOURCES test_cli.cpp test_registry.cpp DEPS rolab::estimato
 add_dependencies(test_tools rolab)
 rolab_add_test(study SOURCES test_study.cpp DEPS rolab::tools)
 add_dependencies(test_study rolab)
+rolab_add_test(tools_cli SOURCES test_cli_args.cpp DEPS rolab::tools)

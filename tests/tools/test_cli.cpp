@@ -181,6 +181,12 @@ TEST(CliLayer, ATypoGetsDidYouMeanAndAnythingElseTheHelpHint) {
   });
 }
 
+TEST(CliLayer, AMistypedCommandGetsDidYouMean) {
+  const Result r = runCmd("rnu " + kShort);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err.rfind("rolab: unknown command 'rnu'; did you mean 'run'?\n\nrolab - range-only", 0), 0u) << r.err;
+}
+
 TEST(CliLayer, ValuesFlagsAndRepeatsFollowOneRule) {
   expectUsageErrors({
       {"run " + kShort + " --quiet=yes", "rolab run: --quiet takes no value"},
