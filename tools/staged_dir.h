@@ -4,9 +4,9 @@
 /// interrupted or failed command never leaves a folder that looks complete. Without commit() the
 /// destructor removes the staging folder. Used by `rolab run`/`replay`/`render`/`table`/`merge`
 /// and `rolab live --record` (without --record, live's scratch folder is one never committed).
-/// A study's runs are staged as FINAL.partial-PID by the study's pool instead (tools/study_runs.h),
-/// which renames or removes them itself when each child ends.
+/// A study's runs use the suffix ".partial-PID" (tools/study_runs.h).
 #include <filesystem>
+#include <string>
 #include <system_error>
 #include <utility>
 
@@ -16,9 +16,9 @@ struct StagedDir {
   std::filesystem::path final_dir, staging;
   bool committed = false;
 
-  /// Creates FINAL.partial afresh (removing a stale one).
-  explicit StagedDir(std::filesystem::path f) : final_dir(std::move(f)) {
-    staging = final_dir.string() + ".partial";
+  /// Creates FINAL<suffix> afresh (removing a stale one), with FINAL's parent folders.
+  explicit StagedDir(std::filesystem::path f, const std::string& suffix = ".partial") : final_dir(std::move(f)) {
+    staging = final_dir.string() + suffix;
     std::filesystem::remove_all(staging);
     std::filesystem::create_directories(staging);
   }

@@ -55,8 +55,9 @@ std::string lastLine(const fs::path& p) {
   return last;
 }
 
-pid_t startRun(const eval::StudyInfo& s, const StudyJob& job, int lock_fd) {
-  fs::create_directories(job.staging);
+pid_t startRun(const eval::StudyInfo& s, StudyJob& job, int lock_fd) {
+  job.dir = std::make_unique<StagedDir>(job.final_dir, ".partial-" + std::to_string(getpid()));
+  const fs::path& staging = job.dir->staging;
   // --no-plots: the study plots its summary; per-run plots would cost seconds of Python per run.
   std::vector<std::string> args = {s.scenario_path, "--quiet", "--no-video", "--no-plots", "--seed", std::to_string(job.seed)};
   for (const auto& o : s.variations[static_cast<std::size_t>(job.variation)].overrides) {
@@ -64,11 +65,11 @@ pid_t startRun(const eval::StudyInfo& s, const StudyJob& job, int lock_fd) {
     args.push_back(o);
   }
   args.push_back("--out");
-  args.push_back((job.staging / "run").string());
+  args.push_back((staging / "run").string());
   // Forking without exec saves loading the binary's libraries again, which costs more CPU
   // (~0.2 s) than a short run itself.
-  return forkChild([&args] { return runCommand(args); }, (job.staging / "stdout.txt").string(),
-                   (job.staging / "stderr.txt").string(), lock_fd);
+  return forkChild([&args] { return runCommand(args); }, (staging / "stdout.txt").string(),
+                   (staging / "stderr.txt").string(), lock_fd);
 }
 
 std::string describeStatus(int status, bool timed_out, const StudyJob& job, double limit_s) {
@@ -83,7 +84,7 @@ std::string describeStatus(int status, bool timed_out, const StudyJob& job, doub
   }
   if (WIFEXITED(status) && WEXITSTATUS(status) != 0) {
     std::string r = "exit status " + std::to_string(WEXITSTATUS(status));
-    const std::string last = lastLine(job.staging / "stderr.txt");
+    const std::string last = lastLine(job.dir->staging / "stderr.txt");
     if (!last.empty()) r += ": " + last;
     return r;
   }
@@ -92,12 +93,13 @@ std::string describeStatus(int status, bool timed_out, const StudyJob& job, doub
 
 /// Writes the unit's entry.json and renames its staging folder into place; returns the reason it
 /// failed (empty when it finished).
-std::string finishRun(const StudyJob& job, int status, bool timed_out, double wall_s, const eval::StudyInfo& s) {
+std::string finishRun(StudyJob& job, int status, bool timed_out, double wall_s, const eval::StudyInfo& s) {
+  const fs::path& staging = job.dir->staging;
   std::string reason = describeStatus(status, timed_out, job, s.time_limit_s);
-  if (reason.empty() && !fs::is_regular_file(job.staging / "run" / "metrics.json")) reason = "no run folder written";
+  if (reason.empty() && !fs::is_regular_file(staging / "run" / "metrics.json")) reason = "no run folder written";
   std::error_code ec;
-  fs::remove(job.staging / "stdout.txt", ec);
-  if (!reason.empty()) fs::remove_all(job.staging / "run.partial", ec);
+  fs::remove(staging / "stdout.txt", ec);
+  if (!reason.empty()) fs::remove_all(staging / "run.partial", ec);
   eval::Json e = eval::Json::object();
   e["variation"] = job.variation;
   e["variation_name"] = s.variations[static_cast<std::size_t>(job.variation)].name;
@@ -107,9 +109,8 @@ std::string finishRun(const StudyJob& job, int status, bool timed_out, double wa
   e["reason"] = reason;
   e["command"] = runCommandLine(s, job.variation, job.seed);
   e["wall_s"] = wall_s;
-  writeFileAtomic(job.staging / "entry.json", e.dump() + "\n");
-  fs::create_directories(job.final_dir.parent_path());
-  fs::rename(job.staging, job.final_dir);
+  writeFileAtomic(staging / "entry.json", e.dump() + "\n");
+  job.dir->commit();
   return reason;
 }
 
@@ -135,7 +136,6 @@ std::vector<StudyJob> pendingJobs(const eval::StudyInfo& s, const fs::path& root
       job.run = i;
       job.seed = scenarios::runSeed(s.seed, i);
       job.final_dir = final_dir;
-      job.staging = final_dir.string() + ".partial-" + std::to_string(getpid());
       pending.push_back(std::move(job));
     }
   }
@@ -149,7 +149,7 @@ StudyPoolResult runStudyJobs(const eval::StudyInfo& s, std::vector<StudyJob> pen
   PoolHooks hooks;
   hooks.start = [&](std::size_t t) { return startRun(s, pending[t], lock_fd); };
   hooks.finished = [&](std::size_t t, int status, bool timed_out, double wall_s) {
-    const StudyJob& job = pending[t];
+    StudyJob& job = pending[t];
     const std::string reason = finishRun(job, status, timed_out, wall_s, s);
     if (reason.empty()) return;
     ++result.failed;
@@ -157,10 +157,7 @@ StudyPoolResult runStudyJobs(const eval::StudyInfo& s, std::vector<StudyJob> pen
       std::fprintf(stderr, "%srolab study: %s run %d failed: %s\n", isatty(STDERR_FILENO) == 1 ? "\r\033[K" : "",
                    s.variations[static_cast<std::size_t>(job.variation)].name.c_str(), job.run, reason.c_str());
   };
-  hooks.abandoned = [&](std::size_t t) {
-    std::error_code ec;
-    fs::remove_all(pending[t].staging, ec);
-  };
+  hooks.abandoned = [&](std::size_t t) { pending[t].dir.reset(); };  // removes the staging folder
   hooks.tick = [&](long executed) { progress.update(executed); };
   const PoolOutcome out = runPool(pending.size(), jobs, s.time_limit_s, hooks);
   result.executed = out.executed;

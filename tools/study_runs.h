@@ -5,9 +5,11 @@
 /// finished one renamed into runs/vVVV/rRRRRR/ with its entry.json.
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <vector>
 
 #include "eval/study_summary.h"
+#include "tools/staged_dir.h"
 
 namespace rolab::tools {
 
@@ -16,7 +18,10 @@ struct StudyJob {
   long unit = 0;
   int variation = 0, run = 0;
   std::uint64_t seed = 0;
-  std::filesystem::path staging, final_dir;  ///< built in staging, renamed to final_dir
+  std::filesystem::path final_dir;
+  /// FINAL.partial-PID while the unit runs (created when it starts, renamed when it ends, removed
+  /// when the study is interrupted).
+  std::unique_ptr<StagedDir> dir;
 };
 
 /// The folder of unit (variation, run) under the study folder `root`.
