@@ -14,7 +14,7 @@ namespace rolab::tools {
 /// renamed when complete; it must not exist). Returns metrics.json's content. Throws on failure.
 /// `rolab run` and `rolab table` share it.
 eval::Json simulateToRunDir(const Scenario& scn, const std::filesystem::path& run_dir, bool quiet);
-/// rolab table SCENARIO: the Djugash seed's results table (five methods on the same frames).
+/// rolab table SCENARIO: the results table of Djugash et al. 2006 (five methods on the same frames).
 int tableCommand(const std::vector<std::string>& args);
 int runCommand(const std::vector<std::string>& args);
 int replayCommand(const std::vector<std::string>& args);

@@ -1,4 +1,4 @@
-// rolab table: the Djugash seed's results table. Every seed is one simulation whose frames feed
+// rolab table: the results table of Djugash et al. 2006. Every seed is one simulation whose frames feed
 // all five methods side by side (one pipeline run), so the columns differ only by method.
 #include <algorithm>
 #include <cmath>
@@ -163,7 +163,7 @@ int tableCommand(const std::vector<std::string>& argv) {
     return reportFailure("table", e, 1);
   }
 
-  // The seed's layout: methods across, metrics down; means over seeds in metres.
+  // The layout of Djugash et al. 2006: methods across, metrics down; means over seeds in metres.
   std::string text;
   char line[512];
   std::snprintf(line, sizeof line, "%s, %ld seed%s (%llu..%llu), mean over seeds [m]\n\n", base.name.c_str(), seeds,
