@@ -27,7 +27,7 @@ const std::string kRolab = std::string(ROLAB_BINARY_DIR) + "/bin/rolab";
 // Two estimators (ekf-loc, rbpf-mc): particles, beacon samples and modes in every frame.
 const std::string kShort = std::string(ROLAB_SOURCE_DIR) + "/tests/render/short_rbpf.yaml";
 
-using rolab::test::TempDir;
+using rolab::test::ScratchDir;
 using Result = rolab::test::CommandResult;
 
 /// Runs rolab with DISPLAY unset (rendering must not need one); captures stdout and stderr.
@@ -40,8 +40,8 @@ Result rolab(const std::string& args, const std::string& env = "") {
 class RenderCli : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    tmp_ = new TempDir;
-    run_ = tmp_->path / "run";
+    tmp_ = new ScratchDir;
+    run_ = tmp_->path() / "run";
     const Result r = rolab("run " + kShort + " --quiet --no-plots --out " + run_.string());
     ASSERT_EQ(r.status, 0) << r.err;
   }
@@ -51,10 +51,10 @@ class RenderCli : public ::testing::Test {
   }
   Result render(const std::string& args) { return rolab("render " + args); }
 
-  static TempDir* tmp_;
+  static ScratchDir* tmp_;
   static fs::path run_;
 };
-TempDir* RenderCli::tmp_ = nullptr;
+ScratchDir* RenderCli::tmp_ = nullptr;
 fs::path RenderCli::run_;
 
 TEST_F(RenderCli, RerenderedFramesEqualTheRunsFramesPixelForPixel) {
@@ -71,7 +71,7 @@ TEST_F(RenderCli, RerenderedFramesEqualTheRunsFramesPixelForPixel) {
     EXPECT_GT(particles, 0u);
     EXPECT_GT(samples, 0u);
   }
-  const fs::path out = tmp_->path / "same";
+  const fs::path out = tmp_->path() / "same";
   const Result r = render(run_.string() + " --quiet --out " + out.string());
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_EQ(r.out, out.string() + "\n");
@@ -90,7 +90,7 @@ TEST_F(RenderCli, RerenderedFramesEqualTheRunsFramesPixelForPixel) {
   EXPECT_EQ(frames, 30);  // 120 steps, one frame every 4
   // Every third logged frame: the skipped records still extend the paths, so frame 3 is the run's
   // frame 9 exactly.
-  const fs::path every = tmp_->path / "every3";
+  const fs::path every = tmp_->path() / "every3";
   ASSERT_EQ(render(run_.string() + " --quiet --every 3 --out " + every.string()).status, 0);
   EXPECT_TRUE(readPng(every / "frames" / "frame_00003.png").rgb == readPng(run_ / "frames" / "frame_00009.png").rgb);
   EXPECT_FALSE(fs::exists(out / "frames" / "frame_00030.png"));
@@ -99,7 +99,7 @@ TEST_F(RenderCli, RerenderedFramesEqualTheRunsFramesPixelForPixel) {
 }
 
 TEST_F(RenderCli, OtherSizeLayoutEveryAndGif) {
-  const fs::path out = tmp_->path / "other";
+  const fs::path out = tmp_->path() / "other";
   const Result r =
       render(run_.string() + " --quiet --width 160 --height 120 --layout side-by-side --every 3 --fps 5 --gif --out " + out.string());
   ASSERT_EQ(r.status, 0) << r.err;
@@ -117,11 +117,11 @@ TEST_F(RenderCli, OtherSizeLayoutEveryAndGif) {
 
 TEST_F(RenderCli, ClearErrorsForMissingTruncatedAndUnknownLogs) {
   // Not a run folder.
-  Result r = render((tmp_->path / "nowhere").string());
+  Result r = render((tmp_->path() / "nowhere").string());
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find("no such run folder"), std::string::npos) << r.err;
   // A run folder without a log.
-  const fs::path bare = tmp_->path / "bare";
+  const fs::path bare = tmp_->path() / "bare";
   fs::create_directories(bare);
   r = render(bare.string());
   EXPECT_EQ(r.status, 2);
@@ -144,11 +144,11 @@ TEST_F(RenderCli, ClearErrorsForMissingTruncatedAndUnknownLogs) {
 }
 
 TEST_F(RenderCli, NoLogWithoutVideoUnderAutoAndALogWhenAskedFor) {
-  const fs::path quiet = tmp_->path / "novideo";
+  const fs::path quiet = tmp_->path() / "novideo";
   Result r = rolab("run " + kShort + " --quiet --no-plots --no-video --out " + quiet.string());
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_FALSE(fs::exists(quiet / "beliefs.bin"));
-  const fs::path logged = tmp_->path / "logonly";
+  const fs::path logged = tmp_->path() / "logonly";
   r = rolab("run " + kShort + " --quiet --no-plots --no-video --set output.log_beliefs=true --out " + logged.string());
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_FALSE(fs::exists(logged / "video.mp4"));
@@ -164,13 +164,13 @@ TEST_F(RenderCli, NoLogWithoutVideoUnderAutoAndALogWhenAskedFor) {
 TEST_F(RenderCli, MissingEncoderIsAClearErrorAndLeavesNothing) {
   // OpenCV's switch for its FFmpeg backend: without it there is no H.264 encoder.
   const std::string no_ffmpeg = "OPENCV_VIDEOIO_PRIORITY_FFMPEG=0";
-  const fs::path run = tmp_->path / "noenc_run";
+  const fs::path run = tmp_->path() / "noenc_run";
   Result r = rolab("run " + kShort + " --quiet --no-plots --out " + run.string(), no_ffmpeg);
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.err.find("no H.264 encoder"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(run));
   EXPECT_FALSE(fs::exists(run.string() + ".partial"));
-  const fs::path out = tmp_->path / "noenc_render";
+  const fs::path out = tmp_->path() / "noenc_render";
   r = rolab("render " + run_.string() + " --quiet --out " + out.string(), no_ffmpeg);
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.err.find("no H.264 encoder"), std::string::npos) << r.err;
@@ -182,7 +182,7 @@ bool pythonHasMatplotlib() { return std::system("/usr/bin/python3 -c 'import mat
 
 TEST_F(RenderCli, RunWritesPlotsOfTheRunFolder) {
   if (!pythonHasMatplotlib()) GTEST_SKIP() << "/usr/bin/python3 has no matplotlib";
-  const fs::path run = tmp_->path / "plots_run";
+  const fs::path run = tmp_->path() / "plots_run";
   const Result r = rolab("run " + kShort + " --quiet --no-video --out " + run.string());
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_EQ(r.out, run.string() + "\n");  // the script's own output does not reach rolab's stdout
@@ -199,11 +199,11 @@ TEST_F(RenderCli, RunWritesPlotsOfTheRunFolder) {
 TEST_F(RenderCli, MissingMatplotlibWarnsOnceAndTheRunSucceeds) {
   // The real plot_run.py beside a matplotlib.py that fails to import: Python searches the
   // script's folder first, so this is what a python3 without matplotlib sees.
-  const fs::path fake = tmp_->path / "fake_tools";
+  const fs::path fake = tmp_->path() / "fake_tools";
   fs::create_directories(fake);
   fs::copy_file(fs::path(ROLAB_SOURCE_DIR) / "tools" / "plot_run.py", fake / "plot_run.py");
   std::ofstream(fake / "matplotlib.py") << "raise ImportError('no matplotlib here')\n";
-  const fs::path run = tmp_->path / "noplots_run";
+  const fs::path run = tmp_->path() / "noplots_run";
   const Result r = rolab("run " + kShort + " --quiet --no-video --out " + run.string(),
                          "ROLAB_PLOT_RUN_SCRIPT=" + (fake / "plot_run.py").string());
   ASSERT_EQ(r.status, 0) << r.err;

@@ -1,6 +1,6 @@
 #pragma once
 /// @file cli.h
-/// @brief For tests that run the rolab binary: a scratch folder and one command runner.
+/// @brief For tests that run the rolab binary: one command runner (and the common scratch folder).
 #include <stdlib.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -11,22 +11,9 @@
 #include <sstream>
 #include <string>
 
-namespace rolab::test {
+#include "tests/support/scratch_dir.h"
 
-/// A fresh folder /tmp/<prefix>XXXXXX, removed with everything in it at destruction.
-struct TempDir {
-  std::filesystem::path path;
-  explicit TempDir(const std::string& prefix = "rolab_test_") {
-    std::string tmpl = "/tmp/" + prefix + "XXXXXX";
-    path = mkdtemp(tmpl.data());
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-};
+namespace rolab::test {
 
 struct CommandResult {
   int status = -1;  ///< exit status, -1 when killed by a signal

@@ -19,7 +19,7 @@ const std::string kRolab = std::string(ROLAB_BINARY_DIR) + "/bin/rolab";
 const std::string kShort = std::string(ROLAB_SOURCE_DIR) + "/tests/tools/short.yaml";
 const std::string kPlaza = std::string(ROLAB_SOURCE_DIR) + "/tests/data/plaza1";
 
-using rolab::test::TempDir;
+using rolab::test::ScratchDir;
 using Result = rolab::test::CommandResult;
 
 Result runCmd(const std::string& args) { return rolab::test::runCommand(kRolab + " " + args); }
@@ -39,8 +39,8 @@ double jsonNumber(const std::string& json, const std::string& key) {
 }
 
 TEST(Cli, RunWritesTheRunFolderLayout) {
-  TempDir tmp;
-  const fs::path out = tmp.path / "run";
+  ScratchDir tmp;
+  const fs::path out = tmp.path() / "run";
   const Result r = runCmd("run " + kShort + " --quiet --out " + out.string());
   ASSERT_EQ(r.status, 0);
   EXPECT_EQ(r.out, out.string() + "\n");  // stdout is the run folder
@@ -72,8 +72,8 @@ TEST(Cli, RunWritesTheRunFolderLayout) {
 }
 
 TEST(Cli, SameSeedIsByteIdenticalDifferentSeedDiffers) {
-  TempDir tmp;
-  const fs::path a = tmp.path / "a", b = tmp.path / "b", c = tmp.path / "c";
+  ScratchDir tmp;
+  const fs::path a = tmp.path() / "a", b = tmp.path() / "b", c = tmp.path() / "c";
   ASSERT_EQ(runCmd("run " + kShort + " --quiet --no-video --no-plots --out " + a.string()).status, 0);
   ASSERT_EQ(runCmd("run " + kShort + " --quiet --no-video --no-plots --out " + b.string()).status, 0);
   ASSERT_EQ(runCmd("run " + kShort + " --quiet --no-video --no-plots --seed 4 --out " + c.string()).status, 0);
@@ -85,12 +85,12 @@ TEST(Cli, SameSeedIsByteIdenticalDifferentSeedDiffers) {
 }
 
 TEST(Cli, BadScenarioExitsNonZeroAndWritesNothing) {
-  TempDir tmp;
-  const fs::path bad = tmp.path / "bad.yaml";
+  ScratchDir tmp;
+  const fs::path bad = tmp.path() / "bad.yaml";
   std::string text = slurp(kShort);
   text.replace(text.find("sigma_m: 0.1, max_range_m"), 12, "sigma_m: -1.0");
   std::ofstream(bad) << text;
-  const fs::path out = tmp.path / "run";
+  const fs::path out = tmp.path() / "run";
   FILE* p = popen((kRolab + " run " + bad.string() + " --out " + out.string() + " 2>&1").c_str(), "r");
   char buf[4096];
   std::string err(buf, fread(buf, 1, sizeof buf, p));
@@ -110,8 +110,8 @@ TEST(Cli, UnknownOptionIsRejectedWithASuggestion) {
 }
 
 TEST(Cli, ReplayPlaza1WithKnownBeaconsBeatsThePrototype) {
-  TempDir tmp;
-  const fs::path out = tmp.path / "plaza";
+  ScratchDir tmp;
+  const fs::path out = tmp.path() / "plaza";
   const Result r = runCmd("replay " + kPlaza + " --estimator ekf-loc --beacons-known --quiet --no-plots --set range.scale=0.934 "
                           "--set range.offset=0.02 --set range.sigma_m=0.6 --set motion.alpha_dd=0.15 --set motion.alpha_tt=0.0001 "
                           "--set motion.alpha_td=0.0001 --out " + out.string());
@@ -123,13 +123,13 @@ TEST(Cli, ReplayPlaza1WithKnownBeaconsBeatsThePrototype) {
 }
 
 TEST(Cli, ReplayWithoutBeaconsKnownTellsWhy) {
-  TempDir tmp;
-  FILE* p = popen((kRolab + " replay " + kPlaza + " --estimator ekf-loc --quiet --out " + (tmp.path / "x").string() + " 2>&1").c_str(), "r");
+  ScratchDir tmp;
+  FILE* p = popen((kRolab + " replay " + kPlaza + " --estimator ekf-loc --quiet --out " + (tmp.path() / "x").string() + " 2>&1").c_str(), "r");
   char buf[4096];
   std::string err(buf, fread(buf, 1, sizeof buf, p));
   EXPECT_NE(WEXITSTATUS(pclose(p)), 0);
   EXPECT_NE(err.find("known beacon"), std::string::npos) << err;
-  EXPECT_FALSE(fs::exists(tmp.path / "x"));
+  EXPECT_FALSE(fs::exists(tmp.path() / "x"));
 }
 
 // ------------------------------------------------------------------ one command-line layer ----
@@ -149,8 +149,8 @@ void expectUsageErrors(const std::vector<UsageCase>& cases) {
 }
 
 TEST(CliLayer, ABadNumberNamesTheOptionInEveryCommand) {
-  TempDir tmp;
-  const std::string out = (tmp.path / "x").string();
+  ScratchDir tmp;
+  const std::string out = (tmp.path() / "x").string();
   expectUsageErrors({
       {"run " + kShort + " --seed=abc", "rolab run: --seed expects a whole number >= 0, got 'abc'"},
       {"replay " + kPlaza + " --estimator=ekf-loc --seed=-3", "rolab replay: --seed expects a whole number >= 0, got '-3'"},
@@ -199,8 +199,8 @@ TEST(CliLayer, ValuesFlagsAndRepeatsFollowOneRule) {
 }
 
 TEST(CliLayer, KeyEqualsValueMeansTheSameAsKeySpaceValue) {
-  TempDir tmp;
-  const fs::path a = tmp.path / "a", b = tmp.path / "b", t = tmp.path / "t";
+  ScratchDir tmp;
+  const fs::path a = tmp.path() / "a", b = tmp.path() / "b", t = tmp.path() / "t";
   ASSERT_EQ(runCmd("run " + kShort + " --quiet --no-video --no-plots --seed 4 --set range.sigma_m=0.2 --out " + a.string()).status, 0);
   ASSERT_EQ(runCmd("run " + kShort + " --quiet --no-video --no-plots --seed=4 --set=range.sigma_m=0.2 --out=" + b.string()).status, 0);
   for (const char* f : {"dataset/TD.txt", "estimates/ekf-loc.tum", "scenario.yaml"}) EXPECT_EQ(slurp(a / f), slurp(b / f)) << f;

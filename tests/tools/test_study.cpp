@@ -31,7 +31,7 @@ const std::string kStudies = std::string(ROLAB_SOURCE_DIR) + "/scenarios/studies
 const std::string kExample = kStudies + "/ekf_loc_consistency.yaml";
 const std::string kBenign = kStudies + "/benign_loc.yaml";
 
-using rolab::test::TempDir;
+using rolab::test::ScratchDir;
 using Result = rolab::test::CommandResult;
 
 std::string slurp(const fs::path& p) {
@@ -96,9 +96,9 @@ TEST(StudyStats, RunSeedsDependOnTheRunNotTheVariation) {
 // ------------------------------------------------------------------------------ study files ----
 
 TEST(StudyFile, BadOverrideIsReportedWhereTheStudyFileWritesIt) {
-  TempDir tmp;
+  ScratchDir tmp;
   // Line 10 holds the override; 'sigma' is not a key of sensors.uwb.
-  const fs::path p = writeStudy(tmp.path, "bad", 2,
+  const fs::path p = writeStudy(tmp.path(), "bad", 2,
                                 "variations:\n"
                                 "  - name: typo\n"
                                 "    set: [sensors.uwb.sigma=0.2]\n");
@@ -114,8 +114,8 @@ TEST(StudyFile, BadOverrideIsReportedWhereTheStudyFileWritesIt) {
 }
 
 TEST(StudyFile, UnknownKeyAndMissingKeysAreRejected) {
-  TempDir tmp;
-  const fs::path p = writeStudy(tmp.path, "typo", 2, "runz: 3\n");
+  ScratchDir tmp;
+  const fs::path p = writeStudy(tmp.path(), "typo", 2, "runz: 3\n");
   try {
     rolab::scenarios::loadStudyFile(p.string());
     FAIL() << "expected an error";
@@ -124,19 +124,19 @@ TEST(StudyFile, UnknownKeyAndMissingKeysAreRejected) {
     EXPECT_NE(std::string(e.what()).find("did you mean 'runs'"), std::string::npos) << e.what();
   }
   EXPECT_THROW(rolab::scenarios::loadStudyString("version: 1\nscenario: x.yaml\n", "s.yaml"), rolab::scenarios::ScenarioError);
-  const fs::path zero = writeStudy(tmp.path, "zero", 0, "");
+  const fs::path zero = writeStudy(tmp.path(), "zero", 0, "");
   EXPECT_THROW(rolab::scenarios::loadStudyFile(zero.string()), rolab::scenarios::ScenarioError);
 }
 
 TEST(StudyFile, GridExpandsToEveryCombination) {
-  TempDir tmp;
-  const fs::path p = writeStudy(tmp.path, "grid", 2,
+  ScratchDir tmp;
+  const fs::path p = writeStudy(tmp.path(), "grid", 2,
                                 std::string(kTwoVariations) +
                                     "grid:\n  - {key: sensors.uwb.rate_hz, values: [5, 10]}\n"
                                     "  - {key: range.gate.probability, values: [0.99, 0.999, 1]}\n");
   // range.gate.probability is not a key (gate is a sibling of range): rejected before any run.
   EXPECT_THROW(rolab::scenarios::loadStudyFile(p.string()), rolab::scenarios::ScenarioError);
-  const fs::path ok = writeStudy(tmp.path, "grid2", 2,
+  const fs::path ok = writeStudy(tmp.path(), "grid2", 2,
                                  std::string(kTwoVariations) +
                                      "grid:\n  - {key: sensors.uwb.rate_hz, values: [5, 10]}\n"
                                      "  - {key: gate.probability, values: [0.99, 0.999, 1]}\n");
@@ -149,8 +149,8 @@ TEST(StudyFile, GridExpandsToEveryCombination) {
 // ---------------------------------------------------------------------------- pose errors ----
 
 TEST(PoseErrors, RowsAreEstimateMinusTruthWithNees) {
-  TempDir tmp;
-  const fs::path out = tmp.path / "run";
+  ScratchDir tmp;
+  const fs::path out = tmp.path() / "run";
   ASSERT_EQ(rolab("run " + kBenign + " --quiet --no-video --out " + out.string()).status, 0);
   std::istringstream csv(slurp(out / "estimates/ekf-loc_pose_errors.csv"));
   std::istringstream est(slurp(out / "estimates/ekf-loc.tum")), truth(slurp(out / "truth.tum"));
@@ -184,8 +184,8 @@ TEST(PoseErrors, RowsAreEstimateMinusTruthWithNees) {
 // --------------------------------------------------------------------------- the example ----
 
 TEST(Study, ConsistentFilterPassesAndOverconfidentFilterFails) {
-  TempDir tmp;
-  const fs::path out = tmp.path / "study";
+  ScratchDir tmp;
+  const fs::path out = tmp.path() / "study";
   const Result r = rolab("study " + kExample + " --out " + out.string() + " --jobs 2 --no-plots --quiet");
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_EQ(r.out, out.string() + "\n");
@@ -211,7 +211,7 @@ TEST(Study, ConsistentFilterPassesAndOverconfidentFilterFails) {
   ASSERT_NE(c, std::string::npos) << entry;
   const auto start = c + std::string("\"command\": \"rolab").size();
   const std::string args = entry.substr(start, entry.find('"', start) - start);
-  const fs::path alone = tmp.path / "alone";
+  const fs::path alone = tmp.path() / "alone";
   ASSERT_EQ(rolab(args + " --quiet --out " + alone.string()).status, 0) << args;
   EXPECT_EQ(slurp(alone / "estimates/ekf-loc.tum"), slurp(out / "runs/v001/r00007/run/estimates/ekf-loc.tum"));
   EXPECT_EQ(slurp(alone / "dataset/TD.txt"), slurp(out / "runs/v001/r00007/run/dataset/TD.txt"));
@@ -220,40 +220,40 @@ TEST(Study, ConsistentFilterPassesAndOverconfidentFilterFails) {
 }
 
 TEST(Study, ShardsMergeIntoTheUnshardedSummary) {
-  TempDir tmp;
-  const fs::path study = writeStudy(tmp.path, "shards", 7, kTwoVariations);
-  const fs::path whole = tmp.path / "whole";
+  ScratchDir tmp;
+  const fs::path study = writeStudy(tmp.path(), "shards", 7, kTwoVariations);
+  const fs::path whole = tmp.path() / "whole";
   ASSERT_EQ(rolab("study " + study.string() + " --out " + whole.string() + " --jobs 2 --no-plots --quiet").status, 0);
   std::string shards;
   for (int k = 1; k <= 3; ++k) {
-    const fs::path dir = tmp.path / ("shard" + std::to_string(k));
+    const fs::path dir = tmp.path() / ("shard" + std::to_string(k));
     const Result r = rolab("study " + study.string() + " --out " + dir.string() + " --shard " + std::to_string(k) +
                            "/3 --jobs 1 --no-plots --quiet");
     ASSERT_EQ(r.status, 0) << r.err;
     shards += " " + dir.string();
   }
   // Two shards are not the whole study.
-  const Result partial = rolab("merge " + (tmp.path / "shard1").string() + " " + (tmp.path / "shard3").string() +
-                               " --out " + (tmp.path / "partial").string() + " --no-plots");
+  const Result partial = rolab("merge " + (tmp.path() / "shard1").string() + " " + (tmp.path() / "shard3").string() +
+                               " --out " + (tmp.path() / "partial").string() + " --no-plots");
   EXPECT_EQ(partial.status, 2);
   EXPECT_NE(partial.err.find("runs are in none of the folders"), std::string::npos) << partial.err;
-  EXPECT_FALSE(fs::exists(tmp.path / "partial"));
-  const fs::path merged = tmp.path / "merged";
+  EXPECT_FALSE(fs::exists(tmp.path() / "partial"));
+  const fs::path merged = tmp.path() / "merged";
   const Result m = rolab("merge" + shards + " --out " + merged.string() + " --no-plots");
   ASSERT_EQ(m.status, 0) << m.err;
   expectSameSummaries(whole, merged);
   // A folder of another study is refused.
-  const fs::path other = writeStudy(tmp.path, "other", 7, "");
-  ASSERT_EQ(rolab("study " + other.string() + " --out " + (tmp.path / "o").string() + " --no-plots --quiet").status, 0);
-  const Result mixed = rolab("merge" + shards + " " + (tmp.path / "o").string() + " --out " + (tmp.path / "mixed").string());
+  const fs::path other = writeStudy(tmp.path(), "other", 7, "");
+  ASSERT_EQ(rolab("study " + other.string() + " --out " + (tmp.path() / "o").string() + " --no-plots --quiet").status, 0);
+  const Result mixed = rolab("merge" + shards + " " + (tmp.path() / "o").string() + " --out " + (tmp.path() / "mixed").string());
   EXPECT_EQ(mixed.status, 2);
   EXPECT_NE(mixed.err.find("different study"), std::string::npos) << mixed.err;
 }
 
 TEST(Study, KilledAndResumedGivesTheUninterruptedSummary) {
-  TempDir tmp;
-  const fs::path study = writeStudy(tmp.path, "resume", 30, kTwoVariations);
-  const fs::path whole = tmp.path / "whole", killed = tmp.path / "killed";
+  ScratchDir tmp;
+  const fs::path study = writeStudy(tmp.path(), "resume", 30, kTwoVariations);
+  const fs::path whole = tmp.path() / "whole", killed = tmp.path() / "killed";
   ASSERT_EQ(rolab("study " + study.string() + " --out " + whole.string() + " --jobs 2 --no-plots --quiet").status, 0);
 
   const pid_t pid = fork();
@@ -302,14 +302,14 @@ TEST(Study, KilledAndResumedGivesTheUninterruptedSummary) {
 }
 
 TEST(Study, FailingAndHangingRunsAreRecordedAndTheStudyGoesOn) {
-  TempDir tmp;
-  const fs::path study = writeStudy(tmp.path, "failing", 3,
+  ScratchDir tmp;
+  const fs::path study = writeStudy(tmp.path(), "failing", 3,
                                     "time_limit_s: 1\n"
                                     "variations:\n"
                                     "  - {name: ok, set: []}\n"
                                     "  - {name: throws, set: [beacons_known=false]}\n"
                                     "  - {name: hangs, set: [duration_s=1e7]}\n");
-  const fs::path out = tmp.path / "study";
+  const fs::path out = tmp.path() / "study";
   const Result r = rolab("study " + study.string() + " --out " + out.string() + " --jobs 2 --no-plots");
   ASSERT_EQ(r.status, 0) << r.err;
   auto rows = summaryCsv(out);
@@ -323,20 +323,20 @@ TEST(Study, FailingAndHangingRunsAreRecordedAndTheStudyGoesOn) {
 }
 
 TEST(Study, BadArgumentsAndForeignFoldersAreRefused) {
-  TempDir tmp;
-  const fs::path study = writeStudy(tmp.path, "args", 2, "");
+  ScratchDir tmp;
+  const fs::path study = writeStudy(tmp.path(), "args", 2, "");
   EXPECT_EQ(rolab("study " + study.string()).status, 2);  // --out missing
-  EXPECT_EQ(rolab("study " + study.string() + " --out " + (tmp.path / "a").string() + " --shard 4/3").status, 2);
-  EXPECT_EQ(rolab("study " + study.string() + " --out " + (tmp.path / "a").string() + " --jobs 0").status, 2);
-  fs::create_directories(tmp.path / "full");
-  std::ofstream(tmp.path / "full/notes.txt") << "mine";
-  const Result r = rolab("study " + study.string() + " --out " + (tmp.path / "full").string());
+  EXPECT_EQ(rolab("study " + study.string() + " --out " + (tmp.path() / "a").string() + " --shard 4/3").status, 2);
+  EXPECT_EQ(rolab("study " + study.string() + " --out " + (tmp.path() / "a").string() + " --jobs 0").status, 2);
+  fs::create_directories(tmp.path() / "full");
+  std::ofstream(tmp.path() / "full/notes.txt") << "mine";
+  const Result r = rolab("study " + study.string() + " --out " + (tmp.path() / "full").string());
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find("not empty"), std::string::npos) << r.err;
   // A folder started with another study is not resumed with this one.
-  ASSERT_EQ(rolab("study " + study.string() + " --out " + (tmp.path / "b").string() + " --no-plots --quiet").status, 0);
-  const fs::path other = writeStudy(tmp.path, "args", 3, "");
-  const Result d = rolab("study " + other.string() + " --out " + (tmp.path / "b").string() + " --no-plots");
+  ASSERT_EQ(rolab("study " + study.string() + " --out " + (tmp.path() / "b").string() + " --no-plots --quiet").status, 0);
+  const fs::path other = writeStudy(tmp.path(), "args", 3, "");
+  const Result d = rolab("study " + other.string() + " --out " + (tmp.path() / "b").string() + " --no-plots");
   EXPECT_EQ(d.status, 2);
   EXPECT_NE(d.err.find("different study"), std::string::npos) << d.err;
 }
