@@ -43,7 +43,7 @@ struct Rigid2 {
 Rigid2 alignRigid2(const std::vector<Vec2>& a, const std::vector<Vec2>& b);
 
 /// RMS of ||A·a_i + t − b_i|| after the least-squares affine fit (A any 2×2, 6 parameters) of
-/// points a onto b, as the Djugash seed reports map errors. NaN with fewer than 3 pairs or when
+/// points a onto b, as Djugash et al. 2006 report map errors. NaN with fewer than 3 pairs or when
 /// the a_i are collinear (the fit is not unique).
 double affineAlignedRmse(const std::vector<Vec2>& a, const std::vector<Vec2>& b);
 

@@ -37,7 +37,7 @@ const char* kUsage =
     "  study    Monte-Carlo study of a scenario over seeds and variations (rolab study --help)\n"
     "  merge    combine the shard folders of one study into its summary (rolab merge --help)\n"
     "  live     run an estimator on a UWB/sonar device or a capture of one (rolab live --help)\n"
-    "  table    the Djugash seed's results table: five EKF methods over seeds (rolab table --help)\n"
+    "  table    the results table of Djugash et al. 2006: five EKF methods over seeds (rolab table --help)\n"
     "  render   draw a run folder's frames again from its belief log, other size/layout/GIF (rolab render --help)\n"
     "\n"
     "Each command writes one run folder and prints its path on stdout.\n";

@@ -27,8 +27,8 @@ namespace {
 const char* kTableHelp =
     "usage: rolab table SCENARIO.yaml [--seeds N] [--first-seed S] [--out DIR] [--set key=value]... [--quiet]\n"
     "\n"
-    "Runs the five methods of the Djugash seed on the same simulated frames, for N seeds (default 20,\n"
-    "from S, default the scenario's seed), and prints the seed's table with means over the seeds:\n"
+    "Runs the five methods of Djugash et al. 2006 on the same simulated frames, for N seeds (default 20,\n"
+    "from S, default the scenario's seed), and prints the paper's table with means over the seeds:\n"
     "  LOC.     ekf-loc with the surveyed beacons\n"
     "  SLAM1    ekf-slam (beacons unknown)\n"
     "  SLAM2    ekf-slam-b2b (and beacon-to-beacon ranges)\n"
@@ -212,7 +212,7 @@ int tableCommand(const std::vector<std::string>& argv) {
     csv += "\n";
   }
   if (any_missing) text += "\n* some seeds had no value (e.g. fewer than 3 mapped beacons); the mean is over the others\n";
-  text += "\nthe seed (Djugash et al., ICRA 2006, real data): XTE 0.143/0.110, 0.189/0.160, 0.184/0.148, "
+  text += "\nDjugash et al. 2006 (ICRA, real data): XTE 0.143/0.110, 0.189/0.160, 0.184/0.148, "
           "0.160/0.139, 0.189/0.161; RMS -, 0.177, 0.171, 0.124, 0.224\n";
   try {
     writeFileAtomic(staged->staging / "table.md", md);
