@@ -39,11 +39,7 @@ void BM_EkfSlamStep(benchmark::State& state) {
 }
 BENCHMARK(BM_EkfSlamStep)
     ->ArgName("beacons")
-    ->Arg(10)
-    ->Arg(20)
-    ->Arg(50)
-    ->Arg(100)
-    ->Arg(200)
+    ->ArgsProduct({{10, 20, 50, 100, 200}})
     ->Unit(benchmark::kMicrosecond)
     ->Complexity();
 

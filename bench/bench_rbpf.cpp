@@ -58,13 +58,7 @@ void BM_RbpfStepParticles(benchmark::State& state) {
 }
 BENCHMARK(BM_RbpfStepParticles)
     ->ArgName("particles")
-    ->Arg(10)
-    ->Arg(20)
-    ->Arg(50)
-    ->Arg(100)
-    ->Arg(200)
-    ->Arg(500)
-    ->Arg(1000)
+    ->ArgsProduct({{10, 20, 50, 100, 200, 500, 1000}})
     ->Unit(benchmark::kMicrosecond)
     ->Complexity();
 
@@ -74,12 +68,7 @@ void BM_RbpfStepBeacons(benchmark::State& state) {
 }
 BENCHMARK(BM_RbpfStepBeacons)
     ->ArgName("beacons")
-    ->Arg(5)
-    ->Arg(10)
-    ->Arg(20)
-    ->Arg(50)
-    ->Arg(100)
-    ->Arg(200)
+    ->ArgsProduct({{5, 10, 20, 50, 100, 200}})
     ->Unit(benchmark::kMicrosecond)
     ->Complexity();
 
@@ -207,9 +196,7 @@ void BM_SystematicResample(benchmark::State& state) {
 }
 BENCHMARK(BM_SystematicResample)
     ->ArgName("particles")
-    ->Arg(100)
-    ->Arg(1000)
-    ->Arg(10000)
+    ->ArgsProduct({{100, 1000, 10000}})
     ->Unit(benchmark::kMicrosecond)
     ->Complexity();
 

@@ -36,6 +36,7 @@ struct PanelRect {
   int y = 0;
   int width = 0;
   int height = 0;
+  bool operator==(const PanelRect&) const = default;
 };
 
 /// n >= 1 equal panels on a grid inside a width x height image, row-major from the top left: the

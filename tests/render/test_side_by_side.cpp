@@ -7,6 +7,13 @@
 #include "test_support.h"
 
 namespace rolab::render {
+namespace detail {
+// Lets gtest print panels in failure messages.
+inline void PrintTo(const PanelRect& r, std::ostream* os) {
+  *os << "{" << r.x << ", " << r.y << ", " << r.width << ", " << r.height << "}";
+}
+}  // namespace detail
+
 namespace {
 
 using test::hasColourNear;
@@ -99,32 +106,17 @@ TEST(SideBySide, OneLayerSideBySideIsTheOverlay) {
 TEST(PanelGrid, PicksTheGridThatShowsTheViewLargest) {
   using detail::panelGrid;
   // Square view in 1280 x 720: two panels side by side (640 x 720 -> 640 px) beat stacked (360 px).
-  auto g = panelGrid(2, 1280, 720, {10.0, 10.0});
-  ASSERT_EQ(g.size(), 2u);
-  EXPECT_EQ(g[0].x, 0);
-  EXPECT_EQ(g[1].x, 640);
-  EXPECT_EQ(g[0].width, 640);
-  EXPECT_EQ(g[0].height, 720);
+  using R = detail::PanelRect;  // {x, y, width, height}
+  EXPECT_EQ(panelGrid(2, 1280, 720, {10.0, 10.0}), (std::vector<R>{{0, 0, 640, 720}, {640, 0, 640, 720}}));
   // A wide view (4:1) in 1280 x 720: stacked (1280 x 360 -> 90 px/m) beats side by side (64 px/m).
-  g = panelGrid(2, 1280, 720, {20.0, 5.0});
-  EXPECT_EQ(g[1].x, 0);
-  EXPECT_EQ(g[1].y, 360);
+  EXPECT_EQ(panelGrid(2, 1280, 720, {20.0, 5.0}), (std::vector<R>{{0, 0, 1280, 360}, {0, 360, 1280, 360}}));
   // Four square views in 1280 x 720: 4 x 1 gives 320 px, 2 x 2 gives 360 px.
-  g = panelGrid(4, 1280, 720, {1.0, 1.0});
-  ASSERT_EQ(g.size(), 4u);
-  EXPECT_EQ(g[0].width, 640);
-  EXPECT_EQ(g[0].height, 360);
-  EXPECT_EQ(g[3].x, 640);
-  EXPECT_EQ(g[3].y, 360);
+  EXPECT_EQ(panelGrid(4, 1280, 720, {1.0, 1.0}),
+            (std::vector<R>{{0, 0, 640, 360}, {640, 0, 640, 360}, {0, 360, 640, 360}, {640, 360, 640, 360}}));
   // Three square views in 1001 x 601: 3 x 1 gives 333 px (2 x 2: 300, 1 x 3: 200); the integer
   // leftover (1001 - 3 * 333 = 2 px) is split to centre the grid.
-  g = panelGrid(3, 1001, 601, {1.0, 1.0});
-  ASSERT_EQ(g.size(), 3u);
-  EXPECT_EQ(g[0].width, 333);
-  EXPECT_EQ(g[0].height, 601);
-  EXPECT_EQ(g[0].x, 1);
-  EXPECT_EQ(g[2].x, 1 + 2 * 333);
-  EXPECT_EQ(g[2].y, 0);
+  EXPECT_EQ(panelGrid(3, 1001, 601, {1.0, 1.0}),
+            (std::vector<R>{{1, 0, 333, 601}, {1 + 333, 0, 333, 601}, {1 + 2 * 333, 0, 333, 601}}));
   EXPECT_TRUE(panelGrid(0, 100, 100, {1.0, 1.0}).empty());
 }
 

@@ -14,7 +14,6 @@
 
 #include "core/rng.h"
 #include "sim/simulated_source.h"
-#include "sim_everything.h"
 #include "sim_test_util.h"
 
 namespace rolab::sim {
