@@ -13,6 +13,7 @@ EkfImprovedMap::EkfImprovedMap(const EkfConfig& ekf, const EkfSlamConfig& slam, 
 void EkfImprovedMap::reset(const EstimatorInit& init) {
   init_ = init;
   slam_ = std::make_unique<EkfSlam>(ekf_, slam_config_, name_);
+  slam_->replayFrom(&frames_);  // slam.passes = 2: its second pass replays this one log
   slam_->reset(init);
   frames_.clear();
   b2b_.clear();

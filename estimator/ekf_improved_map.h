@@ -1,6 +1,6 @@
 #pragma once
 /// @file ekf_improved_map.h
-/// @brief The Djugash seed's "improved map", "ekf-improved-map": a two-pass method.
+/// @brief Djugash et al. 2006's "improved map", "ekf-improved-map": a two-pass method.
 ///
 ///  1. Online: EKF-SLAM (ekf_slam.h; SLAM1, or SLAM2 with slam.map_prior_b2b) over every frame;
 ///     the frames are kept (copied) and the beacon-to-beacon ranges collected.
@@ -13,7 +13,8 @@
 ///     the localizer's final pose with the optimized map (covariances from the optimizer's
 ///     Gauss–Newton (JᵀJ)⁻¹).
 /// Beacons SLAM never initialized stay unmapped; without beacon-to-beacon ranges q = q̂ and the
-/// method is "SLAM map, then localization on it". Memory: every frame is kept until finish().
+/// method is "SLAM map, then localization on it". Memory: every frame is kept once until finish()
+/// (the SLAM filter's second pass, with slam.passes = 2, replays the same log).
 #include <memory>
 #include <optional>
 #include <string>
@@ -23,6 +24,7 @@
 #include "core/estimator.h"
 #include "estimator/ekf_slam.h"
 #include "estimator/map_optimizer.h"
+#include "estimator/replay.h"
 
 namespace rolab {
 
@@ -46,7 +48,7 @@ class EkfImprovedMap final : public Estimator {
   std::string name_;
   EstimatorInit init_;
   std::unique_ptr<EkfSlam> slam_;
-  std::vector<Frame> frames_;
+  FrameLog frames_;  // every frame, until finish(); the SLAM filter replays it too
   std::vector<BeaconToBeaconRange> b2b_;
   MapOptimizerResult optimized_;
   std::optional<Estimate> final_;

@@ -1,22 +1,19 @@
 #pragma once
 /// @file ekf_localization.h
-/// @brief EKF range-only localization with known beacons (the Djugash seed's "LOC").
+/// @brief EKF range-only localization with known beacons (Djugash et al. 2006's "LOC").
 ///
 /// State q = (x, y, θ) of world_T_robot, followed by the online sensor biases of sensor_bias.h when
 /// configured (EkfSlamConfig keys estimate_range_scale/offset, range_calibration_per,
 /// estimate_heading_drift); covariance P over (x [m], y [m], θ [rad], biases...).
-/// Motion: the arc model and α-model increment noise of motion_model.h.
-/// Ranges are applied at their own time stamps: the frame's odometry increment is split in time at
-/// each range, and the increment noise is shared out in proportion to the time fraction, so the
-/// total process noise over a frame does not depend on how many ranges fell inside it.
-/// Update: residual ν = corrected(z) − ||b − p|| with σ = EkfConfig::range_sigma_m, Mahalanobis gate
-/// ν²/S ≤ χ²₁(gate_probability), Joseph-form covariance update. Without bias states this is the
-/// plain 3-state filter (the bias options default to off).
+/// Prediction, time-splitting of frames, gate and Joseph-form update: the shared filter of
+/// ekf_filter.h. Update: residual ν = corrected(z) − ||b − p|| with σ = EkfConfig::range_sigma_m.
+/// Without bias states this is the plain 3-state filter (the bias options default to off).
 #include <map>
 #include <unordered_map>
 
 #include "core/config.h"
 #include "core/estimator.h"
+#include "estimator/ekf_filter.h"
 #include "estimator/sensor_bias.h"
 
 namespace rolab {
@@ -35,34 +32,26 @@ class EkfLocalization final : public Estimator {
   BeliefSnapshot snapshot() const override;
 
   /// Robot pose mean and covariance (the first three states).
-  Vec3 mean() const { return x_.head<3>(); }
-  Mat3 covariance() const { return P_.topLeftCorner<3, 3>(); }
+  Vec3 mean() const { return state_.x.head<3>(); }
+  Mat3 covariance() const { return state_.P.topLeftCorner<3, 3>(); }
   /// The whole state, biases included (layout: sensor_bias.h).
-  const VecX& state() const { return x_; }
-  const MatX& stateCovariance() const { return P_; }
-  double headingDrift() const { return bias_.drift(x_); }
-  std::map<SensorBias::Key, RangeCalibration> calibrations() const { return bias_.calibrations(x_); }
+  const VecX& state() const { return state_.x; }
+  const MatX& stateCovariance() const { return state_.P; }
+  double headingDrift() const { return state_.bias.drift(state_.x); }
+  CalibrationMap calibrations() const { return state_.bias.calibrations(state_.x); }
   /// Restarts the estimated calibration pairs from these values at the next reset().
-  void setCalibrationRestart(std::map<SensorBias::Key, RangeCalibration> start) { restart_ = std::move(start); }
+  void setCalibrationRestart(CalibrationMap start) { restart_ = std::move(start); }
 
  private:
-  void predict(const Odometry& increment_part, double fraction);
   bool updateRange(const RangeMeasurement& z, StepResult& result);
 
-  EkfConfig config_;
+  EkfFilter filter_;
   std::string name_;
-  double gate_chi2_ = 0.0;
-  double time_s_ = 0.0;
-  double span_s_ = 0.0;  // duration of the frame being processed
-  VecX x_ = VecX::Zero(3);
-  MatX P_ = MatX::Identity(3, 3);
-  SensorBias bias_;
-  std::map<SensorBias::Key, RangeCalibration> restart_;
-  Odometry frame_increment_;  // the full increment of the frame being processed
+  EkfState state_;
+  CalibrationMap restart_;
   std::unordered_map<RadioId, Vec2> beacons_;
   std::vector<KnownBeacon> beacon_list_;
   RadioId robot_radio_;
-  std::vector<RangeMeasurement> latest_;
 };
 
 }  // namespace rolab

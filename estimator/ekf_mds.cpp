@@ -68,6 +68,7 @@ void EkfMds::closeStop() {
 StepResult EkfMds::process(const Frame& frame) {
   latest_ = frame.ranges;
   if (ekf_slam_) {
+    if (slam_.passes == 2) frames_.push_back(frame);  // the EKF's second pass replays frames_
     const StepResult r = ekf_slam_->process(frame);
     const Estimate e = ekf_slam_->estimate();
     trajectory_.push_back({e.time_s, e.pose, e.pose_cov});
@@ -177,12 +178,15 @@ void EkfMds::startEkf(const std::map<BeaconId, Gaussian2>& priors) {
   ekf_slam_ = std::make_unique<EkfSlam>(ekf_, slam_, name_);
   EstimatorInit init = init_;
   init.known_beacons.clear();
+  ekf_slam_->replayFrom(&frames_);  // slam.passes = 2: frames_ stays the one log
   ekf_slam_->reset(init);
   for (const auto& [id, g] : priors) ekf_slam_->addBeaconPrior(id, g);
   trajectory_.resize(1);  // the initial pose stays; the rest is the EKF's
   appendReplay(*ekf_slam_, frames_, trajectory_);
-  frames_.clear();
-  frames_.shrink_to_fit();
+  if (slam_.passes != 2) {
+    frames_.clear();
+    frames_.shrink_to_fit();
+  }
 }
 
 Estimate EkfMds::estimate() const {
@@ -215,8 +219,8 @@ std::optional<std::vector<RevisedPose>> EkfMds::finish() {
     if (init_report_.message.empty()) init_report_.message = "no corner set qualified";
     startEkf({});  // SLAM2 with grid initialization only
   }
-  // slam.passes = 2: the EKF's second pass over every frame (it kept them all: startEkf replayed
-  // the early ones through it).
+  // slam.passes = 2: the EKF's second pass over every frame (frames_ holds them all: the early
+  // ones startEkf replayed, and every later one).
   if (auto second = ekf_slam_->finish()) return second;
   return trajectory_;
 }

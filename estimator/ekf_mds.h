@@ -1,6 +1,6 @@
 #pragma once
 /// @file ekf_mds.h
-/// @brief The Djugash seed's "virtual nodes" method, "ekf-mds": MDS self-localization of the
+/// @brief Djugash et al. 2006's "virtual nodes" method, "ekf-mds": MDS self-localization of the
 /// beacon network with the robot's corners as extra nodes, used to initialize EKF-SLAM.
 ///
 /// Until the map is initialized the robot is dead-reckoned (motion_model.h, α-model covariance)
@@ -31,6 +31,7 @@
 #include "core/config.h"
 #include "core/estimator.h"
 #include "estimator/ekf_slam.h"
+#include "estimator/replay.h"
 
 namespace rolab {
 
@@ -69,8 +70,10 @@ class EkfMds final : public Estimator {
   EkfSlamConfig slam_;
   std::string name_;
   EstimatorInit init_;
+  // Every frame before initialization (and after it, with slam.passes = 2: the EKF's second pass
+  // replays this log).
+  FrameLog frames_;
   // Before initialization.
-  std::vector<Frame> frames_;
   double time_s_ = 0.0;
   Vec3 dr_ = Vec3::Zero();
   Mat3 dr_cov_ = Mat3::Identity();

@@ -1,6 +1,6 @@
 #pragma once
 /// @file ekf_slam.h
-/// @brief EKF range-only SLAM (the Djugash seed's SLAM1, and SLAM2 with beacon-to-beacon ranges).
+/// @brief EKF range-only SLAM (Djugash et al. 2006's SLAM1, and SLAM2 with beacon-to-beacon ranges).
 ///
 /// State q = [x y θ | biases | b1x b1y | b2x b2y | ...]: the robot pose, the online sensor biases
 /// of sensor_bias.h (range scale/offset pairs, heading-rate drift; none unless configured; the
@@ -10,9 +10,9 @@
 /// ((s, o) its pair, or the fixed range.scale and range.offset); a beacon-to-beacon range the same
 /// between two beacons, with σ = slam.b2b_sigma_m. Ranges to beacons not yet in the state go to
 /// that beacon's BeaconGrid (beacon_grid.h) until its peak dominates; the beacon then enters with
-/// the grid's Gaussian and zero cross-covariance. Motion and the time-splitting of frames are
-/// those of motion_model.h. Every update is gated (χ²₁) and uses the Joseph form, O(n²) per range
-/// for n state entries.
+/// the grid's Gaussian and zero cross-covariance. Prediction, the time-splitting of frames, the gate
+/// (χ²₁) and the Joseph-form update are the shared filter's (ekf_filter.h), O(n²) per range for n
+/// state entries.
 #include <map>
 #include <memory>
 #include <optional>
@@ -22,6 +22,8 @@
 #include "core/config.h"
 #include "core/estimator.h"
 #include "estimator/beacon_grid.h"
+#include "estimator/ekf_filter.h"
+#include "estimator/replay.h"
 #include "estimator/sensor_bias.h"
 
 namespace rolab {
@@ -40,51 +42,52 @@ class EkfSlam final : public Estimator {
   /// and takes its state, so every accessor describes the second pass afterwards; returns its
   /// trajectory. One pass: nothing.
   std::optional<std::vector<RevisedPose>> finish() override;
+  /// With slam.passes = 2, the second pass replays `*log` instead of frames this filter keeps
+  /// itself: for a method that keeps every frame anyway (ekf-improved-map, ekf-mds), so each frame
+  /// is held once. The caller keeps every frame this filter processes there, in order, and `log`
+  /// alive until finish(). Call before the first process().
+  void replayFrom(const FrameLog* log) { shared_log_ = log; }
 
-  const VecX& mean() const { return x_; }
-  const MatX& covariance() const { return P_; }
+  const VecX& mean() const { return state_.x; }
+  const MatX& covariance() const { return state_.P; }
   /// Estimated heading-rate drift [rad/s] (0 when not estimated) and its state index (or -1).
-  double headingDrift() const { return bias_.drift(x_); }
-  int headingDriftIndex() const { return bias_.driftIndex(); }
+  double headingDrift() const { return state_.bias.drift(state_.x); }
+  int headingDriftIndex() const { return state_.bias.driftIndex(); }
   /// Index of beacon `id`'s x coordinate in the state, or -1.
   int beaconIndex(BeaconId id) const;
   /// Calibration of beacon-to-beacon UWB ranges (the state's when estimated; see sensor_bias.h).
-  RangeCalibration calibration() const { return bias_.beaconToBeaconCalibration(x_); }
+  RangeCalibration calibration() const { return state_.bias.beaconToBeaconCalibration(state_.x); }
   /// Every estimated range calibration pair by key (sensor_bias.h); empty when none is estimated.
-  std::map<SensorBias::Key, RangeCalibration> calibrations() const { return bias_.calibrations(x_); }
+  CalibrationMap calibrations() const { return state_.bias.calibrations(state_.x); }
   /// Restarts the estimated calibration pairs from these values at the next reset() (a second
   /// pass, or localization after mapping).
-  void setCalibrationRestart(std::map<SensorBias::Key, RangeCalibration> start) { restart_ = std::move(start); }
+  void setCalibrationRestart(CalibrationMap start) { restart_ = std::move(start); }
   /// Puts beacon `id` into the state now with prior `g` and no cross-covariance (an external
   /// initialization, e.g. MDS); ranges gathered in its grid so far are dropped. No-op when the
   /// beacon is already in the state.
   void addBeaconPrior(BeaconId id, const Gaussian2& g);
 
  private:
-  void predict(const Odometry& piece, double fraction);
+  /// The filter's state and the map it grows: all a second pass hands over.
+  struct SlamState : EkfState {
+    std::map<BeaconId, int> beacons;  // id -> index of x in the state
+    std::vector<BeaconId> order;      // initialization order
+    std::map<BeaconId, std::unique_ptr<BeaconGrid>> pending;
+  };
+
   void robotRange(const RangeMeasurement& z, StepResult& result);
   void beaconRange(const RangeMeasurement& z, StepResult& result);
-  /// Scalar EKF update with a sparse Jacobian; returns false when gated out.
-  bool update(double innovation, const std::vector<SparseEntry>& H, double R, StepResult& result);
   void addBeacon(BeaconId id, const Gaussian2& g);
+  const FrameLog& log() const { return shared_log_ ? *shared_log_ : kept_; }
 
-  EkfConfig ekf_;
+  EkfFilter filter_;
   EkfSlamConfig slam_;
   std::string name_;
-  double gate_chi2_;
-  double time_s_ = 0.0;
-  Odometry frame_increment_;
-  VecX x_;
-  MatX P_;
-  SensorBias bias_;
-  std::map<SensorBias::Key, RangeCalibration> restart_;
-  double span_s_ = 0.0;  // duration of the frame being processed
-  std::map<BeaconId, int> beacons_;             // id -> index of x in the state
-  std::vector<BeaconId> order_;                 // initialization order
-  std::map<BeaconId, std::unique_ptr<BeaconGrid>> pending_;
-  std::vector<RangeMeasurement> latest_;
+  SlamState state_;
+  CalibrationMap restart_;
   EstimatorInit init_;
-  std::vector<Frame> kept_;  // slam.passes = 2: every frame, until finish()
+  FrameLog kept_;  // slam.passes = 2 without replayFrom(): every frame, until finish()
+  const FrameLog* shared_log_ = nullptr;
 };
 
 }  // namespace rolab

@@ -1,7 +1,6 @@
 #pragma once
 /// @file sensor_bias.h
-/// @brief Online sensor-bias states of the EKF family (ekf-loc, ekf-slam and what builds on them),
-/// and the sparse scalar EKF update they share.
+/// @brief Online sensor-bias states of the EKF family (ekf-loc, ekf-slam and what builds on them).
 ///
 /// The biases live in the estimator's state vector x (covariance P) beside the robot pose
 /// x(0:3) = (x [m], y [m], θ [rad]); SensorBias only keeps their indices. Options are the
@@ -22,48 +21,35 @@
 #include <cstdint>
 #include <map>
 #include <optional>
-#include <string>
 #include <vector>
 
 #include "core/config.h"
+#include "core/ids.h"
 #include "core/measurement.h"
 #include "core/types.h"
+#include "estimator/ekf_core.h"
 
 namespace rolab {
 
-/// One non-zero entry of a scalar measurement's Jacobian row.
-struct SparseEntry {
-  int index;
-  double value;
+/// Which calibration pair a range uses: the one for every range, the one of a sensor kind, or the
+/// one of a beacon (its robot-to-beacon ranges). Ordered, so it keys a std::map.
+struct CalibrationKey {
+  RangeCalibrationScope scope = RangeCalibrationScope::kGlobal;
+  SensorKind sensor = SensorKind::kUwb;  ///< meaningful for kSensor only
+  BeaconId beacon;                       ///< meaningful for kBeacon only
+
+  static CalibrationKey global() { return {}; }
+  static CalibrationKey ofSensor(SensorKind k) { return {RangeCalibrationScope::kSensor, k, BeaconId()}; }
+  static CalibrationKey ofBeacon(BeaconId id) { return {RangeCalibrationScope::kBeacon, SensorKind::kUwb, id}; }
+  friend auto operator<=>(const CalibrationKey&, const CalibrationKey&) = default;
 };
 
-/// Scalar EKF update with innovation ν, sparse Jacobian H of the predicted measurement, noise
-/// variance R: x += K ν (x(2) wrapped), Joseph-form P update (kept symmetric), O(n²) for n states.
-/// Returns the NIS ν²/S, or nothing (x, P untouched) when ν²/S > gate_chi2 (or is NaN).
-std::optional<double> sparseUpdate(VecX& x, MatX& P, double nu, const std::vector<SparseEntry>& H, double R,
-                                   double gate_chi2);
-
-/// Appends one state with the given value and variance, uncorrelated with the rest; returns its index.
-int appendState(VecX& x, MatX& P, double value, double variance);
-
-/// Arc prediction of the pose x(0:3) through odometry piece `u` with increment covariance Q
-/// (distance, turn) over Δt = dt_s; with drift state index d ≥ 0 the turn is u.dθ − x(d)·Δt, the
-/// drift's cross-covariances are propagated and its variance grows by walk²·Δt. Only the rows and
-/// columns of the pose change: O(n).
-void predictPose(VecX& x, MatX& P, const Odometry& u, const Mat2& Q, double dt_s, int drift_index,
-                 double drift_walk_radps);
-
-/// Process noise of a frame without odometry (a tag with no wheels): the position moves at a random
-/// speed of σ = sigma_mps over the frame, so a whole frame adds (σ·span)² to var x and var y, and
-/// span² [rad²] to var θ (heading is unobservable from ranges and irrelevant to them); a piece of
-/// the frame adds that share by its time `fraction`, so the frame's total does not depend on how
-/// its ranges split it (as for odometry).
-void addNoOdometryNoise(MatX& P, double sigma_mps, double span_s, double fraction);
+/// Calibration pairs by key (a filter's estimates, or the values a restart begins from).
+using CalibrationMap = std::map<CalibrationKey, RangeCalibration>;
 
 class SensorBias {
  public:
-  /// Key of a calibration pair: "all", "uwb"/"sonar", or "beacon <id>".
-  using Key = std::string;
+  using Key = CalibrationKey;
 
   SensorBias() = default;
   SensorBias(const EkfSlamConfig& config, const RangeCalibration& fixed);
@@ -72,7 +58,7 @@ class SensorBias {
   /// the pose (and possibly more) already. `restart` gives start values per key (e.g. a previous
   /// pass's calibrations()); per-sensor and per-beacon pairs named there enter at their first range
   /// with those values.
-  void reset(VecX& x, MatX& P, const std::map<Key, RangeCalibration>& restart = {});
+  void reset(VecX& x, MatX& P, const CalibrationMap& restart = {});
 
   /// The corrected range s·z + o of z; appends −z and −1 for the estimated entries of its pair to
   /// H (for g = h − (s·z + o)), creating the pair in x/P first when it is new.
@@ -83,7 +69,7 @@ class SensorBias {
   /// Calibration of the pair z would use (the fixed one when that pair does not exist yet).
   RangeCalibration calibrationFor(const RangeMeasurement& z, const VecX& x) const;
   /// Every pair in the state, by key (empty when no range bias is estimated).
-  std::map<Key, RangeCalibration> calibrations(const VecX& x) const;
+  CalibrationMap calibrations(const VecX& x) const;
   /// Calibration of beacon-to-beacon UWB ranges (for the offline map optimizer).
   RangeCalibration beaconToBeaconCalibration(const VecX& x) const;
 
@@ -101,14 +87,15 @@ class SensorBias {
     int scale = -1;   // state index, or -1 when not estimated
     int offset = -1;
   };
-  Key keyOf(const RangeMeasurement& z) const;
+  /// The pair z uses; nothing for a beacon-to-beacon range under per-beacon pairs (fixed calibration).
+  std::optional<Key> keyOf(const RangeMeasurement& z) const;
   bool estimatesRange() const { return config_.estimate_range_scale || config_.estimate_range_offset; }
   Pair addPair(const Key& key, VecX& x, MatX& P);
   RangeCalibration valueOf(const Pair& p, const VecX& x) const;
 
   EkfSlamConfig config_;
   RangeCalibration fixed_;
-  std::map<Key, RangeCalibration> restart_;
+  CalibrationMap restart_;
   std::map<Key, Pair> pairs_;
   int drift_index_ = -1;
 };

@@ -10,6 +10,7 @@
 #include "estimator/ekf_slam.h"
 #include "estimator/motion_model.h"
 #include "estimator/range_model.h"
+#include "estimator/ekf_core.h"
 #include "estimator/sensor_bias.h"
 #include "numeric_jacobian.h"
 

@@ -63,11 +63,7 @@ Pose2 drive(Estimator& est, int steps, const Distort& distort, double drift_radp
   return truth;
 }
 
-std::string beaconKey(std::uint32_t id) {
-  std::string key = "beacon ";
-  key += std::to_string(id);
-  return key;
-}
+CalibrationKey beaconKey(std::uint32_t id) { return CalibrationKey::ofBeacon(BeaconId(id)); }
 
 RangeMeasurement uwb(double t, const KnownBeacon& b, double z) {
   return {t, RadioId(100), b.id, z, SensorKind::kUwb, LinkKind::kRobotToBeacon};
@@ -89,8 +85,8 @@ TEST(SensorBias, EkfLocFindsOneRangeOffsetPerBeacon) {
   const auto cal = per_beacon.calibrations();
   ASSERT_EQ(cal.size(), 4u);
   for (const auto& [id, d] : delta) {
-    const std::string key = beaconKey(id);
-    ASSERT_TRUE(cal.contains(key)) << key;
+    const CalibrationKey key = beaconKey(id);
+    ASSERT_TRUE(cal.contains(key)) << "beacon " << id;
     EXPECT_DOUBLE_EQ(cal.at(key).scale, 1.0);  // not estimated: fixed
   }
   // σ of each offset state: the states after the pose, in order of first range (beacons 2, 3, 4, 1).
@@ -99,9 +95,9 @@ TEST(SensorBias, EkfLocFindsOneRangeOffsetPerBeacon) {
   const std::uint32_t order[] = {2, 3, 4, 1};
   for (int i = 0; i < 4; ++i) {
     const double sigma = std::sqrt(P(3 + i, 3 + i));
-    const std::string key = beaconKey(order[i]);
-    EXPECT_NEAR(cal.at(key).offset_m, -delta.at(order[i]), 4.0 * sigma) << key;
-    EXPECT_LT(sigma, 0.05) << key;
+    const CalibrationKey key = beaconKey(order[i]);
+    EXPECT_NEAR(cal.at(key).offset_m, -delta.at(order[i]), 4.0 * sigma) << "beacon " << order[i];
+    EXPECT_LT(sigma, 0.05) << "beacon " << order[i];
   }
   const double err_per_beacon = (per_beacon.mean().head<2>() - Vec2(truth.x, truth.y)).norm();
 
@@ -141,8 +137,8 @@ TEST(SensorBias, EkfLocFindsOneRangeScalePerSensorKind) {
   ASSERT_EQ(P.rows(), 5);
   // First range is k = 1 (odd: UWB), then sonar.
   const double s_uwb = std::sqrt(P(3, 3)), s_sonar = std::sqrt(P(4, 4));
-  EXPECT_NEAR(cal.at("uwb").scale, 1.05, 4.0 * s_uwb);
-  EXPECT_NEAR(cal.at("sonar").scale, 0.97, 4.0 * s_sonar);
+  EXPECT_NEAR(cal.at(CalibrationKey::ofSensor(SensorKind::kUwb)).scale, 1.05, 4.0 * s_uwb);
+  EXPECT_NEAR(cal.at(CalibrationKey::ofSensor(SensorKind::kSonar)).scale, 0.97, 4.0 * s_sonar);
   EXPECT_LT(s_uwb, 0.005);
   EXPECT_LT(s_sonar, 0.005);
 }
@@ -198,8 +194,8 @@ TEST(SensorBias, EkfSlamTakesPerBeaconPairs) {
   const std::uint32_t order[] = {2, 3, 4, 1};
   for (int i = 0; i < 4; ++i) {
     const int idx = 3 + 8 + i;
-    const std::string key = beaconKey(order[i]);
-    EXPECT_NEAR(cal.at(key).offset_m, -delta.at(order[i]), 4.0 * std::sqrt(P(idx, idx))) << key;
+    const CalibrationKey key = beaconKey(order[i]);
+    EXPECT_NEAR(cal.at(key).offset_m, -delta.at(order[i]), 4.0 * std::sqrt(P(idx, idx))) << "beacon " << order[i];
   }
   // Beacon-to-beacon ranges have no robot end: they keep the fixed calibration.
   EXPECT_DOUBLE_EQ(slam.calibration().offset_m, 0.0);

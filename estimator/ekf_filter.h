@@ -1,0 +1,94 @@
+#pragma once
+/// @file ekf_filter.h
+/// @brief The filter ekf-loc and ekf-slam share: state, covariance, gate, prediction and the
+/// per-frame loop, written once. Only what a range means (which states it touches) is left to each
+/// estimator.
+///
+/// State x = (x [m], y [m], θ [rad] of world_T_robot, then whatever the estimator appends: the
+/// online sensor biases of sensor_bias.h, beacon positions [m] …), covariance P over the same.
+/// Motion: the arc model and α-model increment noise of motion_model.h. Ranges are applied at their
+/// own time stamps: the frame's odometry increment is split in time at each range, and the
+/// increment noise is shared out in proportion to the time fraction, so the total process noise
+/// over a frame does not depend on how many ranges fell inside it. Updates (ekf_core.h) are gated
+/// at ν²/S ≤ χ²₁(EkfConfig::gate_probability) (no gate at probability 1) and use the Joseph form.
+#include <map>
+#include <vector>
+
+#include "core/config.h"
+#include "core/estimate.h"
+#include "core/estimator.h"
+#include "core/measurement.h"
+#include "core/types.h"
+#include "estimator/ekf_core.h"
+#include "estimator/motion_model.h"
+#include "estimator/sensor_bias.h"
+
+namespace rolab {
+
+/// What an EKF of the family knows at a time: mean, covariance, where its bias states sit, and the
+/// ranges the last frame used. Estimators that keep more (a map) derive from it, so a second pass
+/// hands its whole state over with one assignment.
+struct EkfState {
+  double time_s = 0.0;  ///< [s] of the last frame processed (or of the initialization)
+  VecX x = VecX::Zero(3);
+  MatX P = MatX::Identity(3, 3);
+  SensorBias bias;                           ///< indices of the bias states in x
+  std::vector<RangeMeasurement> latest;      ///< ranges the last frame applied
+
+  /// Pose mean and covariance at time_s (no beacons).
+  Estimate poseEstimate() const;
+};
+
+/// The shared filter: configuration and gate; it works on an EkfState the estimator owns.
+class EkfFilter {
+ public:
+  EkfFilter(const EkfConfig& config, const EkfSlamConfig& bias);
+
+  const EkfConfig& config() const { return config_; }
+  /// χ²₁ quantile of gate_probability (infinite at probability 1).
+  double gate() const { return gate_chi2_; }
+
+  /// A fresh state at init's pose: P = init.initial_cov plus the configured initial σ², then the
+  /// bias states that exist from the start (restarted from `restart` where named).
+  EkfState start(const EstimatorInit& init, const std::map<CalibrationKey, RangeCalibration>& restart) const;
+
+  /// One frame: prediction through the frame in time pieces, `on_range(z, result)` for each range
+  /// at its time, then the standstill observation of the heading drift. Clears s.latest first.
+  template <typename OnRange>
+  StepResult process(EkfState& s, const Frame& frame, OnRange&& on_range) const;
+
+  /// sparseUpdate at the gate, counted in `result` (used and NIS, or rejected); true when applied.
+  bool update(EkfState& s, double nu, const std::vector<SparseEntry>& H, double R, StepResult& result) const;
+
+ private:
+  void predict(EkfState& s, const Odometry& piece, double fraction, const Odometry& frame_increment,
+               double span_s) const;
+  void observeStandstill(EkfState& s, const Frame& frame, double span_s) const;
+
+  EkfConfig config_;
+  EkfSlamConfig bias_;
+  double gate_chi2_;
+};
+
+template <typename OnRange>
+StepResult EkfFilter::process(EkfState& s, const Frame& frame, OnRange&& on_range) const {
+  StepResult result;
+  s.latest.clear();
+  const Odometry frame_increment = frame.has_odometry ? frame.odometry : Odometry{};
+  const double span = frame.time_s - s.time_s;
+  stepThroughFrame(
+      frame, s.time_s,
+      [&](const Odometry& piece, double fraction) {
+        if (frame.has_odometry) {
+          predict(s, piece, fraction, frame_increment, span);
+        } else {
+          addNoOdometryNoise(s.P, config_.no_odometry_sigma_mps, span, fraction);
+        }
+      },
+      [&](const RangeMeasurement& z) { on_range(z, result); });
+  s.time_s = frame.time_s;
+  if (frame.has_odometry) observeStandstill(s, frame, span);
+  return result;
+}
+
+}  // namespace rolab
