@@ -1,6 +1,6 @@
 // The one range model (estimator/range_model.h): the range robot-to-beacon with and without its
-// analytic Jacobians, the beacon-to-beacon range with Jacobians, the residual, the log-likelihood,
-// and the same range through Ceres' AutoDiffCostFunction (the form the map optimizer uses), value
+// analytic Jacobians, the beacon-to-beacon range with Jacobians, and the same range through Ceres'
+// AutoDiffCostFunction (RangeModel::CostResidual, the form the map optimizer and MDS use), value
 // only and with Jacobians.
 //
 // Each iteration evaluates one call on the next entry of a table of 1024 seeded random geometries
@@ -82,42 +82,6 @@ void BM_BeaconToBeaconRangeWithJacobians(benchmark::State& state) {
 }
 BENCHMARK(BM_BeaconToBeaconRangeWithJacobians);
 
-void BM_Residual(benchmark::State& state) {
-  const auto& t = table();
-  const RangeCalibration cal{0.934, 0.02};
-  std::size_t i = 0;
-  Jac13 H_pose;
-  Jac12 H_beacon;
-  for (auto _ : state) {
-    const Geometry& g = t[i++ & (kTable - 1)];
-    benchmark::DoNotOptimize(RangeModel::residual(g.robot, g.beacon, g.measured_m, cal, &H_pose, &H_beacon));
-    benchmark::DoNotOptimize(H_pose.data());
-  }
-}
-BENCHMARK(BM_Residual);
-
-void BM_LogLikelihood(benchmark::State& state) {
-  const auto& t = table();
-  const RangeCalibration cal{0.934, 0.02};
-  std::size_t i = 0;
-  for (auto _ : state) {
-    const Geometry& g = t[i++ & (kTable - 1)];
-    const double predicted = RangeModel::range(g.robot, g.beacon);
-    benchmark::DoNotOptimize(RangeModel::logLikelihood(predicted, g.measured_m, cal, 0.1));
-  }
-}
-BENCHMARK(BM_LogLikelihood);
-
-// residual = ‖b − p‖ − z over the robot position p and the beacon b, as a Ceres autodiff functor.
-struct RangeCost {
-  double measured_m;
-  template <typename T>
-  bool operator()(const T* p, const T* b, T* residual) const {
-    residual[0] = RangeModel::range(p, b) - T(measured_m);
-    return true;
-  }
-};
-
 void ceresRange(benchmark::State& state, bool jacobians) {
   const auto& t = table();
   std::vector<std::unique_ptr<ceres::CostFunction>> costs;
@@ -125,7 +89,8 @@ void ceresRange(benchmark::State& state, bool jacobians) {
   std::vector<std::array<double, 4>> params(kTable);
   for (std::size_t k = 0; k < kTable; ++k) {
     // The cost function owns its functor.
-    costs.push_back(std::make_unique<ceres::AutoDiffCostFunction<RangeCost, 1, 2, 2>>(new RangeCost{t[k].measured_m}));
+    costs.push_back(std::make_unique<ceres::AutoDiffCostFunction<RangeModel::CostResidual, 1, 2, 2>>(
+        new RangeModel::CostResidual{t[k].measured_m, 1.0}));
     params[k] = {t[k].robot.x, t[k].robot.y, t[k].beacon.x(), t[k].beacon.y()};
   }
   double residual = 0.0;

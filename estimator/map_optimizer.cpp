@@ -157,31 +157,6 @@ class WhitenedPrior final : public ceres::CostFunction {
   VecX q_hat_;
 };
 
-double scalarPart(double x) { return x; }
-template <typename T, int N>
-double scalarPart(const ceres::Jet<T, N>& x) {
-  return scalarPart(x.a);
-}
-
-/// (c(r) − ‖q_a − q_b‖) / σ_b, the range through the one range model.
-struct BeaconRangeResidual {
-  double corrected_m;
-  double inv_sigma;
-
-  template <typename T>
-  bool operator()(const T* a, const T* b, T* residual) const {
-    const T r = RangeModel::range(a, b);
-    if (RangeModel::isDegenerate(scalarPart(r))) {
-      // The derivative of ‖·‖ at 0 is undefined (the Jet would carry 0/0): keep the value, drop the
-      // direction, as RangeModel does for its analytic Jacobians.
-      residual[0] = T((corrected_m - scalarPart(r)) * inv_sigma);
-      return true;
-    }
-    residual[0] = (T(corrected_m) - r) * T(inv_sigma);
-    return true;
-  }
-};
-
 /// The problem optimizeBeaconMap solves, over the parameter blocks q.data() + 2k (q must outlive it).
 void buildProblem(const Prepared& prep, const VecX& q_hat, const MapOptimizerOptions& options, VecX& q,
                   ceres::Problem& problem, std::vector<double*>& blocks) {
@@ -192,8 +167,9 @@ void buildProblem(const Prepared& prep, const VecX& q_hat, const MapOptimizerOpt
   }
   problem.AddResidualBlock(new WhitenedPrior(prep.whiten, q_hat), nullptr, blocks);
   for (const Prepared::Term& t : prep.terms) {
-    auto* cost = new ceres::AutoDiffCostFunction<BeaconRangeResidual, 1, 2, 2>(
-        new BeaconRangeResidual{t.corrected_m, 1.0 / options.sigma_b_m});
+    // (c(r) − ‖q_a − q_b‖) / σ_b, written as k·(‖q_a − q_b‖ − c(r)) with k = −1/σ_b: the same bits.
+    auto* cost = new ceres::AutoDiffCostFunction<RangeModel::CostResidual, 1, 2, 2>(
+        new RangeModel::CostResidual{t.corrected_m, -(1.0 / options.sigma_b_m)});
     problem.AddResidualBlock(cost, makeLoss(prep.loss, prep.loss_a), blocks[static_cast<std::size_t>(t.a)],
                              blocks[static_cast<std::size_t>(t.b)]);
   }

@@ -137,30 +137,6 @@ double spreadAcrossBestLine(const MatX& P) {
   return std::sqrt(std::max(0.0, es.eigenvalues()(0)) / static_cast<double>(P.rows()));
 }
 
-double scalarPart(double x) { return x; }
-template <typename T, int N>
-double scalarPart(const ceres::Jet<T, N>& x) {
-  return scalarPart(x.a);
-}
-
-/// √w · (‖x_i − x_j‖ − δ): one known distance, through the one range model.
-struct StressResidual {
-  double distance_m;
-  double sqrt_weight;
-
-  template <typename T>
-  bool operator()(const T* a, const T* b, T* residual) const {
-    const T r = RangeModel::range(a, b);
-    if (RangeModel::isDegenerate(scalarPart(r))) {
-      // Coincident points: ‖·‖ has no derivative there (the Jet would carry 0/0); keep the value.
-      residual[0] = T(sqrt_weight * (scalarPart(r) - distance_m));
-      return true;
-    }
-    residual[0] = T(sqrt_weight) * (r - T(distance_m));
-    return true;
-  }
-};
-
 /// Levenberg–Marquardt on the stress from X (n×2, modified in place). The three gauge freedoms
 /// (translation, rotation) make JᵀJ singular; LM's damping takes care of that, so nothing is fixed.
 /// Returns the iterations used and whether Ceres reported convergence.
@@ -172,8 +148,9 @@ std::pair<int, bool> polishStress(const MatX& D, const MatX& W, int max_iteratio
   for (Eigen::Index i = 0; i < n; ++i) {
     for (Eigen::Index j = i + 1; j < n; ++j) {
       if (!known(W, i, j)) continue;
-      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<StressResidual, 1, 2, 2>(
-                                   new StressResidual{D(i, j), std::sqrt(W(i, j))}),
+      // √w · (‖x_i − x_j‖ − δ): one known distance, through the one range model.
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RangeModel::CostResidual, 1, 2, 2>(
+                                   new RangeModel::CostResidual{D(i, j), std::sqrt(W(i, j))}),
                                nullptr, P.row(i).data(), P.row(j).data());
     }
   }

@@ -4,10 +4,10 @@
 ///
 ///   h(p, b) = ||b - p||                      (true range, robot position p, beacon position b)
 ///   corrected(z) = scale * z + offset        (measured range z corrected by the calibration)
-///   residual = h(p, b) - corrected(z)
+///   innovation ν = corrected(z) - h(p, b)    (the EKFs' and particle filters' convention)
 ///
-/// The templated functor serves Ceres' AutoDiffCostFunction (T = Jet) and plain doubles alike; the
-/// analytic Jacobians come out of the same call that computes the value. The robot antenna sits at
+/// The templated range serves Ceres' AutoDiffCostFunction (T = Jet, through CostResidual) and
+/// plain doubles alike; the analytic Jacobians come out of the same call that computes the value. The robot antenna sits at
 /// the robot origin. At p == b the range is not differentiable: Jacobians are then set to zero and
 /// callers treat such a range as unusable (isDegenerate()).
 #include <cmath>
@@ -65,17 +65,32 @@ struct RangeModel {
     return cal.scale * measured_m + cal.offset_m;
   }
 
-  /// residual = h - corrected(z), with the Jacobians of h.
-  static double residual(const Pose2& world_T_robot, const Vec2& b, double measured_m,
-                         const RangeCalibration& cal, Jac13* H_pose = nullptr, Jac12* H_beacon = nullptr) {
-    return range(world_T_robot, b, H_pose, H_beacon) - corrected(measured_m, cal);
-  }
+  /// Ceres residual k·(‖a − b‖ − target) over two 2-D points a, b (parameter blocks of size 2):
+  /// the one range residual of the offline solvers. k = √w for a weighted distance (MDS stress),
+  /// k = −1/σ for a whitened range (c − ‖a − b‖)/σ (the map optimizer). At a = b the value is kept
+  /// and the derivative dropped (the Jet would carry 0/0), as range() does for its Jacobians.
+  struct CostResidual {
+    double target_m;
+    double k;
 
-  /// Gaussian log-likelihood of a measured range given the true range (for particle weights).
-  static double logLikelihood(double predicted_m, double measured_m, const RangeCalibration& cal,
-                              double sigma_m) {
-    const double e = (corrected(measured_m, cal) - predicted_m) / sigma_m;
-    return -0.5 * e * e - std::log(sigma_m) - 0.5 * std::log(2.0 * M_PI);
+    template <typename T>
+    bool operator()(const T* a, const T* b, T* residual) const {
+      const T r = range(a, b);
+      if (isDegenerate(scalarPart(r))) {
+        residual[0] = T(k * (scalarPart(r) - target_m));
+        return true;
+      }
+      residual[0] = T(k) * (r - T(target_m));
+      return true;
+    }
+  };
+
+ private:
+  static double scalarPart(double x) { return x; }
+  /// The value of a Ceres Jet (nested Jets included).
+  template <typename J>
+  static double scalarPart(const J& x) {
+    return scalarPart(x.a);
   }
 };
 

@@ -41,6 +41,16 @@ std::vector<Case> cases() {
   return out;
 }
 
+void expectJacobianNear(const MatX& analytic, const MatX& numeric, const char* name, const Case& c) {
+  const double tol = arcTolerance(c.u.distance_m);
+  for (Eigen::Index i = 0; i < analytic.rows(); ++i) {
+    for (Eigen::Index j = 0; j < analytic.cols(); ++j) {
+      EXPECT_NEAR(analytic(i, j), numeric(i, j), tol)
+          << name << "(" << i << ", " << j << ") at d = " << c.u.distance_m << ", dθ = " << c.u.dtheta_rad;
+    }
+  }
+}
+
 TEST(MotionModel, PoseJacobianMatchesCentralDifferences) {
   for (const Case& c : cases()) {
     Vec3 moved = c.pose;
@@ -53,13 +63,7 @@ TEST(MotionModel, PoseJacobianMatchesCentralDifferences) {
           return VecX(v);
         },
         c.pose, kStep, /*angle_row=*/2);
-    const double tol = arcTolerance(c.u.distance_m);
-    for (int i = 0; i < 3; ++i) {
-      for (int j = 0; j < 3; ++j) {
-        EXPECT_NEAR(F(i, j), numeric(i, j), tol) << "F(" << i << ", " << j << ") at d = " << c.u.distance_m
-                                                 << ", dθ = " << c.u.dtheta_rad;
-      }
-    }
+    expectJacobianNear(F, numeric, "F", c);
   }
 }
 
@@ -75,13 +79,7 @@ TEST(MotionModel, IncrementJacobianMatchesCentralDifferences) {
           return VecX(v);
         },
         Vec2(c.u.distance_m, c.u.dtheta_rad), kStep, /*angle_row=*/2);
-    const double tol = arcTolerance(c.u.distance_m);
-    for (int i = 0; i < 3; ++i) {
-      for (int j = 0; j < 2; ++j) {
-        EXPECT_NEAR(G(i, j), numeric(i, j), tol) << "G(" << i << ", " << j << ") at d = " << c.u.distance_m
-                                                 << ", dθ = " << c.u.dtheta_rad;
-      }
-    }
+    expectJacobianNear(G, numeric, "G", c);
   }
 }
 

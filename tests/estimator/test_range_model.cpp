@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <ceres/ceres.h>
+
 #include "core/rng.h"
 #include "estimator/range_model.h"
 
@@ -8,14 +10,44 @@ namespace {
 
 TEST(RangeModel, KnownResidual) {
   // Expected: ||(-4, 11) - (1, 2)|| - 10 = sqrt(106) - 10 = 0.295630141 (the GTSAM golden case).
-  const double r = RangeModel::residual(Pose2(1.0, 2.0, 0.57), Vec2(-4.0, 11.0), 10.0, RangeCalibration{});
+  const double r = RangeModel::range(Pose2(1.0, 2.0, 0.57), Vec2(-4.0, 11.0)) - RangeModel::corrected(10.0, {});
   EXPECT_NEAR(r, 0.295630141, 1e-9);
 }
 
 TEST(RangeModel, CalibrationIsAffineInTheMeasurement) {
   const RangeCalibration cal{0.934, 0.02};
-  // Expected: 0.934 * 10 + 0.02 = 9.36, so residual = sqrt(106) - 9.36.
-  EXPECT_NEAR(RangeModel::residual(Pose2(1, 2, 0.57), Vec2(-4, 11), 10.0, cal), std::sqrt(106.0) - 9.36, 1e-12);
+  // Expected: 0.934 * 10 + 0.02 = 9.36, so the residual is sqrt(106) - 9.36.
+  EXPECT_NEAR(RangeModel::corrected(10.0, cal), 9.36, 1e-12);
+  EXPECT_NEAR(RangeModel::range(Pose2(1, 2, 0.57), Vec2(-4, 11)) - RangeModel::corrected(10.0, cal),
+              std::sqrt(106.0) - 9.36, 1e-12);
+}
+
+TEST(RangeModel, CostResidualThroughCeresMatchesTheAnalyticJacobians) {
+  // k·(‖a − b‖ − target) and, by autodiff, k times the analytic Jacobians of the point form.
+  const Vec2 a(1.0, 1.0), b(4.0, 5.0);
+  for (const double k : {2.0, -1.0 / 0.1}) {
+    ceres::AutoDiffCostFunction<RangeModel::CostResidual, 1, 2, 2> cost(new RangeModel::CostResidual{4.5, k});
+    const double* blocks[] = {a.data(), b.data()};
+    double residual = 0.0, Ja[2], Jb[2];
+    double* J[] = {Ja, Jb};
+    ASSERT_TRUE(cost.Evaluate(blocks, &residual, J));
+    Jac12 Ha, Hb;
+    const double r = RangeModel::range(a, b, &Ha, &Hb);
+    EXPECT_DOUBLE_EQ(residual, k * (r - 4.5));
+    for (int i = 0; i < 2; ++i) {
+      EXPECT_NEAR(Ja[i], k * Ha(i), 1e-14);
+      EXPECT_NEAR(Jb[i], k * Hb(i), 1e-14);
+    }
+  }
+  // Coincident points: the value stays, the derivative is dropped.
+  ceres::AutoDiffCostFunction<RangeModel::CostResidual, 1, 2, 2> cost(new RangeModel::CostResidual{2.0, 3.0});
+  const double* blocks[] = {a.data(), a.data()};
+  double residual = 0.0, Ja[2], Jb[2];
+  double* J[] = {Ja, Jb};
+  ASSERT_TRUE(cost.Evaluate(blocks, &residual, J));
+  EXPECT_DOUBLE_EQ(residual, -6.0);
+  EXPECT_EQ(Ja[0], 0.0);
+  EXPECT_EQ(Jb[1], 0.0);
 }
 
 TEST(RangeModel, JacobiansMatchCentralDifferences) {
