@@ -51,7 +51,7 @@ void BM_EkfSlamStep(benchmark::State& state) {
   const std::size_t n = static_cast<std::size_t>(state.range(0));
   const std::vector<KnownBeacon> beacons = spiralBeacons(n);
   std::vector<Frame> lap = lapFrames(beacons, kRangesPerFrame, kRangeSigma_m);
-  EkfSlam slam(benchEkfConfig(), EkfSlamConfig{}, "ekf-slam");
+  EkfSlam slam(benchEkfConfig(), SlamOptions{}, SensorBiasOptions{}, "ekf-slam");
   slam.reset(startInit());
   for (const KnownBeacon& b : beacons) slam.addBeaconPrior(b.id, Gaussian2{b.position, Mat2::Identity() * 0.25, 1.0});
   stepFrames(state, slam, lap);

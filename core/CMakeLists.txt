@@ -1,1 +1,1 @@
-rolab_module(core SOURCES measurement.cpp chi2.cpp DEPS Eigen3::Eigen)
+rolab_module(core SOURCES measurement.cpp chi2.cpp config.cpp DEPS Eigen3::Eigen)

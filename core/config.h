@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <map>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "core/pose2.h"
@@ -245,7 +246,7 @@ struct RangeCalibration {
   double offset_m = 0.0;///< [m]
 };
 
-/// Which ranges share one online scale/offset pair (EkfSlamConfig::range_calibration_per).
+/// Which ranges share one online scale/offset pair (SensorBiasOptions::range_calibration_per).
 enum class RangeCalibrationScope : std::uint8_t {
   kGlobal,  ///< "global": one pair for every range
   kSensor,  ///< "sensor": one pair per sensor kind (UWB, sonar)
@@ -299,29 +300,20 @@ struct RbpfConfig {
   bool deep_copy_maps = false;        ///< at resampling give every particle its own copy of every belief instead of sharing them copy-on-write; same results, more memory (to measure what sharing saves)
 };
 
-/// One estimator to run: a registered name and its options.
-/// Options of EKF range-only SLAM ("ekf-slam", "ekf-slam-b2b"; Djugash et al., ICRA 2006):
-/// beacons start in a 2-D probability grid and enter the EKF state when the grid has one dominant
-/// peak (key slam).
-///
-/// Grid: a square around the robot's position at the first range, half-width = that range + 4σ,
-/// cells of `grid_resolution_m`. Each range adds the log-likelihood
-/// max(-½(‖c − p‖ − r)²/σ², -grid_outlier_nats) to every cell c (σ² = range σ² + the robot's
-/// position variance); the cap keeps one outlier range from erasing the true cell.
-/// Dominant peak: after at least `init_min_ranges` ranges taken over a robot baseline of at least
-/// `init_min_baseline_m`, the best cell beats every cell farther than `init_separation_m` from it
-/// by a likelihood ratio of at least `init_peak_ratio`. The beacon then enters with the mean and
-/// covariance of the grid's posterior within `init_separation_m` of the peak.
-struct EkfSlamConfig {
-  double grid_resolution_m = 0.25;  ///< [m] > 0
-  double grid_outlier_nats = 8.0;   ///< per-range cap on the log-likelihood penalty, > 0
-  int init_min_ranges = 10;         ///< >= 1
-  double init_min_baseline_m = 2.0; ///< [m] >= 0, largest distance between the robot positions used
-  double init_separation_m = 2.0;   ///< [m] > 0
-  double init_peak_ratio = 100.0;   ///< > 1
-  bool beacon_to_beacon = false;    ///< use beacon-to-beacon ranges as EKF updates (ekf-slam-b2b sets it)
-  double b2b_sigma_m = 0.1;         ///< [m] σ of a beacon-to-beacon range, > 0
-  // Online sensor biases (estimator/sensor_bias.h). ekf-loc reads these keys too.
+/// The robust loss of an offline least-squares range term (map_optimizer.h): ρ(s) = s ("none"),
+/// Huber ("huber") or Cauchy ("cauchy"). Spelled by parseRobustLoss/toString, the one list.
+enum class RobustLoss : std::uint8_t { kNone, kHuber, kCauchy };
+/// The one default: the one the scenario key slam.map_robust_loss has always had.
+inline constexpr RobustLoss kDefaultRobustLoss = RobustLoss::kCauchy;
+/// "none", "huber" or "cauchy"; false (out untouched) for any other name.
+bool parseRobustLoss(std::string_view name, RobustLoss* out);
+std::string_view toString(RobustLoss loss);
+/// Every spelling parseRobustLoss accepts, in order (for messages).
+const std::vector<std::string>& robustLossNames();
+
+/// Online sensor biases of the EKF family (estimator/sensor_bias.h; keys slam.estimate_range_*,
+/// slam.range_*, slam.heading_drift_*, slam.still_*). ekf-loc and ekf-slam both take them.
+struct SensorBiasOptions {
   bool estimate_range_scale = false;  ///< add range scale factor(s) to the state
   bool estimate_range_offset = false; ///< add range offset(s) [m] to the state
   /// How many scale/offset pairs: one for every range, one per sensor kind (uwb, sonar), or one
@@ -339,21 +331,20 @@ struct EkfSlamConfig {
   double heading_drift_walk_radps = 1e-4;         ///< [rad/s/√s] random walk of b, >= 0
   double still_max_speed_mps = 0.005;             ///< [m/s] > 0
   double still_max_turn_radps = 0.05;             ///< [rad/s] > 0
-  /// 2: after the run, EKF-SLAM runs again over the same frames from the initial pose with every
-  /// beacon of the first pass in the state from the start, each with σ = second_pass_sigma_m
-  /// around its first-pass position (finish() returns the second pass's trajectory). The first
-  /// pass fixes its map frame from dead reckoning at initialization time; the second anchors the
-  /// map to the start, where the robot pose is known. 1: one online pass.
-  int passes = 1;
-  double second_pass_sigma_m = 4.0;  ///< [m] > 0
-  // ekf-improved-map (estimator/ekf_improved_map.h):
+};
+
+/// Options of "ekf-improved-map" (estimator/ekf_improved_map.h; keys slam.map_*).
+struct ImprovedMapOptions {
   /// Which SLAM run gives the prior (q̂, P): false = SLAM1 (no beacon-to-beacon ranges in the EKF,
-  /// so the optimizer counts each of them once), true = SLAM2 (as in the seed's pipeline; the
-  /// optimizer then uses ranges the prior already holds a second time).
+  /// so the optimizer counts each of them once), true = SLAM2 (as in Djugash et al. 2006's
+  /// pipeline; the optimizer then uses ranges the prior already holds a second time).
   bool map_prior_b2b = false;
-  std::string map_robust_loss = "cauchy";  ///< "none" (the seed's J exactly), "huber" or "cauchy"
-  double map_robust_scale_m = 0.3;         ///< [m] where the loss bends, > 0
-  // ekf-mds (estimator/ekf_mds.h):
+  RobustLoss map_robust_loss = kDefaultRobustLoss;  ///< none is Djugash et al. 2006's J exactly
+  double map_robust_scale_m = 0.3;                  ///< [m] where the loss bends, > 0
+};
+
+/// Options of "ekf-mds" (estimator/ekf_mds.h; keys slam.mds_*).
+struct MdsOptions {
   double mds_stop_min_s = 1.0;           ///< [s] a stop this long is a corner (virtual node), > 0
   double mds_stop_max_speed_mps = 0.02;  ///< [m/s] odometry speed below which the robot stands, > 0
   int mds_min_corners = 3;               ///< corners the patched map must hold to initialize, >= 3
@@ -361,13 +352,53 @@ struct EkfSlamConfig {
   double mds_init_sigma_m = 0.3;         ///< [m] floor of the σ an MDS-placed beacon enters with, > 0
 };
 
+/// Options of EKF range-only SLAM ("ekf-slam", "ekf-slam-b2b"; Djugash et al. 2006):
+/// beacons start in a 2-D probability grid and enter the EKF state when the grid has one dominant
+/// peak (key slam).
+///
+/// Grid: a square around the robot's position at the first range, half-width = that range + 4σ,
+/// cells of `grid_resolution_m`. Each range adds the log-likelihood
+/// max(-½(‖c − p‖ − r)²/σ², -grid_outlier_nats) to every cell c (σ² = range σ² + the robot's
+/// position variance); the cap keeps one outlier range from erasing the true cell.
+/// Dominant peak: after at least `init_min_ranges` ranges taken over a robot baseline of at least
+/// `init_min_baseline_m`, the best cell beats every cell farther than `init_separation_m` from it
+/// by a likelihood ratio of at least `init_peak_ratio`. The beacon then enters with the mean and
+/// covariance of the grid's posterior within `init_separation_m` of the peak.
+struct SlamOptions {
+  double grid_resolution_m = 0.25;  ///< [m] > 0
+  double grid_outlier_nats = 8.0;   ///< per-range cap on the log-likelihood penalty, > 0
+  int init_min_ranges = 10;         ///< >= 1
+  double init_min_baseline_m = 2.0; ///< [m] >= 0, largest distance between the robot positions used
+  double init_separation_m = 2.0;   ///< [m] > 0
+  double init_peak_ratio = 100.0;   ///< > 1
+  bool beacon_to_beacon = false;    ///< use beacon-to-beacon ranges as EKF updates (ekf-slam-b2b sets it)
+  double b2b_sigma_m = 0.1;         ///< [m] σ of a beacon-to-beacon range, > 0
+  /// 2: after the run, EKF-SLAM runs again over the same frames from the initial pose with every
+  /// beacon of the first pass in the state from the start, each with σ = second_pass_sigma_m
+  /// around its first-pass position (finish() returns the second pass's trajectory). The first
+  /// pass fixes its map frame from dead reckoning at initialization time; the second anchors the
+  /// map to the start, where the robot pose is known. 1: one online pass.
+  int passes = 1;
+  double second_pass_sigma_m = 4.0;  ///< [m] > 0
+};
+
+/// Everything under the scenario key `slam`: the options of each EKF-based method, side by side
+/// (the YAML keys are flat; each struct belongs to its algorithm).
+struct EkfSlamConfig {
+  SlamOptions slam;
+  SensorBiasOptions bias;
+  ImprovedMapOptions improved_map;
+  MdsOptions mds;
+};
+
+/// One estimator to run: a registered name and its options.
 struct EstimatorSpec {
   std::string name = "ekf-loc";  ///< e.g. "ekf-loc"
   std::string label;             ///< unique label in this run (defaults to name)
   bool beacons_known = true;     ///< give the surveyed beacon positions to the estimator
   EkfConfig ekf;
   RbpfConfig rbpf;               ///< used by "rbpf" only
-  EkfSlamConfig slam;            ///< used by "ekf-slam", "ekf-slam-b2b"
+  EkfSlamConfig slam;            ///< key slam: the EKF-based methods' options (ekf-loc reads its biases)
 };
 
 // ---------------------------------------------------------------------------------- outputs ----

@@ -6,7 +6,7 @@
 
 namespace rolab {
 
-BeaconGrid::BeaconGrid(const EkfSlamConfig& config, const Vec2& robot_xy, double first_range_m, double sigma_m)
+BeaconGrid::BeaconGrid(const SlamOptions& config, const Vec2& robot_xy, double first_range_m, double sigma_m)
     : config_(config), res_(config.grid_resolution_m) {
   const double half = std::max(first_range_m, 0.0) + 4.0 * sigma_m + res_;
   nx_ = ny_ = std::max(1, static_cast<int>(std::ceil(2.0 * half / res_)));

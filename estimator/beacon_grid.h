@@ -2,7 +2,7 @@
 /// @file beacon_grid.h
 /// @brief The 2-D probability grid that initializes a beacon from ranges alone (Djugash et al.
 /// 2006): every range from a known robot position adds a ring of likelihood; once one peak
-/// dominates, the beacon's position is read off as a Gaussian. See EkfSlamConfig for the rules
+/// dominates, the beacon's position is read off as a Gaussian. See SlamOptions for the rules
 /// (grid extent, capped ring log-likelihood, dominance test).
 #include <optional>
 #include <vector>
@@ -16,13 +16,13 @@ namespace rolab {
 class BeaconGrid {
  public:
   /// Grid around `robot_xy` big enough to hold every point `first_range_m` (+4σ) away.
-  BeaconGrid(const EkfSlamConfig& config, const Vec2& robot_xy, double first_range_m, double sigma_m);
+  BeaconGrid(const SlamOptions& config, const Vec2& robot_xy, double first_range_m, double sigma_m);
 
   /// Adds one corrected range measured from `robot_xy`; `sigma_m` already includes the robot's
   /// position uncertainty.
   void addRange(const Vec2& robot_xy, double range_m, double sigma_m);
 
-  /// The beacon's Gaussian when the grid has one dominant peak (EkfSlamConfig), else nullopt.
+  /// The beacon's Gaussian when the grid has one dominant peak (SlamOptions), else nullopt.
   std::optional<Gaussian2> dominantPeak() const;
 
   int ranges() const { return ranges_; }
@@ -35,7 +35,7 @@ class BeaconGrid {
   Vec2 cellCenter(int ix, int iy) const { return origin_ + res_ * Vec2(ix + 0.5, iy + 0.5); }
 
  private:
-  EkfSlamConfig config_;
+  SlamOptions config_;
   Vec2 origin_;  // lower-left corner [m]
   double res_;
   int nx_, ny_;

@@ -15,7 +15,7 @@ Estimate EkfState::poseEstimate() const {
   return e;
 }
 
-EkfFilter::EkfFilter(const EkfConfig& config, const EkfSlamConfig& bias)
+EkfFilter::EkfFilter(const EkfConfig& config, const SensorBiasOptions& bias)
     : config_(config),
       bias_(bias),
       gate_chi2_(config.gate_probability >= 1.0 ? std::numeric_limits<double>::infinity()

@@ -42,7 +42,7 @@ struct EkfState {
 /// The shared filter: configuration and gate; it works on an EkfState the estimator owns.
 class EkfFilter {
  public:
-  EkfFilter(const EkfConfig& config, const EkfSlamConfig& bias);
+  EkfFilter(const EkfConfig& config, const SensorBiasOptions& bias);
 
   const EkfConfig& config() const { return config_; }
   /// χ²₁ quantile of gate_probability (infinite at probability 1).
@@ -66,7 +66,7 @@ class EkfFilter {
   void observeStandstill(EkfState& s, const Frame& frame, double span_s) const;
 
   EkfConfig config_;
-  EkfSlamConfig bias_;
+  SensorBiasOptions bias_;
   double gate_chi2_;
 };
 

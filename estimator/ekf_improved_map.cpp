@@ -5,14 +5,15 @@
 
 namespace rolab {
 
-EkfImprovedMap::EkfImprovedMap(const EkfConfig& ekf, const EkfSlamConfig& slam, std::string name)
-    : ekf_(ekf), slam_config_(slam), name_(std::move(name)) {
-  slam_config_.beacon_to_beacon = slam.map_prior_b2b;
+EkfImprovedMap::EkfImprovedMap(const EkfConfig& ekf, const SlamOptions& slam, const SensorBiasOptions& bias,
+                               const ImprovedMapOptions& options, std::string name)
+    : ekf_(ekf), slam_config_(slam), bias_(bias), options_(options), name_(std::move(name)) {
+  slam_config_.beacon_to_beacon = options.map_prior_b2b;
 }
 
 void EkfImprovedMap::reset(const EstimatorInit& init) {
   init_ = init;
-  slam_ = std::make_unique<EkfSlam>(ekf_, slam_config_, name_);
+  slam_ = std::make_unique<EkfSlam>(ekf_, slam_config_, bias_, name_);
   slam_->replayFrom(&frames_);  // slam.passes = 2: its second pass replays this one log
   slam_->reset(init);
   frames_.clear();
@@ -64,8 +65,8 @@ std::optional<std::vector<RevisedPose>> EkfImprovedMap::finish() {
   // Beacon-to-beacon ranges have multipath outliers too; the online EKF gates them, the offline
   // least squares needs a robust loss to do the same (measured on djugash_replica: without it the
   // optimized map is worse than the prior it starts from).
-  options.robust_loss = slam_config_.map_robust_loss;
-  options.robust_scale_m = slam_config_.map_robust_scale_m;
+  options.robust_loss = options_.map_robust_loss;
+  options.robust_scale_m = options_.map_robust_scale_m;
   std::vector<KnownBeacon> map;
   std::vector<BeaconEstimate> beacons;
   if (n > 0) {
@@ -90,7 +91,7 @@ std::optional<std::vector<RevisedPose>> EkfImprovedMap::finish() {
   EstimatorInit loc_init = init_;
   loc_init.known_beacons = map;
   // The bias states (when estimated) carry on from where SLAM left them.
-  EkfLocalization loc(ekf_, slam_config_, name_);
+  EkfLocalization loc(ekf_, bias_, name_);
   loc.setCalibrationRestart(slam_->calibrations());
   loc.reset(loc_init);
   std::vector<RevisedPose> revised = replayFrames(loc, frames_);

@@ -30,7 +30,8 @@ namespace rolab {
 
 class EkfImprovedMap final : public Estimator {
  public:
-  EkfImprovedMap(const EkfConfig& ekf, const EkfSlamConfig& slam, std::string name = "ekf-improved-map");
+  EkfImprovedMap(const EkfConfig& ekf, const SlamOptions& slam, const SensorBiasOptions& bias,
+                 const ImprovedMapOptions& options, std::string name = "ekf-improved-map");
 
   std::string name() const override { return name_; }
   void reset(const EstimatorInit& init) override;
@@ -44,7 +45,9 @@ class EkfImprovedMap final : public Estimator {
 
  private:
   EkfConfig ekf_;
-  EkfSlamConfig slam_config_;
+  SlamOptions slam_config_;
+  SensorBiasOptions bias_;
+  ImprovedMapOptions options_;
   std::string name_;
   EstimatorInit init_;
   std::unique_ptr<EkfSlam> slam_;

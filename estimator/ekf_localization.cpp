@@ -7,9 +7,9 @@
 namespace rolab {
 
 EkfLocalization::EkfLocalization(const EkfConfig& config, std::string name)
-    : EkfLocalization(config, EkfSlamConfig{}, std::move(name)) {}
+    : EkfLocalization(config, SensorBiasOptions{}, std::move(name)) {}
 
-EkfLocalization::EkfLocalization(const EkfConfig& config, const EkfSlamConfig& bias, std::string name)
+EkfLocalization::EkfLocalization(const EkfConfig& config, const SensorBiasOptions& bias, std::string name)
     : filter_(config, bias), name_(std::move(name)) {}
 
 void EkfLocalization::reset(const EstimatorInit& init) {

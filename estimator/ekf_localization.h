@@ -3,8 +3,8 @@
 /// @brief EKF range-only localization with known beacons (Djugash et al. 2006's "LOC").
 ///
 /// State q = (x, y, θ) of world_T_robot, followed by the online sensor biases of sensor_bias.h when
-/// configured (EkfSlamConfig keys estimate_range_scale/offset, range_calibration_per,
-/// estimate_heading_drift); covariance P over (x [m], y [m], θ [rad], biases...).
+/// configured (SensorBiasOptions: keys slam.estimate_range_scale/offset, slam.range_calibration_per,
+/// slam.estimate_heading_drift); covariance P over (x [m], y [m], θ [rad], biases...).
 /// Prediction, time-splitting of frames, gate and Joseph-form update: the shared filter of
 /// ekf_filter.h. Update: residual ν = corrected(z) − ||b − p|| with σ = EkfConfig::range_sigma_m.
 /// Without bias states this is the plain 3-state filter (the bias options default to off).
@@ -21,8 +21,8 @@ namespace rolab {
 class EkfLocalization final : public Estimator {
  public:
   explicit EkfLocalization(const EkfConfig& config, std::string name = "ekf-loc");
-  /// With the online sensor-bias options of `bias` (its other, SLAM-only keys are ignored).
-  EkfLocalization(const EkfConfig& config, const EkfSlamConfig& bias, std::string name);
+  /// With the online sensor biases of `bias`.
+  EkfLocalization(const EkfConfig& config, const SensorBiasOptions& bias, std::string name);
 
   std::string name() const override { return name_; }
   /// Needs init.known_beacons (throws std::invalid_argument when empty: a configuration error).

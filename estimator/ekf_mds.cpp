@@ -11,8 +11,9 @@
 
 namespace rolab {
 
-EkfMds::EkfMds(const EkfConfig& ekf, const EkfSlamConfig& slam, std::string name)
-    : ekf_(ekf), slam_(slam), name_(std::move(name)) {
+EkfMds::EkfMds(const EkfConfig& ekf, const SlamOptions& slam, const SensorBiasOptions& bias, const MdsOptions& mds,
+               std::string name)
+    : ekf_(ekf), slam_(slam), bias_(bias), mds_(mds), name_(std::move(name)) {
   slam_.beacon_to_beacon = true;
 }
 
@@ -48,7 +49,7 @@ void EkfMds::deadReckon(const Frame& frame) {
   arcPredict(dr_, frame.odometry, &F, &G);
   const Eigen::Vector2d sig = incrementSigma(ekf_.motion, frame.odometry, ekf_.motion_floor_m, ekf_.motion_floor_rad);
   dr_cov_ = F * dr_cov_ * F.transpose() + G * sig.array().square().matrix().asDiagonal() * G.transpose();
-  const bool standing = dt > 0.0 && std::abs(frame.odometry.distance_m) < slam_.mds_stop_max_speed_mps * dt;
+  const bool standing = dt > 0.0 && std::abs(frame.odometry.distance_m) < mds_.mds_stop_max_speed_mps * dt;
   if (standing) {
     still_s_ += dt;
   } else {
@@ -58,7 +59,7 @@ void EkfMds::deadReckon(const Frame& frame) {
 
 // A stop ends (the robot moves again): if it was long enough and heard a beacon, it is a corner.
 void EkfMds::closeStop() {
-  const bool was_corner = still_s_ >= slam_.mds_stop_min_s && !stop_.ranges.empty();
+  const bool was_corner = still_s_ >= mds_.mds_stop_min_s && !stop_.ranges.empty();
   if (was_corner) corners_.push_back(stop_);
   still_s_ = 0.0;
   stop_ = {};
@@ -109,7 +110,7 @@ StepResult EkfMds::process(const Frame& frame) {
 
 bool EkfMds::tryInitialize() {
   init_report_.corners = static_cast<int>(corners_.size());
-  if (static_cast<int>(corners_.size()) < slam_.mds_min_corners) {
+  if (static_cast<int>(corners_.size()) < mds_.mds_min_corners) {
     init_report_.message = "fewer corners than slam.mds_min_corners";
     return false;
   }
@@ -144,7 +145,7 @@ bool EkfMds::tryInitialize() {
   }
   std::vector<int> corner_rows, beacon_rows;
   for (const int i : patch.localized) (i >= nb ? corner_rows : beacon_rows).push_back(i);
-  if (static_cast<int>(corner_rows.size()) < slam_.mds_min_corners || beacon_rows.empty()) {
+  if (static_cast<int>(corner_rows.size()) < mds_.mds_min_corners || beacon_rows.empty()) {
     init_report_.message = "the patched map holds too few corners or no beacon";
     return false;
   }
@@ -154,11 +155,11 @@ bool EkfMds::tryInitialize() {
     dst.row(static_cast<Eigen::Index>(r)) = corners_[static_cast<std::size_t>(corner_rows[r] - nb)].position.transpose();
   }
   const Rigid2d fit = fitRigid2d(src, dst, /*allow_reflection=*/true);
-  if (fit.degenerate || fit.rms_m > slam_.mds_max_fit_rms_m) {
+  if (fit.degenerate || fit.rms_m > mds_.mds_max_fit_rms_m) {
     init_report_.message = fit.degenerate ? "corners collinear: the fit is not unique" : "corner fit RMS above slam.mds_max_fit_rms_m";
     return false;
   }
-  const double sigma = std::max(slam_.mds_init_sigma_m, fit.rms_m);
+  const double sigma = std::max(mds_.mds_init_sigma_m, fit.rms_m);
   std::map<BeaconId, Gaussian2> priors;
   for (const int i : beacon_rows) {
     const Vec2 p = fit.R * patch.points.row(i).transpose() + fit.t;
@@ -175,7 +176,7 @@ bool EkfMds::tryInitialize() {
 
 // The EKF from the start, with the MDS beacons in its state, over every kept frame.
 void EkfMds::startEkf(const std::map<BeaconId, Gaussian2>& priors) {
-  ekf_slam_ = std::make_unique<EkfSlam>(ekf_, slam_, name_);
+  ekf_slam_ = std::make_unique<EkfSlam>(ekf_, slam_, bias_, name_);
   EstimatorInit init = init_;
   init.known_beacons.clear();
   ekf_slam_->replayFrom(&frames_);  // slam.passes = 2: frames_ stays the one log

@@ -37,7 +37,8 @@ namespace rolab {
 
 class EkfMds final : public Estimator {
  public:
-  EkfMds(const EkfConfig& ekf, const EkfSlamConfig& slam, std::string name = "ekf-mds");
+  EkfMds(const EkfConfig& ekf, const SlamOptions& slam, const SensorBiasOptions& bias, const MdsOptions& mds,
+         std::string name = "ekf-mds");
 
   std::string name() const override { return name_; }
   void reset(const EstimatorInit& init) override;
@@ -67,7 +68,9 @@ class EkfMds final : public Estimator {
   void startEkf(const std::map<BeaconId, Gaussian2>& priors);
 
   EkfConfig ekf_;
-  EkfSlamConfig slam_;
+  SlamOptions slam_;
+  SensorBiasOptions bias_;
+  MdsOptions mds_;
   std::string name_;
   EstimatorInit init_;
   // Every frame before initialization (and after it, with slam.passes = 2: the EKF's second pass

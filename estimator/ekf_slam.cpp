@@ -7,8 +7,8 @@
 
 namespace rolab {
 
-EkfSlam::EkfSlam(const EkfConfig& ekf, const EkfSlamConfig& slam, std::string name)
-    : filter_(ekf, slam), slam_(slam), name_(std::move(name)) {}
+EkfSlam::EkfSlam(const EkfConfig& ekf, const SlamOptions& slam, const SensorBiasOptions& bias, std::string name)
+    : filter_(ekf, bias), slam_(slam), bias_(bias), name_(std::move(name)) {}
 
 void EkfSlam::reset(const EstimatorInit& init) {
   init_ = init;
@@ -135,10 +135,10 @@ BeliefSnapshot EkfSlam::snapshot() const {
 
 std::optional<std::vector<RevisedPose>> EkfSlam::finish() {
   if (slam_.passes != 2) return std::nullopt;
-  EkfSlamConfig one = slam_;
+  SlamOptions one = slam_;
   one.passes = 1;
   // The calibration states (when estimated) restart from the first pass's values.
-  EkfSlam second(filter_.config(), one, name_);
+  EkfSlam second(filter_.config(), one, bias_, name_);
   second.setCalibrationRestart(calibrations());
   second.reset(init_);
   const double var = slam_.second_pass_sigma_m * slam_.second_pass_sigma_m;

@@ -30,7 +30,7 @@ namespace rolab {
 
 class EkfSlam final : public Estimator {
  public:
-  EkfSlam(const EkfConfig& ekf, const EkfSlamConfig& slam, std::string name);
+  EkfSlam(const EkfConfig& ekf, const SlamOptions& slam, const SensorBiasOptions& bias, std::string name);
 
   std::string name() const override { return name_; }
   /// Known beacons (when given) enter the state at once with a 1 mm σ.
@@ -38,7 +38,7 @@ class EkfSlam final : public Estimator {
   StepResult process(const Frame& frame) override;
   Estimate estimate() const override;
   BeliefSnapshot snapshot() const override;
-  /// With slam.passes = 2: runs the second pass (see EkfSlamConfig::passes) over the kept frames
+  /// With slam.passes = 2: runs the second pass (see SlamOptions::passes) over the kept frames
   /// and takes its state, so every accessor describes the second pass afterwards; returns its
   /// trajectory. One pass: nothing.
   std::optional<std::vector<RevisedPose>> finish() override;
@@ -81,7 +81,8 @@ class EkfSlam final : public Estimator {
   const FrameLog& log() const { return shared_log_ ? *shared_log_ : kept_; }
 
   EkfFilter filter_;
-  EkfSlamConfig slam_;
+  SlamOptions slam_;
+  SensorBiasOptions bias_;
   std::string name_;
   SlamState state_;
   CalibrationMap restart_;

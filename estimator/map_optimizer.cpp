@@ -18,15 +18,7 @@ namespace {
 /// Eigenvalue ratio below which P counts as near singular (see the header).
 constexpr double kMinEigenRatio = 1e-10;
 
-enum class Loss { kNone, kHuber, kCauchy };
-
-bool parseLoss(const std::string& name, Loss* loss) {
-  if (name == "none") *loss = Loss::kNone;
-  else if (name == "huber") *loss = Loss::kHuber;
-  else if (name == "cauchy") *loss = Loss::kCauchy;
-  else return false;
-  return true;
-}
+using Loss = RobustLoss;
 
 /// Everything both the direct cost and the Ceres problem need, checked once.
 struct Prepared {
@@ -51,7 +43,7 @@ Prepared prepare(const std::vector<BeaconId>& ids, const VecX& q_hat, const MatX
                  const std::vector<BeaconToBeaconRange>& ranges, const MapOptimizerOptions& options) {
   Prepared prep;
   if (!options.validate(&prep.message)) return prep;
-  parseLoss(options.robust_loss, &prep.loss);
+  prep.loss = options.robust_loss;
   prep.loss_a = options.robust_scale_m / options.sigma_b_m;
   prep.n = static_cast<Eigen::Index>(ids.size());
   const Eigen::Index dim = 2 * prep.n;
@@ -206,12 +198,10 @@ bool MapOptimizerOptions::validate(std::string* error) const {
     if (error) *error = m;
     return false;
   };
-  Loss loss;
   if (!(sigma_b_m > 0.0) || !std::isfinite(sigma_b_m)) return fail("sigma_b_m must be > 0");
   if (!(calibration.scale > 0.0) || !std::isfinite(calibration.offset_m)) {
     return fail("calibration.scale must be > 0 and offset_m finite");
   }
-  if (!parseLoss(robust_loss, &loss)) return fail("robust_loss must be none, huber or cauchy, not '" + robust_loss + "'");
   if (!(robust_scale_m > 0.0) || !std::isfinite(robust_scale_m)) return fail("robust_scale_m must be > 0");
   if (max_iterations < 0) return fail("max_iterations must be >= 0");
   if (!(function_tolerance > 0.0) || !(gradient_tolerance > 0.0) || !(parameter_tolerance > 0.0)) {

@@ -11,7 +11,8 @@
 ///   like q (the caller extracts it; the robot pose and any bias states are not part of it).
 /// - r_k: every beacon-to-beacon range is its own term (a pair measured m times gives m terms);
 ///   c(r) = RangeModel::corrected(r, calibration) = scale·r + offset; ‖·‖ is RangeModel::range<T>.
-/// - ρ: the robust loss, identity by default ("none"), so J is exactly the seed's cost.
+/// - ρ: the robust loss (RobustLoss, core/config.h; default kDefaultRobustLoss, Cauchy). "none":
+///   ρ(s) = s, so J is exactly Djugash et al. 2006's cost;
 ///   "huber":  ρ(s) = s for s ≤ a², 2a√s − a² otherwise;
 ///   "cauchy": ρ(s) = a² log(1 + s / a²);
 ///   with a = robust_scale_m / σ_b, i.e. the loss bends where |c(r) − ‖·‖| reaches robust_scale_m.
@@ -45,7 +46,7 @@ struct BeaconToBeaconRange {
 struct MapOptimizerOptions {
   double sigma_b_m = 0.1;              ///< [m] σ of one corrected beacon-to-beacon range, > 0
   RangeCalibration calibration;        ///< corrected = scale · measured + offset
-  std::string robust_loss = "none";    ///< "none", "huber" or "cauchy"
+  RobustLoss robust_loss = kDefaultRobustLoss;  ///< ρ of the range terms (see above)
   double robust_scale_m = 1.0;         ///< [m] where the robust loss bends, > 0
   int max_iterations = 100;            ///< Levenberg–Marquardt iterations, ≥ 0
   double function_tolerance = 1e-12;   ///< Ceres: relative cost change to stop, > 0

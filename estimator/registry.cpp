@@ -10,21 +10,17 @@
 
 namespace rolab {
 
-const std::vector<std::string>& estimatorNames() {
-  static const std::vector<std::string> names{"ekf-loc", "ekf-slam", "ekf-slam-b2b", "ekf-improved-map", "ekf-mds", "rbpf"};
-  return names;
-}
-
 std::unique_ptr<Estimator> makeEstimator(const EstimatorSpec& spec) {
   const std::string label = spec.label.empty() ? spec.name : spec.label;
-  if (spec.name == "ekf-loc") return std::make_unique<EkfLocalization>(spec.ekf, spec.slam, label);
+  const EkfSlamConfig& s = spec.slam;
+  if (spec.name == "ekf-loc") return std::make_unique<EkfLocalization>(spec.ekf, s.bias, label);
   if (spec.name == "ekf-slam" || spec.name == "ekf-slam-b2b") {
-    EkfSlamConfig slam = spec.slam;
+    SlamOptions slam = s.slam;
     slam.beacon_to_beacon = spec.name == "ekf-slam-b2b";
-    return std::make_unique<EkfSlam>(spec.ekf, slam, label);
+    return std::make_unique<EkfSlam>(spec.ekf, slam, s.bias, label);
   }
-  if (spec.name == "ekf-improved-map") return std::make_unique<EkfImprovedMap>(spec.ekf, spec.slam, label);
-  if (spec.name == "ekf-mds") return std::make_unique<EkfMds>(spec.ekf, spec.slam, label);
+  if (spec.name == "ekf-improved-map") return std::make_unique<EkfImprovedMap>(spec.ekf, s.slam, s.bias, s.improved_map, label);
+  if (spec.name == "ekf-mds") return std::make_unique<EkfMds>(spec.ekf, s.slam, s.bias, s.mds, label);
   if (spec.name == "rbpf") return std::make_unique<RbpfSlam>(spec.ekf, spec.rbpf, label);
   throw std::invalid_argument("unknown estimator '" + spec.name + "'");
 }

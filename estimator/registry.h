@@ -13,6 +13,13 @@ namespace rolab {
 
 /// Throws std::invalid_argument for an unknown name.
 std::unique_ptr<Estimator> makeEstimator(const EstimatorSpec& spec);
-const std::vector<std::string>& estimatorNames();
+
+/// The one list of estimator names makeEstimator knows, in the order help texts show them. Inline,
+/// so the scenario loader can ask it without linking the estimators.
+inline const std::vector<std::string>& estimatorNames() {
+  static const std::vector<std::string> names{"ekf-loc",          "ekf-slam", "ekf-slam-b2b",
+                                              "ekf-improved-map", "ekf-mds",  "rbpf"};
+  return names;
+}
 
 }  // namespace rolab

@@ -6,7 +6,7 @@
 
 namespace rolab {
 
-SensorBias::SensorBias(const EkfSlamConfig& config, const RangeCalibration& fixed) : config_(config), fixed_(fixed) {}
+SensorBias::SensorBias(const SensorBiasOptions& config, const RangeCalibration& fixed) : config_(config), fixed_(fixed) {}
 
 void SensorBias::reset(VecX& x, MatX& P, const CalibrationMap& restart) {
   restart_ = restart;

@@ -3,9 +3,9 @@
 /// @brief Online sensor-bias states of the EKF family (ekf-loc, ekf-slam and what builds on them).
 ///
 /// The biases live in the estimator's state vector x (covariance P) beside the robot pose
-/// x(0:3) = (x [m], y [m], θ [rad]); SensorBias only keeps their indices. Options are the
-/// EkfSlamConfig keys estimate_range_scale/offset, range_calibration_per and estimate_heading_drift
-/// with their priors.
+/// x(0:3) = (x [m], y [m], θ [rad]); SensorBias only keeps their indices. Options:
+/// SensorBiasOptions (keys slam.estimate_range_scale/offset, slam.range_calibration_per,
+/// slam.estimate_heading_drift with their priors).
 ///
 /// Range calibration: a measured range z of link L is used as c = s_L·z + o_L, where (s_L, o_L) is
 /// the pair of L's scope — one pair for every range, one per sensor kind, or one per beacon
@@ -52,7 +52,7 @@ class SensorBias {
   using Key = CalibrationKey;
 
   SensorBias() = default;
-  SensorBias(const EkfSlamConfig& config, const RangeCalibration& fixed);
+  SensorBias(const SensorBiasOptions& config, const RangeCalibration& fixed);
 
   /// Appends the states that exist from the start (the global pair, the drift) to x/P, which hold
   /// the pose (and possibly more) already. `restart` gives start values per key (e.g. a previous
@@ -93,7 +93,7 @@ class SensorBias {
   Pair addPair(const Key& key, VecX& x, MatX& P);
   RangeCalibration valueOf(const Pair& p, const VecX& x) const;
 
-  EkfSlamConfig config_;
+  SensorBiasOptions config_;
   RangeCalibration fixed_;
   CalibrationMap restart_;
   std::map<Key, Pair> pairs_;

@@ -12,6 +12,7 @@
 #include <sstream>
 #include <utility>
 
+#include "estimator/registry.h"
 #include "scenarios/binder.h"
 #include "scenarios/document.h"
 #include "scenarios/overrides.h"
@@ -563,45 +564,66 @@ const Names<RangeCalibrationScope>& calibrationScopeNames() {
   return names;
 }
 
+const Names<RobustLoss>& robustLossChoices() {
+  // Spelled by core's one list (parseRobustLoss), so the loader and the optimizer agree.
+  static const Names<RobustLoss> names = [] {
+    Names<RobustLoss> out;
+    for (const std::string& name : robustLossNames()) {
+      RobustLoss loss = kDefaultRobustLoss;
+      parseRobustLoss(name, &loss);
+      out.emplace_back(name, loss);
+    }
+    return out;
+  }();
+  return names;
+}
+
+// The keys under `slam` are flat; each belongs to one algorithm's options (EkfSlamConfig's parts).
+template <class Part, class M>
+auto in(Part EkfSlamConfig::*part, M Part::*member) {
+  return [part, member](auto& s) -> auto& { return (s.*part).*member; };
+}
+
 const Section<EkfSlamConfig>& slamSection() {
   using F = Fields<EkfSlamConfig>;
   using S = EkfSlamConfig;
+  using L = SlamOptions;
+  using B = SensorBiasOptions;
+  using I = ImprovedMapOptions;
+  using M = MdsOptions;
   static const Section<EkfSlamConfig> section({
-      F::value("grid_resolution_m", &S::grid_resolution_m, positive()),
-      F::value("grid_outlier_nats", &S::grid_outlier_nats, positive()),
-      F::value("init_min_ranges", &S::init_min_ranges, detail::atLeast(1)),
-      F::value("init_min_baseline_m", &S::init_min_baseline_m, nonNegative()),
-      F::value("init_separation_m", &S::init_separation_m, positive()),
-      F::value("init_peak_ratio", &S::init_peak_ratio, [](const double& v) {
+      F::value("grid_resolution_m", in(&S::slam, &L::grid_resolution_m), positive()),
+      F::value("grid_outlier_nats", in(&S::slam, &L::grid_outlier_nats), positive()),
+      F::value("init_min_ranges", in(&S::slam, &L::init_min_ranges), detail::atLeast(1)),
+      F::value("init_min_baseline_m", in(&S::slam, &L::init_min_baseline_m), nonNegative()),
+      F::value("init_separation_m", in(&S::slam, &L::init_separation_m), positive()),
+      F::value("init_peak_ratio", in(&S::slam, &L::init_peak_ratio), [](const double& v) {
         return v > 1.0 ? std::string() : "must be > 1, got " + detail::showValue(v);
       }),
-      F::value("b2b_sigma_m", &S::b2b_sigma_m, positive()),
-      F::value("estimate_range_scale", &S::estimate_range_scale),
-      F::value("estimate_range_offset", &S::estimate_range_offset),
-      choice<S>("range_calibration_per", &S::range_calibration_per, calibrationScopeNames(), "calibration scope"),
-      F::value("range_scale_sigma", &S::range_scale_sigma, positive()),
-      F::value("range_offset_sigma_m", &S::range_offset_sigma_m, positive()),
-      F::value("estimate_heading_drift", &S::estimate_heading_drift),
-      F::value("heading_drift_sigma_radps", &S::heading_drift_sigma_radps, positive()),
-      F::value("heading_drift_walk_radps", &S::heading_drift_walk_radps, nonNegative()),
-      F::value("still_max_speed_mps", &S::still_max_speed_mps, positive()),
-      F::value("still_max_turn_radps", &S::still_max_turn_radps, positive()),
-      F::value("passes", &S::passes, [](const int& v) {
+      F::value("b2b_sigma_m", in(&S::slam, &L::b2b_sigma_m), positive()),
+      F::value("estimate_range_scale", in(&S::bias, &B::estimate_range_scale)),
+      F::value("estimate_range_offset", in(&S::bias, &B::estimate_range_offset)),
+      choice<S>("range_calibration_per", in(&S::bias, &B::range_calibration_per), calibrationScopeNames(),
+                "calibration scope"),
+      F::value("range_scale_sigma", in(&S::bias, &B::range_scale_sigma), positive()),
+      F::value("range_offset_sigma_m", in(&S::bias, &B::range_offset_sigma_m), positive()),
+      F::value("estimate_heading_drift", in(&S::bias, &B::estimate_heading_drift)),
+      F::value("heading_drift_sigma_radps", in(&S::bias, &B::heading_drift_sigma_radps), positive()),
+      F::value("heading_drift_walk_radps", in(&S::bias, &B::heading_drift_walk_radps), nonNegative()),
+      F::value("still_max_speed_mps", in(&S::bias, &B::still_max_speed_mps), positive()),
+      F::value("still_max_turn_radps", in(&S::bias, &B::still_max_turn_radps), positive()),
+      F::value("passes", in(&S::slam, &L::passes), [](const int& v) {
         return v == 1 || v == 2 ? std::string() : "must be 1 or 2, got " + std::to_string(v);
       }),
-      F::value("second_pass_sigma_m", &S::second_pass_sigma_m, positive()),
-      F::value("map_prior_b2b", &S::map_prior_b2b),
-      F::value("map_robust_loss", &S::map_robust_loss, [](const std::string& v) {
-        return v == "none" || v == "huber" || v == "cauchy"
-                   ? std::string()
-                   : "unknown robust loss '" + v + "'; expected one of: none, huber, cauchy";
-      }),
-      F::value("map_robust_scale_m", &S::map_robust_scale_m, positive()),
-      F::value("mds_stop_min_s", &S::mds_stop_min_s, positive()),
-      F::value("mds_stop_max_speed_mps", &S::mds_stop_max_speed_mps, positive()),
-      F::value("mds_min_corners", &S::mds_min_corners, detail::atLeast(3)),
-      F::value("mds_max_fit_rms_m", &S::mds_max_fit_rms_m, positive()),
-      F::value("mds_init_sigma_m", &S::mds_init_sigma_m, positive()),
+      F::value("second_pass_sigma_m", in(&S::slam, &L::second_pass_sigma_m), positive()),
+      F::value("map_prior_b2b", in(&S::improved_map, &I::map_prior_b2b)),
+      choice<S>("map_robust_loss", in(&S::improved_map, &I::map_robust_loss), robustLossChoices(), "robust loss"),
+      F::value("map_robust_scale_m", in(&S::improved_map, &I::map_robust_scale_m), positive()),
+      F::value("mds_stop_min_s", in(&S::mds, &M::mds_stop_min_s), positive()),
+      F::value("mds_stop_max_speed_mps", in(&S::mds, &M::mds_stop_max_speed_mps), positive()),
+      F::value("mds_min_corners", in(&S::mds, &M::mds_min_corners), detail::atLeast(3)),
+      F::value("mds_max_fit_rms_m", in(&S::mds, &M::mds_max_fit_rms_m), positive()),
+      F::value("mds_init_sigma_m", in(&S::mds, &M::mds_init_sigma_m), positive()),
   });
   return section;
 }
@@ -737,9 +759,8 @@ ScenarioError::ScenarioError(std::string file, int line, int column, const std::
       message_(message) {}
 
 const std::vector<std::string>& knownEstimatorNames() {
-  // The one list of estimator names the loader accepts; extend it as estimator/ registers more.
-  static const std::vector<std::string> names = {"ekf-loc", "ekf-slam", "ekf-slam-b2b", "ekf-improved-map", "ekf-mds", "rbpf"};
-  return names;
+  // The registry's list, the one source (a header-only inline function: no link to estimator/).
+  return estimatorNames();
 }
 
 Scenario loadScenarioFile(const std::string& path, const Overrides& overrides) {

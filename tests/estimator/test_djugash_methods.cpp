@@ -88,7 +88,7 @@ double beaconError(const Estimate& e, const KnownBeacon& b) {
 
 TEST(EkfMds, CornersBecomeVirtualNodesAndMdsPlacesEveryBeacon) {
   const std::vector<Frame> frames = squareFrames(/*b2b=*/true, 1);
-  EkfMds mds(config(), EkfSlamConfig{});
+  EkfMds mds(config(), SlamOptions{}, SensorBiasOptions{}, MdsOptions{});
   mds.reset(start());
   for (const Frame& f : frames) mds.process(f);
   const auto revised = mds.finish();
@@ -116,7 +116,7 @@ TEST(EkfMds, WithoutStopsItFallsBackToGridInitialization) {
   for (Frame& f : frames) {
     if (f.odometry.distance_m == 0.0) f.odometry.distance_m = 0.05;  // never standing still
   }
-  EkfMds mds(config(), EkfSlamConfig{});
+  EkfMds mds(config(), SlamOptions{}, SensorBiasOptions{}, MdsOptions{});
   mds.reset(start());
   for (const Frame& f : frames) mds.process(f);
   const auto revised = mds.finish();
@@ -134,11 +134,11 @@ TEST(EkfImprovedMap, BeaconToBeaconRangesImproveTheSlamMap) {
   constexpr double kRobotSigma = 0.5;
   std::vector<Frame> frames = squareFrames(/*b2b=*/true, 3, kRobotSigma);
   EkfSlamConfig slam;
-  slam.b2b_sigma_m = kSigma;
+  slam.slam.b2b_sigma_m = kSigma;
   EkfConfig ekf = config();
   ekf.range_sigma_m = kRobotSigma;
-  EkfImprovedMap improved(ekf, slam);
-  EkfSlam slam1(ekf, slam, "ekf-slam");
+  EkfImprovedMap improved(ekf, slam.slam, slam.bias, slam.improved_map);
+  EkfSlam slam1(ekf, slam.slam, slam.bias, "ekf-slam");
   improved.reset(start());
   slam1.reset(start());
   for (const Frame& f : frames) {

@@ -155,11 +155,11 @@ TEST(EkfCore, CalibrationStateEntriesMatchCentralDifferences) {
   for (const RangeCalibrationScope per :
        {RangeCalibrationScope::kGlobal, RangeCalibrationScope::kSensor, RangeCalibrationScope::kBeacon}) {
     EkfSlamConfig c;
-    c.estimate_range_scale = true;
-    c.estimate_range_offset = true;
-    c.estimate_heading_drift = true;
-    c.range_calibration_per = per;
-    SensorBias bias(c, RangeCalibration{0.98, 0.1});
+    c.bias.estimate_range_scale = true;
+    c.bias.estimate_range_offset = true;
+    c.bias.estimate_heading_drift = true;
+    c.bias.range_calibration_per = per;
+    SensorBias bias(c.bias, RangeCalibration{0.98, 0.1});
     VecX x = Vec3(1.0, 2.0, 0.3);
     MatX P = MatX::Identity(3, 3);
     bias.reset(x, P);
@@ -235,12 +235,12 @@ EkfConfig openGate() {
 
 EkfSlamConfig perBeaconBiasesAndDrift() {
   EkfSlamConfig s;
-  s.estimate_range_scale = true;
-  s.estimate_range_offset = true;
-  s.range_calibration_per = RangeCalibrationScope::kBeacon;
-  s.estimate_heading_drift = true;
-  s.beacon_to_beacon = true;
-  s.b2b_sigma_m = 0.15;
+  s.bias.estimate_range_scale = true;
+  s.bias.estimate_range_offset = true;
+  s.bias.range_calibration_per = RangeCalibrationScope::kBeacon;
+  s.bias.estimate_heading_drift = true;
+  s.slam.beacon_to_beacon = true;
+  s.slam.b2b_sigma_m = 0.15;
   return s;
 }
 
@@ -253,7 +253,8 @@ EstimatorInit startAt(const Pose2& pose) {
 }
 
 TEST(EkfCore, EkfSlamRobotAndBeaconRowsMatchCentralDifferences) {
-  EkfSlam slam(openGate(), perBeaconBiasesAndDrift(), "ekf-slam");
+  const EkfSlamConfig s = perBeaconBiasesAndDrift();
+  EkfSlam slam(openGate(), s.slam, s.bias, "ekf-slam");
   slam.reset(startAt(Pose2(1.0, -0.5, 0.4)));
   // Layout: pose 0–2, drift 3, beacon 7 at 4–5, beacon 8 at 6–7, then the per-beacon pairs
   // (scale, offset) in order of their first range: beacon 7's at 8–9, beacon 8's at 10–11.
@@ -269,8 +270,8 @@ TEST(EkfCore, EkfSlamRobotAndBeaconRowsMatchCentralDifferences) {
     const Before before{slam.mean(), slam.covariance()};
     const double z = 6.4;
     slam.process(rangesAtZero({robotRange(7, z)}));
-    expectDenseRangeUpdate(before, slam.mean(), slam.covariance(), 0.2 * 0.2, [&](const VecX& s) {
-      return (s.segment<2>(4) - s.head<2>()).norm() - (s(8) * z + s(9));
+    expectDenseRangeUpdate(before, slam.mean(), slam.covariance(), 0.2 * 0.2, [&](const VecX& x) {
+      return (x.segment<2>(4) - x.head<2>()).norm() - (x(8) * z + x(9));
     });
   }
   {  // beacon 7 to beacon 8: per-beacon pairs leave it at the fixed calibration
@@ -278,17 +279,17 @@ TEST(EkfCore, EkfSlamRobotAndBeaconRowsMatchCentralDifferences) {
     const double z = 10.5;
     RangeMeasurement b2b{0.0, RadioId(7), RadioId(8), z, SensorKind::kUwb, LinkKind::kBeaconToBeacon};
     slam.process(rangesAtZero({b2b}));
-    expectDenseRangeUpdate(before, slam.mean(), slam.covariance(), 0.15 * 0.15, [&](const VecX& s) {
-      return (s.segment<2>(6) - s.segment<2>(4)).norm() - (0.97 * z + 0.05);
+    expectDenseRangeUpdate(before, slam.mean(), slam.covariance(), 0.15 * 0.15, [&](const VecX& x) {
+      return (x.segment<2>(6) - x.segment<2>(4)).norm() - (0.97 * z + 0.05);
     });
   }
 }
 
 TEST(EkfCore, EkfSlamGlobalPairEntersTheBeaconToBeaconRow) {
   EkfSlamConfig s = perBeaconBiasesAndDrift();
-  s.range_calibration_per = RangeCalibrationScope::kGlobal;
-  s.estimate_heading_drift = false;
-  EkfSlam slam(openGate(), s, "ekf-slam");
+  s.bias.range_calibration_per = RangeCalibrationScope::kGlobal;
+  s.bias.estimate_heading_drift = false;
+  EkfSlam slam(openGate(), s.slam, s.bias, "ekf-slam");
   slam.reset(startAt(Pose2(0.0, 0.0, 0.0)));
   // Layout: pose 0–2, the global pair 3–4, beacon 7 at 5–6, beacon 8 at 7–8.
   slam.addBeaconPrior(BeaconId(7), Gaussian2{Vec2(6.0, 3.0), Vec2(0.5, 0.3).asDiagonal(), 1.0});
@@ -305,8 +306,8 @@ TEST(EkfCore, EkfSlamGlobalPairEntersTheBeaconToBeaconRow) {
 
 TEST(EkfCore, EkfLocRowMatchesCentralDifferences) {
   EkfSlamConfig s = perBeaconBiasesAndDrift();
-  s.range_calibration_per = RangeCalibrationScope::kGlobal;
-  EkfLocalization loc(openGate(), s, "ekf-loc");
+  s.bias.range_calibration_per = RangeCalibrationScope::kGlobal;
+  EkfLocalization loc(openGate(), s.bias, "ekf-loc");
   EstimatorInit init = startAt(Pose2(1.0, -0.5, 0.4));
   init.known_beacons = {{RadioId(7), Vec2(6.0, 3.0)}};
   loc.reset(init);

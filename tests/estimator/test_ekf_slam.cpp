@@ -13,12 +13,12 @@ namespace {
 TEST(BeaconGrid, BeaconSeenFromThreeRobotPositionsHasOnePeakAtTheBeacon) {
   // Exact ranges from (0,0), (4,0), (0,4) to a beacon at (3, 5): three rings meet at one point.
   EkfSlamConfig c;
-  c.grid_resolution_m = 0.05;
-  c.init_min_ranges = 3;
-  c.init_min_baseline_m = 1.0;
+  c.slam.grid_resolution_m = 0.05;
+  c.slam.init_min_ranges = 3;
+  c.slam.init_min_baseline_m = 1.0;
   const Vec2 beacon(3.0, 5.0);
   const std::vector<Vec2> robot{{0, 0}, {4, 0}, {0, 4}};
-  BeaconGrid grid(c, robot[0], (beacon - robot[0]).norm(), 0.05);
+  BeaconGrid grid(c.slam, robot[0], (beacon - robot[0]).norm(), 0.05);
   EXPECT_FALSE(grid.dominantPeak());  // one ring: no peak yet
   grid.addRange(robot[1], (beacon - robot[1]).norm(), 0.05);
   EXPECT_FALSE(grid.dominantPeak());  // two rings: mirror ambiguity (and too few ranges)
@@ -26,17 +26,17 @@ TEST(BeaconGrid, BeaconSeenFromThreeRobotPositionsHasOnePeakAtTheBeacon) {
   const auto g = grid.dominantPeak();
   ASSERT_TRUE(g);
   // The peak is within a cell of the beacon; its σ is of the order of the ring thickness.
-  EXPECT_LT((g->mean - beacon).norm(), c.grid_resolution_m);
+  EXPECT_LT((g->mean - beacon).norm(), c.slam.grid_resolution_m);
   EXPECT_LT(std::sqrt(g->cov.trace()), 0.2);
 }
 
 TEST(BeaconGrid, TwoPositionsLeaveTheMirrorAmbiguity) {
   // Ranges only from points on the x axis: beacons at (2, 3) and (2, -3) explain them equally.
   EkfSlamConfig c;
-  c.init_min_ranges = 2;
-  c.init_min_baseline_m = 0.0;
+  c.slam.init_min_ranges = 2;
+  c.slam.init_min_baseline_m = 0.0;
   const Vec2 beacon(2.0, 3.0);
-  BeaconGrid grid(c, Vec2(0, 0), beacon.norm(), 0.1);
+  BeaconGrid grid(c.slam, Vec2(0, 0), beacon.norm(), 0.1);
   for (double x : {1.0, 2.0, 3.0, 4.0}) grid.addRange(Vec2(x, 0), (beacon - Vec2(x, 0)).norm(), 0.1);
   EXPECT_FALSE(grid.dominantPeak());
 }
@@ -86,7 +86,7 @@ EstimatorInit startOnCircle() {
 }
 
 TEST(EkfSlam, MapsUnknownBeaconsOnACircle) {
-  EkfSlam slam(quietEkf(), EkfSlamConfig{}, "ekf-slam");
+  EkfSlam slam(quietEkf(), SlamOptions{}, SensorBiasOptions{}, "ekf-slam");
   slam.reset(startOnCircle());
   driveCircle(slam, kBeacons, 600);  // 60 s: 2.4 laps
   for (const auto& b : kBeacons) {
@@ -103,8 +103,8 @@ TEST(EkfSlam, MapsUnknownBeaconsOnACircle) {
 TEST(EkfSlam, EstimatesAGlobalRangeScale) {
   // Ranges read 5 % long; the filter starts at scale 1 and must learn 1/1.05 = 0.952.
   EkfSlamConfig c;
-  c.estimate_range_scale = true;
-  EkfSlam slam(quietEkf(), c, "ekf-slam");
+  c.bias.estimate_range_scale = true;
+  EkfSlam slam(quietEkf(), c.slam, c.bias, "ekf-slam");
   slam.reset(startOnCircle());
   driveCircle(slam, kBeacons, 1500, 1.05);
   const double sigma = std::sqrt(slam.covariance()(3, 3));
@@ -119,11 +119,11 @@ TEST(EkfSlam, SecondPassAnchorsTheMapToTheStart) {
   EkfConfig e = quietEkf();
   e.motion = {0.1, 0.0, 0.05, 0.01};
   EkfSlamConfig one;
-  one.init_min_ranges = 30;
-  one.init_min_baseline_m = 6.0;
+  one.slam.init_min_ranges = 30;
+  one.slam.init_min_baseline_m = 6.0;
   EkfSlamConfig two = one;
-  two.passes = 2;
-  EkfSlam a(e, one, "ekf-slam"), b(e, two, "ekf-slam");
+  two.slam.passes = 2;
+  EkfSlam a(e, one.slam, one.bias, "ekf-slam"), b(e, two.slam, two.bias, "ekf-slam");
   // The same frames for both.
   a.reset(startOnCircle());
   b.reset(startOnCircle());
@@ -169,9 +169,9 @@ TEST(EkfSlam, SecondPassAnchorsTheMapToTheStart) {
 TEST(EkfSlam, EstimatesAHeadingDriftFromStandstills) {
   constexpr double kDrift = 0.02;  // [rad/s]
   EkfSlamConfig c;
-  c.estimate_heading_drift = true;
+  c.bias.estimate_heading_drift = true;
   EkfConfig e = quietEkf();
-  EkfSlam slam(e, c, "ekf-slam");
+  EkfSlam slam(e, c.slam, c.bias, "ekf-slam");
   slam.reset(startOnCircle());
   Rng rng = RngStreams(31).stream("test.slam.drift");
   const double dt = 0.1, v = 1.0, w = 0.25;
@@ -203,11 +203,11 @@ TEST(EkfSlam, EstimatesAHeadingDriftFromStandstills) {
 
 TEST(EkfSlam, CovarianceStaysSymmetricPositiveDefinite) {
   EkfSlamConfig c;
-  c.estimate_range_scale = c.estimate_range_offset = c.estimate_heading_drift = true;
+  c.bias.estimate_range_scale = c.bias.estimate_range_offset = c.bias.estimate_heading_drift = true;
   EkfConfig e = quietEkf();
   e.range_sigma_m = 1e-3;
   e.gate_probability = 1.0;
-  EkfSlam slam(e, c, "ekf-slam-b2b");
+  EkfSlam slam(e, c.slam, c.bias, "ekf-slam-b2b");
   slam.reset(startOnCircle());
   driveCircle(slam, kBeacons, 1200, 1.0, 0.0, true);
   const MatX& P = slam.covariance();

@@ -20,6 +20,13 @@ struct MapCase {
 
 /// n beacons near a 3 m grid (so every pair is ≥ ~1.5 m apart), a prior perturbed from the truth by
 /// N(0, prior_sigma²) with P = prior_sigma² I, and `repeats` ranges per pair with noise range_sigma.
+/// The optimizer without a robust loss: J exactly as written (the closed forms below assume it).
+MapOptimizerOptions plain() {
+  MapOptimizerOptions o;
+  o.robust_loss = RobustLoss::kNone;
+  return o;
+}
+
 MapCase makeCase(Rng& rng, int n, double prior_sigma, int repeats, double range_sigma) {
   MapCase c;
   c.truth.resize(2 * n);
@@ -51,7 +58,7 @@ TEST(MapOptimizer, GradientMatchesCentralDifferencesOfTheCost) {
   // truncation ≈ h²·|J'''|/6 with |J'''| ≲ 1e3 m⁻³ for σ_b = 0.1 m and beacons ≥ 1.5 m apart: both
   // well below 1e-6.
   const double h = 1e-5;
-  for (const std::string loss : {"none", "huber", "cauchy"}) {
+  for (const RobustLoss loss : {RobustLoss::kNone, RobustLoss::kHuber, RobustLoss::kCauchy}) {
     for (int trial = 0; trial < 5; ++trial) {
       MapCase c = makeCase(rng, 5, 0.3, 2, 0.1);
       // A non-diagonal prior: P = A Aᵀ + 0.01 I.
@@ -73,7 +80,7 @@ TEST(MapOptimizer, GradientMatchesCentralDifferencesOfTheCost) {
         qm(i) -= h;
         const double numeric = (mapCost(c.ids, c.q_hat, c.P, c.ranges, options, qp) -
                                 mapCost(c.ids, c.q_hat, c.P, c.ranges, options, qm)) / (2 * h);
-        EXPECT_NEAR(g(i), numeric, 1e-6) << loss << " trial " << trial << " coordinate " << i;
+        EXPECT_NEAR(g(i), numeric, 1e-6) << toString(loss) << " trial " << trial << " coordinate " << i;
       }
     }
   }
@@ -81,7 +88,7 @@ TEST(MapOptimizer, GradientMatchesCentralDifferencesOfTheCost) {
 
 TEST(MapOptimizer, ReportedCostsAreTheFormula) {
   Rng rng(RngStreams(23).stream("test.mapopt.cost"));
-  for (const std::string loss : {"none", "huber", "cauchy"}) {
+  for (const RobustLoss loss : {RobustLoss::kNone, RobustLoss::kHuber, RobustLoss::kCauchy}) {
     const MapCase c = makeCase(rng, 6, 0.3, 3, 0.1);
     MapOptimizerOptions options;
     options.robust_loss = loss;
@@ -90,8 +97,8 @@ TEST(MapOptimizer, ReportedCostsAreTheFormula) {
     ASSERT_TRUE(r.ok) << r.message;
     const double J0 = mapCost(c.ids, c.q_hat, c.P, c.ranges, options, c.q_hat);
     const double J1 = mapCost(c.ids, c.q_hat, c.P, c.ranges, options, r.q);
-    EXPECT_NEAR(r.initial_cost, J0, 1e-9 * J0) << loss;
-    EXPECT_NEAR(r.final_cost, J1, 1e-9 * J0) << loss;
+    EXPECT_NEAR(r.initial_cost, J0, 1e-9 * J0) << toString(loss);
+    EXPECT_NEAR(r.final_cost, J1, 1e-9 * J0) << toString(loss);
     EXPECT_LT(r.final_cost, r.initial_cost);
   }
 }
@@ -100,7 +107,7 @@ TEST(MapOptimizer, ReportedCostsAreTheFormula) {
 TEST(MapOptimizer, WithoutRangesTheOptimumIsThePrior) {
   Rng rng(RngStreams(25).stream("test.mapopt.noranges"));
   const MapCase c = makeCase(rng, 4, 0.3, 0, 0.0);
-  const MapOptimizerResult r = optimizeBeaconMap(c.ids, c.q_hat, c.P, {}, {});
+  const MapOptimizerResult r = optimizeBeaconMap(c.ids, c.q_hat, c.P, {}, plain());
   ASSERT_TRUE(r.ok) << r.message;
   EXPECT_TRUE(r.converged);
   EXPECT_NEAR((r.q - c.q_hat).lpNorm<Eigen::Infinity>(), 0.0, 1e-12);
@@ -114,7 +121,7 @@ TEST(MapOptimizer, ExactRangesMoveThePerturbedMapTowardTheTruth) {
   Rng rng(RngStreams(27).stream("test.mapopt.toward"));
   for (int trial = 0; trial < 5; ++trial) {
     const MapCase c = makeCase(rng, 6, 0.3, 1, 0.0);
-    MapOptimizerOptions options;
+    MapOptimizerOptions options = plain();
     options.sigma_b_m = 0.05;
     const MapOptimizerResult r = optimizeBeaconMap(c.ids, c.q_hat, c.P, c.ranges, options);
     ASSERT_TRUE(r.ok) << r.message;
@@ -153,7 +160,7 @@ void expectTwoBeaconClosedForm(const MapOptimizerResult& r) {
 TEST(MapOptimizer, TwoBeaconsOneRangeClosedForm) {
   const std::vector<BeaconId> ids{BeaconId(1), BeaconId(2)};
   const VecX q_hat = (VecX(4) << -1.0, 2.0, 3.0, 2.0).finished();
-  MapOptimizerOptions options;
+  MapOptimizerOptions options = plain();
   options.sigma_b_m = 0.5;
   const MatX P = 0.25 * MatX::Identity(4, 4);
   expectTwoBeaconClosedForm(optimizeBeaconMap(ids, q_hat, P, {{BeaconId(1), BeaconId(2), 5.0}}, options));
@@ -171,14 +178,14 @@ TEST(MapOptimizer, RangesToUnknownBeaconsAreSkippedAndCounted) {
   with_bad.push_back({c.ids[0], BeaconId(99), 3.0});   // not in ids
   with_bad.push_back({BeaconId(98), c.ids[1], 3.0});   // not in ids
   with_bad.push_back({c.ids[2], c.ids[2], 0.0});       // a beacon to itself
-  const MapOptimizerResult clean = optimizeBeaconMap(c.ids, c.q_hat, c.P, c.ranges, {});
-  const MapOptimizerResult r = optimizeBeaconMap(c.ids, c.q_hat, c.P, with_bad, {});
+  const MapOptimizerResult clean = optimizeBeaconMap(c.ids, c.q_hat, c.P, c.ranges, plain());
+  const MapOptimizerResult r = optimizeBeaconMap(c.ids, c.q_hat, c.P, with_bad, plain());
   ASSERT_TRUE(r.ok) << r.message;
   EXPECT_EQ(r.skipped_ranges, 3);
   EXPECT_EQ(r.used_ranges, 6);
   EXPECT_EQ(clean.skipped_ranges, 0);
   EXPECT_EQ(r.q, clean.q);  // same problem, deterministic solver: bit-identical
-  EXPECT_DOUBLE_EQ(mapCost(c.ids, c.q_hat, c.P, with_bad, {}, r.q), r.final_cost);
+  EXPECT_DOUBLE_EQ(mapCost(c.ids, c.q_hat, c.P, with_bad, plain(), r.q), r.final_cost);
 }
 
 TEST(MapOptimizer, RobustLossLimitsAnOutlier) {
@@ -187,7 +194,7 @@ TEST(MapOptimizer, RobustLossLimitsAnOutlier) {
   c.ranges[0].range_m += 3.0;  // one multipath range, 3 m long
   double error[3];
   int k = 0;
-  for (const std::string loss : {"none", "huber", "cauchy"}) {
+  for (const RobustLoss loss : {RobustLoss::kNone, RobustLoss::kHuber, RobustLoss::kCauchy}) {
     MapOptimizerOptions options;
     options.sigma_b_m = 0.05;
     options.robust_loss = loss;
@@ -205,7 +212,7 @@ TEST(MapOptimizer, NearSingularPriorIsRegularized) {
   const VecX q_hat = (VecX(4) << 0.0, 0.0, 4.0, 0.0).finished();
   MatX P = 0.1 * MatX::Identity(4, 4);
   P(3, 3) = 0.0;  // y of beacon 2 "known exactly"
-  const MapOptimizerResult r = optimizeBeaconMap(ids, q_hat, P, {{BeaconId(1), BeaconId(2), 5.0}}, {});
+  const MapOptimizerResult r = optimizeBeaconMap(ids, q_hat, P, {{BeaconId(1), BeaconId(2), 5.0}}, plain());
   ASSERT_TRUE(r.ok) << r.message;
   EXPECT_NEAR(r.prior_jitter, 1e-11, 1e-20);  // expected 1e-10 · λmax(0.1) − λmin(0)
   EXPECT_TRUE(r.q.allFinite());
@@ -217,21 +224,36 @@ TEST(MapOptimizer, InvalidInputIsRefused) {
   const std::vector<BeaconId> ids{BeaconId(1), BeaconId(1)};
   const VecX q_hat = VecX::Zero(4);
   const MatX P = MatX::Identity(4, 4);
-  MapOptimizerResult r = optimizeBeaconMap(ids, q_hat, P, {}, {});
+  MapOptimizerResult r = optimizeBeaconMap(ids, q_hat, P, {}, plain());
   EXPECT_FALSE(r.ok);
   EXPECT_NE(r.message.find("twice"), std::string::npos);
-  EXPECT_TRUE(std::isnan(mapCost(ids, q_hat, P, {}, {}, q_hat)));
+  EXPECT_TRUE(std::isnan(mapCost(ids, q_hat, P, {}, plain(), q_hat)));
 
   const std::vector<BeaconId> good{BeaconId(1), BeaconId(2)};
-  EXPECT_FALSE(optimizeBeaconMap(good, VecX::Zero(3), P, {}, {}).ok);
-  MapOptimizerOptions options;
-  options.robust_loss = "tukey";
+  EXPECT_FALSE(optimizeBeaconMap(good, VecX::Zero(3), P, {}, plain()).ok);
+  MapOptimizerOptions options = plain();
+  options.sigma_b_m = -0.1;
   std::string error;
   EXPECT_FALSE(options.validate(&error));
-  EXPECT_NE(error.find("tukey"), std::string::npos);
+  EXPECT_NE(error.find("sigma_b_m"), std::string::npos);
   r = optimizeBeaconMap(good, q_hat, P, {}, options);
   EXPECT_FALSE(r.ok);
   EXPECT_EQ(r.q, q_hat);
+}
+
+// An unknown loss name cannot reach the optimizer any more: the one parser refuses it.
+TEST(MapOptimizer, RobustLossHasOneParserAndOneDefault) {
+  RobustLoss loss = RobustLoss::kHuber;
+  EXPECT_FALSE(parseRobustLoss("tukey", &loss));
+  EXPECT_EQ(loss, RobustLoss::kHuber);  // untouched
+  for (const std::string& name : robustLossNames()) {
+    ASSERT_TRUE(parseRobustLoss(name, &loss)) << name;
+    EXPECT_EQ(toString(loss), name);
+  }
+  EXPECT_EQ(robustLossNames(), (std::vector<std::string>{"none", "huber", "cauchy"}));
+  // The scenario key slam.map_robust_loss and the optimizer start from the same default.
+  EXPECT_EQ(MapOptimizerOptions{}.robust_loss, kDefaultRobustLoss);
+  EXPECT_EQ(ImprovedMapOptions{}.map_robust_loss, RobustLoss::kCauchy);
 }
 
 }  // namespace

@@ -76,7 +76,7 @@ RangeMeasurement uwb(double t, const KnownBeacon& b, double z) {
 TEST(SensorBias, EkfLocFindsOneRangeOffsetPerBeacon) {
   const std::map<std::uint32_t, double> delta{{1, 0.3}, {2, -0.2}, {3, 0.0}, {4, 0.5}};
   const Distort distort = [&](double t, const KnownBeacon& b, double r, int) { return uwb(t, b, r + delta.at(b.id.value)); };
-  EkfSlamConfig bias;
+  SensorBiasOptions bias;
   bias.estimate_range_offset = true;
   bias.range_calibration_per = RangeCalibrationScope::kBeacon;
   EkfLocalization per_beacon(quietEkf(), bias, "ekf-loc");
@@ -125,7 +125,7 @@ TEST(SensorBias, EkfLocFindsOneRangeScalePerSensorKind) {
     }
     return z;
   };
-  EkfSlamConfig bias;
+  SensorBiasOptions bias;
   bias.estimate_range_scale = true;
   bias.range_calibration_per = RangeCalibrationScope::kSensor;
   EkfLocalization ekf(quietEkf(), bias, "ekf-loc");
@@ -147,7 +147,7 @@ TEST(SensorBias, EkfLocFindsOneRangeScalePerSensorKind) {
 // must find the drift within 4σ and resolve it, as ekf-slam does.
 TEST(SensorBias, EkfLocEstimatesAHeadingDriftFromStandstills) {
   constexpr double kDrift = 0.02;
-  EkfSlamConfig bias;
+  SensorBiasOptions bias;
   bias.estimate_heading_drift = true;
   EkfLocalization ekf(quietEkf(), bias, "ekf-loc");
   ekf.reset(startOnCircle());
@@ -168,8 +168,8 @@ TEST(SensorBias, WithoutTheDriftStateTheHeadingIsWorse) {
   constexpr double kDrift = 0.02;
   const Distort exact = [](double t, const KnownBeacon& b, double r, int) { return uwb(t, b, r); };
   EkfSlamConfig on;
-  on.estimate_heading_drift = true;
-  EkfLocalization with(quietEkf(), on, "ekf-loc"), without(quietEkf(), EkfSlamConfig{}, "ekf-loc");
+  on.bias.estimate_heading_drift = true;
+  EkfLocalization with(quietEkf(), on.bias, "ekf-loc"), without(quietEkf(), SensorBiasOptions{}, "ekf-loc");
   with.reset(startOnCircle());
   without.reset(startOnCircle());
   const Pose2 truth = drive(with, 1500, exact, kDrift, true);
@@ -182,9 +182,9 @@ TEST(SensorBias, WithoutTheDriftStateTheHeadingIsWorse) {
 TEST(SensorBias, EkfSlamTakesPerBeaconPairs) {
   const std::map<std::uint32_t, double> delta{{1, 0.3}, {2, -0.2}, {3, 0.0}, {4, 0.5}};
   EkfSlamConfig c;
-  c.estimate_range_offset = true;
-  c.range_calibration_per = RangeCalibrationScope::kBeacon;
-  EkfSlam slam(quietEkf(), c, "ekf-slam");
+  c.bias.estimate_range_offset = true;
+  c.bias.range_calibration_per = RangeCalibrationScope::kBeacon;
+  EkfSlam slam(quietEkf(), c.slam, c.bias, "ekf-slam");
   slam.reset(startOnCircle());
   EXPECT_EQ(slam.covariance().rows(), 3 + 2 * 4);  // pose + surveyed beacons, no pair yet
   drive(slam, 1200, [&](double t, const KnownBeacon& b, double r, int) { return uwb(t, b, r + delta.at(b.id.value)); });
@@ -223,8 +223,8 @@ TEST(SensorBias, NoOdometryNoiseDoesNotDependOnHowRangesSplitTheFrame) {
   EXPECT_NEAR(split(0, 0), whole(0, 0), 1e-12);
   EXPECT_NEAR(split(2, 2), whole(2, 2), 1e-12);
   EkfSlamConfig c;
-  c.init_min_ranges = 100;  // the unknown beacon stays in its grid
-  EkfSlam s1(e, c, "ekf-slam"), s2(e, c, "ekf-slam");
+  c.slam.init_min_ranges = 100;  // the unknown beacon stays in its grid
+  EkfSlam s1(e, c.slam, c.bias, "ekf-slam"), s2(e, c.slam, c.bias, "ekf-slam");
   const Mat3 slam_split = run(s1, true), slam_whole = run(s2, false);
   EXPECT_NEAR(slam_split(0, 0), slam_whole(0, 0), 1e-12);
   EXPECT_NEAR(slam_whole(0, 0), whole(0, 0), 1e-12);

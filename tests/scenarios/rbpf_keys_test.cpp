@@ -159,15 +159,15 @@ TEST(RbpfKeys, DeepCopyMaps) {
 // The online-bias scope (slam.range_calibration_per): default, values, --set, dump round trip,
 // and a misspelt value rejected with its position.
 TEST(SlamKeys, RangeCalibrationScope) {
-  EXPECT_EQ(loadScenarioString(kMinimal, "t.yaml").estimators[0].slam.range_calibration_per,
+  EXPECT_EQ(loadScenarioString(kMinimal, "t.yaml").estimators[0].slam.bias.range_calibration_per,
             RangeCalibrationScope::kGlobal);
   const Scenario s = loadScenarioString(kMinimal, "t.yaml", {"slam.range_calibration_per=beacon", "slam.estimate_range_offset=true"});
-  EXPECT_EQ(s.estimators[0].slam.range_calibration_per, RangeCalibrationScope::kBeacon);
-  EXPECT_TRUE(s.estimators[0].slam.estimate_range_offset);
+  EXPECT_EQ(s.estimators[0].slam.bias.range_calibration_per, RangeCalibrationScope::kBeacon);
+  EXPECT_TRUE(s.estimators[0].slam.bias.estimate_range_offset);
   const std::string once = dumpScenario(s);
   EXPECT_NE(once.find("range_calibration_per: \"beacon\""), std::string::npos);
   EXPECT_EQ(dumpScenario(loadScenarioString(once, "dump.yaml")), once);
-  EXPECT_EQ(estimatorFromOverrides("ekf-loc", {"slam.range_calibration_per=sensor"}).slam.range_calibration_per,
+  EXPECT_EQ(estimatorFromOverrides("ekf-loc", {"slam.range_calibration_per=sensor"}).slam.bias.range_calibration_per,
             RangeCalibrationScope::kSensor);
   const std::string bad = replaced(kMinimal, "  - name: ekf-loc\n", "  - name: ekf-loc\n    slam:\n      range_calibration_per: beacons\n");
   EXPECT_TRUE(hasError(errorOf(bad), "t.yaml:", "unknown calibration scope 'beacons'; did you mean 'beacon'?"));
