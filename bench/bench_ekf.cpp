@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "bench/bench_frames.h"
-#include "core/config.h"
+#include "estimator/options.h"
 #include "estimator/ekf_localization.h"
 #include "estimator/ekf_slam.h"
 

@@ -19,7 +19,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "core/config.h"
+#include "estimator/options.h"
 #include "core/measurement.h"
 #include "core/estimator.h"
 #include "core/measurement_source.h"

@@ -21,7 +21,7 @@
 #include <vector>
 
 #include "bench/bench_frames.h"
-#include "core/config.h"
+#include "estimator/options.h"
 #include "core/rng.h"
 #include "estimator/beacon_pdf.h"
 #include "estimator/rbpf_slam.h"

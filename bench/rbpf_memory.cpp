@@ -31,7 +31,8 @@
 #include <unordered_set>
 #include <vector>
 
-#include "core/config.h"
+#include "sim/sim_options.h"
+#include "estimator/options.h"
 #include "core/estimate.h"
 #include "estimator/beacon_pdf.h"
 #include "estimator/rbpf_slam.h"

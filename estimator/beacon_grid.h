@@ -7,7 +7,7 @@
 #include <optional>
 #include <vector>
 
-#include "core/config.h"
+#include "estimator/options.h"
 #include "core/estimate.h"
 #include "core/types.h"
 

@@ -50,7 +50,7 @@
 #include <utility>
 #include <vector>
 
-#include "core/config.h"
+#include "estimator/options.h"
 #include "core/estimate.h"
 #include "core/rng.h"
 #include "core/types.h"

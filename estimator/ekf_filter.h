@@ -14,7 +14,7 @@
 #include <map>
 #include <vector>
 
-#include "core/config.h"
+#include "estimator/options.h"
 #include "core/estimate.h"
 #include "core/estimator.h"
 #include "core/measurement.h"

@@ -11,7 +11,7 @@
 #include <map>
 #include <unordered_map>
 
-#include "core/config.h"
+#include "estimator/options.h"
 #include "core/estimator.h"
 #include "estimator/ekf_filter.h"
 #include "estimator/sensor_bias.h"

@@ -28,7 +28,7 @@
 #include <string>
 #include <vector>
 
-#include "core/config.h"
+#include "estimator/options.h"
 #include "core/estimator.h"
 #include "estimator/ekf_slam.h"
 #include "estimator/replay.h"

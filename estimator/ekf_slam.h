@@ -19,7 +19,7 @@
 #include <string>
 #include <vector>
 
-#include "core/config.h"
+#include "estimator/options.h"
 #include "core/estimator.h"
 #include "estimator/beacon_grid.h"
 #include "estimator/ekf_filter.h"

@@ -30,7 +30,7 @@
 #include <string>
 #include <vector>
 
-#include "core/config.h"
+#include "estimator/options.h"
 #include "core/ids.h"
 #include "core/types.h"
 

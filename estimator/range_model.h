@@ -12,7 +12,7 @@
 /// callers treat such a range as unusable (isDegenerate()).
 #include <cmath>
 
-#include "core/config.h"
+#include "estimator/options.h"
 #include "core/pose2.h"
 #include "core/types.h"
 

@@ -57,7 +57,7 @@
 #include <string>
 #include <vector>
 
-#include "core/config.h"
+#include "estimator/options.h"
 #include "core/estimator.h"
 #include "core/rng.h"
 #include "estimator/beacon_map.h"

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "core/config.h"
+#include "estimator/options.h"
 #include "core/estimator.h"
 
 namespace rolab {

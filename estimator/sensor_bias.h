@@ -23,7 +23,7 @@
 #include <optional>
 #include <vector>
 
-#include "core/config.h"
+#include "estimator/options.h"
 #include "core/ids.h"
 #include "core/measurement.h"
 #include "core/types.h"

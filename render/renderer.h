@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "core/config.h"
+#include "render/render_options.h"
 #include "core/estimate.h"
 #include "core/measurement_source.h"
 

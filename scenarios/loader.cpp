@@ -13,10 +13,10 @@
 #include <utility>
 
 #include "estimator/registry.h"
-#include "scenarios/binder.h"
-#include "scenarios/document.h"
-#include "scenarios/overrides.h"
-#include "scenarios/suggest.h"
+#include "scenarios/detail/binder.h"
+#include "scenarios/detail/document.h"
+#include "scenarios/detail/overrides.h"
+#include "core/suggest.h"
 
 namespace rolab::scenarios {
 namespace {
@@ -55,7 +55,7 @@ detail::Check<std::string> knownEstimator() {
   return [](const std::string& name) {
     const std::vector<std::string>& known = knownEstimatorNames();
     if (std::find(known.begin(), known.end(), name) != known.end()) return std::string();
-    return detail::unknownMessage("unknown estimator", name, known, "known estimators are");
+    return unknownMessage("unknown estimator", name, known, "known estimators are");
   };
 }
 
@@ -87,7 +87,7 @@ detail::Field<T> choice(std::string key, Proj proj, const Names<E>& names, std::
               }
               spelled.push_back(name);
             }
-            reader.fail(at, detail::unknownMessage("unknown " + what, text, spelled, "expected one of"));
+            reader.fail(at, unknownMessage("unknown " + what, text, spelled, "expected one of"));
           },
           [proj, &names](YAML::Emitter& out, const T& obj) {
             for (const auto& [name, value] : names) {
@@ -206,7 +206,7 @@ void checkWallMaterials(const Reader& reader, const Cursor& at, WorldConfig& wor
     if (material.empty() || std::find(names.begin(), names.end(), material) != names.end()) continue;
     const Cursor where = at.at("walls").entry(i).at("material");
     if (names.empty()) reader.fail(where, "unknown material '" + material + "'; world.materials defines none");
-    reader.fail(where, detail::unknownMessage("unknown material", material, names, "world.materials defines"));
+    reader.fail(where, unknownMessage("unknown material", material, names, "world.materials defines"));
   }
 }
 

@@ -10,8 +10,8 @@
 #include <sstream>
 
 #include "core/rng.h"
-#include "scenarios/binder.h"
-#include "scenarios/document.h"
+#include "scenarios/detail/binder.h"
+#include "scenarios/detail/document.h"
 #include "scenarios/loader.h"
 
 namespace rolab::scenarios {

@@ -6,7 +6,7 @@
 #include <memory>
 #include <vector>
 
-#include "core/config.h"
+#include "sim/sim_options.h"
 #include "core/ids.h"
 #include "core/rng.h"
 #include "core/types.h"

@@ -5,7 +5,7 @@
 #include <cstddef>
 #include <vector>
 
-#include "core/config.h"
+#include "sim/sim_options.h"
 #include "core/rng.h"
 #include "sim/range_channel.h"
 #include "sim/range_log.h"

@@ -2,7 +2,7 @@
 /// @file drive_limiter.h
 /// @brief The robot's drive limits, applied to whatever a path source commands: speed, turn rate
 /// and acceleration.
-#include "core/config.h"
+#include "sim/sim_options.h"
 #include "sim/path_follower.h"
 
 namespace rolab::sim {

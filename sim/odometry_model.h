@@ -2,7 +2,7 @@
 /// @file odometry_model.h
 /// @brief Wheel-odometry sensor model: the true unicycle increment between two poses plus α-model
 /// Gaussian noise (OdometryNoiseConfig) and systematic errors (OdometryErrorConfig).
-#include "core/config.h"
+#include "sim/sim_options.h"
 #include "core/measurement.h"
 #include "core/pose2.h"
 #include "core/rng.h"

@@ -8,7 +8,7 @@
 #include <string_view>
 #include <vector>
 
-#include "core/config.h"
+#include "sim/sim_options.h"
 #include "core/ids.h"
 #include "core/measurement.h"
 #include "core/rng.h"

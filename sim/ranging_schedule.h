@@ -4,7 +4,7 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "core/config.h"
+#include "sim/sim_options.h"
 #include "core/rng.h"
 
 namespace rolab::sim {

@@ -19,7 +19,7 @@
 #include <optional>
 #include <vector>
 
-#include "core/config.h"
+#include "sim/sim_options.h"
 #include "core/measurement_source.h"
 #include "core/pose2.h"
 #include "sim/range_log.h"

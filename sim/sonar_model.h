@@ -2,7 +2,7 @@
 /// @file sonar_model.h
 /// @brief Sonar ranging from the robot to the beacons (SonarConfig): a beam cone, walls that stop
 /// sound, range-proportional noise, missed and late echoes, a slow ping rate.
-#include "core/config.h"
+#include "sim/sim_options.h"
 #include "core/ids.h"
 #include "core/rng.h"
 #include "sim/range_channel.h"

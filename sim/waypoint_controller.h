@@ -6,7 +6,7 @@
 #include <cstddef>
 #include <vector>
 
-#include "core/config.h"
+#include "sim/sim_options.h"
 #include "core/pose2.h"
 #include "core/types.h"
 #include "sim/path_follower.h"

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "core/config.h"
+#include "scenarios/scenario.h"
 #include "eval/json.h"
 
 namespace rolab::tools {

@@ -32,6 +32,7 @@
 #include <vector>
 
 #include "core/config.h"
+#include "render/render_options.h"
 #include "core/estimator.h"
 #include "core/measurement_source.h"
 #include "eval/beacon_metrics.h"

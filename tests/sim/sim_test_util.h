@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "core/chi2.h"
-#include "core/config.h"
+#include "sim/sim_options.h"
 #include "core/measurement.h"
 #include "sim/simulated_source.h"
 

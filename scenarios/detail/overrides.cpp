@@ -1,4 +1,4 @@
-#include "scenarios/overrides.h"
+#include "scenarios/detail/overrides.h"
 
 #include <algorithm>
 #include <cctype>
@@ -6,8 +6,8 @@
 #include <optional>
 #include <vector>
 
-#include "scenarios/document.h"
-#include "scenarios/suggest.h"
+#include "scenarios/detail/document.h"
+#include "core/suggest.h"
 
 namespace rolab::scenarios::detail {
 namespace {

@@ -1,4 +1,4 @@
-#include "scenarios/binder.h"
+#include "scenarios/detail/binder.h"
 
 #include <yaml-cpp/depthguard.h>
 
@@ -10,7 +10,7 @@
 #include <system_error>
 
 #include "scenarios/loader.h"
-#include "scenarios/suggest.h"
+#include "core/suggest.h"
 
 namespace rolab::scenarios::detail {
 namespace {

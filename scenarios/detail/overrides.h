@@ -7,7 +7,7 @@
 
 #include <string>
 
-#include "scenarios/binder.h"
+#include "scenarios/detail/binder.h"
 #include "scenarios/loader.h"
 
 namespace rolab::scenarios::detail {

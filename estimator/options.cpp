@@ -1,4 +1,4 @@
-#include "core/config.h"
+#include "estimator/options.h"
 
 #include <array>
 #include <utility>

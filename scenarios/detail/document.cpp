@@ -1,4 +1,4 @@
-#include "scenarios/document.h"
+#include "scenarios/detail/document.h"
 
 #include <yaml-cpp/eventhandler.h>
 

@@ -1,0 +1,178 @@
+#pragma once
+/// @file options.h
+/// @brief The estimators' options (scenario key estimators.N): the EKF family's shared options,
+/// the particle filter's, and one struct per EKF-based method (SLAM, sensor biases, improved map,
+/// MDS). Plain structs with defaults, filled and validated by the YAML loader (scenarios/).
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/config.h"
+
+namespace rolab {
+
+/// Range calibration applied to every measured range before use:
+///   corrected = scale * measured + offset.
+/// (Plaza1's ranges read ~7 % long: scale 0.934, offset 0.02 corrects them.)
+struct RangeCalibration {
+  double scale = 1.0;   ///< > 0
+  double offset_m = 0.0;///< [m]
+};
+
+/// Which ranges share one online scale/offset pair (SensorBiasOptions::range_calibration_per).
+enum class RangeCalibrationScope : std::uint8_t {
+  kGlobal,  ///< "global": one pair for every range
+  kSensor,  ///< "sensor": one pair per sensor kind (UWB, sonar)
+  kBeacon,  ///< "beacon": one pair per beacon
+};
+
+/// Options shared by the EKF family. Process noise follows the same α-model as the simulator's
+/// odometry (plus a floor, so a standing robot keeps a little uncertainty).
+struct EkfConfig {
+  double range_sigma_m = 0.1;          ///< [m] σ of a (corrected) range, > 0
+  RangeCalibration range;              ///< applied to measured ranges
+  double gate_probability = 0.99;      ///< Mahalanobis gate on each range, χ²₁ quantile in (0, 1); 1 disables
+  OdometryNoiseConfig motion;          ///< process noise α parameters
+  double motion_floor_m = 0.001;       ///< [m] per-step distance std floor
+  double motion_floor_rad = 0.0005;    ///< [rad] per-step heading std floor
+  double no_odometry_sigma_mps = 0.5;  ///< [m/s] random-walk speed std when a frame has no odometry
+  double initial_sigma_xy_m = 0.0;     ///< [m] extra initial position std (0: use the caller's)
+  double initial_sigma_theta_rad = 0.0;///< [rad] extra initial heading std
+};
+
+/// Options of the Rao-Blackwellized particle filter "rbpf" (range-only SLAM after Blanco et al.,
+/// ICRA 2008). It shares the range σ and calibration, the motion α-model, the no-odometry walk and
+/// the initial spread with the EKF family (EstimatorSpec::ekf: keys range, motion,
+/// no_odometry_sigma_mps, initial); the options below are its own (key rbpf).
+enum class BeaconRepresentation : std::uint8_t {
+  kSamples,  ///< "mc": Monte-Carlo samples on a ring
+  kMixture,  ///< "sog": a ring of Gaussians (sum of Gaussians)
+};
+enum class RbpfProposal : std::uint8_t {
+  kStandard,  ///< "standard": odometry alone
+  kImproved,  ///< "improved": odometry updated with the ranges to Gaussian beacons
+};
+
+struct RbpfConfig {
+  int particles = 100;  ///< robot path hypotheses, >= 1
+  BeaconRepresentation representation = BeaconRepresentation::kSamples;  ///< how a new beacon enters a map
+  RbpfProposal proposal = RbpfProposal::kStandard;  ///< how particles draw the robot's motion
+  double ring_samples_per_m = 10.0;   ///< [1/m] mc: samples per metre of ring circumference, > 0
+  int ring_max_samples = 4000;        ///< mc: at most this many samples on one ring, >= 1
+  double sog_spacing_sigmas = 2.0;    ///< sog: mode spacing along the ring in range σ (mode std = spacing / 2), > 0
+  double negligible_weight = 1e-5;    ///< samples and modes below this fraction of the largest weight are pruned, in [0, 1)
+  double gaussian_std_m = 0.3;        ///< [m] a sample or mixture beacon becomes one Gaussian once the largest std of its Gaussian fit is below this, > 0
+  double merge_mahalanobis = 0.5;     ///< sog: modes closer than this Mahalanobis distance merge, >= 0
+  double ess_threshold = 0.5;         ///< resample when the effective sample size < ess_threshold × particles, in (0, 1]
+  double outlier_weight = 0.05;       ///< prior probability that a range is an outlier, in [0, 1)
+  double outlier_range_m = 100.0;     ///< [m] outliers are uniform on [0, outlier_range_m], > 0
+  int reinit_after_outliers = 3;      ///< a beacon not yet Gaussian whose last N ranges all looked like outliers re-enters as a new ring; 0: never
+  int threads = 0;                    ///< worker threads, >= 0; 0: one per core. Results do not depend on it
+  int snapshot_particles = 200;       ///< at most this many particles in a belief snapshot, >= 0
+  int snapshot_samples = 400;         ///< at most this many samples (and modes) per beacon in a snapshot, >= 0
+  bool deep_copy_maps = false;        ///< at resampling give every particle its own copy of every belief instead of sharing them copy-on-write; same results, more memory (to measure what sharing saves)
+};
+
+/// The robust loss of an offline least-squares range term (map_optimizer.h): ρ(s) = s ("none"),
+/// Huber ("huber") or Cauchy ("cauchy"). Spelled by parseRobustLoss/toString, the one list.
+enum class RobustLoss : std::uint8_t { kNone, kHuber, kCauchy };
+/// The one default: the one the scenario key slam.map_robust_loss has always had.
+inline constexpr RobustLoss kDefaultRobustLoss = RobustLoss::kCauchy;
+/// "none", "huber" or "cauchy"; false (out untouched) for any other name.
+bool parseRobustLoss(std::string_view name, RobustLoss* out);
+std::string_view toString(RobustLoss loss);
+/// Every spelling parseRobustLoss accepts, in order (for messages).
+const std::vector<std::string>& robustLossNames();
+
+/// Online sensor biases of the EKF family (estimator/sensor_bias.h; keys slam.estimate_range_*,
+/// slam.range_*, slam.heading_drift_*, slam.still_*). ekf-loc and ekf-slam both take them.
+struct SensorBiasOptions {
+  bool estimate_range_scale = false;  ///< add range scale factor(s) to the state
+  bool estimate_range_offset = false; ///< add range offset(s) [m] to the state
+  /// How many scale/offset pairs: one for every range, one per sensor kind (uwb, sonar), or one
+  /// per beacon (for the robot's ranges to it; beacon-to-beacon ranges then use the fixed
+  /// range.scale/range.offset, since neither end is the robot's radio).
+  RangeCalibrationScope range_calibration_per = RangeCalibrationScope::kGlobal;
+  double range_scale_sigma = 0.1;     ///< prior σ of the scale state (starts at range.scale), > 0
+  double range_offset_sigma_m = 0.5;  ///< [m] prior σ of the offset state (starts at range.offset), > 0
+  /// Add an odometry heading-rate drift b [rad/s] to the state: the robot turns by dθ − b·Δt for a
+  /// reported dθ. It is observed through the ranges, and directly while the robot stands still
+  /// (reported |d| < still_max_speed_mps·Δt and |dθ| < still_max_turn_radps·Δt over a frame):
+  /// then the true turn is 0, so dθ/Δt measures b (σ: the α-model's σ_θ of the frame over Δt).
+  bool estimate_heading_drift = false;
+  double heading_drift_sigma_radps = 0.01;        ///< [rad/s] prior σ of b (starts at 0), > 0
+  double heading_drift_walk_radps = 1e-4;         ///< [rad/s/√s] random walk of b, >= 0
+  double still_max_speed_mps = 0.005;             ///< [m/s] > 0
+  double still_max_turn_radps = 0.05;             ///< [rad/s] > 0
+};
+
+/// Options of "ekf-improved-map" (estimator/ekf_improved_map.h; keys slam.map_*).
+struct ImprovedMapOptions {
+  /// Which SLAM run gives the prior (q̂, P): false = SLAM1 (no beacon-to-beacon ranges in the EKF,
+  /// so the optimizer counts each of them once), true = SLAM2 (as in Djugash et al. 2006's
+  /// pipeline; the optimizer then uses ranges the prior already holds a second time).
+  bool map_prior_b2b = false;
+  RobustLoss map_robust_loss = kDefaultRobustLoss;  ///< none is Djugash et al. 2006's J exactly
+  double map_robust_scale_m = 0.3;                  ///< [m] where the loss bends, > 0
+};
+
+/// Options of "ekf-mds" (estimator/ekf_mds.h; keys slam.mds_*).
+struct MdsOptions {
+  double mds_stop_min_s = 1.0;           ///< [s] a stop this long is a corner (virtual node), > 0
+  double mds_stop_max_speed_mps = 0.02;  ///< [m/s] odometry speed below which the robot stands, > 0
+  int mds_min_corners = 3;               ///< corners the patched map must hold to initialize, >= 3
+  double mds_max_fit_rms_m = 1.0;        ///< [m] largest RMS of the corners' fit onto dead reckoning, > 0
+  double mds_init_sigma_m = 0.3;         ///< [m] floor of the σ an MDS-placed beacon enters with, > 0
+};
+
+/// Options of EKF range-only SLAM ("ekf-slam", "ekf-slam-b2b"; Djugash et al. 2006):
+/// beacons start in a 2-D probability grid and enter the EKF state when the grid has one dominant
+/// peak (key slam).
+///
+/// Grid: a square around the robot's position at the first range, half-width = that range + 4σ,
+/// cells of `grid_resolution_m`. Each range adds the log-likelihood
+/// max(-½(‖c − p‖ − r)²/σ², -grid_outlier_nats) to every cell c (σ² = range σ² + the robot's
+/// position variance); the cap keeps one outlier range from erasing the true cell.
+/// Dominant peak: after at least `init_min_ranges` ranges taken over a robot baseline of at least
+/// `init_min_baseline_m`, the best cell beats every cell farther than `init_separation_m` from it
+/// by a likelihood ratio of at least `init_peak_ratio`. The beacon then enters with the mean and
+/// covariance of the grid's posterior within `init_separation_m` of the peak.
+struct SlamOptions {
+  double grid_resolution_m = 0.25;  ///< [m] > 0
+  double grid_outlier_nats = 8.0;   ///< per-range cap on the log-likelihood penalty, > 0
+  int init_min_ranges = 10;         ///< >= 1
+  double init_min_baseline_m = 2.0; ///< [m] >= 0, largest distance between the robot positions used
+  double init_separation_m = 2.0;   ///< [m] > 0
+  double init_peak_ratio = 100.0;   ///< > 1
+  bool beacon_to_beacon = false;    ///< use beacon-to-beacon ranges as EKF updates (ekf-slam-b2b sets it)
+  double b2b_sigma_m = 0.1;         ///< [m] σ of a beacon-to-beacon range, > 0
+  /// 2: after the run, EKF-SLAM runs again over the same frames from the initial pose with every
+  /// beacon of the first pass in the state from the start, each with σ = second_pass_sigma_m
+  /// around its first-pass position (finish() returns the second pass's trajectory). The first
+  /// pass fixes its map frame from dead reckoning at initialization time; the second anchors the
+  /// map to the start, where the robot pose is known. 1: one online pass.
+  int passes = 1;
+  double second_pass_sigma_m = 4.0;  ///< [m] > 0
+};
+
+/// Everything under the scenario key `slam`: the options of each EKF-based method, side by side
+/// (the YAML keys are flat; each struct belongs to its algorithm).
+struct EkfSlamConfig {
+  SlamOptions slam;
+  SensorBiasOptions bias;
+  ImprovedMapOptions improved_map;
+  MdsOptions mds;
+};
+
+/// One estimator to run: a registered name and its options.
+struct EstimatorSpec {
+  std::string name = "ekf-loc";  ///< e.g. "ekf-loc"
+  std::string label;             ///< unique label in this run (defaults to name)
+  bool beacons_known = true;     ///< give the surveyed beacon positions to the estimator
+  EkfConfig ekf;
+  RbpfConfig rbpf;               ///< used by "rbpf" only
+  EkfSlamConfig slam;            ///< key slam: the EKF-based methods' options (ekf-loc reads its biases)
+};
+
+}  // namespace rolab

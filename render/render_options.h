@@ -1,0 +1,35 @@
+#pragma once
+/// @file render_options.h
+/// @brief What a run draws and writes beside its numbers (scenario key output): video, frames,
+/// layout, belief log, GIF, plots. Filled and validated by the YAML loader (scenarios/).
+#include <cstdint>
+
+namespace rolab {
+
+/// How several estimators share a frame (output.layout).
+enum class FrameLayout : std::uint8_t {
+  kOverlay,     ///< "overlay": all estimators drawn in one view
+  kSideBySide,  ///< "side-by-side": one panel per estimator (same world window), truth in each
+};
+
+/// When a run writes beliefs.bin (render/belief_log.h), for `rolab render RUN_DIR`.
+enum class BeliefLogMode : std::uint8_t {
+  kAuto,  ///< "auto": when video is on (then the log is what the frames are drawn from anyway)
+  kOn,    ///< "true": always, one record every every_n_steps steps
+  kOff,   ///< "false": never
+};
+
+struct OutputConfig {
+  bool video = true;      ///< write frames/ and video.mp4
+  bool frames = true;     ///< keep the PNG frame sequence (when video is on)
+  int width = 1280;       ///< [px] even, >= 64
+  int height = 720;       ///< [px] even, >= 64
+  double fps = 10.0;      ///< [1/s] > 0
+  int every_n_steps = 1;  ///< draw one frame every N simulation steps, >= 1
+  FrameLayout layout = FrameLayout::kOverlay;
+  BeliefLogMode log_beliefs = BeliefLogMode::kAuto;
+  bool gif = false;       ///< also write video.gif (when video is on)
+  bool plots = true;      ///< run tools/plot_run.py on the run folder (needs python3-matplotlib)
+};
+
+}  // namespace rolab
