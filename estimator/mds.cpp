@@ -515,7 +515,7 @@ PatchResult patchCliqueMaps(const MatX& D, const MatX& W, const PatchOptions& op
   for (std::size_t a = 0; a < localized.size(); ++a) X_loc.row(static_cast<Eigen::Index>(a)) = out.points.row(localized[a]);
   if (options.refine) {
     // SMACOF centres its output; move the refined map back onto the patched one so the frame stays
-    // that of the seed clique (a rotation-only fit: the refinement does not mirror).
+    // that of the base clique (merged[0]) (a rotation-only fit: the refinement does not mirror).
     const SmacofResult refined = smacof(D_loc, W_loc, X_loc, options.smacof);
     if (refined.ok && refined.stress <= mdsStress(D_loc, W_loc, X_loc)) {
       const Rigid2d back = fitRigid2d(refined.points, X_loc, /*allow_reflection=*/false);

@@ -147,7 +147,7 @@ struct PatchResult {
   std::vector<int> localized;   ///< ascending
   std::vector<int> left_out;    ///< ascending; nodes in no merged clique
   std::vector<std::vector<int>> cliques;  ///< every maximal clique ≥ min_clique_size (findMaximalCliques order)
-  std::vector<int> merged;      ///< indices into `cliques`, in merge order (merged[0]: the seed clique)
+  std::vector<int> merged;      ///< indices into `cliques`, in merge order (merged[0]: the base clique the others are fitted onto)
   double stress = 0.0;          ///< [m²] raw stress over the known distances among localized nodes
   std::string message;
 };

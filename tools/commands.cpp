@@ -89,7 +89,8 @@ const char* kRunHelp =
     "(tools/plot_run.py with /usr/bin/python3 and matplotlib; output.plots). Output keys: output.layout\n"
     "overlay|side-by-side, output.gif, output.width/height/fps/every_n_steps, output.frames.\n";
 
-const char* kReplayHelp =
+// The estimator list comes from the registry (estimatorNames), the one place that names them.
+const char* kReplayHelpTemplate =
     "usage: rolab replay DATASET_DIR --estimator NAME [--beacons-known] [--seed N] [--out DIR] [--video] [--set key=value]...\n"
     "\n"
     "Runs one estimator on a recorded dataset folder (Plaza layout GT/DR/TD/TL.txt, or the Labyrinth\n"
@@ -100,7 +101,7 @@ const char* kReplayHelp =
     "truth, the heading is that of the first 0.3 m of true motion), else at the origin; this fixes the map\n"
     "frame, so unaligned errors are meaningful. Aligned errors (best rigid 2-D fit) are reported beside them.\n"
     "\n"
-    "  --estimator NAME  one of: ekf-loc, ekf-slam, ekf-slam-b2b, ekf-improved-map, ekf-mds, rbpf\n"
+    "  --estimator NAME  one of: @NAMES@\n"
     "  --beacons-known   give the surveyed beacon positions (TL.txt) to the estimator\n"
     "  --seed N          seed of a stochastic estimator (rbpf), default 1\n"
     "  --out DIR         run folder to create (must not exist); default runs/replay-<dataset>-<estimator>\n"
@@ -109,6 +110,19 @@ const char* kReplayHelp =
     "  --set key=value   estimator option, e.g. --set range.scale=0.934 --set range.offset=0.02\n"
     "                    --set range.sigma_m=0.5 --set gate.probability=0.999\n"
     "  --quiet           no progress on stderr\n";
+
+std::string estimatorList() {
+  std::string out;
+  for (const std::string& n : estimatorNames()) out += (out.empty() ? "" : ", ") + n;
+  return out;
+}
+
+std::string replayHelp() {
+  std::string text = kReplayHelpTemplate;
+  const std::string mark = "@NAMES@";
+  text.replace(text.find(mark), mark.size(), estimatorList());
+  return text;
+}
 
 }  // namespace
 
@@ -225,12 +239,12 @@ int replayCommand(const std::vector<std::string>& argv) {
     const Args a("replay", argv,
                  {{"--beacons-known", "--video", "--no-plots", "--quiet", "--help"}, {"--estimator", "--out", "--seed"}, {"--set"}});
     if (a.flag("--help")) {
-      std::fputs(kReplayHelp, stdout);
+      std::fputs(replayHelp().c_str(), stdout);
       return 0;
     }
-    if (a.positional().size() != 1) throw UsageError("expected one dataset folder\n\n" + std::string(kReplayHelp));
+    if (a.positional().size() != 1) throw UsageError("expected one dataset folder\n\n" + replayHelp());
     const auto name = a.value("--estimator");
-    if (!name) throw UsageError("--estimator NAME is required (one of: ekf-loc, ekf-slam, ekf-slam-b2b, ekf-improved-map, ekf-mds, rbpf)");
+    if (!name) throw UsageError("--estimator NAME is required (one of: " + estimatorList() + ")");
     seed = a.seed("--seed", 1);
     sets = a.values("--set");
     spec = scenarios::estimatorFromOverrides(*name, sets);
