@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "estimator/align2d.h"
+#include "core/align2d.h"
 #include "estimator/mds.h"
 #include "estimator/motion_model.h"
 #include "estimator/range_model.h"

@@ -11,7 +11,7 @@
 #include <ceres/ceres.h>
 
 #include "core/assert.h"
-#include "estimator/align2d.h"
+#include "core/align2d.h"
 #include "estimator/range_model.h"
 
 namespace rolab {

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "core/align2d.h"
 #include "eval/trajectory_metrics.h"
 
 namespace rolab::eval {
@@ -35,7 +36,7 @@ BeaconMetrics beaconMetrics(const std::vector<BeaconEstimate>& estimated, const 
   }
   m.matched = est.size();
   if (m.matched == 0) return m;
-  const Rigid2 fit = alignRigid2(est, ref);
+  const Rigid2d fit = fitRigid2d(est, ref);
   double se = 0.0, sa = 0.0;
   for (std::size_t i = 0; i < est.size(); ++i) {
     se += (est[i] - ref[i]).squaredNorm();

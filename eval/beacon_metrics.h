@@ -5,7 +5,7 @@
 ///
 ///  - rmse_m: sqrt(mean ||m_j − b_j||²) in the estimator's own frame (`beacon_rmse_m`);
 ///  - rmse_aligned_m: the same after the best rigid 2-D fit of the estimated onto the true
-///    positions (alignRigid2, no scale; `beacon_rmse_aligned_m`). With one beacon the fit is a
+///    positions (core/align2d.h fitRigid2d, no scale, no reflection; `beacon_rmse_aligned_m`). With one beacon the fit is a
 ///    pure translation and the aligned error is 0;
 ///  - NEES of beacon j: (m_j − b_j)ᵀ P_j⁻¹ (m_j − b_j), 2 degrees of freedom, for every beacon whose
 ///    covariance is positive definite (surveyed beacons given to an estimator have none);

@@ -5,41 +5,9 @@
 #include <cmath>
 #include <limits>
 
+#include "core/align2d.h"
+
 namespace rolab::eval {
-
-Vec2 Rigid2::apply(const Vec2& p) const {
-  const double c = std::cos(angle_rad), s = std::sin(angle_rad);
-  return {c * p.x() - s * p.y() + t.x(), s * p.x() + c * p.y() + t.y()};
-}
-
-Rigid2 alignRigid2(const std::vector<Vec2>& a, const std::vector<Vec2>& b) {
-  Rigid2 out;
-  const std::size_t n = std::min(a.size(), b.size());
-  if (n == 0) return out;
-  Vec2 ma = Vec2::Zero(), mb = Vec2::Zero();
-  for (std::size_t i = 0; i < n; ++i) {
-    ma += a[i];
-    mb += b[i];
-  }
-  ma /= static_cast<double>(n);
-  mb /= static_cast<double>(n);
-  if (n == 1) {
-    out.t = mb - ma;
-    return out;
-  }
-  // In 2-D the optimal rotation has a closed form: atan2 of the summed cross and dot products,
-  // which is what the SVD of the cross-covariance gives, without its reflection case.
-  double sdot = 0.0, scross = 0.0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const Vec2 pa = a[i] - ma, pb = b[i] - mb;
-    sdot += pa.dot(pb);
-    scross += pa.x() * pb.y() - pa.y() * pb.x();
-  }
-  out.angle_rad = std::atan2(scross, sdot);
-  const double c = std::cos(out.angle_rad), s = std::sin(out.angle_rad);
-  out.t = mb - Vec2(c * ma.x() - s * ma.y(), s * ma.x() + c * ma.y());
-  return out;
-}
 
 double distanceToPolyline(const Vec2& p, const std::vector<Vec2>& path) {
   if (path.empty()) return 0.0;
@@ -87,7 +55,7 @@ PathMetrics pathMetrics(const std::vector<TimedPose>& estimate, const std::vecto
   associate(estimate, truth, &est, &ref, max_gap_s);
   m.pairs = est.size();
   if (est.empty()) return m;
-  const Rigid2 T = alignRigid2(est, ref);
+  const Rigid2d T = fitRigid2d(est, ref);
   double se = 0.0, sa = 0.0;
   for (std::size_t i = 0; i < est.size(); ++i) {
     se += (est[i] - ref[i]).squaredNorm();

@@ -33,15 +33,6 @@ struct PathMetrics {
   double final_error_m = 0.0;
 };
 
-/// Rigid 2-D transform (rotation angle, translation) with R*a + t ≈ b in least squares
-/// (Umeyama 1991, without scale; reflection excluded).
-struct Rigid2 {
-  double angle_rad = 0.0;
-  Vec2 t = Vec2::Zero();
-  Vec2 apply(const Vec2& p) const;
-};
-Rigid2 alignRigid2(const std::vector<Vec2>& a, const std::vector<Vec2>& b);
-
 /// RMS of ||A·a_i + t − b_i|| after the least-squares affine fit (A any 2×2, 6 parameters) of
 /// points a onto b, as Djugash et al. 2006 report map errors. NaN with fewer than 3 pairs or when
 /// the a_i are collinear (the fit is not unique).

@@ -6,7 +6,7 @@
 #include <cmath>
 
 #include "core/rng.h"
-#include "estimator/align2d.h"
+#include "core/align2d.h"
 #include "estimator/ekf_improved_map.h"
 #include "estimator/ekf_mds.h"
 #include "estimator/ekf_slam.h"

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "core/rng.h"
-#include "estimator/align2d.h"
+#include "core/align2d.h"
 #include "estimator/mds.h"
 
 namespace rolab {

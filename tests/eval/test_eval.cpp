@@ -1,5 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+
+#include <Eigen/Geometry>
+
+#include "core/align2d.h"
 #include "eval/json.h"
 #include "eval/trajectory_metrics.h"
 
@@ -13,12 +18,18 @@ std::vector<TimedPose> straightLine(double y_offset, int n = 11) {
 }
 
 TEST(Align, RecoversAKnownRigidTransform) {
-  const Rigid2 truth{0.7, Vec2(3.0, -1.0)};
+  Rigid2d truth;
+  truth.R = Eigen::Rotation2Dd(0.7).toRotationMatrix();
+  truth.t = Vec2(3.0, -1.0);
   std::vector<Vec2> a{{0, 0}, {1, 0}, {0, 2}, {-3, 1}}, b;
   for (const auto& p : a) b.push_back(truth.apply(p));
-  const Rigid2 est = alignRigid2(a, b);
-  EXPECT_NEAR(est.angle_rad, 0.7, 1e-12);
+  const Rigid2d est = fitRigid2d(a, b);
+  EXPECT_NEAR(std::atan2(est.R(1, 0), est.R(0, 0)), 0.7, 1e-12);
   EXPECT_NEAR((est.t - truth.t).norm(), 0.0, 1e-12);
+  EXPECT_FALSE(est.reflected);
+  // One pair fixes the translation only; none gives the identity.
+  EXPECT_EQ(fitRigid2d({Vec2(1, 2)}, {Vec2(4, 6)}).t, Vec2(3, 4));
+  EXPECT_EQ(fitRigid2d({}, {}).R, Mat2::Identity());
 }
 
 TEST(Polyline, DistanceToSegmentsAndEnds) {

@@ -11,14 +11,16 @@
 ///
 /// Reflections: MDS fixes coordinates only up to a rigid motion *and a reflection*, so merging MDS
 /// sub-maps (and comparing an MDS map with the truth) must allow one; aligning an estimate to the
-/// truth in a fixed world frame should not. eval/ has its own alignment for metrics; this one
-/// serves estimator/ (MDS patching) and tests, so estimator/ does not depend on eval/.
+/// truth in a fixed world frame should not. The one rigid aligner of rolab: the estimators (MDS
+/// patching) and the evaluation (aligned ATE, aligned beacon RMS) both use it, so it sits in core/.
 ///
 /// Header-only; O(n). Degenerate inputs (all source points coincident, or collinear points when the
 /// reflection is free) have no unique R: the result is still a valid minimizer (Eigen's SVD picks
 /// one), and `degenerate` says so. Callers that need a well-posed fit (MDS patching) apply their
 /// own, stricter spread test.
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include <Eigen/LU>
 #include <Eigen/SVD>
@@ -35,6 +37,9 @@ struct Rigid2d {
   bool reflected = false;     ///< the fit used a reflection (only when allowed)
   bool degenerate = false;    ///< R is not unique: H = 0, or (reflection allowed) H has rank ≤ 1
   double rms_m = 0.0;         ///< [m] weighted RMS of the fit residuals ‖R s_i + t − t_i‖
+
+  /// R·p + t.
+  Vec2 apply(const Vec2& p) const { return R * p + t; }
 };
 
 /// Apply T to every row of an n×2 point matrix.
@@ -83,6 +88,25 @@ inline Rigid2d fitRigid2d(const MatX& source, const MatX& target, bool allow_ref
   }
   T.rms_m = std::sqrt(sq / w_sum);
   return T;
+}
+
+/// Best rotation-and-translation fit of the points `source` onto `target` (pairs in order; the
+/// shorter list sets how many), as the evaluation aligns an estimate to the truth: no reflection,
+/// equal weights. One pair gives the translation alone, none the identity.
+inline Rigid2d fitRigid2d(const std::vector<Vec2>& source, const std::vector<Vec2>& target) {
+  const std::size_t n = std::min(source.size(), target.size());
+  Rigid2d T;
+  if (n == 0) return T;
+  if (n == 1) {
+    T.t = target[0] - source[0];
+    return T;
+  }
+  MatX s(static_cast<Eigen::Index>(n), 2), t(static_cast<Eigen::Index>(n), 2);
+  for (std::size_t i = 0; i < n; ++i) {
+    s.row(static_cast<Eigen::Index>(i)) = source[i].transpose();
+    t.row(static_cast<Eigen::Index>(i)) = target[i].transpose();
+  }
+  return fitRigid2d(s, t, /*allow_reflection=*/false);
 }
 
 }  // namespace rolab
