@@ -11,7 +11,7 @@
 ///   like q (the caller extracts it; the robot pose and any bias states are not part of it).
 /// - r_k: every beacon-to-beacon range is its own term (a pair measured m times gives m terms);
 ///   c(r) = RangeModel::corrected(r, calibration) = scale·r + offset; ‖·‖ is RangeModel::range<T>.
-/// - ρ: the robust loss (RobustLoss, core/config.h; default kDefaultRobustLoss, Cauchy). "none":
+/// - ρ: the robust loss (RobustLoss, estimator/options.h; default kDefaultRobustLoss, Cauchy). "none":
 ///   ρ(s) = s, so J is exactly Djugash et al. 2006's cost;
 ///   "huber":  ρ(s) = s for s ≤ a², 2a√s − a² otherwise;
 ///   "cauchy": ρ(s) = a² log(1 + s / a²);

@@ -1,7 +1,8 @@
 #pragma once
 /// @file binder.h
 /// @brief Internal to scenarios/ (yaml-cpp must not leak into other modules): a table-driven
-/// binding between YAML maps and the plain structs of core/config.h.
+/// binding between YAML maps and the option structs each module declares (sim/sim_options.h,
+/// estimator/options.h, render/render_options.h).
 ///
 /// A Section<T> is a list of Field<T>s. Each field knows its key, how to read and validate its
 /// node into a T, and how to write its value back, so loading, dumping and checking --set paths
