@@ -79,6 +79,13 @@ EstimatorInit start() {
   return init;
 }
 
+/// Every frame through `mds` from start(), then finish(): the revised trajectory, if any.
+std::optional<std::vector<RevisedPose>> runAll(EkfMds& mds, const std::vector<Frame>& frames) {
+  mds.reset(start());
+  for (const Frame& f : frames) mds.process(f);
+  return mds.finish();
+}
+
 double beaconError(const Estimate& e, const KnownBeacon& b) {
   for (const BeaconEstimate& m : e.beacons) {
     if (m.id == b.id) return (m.mean - b.position).norm();
@@ -89,9 +96,7 @@ double beaconError(const Estimate& e, const KnownBeacon& b) {
 TEST(EkfMds, CornersBecomeVirtualNodesAndMdsPlacesEveryBeacon) {
   const std::vector<Frame> frames = squareFrames(/*b2b=*/true, 1);
   EkfMds mds(config(), SlamOptions{}, SensorBiasOptions{}, MdsOptions{});
-  mds.reset(start());
-  for (const Frame& f : frames) mds.process(f);
-  const auto revised = mds.finish();
+  const auto revised = runAll(mds, frames);
   ASSERT_TRUE(revised.has_value());
   EXPECT_EQ(revised->size(), frames.size() + 1);
   const auto& init = mds.initialization();
@@ -117,9 +122,7 @@ TEST(EkfMds, WithoutStopsItFallsBackToGridInitialization) {
     if (f.odometry.distance_m == 0.0) f.odometry.distance_m = 0.05;  // never standing still
   }
   EkfMds mds(config(), SlamOptions{}, SensorBiasOptions{}, MdsOptions{});
-  mds.reset(start());
-  for (const Frame& f : frames) mds.process(f);
-  const auto revised = mds.finish();
+  const auto revised = runAll(mds, frames);
   ASSERT_TRUE(revised.has_value());
   EXPECT_EQ(revised->size(), frames.size() + 1);
   EXPECT_FALSE(mds.initialization().done);

@@ -91,34 +91,38 @@ Frame splitFrame(double d, double dth, const std::vector<double>& range_times) {
   return f;
 }
 
+/// Two default filters from the same start: `whole` gets the frame (d, dth) as one, `split` the
+/// same frame with ranges to an unknown beacon at `range_times`, which split it in time.
+struct SplitPair {
+  EkfLocalization whole{EkfConfig{}}, split{EkfConfig{}};
+  int ranges_ignored = 0;  ///< by `split`
+
+  SplitPair(const Pose2& start, double d, double dth, const std::vector<double>& range_times) {
+    const auto init = initAt(start, Mat3::Identity() * 0.01, {{RadioId(1), Vec2(10, 0)}});
+    whole.reset(init);
+    split.reset(init);
+    whole.process(splitFrame(d, dth, {}));
+    ranges_ignored = split.process(splitFrame(d, dth, range_times)).ranges_ignored;
+  }
+};
+
 TEST(EkfLocalization, SplittingAFrameAtRangeTimesKeepsMeanAndShareOfNoise) {
   // Ranges to an unknown beacon are ignored but still split the frame in time. Arcs compose, so the
   // mean is unchanged; heading variance adds up the shared-out increment noise (fractions sum to 1).
-  EkfConfig c;
-  EkfLocalization a(c), b(c);
-  const auto init = initAt(Pose2(1, 2, 0.3), Mat3::Identity() * 0.01, {{RadioId(1), Vec2(10, 0)}});
-  a.reset(init);
-  b.reset(init);
-  a.process(splitFrame(1.0, 0.4, {}));
-  EXPECT_EQ(b.process(splitFrame(1.0, 0.4, {0.2, 0.5, 0.9})).ranges_ignored, 3);
-  EXPECT_LT((a.mean() - b.mean()).norm(), 1e-12);
-  EXPECT_NEAR(a.covariance()(2, 2), b.covariance()(2, 2), 1e-15);
+  const SplitPair p(Pose2(1, 2, 0.3), 1.0, 0.4, {0.2, 0.5, 0.9});
+  EXPECT_EQ(p.ranges_ignored, 3);
+  EXPECT_LT((p.whole.mean() - p.split.mean()).norm(), 1e-12);
+  EXPECT_NEAR(p.whole.covariance()(2, 2), p.split.covariance()(2, 2), 1e-15);
 }
 
 TEST(EkfLocalization, SplittingAStraightFrameKeepsAlongTrackVariance) {
   // Driving along +x: the along-track variance only collects the distance noise, which is shared
   // out exactly. (Cross-track variance legitimately differs: heading noise injected early in the
   // frame acts over a longer lever arm, the continuous-time answer the split is closer to.)
-  EkfConfig c;
-  EkfLocalization a(c), b(c);
-  const auto init = initAt(Pose2(0, 0, 0), Mat3::Identity() * 0.01, {{RadioId(1), Vec2(10, 0)}});
-  a.reset(init);
-  b.reset(init);
-  a.process(splitFrame(2.0, 0.0, {}));
-  b.process(splitFrame(2.0, 0.0, {0.1, 0.3, 0.35, 0.8}));
-  EXPECT_LT((a.mean() - b.mean()).norm(), 1e-12);
-  EXPECT_NEAR(a.covariance()(0, 0), b.covariance()(0, 0), 1e-15);
-  EXPECT_NEAR(a.covariance()(2, 2), b.covariance()(2, 2), 1e-15);
+  const SplitPair p(Pose2(0, 0, 0), 2.0, 0.0, {0.1, 0.3, 0.35, 0.8});
+  EXPECT_LT((p.whole.mean() - p.split.mean()).norm(), 1e-12);
+  EXPECT_NEAR(p.whole.covariance()(0, 0), p.split.covariance()(0, 0), 1e-15);
+  EXPECT_NEAR(p.whole.covariance()(2, 2), p.split.covariance()(2, 2), 1e-15);
 }
 
 TEST(EkfLocalization, CovarianceStaysSymmetricPositiveDefiniteUnderHammering) {

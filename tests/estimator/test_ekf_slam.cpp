@@ -2,6 +2,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "circle_drive.h"
 #include "core/rng.h"
 #include "estimator/beacon_grid.h"
 #include "estimator/ekf_slam.h"
@@ -48,24 +49,15 @@ EkfConfig quietEkf() {
   return c;
 }
 
-/// A robot driving a circle of radius 4 around the origin with exact odometry and ranges drawn
-/// with σ = 0.05 m to beacons; returns the filter after `steps`.
+/// A robot driving the circle (circle_drive.h) with exact odometry and ranges drawn with σ = 0.05 m
+/// to beacons, read as scale · r + offset; with `b2b` also a beacon-to-beacon range every 5 frames.
 void driveCircle(EkfSlam& slam, const std::vector<KnownBeacon>& beacons, int steps, double scale = 1.0,
                  double offset = 0.0, bool b2b = false) {
   Rng rng = RngStreams(9).stream("test.slam");
-  const double dt = 0.1, v = 1.0, w = 0.25;
-  Pose2 truth(4.0, 0.0, M_PI / 2);
-  for (int k = 1; k <= steps; ++k) {
-    Frame f;
-    f.time_s = k * dt;
-    f.has_odometry = true;
-    f.odometry = {v * dt, w * dt};
-    const double h = 0.5 * w * dt, chord = v * dt * std::sin(h) / h;
-    truth = Pose2(truth.x + chord * std::cos(truth.theta + h), truth.y + chord * std::sin(truth.theta + h),
-                  truth.theta + w * dt);
-    const auto& b = beacons[static_cast<std::size_t>(k) % beacons.size()];
+  test::driveCircleFrames(steps, {}, [&](Frame& f, const Pose2& truth, int k) {
+    const KnownBeacon& b = test::beaconOfFrame(beacons, k);
     const double r = RangeModel::range(truth, b.position) + 0.05 * gaussian(rng);
-    f.ranges.push_back({f.time_s, RadioId(100), b.id, scale * r + offset, SensorKind::kUwb, LinkKind::kRobotToBeacon});
+    f.ranges.push_back(test::uwb(f.time_s, b, scale * r + offset));
     if (b2b && k % 5 == 0) {
       const auto& a = beacons[static_cast<std::size_t>(k / 5) % beacons.size()];
       const auto& c = beacons[static_cast<std::size_t>(k / 5 + 1) % beacons.size()];
@@ -73,7 +65,7 @@ void driveCircle(EkfSlam& slam, const std::vector<KnownBeacon>& beacons, int ste
       f.ranges.push_back({f.time_s, a.id, c.id, scale * rb + offset, SensorKind::kUwb, LinkKind::kBeaconToBeacon});
     }
     slam.process(f);
-  }
+  });
 }
 
 const std::vector<KnownBeacon> kBeacons{{RadioId(1), Vec2(6, 2)}, {RadioId(2), Vec2(-5, 4)}, {RadioId(3), Vec2(1, -6)}};
@@ -128,23 +120,14 @@ TEST(EkfSlam, SecondPassAnchorsTheMapToTheStart) {
   a.reset(startOnCircle());
   b.reset(startOnCircle());
   Rng rng = RngStreams(21).stream("test.slam.passes");
-  const double dt = 0.1, v = 1.0, w = 0.25;
-  Pose2 truth(4.0, 0.0, M_PI / 2);
   long frames = 0;
-  for (int k = 1; k <= 900; ++k, ++frames) {
-    Frame f;
-    f.time_s = k * dt;
-    f.has_odometry = true;
-    f.odometry = {1.1 * v * dt, w * dt};
-    const double h = 0.5 * w * dt, chord = v * dt * std::sin(h) / h;
-    truth = Pose2(truth.x + chord * std::cos(truth.theta + h), truth.y + chord * std::sin(truth.theta + h),
-                  truth.theta + w * dt);
-    const auto& bc = kBeacons[static_cast<std::size_t>(k) % kBeacons.size()];
-    f.ranges.push_back({f.time_s, RadioId(100), bc.id, RangeModel::range(truth, bc.position) + 0.05 * gaussian(rng),
-                        SensorKind::kUwb, LinkKind::kRobotToBeacon});
+  test::driveCircleFrames(900, {.odometry_scale = 1.1}, [&](Frame& f, const Pose2& truth, int k) {
+    const KnownBeacon& bc = test::beaconOfFrame(kBeacons, k);
+    f.ranges.push_back(test::uwb(f.time_s, bc, RangeModel::range(truth, bc.position) + 0.05 * gaussian(rng)));
     a.process(f);
     b.process(f);
-  }
+    ++frames;
+  });
   EXPECT_FALSE(a.finish().has_value());
   const auto revised = b.finish();
   ASSERT_TRUE(revised.has_value());
@@ -174,25 +157,12 @@ TEST(EkfSlam, EstimatesAHeadingDriftFromStandstills) {
   EkfSlam slam(e, c.slam, c.bias, "ekf-slam");
   slam.reset(startOnCircle());
   Rng rng = RngStreams(31).stream("test.slam.drift");
-  const double dt = 0.1, v = 1.0, w = 0.25;
-  Pose2 truth(4.0, 0.0, M_PI / 2);
-  for (int k = 1; k <= 1500; ++k) {
-    const bool standing = (k / 100) % 3 == 2;  // 10 s of every 30 s
-    Frame f;
-    f.time_s = k * dt;
-    f.has_odometry = true;
-    const double tv = standing ? 0.0 : v, tw = standing ? 0.0 : w;
-    f.odometry = {tv * dt, tw * dt + kDrift * dt};
-    if (!standing) {
-      const double h = 0.5 * tw * dt, chord = tv * dt * std::sin(h) / h;
-      truth = Pose2(truth.x + chord * std::cos(truth.theta + h), truth.y + chord * std::sin(truth.theta + h),
-                    truth.theta + tw * dt);
-    }
-    const auto& b = kBeacons[static_cast<std::size_t>(k) % kBeacons.size()];
-    f.ranges.push_back({f.time_s, RadioId(100), b.id, RangeModel::range(truth, b.position) + 0.05 * gaussian(rng),
-                        SensorKind::kUwb, LinkKind::kRobotToBeacon});
-    slam.process(f);
-  }
+  const Pose2 truth =
+      test::driveCircleFrames(1500, {.drift_radps = kDrift, .stops = true}, [&](Frame& f, const Pose2& now, int k) {
+        const KnownBeacon& b = test::beaconOfFrame(kBeacons, k);
+        f.ranges.push_back(test::uwb(f.time_s, b, RangeModel::range(now, b.position) + 0.05 * gaussian(rng)));
+        slam.process(f);
+      });
   const int d = slam.headingDriftIndex();
   ASSERT_GE(d, 0);
   const double sigma = std::sqrt(slam.covariance()(d, d));

@@ -6,6 +6,7 @@
 #include <Eigen/Eigenvalues>
 #include <functional>
 
+#include "circle_drive.h"
 #include "core/rng.h"
 #include "estimator/ekf_localization.h"
 #include "estimator/ekf_slam.h"
@@ -37,37 +38,23 @@ EstimatorInit startOnCircle() {
 /// The measured range the test's sensors report for true range r to beacon b.
 using Distort = std::function<RangeMeasurement(double t, const KnownBeacon& b, double r, int k)>;
 
-/// Drives the circle of radius 4 (1 m/s, 0.25 rad/s, 10 Hz) with exact odometry plus `drift_radps`
-/// on the reported turn, standing still 10 s of every 30 s when `stops`; one range per step, round
-/// robin over the beacons, σ = kSigma, distorted by `distort`. Returns the true final pose.
+/// Drives the circle (circle_drive.h) with exact odometry plus `drift_radps` on the reported turn,
+/// standing still 10 s of every 30 s when `stops`; one range per frame, σ = kSigma, distorted by
+/// `distort`. Returns the true final pose.
 Pose2 drive(Estimator& est, int steps, const Distort& distort, double drift_radps = 0.0, bool stops = false) {
   Rng rng = RngStreams(47).stream("test.sensor_bias");
-  const double dt = 0.1, v = 1.0, w = 0.25;
-  Pose2 truth(4.0, 0.0, M_PI / 2);
-  for (int k = 1; k <= steps; ++k) {
-    const bool standing = stops && (k / 100) % 3 == 2;
-    const double tv = standing ? 0.0 : v, tw = standing ? 0.0 : w;
-    Frame f;
-    f.time_s = k * dt;
-    f.has_odometry = true;
-    f.odometry = {tv * dt, tw * dt + drift_radps * dt};
-    if (!standing) {
-      const double h = 0.5 * tw * dt, chord = tv * dt * std::sin(h) / h;
-      truth = Pose2(truth.x + chord * std::cos(truth.theta + h), truth.y + chord * std::sin(truth.theta + h),
-                    truth.theta + tw * dt);
-    }
-    const auto& b = kBeacons[static_cast<std::size_t>(k) % kBeacons.size()];
-    f.ranges.push_back(distort(f.time_s, b, RangeModel::range(truth, b.position) + kSigma * gaussian(rng), k));
-    est.process(f);
-  }
-  return truth;
+  return test::driveCircleFrames(steps, {.drift_radps = drift_radps, .stops = stops},
+                                 [&](Frame& f, const Pose2& truth, int k) {
+                                   const KnownBeacon& b = test::beaconOfFrame(kBeacons, k);
+                                   const double r = RangeModel::range(truth, b.position) + kSigma * gaussian(rng);
+                                   f.ranges.push_back(distort(f.time_s, b, r, k));
+                                   est.process(f);
+                                 });
 }
 
 CalibrationKey beaconKey(std::uint32_t id) { return CalibrationKey::ofBeacon(BeaconId(id)); }
 
-RangeMeasurement uwb(double t, const KnownBeacon& b, double z) {
-  return {t, RadioId(100), b.id, z, SensorKind::kUwb, LinkKind::kRobotToBeacon};
-}
+using test::uwb;
 
 // Each beacon's radio reads long or short by its own amount (antenna delays): z = r + δ_b, so the
 // offset that corrects it is o_b = −δ_b. One pair per beacon must find every o_b within 4σ of the

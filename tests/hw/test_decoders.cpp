@@ -20,6 +20,17 @@ std::vector<DecodedEvent> feedAll(StreamDecoder& d, const Bytes& b, bool finish 
   return out;
 }
 
+/// A range's radio id and value [m], for one EXPECT_EQ against std::pair(id, metres). Exact: the
+/// value must be the decimal's nearest double, no rounding on the way.
+std::pair<std::uint32_t, double> idAndRange(const DeviceRange& r) { return {r.device_id, r.range_m}; }
+
+/// How many ranges each event holds, in order.
+std::vector<std::size_t> rangeCounts(const std::vector<DecodedEvent>& ev) {
+  std::vector<std::size_t> n;
+  for (const DecodedEvent& e : ev) n.push_back(e.ranges.size());
+  return n;
+}
+
 /// Exactly one reject, under `r`, and no frame.
 void expectOnlyReject(const StreamDecoder& d, RejectReason r) {
   EXPECT_EQ(d.stats().frames_ok, 0u) << d.stats().summary();
@@ -31,25 +42,20 @@ void expectOnlyReject(const StreamDecoder& d, RejectReason r) {
 TEST(Dwm1001Lec, RealLinesDecodeWithAnchorPositions) {
   Dwm1001Decoder d;
   const auto ev = feedAll(d, text(kLec1 + "\r\n" + kLec2 + "\n" + kLec3Ranges + "\r\n"));
-  ASSERT_EQ(ev.size(), 3u) << d.stats().summary();
-  ASSERT_EQ(ev[0].ranges.size(), 4u);
+  // The third line: n = 3 without POS (no position solution), valid.
+  ASSERT_EQ(rangeCounts(ev), (std::vector<std::size_t>{4, 4, 3})) << d.stats().summary();
   // AN0,022E,7.94,8.03,0.00,3.44: id 0x022E, position (7.94, 8.03, 0), range 3.44 m.
-  EXPECT_EQ(ev[0].ranges[0].device_id, 0x022Eu);
-  EXPECT_EQ(ev[0].ranges[0].range_m, 3.44);  // the decimal's nearest double, no rounding on the way
+  EXPECT_EQ(idAndRange(ev[0].ranges[0]), std::pair(0x022Eu, 3.44));
   EXPECT_TRUE(ev[0].ranges[0].has_position);
   EXPECT_EQ(ev[0].ranges[0].position, Vec3(7.94, 8.03, 0.0));
-  EXPECT_EQ(ev[0].ranges[3].device_id, 0x5431u);
-  EXPECT_EQ(ev[0].ranges[3].range_m, 8.73);
+  EXPECT_EQ(idAndRange(ev[0].ranges[3]), std::pair(0x5431u, 8.73));
   ASSERT_TRUE(ev[0].device_position.has_value());
   EXPECT_EQ(*ev[0].device_position, Vec3(6.95, 5.37, -1.97));
   EXPECT_EQ(ev[0].quality, 52);
   EXPECT_EQ(ev[1].ranges[1].device_id, 0x0CA8u);
   EXPECT_EQ(ev[1].ranges[1].position, Vec3(0.0, 8.0, 2.25));
   EXPECT_EQ(ev[1].quality, 98);
-  // n = 3 without POS (no position solution): valid.
-  ASSERT_EQ(ev[2].ranges.size(), 3u);
-  EXPECT_EQ(ev[2].ranges[2].device_id, 0x2BA2u);
-  EXPECT_EQ(ev[2].ranges[2].range_m, 3.13);
+  EXPECT_EQ(idAndRange(ev[2].ranges[2]), std::pair(0x2BA2u, 3.13));
   EXPECT_FALSE(ev[2].device_position.has_value());
   EXPECT_EQ(d.stats().totalRejects(), 0u);
   EXPECT_EQ(d.stats().ranges, 11u);
@@ -139,17 +145,13 @@ TEST(Dwm1001Lec, GarbageBeforeTheLineIsSkipped) {
 TEST(Dwm1001Les, RealLinesAndLep) {
   Dwm1001Decoder d;
   const auto ev = feedAll(d, text(kLes1 + "\r\n" + kLes2 + "\r\n" + kLep + "\r\n"));
-  ASSERT_EQ(ev.size(), 3u) << d.stats().summary();
-  ASSERT_EQ(ev[0].ranges.size(), 4u);
-  EXPECT_EQ(ev[0].ranges[0].device_id, 0x022Eu);
-  EXPECT_EQ(ev[0].ranges[0].range_m, 3.38);
+  ASSERT_EQ(rangeCounts(ev), (std::vector<std::size_t>{4, 4, 0})) << d.stats().summary();  // lep: position only
+  EXPECT_EQ(idAndRange(ev[0].ranges[0]), std::pair(0x022Eu, 3.38));
   EXPECT_EQ(ev[0].ranges[1].position, Vec3(7.95, 0.0, 0.0));
   EXPECT_EQ(*ev[0].device_position, Vec3(6.97, 5.17, -1.77));
   EXPECT_EQ(ev[0].quality, 53);
-  EXPECT_EQ(ev[1].ranges[3].device_id, 0x1150u);
-  EXPECT_EQ(ev[1].ranges[3].range_m, 3.16);
+  EXPECT_EQ(idAndRange(ev[1].ranges[3]), std::pair(0x1150u, 3.16));
   EXPECT_EQ(ev[1].quality, 100);
-  EXPECT_TRUE(ev[2].ranges.empty());  // lep: position only
   EXPECT_EQ(*ev[2].device_position, Vec3(2.57, 2.00, 1.67));
   EXPECT_EQ(ev[2].quality, 97);
 }
@@ -186,11 +188,9 @@ TEST(Dwm1001Tlv, LocGetSyntheticTagView) {
   const auto ev = feedAll(d, kLocGet, /*finish=*/false);  // complete without waiting for the end
   ASSERT_EQ(ev.size(), 1u) << d.stats().summary();
   ASSERT_EQ(ev[0].ranges.size(), 2u);
-  EXPECT_EQ(ev[0].ranges[0].device_id, 0x022Eu);
-  EXPECT_EQ(ev[0].ranges[0].range_m, 3.440);
+  EXPECT_EQ(idAndRange(ev[0].ranges[0]), std::pair(0x022Eu, 3.440));
   EXPECT_EQ(ev[0].ranges[0].position, Vec3(7.940, 8.030, 0.0));
-  EXPECT_EQ(ev[0].ranges[1].device_id, 0x9280u);
-  EXPECT_EQ(ev[0].ranges[1].range_m, 5.680);
+  EXPECT_EQ(idAndRange(ev[0].ranges[1]), std::pair(0x9280u, 5.680));
   EXPECT_EQ(ev[0].ranges[1].position, Vec3(7.950, 0.0, 0.0));
   EXPECT_EQ(d.buffered(), 0u);
 }
@@ -241,8 +241,7 @@ TEST(Dwm1001Tlv, AnchorViewDecodes) {
   const auto ev = feedAll(d, b);
   ASSERT_EQ(ev.size(), 1u) << d.stats().summary();
   ASSERT_EQ(ev[0].ranges.size(), 1u);
-  EXPECT_EQ(ev[0].ranges[0].device_id, 0xDCAEu);
-  EXPECT_EQ(ev[0].ranges[0].range_m, 7.760);
+  EXPECT_EQ(idAndRange(ev[0].ranges[0]), std::pair(0xDCAEu, 7.760));
   EXPECT_FALSE(ev[0].ranges[0].has_position);
 }
 
@@ -261,10 +260,8 @@ TEST(LinkTrack, SyntheticNodeFrame2) {
   // Tag at (1.5, -0.25, 0) m; anchors 0 and 1 at 1.234 m and 5.678 m.
   EXPECT_EQ(*ev[0].device_position, Vec3(1.5, -0.25, 0.0));
   ASSERT_EQ(ev[0].ranges.size(), 2u);
-  EXPECT_EQ(ev[0].ranges[0].device_id, 0u);
-  EXPECT_EQ(ev[0].ranges[0].range_m, 1.234);
-  EXPECT_EQ(ev[0].ranges[1].device_id, 1u);
-  EXPECT_EQ(ev[0].ranges[1].range_m, 5.678);
+  EXPECT_EQ(idAndRange(ev[0].ranges[0]), std::pair(0u, 1.234));
+  EXPECT_EQ(idAndRange(ev[0].ranges[1]), std::pair(1u, 5.678));
   EXPECT_EQ(d.buffered(), 0u);
 }
 
@@ -324,8 +321,7 @@ TEST(Pulson, CrcCheckValueAndSyntheticRangeInfo) {
   const auto ev = feedAll(d, kRangeInfoSerial, false);
   ASSERT_EQ(ev.size(), 1u) << d.stats().summary();
   ASSERT_EQ(ev[0].ranges.size(), 1u);
-  EXPECT_EQ(ev[0].ranges[0].device_id, 101u);     // responderId 0x65
-  EXPECT_EQ(ev[0].ranges[0].range_m, 3.456);      // precision range 0x0D80 mm
+  EXPECT_EQ(idAndRange(ev[0].ranges[0]), std::pair(101u, 3.456));  // responderId 0x65; precision range 0x0D80 mm
 }
 
 TEST(Pulson, MatrixRejects) {
@@ -366,8 +362,7 @@ TEST(MaxBotix, GoldenFramesAndUnits) {
   const auto ev = feedAll(d, cat({kSonarHr, kSonarLv, text("R008 P1\r")}));
   ASSERT_EQ(ev.size(), 3u) << d.stats().summary();
   EXPECT_EQ(ev[0].sensor, SensorKind::kSonar);
-  EXPECT_EQ(ev[0].ranges[0].device_id, 7u);
-  EXPECT_EQ(ev[0].ranges[0].range_m, 1.234);   // 1234 mm
+  EXPECT_EQ(idAndRange(ev[0].ranges[0]), std::pair(7u, 1.234));  // 1234 mm
   EXPECT_EQ(ev[1].ranges[0].range_m, 3.1242);  // 123 in × 0.0254 m
   EXPECT_EQ(ev[2].ranges[0].range_m, 0.2032);  // 8 in
   MaxBotixDecoder cm({SonarUnits::kCentimetres, 0, 100.0});

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <set>
+#include <string>
 
 #include "hw/dataset.h"
 #include "test_util.h"
@@ -24,13 +25,16 @@ double rmsPositionError(const std::vector<Pose2>& path, const std::vector<Ground
   return std::sqrt(sum / static_cast<double>(path.size()));
 }
 
+/// The format and the row count of each table, as one line to compare against the README's.
+std::string rowCounts(const Dataset& ds) {
+  return ds.format + ": gt " + std::to_string(ds.gt.size()) + ", dr " + std::to_string(ds.dr.size()) + ", td " +
+         std::to_string(ds.td.size()) + ", tl " + std::to_string(ds.tl.size());
+}
+
 TEST(Plaza1, LoadsWithDocumentedRowCounts) {
   const Dataset ds = readPlazaFolder(dataDir("plaza1"));
-  EXPECT_EQ(ds.format, "plaza");
-  EXPECT_EQ(ds.gt.size(), 9658u);
-  EXPECT_EQ(ds.dr.size(), 9657u);
-  EXPECT_EQ(ds.td.size(), 3529u);
-  ASSERT_EQ(ds.tl.size(), 4u);
+  EXPECT_EQ(rowCounts(ds), "plaza: gt 9658, dr 9657, td 3529, tl 4");
+  ASSERT_EQ(ds.tl.size(), 4u);  // indexed below
   std::set<std::uint32_t> ids;
   for (const BeaconRow& b : ds.tl) ids.insert(b.id);
   EXPECT_EQ(ids, (std::set<std::uint32_t>{0, 1, 5, 6}));
@@ -75,11 +79,8 @@ TEST(Plaza1, DeadReckoningFromFirstTruthPoseGivesReadmeError) {
 
 TEST(Labyrinth, LoadsRangesAnchorsOdometryAndTruth) {
   const Dataset ds = readLabyrinthFolder(dataDir("labyrinth-uwb"));
-  EXPECT_EQ(ds.format, "labyrinth");
-  EXPECT_EQ(ds.td.size(), 233u);
-  EXPECT_EQ(ds.dr.size(), 233u);
-  EXPECT_EQ(ds.gt.size(), 233u);
-  ASSERT_EQ(ds.tl.size(), 4u);
+  EXPECT_EQ(rowCounts(ds), "labyrinth: gt 233, dr 233, td 233, tl 4");
+  ASSERT_EQ(ds.tl.size(), 4u);  // indexed below
   // In order of first appearance; positions as written in the range lines.
   EXPECT_EQ(ds.tl[0].id, 105u);
   EXPECT_DOUBLE_EQ(ds.tl[0].x, -0.02);

@@ -1,17 +1,48 @@
 // dumpScenario: the resolved scenario as YAML that loads back to the same Scenario, field by field.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <string_view>
+#include <tuple>
+#include <utility>
+
 #include "scenario_fixtures.h"
 
 namespace rolab::scenarios::testing {
 namespace {
 
+// Each struct's compared fields, listed once: references to them and their names as written.
 // Exact comparisons throughout: a round trip must not lose a single bit.
-void expectSameAlphas(const OdometryNoiseConfig& a, const OdometryNoiseConfig& b) {
-  EXPECT_EQ(a.alpha_dd, b.alpha_dd);
-  EXPECT_EQ(a.alpha_dt, b.alpha_dt);
-  EXPECT_EQ(a.alpha_tt, b.alpha_tt);
-  EXPECT_EQ(a.alpha_td, b.alpha_td);
+#define ROLAB_FIELDS(...) std::pair(std::tie(__VA_ARGS__), std::string_view(#__VA_ARGS__))
+
+auto fields(const OdometryNoiseConfig& o) { return ROLAB_FIELDS(o.alpha_dd, o.alpha_dt, o.alpha_tt, o.alpha_td); }
+
+auto fields(const RobotConfig& r) {
+  return ROLAB_FIELDS(r.radio_id, r.start.x, r.start.y, r.start.theta, r.waypoints, r.loop, r.speed_mps,
+                      r.max_turn_rate_radps, r.waypoint_tolerance_m, r.radius_m);
+}
+
+auto fields(const UwbConfig& u) { return ROLAB_FIELDS(u.enabled, u.rate_hz, u.sigma_m, u.max_range_m); }
+
+auto fields(const EkfConfig& e) {  // without e.motion (fields of its own)
+  return ROLAB_FIELDS(e.range_sigma_m, e.range.scale, e.range.offset_m, e.gate_probability, e.motion_floor_m,
+                      e.motion_floor_rad, e.no_odometry_sigma_mps, e.initial_sigma_xy_m, e.initial_sigma_theta_rad);
+}
+
+auto fields(const OutputConfig& o) { return ROLAB_FIELDS(o.video, o.frames, o.width, o.height, o.fps, o.every_n_steps); }
+#undef ROLAB_FIELDS
+
+/// EXPECT_EQ on every pair of fields of a and b (from fields()), a failure naming the field as
+/// `what`.name.
+template <class Fields>
+void expectSameFields(const Fields& a, const Fields& b, std::string_view what) {
+  std::string_view names = a.second;  // "x.f, x.g.h, ...": the i-th name after the first '.'
+  const auto same = [&](const auto& x, const auto& y) {
+    const std::string_view name = names.substr(names.find('.') + 1, names.find(',') - names.find('.') - 1);
+    EXPECT_EQ(x, y) << what << "." << name;
+    names.remove_prefix(std::min(names.size(), names.find(',') + 1));
+  };
+  std::apply([&](const auto&... x) { std::apply([&](const auto&... y) { (same(x, y), ...); }, b.first); }, a.first);
 }
 
 void expectSameSim(const SimConfig& a, const SimConfig& b) {
@@ -25,42 +56,22 @@ void expectSameSim(const SimConfig& a, const SimConfig& b) {
     EXPECT_EQ(a.world.walls[i].to, b.world.walls[i].to);
     EXPECT_EQ(a.world.walls[i].thickness_m, b.world.walls[i].thickness_m);
   }
-  EXPECT_EQ(a.robot.radio_id, b.robot.radio_id);
-  EXPECT_EQ(a.robot.start.x, b.robot.start.x);
-  EXPECT_EQ(a.robot.start.y, b.robot.start.y);
-  EXPECT_EQ(a.robot.start.theta, b.robot.start.theta);
-  EXPECT_EQ(a.robot.waypoints, b.robot.waypoints);
-  EXPECT_EQ(a.robot.loop, b.robot.loop);
-  EXPECT_EQ(a.robot.speed_mps, b.robot.speed_mps);
-  EXPECT_EQ(a.robot.max_turn_rate_radps, b.robot.max_turn_rate_radps);
-  EXPECT_EQ(a.robot.waypoint_tolerance_m, b.robot.waypoint_tolerance_m);
-  EXPECT_EQ(a.robot.radius_m, b.robot.radius_m);
+  expectSameFields(fields(a.robot), fields(b.robot), "robot");
   ASSERT_EQ(a.beacons.size(), b.beacons.size());
   for (std::size_t i = 0; i < a.beacons.size(); ++i) {
     EXPECT_EQ(a.beacons[i].id, b.beacons[i].id);
     EXPECT_EQ(a.beacons[i].position, b.beacons[i].position);
   }
-  EXPECT_EQ(a.uwb.enabled, b.uwb.enabled);
-  EXPECT_EQ(a.uwb.rate_hz, b.uwb.rate_hz);
-  EXPECT_EQ(a.uwb.sigma_m, b.uwb.sigma_m);
-  EXPECT_EQ(a.uwb.max_range_m, b.uwb.max_range_m);
-  expectSameAlphas(a.odometry, b.odometry);
+  expectSameFields(fields(a.uwb), fields(b.uwb), "uwb");
+  expectSameFields(fields(a.odometry), fields(b.odometry), "odometry");
 }
 
 void expectSameEstimator(const EstimatorSpec& a, const EstimatorSpec& b) {
   EXPECT_EQ(a.name, b.name);
   EXPECT_EQ(a.label, b.label);
   EXPECT_EQ(a.beacons_known, b.beacons_known);
-  EXPECT_EQ(a.ekf.range_sigma_m, b.ekf.range_sigma_m);
-  EXPECT_EQ(a.ekf.range.scale, b.ekf.range.scale);
-  EXPECT_EQ(a.ekf.range.offset_m, b.ekf.range.offset_m);
-  EXPECT_EQ(a.ekf.gate_probability, b.ekf.gate_probability);
-  expectSameAlphas(a.ekf.motion, b.ekf.motion);
-  EXPECT_EQ(a.ekf.motion_floor_m, b.ekf.motion_floor_m);
-  EXPECT_EQ(a.ekf.motion_floor_rad, b.ekf.motion_floor_rad);
-  EXPECT_EQ(a.ekf.no_odometry_sigma_mps, b.ekf.no_odometry_sigma_mps);
-  EXPECT_EQ(a.ekf.initial_sigma_xy_m, b.ekf.initial_sigma_xy_m);
-  EXPECT_EQ(a.ekf.initial_sigma_theta_rad, b.ekf.initial_sigma_theta_rad);
+  expectSameFields(fields(a.ekf), fields(b.ekf), "ekf");
+  expectSameFields(fields(a.ekf.motion), fields(b.ekf.motion), "ekf.motion");
 }
 
 void expectSameScenario(const Scenario& a, const Scenario& b) {
@@ -71,12 +82,7 @@ void expectSameScenario(const Scenario& a, const Scenario& b) {
   expectSameSim(a.sim, b.sim);
   ASSERT_EQ(a.estimators.size(), b.estimators.size());
   for (std::size_t i = 0; i < a.estimators.size(); ++i) expectSameEstimator(a.estimators[i], b.estimators[i]);
-  EXPECT_EQ(a.output.video, b.output.video);
-  EXPECT_EQ(a.output.frames, b.output.frames);
-  EXPECT_EQ(a.output.width, b.output.width);
-  EXPECT_EQ(a.output.height, b.output.height);
-  EXPECT_EQ(a.output.fps, b.output.fps);
-  EXPECT_EQ(a.output.every_n_steps, b.output.every_n_steps);
+  expectSameFields(fields(a.output), fields(b.output), "output");
 }
 
 Scenario roundTrip(const Scenario& s) { return loadScenarioString(dumpScenario(s), s.source_path); }

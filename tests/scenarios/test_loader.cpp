@@ -1,4 +1,4 @@
-// Loading valid scenarios: default.yaml's values, defaults from core/config.h, file handling.
+// Loading valid scenarios: default.yaml's values, the option structs' defaults, file handling.
 #include <gtest/gtest.h>
 
 #include "scenario_fixtures.h"

@@ -24,43 +24,39 @@ TEST(RbpfKeys, NameIsKnownAndDefaultsComeFromTheConfig) {
   EXPECT_EQ(c.outlier_weight, d.outlier_weight);
 }
 
+/// A number under rbpf: written as the line `key: value`, spelled as here, it must land in
+/// RbpfConfig::key exactly (ints compared as doubles, which hold them exactly).
+struct RbpfNumber {
+  const char* key;
+  const char* text;
+  double value;
+  double (*read)(const RbpfConfig&);
+};
+#define ROLAB_RBPF_NUMBER(key, value) \
+  RbpfNumber { #key, #value, value, [](const RbpfConfig& c) { return static_cast<double>(c.key); } }
+
+/// Every numeric rbpf key, each with a value other than its default.
+const RbpfNumber kRbpfNumbers[] = {
+    ROLAB_RBPF_NUMBER(particles, 250),          ROLAB_RBPF_NUMBER(ring_samples_per_m, 30),
+    ROLAB_RBPF_NUMBER(ring_max_samples, 900),   ROLAB_RBPF_NUMBER(sog_spacing_sigmas, 1.5),
+    ROLAB_RBPF_NUMBER(negligible_weight, 0.001), ROLAB_RBPF_NUMBER(gaussian_std_m, 0.25),
+    ROLAB_RBPF_NUMBER(merge_mahalanobis, 0.7),  ROLAB_RBPF_NUMBER(ess_threshold, 0.4),
+    ROLAB_RBPF_NUMBER(outlier_weight, 0.1),     ROLAB_RBPF_NUMBER(outlier_range_m, 60),
+    ROLAB_RBPF_NUMBER(reinit_after_outliers, 0), ROLAB_RBPF_NUMBER(threads, 2),
+    ROLAB_RBPF_NUMBER(snapshot_particles, 30),  ROLAB_RBPF_NUMBER(snapshot_samples, 40)};
+#undef ROLAB_RBPF_NUMBER
+
 TEST(RbpfKeys, EveryKeyIsRead) {
-  const Scenario s = loadScenarioString(kRbpf +
-                                            "    rbpf:\n"
-                                            "      particles: 250\n"
-                                            "      representation: sog\n"
-                                            "      proposal: improved\n"
-                                            "      ring_samples_per_m: 30\n"
-                                            "      ring_max_samples: 900\n"
-                                            "      sog_spacing_sigmas: 1.5\n"
-                                            "      negligible_weight: 0.001\n"
-                                            "      gaussian_std_m: 0.25\n"
-                                            "      merge_mahalanobis: 0.7\n"
-                                            "      ess_threshold: 0.4\n"
-                                            "      outlier_weight: 0.1\n"
-                                            "      outlier_range_m: 60\n"
-                                            "      reinit_after_outliers: 0\n"
-                                            "      threads: 2\n"
-                                            "      snapshot_particles: 30\n"
-                                            "      snapshot_samples: 40\n",
-                                        "t.yaml");
+  std::string yaml = kRbpf +
+                     "    rbpf:\n"
+                     "      representation: sog\n"
+                     "      proposal: improved\n";
+  for (const RbpfNumber& n : kRbpfNumbers) yaml += std::string("      ") + n.key + ": " + n.text + "\n";
+  const Scenario s = loadScenarioString(yaml, "t.yaml");
   const RbpfConfig& c = s.estimators[0].rbpf;
-  EXPECT_EQ(c.particles, 250);
   EXPECT_EQ(c.representation, BeaconRepresentation::kMixture);
   EXPECT_EQ(c.proposal, RbpfProposal::kImproved);
-  EXPECT_EQ(c.ring_samples_per_m, 30.0);
-  EXPECT_EQ(c.ring_max_samples, 900);
-  EXPECT_EQ(c.sog_spacing_sigmas, 1.5);
-  EXPECT_EQ(c.negligible_weight, 0.001);
-  EXPECT_EQ(c.gaussian_std_m, 0.25);
-  EXPECT_EQ(c.merge_mahalanobis, 0.7);
-  EXPECT_EQ(c.ess_threshold, 0.4);
-  EXPECT_EQ(c.outlier_weight, 0.1);
-  EXPECT_EQ(c.outlier_range_m, 60.0);
-  EXPECT_EQ(c.reinit_after_outliers, 0);
-  EXPECT_EQ(c.threads, 2);
-  EXPECT_EQ(c.snapshot_particles, 30);
-  EXPECT_EQ(c.snapshot_samples, 40);
+  for (const RbpfNumber& n : kRbpfNumbers) EXPECT_EQ(n.read(c), n.value) << n.key << ": " << n.text;
   // The dump writes them back and reads the same.
   const std::string once = dumpScenario(s);
   EXPECT_EQ(dumpScenario(loadScenarioString(once, "dump.yaml")), once);
