@@ -17,9 +17,9 @@
 #include <vector>
 
 #include "bench/bench_frames.h"
-#include "estimator/options.h"
 #include "estimator/ekf_localization.h"
 #include "estimator/ekf_slam.h"
+#include "estimator/options.h"
 
 namespace {
 

@@ -19,12 +19,12 @@
 #include <cstdint>
 #include <vector>
 
-#include "estimator/options.h"
-#include "core/measurement.h"
 #include "core/estimator.h"
+#include "core/measurement.h"
 #include "core/measurement_source.h"
 #include "core/pose2.h"
 #include "core/rng.h"
+#include "estimator/options.h"
 #include "estimator/range_model.h"
 
 namespace rolab::bench {

@@ -21,9 +21,9 @@
 #include <vector>
 
 #include "bench/bench_frames.h"
-#include "estimator/options.h"
 #include "core/rng.h"
 #include "estimator/beacon_pdf.h"
+#include "estimator/options.h"
 #include "estimator/rbpf_slam.h"
 #include "estimator/resampling.h"
 

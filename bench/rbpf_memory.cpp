@@ -31,11 +31,11 @@
 #include <unordered_set>
 #include <vector>
 
-#include "sim/sim_options.h"
-#include "estimator/options.h"
 #include "core/estimate.h"
 #include "estimator/beacon_pdf.h"
+#include "estimator/options.h"
 #include "estimator/rbpf_slam.h"
+#include "sim/sim_options.h"
 #include "sim/simulated_source.h"
 
 namespace {

@@ -7,9 +7,9 @@
 #include <optional>
 #include <vector>
 
-#include "estimator/options.h"
 #include "core/estimate.h"
 #include "core/types.h"
+#include "estimator/options.h"
 
 namespace rolab {
 

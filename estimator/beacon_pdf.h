@@ -50,10 +50,10 @@
 #include <utility>
 #include <vector>
 
-#include "estimator/options.h"
 #include "core/estimate.h"
 #include "core/rng.h"
 #include "core/types.h"
+#include "estimator/options.h"
 #include "estimator/range_likelihood.h"
 
 namespace rolab {

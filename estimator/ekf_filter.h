@@ -14,13 +14,13 @@
 #include <map>
 #include <vector>
 
-#include "estimator/options.h"
 #include "core/estimate.h"
 #include "core/estimator.h"
 #include "core/measurement.h"
 #include "core/types.h"
 #include "estimator/ekf_core.h"
 #include "estimator/motion_model.h"
+#include "estimator/options.h"
 #include "estimator/sensor_bias.h"
 
 namespace rolab {

@@ -20,10 +20,10 @@
 #include <string>
 #include <vector>
 
-#include "estimator/options.h"
 #include "core/estimator.h"
 #include "estimator/ekf_slam.h"
 #include "estimator/map_optimizer.h"
+#include "estimator/options.h"
 #include "estimator/replay.h"
 
 namespace rolab {

@@ -11,9 +11,9 @@
 #include <map>
 #include <unordered_map>
 
-#include "estimator/options.h"
 #include "core/estimator.h"
 #include "estimator/ekf_filter.h"
+#include "estimator/options.h"
 #include "estimator/sensor_bias.h"
 
 namespace rolab {

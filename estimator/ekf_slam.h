@@ -19,10 +19,10 @@
 #include <string>
 #include <vector>
 
-#include "estimator/options.h"
 #include "core/estimator.h"
 #include "estimator/beacon_grid.h"
 #include "estimator/ekf_filter.h"
+#include "estimator/options.h"
 #include "estimator/replay.h"
 #include "estimator/sensor_bias.h"
 

@@ -30,9 +30,9 @@
 #include <string>
 #include <vector>
 
-#include "estimator/options.h"
 #include "core/ids.h"
 #include "core/types.h"
+#include "estimator/options.h"
 
 namespace rolab {
 

@@ -10,8 +10,8 @@
 #include <Eigen/Eigenvalues>
 #include <ceres/ceres.h>
 
-#include "core/assert.h"
 #include "core/align2d.h"
+#include "core/assert.h"
 #include "estimator/range_model.h"
 
 namespace rolab {

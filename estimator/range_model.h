@@ -12,9 +12,9 @@
 /// callers treat such a range as unusable (isDegenerate()).
 #include <cmath>
 
-#include "estimator/options.h"
 #include "core/pose2.h"
 #include "core/types.h"
+#include "estimator/options.h"
 
 namespace rolab {
 

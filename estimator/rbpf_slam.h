@@ -57,11 +57,11 @@
 #include <string>
 #include <vector>
 
-#include "estimator/options.h"
 #include "core/estimator.h"
 #include "core/rng.h"
 #include "estimator/beacon_map.h"
 #include "estimator/beacon_pdf.h"
+#include "estimator/options.h"
 #include "estimator/thread_pool.h"
 
 namespace rolab {

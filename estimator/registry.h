@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "estimator/options.h"
 #include "core/estimator.h"
+#include "estimator/options.h"
 
 namespace rolab {
 

@@ -23,11 +23,11 @@
 #include <optional>
 #include <vector>
 
-#include "estimator/options.h"
 #include "core/ids.h"
 #include "core/measurement.h"
 #include "core/types.h"
 #include "estimator/ekf_core.h"
+#include "estimator/options.h"
 
 namespace rolab {
 

@@ -53,9 +53,9 @@
 #include <vector>
 
 #include "core/config.h"
-#include "render/render_options.h"
 #include "core/estimate.h"
 #include "core/measurement_source.h"
+#include "render/render_options.h"
 #include "render/renderer.h"
 
 namespace rolab::render {

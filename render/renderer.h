@@ -18,9 +18,9 @@
 #include <vector>
 
 #include "core/config.h"
-#include "render/render_options.h"
 #include "core/estimate.h"
 #include "core/measurement_source.h"
+#include "render/render_options.h"
 
 namespace rolab::render {
 

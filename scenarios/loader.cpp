@@ -12,11 +12,11 @@
 #include <sstream>
 #include <utility>
 
+#include "core/suggest.h"
 #include "estimator/registry.h"
 #include "scenarios/detail/binder.h"
 #include "scenarios/detail/document.h"
 #include "scenarios/detail/overrides.h"
-#include "core/suggest.h"
 
 namespace rolab::scenarios {
 namespace {

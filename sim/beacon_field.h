@@ -6,13 +6,13 @@
 #include <memory>
 #include <vector>
 
-#include "sim/sim_options.h"
 #include "core/ids.h"
 #include "core/rng.h"
 #include "core/types.h"
 #include "sim/drive_limiter.h"
 #include "sim/path_follower.h"
 #include "sim/physics_world.h"
+#include "sim/sim_options.h"
 
 namespace rolab::sim {
 

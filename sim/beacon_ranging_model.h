@@ -5,11 +5,11 @@
 #include <cstddef>
 #include <vector>
 
-#include "sim/sim_options.h"
 #include "core/rng.h"
 #include "sim/range_channel.h"
 #include "sim/range_log.h"
 #include "sim/ranging_schedule.h"
+#include "sim/sim_options.h"
 
 namespace rolab::sim {
 

@@ -2,8 +2,8 @@
 /// @file drive_limiter.h
 /// @brief The robot's drive limits, applied to whatever a path source commands: speed, turn rate
 /// and acceleration.
-#include "sim/sim_options.h"
 #include "sim/path_follower.h"
+#include "sim/sim_options.h"
 
 namespace rolab::sim {
 

@@ -2,10 +2,10 @@
 /// @file odometry_model.h
 /// @brief Wheel-odometry sensor model: the true unicycle increment between two poses plus α-model
 /// Gaussian noise (OdometryNoiseConfig) and systematic errors (OdometryErrorConfig).
-#include "sim/sim_options.h"
 #include "core/measurement.h"
 #include "core/pose2.h"
 #include "core/rng.h"
+#include "sim/sim_options.h"
 
 namespace rolab::sim {
 

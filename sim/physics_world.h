@@ -6,9 +6,9 @@
 #include <memory>
 #include <vector>
 
-#include "sim/sim_options.h"
 #include "core/pose2.h"
 #include "sim/path_follower.h"
+#include "sim/sim_options.h"
 
 namespace rolab::sim {
 

@@ -8,11 +8,11 @@
 #include <string_view>
 #include <vector>
 
-#include "sim/sim_options.h"
 #include "core/ids.h"
 #include "core/measurement.h"
 #include "core/rng.h"
 #include "sim/range_log.h"
+#include "sim/sim_options.h"
 
 namespace rolab::sim {
 

@@ -4,8 +4,8 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "sim/sim_options.h"
 #include "core/rng.h"
+#include "sim/sim_options.h"
 
 namespace rolab::sim {
 

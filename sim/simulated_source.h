@@ -19,10 +19,10 @@
 #include <optional>
 #include <vector>
 
-#include "sim/sim_options.h"
 #include "core/measurement_source.h"
 #include "core/pose2.h"
 #include "sim/range_log.h"
+#include "sim/sim_options.h"
 
 namespace rolab::sim {
 

@@ -2,12 +2,12 @@
 /// @file sonar_model.h
 /// @brief Sonar ranging from the robot to the beacons (SonarConfig): a beam cone, walls that stop
 /// sound, range-proportional noise, missed and late echoes, a slow ping rate.
-#include "sim/sim_options.h"
 #include "core/ids.h"
 #include "core/rng.h"
 #include "sim/range_channel.h"
 #include "sim/range_log.h"
 #include "sim/ranging_schedule.h"
+#include "sim/sim_options.h"
 
 namespace rolab::sim {
 

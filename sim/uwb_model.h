@@ -3,12 +3,12 @@
 /// @brief UWB two-way ranging from the robot's radio to the beacons: ranging slots on the
 /// sensor's own clock, all beacons or one beacon per slot, the range error model of
 /// range_channel.h with line of sight from ray casts.
-#include "sim/sim_options.h"
 #include "core/ids.h"
 #include "core/rng.h"
 #include "sim/range_channel.h"
 #include "sim/range_log.h"
 #include "sim/ranging_schedule.h"
+#include "sim/sim_options.h"
 
 namespace rolab::sim {
 

@@ -6,10 +6,10 @@
 #include <cstddef>
 #include <vector>
 
-#include "sim/sim_options.h"
 #include "core/pose2.h"
 #include "core/types.h"
 #include "sim/path_follower.h"
+#include "sim/sim_options.h"
 
 namespace rolab::sim {
 

@@ -12,8 +12,8 @@
 #include <optional>
 #include <stdexcept>
 
-#include "eval/json.h"
 #include "estimator/registry.h"
+#include "eval/json.h"
 #include "hw/dataset.h"
 #include "hw/estimator_start.h"
 #include "render/renderer.h"

@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "scenarios/scenario.h"
 #include "eval/json.h"
+#include "scenarios/scenario.h"
 
 namespace rolab::tools {
 /// Simulates `scn` and runs its estimators into the run folder `run_dir` (staged beside it and

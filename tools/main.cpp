@@ -20,9 +20,9 @@
 
 #include "core/suggest.h"
 #include "tools/commands.h"
-#include "tools/study.h"
 #include "tools/live.h"
 #include "tools/render_cmd.h"
+#include "tools/study.h"
 
 namespace {
 

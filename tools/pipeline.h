@@ -32,12 +32,12 @@
 #include <vector>
 
 #include "core/config.h"
-#include "render/render_options.h"
 #include "core/estimator.h"
 #include "core/measurement_source.h"
 #include "eval/beacon_metrics.h"
 #include "eval/json.h"
 #include "eval/trajectory_metrics.h"
+#include "render/render_options.h"
 
 namespace rolab::tools {
 

@@ -9,8 +9,8 @@
 #include <limits>
 #include <system_error>
 
-#include "scenarios/loader.h"
 #include "core/suggest.h"
+#include "scenarios/loader.h"
 
 namespace rolab::scenarios::detail {
 namespace {

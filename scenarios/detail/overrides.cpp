@@ -6,8 +6,8 @@
 #include <optional>
 #include <vector>
 
-#include "scenarios/detail/document.h"
 #include "core/suggest.h"
+#include "scenarios/detail/document.h"
 
 namespace rolab::scenarios::detail {
 namespace {

@@ -5,8 +5,8 @@
 
 #include <cmath>
 
-#include "core/rng.h"
 #include "core/align2d.h"
+#include "core/rng.h"
 #include "estimator/ekf_improved_map.h"
 #include "estimator/ekf_mds.h"
 #include "estimator/ekf_slam.h"

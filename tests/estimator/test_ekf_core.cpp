@@ -6,11 +6,11 @@
 #include <cmath>
 
 #include "core/rng.h"
+#include "estimator/ekf_core.h"
 #include "estimator/ekf_localization.h"
 #include "estimator/ekf_slam.h"
 #include "estimator/motion_model.h"
 #include "estimator/range_model.h"
-#include "estimator/ekf_core.h"
 #include "estimator/sensor_bias.h"
 #include "numeric_jacobian.h"
 

@@ -7,8 +7,8 @@
 #include <utility>
 #include <vector>
 
-#include "core/rng.h"
 #include "core/align2d.h"
+#include "core/rng.h"
 #include "estimator/mds.h"
 
 namespace rolab {

@@ -9,8 +9,8 @@
 #include <vector>
 
 #include "core/chi2.h"
-#include "sim/sim_options.h"
 #include "core/measurement.h"
+#include "sim/sim_options.h"
 #include "sim/simulated_source.h"
 
 namespace rolab::sim::test {
