@@ -137,6 +137,11 @@ DeviceSpec parseDeviceSpec(std::string_view text) {
   }
   if (spec.transport == TransportKind::kCapture) {
     const std::string recorded = captureSpec(spec.path);
+    // A capture records a device, never another capture: refuse before parsing the recorded spec,
+    // or a file naming itself (or two naming each other) would recurse without end.
+    if (recorded.starts_with("capture:"))
+      throw DeviceSpecError(spec.path + ": the capture header names another capture ('" + recorded +
+                            "'); a capture records a device spec such as dwm1001:/dev/ttyACM0");
     DeviceSpec inner;
     try {
       inner = parseDeviceSpec(recorded);

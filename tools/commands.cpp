@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <optional>
 #include <stdexcept>
 
@@ -34,16 +35,25 @@ namespace {
 /// tools/plot_run.py draws plots/*.png of a run folder.
 const PlotScript kPlotRun{"plot_run.py", "ROLAB_PLOT_RUN_SCRIPT", "the run folder is complete"};
 
-/// The final run folder: --out if given (must not exist), else runs/<stem>, runs/<stem>-2, ...
-fs::path chooseRunDir(const std::optional<std::string>& out, const std::string& stem) {
+/// Claims the final run folder: --out if given (must not exist), else runs/<stem>, runs/<stem>-2,
+/// ... (the first that exists nowhere and that no other live rolab is writing).
+std::unique_ptr<StagedDir> claimRunDir(const std::optional<std::string>& out, const std::string& stem) {
   if (out) {
-    if (fs::exists(*out)) throw UsageError("output folder '" + *out + "' already exists; remove it or choose another --out");
-    return *out;
+    try {
+      return std::make_unique<StagedDir>(outputFolder("--out", *out));
+    } catch (const OutputTaken& e) {
+      throw UsageError(std::string(e.what()) + " (--out)");
+    }
   }
-  fs::path base = fs::path("runs") / stem;
-  fs::path p = base;
-  for (int k = 2; fs::exists(p); ++k) p = base.string() + "-" + std::to_string(k);
-  return p;
+  const fs::path base = fs::path("runs") / stem;
+  for (int k = 1;; ++k) {
+    const fs::path p = k == 1 ? base : fs::path(base.string() + "-" + std::to_string(k));
+    try {
+      return std::make_unique<StagedDir>(p);
+    } catch (const OutputTaken&) {
+      if (k >= 100000) throw;
+    }
+  }
 }
 
 EstimatorRun makeRun(const EstimatorSpec& spec, const EstimatorInit& base, const std::vector<KnownBeacon>& surveyed) {
@@ -128,6 +138,10 @@ std::string replayHelp() {
 
 eval::Json simulateToRunDir(const Scenario& scn, const fs::path& run_dir, bool quiet) {
   StagedDir dir(run_dir);
+  return simulateToRunDir(scn, dir, quiet);
+}
+
+eval::Json simulateToRunDir(const Scenario& scn, StagedDir& dir, bool quiet) {
   writeFileAtomic(dir.staging / "scenario.yaml", scenarios::dumpScenario(scn));
   sim::SimulatedSource sim(scn.sim, scn.seed);
   hw::RecordingSource source(sim);
@@ -189,13 +203,14 @@ eval::Json simulateToRunDir(const Scenario& scn, const fs::path& run_dir, bool q
   writeFileAtomic(dir.staging / "dataset" / "range_truth.txt", sim::rangeTruthText(sim.rangeTruth()));
   writeFileAtomic(dir.staging / "dataset" / "beacon_truth.txt", sim::beaconTruthText(sim.beaconTruth()));
   if (scn.output.plots) runPlotScript(kPlotRun, dir.staging, "run");  // before the rename: a folder that exists is whole
+  if (interrupted()) throw std::runtime_error("interrupted by a signal; nothing was written");
   dir.commit();
   return result.metrics;
 }
 
 int runCommand(const std::vector<std::string>& argv) {
   Scenario scn;
-  fs::path run_dir;
+  std::unique_ptr<StagedDir> run_dir;
   bool quiet = false;
   try {
     const Args a("run", argv, {{"--no-video", "--no-plots", "--quiet", "--help"}, {"--out", "--seed"}, {"--set"}});
@@ -213,17 +228,18 @@ int runCommand(const std::vector<std::string>& argv) {
     if (a.flag("--no-video")) scn.output.video = false;
     if (a.flag("--no-plots")) scn.output.plots = false;
     quiet = a.flag("--quiet");
-    run_dir = chooseRunDir(a.value("--out"), scn.name + "-seed" + std::to_string(scn.seed));
+    run_dir = claimRunDir(a.value("--out"), scn.name + "-seed" + std::to_string(scn.seed));
   } catch (const std::exception& e) {  // usage and scenario errors (file:line:col: message)
     return reportFailure("run", e, 2);
   }
 
   try {
-    simulateToRunDir(scn, run_dir, quiet);
+    trapInterrupts();  // SIGINT/SIGTERM end the run between frames; the staging folder is removed
+    simulateToRunDir(scn, *run_dir, quiet);
   } catch (const std::exception& e) {
-    return reportFailure("run", e, 1);
+    return reportFailure("run", e, interrupted() ? 130 : 1);
   }
-  std::printf("%s\n", run_dir.string().c_str());
+  std::printf("%s\n", run_dir->final_dir.string().c_str());
   return 0;
 }
 
@@ -231,7 +247,7 @@ int replayCommand(const std::vector<std::string>& argv) {
   std::string dataset_dir;
   EstimatorSpec spec;
   hw::Dataset ds;
-  fs::path run_dir;
+  std::unique_ptr<StagedDir> dir;
   std::vector<std::string> sets;
   bool video = false, quiet = false, plots = true;
   std::uint64_t seed = 1;
@@ -256,7 +272,7 @@ int replayCommand(const std::vector<std::string>& argv) {
     ds = hw::readDataset(dataset_dir);
     std::string stem = fs::path(dataset_dir).lexically_normal().filename().string();
     if (stem.empty()) stem = fs::path(dataset_dir).lexically_normal().parent_path().filename().string();
-    run_dir = chooseRunDir(a.value("--out"), "replay-" + stem + "-" + spec.name);
+    dir = claimRunDir(a.value("--out"), "replay-" + stem + "-" + spec.name);
   } catch (const std::exception& e) {
     return reportFailure("replay", e, 2);
   }
@@ -278,7 +294,7 @@ int replayCommand(const std::vector<std::string>& argv) {
     if (spec.beacons_known && source.info().surveyed.empty())
       throw std::runtime_error("--beacons-known: the dataset has no surveyed beacons (TL.txt)");
 
-    StagedDir dir(run_dir);
+    trapInterrupts();  // SIGINT/SIGTERM end the replay between frames; the staging folder is removed
     {
       eval::Json r = eval::Json::object();
       r["dataset"] = dataset_dir;
@@ -287,7 +303,7 @@ int replayCommand(const std::vector<std::string>& argv) {
       r["seed"] = std::to_string(seed);
       r["set"] = eval::Json::array();
       for (const auto& kv : sets) r["set"].push(kv);
-      writeFileAtomic(dir.staging / "replay.json", r.dump());
+      writeFileAtomic(dir->staging / "replay.json", r.dump());
     }
     std::vector<EstimatorRun> runs;
     runs.push_back(makeRun(spec, base, source.info().surveyed));
@@ -310,7 +326,7 @@ int replayCommand(const std::vector<std::string>& argv) {
     truth.beacons = tl;
 
     PipelineOptions opt;
-    opt.run_dir = dir.staging;
+    opt.run_dir = dir->staging;
     opt.output.video = video;
     opt.output.every_n_steps = 10;
     opt.progress = !quiet;
@@ -324,8 +340,9 @@ int replayCommand(const std::vector<std::string>& argv) {
     meta["format"] = ds.format;
     meta["reordered_ranges"] = static_cast<long>(source.reorderedRanges());
     const PipelineResult res = runPipeline(source, std::move(runs), truth, opt, meta);
-    if (plots) runPlotScript(kPlotRun, dir.staging, "replay");
-    dir.commit();
+    if (plots) runPlotScript(kPlotRun, dir->staging, "replay");
+    if (interrupted()) throw std::runtime_error("interrupted by a signal; nothing was written");
+    dir->commit();
     if (!quiet && !res.truth.empty()) {
       for (const auto& r : res.runs) {
         const auto m = eval::pathMetrics(r.trajectory, res.truth);
@@ -334,9 +351,9 @@ int replayCommand(const std::vector<std::string>& argv) {
       }
     }
   } catch (const std::exception& e) {
-    return reportFailure("replay", e, 1);
+    return reportFailure("replay", e, interrupted() ? 130 : 1);
   }
-  std::printf("%s\n", run_dir.string().c_str());
+  std::printf("%s\n", dir->final_dir.string().c_str());
   return 0;
 }
 

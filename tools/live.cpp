@@ -102,7 +102,7 @@ int liveCommand(const std::vector<std::string>& argv) {
       throw UsageError("unexpected argument '" + a.positional()[0] + "' (see rolab live --help)");
     device = a.value("--device").value_or("");
     estimator = a.value("--estimator").value_or(estimator);
-    record = a.value("--record");
+    if (const auto r = a.value("--record")) record = outputFolder("--record", *r).string();
     if (const auto d = a.value("--duration")) duration = parsePositive("--duration", *d, "seconds");
     sets = a.values("--set");
     seed = a.seed("--seed", seed);
@@ -110,7 +110,7 @@ int liveCommand(const std::vector<std::string>& argv) {
     if (device.empty()) throw UsageError("--device SPEC is required, e.g. --device dwm1001:/dev/ttyACM0\n\n" + std::string(kLiveHelp));
     spec = hw::parseDeviceSpec(device);
     est = scenarios::estimatorFromOverrides(estimator, sets);
-    if (record && fs::exists(*record))
+    if (record && pathTaken(*record))
       throw UsageError("record folder '" + *record + "' already exists; remove it or choose another --record");
   } catch (const std::exception& e) {
     return reportFailure("live", e, 2);

@@ -11,6 +11,7 @@
 #include "eval/consistency.h"
 #include "render/belief_log.h"
 #include "render/renderer.h"
+#include "tools/process.h"
 
 namespace rolab::tools {
 
@@ -231,6 +232,9 @@ PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> 
   std::vector<std::optional<Pose2>> step_truth;          // per step, for revised trajectories
   std::vector<std::vector<double>> step_ms(runs.size());  // per run and step
   while (auto frame = source.next()) {
+    // A termination request (trapInterrupts) ends the run here; the caller's StagedDir removes the
+    // staging folder on the way out.
+    if (interrupted()) throw std::runtime_error("interrupted by a signal; nothing was written");
     ++step;
     if (sink.enabled()) {
       recent_ranges.insert(recent_ranges.end(), frame->ranges.begin(), frame->ranges.end());

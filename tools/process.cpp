@@ -64,20 +64,31 @@ bool runPlotScript(const PlotScript& s, const fs::path& dir, const std::string& 
   const std::string python = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
   std::fflush(stdout);
   std::fflush(stderr);
+  const pid_t parent = getpid();
   const pid_t pid = fork();
   if (pid < 0) {
     std::fprintf(stderr, "rolab %s: plots skipped: cannot start %s\n", cmd.c_str(), python.c_str());
     return false;
   }
   if (pid == 0) {
+    // The plots die with rolab: a killed run leaves no drawing child behind.
+    prctl(PR_SET_PDEATHSIG, SIGTERM);
+    if (getppid() != parent) _exit(126);
     const int null = open("/dev/null", O_WRONLY);
     if (null >= 0) dup2(null, STDOUT_FILENO);
     execlp(python.c_str(), python.c_str(), script.c_str(), dir.c_str(), static_cast<char*>(nullptr));
     _exit(127);
   }
   int status = 0;
+  bool stopped = false;
   while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+    // A termination request (trapInterrupts) stops the plots too; the caller then gives up.
+    if (interrupted() && !stopped) {
+      kill(pid, SIGTERM);
+      stopped = true;
+    }
   }
+  if (stopped || interrupted()) return false;
   if (!WIFEXITED(status) || WEXITSTATUS(status) == 127) {
     std::fprintf(stderr, "rolab %s: plots skipped: could not run %s (install python3 and python3-matplotlib)\n",
                  cmd.c_str(), python.c_str());

@@ -55,7 +55,7 @@ RenderOptions parse(const std::vector<std::string>& args) {
   o.gif = a.flag("--gif");
   o.frames = !a.flag("--no-frames");
   o.quiet = a.flag("--quiet");
-  o.out = a.value("--out").value_or("");
+  if (const auto v = a.value("--out")) o.out = outputFolder("--out", *v);
   if (const auto v = a.value("--layout")) {
     if (*v == "overlay") o.layout = FrameLayout::kOverlay;
     else if (*v == "side-by-side") o.layout = FrameLayout::kSideBySide;
@@ -76,7 +76,7 @@ RenderOptions parse(const std::vector<std::string>& args) {
   o.run_dir = positional[0];
   if (!fs::is_directory(o.run_dir)) throw UsageError(o.run_dir.string() + ": no such run folder");
   if (o.out.empty()) o.out = o.run_dir / "render";
-  if (fs::exists(o.out)) throw UsageError("output folder '" + o.out.string() + "' already exists; remove it or choose another --out");
+  if (pathTaken(o.out)) throw UsageError("output folder '" + o.out.string() + "' already exists; remove it or choose another --out");
   return o;
 }
 

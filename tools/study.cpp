@@ -91,7 +91,8 @@ const char* kStudyHelp =
     "seeds for every variation). Finished runs land in DIR/runs/ atomically; started again with the\n"
     "same arguments, a study skips what is done. A run that crashes, fails or exceeds time_limit_s is\n"
     "recorded as failed with its reason and the study goes on. Writes DIR/summary.json, summary.csv,\n"
-    "summary.md, anees.csv, runs.csv and plots/ (with /usr/bin/python3 and matplotlib).\n"
+    "summary.md, anees.csv, runs.csv and plots/ (with /usr/bin/python3 and matplotlib). Exits 1 when\n"
+    "no run finished (the summary is still written), 130 when interrupted.\n"
     "\n"
     "  --out DIR      the study folder (created, or resumed when it holds this study)\n"
     "  --jobs N       runs at the same time (default: one per core)\n"
@@ -147,7 +148,7 @@ int studyCommand(const std::vector<std::string>& argv) {
     }
     if (a.positional().size() != 1) throw UsageError("expected one study file\n\n" + std::string(kStudyHelp));
     if (!a.value("--out")) throw UsageError("--out DIR is required");
-    root = *a.value("--out");
+    root = outputFolder("--out", *a.value("--out"));
     const unsigned cores = std::thread::hardware_concurrency();
     jobs = static_cast<int>(a.whole("--jobs", static_cast<long>(std::max(1u, cores)), 1, 4096));
     Shard shard;
@@ -222,6 +223,13 @@ int studyCommand(const std::vector<std::string>& argv) {
     writeSummary(info, records, root);
     if (plots) runPlotScript(kPlotStudy, root, "study");
     close(lock);
+    // A study with no finished run has no result: say so and fail, whatever the reasons were.
+    const long ok = std::count_if(records.begin(), records.end(), [](const RunRecord& r) { return r.ok; });
+    if (!records.empty() && ok == 0) {
+      std::fprintf(stderr, "rolab study: none of the %ld runs finished (first reason: %s); see %s/summary.json\n",
+                   static_cast<long>(records.size()), records.front().reason.c_str(), root.string().c_str());
+      return 1;
+    }
   } catch (const std::exception& e) {
     return reportFailure("study", e, 1);
   }
@@ -241,8 +249,8 @@ int mergeCommand(const std::vector<std::string>& argv) {
     }
     if (a.positional().empty()) throw UsageError("expected at least one study folder\n\n" + std::string(kMergeHelp));
     if (!a.value("--out")) throw UsageError("--out DIR is required");
-    out = *a.value("--out");
-    if (fs::exists(out)) throw UsageError("output folder '" + out.string() + "' already exists; choose another --out");
+    out = outputFolder("--out", *a.value("--out"));
+    if (pathTaken(out)) throw UsageError("output folder '" + out.string() + "' already exists; choose another --out");
     for (const auto& p : a.positional()) dirs.emplace_back(p);
     plots = !a.flag("--no-plots");
   } catch (const std::exception& e) {

@@ -117,8 +117,8 @@ int tableCommand(const std::vector<std::string>& argv) {
     if (!scenario_path) usage("expected a scenario file\n\n" + std::string(kTableHelp));
     base = scenarios::loadScenarioFile(*scenario_path, sets);
     if (base.estimators.empty()) usage(*scenario_path + ": the scenario lists no estimator to take settings from");
-    out_dir = out ? fs::path(*out) : fs::path("runs") / ("table-" + base.name);
-    if (fs::exists(out_dir)) usage("output folder '" + out_dir.string() + "' already exists; remove it or choose another --out");
+    out_dir = out ? outputFolder("--out", *out) : fs::path("runs") / ("table-" + base.name);
+    if (pathTaken(out_dir)) usage("output folder '" + out_dir.string() + "' already exists; remove it or choose another --out");
   } catch (const std::exception& e) {
     return reportFailure("table", e, 2);
   }

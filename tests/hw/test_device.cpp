@@ -18,6 +18,7 @@
 #include "estimator/ekf_localization.h"
 #include "hw/dataset.h"
 #include "hw/device_source.h"
+#include "hw/transport.h"
 #include "test_util.h"
 
 namespace rolab::hw {
@@ -67,6 +68,27 @@ TEST(DeviceSpec, ErrorsNameTheColumnAndWhatWasExpected) {
   EXPECT_NE(message("dwm1001:").find("expected a path"), std::string::npos);
   EXPECT_NE(message("/dev/ttyACM0").find("expected DECODER:PATH"), std::string::npos);
   EXPECT_NE(message("dwm1001:/dev/x,novalue").find("expected key=value"), std::string::npos);
+}
+
+// A capture whose header names itself, or two that name each other, once recursed until the stack
+// overflowed (SIGSEGV); both are refused with the file named.
+TEST(DeviceSpec, ACaptureNamingACaptureIsRefusedNotRecursed) {
+  ScratchDir dir;
+  const std::string self = (dir / "self.rlc").string();
+  const std::string a = (dir / "a.rlc").string();
+  const std::string b = (dir / "b.rlc").string();
+  CaptureWriter(self, "capture:" + self).close();
+  CaptureWriter(a, "capture:" + b).close();
+  CaptureWriter(b, "capture:" + a).close();
+  for (const std::string& file : {self, a}) {
+    try {
+      parseDeviceSpec("capture:" + file);
+      ADD_FAILURE() << file << " was accepted";
+    } catch (const DeviceSpecError& e) {
+      EXPECT_NE(std::string(e.what()).find(file + ": the capture header names another capture"), std::string::npos)
+          << e.what();
+    }
+  }
 }
 
 TEST(DeviceSpec, AnchorsFileErrorsAreFileLineColumn) {
