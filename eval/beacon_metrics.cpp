@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "core/align2d.h"
+#include "core/format.h"
 #include "eval/trajectory_metrics.h"
 
 namespace rolab::eval {
@@ -75,10 +76,8 @@ std::string BeaconErrorSeries::csv(const std::vector<KnownBeacon>& truth) const 
     text += ',';
     text += cell(v);
   };
-  char head[96];
   for (const Row& r : rows_) {
-    std::snprintf(head, sizeof head, "%ld,%.6f,%zu", r.step, r.time_s, r.metrics.matched);
-    text += head;
+    appendFormat(text, "%ld,%.6f,%zu", r.step, r.time_s, r.metrics.matched);
     const double none = std::nan("");
     const bool any = r.metrics.matched > 0;
     column(any ? r.metrics.rmse_m : none);

@@ -54,7 +54,7 @@ PathMetrics pathMetrics(const std::vector<TimedPose>& estimate, const std::vecto
   std::vector<Vec2> est, ref;
   associate(estimate, truth, &est, &ref, max_gap_s);
   m.pairs = est.size();
-  if (est.empty()) return m;
+  if (est.size() < 2) return m;
   const Rigid2d T = fitRigid2d(est, ref);
   double se = 0.0, sa = 0.0;
   for (std::size_t i = 0; i < est.size(); ++i) {

@@ -11,6 +11,7 @@
 ///  - cross-track error (Djugash et al. 2006): distance from each estimated position to the true path
 ///    as a polyline, mean and population std (`xte_mean_m`, `xte_std_m`);
 ///  - final error: ||p_est - p_true|| at the last pair.
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -24,13 +25,15 @@ struct TimedPose {
   Pose2 pose;
 };
 
+/// Every error is NaN (null in metrics.json) when fewer than two poses pair with the truth: one
+/// pair is at best the start pose, which replay takes from the truth, and scores nothing.
 struct PathMetrics {
   std::size_t pairs = 0;
-  double ate_rmse_m = 0.0;
-  double ate_rmse_aligned_m = 0.0;
-  double xte_mean_m = 0.0;
-  double xte_std_m = 0.0;
-  double final_error_m = 0.0;
+  double ate_rmse_m = std::numeric_limits<double>::quiet_NaN();
+  double ate_rmse_aligned_m = std::numeric_limits<double>::quiet_NaN();
+  double xte_mean_m = std::numeric_limits<double>::quiet_NaN();
+  double xte_std_m = std::numeric_limits<double>::quiet_NaN();
+  double final_error_m = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// RMS of ||A·a_i + t − b_i|| after the least-squares affine fit (A any 2×2, 6 parameters) of

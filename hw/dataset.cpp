@@ -102,11 +102,67 @@ std::uint32_t parseRobotFile(const TextTable& t) {
   return id;
 }
 
-void requireFile(const fs::path& file) {
+/// What stands at `file` when it is not a readable regular file, in words ("is a directory");
+/// empty for a regular file (symlinks followed) and for nothing at all.
+std::string notAFile(const fs::path& file) {
   std::error_code ec;
-  if (!fs::is_regular_file(file, ec)) {
-    throw DatasetError(file.string() + ": required file is missing");
+  const fs::file_status link = fs::symlink_status(file, ec);
+  if (!fs::exists(link)) return {};
+  const fs::file_status target = fs::status(file, ec);
+  if (ec) {
+    if (ec == std::errc::too_many_symbolic_link_levels) return "is a symlink loop";
+    if (fs::is_symlink(link) && ec == std::errc::no_such_file_or_directory) return "is a dangling symlink";
+    return "cannot be examined (" + ec.message() + ")";
   }
+  switch (target.type()) {
+    case fs::file_type::regular: return {};
+    case fs::file_type::directory: return "is a directory, not a file";
+    case fs::file_type::fifo: return "is a FIFO (named pipe), not a file";
+    case fs::file_type::socket: return "is a socket, not a file";
+    case fs::file_type::block:
+    case fs::file_type::character: return "is a device, not a file";
+    default: return "is not a regular file";
+  }
+}
+
+void requireFile(const fs::path& file) {
+  if (const std::string what = notAFile(file); !what.empty()) throw DatasetError(file.string() + ": " + what);
+  std::error_code ec;
+  if (!fs::is_regular_file(file, ec)) throw DatasetError(file.string() + ": required file is missing");
+}
+
+/// An optional file: true when present (a regular file); DatasetError when something else stands
+/// there (a directory, FIFO or symlink loop is a mistake, not an absent file).
+bool optionalFile(const fs::path& file) {
+  if (const std::string what = notAFile(file); !what.empty()) throw DatasetError(file.string() + ": " + what);
+  std::error_code ec;
+  return fs::is_regular_file(file, ec);
+}
+
+/// Ground truth in time order, so that lookups by time (lower_bound) find it: rows out of order
+/// are sorted (stable, so equal stamps keep file order) and the repair is noted.
+void sortGroundTruth(Dataset& ds, const std::string& file) {
+  std::size_t backward = 0;
+  for (std::size_t i = 1; i < ds.gt.size(); ++i) backward += ds.gt[i].time_s < ds.gt[i - 1].time_s ? 1 : 0;
+  if (backward == 0) return;
+  std::stable_sort(ds.gt.begin(), ds.gt.end(),
+                   [](const GroundTruthRow& a, const GroundTruthRow& b) { return a.time_s < b.time_s; });
+  const bool reversed = backward + 1 == ds.gt.size();
+  ds.notes.push_back(file + ": " + (reversed ? std::string("the rows run backwards in time")
+                                             : std::to_string(backward) + " rows go back in time") +
+                     "; the ground truth was sorted by time");
+}
+
+/// The robot radio against the survey: a TL row with the robot's own id is no beacon of this run
+/// (the robot does not range to itself, and every range of that id is a robot range); it is left
+/// out of the survey and noted.
+void separateRobotFromSurvey(Dataset& ds, const std::string& robot_from) {
+  const auto it = std::find_if(ds.tl.begin(), ds.tl.end(), [&](const BeaconRow& b) { return b.id == ds.robot_radio; });
+  if (it == ds.tl.end()) return;
+  ds.notes.push_back("TL.txt: radio " + std::to_string(ds.robot_radio) + " is the robot (" + robot_from +
+                     ") and also a beacon in TL.txt; its ranges are taken as the robot's and beacon " +
+                     std::to_string(ds.robot_radio) + " is left out of the survey");
+  ds.tl.erase(it);
 }
 
 }  // namespace
@@ -139,16 +195,18 @@ Dataset readPlazaFolder(const fs::path& dir) {
   const fs::path gt = dir / "GT.txt", tl = dir / "TL.txt", robot = dir / "robot.txt";
   requireFile(dr);
   requireFile(td);
-  std::error_code ec;
-  if (fs::exists(gt, ec)) ds.gt = parsePlazaGt(TextTable::read(gt));
+  if (optionalFile(gt)) ds.gt = parsePlazaGt(TextTable::read(gt));
   ds.dr = parsePlazaDr(TextTable::read(dr));
   ds.td = parsePlazaTd(TextTable::read(td));
-  if (fs::exists(tl, ec)) ds.tl = parsePlazaTl(TextTable::read(tl));
-  if (fs::exists(robot, ec)) {
+  if (optionalFile(tl)) ds.tl = parsePlazaTl(TextTable::read(tl));
+  if (optionalFile(robot)) {
     ds.robot_radio = parseRobotFile(TextTable::read(robot));
+    ds.robot_radio_given = true;
+    separateRobotFromSurvey(ds, "robot.txt");
   } else {
     ds.robot_radio = inferRobotRadio(ds.td, ds.tl);
   }
+  sortGroundTruth(ds, "GT.txt");
   return ds;
 }
 
@@ -281,8 +339,7 @@ Dataset readLabyrinthFolder(const fs::path& dir) {
   const fs::path gt =
       input->parent_path() /
       (stem.substr(0, stem.size() - std::string_view("_Input.txt").size()) + "_GT.txt");
-  std::error_code ec;
-  if (fs::exists(gt, ec)) {
+  if (optionalFile(gt)) {
     const TextTable g = TextTable::read(gt);
     for (const Line& l : g.lines()) {
       if (l.fields[0].text != "point2") g.fail(l, l.fields[0], "a record type (point2)");
@@ -298,13 +355,17 @@ Dataset readLabyrinthFolder(const fs::path& dir) {
       ds.gt.push_back(r);
     }
   }
+  sortGroundTruth(ds, gt.filename().string());
   return ds;
 }
 
 Dataset readDataset(const fs::path& dir) {
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) throw DatasetError(dir.string() + ": not a directory");
-  if (fs::exists(dir / "DR.txt", ec) || fs::exists(dir / "TD.txt", ec)) return readPlazaFolder(dir);
+  // Anything named DR.txt or TD.txt (a dangling symlink included) makes it a Plaza folder, so a
+  // broken file is reported as such rather than as a folder of no known layout.
+  const auto named = [&](const char* f) { return fs::exists(fs::symlink_status(dir / f, ec)); };
+  if (named("DR.txt") || named("TD.txt")) return readPlazaFolder(dir);
   if (findLabyrinthInput(dir)) return readLabyrinthFolder(dir);
   throw DatasetError(dir.string() +
                      ": expected a dataset folder (DR.txt and TD.txt, or Indoor_UWB_Input.txt), "
@@ -356,7 +417,8 @@ class RowWriter {
                          ": cannot write a non-finite value");
     }
     separate();
-    std::array<char, 64> buf{};
+    // Room for any finite double: "%.9f" of 1.8e308 is 319 characters.
+    std::array<char, 400> buf{};
     const auto res = std::to_chars(buf.data(), buf.data() + buf.size(), v, fmt, precision);
     if (res.ec != std::errc()) {
       throw DatasetError(file_name_ + ": row " + std::to_string(row + 1) + ": value too long");

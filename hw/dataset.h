@@ -73,6 +73,10 @@ struct Dataset {
   /// The robot's radio id: the sender of robot-to-beacon ranges. When the folder does not say it
   /// (no robot.txt), readers infer it with inferRobotRadio().
   std::uint32_t robot_radio = 0;
+  bool robot_radio_given = false;  ///< stated by the folder (robot.txt), not inferred
+  /// What the reader repaired or noticed, one sentence each (DatasetSource::diagnostics() lists
+  /// them first): ground truth sorted by time, the robot's id removed from the survey.
+  std::vector<std::string> notes;
 };
 
 /// The robot radio of a Plaza folder without robot.txt: the most frequent sender that is not a
@@ -137,6 +141,9 @@ TimeOrderStats timeOrderStats(const std::vector<double>& times);
 /// line, e.g. "TD.txt: 198 ranges out of time order were reordered (file jumps back 2 times, by up
 /// to 64.4 s)"); an odometry row not later than the previous frame is merged into the next frame
 /// (increments added) or dropped when no frame follows; rows with a non-finite time are dropped.
+/// diagnostics() also lists the reader's notes (Dataset::notes) and what the range stream holds for
+/// the robot: no range involving the robot's radio at all (a wrong robot.txt, or a robot id that
+/// TL.txt also lists), and robot ranges to radios that TL.txt does not list, counted per radio.
 /// info(): robot_radio, surveyed = the TL rows, nominal_dt_s = median spacing of consecutive
 /// odometry rows (of distinct range times without odometry), frames_hint = the exact frame count.
 /// Ground truth is not exposed here (see groundTruth() helpers in eval/ callers).
@@ -154,6 +161,7 @@ class DatasetSource final : public MeasurementSource {
  private:
   RangeMeasurement toMeasurement(const RangeRow& row) const;
   void attachRangesUpTo(double time_s, Frame& frame);
+  void censusRanges();
 
   Dataset ds_;
   SourceInfo info_;
@@ -161,6 +169,7 @@ class DatasetSource final : public MeasurementSource {
   TimeOrderStats order_;
   std::size_t next_dr_ = 0, next_range_ = 0;
   std::size_t merged_dr_ = 0, dropped_dr_ = 0, dropped_ranges_ = 0;
+  std::vector<std::string> census_;  ///< what the range stream holds for the robot (censusRanges)
   std::optional<double> last_time_;
   bool had_odometry_ = false;
   bool done_ = false;

@@ -2,6 +2,8 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <map>
+#include <set>
 
 #include "hw/dataset.h"
 
@@ -75,6 +77,51 @@ DatasetSource::DatasetSource(Dataset ds, std::string description) : ds_(std::mov
   }
   info_.nominal_dt_s = median(std::move(spacing));
   info_.frames_hint = frames;
+  censusRanges();
+}
+
+void DatasetSource::censusRanges() {
+  // A wrong robot id or ranges to radios nobody surveyed make estimators ignore ranges one by one;
+  // counted here once, so the run says it before it starts instead of ending as dead reckoning.
+  const bool plaza = ds_.format != "labyrinth";
+  const std::string ranges_file = plaza ? "TD.txt" : "range2 lines";
+  std::set<std::uint32_t> surveyed;
+  for (const BeaconRow& b : ds_.tl) surveyed.insert(b.id);
+  std::size_t robot_rows = 0;
+  std::map<std::uint32_t, std::size_t> unsurveyed, senders;
+  for (const RangeRow& r : sorted_) {
+    ++senders[r.sender];
+    if (r.sender != ds_.robot_radio && r.receiver != ds_.robot_radio) continue;
+    ++robot_rows;
+    const std::uint32_t other = r.sender == ds_.robot_radio ? r.receiver : r.sender;
+    if (!surveyed.empty() && !surveyed.contains(other)) ++unsurveyed[other];
+  }
+  const std::string robot = std::to_string(ds_.robot_radio);
+  if (!sorted_.empty() && robot_rows == 0) {
+    std::uint32_t top = 0;
+    std::size_t top_n = 0;
+    for (const auto& [id, n] : senders) {
+      if (n > top_n) top = id, top_n = n;
+    }
+    const std::string why = ds_.robot_radio_given
+                                ? "the robot's radio " + robot + " (robot.txt)"
+                                : "a robot radio (no robot.txt, and every sender is a beacon of TL.txt)";
+    census_.push_back(ranges_file + ": none of the " + plural(sorted_.size(), "range", "ranges") + " involves " + why +
+                      ": all are taken as beacon-to-beacon ranges, which robot-range estimators ignore; the most "
+                      "frequent sender is radio " + std::to_string(top) + " (" + plural(top_n, "range", "ranges") +
+                      "): if it is the robot, write its id in robot.txt");
+  }
+  if (!unsurveyed.empty()) {
+    std::size_t n = 0;
+    std::string ids;
+    for (const auto& [id, count] : unsurveyed) {
+      n += count;
+      if (ids.size() < 120) ids += (ids.empty() ? "" : ", ") + std::to_string(id) + ": " + std::to_string(count);
+    }
+    census_.push_back(ranges_file + ": " + std::to_string(n) + " of " + plural(robot_rows, "robot range", "robot ranges") +
+                      " are to radios not in TL.txt (" + ids + "); with --beacons-known they are ignored, "
+                      "without they are mapped as beacons of their own");
+  }
 }
 
 const SourceInfo& DatasetSource::info() const { return info_; }
@@ -142,7 +189,8 @@ std::vector<std::string> DatasetSource::diagnostics() const {
   const bool plaza = ds_.format != "labyrinth";
   const std::string ranges_file = plaza ? "TD.txt" : "range2 lines";
   const std::string odometry_file = plaza ? "DR.txt" : "odom2diff lines";
-  std::vector<std::string> out;
+  std::vector<std::string> out = ds_.notes;
+  out.insert(out.end(), census_.begin(), census_.end());
   if (order_.reordered > 0) {
     char jump[64];
     std::snprintf(jump, sizeof jump, "%.1f", order_.max_jump_s);

@@ -2,7 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <limits>
 #include <numbers>
+
+#include "core/format.h"
 
 namespace rolab::hw {
 
@@ -18,8 +22,28 @@ void startBareTag(EstimatorInit& init, const std::vector<KnownBeacon>& surveyed)
   init.initial_cov.diagonal() << r * r, r * r, std::numbers::pi * std::numbers::pi;
 }
 
-void startOnDataset(EstimatorInit& init, const Dataset& ds, const std::vector<KnownBeacon>& surveyed) {
-  if (!ds.gt.empty()) {
+std::vector<std::string> startOnDataset(EstimatorInit& init, const Dataset& ds, const std::vector<KnownBeacon>& surveyed) {
+  std::vector<std::string> notes;
+  // The data's time span: odometry, else ranges (the readers keep the rows in file order).
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  const auto span = [&](double t) {
+    if (std::isfinite(t)) lo = std::min(lo, t), hi = std::max(hi, t);
+  };
+  for (const auto& r : ds.dr) span(r.time_s);
+  if (ds.dr.empty()) {
+    for (const auto& r : ds.td) span(r.time_s);
+  }
+  bool truth_usable = !ds.gt.empty();
+  if (truth_usable && lo <= hi && (ds.gt.back().time_s < lo || ds.gt.front().time_s > hi)) {
+    std::string text;
+    appendFormat(text,
+                  "the ground truth (%.3f to %.3f s) does not overlap the %s (%.3f to %.3f s) in time: the "
+                  "estimator starts as without truth, and the path metrics are null",
+                  ds.gt.front().time_s, ds.gt.back().time_s, ds.dr.empty() ? "ranges" : "odometry", lo, hi);
+    notes.emplace_back(text);
+    truth_usable = false;
+  }
+  if (truth_usable) {
     init.time_s = ds.gt.front().time_s;
     Pose2 p0(ds.gt.front().x, ds.gt.front().y, ds.gt.front().theta);
     if (!ds.gt.front().has_theta) {
@@ -38,6 +62,7 @@ void startOnDataset(EstimatorInit& init, const Dataset& ds, const std::vector<Kn
   } else {
     startBareTag(init, surveyed);
   }
+  return notes;
 }
 
 }  // namespace rolab::hw

@@ -2,6 +2,7 @@
 /// @file estimator_start.h
 /// @brief Where an estimator starts on recorded or live data: the rules `rolab replay` and
 /// `rolab live` share, so a live run and the replay of its recording start the same way.
+#include <string>
 #include <vector>
 
 #include "core/estimator.h"
@@ -22,6 +23,9 @@ void startBareTag(EstimatorInit& init, const std::vector<KnownBeacon>& surveyed)
 ///    map frame, so unaligned errors are meaningful;
 ///  - else with odometry: its first time, at the origin;
 ///  - else (a bare tag recording, e.g. from `rolab live`): startBareTag with `surveyed`.
-void startOnDataset(EstimatorInit& init, const Dataset& ds, const std::vector<KnownBeacon>& surveyed);
+/// Ground truth whose time span does not overlap the odometry's (or, without odometry, the
+/// ranges') is not used for the start: the estimator starts as without truth, and the returned
+/// notes (one sentence each, for the run's diagnostics) say so. Empty when nothing needs saying.
+std::vector<std::string> startOnDataset(EstimatorInit& init, const Dataset& ds, const std::vector<KnownBeacon>& surveyed);
 
 }  // namespace rolab::hw

@@ -21,7 +21,7 @@ class Rows {
 
  private:
   void put(double v, std::chars_format format, int precision) {
-    char buf[64];
+    char buf[400];  // room for any finite double in fixed notation (1.8e308 has 309 digits)
     text_.append(buf, std::to_chars(buf, buf + sizeof buf, v, format, precision).ptr);
   }
   std::string text_;

@@ -59,6 +59,7 @@ std::unique_ptr<StagedDir> claimRunDir(const std::optional<std::string>& out, co
 EstimatorRun makeRun(const EstimatorSpec& spec, const EstimatorInit& base, const std::vector<KnownBeacon>& surveyed) {
   EstimatorRun run;
   run.label = spec.label.empty() ? spec.name : spec.label;
+  run.beacons_known = spec.beacons_known;
   run.estimator = makeEstimator(spec);
   EstimatorInit init = base;
   if (spec.beacons_known) init.known_beacons = surveyed;
@@ -287,7 +288,8 @@ int replayCommand(const std::vector<std::string>& argv) {
     EstimatorInit base;
     base.robot_radio = RadioId(ds.robot_radio);
     base.seed = seed;
-    hw::startOnDataset(base, ds, tl);
+    const std::vector<std::string> start_notes = hw::startOnDataset(base, ds, tl);
+    for (const auto& d : start_notes) std::fprintf(stderr, "rolab replay: %s\n", d.c_str());
 
     hw::DatasetSource source(ds, "dataset " + dataset_dir);
     for (const auto& d : source.diagnostics()) std::fprintf(stderr, "rolab replay: %s\n", d.c_str());
@@ -327,6 +329,7 @@ int replayCommand(const std::vector<std::string>& argv) {
 
     PipelineOptions opt;
     opt.run_dir = dir->staging;
+    opt.notes = start_notes;
     opt.output.video = video;
     opt.output.every_n_steps = 10;
     opt.progress = !quiet;
@@ -346,6 +349,7 @@ int replayCommand(const std::vector<std::string>& argv) {
     if (!quiet && !res.truth.empty()) {
       for (const auto& r : res.runs) {
         const auto m = eval::pathMetrics(r.trajectory, res.truth);
+        if (m.pairs < 2) continue;  // no overlap with the truth: said in the diagnostics
         std::fprintf(stderr, "%s: ATE %.3f m (aligned %.3f m), XTE %.3f +- %.3f m, final %.3f m\n", r.label.c_str(),
                      m.ate_rmse_m, m.ate_rmse_aligned_m, m.xte_mean_m, m.xte_std_m, m.final_error_m);
       }

@@ -6,8 +6,11 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
+#include <optional>
 #include <stdexcept>
 
+#include "core/format.h"
 #include "eval/consistency.h"
 #include "render/belief_log.h"
 #include "render/renderer.h"
@@ -16,6 +19,33 @@
 namespace rolab::tools {
 
 namespace fs = std::filesystem;
+
+/// A metric that cannot be computed: written as null (eval::Json writes NaN as null).
+constexpr double kNull = std::numeric_limits<double>::quiet_NaN();
+
+/// What went wrong in one estimator's run, one sentence each, for its metrics.json "diagnostics"
+/// and a warning on stderr: ranges it could not use, ranges it refused, a path it cannot be scored on.
+/// `path_pairs` is the number of (estimate, truth) pairs when there is a path truth.
+std::vector<std::string> runDiagnostics(const EstimatorRun& r, std::optional<std::size_t> path_pairs) {
+  std::vector<std::string> out;
+  const long total = r.ranges_used + r.ranges_rejected + r.ranges_ignored;
+  const auto of = [total](long n) { return std::to_string(n) + " of " + std::to_string(total) + " ranges"; };
+  if (total == 0 && r.steps > 0) out.push_back("received no ranges; the estimate is dead reckoning");
+  if (total > 0 && r.ranges_used == 0) {
+    out.push_back("used none of its " + std::to_string(total) + " ranges (" + std::to_string(r.ranges_rejected) +
+                  " rejected by the gate, " + std::to_string(r.ranges_ignored) + " ignored); the estimate is dead reckoning");
+  } else if (total > 0 && 2 * r.ranges_used < total) {
+    out.push_back("used only " + of(r.ranges_used) + " (" + std::to_string(r.ranges_rejected) + " rejected by the gate, " +
+                  std::to_string(r.ranges_ignored) + " ignored); the model may not fit the data (range scale, offset, "
+                  "sigma, or the start pose)");
+  }
+  if (r.ranges_ignored > 0 && r.ranges_used > 0)
+    out.push_back("ignored " + of(r.ranges_ignored) + " (to radios it does not know, or beacon-to-beacon ranges it does not use)");
+  if (path_pairs && *path_pairs < 2)
+    out.push_back("the ground truth overlaps the estimate at " + std::to_string(*path_pairs) +
+                  (*path_pairs == 1 ? " time stamp" : " time stamps") + "; the path metrics need two and are null");
+  return out;
+}
 
 static double nowSeconds() {
   using namespace std::chrono;
@@ -36,23 +66,18 @@ void writeFileAtomic(const fs::path& path, const std::string& text) {
 
 void writeTum(const fs::path& path, const std::vector<eval::TimedPose>& poses) {
   std::string text = "# timestamp tx ty tz qx qy qz qw\n";
-  char line[256];
   for (const auto& p : poses) {
     const double h = 0.5 * p.pose.theta;
-    std::snprintf(line, sizeof line, "%.9f %.9f %.9f 0 0 0 %.9f %.9f\n", p.time_s, p.pose.x, p.pose.y, std::sin(h),
-                  std::cos(h));
-    text += line;
+    appendFormat(text, "%.9f %.9f %.9f 0 0 0 %.9f %.9f\n", p.time_s, p.pose.x, p.pose.y, std::sin(h), std::cos(h));
   }
   writeFileAtomic(path, text);
 }
 
 static void writeBeaconsCsv(const fs::path& path, const Estimate& e) {
   std::string text = "id,x,y,cov_xx,cov_xy,cov_yy\n";
-  char line[256];
   for (const auto& b : e.beacons) {
-    std::snprintf(line, sizeof line, "%u,%.9g,%.9g,%.9g,%.9g,%.9g\n", b.id.value, b.mean.x(), b.mean.y(), b.cov(0, 0),
-                  b.cov(0, 1), b.cov(1, 1));
-    text += line;
+    appendFormat(text, "%u,%.9g,%.9g,%.9g,%.9g,%.9g\n", b.id.value, b.mean.x(), b.mean.y(), b.cov(0, 0), b.cov(0, 1),
+                 b.cov(1, 1));
   }
   writeFileAtomic(path, text);
 }
@@ -68,10 +93,8 @@ static void appendPoseError(std::string& text, long step, double time_s, const E
     std::snprintf(buf, sizeof buf, "%.9g", *v);
     nees = buf;
   }
-  char line[256];
-  std::snprintf(line, sizeof line, "%ld,%.6f,%.9g,%.9g,%.9g,%.9g,%s,%.4f\n", step, time_s, err(0), err(1), err(2),
-                std::hypot(err(0), err(1)), nees.c_str(), ms_step);
-  text += line;
+  appendFormat(text, "%ld,%.6f,%.9g,%.9g,%.9g,%.9g,%s,%.4f\n", step, time_s, err(0), err(1), err(2),
+               std::hypot(err(0), err(1)), nees.c_str(), ms_step);
 }
 
 Progress::Progress(std::string what, long total, bool enabled)
@@ -306,6 +329,7 @@ PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> 
   }
 
   // Outputs.
+  std::vector<std::string> run_diagnostics;  // every run's, prefixed with its label
   if (!result.truth.empty()) writeTum(options.run_dir / "truth.tum", result.truth);
   eval::Json metrics = eval::Json::object();
   metrics["estimators"] = eval::Json::object();
@@ -317,8 +341,10 @@ PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> 
                       "step,time_s,err_x_m,err_y_m,err_theta_rad,pos_error_m,nees_pose,ms_step\n" + r.pose_errors_csv);
     }
     eval::Json& m = metrics["estimators"][r.label];
+    std::size_t path_pairs = 0;
     if (!result.truth.empty()) {
       const eval::PathMetrics pm = eval::pathMetrics(r.trajectory, result.truth);
+      path_pairs = pm.pairs;
       m["ate_rmse_m"] = pm.ate_rmse_m;
       m["ate_rmse_aligned_m"] = pm.ate_rmse_aligned_m;
       m["xte_mean_m"] = pm.xte_mean_m;
@@ -326,11 +352,12 @@ PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> 
       m["final_error_m"] = pm.final_error_m;
       m["pairs"] = static_cast<long>(pm.pairs);
     }
-    if (!beacons_now.empty()) {
+    const bool map_given = r.beacons_known && !truth.beacons_at;
+    if (!beacons_now.empty() && !map_given) {
       const eval::BeaconMetrics bm = eval::beaconMetrics(r.estimator->estimate().beacons, beacons_now);
       m["beacons_matched"] = static_cast<long>(bm.matched);
-      m["beacon_rmse_m"] = bm.rmse_m;
-      m["beacon_rmse_aligned_m"] = bm.rmse_aligned_m;
+      m["beacon_rmse_m"] = bm.matched > 0 ? bm.rmse_m : kNull;
+      m["beacon_rmse_aligned_m"] = bm.matched > 0 ? bm.rmse_aligned_m : kNull;
       {
         std::vector<Vec2> est, tru;
         for (const BeaconEstimate& b : r.estimator->estimate().beacons) {
@@ -346,21 +373,41 @@ PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> 
       m["beacon_nees_mean"] = bm.nees_mean;
       writeFileAtomic(options.run_dir / "estimates" / (r.label + "_beacon_errors.csv"),
                       r.beacon_errors.csv(beacons_now));
+    } else if (!beacons_now.empty()) {
+      m["beacons_matched"] = static_cast<long>(beacons_now.size());
+      for (const char* key : {"beacon_rmse_m", "beacon_rmse_aligned_m", "beacon_rmse_affine_m", "beacon_nees_mean"})
+        m[key] = kNull;
     }
-    m["ms_per_step_mean"] = r.steps > 0 ? r.ms_total / static_cast<double>(r.steps) : 0.0;
+    m["ms_per_step_mean"] = r.steps > 0 ? r.ms_total / static_cast<double>(r.steps) : kNull;
     m["finish_ms"] = r.finish_ms;
     m["steps"] = r.steps;
     m["ranges_used"] = r.ranges_used;
     m["ranges_rejected"] = r.ranges_rejected;
     m["ranges_ignored"] = r.ranges_ignored;
-    m["nis_mean"] = r.ranges_used > 0 ? r.nis_sum / static_cast<double>(r.ranges_used) : 0.0;
+    m["nis_mean"] = r.ranges_used > 0 ? r.nis_sum / static_cast<double>(r.ranges_used) : kNull;
     m["degenerate_steps"] = r.degenerate_steps;
+    eval::Json own = eval::Json::array();
+    for (const std::string& d : runDiagnostics(r, result.truth.empty() ? std::optional<std::size_t>() : path_pairs)) {
+      own.push(d);
+      run_diagnostics.push_back(r.label + ": " + d);
+    }
+    m["diagnostics"] = own;
   }
   metrics["source"] = std::move(source_meta);
   metrics["source"]["frames"] = result.frames;
-  eval::Json diags = eval::Json::array();
-  for (const auto& d : source.diagnostics()) diags.push(d);
+  eval::Json diags = eval::Json::array(), all = eval::Json::array();
+  std::vector<std::string> source_diagnostics = options.notes;
+  for (const auto& d : source.diagnostics()) source_diagnostics.push_back(d);
+  for (const auto& d : source_diagnostics) {
+    diags.push(d);
+    all.push(d);
+  }
   metrics["source"]["diagnostics"] = diags;
+  for (const auto& d : run_diagnostics) {
+    all.push(d);
+    std::fprintf(stderr, "rolab: warning: %s\n", d.c_str());
+  }
+  metrics["diagnostics"] = all;
   if (sink.drawing()) metrics["video"]["frames"] = video_frames;
   if (sink.logBytes() > 0) metrics["belief_log"]["bytes"] = static_cast<long>(sink.logBytes());
   writeFileAtomic(options.run_dir / "metrics.json", metrics.dump());

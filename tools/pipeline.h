@@ -62,11 +62,17 @@ struct PipelineOptions {
   OutputConfig output;
   Vec2 view_min{-10, -10}, view_max{10, 10};
   bool progress = true;           ///< progress on stderr
+  /// The caller's own findings about the source (e.g. why the start ignored the truth), listed in
+  /// metrics.json with the source's diagnostics; the caller prints them.
+  std::vector<std::string> notes;
 };
 
 struct EstimatorRun {
   std::string label;
   std::unique_ptr<Estimator> estimator;
+  /// The estimator was handed the surveyed beacons: with static beacons its map is the truth it
+  /// was given, so the beacon metrics are null (not an estimate) and no beacon error series is written.
+  bool beacons_known = false;
   std::vector<eval::TimedPose> trajectory;
   double ms_total = 0.0;
   long steps = 0;

@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <numbers>
+#include <string>
+#include <vector>
 
 #include "hw/estimator_start.h"
 
@@ -13,13 +15,30 @@ namespace {
 TEST(EstimatorStart, FullTruthGivesItsFirstPoseAndTime) {
   Dataset ds;
   ds.gt = {{2.0, 1.0, -1.0, 0.5, true}, {2.1, 1.1, -1.0, 0.5, true}};
-  ds.dr = {{1.0, 0.0, 0.0}};
+  ds.dr = {{1.0, 0.0, 0.0}, {3.0, 0.0, 0.0}};
   EstimatorInit init;
-  startOnDataset(init, ds, {});
+  EXPECT_TRUE(startOnDataset(init, ds, {}).empty());
   EXPECT_DOUBLE_EQ(init.time_s, 2.0);
   EXPECT_DOUBLE_EQ(init.initial_pose.x, 1.0);
   EXPECT_DOUBLE_EQ(init.initial_pose.y, -1.0);
   EXPECT_DOUBLE_EQ(init.initial_pose.theta, 0.5);
+}
+
+// Truth from another time (a wrong file, a clock offset) once gave the start pose and time of a
+// run it does not belong to; it is not used for the start, and the note says why.
+TEST(EstimatorStart, TruthThatDoesNotOverlapTheOdometryIsNotTheStart) {
+  Dataset ds;
+  ds.gt = {{100.0, 1.0, -1.0, 0.5, true}, {101.0, 1.1, -1.0, 0.5, true}};
+  ds.dr = {{1.0, 0.0, 0.0}, {3.0, 0.1, 0.0}};
+  EstimatorInit init;
+  const std::vector<std::string> notes = startOnDataset(init, ds, {});
+  EXPECT_DOUBLE_EQ(init.time_s, 1.0);
+  EXPECT_DOUBLE_EQ(init.initial_pose.x, 0.0);
+  EXPECT_DOUBLE_EQ(init.initial_pose.theta, 0.0);
+  ASSERT_EQ(notes.size(), 1u);
+  EXPECT_EQ(notes[0],
+            "the ground truth (100.000 to 101.000 s) does not overlap the odometry (1.000 to 3.000 s) in time: the "
+            "estimator starts as without truth, and the path metrics are null");
 }
 
 TEST(EstimatorStart, PositionOnlyTruthTakesTheHeadingOfTheFirstThirtyCentimetres) {

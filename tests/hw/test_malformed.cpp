@@ -2,14 +2,20 @@
 /// that is wrong (1-based line and column, counted in the raw file including comments).
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
+#include <filesystem>
 #include <map>
 #include <string>
+#include <vector>
 
 #include "hw/dataset.h"
 #include "test_util.h"
 
 namespace rolab::hw {
 namespace {
+
+namespace fs = std::filesystem;
 
 struct BadCase {
   std::string name;
@@ -137,6 +143,44 @@ TEST(MalformedFolder, UnknownLayout) {
                   "neither");
   }
   EXPECT_THROW(readDataset(dir / "does-not-exist"), DatasetError);
+}
+
+// Something that is not a file where a dataset file belongs is named for what it is: these were
+// all reported as "required file is missing" (or, for optional files, silently skipped).
+struct NotAFileCase {
+  std::string name, file;  ///< the case, the file replaced
+  std::string what;        ///< the message after "<dir>/<file>: "
+};
+
+TEST(MalformedFolder, NotAFileIsNamedForWhatItIs) {
+  const std::vector<NotAFileCase> cases = {
+      {"DirectoryTd", "TD.txt", "is a directory, not a file"},
+      {"FifoTd", "TD.txt", "is a FIFO (named pipe), not a file"},
+      {"LoopTd", "TD.txt", "is a symlink loop"},
+      {"DanglingDr", "DR.txt", "is a dangling symlink"},
+      {"DirectoryGt", "GT.txt", "is a directory, not a file"},
+      {"LoopTl", "TL.txt", "is a symlink loop"},
+      {"FifoRobot", "robot.txt", "is a FIFO (named pipe), not a file"},
+  };
+  for (const NotAFileCase& c : cases) {
+    SCOPED_TRACE(c.name);
+    test::ScratchDir dir;
+    for (const auto& [name, contents] : kValidPlaza) dir.write(name, contents);
+    const fs::path target = dir / c.file;
+    fs::remove(target);
+    if (c.name.starts_with("Directory")) fs::create_directory(target);
+    if (c.name.starts_with("Fifo")) {
+      ASSERT_EQ(mkfifo(target.c_str(), 0600), 0);
+    }
+    if (c.name.starts_with("Loop")) fs::create_symlink(target, target);
+    if (c.name.starts_with("Dangling")) fs::create_symlink(dir / "nowhere", target);
+    try {
+      readDataset(dir.path());
+      ADD_FAILURE() << "no error";
+    } catch (const DatasetError& e) {
+      EXPECT_EQ(std::string(e.what()), target.string() + ": " + c.what);
+    }
+  }
 }
 
 TEST(MalformedFolder, EmptyAndCommentOnlyFilesAreEmptyTables) {

@@ -178,5 +178,56 @@ TEST(ReadPlaza, RobotFileOverridesInference) {
   EXPECT_EQ(readPlazaFolder(dir.path()).robot_radio, 3u);
 }
 
+// What a replay must say about its range stream instead of ignoring ranges one by one (each of
+// these once ended as dead reckoning with exit 0 and no word).
+TEST(DatasetDiagnostics, AWrongRobotIdAndUnsurveyedRadiosAreSaid) {
+  const auto diagnosticsOf = [](const std::map<std::string, std::string>& files) {
+    test::ScratchDir dir;
+    for (const auto& [name, contents] : files) dir.write(name, contents);
+    const DatasetSource source(readDataset(dir.path()));
+    std::string all;
+    for (const std::string& d : source.diagnostics()) all += d + "\n";
+    return all;
+  };
+  const std::string td = "1 2 0 5.0\n2 2 1 4.0\n3 2 99 3.0\n4 2 99 3.5\n5 0 1 6.0\n";
+  // robot.txt names a radio that never ranges.
+  EXPECT_NE(diagnosticsOf({{"DR.txt", "1 0.1 0\n"}, {"TD.txt", td}, {"TL.txt", "0 0 0\n1 5 0\n"}, {"robot.txt", "7\n"}})
+                .find("TD.txt: none of the 5 ranges involves the robot's radio 7 (robot.txt): all are taken as "
+                      "beacon-to-beacon ranges, which robot-range estimators ignore; the most frequent sender is "
+                      "radio 2 (4 ranges): if it is the robot, write its id in robot.txt"),
+            std::string::npos);
+  // The robot's id is also a TL beacon and there is no robot.txt: inference finds no robot.
+  EXPECT_NE(diagnosticsOf({{"DR.txt", "1 0.1 0\n"}, {"TD.txt", td}, {"TL.txt", "0 0 0\n1 5 0\n2 1 1\n"}})
+                .find("involves a robot radio (no robot.txt, and every sender is a beacon of TL.txt)"),
+            std::string::npos);
+  // Robot ranges to a radio TL.txt does not list, counted per radio.
+  EXPECT_NE(diagnosticsOf({{"DR.txt", "1 0.1 0\n"}, {"TD.txt", td}, {"TL.txt", "0 0 0\n1 5 0\n"}})
+                .find("TD.txt: 2 of 4 robot ranges are to radios not in TL.txt (99: 2)"),
+            std::string::npos);
+  // A clean stream says nothing.
+  EXPECT_EQ(diagnosticsOf({{"DR.txt", "1 0.1 0\n"}, {"TD.txt", "1 2 0 5.0\n"}, {"TL.txt", "0 0 0\n"}}), "");
+}
+
+TEST(DatasetDiagnostics, TheRobotsOwnIdLeavesTheSurveyAndBackwardTruthIsSorted) {
+  test::ScratchDir dir;
+  dir.write("DR.txt", "1 0.1 0\n2 0.1 0\n");
+  dir.write("TD.txt", "1 2 0 5.0\n");
+  dir.write("TL.txt", "0 0 0\n2 3 3\n");
+  dir.write("robot.txt", "2\n");
+  dir.write("GT.txt", "3 0.2 0 0\n2 0.1 0 0\n1 0 0 0\n");
+  const Dataset ds = readDataset(dir.path());
+  ASSERT_EQ(ds.tl.size(), 1u);
+  EXPECT_EQ(ds.tl[0].id, 0u);
+  ASSERT_EQ(ds.gt.size(), 3u);
+  EXPECT_EQ(ds.gt.front().time_s, 1.0);
+  EXPECT_EQ(ds.gt.back().time_s, 3.0);
+  ASSERT_EQ(ds.notes.size(), 2u);
+  EXPECT_EQ(ds.notes[0], "TL.txt: radio 2 is the robot (robot.txt) and also a beacon in TL.txt; its ranges are taken "
+                         "as the robot's and beacon 2 is left out of the survey");
+  EXPECT_EQ(ds.notes[1], "GT.txt: the rows run backwards in time; the ground truth was sorted by time");
+  const DatasetSource source(ds);
+  EXPECT_EQ(source.diagnostics().front(), ds.notes[0]);
+}
+
 }  // namespace
 }  // namespace rolab::hw
