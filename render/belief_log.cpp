@@ -1,6 +1,7 @@
 #include "render/belief_log.h"
 
 #include <bit>
+#include <cmath>
 #include <cstring>
 #include <limits>
 #include <system_error>
@@ -280,8 +281,13 @@ void BeliefLogWriter::close() {
 
 // ---------------------------------------------------------------------------- reader ----
 
-BeliefLogReader::BeliefLogReader(const std::filesystem::path& path) : path_(path) {
+BeliefLogReader::BeliefLogReader(const std::filesystem::path& path, TruncatedTail tail) : path_(path), tail_(tail) {
   std::error_code ec;
+  if (std::filesystem::exists(std::filesystem::symlink_status(path, ec)) && !std::filesystem::is_regular_file(path, ec)) {
+    throw RenderError(path.string() + ": is not a file (" +
+                      (std::filesystem::is_directory(path, ec) ? std::string("a directory") : std::string("not a regular file")) +
+                      "); a belief log is the file a run writes there");
+  }
   if (!std::filesystem::is_regular_file(path, ec)) {
     throw RenderError(path.string() + ": no belief log (the run was made with output.log_beliefs: false, or "
                                       "without video under log_beliefs: auto; run it again with "
@@ -308,10 +314,18 @@ BeliefLogReader::BeliefLogReader(const std::filesystem::path& path) : path_(path
   h.view_min.y() = in.f64();
   h.view_max.x() = in.f64();
   h.view_max.y() = in.f64();
-  h.width = static_cast<int>(in.u32());
-  h.height = static_cast<int>(in.u32());
+  // Checked before anything is sized by them: a corrupt header must not ask for 10^10 pixels.
+  const std::uint32_t width = in.u32(), height = in.u32();
+  if (width < 1 || width > kMaxFrameSide || height < 1 || height > kMaxFrameSide)
+    in.fail("frame size " + std::to_string(width) + "x" + std::to_string(height) + " outside 1.." +
+            std::to_string(kMaxFrameSide) + " pixels per side");
+  h.width = static_cast<int>(width);
+  h.height = static_cast<int>(height);
   h.fps = in.f64();
-  h.every_n_steps = static_cast<int>(in.u32());
+  if (!(h.fps > 0.0) || !std::isfinite(h.fps)) in.fail("frame rate that is not a positive number");
+  const std::uint32_t every = in.u32();
+  if (every < 1 || every > (1u << 30)) in.fail("frame stride " + std::to_string(every) + " (expected 1 or more)");
+  h.every_n_steps = static_cast<int>(every);
   const unsigned layout = in.u8();
   if (layout > 1) in.fail("unknown layout " + std::to_string(layout));
   h.layout = static_cast<FrameLayout>(layout);
@@ -330,18 +344,21 @@ BeliefLogReader::BeliefLogReader(const std::filesystem::path& path) : path_(path
 }
 
 std::optional<BeliefLogRecord> BeliefLogReader::next() {
-  if (offset_ == size_) return std::nullopt;
+  if (offset_ == size_ || !truncation_.empty()) return std::nullopt;
   const std::string at = path_.string() + ": record at byte offset " + std::to_string(offset_);
-  if (size_ - offset_ < 4) {
-    throw RenderError(path_.string() + ": truncated record at byte offset " + std::to_string(offset_) + " (" +
-                      std::to_string(size_ - offset_) + " bytes, not even its 4-byte size)");
-  }
+  // A cut-short last record is the end of a killed run's log: an error, or under kStopAtCut the
+  // end of the readable records (truncation() then says where).
+  const auto cut = [this](const std::string& what) -> std::optional<BeliefLogRecord> {
+    const std::string message = path_.string() + ": truncated record at byte offset " + std::to_string(offset_) + " (" + what + ")";
+    if (tail_ == TruncatedTail::kError) throw RenderError(message);
+    truncation_ = message;
+    return std::nullopt;
+  };
+  if (size_ - offset_ < 4) return cut(std::to_string(size_ - offset_) + " bytes, not even its 4-byte size");
   std::uint32_t n = 0;
   in_.read(reinterpret_cast<char*>(&n), 4);
   if (size_ - offset_ - 4 < n) {
-    throw RenderError(path_.string() + ": truncated record at byte offset " + std::to_string(offset_) + " (needs " +
-                      std::to_string(n) + " bytes after its size, the file has " + std::to_string(size_ - offset_ - 4) +
-                      ")");
+    return cut("needs " + std::to_string(n) + " bytes after its size, the file has " + std::to_string(size_ - offset_ - 4));
   }
   std::string payload(n, '\0');
   in_.read(payload.data(), n);

@@ -125,15 +125,27 @@ class BeliefLogWriter {
 
 /// Reads a belief log record by record. Errors (RenderError) name the file and what is wrong:
 /// missing file, not a belief log, unknown version, truncated record at byte offset N.
+/// The header is checked before anything is sized by it: frame sides 1..kMaxFrameSide pixels, a
+/// positive frame rate, a stride of at least 1.
+inline constexpr std::uint32_t kMaxFrameSide = 16384;
+
+/// What a reader does at a last record cut short: throw (kError), or end there (kStopAtCut:
+/// next() returns nullopt and truncation() says where the cut is; the records before it are read).
+enum class TruncatedTail { kError, kStopAtCut };
+
 class BeliefLogReader {
  public:
-  explicit BeliefLogReader(const std::filesystem::path& path);
+  explicit BeliefLogReader(const std::filesystem::path& path, TruncatedTail tail = TruncatedTail::kError);
   const BeliefLogHeader& header() const { return header_; }
-  /// The next record, or nullopt at the end of the file.
+  /// The next record, or nullopt at the end of the file (or at a cut, under kStopAtCut).
   std::optional<BeliefLogRecord> next();
+  /// Under kStopAtCut, after next() met a cut: "FILE: truncated record at byte offset N (...)".
+  const std::string& truncation() const { return truncation_; }
 
  private:
   std::filesystem::path path_;
+  TruncatedTail tail_;
+  std::string truncation_;
   std::ifstream in_;
   std::uint64_t offset_ = 0;  ///< byte offset of the next record
   std::uint64_t size_ = 0;    ///< file size

@@ -92,7 +92,8 @@ int renderCommand(const std::vector<std::string>& args) {
       std::fputs(kRenderHelp, stdout);
       return 0;
     }
-    reader = std::make_unique<render::BeliefLogReader>(o.run_dir / render::kBeliefLogFile);
+    // A log cut short by a killed run is drawn up to the cut (with a warning), as its format promises.
+    reader = std::make_unique<render::BeliefLogReader>(o.run_dir / render::kBeliefLogFile, render::TruncatedTail::kStopAtCut);
   } catch (const std::exception& e) {
     return reportFailure("render", e, 2);
   }
@@ -125,6 +126,8 @@ int renderCommand(const std::vector<std::string>& args) {
       ++drawn;
       if (!o.quiet && drawn % 100 == 0) std::fprintf(stderr, "rolab render: %ld frames\n", drawn);
     }
+    if (!reader->truncation().empty())
+      std::fprintf(stderr, "rolab render: warning: %s; drew the %ld frames before it\n", reader->truncation().c_str(), drawn);
     if (drawn == 0) throw render::RenderError((o.run_dir / render::kBeliefLogFile).string() + ": the log has no frames");
     video.close();
     if (gif) gif->close();

@@ -215,6 +215,42 @@ TEST(BeliefLog, TruncatedRecordIsReportedWithItsByteOffset) {
   EXPECT_NE(msg.find("truncated record at byte offset " + std::to_string(after_first)), std::string::npos) << msg;
 }
 
+TEST(BeliefLog, UnderStopAtCutTheRecordsBeforeTheCutAreReadAndTheCutIsNamed) {
+  test::ScratchDir dir("belief_log_cut");
+  const auto path = dir.path() / kBeliefLogFile;
+  std::uint64_t after_first = 0;
+  {
+    BeliefLogWriter w(path, header());
+    w.append(record(1));
+    after_first = w.bytesWritten();
+    w.append(record(2));
+  }
+  std::filesystem::resize_file(path, std::filesystem::file_size(path) - 5);
+  BeliefLogReader r(path, TruncatedTail::kStopAtCut);
+  ASSERT_TRUE(r.next().has_value());
+  EXPECT_TRUE(r.truncation().empty());
+  EXPECT_FALSE(r.next().has_value());
+  EXPECT_NE(r.truncation().find(path.string() + ": truncated record at byte offset " + std::to_string(after_first)),
+            std::string::npos)
+      << r.truncation();
+  EXPECT_FALSE(r.next().has_value());  // stays at the end
+}
+
+// A header asking for 100000 x 100000 pixels ended in std::bad_alloc; it is refused by name.
+TEST(BeliefLog, AnImpossibleFrameSizeInTheHeaderIsRefused) {
+  test::ScratchDir dir("belief_log_size");
+  const auto path = dir.path() / kBeliefLogFile;
+  { BeliefLogWriter w(path, header()); }
+  {
+    std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(8 + 4 + 32);  // magic, version, view box: then width and height (u32 each)
+    const std::uint32_t huge[2] = {100000, 100000};
+    f.write(reinterpret_cast<const char*>(huge), sizeof huge);
+  }
+  const std::string msg = expectThrowMessage([&] { BeliefLogReader r(path); });
+  EXPECT_NE(msg.find("frame size 100000x100000 outside 1..16384 pixels per side"), std::string::npos) << msg;
+}
+
 TEST(BeliefLog, MissingFileBadMagicAndUnknownVersionAreClearErrors) {
   test::ScratchDir dir("belief_log_bad");
   const auto path = dir.path() / kBeliefLogFile;

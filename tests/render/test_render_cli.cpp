@@ -127,13 +127,21 @@ TEST_F(RenderCli, ClearErrorsForMissingTruncatedAndUnknownLogs) {
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find("beliefs.bin: no belief log"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(bare / "render"));
-  // A truncated log: the error names the byte offset, and no half-written output is left.
+  // A log that is a directory is said to be one (it was reported as made with log_beliefs false).
+  fs::create_directories(bare / "beliefs.bin");
+  r = render(bare.string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("beliefs.bin: is not a file (a directory)"), std::string::npos) << r.err;
+  fs::remove(bare / "beliefs.bin");
+  // A truncated log (a killed run's): the records before the cut are drawn, as the format promises,
+  // and the cut is named with its byte offset (it was refused outright).
   fs::copy_file(run_ / "beliefs.bin", bare / "beliefs.bin");
   fs::resize_file(bare / "beliefs.bin", fs::file_size(bare / "beliefs.bin") - 3);
   r = render(bare.string() + " --quiet");
-  EXPECT_EQ(r.status, 1);
-  EXPECT_NE(r.err.find("truncated record at byte offset"), std::string::npos) << r.err;
-  EXPECT_FALSE(fs::exists(bare / "render"));
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.err.find("warning: " + (bare / "beliefs.bin").string() + ": truncated record at byte offset"), std::string::npos)
+      << r.err;
+  EXPECT_TRUE(fs::exists(bare / "render" / "video.mp4"));
   EXPECT_FALSE(fs::exists(bare / "render.partial"));
   // Bad options.
   r = render(run_.string() + " --layout diagonal");
