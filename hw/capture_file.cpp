@@ -15,10 +15,21 @@ constexpr std::size_t kMagicSize = sizeof(kMagic) - 1;
 constexpr std::size_t kMaxSpec = 4096;
 constexpr std::size_t kHeaderSize = 1 + 8 + 4;
 
+/// A directory opens as an ifstream on Linux and fails only at the first read, with the library's
+/// "basic_filebuf::underflow"; it is refused here by name (a FIFO or device is read as a stream).
+void refuseDirectory(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw TransportError(path.string() + ": is a directory; expected a capture or raw dump file");
+}
+
 std::vector<std::uint8_t> readAll(const std::filesystem::path& path) {
+  refuseDirectory(path);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw TransportError(path.string() + ": cannot open: " + std::strerror(errno));
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  std::vector<std::uint8_t> data{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  if (in.bad()) throw TransportError(path.string() + ": read failed: " + std::strerror(errno));
+  return data;
 }
 
 /// Checks the magic and returns the spec line; `pos` is left after it.
@@ -92,6 +103,7 @@ std::int64_t RecordingByteSource::write(std::span<const std::uint8_t> bytes) {
 }
 
 std::string captureSpec(const std::filesystem::path& path) {
+  refuseDirectory(path);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw TransportError(path.string() + ": cannot open: " + std::strerror(errno));
   std::vector<std::uint8_t> head(kMagicSize + kMaxSpec + 1);

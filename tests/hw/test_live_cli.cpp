@@ -6,6 +6,9 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
 
 #include "hw/transport.h"
 #include "test_util.h"
@@ -112,6 +115,36 @@ TEST(LiveCli, BadUsageIsStatusTwoWithAClearMessage) {
   r = rolab("live --device maxbotix:raw:" + (dir / "sonar.bin").string());
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.err.find("add anchors=FILE"), std::string::npos) << r.err;
+}
+
+// The live part of the bad-input sweep, one row per input: each once crashed (SIGSEGV from a
+// capture that names itself or its partner) or failed with the library's words
+// ("basic_filebuf::underflow" for a folder).
+TEST(LiveCli, BadDevicesAreRefusedWithWhatIsWrong) {
+  test::ScratchDir dir;
+  const std::string self = (dir / "self.rlc").string(), a = (dir / "a.rlc").string(), b = (dir / "b.rlc").string();
+  CaptureWriter(self, "capture:" + self).close();
+  CaptureWriter(a, "capture:" + b).close();
+  CaptureWriter(b, "capture:" + a).close();
+  std::filesystem::create_directories(dir / "folder");
+  const std::string folder = (dir / "folder").string();
+  struct Row {
+    std::string name, device;
+    int status;
+    std::string says;
+  };
+  const std::vector<Row> rows = {
+      {"CaptureOfItself", "capture:" + self, 2, self + ": the capture header names another capture"},
+      {"CapturesOfEachOther", "capture:" + a, 2, a + ": the capture header names another capture ('capture:" + b + "')"},
+      {"RawDumpIsAFolder", "dwm1001:raw:" + folder, 2, folder + ": is a directory; expected a capture or raw dump file"},
+      {"CaptureIsAFolder", "capture:" + folder, 2, folder + ": is a directory; expected a capture or raw dump file"},
+  };
+  for (const Row& row : rows) {
+    SCOPED_TRACE(row.name);
+    const Result r = rolab("live --device " + row.device + " --duration 1");
+    EXPECT_EQ(r.status, row.status) << r.err;
+    EXPECT_NE(r.err.find(row.says), std::string::npos) << r.err;
+  }
 }
 
 }  // namespace
