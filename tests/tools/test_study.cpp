@@ -322,6 +322,23 @@ TEST(Study, FailingAndHangingRunsAreRecordedAndTheStudyGoesOn) {
   EXPECT_NE(r.err.find("run 0 failed"), std::string::npos) << r.err;
 }
 
+// A study in which no run finished has no result: it exited 0 as if it had one.
+TEST(Study, AStudyWithNoFinishedRunFails) {
+  ScratchDir tmp;
+  const fs::path study = writeStudy(tmp.path(), "allfail", 2,
+                                    "time_limit_s: 1\n"
+                                    "variations:\n"
+                                    "  - {name: throws, set: [beacons_known=false]}\n"
+                                    "  - {name: hangs, set: [duration_s=1e7]}\n");
+  const fs::path out = tmp.path() / "study";
+  const Result r = rolab("study " + study.string() + " --out " + out.string() + " --jobs 2 --no-plots");
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_NE(r.err.find("none of the 4 runs finished"), std::string::npos) << r.err;
+  auto rows = summaryCsv(out);  // the summary still says what happened
+  EXPECT_EQ(rows["throws"]["failed"], "2");
+  EXPECT_EQ(rows["hangs"]["failed"], "2");
+}
+
 TEST(Study, BadArgumentsAndForeignFoldersAreRefused) {
   ScratchDir tmp;
   const fs::path study = writeStudy(tmp.path(), "args", 2, "");
