@@ -54,9 +54,17 @@ TEST(PathMetrics, AssociationInterpolatesTruth) {
   // Truth at t = 0 and 1 (x = 0 and 10); an estimate at t = 0.25 on x = 2.5 has zero error.
   const std::vector<TimedPose> truth{{0.0, Pose2(0, 0, 0)}, {1.0, Pose2(10, 0, 0)}};
   const std::vector<TimedPose> est{{0.25, Pose2(2.5, 0, 0)}, {5.0, Pose2(0, 0, 0)}};
-  const PathMetrics m = pathMetrics(est, truth);
-  EXPECT_EQ(m.pairs, 1u);  // t = 5 is outside the truth's span
-  EXPECT_NEAR(m.ate_rmse_m, 0.0, 1e-12);
+  const PathMetrics one = pathMetrics(est, truth);
+  EXPECT_EQ(one.pairs, 1u);  // t = 5 is outside the truth's span
+  // One pair scores nothing (on a replay it is the start pose, taken from the truth): null.
+  EXPECT_TRUE(std::isnan(one.ate_rmse_m));
+  EXPECT_TRUE(std::isnan(one.ate_rmse_aligned_m));
+  EXPECT_TRUE(std::isnan(one.final_error_m));
+  const std::vector<TimedPose> two{{0.25, Pose2(2.5, 0, 0)}, {0.75, Pose2(7.5, 1, 0)}};
+  const PathMetrics m = pathMetrics(two, truth);
+  EXPECT_EQ(m.pairs, 2u);
+  EXPECT_NEAR(m.ate_rmse_m, std::sqrt(0.5), 1e-12);  // errors 0 and 1 m
+  EXPECT_NEAR(m.final_error_m, 1.0, 1e-12);
 }
 
 TEST(Json, OrderedDeterministicOutput) {

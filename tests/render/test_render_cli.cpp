@@ -194,14 +194,20 @@ TEST_F(RenderCli, RunWritesPlotsOfTheRunFolder) {
   const Result r = rolab("run " + kShort + " --quiet --no-video --out " + run.string());
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_EQ(r.out, run.string() + "\n");  // the script's own output does not reach rolab's stdout
-  // Beacon errors over time (960 x 540: 8 x 4.5 in at 120 dpi) and position error / NEES / ms per
-  // step (three stacked axes, 1.6 x as high).
-  const Image be = readPng(run / "plots" / "ekf-loc_beacon_errors.png");
-  EXPECT_EQ(be.width, 960);
-  EXPECT_EQ(be.height, 540);
+  // Position error / NEES / ms per step (three stacked axes, 960 x 864). No beacon error plot: the
+  // run's ekf-loc was given the beacons, so there is no map error to draw (it was an empty plot).
+  EXPECT_FALSE(fs::exists(run / "plots" / "ekf-loc_beacon_errors.png"));
   const Image pose = readPng(run / "plots" / "ekf-loc_pose.png");
   EXPECT_EQ(pose.width, 960);
   EXPECT_EQ(pose.height, 864);
+  // With the map estimated, the beacon errors over time are drawn (960 x 540: 8 x 4.5 in at 120 dpi).
+  const fs::path slam = tmp_->path() / "plots_slam_run";
+  const Result s = rolab("run " + kShort + " --quiet --no-video --set estimators.0.beacons_known=false "
+                         "--set estimators.0.name=ekf-slam --out " + slam.string());
+  ASSERT_EQ(s.status, 0) << s.err;
+  const Image be = readPng(slam / "plots" / "ekf-slam_beacon_errors.png");
+  EXPECT_EQ(be.width, 960);
+  EXPECT_EQ(be.height, 540);
 }
 
 TEST_F(RenderCli, MissingMatplotlibWarnsOnceAndTheRunSucceeds) {
