@@ -27,20 +27,20 @@ constexpr double kNull = std::numeric_limits<double>::quiet_NaN();
 /// and a warning on stderr: ranges it could not use, ranges it refused, a path it cannot be scored on.
 /// `path_pairs` is the number of (estimate, truth) pairs when there is a path truth.
 std::vector<std::string> runDiagnostics(const EstimatorRun& r, std::optional<std::size_t> path_pairs) {
+  // "Ignored" ranges are mostly by design (beacon-to-beacon ranges in a filter that does not use
+  // them, ranges buffered while a beacon is initialised); the data-level causes (a wrong robot id,
+  // unsurveyed radios) are the source's diagnostics. What is said here is what the filter refused.
   std::vector<std::string> out;
   const long total = r.ranges_used + r.ranges_rejected + r.ranges_ignored;
-  const auto of = [total](long n) { return std::to_string(n) + " of " + std::to_string(total) + " ranges"; };
   if (total == 0 && r.steps > 0) out.push_back("received no ranges; the estimate is dead reckoning");
   if (total > 0 && r.ranges_used == 0) {
     out.push_back("used none of its " + std::to_string(total) + " ranges (" + std::to_string(r.ranges_rejected) +
                   " rejected by the gate, " + std::to_string(r.ranges_ignored) + " ignored); the estimate is dead reckoning");
-  } else if (total > 0 && 2 * r.ranges_used < total) {
-    out.push_back("used only " + of(r.ranges_used) + " (" + std::to_string(r.ranges_rejected) + " rejected by the gate, " +
-                  std::to_string(r.ranges_ignored) + " ignored); the model may not fit the data (range scale, offset, "
-                  "sigma, or the start pose)");
+  } else if (r.ranges_rejected > r.ranges_used) {
+    out.push_back("the gate rejected " + std::to_string(r.ranges_rejected) + " ranges and accepted only " +
+                  std::to_string(r.ranges_used) + "; the model may not fit the data (range scale, offset, sigma, "
+                  "or the start pose)");
   }
-  if (r.ranges_ignored > 0 && r.ranges_used > 0)
-    out.push_back("ignored " + of(r.ranges_ignored) + " (to radios it does not know, or beacon-to-beacon ranges it does not use)");
   if (path_pairs && *path_pairs < 2)
     out.push_back("the ground truth overlaps the estimate at " + std::to_string(*path_pairs) +
                   (*path_pairs == 1 ? " time stamp" : " time stamps") + "; the path metrics need two and are null");

@@ -139,7 +139,7 @@ INSTANTIATE_TEST_SUITE_P(
                       });
                     },
                     kLoc, 0, "are to radios not in TL.txt (99: ",
-                    {{}, {"robot ranges are to radios not in TL.txt (99: ", "ekf-loc: ignored"}}},
+                    {{}, {"robot ranges are to radios not in TL.txt (99: "}}},
         DatasetCase{"TruthFromAnotherTime",
                     [](const fs::path& d) {
                       rewriteRows(d / "GT.txt", [](std::vector<std::string>& f, std::size_t) {
