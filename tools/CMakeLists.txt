@@ -13,3 +13,12 @@ configure_file(plot_run.py ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/plot_run.py COPYONL
 
 add_executable(rolab main.cpp)
 target_link_libraries(rolab PRIVATE rolab::tools rolab_warnings rolab_codegen)
+# rolab --version: the project version, build type (here) and git revision (build_info.h, refreshed at
+# every build by tools/version.cmake).
+add_custom_target(rolab_build_info
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/generated/build_info.h
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/version.cmake
+  BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/generated/build_info.h)
+add_dependencies(rolab rolab_build_info)
+target_include_directories(rolab PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_compile_definitions(rolab PRIVATE ROLAB_VERSION="${PROJECT_VERSION}" ROLAB_BUILD_TYPE="${CMAKE_BUILD_TYPE}")

@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "build_info.h"
 #include "core/suggest.h"
 #include "tools/commands.h"
 #include "tools/live.h"
@@ -40,18 +41,14 @@ const char* kUsage =
     "  table    the results table of Djugash et al. 2006: five EKF methods over seeds (rolab table --help)\n"
     "  render   draw a run folder's frames again from its belief log, other size/layout/GIF (rolab render --help)\n"
     "\n"
-    "Each command writes one run folder and prints its path on stdout.\n";
+    "  help CMD the help of a command (the same as rolab CMD --help)\n"
+    "\n"
+    "run, replay, study, merge and render write one folder and print its path on stdout; table\n"
+    "prints its table, live its estimates. rolab --version prints the version, git revision and build.\n";
 
-}  // namespace
+const std::vector<std::string> kCommands = {"run", "replay", "study", "merge", "live", "table", "render"};
 
-int main(int argc, char** argv) {
-  std::vector<std::string> args(argv + 1, argv + argc);
-  if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
-    std::fputs(kUsage, args.empty() ? stderr : stdout);
-    return args.empty() ? 2 : 0;
-  }
-  const std::string cmd = args[0];
-  args.erase(args.begin());
+int dispatch(const std::string& cmd, const std::vector<std::string>& args) {
   if (cmd == "run") return rolab::tools::runCommand(args);
   if (cmd == "replay") return rolab::tools::replayCommand(args);
   if (cmd == "study") return rolab::tools::studyCommand(args);
@@ -59,8 +56,26 @@ int main(int argc, char** argv) {
   if (cmd == "live") return rolab::tools::liveCommand(args);
   if (cmd == "table") return rolab::tools::tableCommand(args);
   if (cmd == "render") return rolab::tools::renderCommand(args);
-  const auto near = rolab::closestMatch(cmd, {"run", "replay", "study", "merge", "live", "table", "render"});
+  const auto near = rolab::closestMatch(cmd, kCommands);
   std::fprintf(stderr, "rolab: unknown command '%s'%s\n\n%s", cmd.c_str(),
                near ? ("; did you mean '" + *near + "'?").c_str() : "", kUsage);
   return 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (args.empty() || args[0] == "--help" || args[0] == "-h" || (args[0] == "help" && args.size() == 1)) {
+    std::fputs(kUsage, args.empty() ? stderr : stdout);
+    return args.empty() ? 2 : 0;
+  }
+  if (args[0] == "--version" || args[0] == "version") {
+    std::printf("rolab %s (git %s, %s build)\n", ROLAB_VERSION, ROLAB_GIT_REVISION, ROLAB_BUILD_TYPE);
+    return 0;
+  }
+  if (args[0] == "help") return dispatch(args[1], {"--help"});  // rolab help CMD = rolab CMD --help
+  const std::string cmd = args[0];
+  args.erase(args.begin());
+  return dispatch(cmd, args);
 }

@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -179,6 +180,19 @@ TEST(CliLayer, ATypoGetsDidYouMeanAndAnythingElseTheHelpHint) {
       {"table " + kShort + " --frobnicate=1", "rolab table: unknown option '--frobnicate' (see rolab table --help)"},
       {"render r --frobnicate", "rolab render: unknown option '--frobnicate' (see rolab render --help)"},
   });
+}
+
+TEST(CliLayer, VersionAndHelpOfACommand) {
+  const Result v = runCmd("--version");
+  ASSERT_EQ(v.status, 0);
+  EXPECT_TRUE(std::regex_match(v.out, std::regex(R"(rolab \d+\.\d+\.\d+ \(git ([0-9a-f]{12}(-modified)?|unknown), \w+ build\)\n)")))
+      << v.out;
+  for (const char* cmd : {"run", "replay", "study", "merge", "live", "table", "render"}) {
+    const Result help = runCmd(std::string("help ") + cmd), own = runCmd(std::string(cmd) + " --help");
+    EXPECT_EQ(help.status, 0) << cmd;
+    EXPECT_EQ(help.out, own.out) << cmd;  // rolab help CMD is rolab CMD --help
+    EXPECT_NE(help.out.find(std::string("usage: rolab ") + cmd), std::string::npos) << cmd;
+  }
 }
 
 TEST(CliLayer, AMistypedCommandGetsDidYouMean) {
