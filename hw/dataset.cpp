@@ -167,6 +167,28 @@ void separateRobotFromSurvey(Dataset& ds, const std::string& robot_from) {
 
 }  // namespace
 
+std::vector<double> headingsFromTravel(const std::vector<GroundTruthRow>& gt, double min_step_m) {
+  // The path is cut into stretches of at least min_step_m: each row takes the direction of the
+  // stretch it starts or lies in (anchor -> the first row that far from the anchor). One pass.
+  std::vector<double> out(gt.size(), 0.0);
+  std::size_t anchor = 0;
+  double last = 0.0;
+  bool moved = false;
+  for (std::size_t k = 1; k < gt.size(); ++k) {
+    const double dx = gt[k].x - gt[anchor].x, dy = gt[k].y - gt[anchor].y;
+    if (std::hypot(dx, dy) < min_step_m) continue;
+    last = std::atan2(dy, dx);
+    moved = true;
+    for (std::size_t i = anchor; i < k; ++i) out[i] = last;
+    anchor = k;
+  }
+  for (std::size_t i = anchor; i < gt.size(); ++i) out[i] = moved ? last : 0.0;
+  for (std::size_t i = 0; i < gt.size(); ++i) {
+    if (gt[i].has_theta) out[i] = gt[i].theta;
+  }
+  return out;
+}
+
 std::uint32_t inferRobotRadio(const std::vector<RangeRow>& td, const std::vector<BeaconRow>& tl) {
   std::set<std::uint32_t> beacons;
   for (const BeaconRow& b : tl) beacons.insert(b.id);

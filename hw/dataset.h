@@ -79,6 +79,16 @@ struct Dataset {
   std::vector<std::string> notes;
 };
 
+/// Headings for position-only ground truth (rows with has_theta false), the direction of travel:
+/// the path is cut into stretches of at least `min_step_m` (from an anchor row to the first row that
+/// far from it, which anchors the next stretch); every row takes the direction of its stretch, rows
+/// after the last complete stretch keep the last direction, and a truth that never moves that far
+/// gets 0. One pass. Rows with a heading of their own keep it. Used where a pose truth is needed
+/// (truth.tum, heading errors and pose NEES of replays). The default 0.3 m is the stretch that
+/// startOnDataset takes the start heading from, so the first rows' heading is the start's; shorter
+/// stretches follow the truth's position noise (Labyrinth: 0.04 rad at 5 cm).
+std::vector<double> headingsFromTravel(const std::vector<GroundTruthRow>& gt, double min_step_m = 0.3);
+
 /// The robot radio of a Plaza folder without robot.txt: the most frequent sender that is not a
 /// beacon in `tl` (ties: the smaller id). With an empty `tl` (TL.txt absent) that is simply the
 /// most frequent sender. When every sender is a TL beacon (or `td` is empty), the smallest id that

@@ -281,7 +281,15 @@ int replayCommand(const std::vector<std::string>& argv) {
   try {
     // Truth channel (evaluation and drawing only).
     std::vector<eval::TimedPose> gt;
-    for (const auto& r : ds.gt) gt.push_back({r.time_s, Pose2(r.x, r.y, r.theta)});
+    // Position-only truth gets the direction of travel as its heading (said in truth.tum), so that
+    // heading errors and pose NEES mean something; a heading of 0 throughout did not.
+    const std::vector<double> heading = hw::headingsFromTravel(ds.gt);
+    bool position_only = false;
+    for (std::size_t i = 0; i < ds.gt.size(); ++i) {
+      const auto& r = ds.gt[i];
+      position_only = position_only || !r.has_theta;
+      gt.push_back({r.time_s, Pose2(r.x, r.y, heading[i])});
+    }
     std::vector<KnownBeacon> tl;
     for (const auto& b : ds.tl) tl.push_back({RadioId(b.id), Vec2(b.x, b.y)});
 
@@ -326,6 +334,8 @@ int replayCommand(const std::vector<std::string>& argv) {
       };
     }
     truth.beacons = tl;
+    if (position_only)
+      truth.tum_note = "heading: the direction of travel (the ground truth has positions only), hw::headingsFromTravel";
 
     PipelineOptions opt;
     opt.run_dir = dir->staging;

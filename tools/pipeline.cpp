@@ -64,11 +64,21 @@ void writeFileAtomic(const fs::path& path, const std::string& text) {
   fs::rename(tmp, path);
 }
 
-void writeTum(const fs::path& path, const std::vector<eval::TimedPose>& poses) {
+void writeTum(const fs::path& path, const std::vector<eval::TimedPose>& poses, const std::string& note) {
   std::string text = "# timestamp tx ty tz qx qy qz qw\n";
+  if (!note.empty()) text += "# " + note + "\n";
+  std::string previous_stamp;
+  std::size_t previous_at = std::string::npos;
   for (const auto& p : poses) {
     const double h = 0.5 * p.pose.theta;
-    appendFormat(text, "%.9f %.9f %.9f 0 0 0 %.9f %.9f\n", p.time_s, p.pose.x, p.pose.y, std::sin(h), std::cos(h));
+    std::string stamp;
+    appendFormat(stamp, "%.9f", p.time_s);
+    // evo and the TUM tools need strictly increasing stamps: a pose at the previous stamp (the start
+    // pose, then the first frame of data at the same time) replaces it; the later one has seen more.
+    if (stamp == previous_stamp) text.resize(previous_at);
+    previous_at = text.size();
+    previous_stamp = stamp;
+    appendFormat(text, "%s %.9f %.9f 0 0 0 %.9f %.9f\n", stamp.c_str(), p.pose.x, p.pose.y, std::sin(h), std::cos(h));
   }
   writeFileAtomic(path, text);
 }
@@ -330,7 +340,7 @@ PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> 
 
   // Outputs.
   std::vector<std::string> run_diagnostics;  // every run's, prefixed with its label
-  if (!result.truth.empty()) writeTum(options.run_dir / "truth.tum", result.truth);
+  if (!result.truth.empty()) writeTum(options.run_dir / "truth.tum", result.truth, truth.tum_note);
   eval::Json metrics = eval::Json::object();
   metrics["estimators"] = eval::Json::object();
   for (auto& r : runs) {

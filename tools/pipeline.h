@@ -55,6 +55,8 @@ struct TruthChannel {
   /// are drawn or logged): 1 where the link was not line-of-sight, 0 where it was. Unset: unknown
   /// (real data), every range drawn as line-of-sight.
   std::function<std::vector<std::uint8_t>(std::size_t n)> frame_nlos;
+  /// A comment line for truth.tum (e.g. that its heading is the direction of travel).
+  std::string tum_note;
 };
 
 struct PipelineOptions {
@@ -97,8 +99,11 @@ struct PipelineResult {
 PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> runs, const TruthChannel& truth,
                            const PipelineOptions& options, eval::Json source_meta);
 
-/// TUM line writer (8 columns, single spaces, %.9f stamps), z = 0, planar quaternion.
-void writeTum(const std::filesystem::path& path, const std::vector<eval::TimedPose>& poses);
+/// TUM line writer (8 columns, single spaces, %.9f stamps), z = 0, planar quaternion. Stamps are
+/// strictly increasing: a pose whose stamp prints as the previous one's replaces it (the later pose
+/// is the estimate after that stamp's data). `note`, when given, is a second comment line.
+void writeTum(const std::filesystem::path& path, const std::vector<eval::TimedPose>& poses,
+              const std::string& note = "");
 
 /// Writes `text` to `path` through a temporary file and a rename.
 void writeFileAtomic(const std::filesystem::path& path, const std::string& text);

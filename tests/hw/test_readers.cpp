@@ -208,6 +208,26 @@ TEST(DatasetDiagnostics, AWrongRobotIdAndUnsurveyedRadiosAreSaid) {
   EXPECT_EQ(diagnosticsOf({{"DR.txt", "1 0.1 0\n"}, {"TD.txt", "1 2 0 5.0\n"}, {"TL.txt", "0 0 0\n"}}), "");
 }
 
+TEST(HeadingsFromTravel, EachRowTakesItsStretchsDirection) {
+  // Still for two rows, 0.4 m east in 0.1 m steps, then 0.3 m north; a row with a heading keeps it.
+  std::vector<GroundTruthRow> gt;
+  const auto at = [&gt](double x, double y) { gt.push_back({static_cast<double>(gt.size()), x, y, 0.0, false}); };
+  at(0, 0), at(0, 0);
+  for (int i = 1; i <= 4; ++i) at(0.1 * i, 0);
+  for (int i = 1; i <= 3; ++i) at(0.4, 0.1 * i);
+  const std::vector<double> h = headingsFromTravel(gt, 0.3);
+  ASSERT_EQ(h.size(), gt.size());
+  // Rows 0..3: the stretch from (0, 0) to row 4 at (0.3, 0), east.
+  for (std::size_t i = 0; i < 4; ++i) EXPECT_NEAR(h[i], 0.0, 1e-12) << i;
+  // Rows 4..7: from (0.3, 0) to the first row 0.3 m away, (0.4, 0.3); row 8 (the last anchor) keeps it.
+  for (std::size_t i = 4; i < gt.size(); ++i) EXPECT_NEAR(h[i], std::atan2(0.3, 0.1), 1e-12) << i;
+  gt[3].has_theta = true;
+  gt[3].theta = 2.0;
+  EXPECT_EQ(headingsFromTravel(gt, 0.3)[3], 2.0);
+  // Never 0.3 m from the first row: 0 throughout.
+  EXPECT_EQ(headingsFromTravel({{0, 0, 0, 0, false}, {1, 0.1, 0.1, 0, false}}, 0.3), (std::vector<double>{0.0, 0.0}));
+}
+
 TEST(DatasetDiagnostics, TheRobotsOwnIdLeavesTheSurveyAndBackwardTruthIsSorted) {
   test::ScratchDir dir;
   dir.write("DR.txt", "1 0.1 0\n2 0.1 0\n");

@@ -182,6 +182,38 @@ TEST(CliLayer, ATypoGetsDidYouMeanAndAnythingElseTheHelpHint) {
   });
 }
 
+// evo (and the TUM tools) reject repeated stamps: the Labyrinth replay's start pose and first frame
+// share one, and its truth has positions only; both TUM files have strictly increasing stamps and
+// the truth's heading is the direction of travel, said in its header.
+TEST(Cli, TumFilesHaveStrictlyIncreasingStampsAndSayWhereTheirHeadingIsFrom) {
+  ScratchDir tmp;
+  const fs::path out = tmp.path() / "lab";
+  const Result r = runCmd("replay " + std::string(ROLAB_SOURCE_DIR) + "/tests/data/labyrinth-uwb --estimator ekf-loc "
+                          "--beacons-known --set range.sigma_m=0.15 --no-plots --quiet --out " + out.string());
+  ASSERT_EQ(r.status, 0) << r.err;
+  for (const fs::path& f : {out / "truth.tum", out / "estimates" / "ekf-loc.tum"}) {
+    std::istringstream in(slurp(f));
+    std::string line;
+    double previous = -1e300;
+    std::size_t rows = 0;
+    bool turns = false;
+    while (std::getline(in, line)) {
+      if (line.starts_with("#")) continue;
+      std::istringstream fields(line);
+      double t, x, y, z, qx, qy, qz, qw;
+      ASSERT_TRUE(fields >> t >> x >> y >> z >> qx >> qy >> qz >> qw) << line;
+      EXPECT_GT(t, previous) << f << ": " << line;
+      previous = t;
+      turns = turns || std::abs(qz) > 0.1;
+      ++rows;
+    }
+    EXPECT_GT(rows, 200u) << f;
+    EXPECT_TRUE(turns) << f << ": the heading never leaves identity";
+  }
+  EXPECT_NE(slurp(out / "truth.tum").find("# heading: the direction of travel (the ground truth has positions only)"),
+            std::string::npos);
+}
+
 TEST(CliLayer, VersionAndHelpOfACommand) {
   const Result v = runCmd("--version");
   ASSERT_EQ(v.status, 0);
