@@ -24,6 +24,7 @@
 #include "tools/cli.h"
 #include "tools/pipeline.h"
 #include "tools/process.h"
+#include "tools/results_table.h"
 #include "tools/staged_dir.h"
 
 namespace rolab::tools {
@@ -56,6 +57,17 @@ std::unique_ptr<StagedDir> claimRunDir(const std::optional<std::string>& out, co
   }
 }
 
+/// What run and replay print on stdout at the end: the results table and the folder's path last
+/// (the path alone with --quiet, for scripts), or with --json metrics.json alone.
+void printOutcome(const eval::Json& metrics, const fs::path& folder, bool quiet, bool json) {
+  if (json) {
+    std::fputs((metrics.dump() + "\n").c_str(), stdout);
+    return;
+  }
+  if (!quiet) std::fputs(resultsTable(metrics).c_str(), stdout);
+  std::printf("%s\n", folder.string().c_str());
+}
+
 EstimatorRun makeRun(const EstimatorSpec& spec, const EstimatorInit& base, const std::vector<KnownBeacon>& surveyed) {
   EstimatorRun run;
   run.label = spec.label.empty() ? spec.name : spec.label;
@@ -82,9 +94,13 @@ void boundsOf(const std::vector<Vec2>& pts, Vec2* lo, Vec2* hi) {
 
 const char* kRunHelp =
     "usage: rolab run SCENARIO.yaml [--out DIR] [--seed N] [--no-video] [--no-plots] [--set key=value]...\n"
+    "                 [--quiet] [--json]\n"
     "\n"
     "Simulates SCENARIO and runs every estimator it lists on the same frames.\n"
-    "Writes a run folder (default runs/<scenario>-seed<N>, numbered if it exists) and prints its path.\n"
+    "Writes a run folder (default runs/<scenario>-seed<N>, numbered if it exists), prints a results\n"
+    "table (ATE unaligned and aligned, beacon RMS, share of steps with the pose NEES inside its 95 %\n"
+    "bounds, ms per step, ranges used/rejected; \"-\" where a number cannot be computed) and the\n"
+    "folder's path as the last line. Exit status: 0 done, 1 failed, 2 bad input, 130 interrupted.\n"
     "\n"
     "  --out DIR        run folder to create (must not exist)\n"
     "  --seed N         master seed (overrides the scenario's seed)\n"
@@ -92,7 +108,8 @@ const char* kRunHelp =
     "  --no-plots       do not call tools/plot_run.py (output.plots=false)\n"
     "  --set key=value  override a scenario value, validated like the file, e.g.\n"
     "                   --set sensors.uwb.sigma_m=0.2   --set range.scale=0.95 (every estimator)\n"
-    "  --quiet          no progress on stderr\n"
+    "  --quiet          no progress on stderr, and no table: stdout is the folder's path alone\n"
+    "  --json           print metrics.json on stdout instead of the table and the path\n"
     "\n"
     "Run folder: scenario.yaml (resolved, seed included), dataset/ (GT DR TD TL, range_truth, beacon_truth), truth.tum,\n"
     "estimates/<estimator>.tum, metrics.json, frames/, video.mp4 (video.gif with output.gif), beliefs.bin (the\n"
@@ -102,7 +119,8 @@ const char* kRunHelp =
 
 // The estimator list comes from the registry (estimatorNames), the one place that names them.
 const char* kReplayHelpTemplate =
-    "usage: rolab replay DATASET_DIR --estimator NAME [--beacons-known] [--seed N] [--out DIR] [--video] [--set key=value]...\n"
+    "usage: rolab replay DATASET_DIR --estimator NAME [--beacons-known] [--seed N] [--out DIR] [--video] [--no-plots]\n"
+    "                    [--set key=value]... [--quiet] [--json]\n"
     "\n"
     "Runs one estimator on a recorded dataset folder (Plaza layout GT/DR/TD/TL.txt, or the Labyrinth\n"
     "layout Indoor_UWB_Input.txt/Indoor_UWB_GT.txt). Ranges are replayed in time order (how many had to be\n"
@@ -120,7 +138,10 @@ const char* kReplayHelpTemplate =
     "  --no-plots        do not call tools/plot_run.py (plots/*.png)\n"
     "  --set key=value   estimator option, e.g. --set range.scale=0.934 --set range.offset=0.02\n"
     "                    --set range.sigma_m=0.5 --set gate.probability=0.999\n"
-    "  --quiet           no progress on stderr\n";
+    "  --quiet           no progress on stderr, and no table: stdout is the folder's path alone\n"
+    "  --json            print metrics.json on stdout instead of the table and the path\n"
+    "\n"
+    "Prints a results table (as rolab run does) and the run folder's path as the last line.\n";
 
 std::string estimatorList() {
   std::string out;
@@ -212,9 +233,10 @@ eval::Json simulateToRunDir(const Scenario& scn, StagedDir& dir, bool quiet) {
 int runCommand(const std::vector<std::string>& argv) {
   Scenario scn;
   std::unique_ptr<StagedDir> run_dir;
-  bool quiet = false;
+  eval::Json metrics;
+  bool quiet = false, json = false;
   try {
-    const Args a("run", argv, {{"--no-video", "--no-plots", "--quiet", "--help"}, {"--out", "--seed"}, {"--set"}});
+    const Args a("run", argv, {{"--no-video", "--no-plots", "--quiet", "--json", "--help"}, {"--out", "--seed"}, {"--set"}});
     if (a.flag("--help")) {
       std::fputs(kRunHelp, stdout);
       return 0;
@@ -229,6 +251,7 @@ int runCommand(const std::vector<std::string>& argv) {
     if (a.flag("--no-video")) scn.output.video = false;
     if (a.flag("--no-plots")) scn.output.plots = false;
     quiet = a.flag("--quiet");
+    json = a.flag("--json");
     run_dir = claimRunDir(a.value("--out"), scn.name + "-seed" + std::to_string(scn.seed));
   } catch (const std::exception& e) {  // usage and scenario errors (file:line:col: message)
     return reportFailure("run", e, 2);
@@ -236,11 +259,11 @@ int runCommand(const std::vector<std::string>& argv) {
 
   try {
     trapInterrupts();  // SIGINT/SIGTERM end the run between frames; the staging folder is removed
-    simulateToRunDir(scn, *run_dir, quiet);
+    metrics = simulateToRunDir(scn, *run_dir, quiet);
   } catch (const std::exception& e) {
     return reportFailure("run", e, interrupted() ? 130 : 1);
   }
-  std::printf("%s\n", run_dir->final_dir.string().c_str());
+  printOutcome(metrics, run_dir->final_dir, quiet, json);
   return 0;
 }
 
@@ -250,11 +273,12 @@ int replayCommand(const std::vector<std::string>& argv) {
   hw::Dataset ds;
   std::unique_ptr<StagedDir> dir;
   std::vector<std::string> sets;
-  bool video = false, quiet = false, plots = true;
+  bool video = false, quiet = false, plots = true, json = false;
+  eval::Json metrics;
   std::uint64_t seed = 1;
   try {
     const Args a("replay", argv,
-                 {{"--beacons-known", "--video", "--no-plots", "--quiet", "--help"}, {"--estimator", "--out", "--seed"}, {"--set"}});
+                 {{"--beacons-known", "--video", "--no-plots", "--quiet", "--json", "--help"}, {"--estimator", "--out", "--seed"}, {"--set"}});
     if (a.flag("--help")) {
       std::fputs(replayHelp().c_str(), stdout);
       return 0;
@@ -269,6 +293,7 @@ int replayCommand(const std::vector<std::string>& argv) {
     video = a.flag("--video");
     plots = !a.flag("--no-plots");
     quiet = a.flag("--quiet");
+    json = a.flag("--json");
     dataset_dir = a.positional()[0];
     ds = hw::readDataset(dataset_dir);
     std::string stem = fs::path(dataset_dir).lexically_normal().filename().string();
@@ -356,18 +381,11 @@ int replayCommand(const std::vector<std::string>& argv) {
     if (plots) runPlotScript(kPlotRun, dir->staging, "replay");
     if (interrupted()) throw std::runtime_error("interrupted by a signal; nothing was written");
     dir->commit();
-    if (!quiet && !res.truth.empty()) {
-      for (const auto& r : res.runs) {
-        const auto m = eval::pathMetrics(r.trajectory, res.truth);
-        if (m.pairs < 2) continue;  // no overlap with the truth: said in the diagnostics
-        std::fprintf(stderr, "%s: ATE %.3f m (aligned %.3f m), XTE %.3f +- %.3f m, final %.3f m\n", r.label.c_str(),
-                     m.ate_rmse_m, m.ate_rmse_aligned_m, m.xte_mean_m, m.xte_std_m, m.final_error_m);
-      }
-    }
+    metrics = res.metrics;
   } catch (const std::exception& e) {
     return reportFailure("replay", e, interrupted() ? 130 : 1);
   }
-  std::printf("%s\n", dir->final_dir.string().c_str());
+  printOutcome(metrics, dir->final_dir, quiet, json);
   return 0;
 }
 

@@ -2,7 +2,7 @@
 # rolab developer entry point: installs what is missing (Debian 12 packages), configures, builds, and
 # then runs the default scenario or the test suite.
 #
-#   bash tools/dev.sh run      # install + build + rolab run scenarios/default.yaml (prints the run folder)
+#   bash tools/dev.sh run      # install + build + rolab run scenarios/default.yaml (its results table, then the run folder)
 #   bash tools/dev.sh test     # install + build with warnings as errors + the whole test suite (ctest)
 #   bash tools/dev.sh build    # install + build only
 # Options (after the mode): --sanitize (ASan+UBSan build in build-asan/), --debug,

@@ -10,6 +10,7 @@
 #include <optional>
 #include <stdexcept>
 
+#include "core/chi2.h"
 #include "core/format.h"
 #include "eval/consistency.h"
 #include "render/belief_log.h"
@@ -93,12 +94,18 @@ static void writeBeaconsCsv(const fs::path& path, const Estimate& e) {
 }
 
 // One row of estimates/<label>_pose_errors.csv (layout in pipeline.h).
-static void appendPoseError(std::string& text, long step, double time_s, const Estimate& e, const Pose2& truth,
+// The two-sided 95 % bounds of one 3-D pose NEES, as tools/plot_run.py draws them.
+static const double kNees3Lo = chi2Quantile(0.025, 3.0), kNees3Hi = chi2Quantile(0.975, 3.0);
+
+static void appendPoseError(EstimatorRun& r, long step, double time_s, const Estimate& e, const Pose2& truth,
                             double ms_step) {
+  std::string& text = r.pose_errors_csv;
   const Vec3 err(e.pose.x - truth.x, e.pose.y - truth.y, wrapAngle(e.pose.theta - truth.theta));
   // An empty cell where the filter's covariance gives no NEES (eval::poseNees), not a huge number.
   std::string nees;
   if (const auto v = eval::poseNees(e.pose, e.pose_cov, truth)) {
+    ++r.nees_steps;
+    if (*v >= kNees3Lo && *v <= kNees3Hi) ++r.nees_inside;
     char buf[32];
     std::snprintf(buf, sizeof buf, "%.9g", *v);
     nees = buf;
@@ -298,7 +305,7 @@ PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> 
       if (s.status != StepStatus::kOk) ++r.degenerate_steps;
       const Estimate e = r.estimator->estimate();
       r.trajectory.push_back({e.time_s, e.pose});
-      if (true_pose) appendPoseError(r.pose_errors_csv, step, frame->time_s, e, *true_pose, ms_step);
+      if (true_pose) appendPoseError(r, step, frame->time_s, e, *true_pose, ms_step);
       if (!beacons_now.empty()) r.beacon_errors.add(step, frame->time_s, e.beacons, beacons_now);
     }
     if (sink.enabled() && (step - 1) % options.output.every_n_steps == 0) {
@@ -326,6 +333,7 @@ PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> 
     }
     r.trajectory.clear();
     r.pose_errors_csv.clear();
+    r.nees_steps = r.nees_inside = 0;
     for (std::size_t i = 0; i < revised->size(); ++i) {
       const RevisedPose& p = (*revised)[i];
       r.trajectory.push_back({p.time_s, p.pose});
@@ -334,7 +342,7 @@ PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> 
       e.time_s = p.time_s;
       e.pose = p.pose;
       e.pose_cov = p.pose_cov;
-      appendPoseError(r.pose_errors_csv, static_cast<long>(i), p.time_s, e, *step_truth[i - 1], step_ms[k][i - 1]);
+      appendPoseError(r, static_cast<long>(i), p.time_s, e, *step_truth[i - 1], step_ms[k][i - 1]);
     }
   }
 
@@ -395,6 +403,8 @@ PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> 
     m["ranges_rejected"] = r.ranges_rejected;
     m["ranges_ignored"] = r.ranges_ignored;
     m["nis_mean"] = r.ranges_used > 0 ? r.nis_sum / static_cast<double>(r.ranges_used) : kNull;
+    m["nees_inside_95"] =
+        r.nees_steps > 0 ? static_cast<double>(r.nees_inside) / static_cast<double>(r.nees_steps) : kNull;
     m["degenerate_steps"] = r.degenerate_steps;
     eval::Json own = eval::Json::array();
     for (const std::string& d : runDiagnostics(r, result.truth.empty() ? std::optional<std::size_t>() : path_pairs)) {

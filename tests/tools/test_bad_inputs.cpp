@@ -109,13 +109,23 @@ TEST_P(BadDataset, IsSaidNotSilentlyWrong) {
     EXPECT_TRUE(found) << "no diagnostic holds '" << want << "' in " << diags->dump();
     EXPECT_NE(r.err.find(want), std::string::npos) << "stderr does not say '" << want << "'";
   }
-  // Every estimate row is whole: one line per pose, each ending in a newline.
+  // Every estimate row is whole (8 fields, its own line): one per step, plus the start pose unless
+  // the first frame shares its stamp (then the frame's pose replaces it).
   const std::string tum = slurp(out / "estimates" / (est->members().front().first + ".tum"));
   ASSERT_FALSE(tum.empty());
   EXPECT_EQ(tum.back(), '\n');
-  std::size_t lines = 0;
-  for (char ch : tum) lines += ch == '\n' ? 1 : 0;
-  EXPECT_EQ(static_cast<double>(lines), e.number("steps") + 2.0);  // header + initial pose + one per step
+  std::istringstream rows(tum);
+  std::size_t poses = 0;
+  for (std::string line; std::getline(rows, line);) {
+    if (line.starts_with("#")) continue;
+    std::istringstream f(line);
+    std::size_t fields = 0;
+    for (std::string x; f >> x;) ++fields;
+    EXPECT_EQ(fields, 8u) << line.substr(0, 80);
+    ++poses;
+  }
+  EXPECT_GE(static_cast<double>(poses), e.number("steps"));
+  EXPECT_LE(static_cast<double>(poses), e.number("steps") + 1.0);
 }
 
 const std::string kLoc = "--estimator ekf-loc --beacons-known";
