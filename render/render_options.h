@@ -21,7 +21,7 @@ enum class BeliefLogMode : std::uint8_t {
 
 struct OutputConfig {
   bool video = true;      ///< write frames/ and video.mp4
-  bool frames = true;     ///< keep the PNG frame sequence (when video is on)
+  bool frames = false;    ///< also keep the PNG frame sequence (when video is on); video.mp4 holds the same frames
   int width = 1280;       ///< [px] even, >= 64
   int height = 720;       ///< [px] even, >= 64
   double fps = 10.0;      ///< [1/s] > 0

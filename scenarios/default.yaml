@@ -43,7 +43,7 @@ estimators:
     motion: {alpha_dd: 0.02, alpha_dt: 0.0, alpha_tt: 0.02, alpha_td: 0.01}
 output:
   video: true
-  frames: true
+  frames: false       # true also keeps frames/frame_NNNNN.png (about 60 MB here); video.mp4 has them
   width: 1280
   height: 720
   fps: 10
