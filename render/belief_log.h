@@ -2,7 +2,7 @@
 /// @file belief_log.h
 /// @brief The belief log of a run folder (`beliefs.bin`): every belief snapshot a frame is drawn
 /// from, so `rolab render RUN_DIR` can draw the frames again later, at another size, layout or
-/// frame rate. No GL or OpenCV here.
+/// frame rate. No GL or OpenCV here (the scene types are render/scene.h).
 ///
 /// Lossless for drawing: the run draws each frame from the record as a reader will decode it
 /// (BeliefLogWriter::append returns that copy), so float32 rounding of particles and samples is in
@@ -56,7 +56,7 @@
 #include "core/estimate.h"
 #include "core/measurement_source.h"
 #include "render/render_options.h"
-#include "render/renderer.h"
+#include "render/scene.h"
 
 namespace rolab::render {
 

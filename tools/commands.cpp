@@ -16,7 +16,6 @@
 #include "eval/json.h"
 #include "hw/dataset.h"
 #include "hw/estimator_start.h"
-#include "render/renderer.h"
 #include "scenarios/loader.h"
 #include "sim/simulated_source.h"
 #include "sim/truth_writer.h"

@@ -10,7 +10,7 @@
 
 #include "eval/consistency.h"
 #include "render/belief_log.h"
-#include "render/renderer.h"
+#include "render/drawing.h"
 
 namespace rolab::tools {
 
@@ -125,11 +125,11 @@ class FrameSink {
     if (log) log_ = std::make_unique<render::BeliefLogWriter>(o.run_dir / render::kBeliefLogFile, h);
     path_sizes_.assign(runs.size(), 0);
     if (!o.output.video) return;
-    renderer_ = std::make_unique<render::Renderer>(o.output.width, o.output.height);
+    // The drawing plugin is loaded here, only when frames are drawn (render/drawing.h).
+    renderer_ = render::drawing().renderer(o.output.width, o.output.height);
     // Open the encoders before the run so a missing encoder fails in a second, not after the run.
-    video_ = std::make_unique<render::VideoWriter>(o.run_dir / "video.mp4", o.output.width, o.output.height,
-                                                   o.output.fps);
-    if (o.output.gif) gif_ = std::make_unique<render::GifWriter>(o.run_dir / "video.gif", o.output.width, o.output.height, o.output.fps);
+    video_ = render::drawing().videoWriter(o.run_dir / "video.mp4", o.output.width, o.output.height, o.output.fps);
+    if (o.output.gif) gif_ = render::drawing().gifWriter(o.run_dir / "video.gif", o.output.width, o.output.height, o.output.fps);
     if (o.output.frames) fs::create_directories(o.run_dir / "frames");
   }
   /// Drawing or logging (then recent ranges must be collected).
@@ -172,7 +172,7 @@ class FrameSink {
     if (o_.output.frames) {
       char name[64];
       std::snprintf(name, sizeof name, "frame_%05ld.png", frame_index_);
-      render::writePng(img, o_.run_dir / "frames" / name);
+      render::drawing().writePng(img, o_.run_dir / "frames" / name);
     }
     video_->add(img);
     if (gif_) gif_->add(img);
@@ -191,9 +191,9 @@ class FrameSink {
   const PipelineOptions& o_;
   std::unique_ptr<render::LogSceneBuilder> scenes_;
   std::unique_ptr<render::BeliefLogWriter> log_;
-  std::unique_ptr<render::Renderer> renderer_;
-  std::unique_ptr<render::VideoWriter> video_;
-  std::unique_ptr<render::GifWriter> gif_;
+  std::unique_ptr<render::FrameRenderer> renderer_;
+  std::unique_ptr<render::FrameEncoder> video_;
+  std::unique_ptr<render::FrameEncoder> gif_;
   std::size_t true_path_size_ = 0;
   std::vector<std::size_t> path_sizes_;
   long frame_index_ = 0;

@@ -8,7 +8,7 @@
 #include <stdexcept>
 
 #include "render/belief_log.h"
-#include "render/renderer.h"
+#include "render/drawing.h"
 #include "tools/cli.h"
 #include "tools/staged_dir.h"
 
@@ -102,10 +102,11 @@ int renderCommand(const std::vector<std::string>& args) {
     const double fps = o.fps.value_or(h.fps);
     const FrameLayout layout = o.layout.value_or(h.layout);
     StagedDir out(o.out);
-    render::Renderer renderer(width, height);
-    render::VideoWriter video(out.staging / "video.mp4", width, height, fps);
-    std::unique_ptr<render::GifWriter> gif;
-    if (o.gif) gif = std::make_unique<render::GifWriter>(out.staging / "video.gif", width, height, fps);
+    const render::Drawing& drawing = render::drawing();  // loads the drawing plugin
+    const auto renderer = drawing.renderer(width, height);
+    const auto video = drawing.videoWriter(out.staging / "video.mp4", width, height, fps);
+    std::unique_ptr<render::FrameEncoder> gif;
+    if (o.gif) gif = drawing.gifWriter(out.staging / "video.gif", width, height, fps);
     if (o.frames) fs::create_directories(out.staging / "frames");
     render::LogSceneBuilder scenes(h);
     long index = 0, drawn = 0;
@@ -114,19 +115,19 @@ int renderCommand(const std::vector<std::string>& args) {
       render::RenderScene scene = scenes.next(*rec);
       if (index++ % o.every != 0) continue;
       scene.layout = layout;
-      const render::Image img = renderer.draw(scene);
+      const render::Image img = renderer->draw(scene);
       if (o.frames) {
         char name[64];
         std::snprintf(name, sizeof name, "frame_%05ld.png", drawn);
-        render::writePng(img, out.staging / "frames" / name);
+        drawing.writePng(img, out.staging / "frames" / name);
       }
-      video.add(img);
+      video->add(img);
       if (gif) gif->add(img);
       ++drawn;
       if (!o.quiet && drawn % 100 == 0) std::fprintf(stderr, "rolab render: %ld frames\n", drawn);
     }
     if (drawn == 0) throw render::RenderError((o.run_dir / render::kBeliefLogFile).string() + ": the log has no frames");
-    video.close();
+    video->close();
     if (gif) gif->close();
     out.commit();
     if (!o.quiet) std::fprintf(stderr, "rolab render: %ld frames (%dx%d, %g fps)\n", drawn, width, height, fps);

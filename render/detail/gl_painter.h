@@ -9,7 +9,7 @@
 
 #include "core/types.h"
 #include "render/detail/layout.h"
-#include "render/renderer.h"
+#include "render/scene.h"
 
 namespace rolab::render::detail {
 

@@ -4,7 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "render/renderer.h"
+#include "render/scene.h"
 
 namespace rolab::render::detail {
 

@@ -1,7 +1,7 @@
 rolab_add_test(render
   SOURCES test_renderer.cpp test_image_io.cpp test_video_writer.cpp test_layout.cpp test_belief_log.cpp
           test_gif_writer.cpp test_side_by_side.cpp
-  DEPS rolab::render)
+  DEPS rolab::render rolab::render_draw)
 # End-to-end: rolab run, then rolab render of the same folder (runs the real binary).
-rolab_add_test(render_cli SOURCES test_render_cli.cpp DEPS rolab::render)
+rolab_add_test(render_cli SOURCES test_render_cli.cpp DEPS rolab::render rolab::render_draw)
 add_dependencies(test_render_cli rolab)
