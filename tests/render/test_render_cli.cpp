@@ -2,8 +2,8 @@
 /// belief log equal the frames the run drew itself, pixel for pixel (with belief_log_test's
 /// field-by-field round trip, this shows the log is lossless for drawing: the run draws each frame
 /// from the record as decoded, and the re-render rebuilds the same scenes from the file); other
-/// layouts, sizes and --gif work; broken folders, a missing encoder and a missing matplotlib give
-/// clear errors.
+/// layouts, sizes and --gif work; broken folders, a missing encoder, a missing drawing plugin and a
+/// missing matplotlib give clear errors; commands that draw nothing load no rendering library.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -15,6 +15,7 @@
 #include <string>
 
 #include "render/belief_log.h"
+#include "render/drawing.h"
 #include "render/renderer.h"
 #include "tests/support/cli.h"
 
@@ -176,6 +177,60 @@ TEST_F(RenderCli, MissingEncoderIsAClearErrorAndLeavesNothing) {
   EXPECT_NE(r.err.find("no H.264 encoder"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(out));
   EXPECT_FALSE(fs::exists(out.string() + ".partial"));
+}
+
+// The shared objects the dynamic loader opens for a command (glibc's LD_DEBUG=files trace).
+std::string loadedObjects(const std::string& args, const std::string& binary = kRolab) {
+  return rolab::test::runCommand("env -u DISPLAY LD_DEBUG=files " + binary + " " + args).err;
+}
+
+bool mentionsRendering(const std::string& trace) {
+  for (const char* lib : {"libOSMesa", "libopencv_", "libavcodec", "libgdal", "rolab_render.so"}) {
+    if (trace.find(lib) != std::string::npos) return true;
+  }
+  return false;
+}
+
+TEST_F(RenderCli, CommandsThatDrawNothingLoadNoRenderingLibrary) {
+  EXPECT_FALSE(mentionsRendering(loadedObjects("--help")));
+  const fs::path novideo = tmp_->path() / "trace_novideo";
+  EXPECT_FALSE(mentionsRendering(loadedObjects("run " + kShort + " --quiet --no-plots --no-video --out " + novideo.string())));
+  EXPECT_TRUE(fs::exists(novideo / "metrics.json"));
+  // A run that draws loads the plugin, and the plugin OSMesa and OpenCV.
+  const fs::path video = tmp_->path() / "trace_video";
+  const std::string trace = loadedObjects("run " + kShort + " --quiet --no-plots --out " + video.string());
+  EXPECT_NE(trace.find("rolab_render.so"), std::string::npos);
+  EXPECT_NE(trace.find("libOSMesa"), std::string::npos);
+  EXPECT_TRUE(fs::exists(video / "video.mp4"));
+}
+
+TEST_F(RenderCli, WithoutThePluginOnlyDrawingFailsNamingThePathTried) {
+  // The binary alone in a folder: no rolab_render.so beside it.
+  const fs::path bin = tmp_->path() / "alone";
+  fs::create_directories(bin);
+  fs::copy_file(kRolab, bin / "rolab");
+  fs::permissions(bin / "rolab", fs::perms::owner_all);
+  const std::string alone = (bin / "rolab").string();
+  const std::string plugin = (bin / kDrawingPluginFile).string();
+  const fs::path novideo = tmp_->path() / "alone_novideo";
+  Result r = rolab::test::runCommand(alone + " run " + kShort + " --quiet --no-plots --no-video --out " + novideo.string());
+  EXPECT_EQ(r.status, 0) << r.err;
+  const fs::path video = tmp_->path() / "alone_video";
+  r = rolab::test::runCommand(alone + " run " + kShort + " --quiet --no-plots --out " + video.string());
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("drawing plugin " + plugin + ": not found"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(video));
+  EXPECT_FALSE(fs::exists(video.string() + ".partial"));
+  const fs::path out = tmp_->path() / "alone_render";
+  r = rolab::test::runCommand(alone + " render " + run_.string() + " --quiet --out " + out.string());
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("drawing plugin " + plugin + ": not found"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out));
+  // Something that is not a loadable module in its place: the loader's reason is in the message.
+  std::ofstream(plugin) << "not a shared object\n";
+  r = rolab::test::runCommand(alone + " render " + run_.string() + " --quiet --out " + out.string());
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("drawing plugin " + plugin + ": cannot be loaded: "), std::string::npos) << r.err;
 }
 
 bool pythonHasMatplotlib() { return std::system("/usr/bin/python3 -c 'import matplotlib' >/dev/null 2>&1") == 0; }
