@@ -4,8 +4,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include "core/align2d.h"
+#include "eval/polyline_distance.h"
 
 namespace rolab::eval {
 
@@ -69,9 +71,11 @@ PathMetrics pathMetrics(const std::vector<TimedPose>& estimate, const std::vecto
   std::vector<Vec2> path;
   path.reserve(truth.size());
   for (const auto& t : truth) path.push_back(t.pose.translation());
+  // distanceToPolyline for every estimate, without visiting every truth segment for each.
+  const PolylineDistance to_path(std::move(path));
   double sum = 0.0, sum2 = 0.0;
   for (const auto& p : est) {
-    const double d = distanceToPolyline(p, path);
+    const double d = to_path(p);
     sum += d;
     sum2 += d * d;
   }
