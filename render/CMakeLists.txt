@@ -22,8 +22,12 @@ set_target_properties(rolab_render_plugin PROPERTIES PREFIX "" OUTPUT_NAME rolab
                       LIBRARY_OUTPUT_DIRECTORY ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
                       CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 target_link_libraries(rolab_render_plugin PRIVATE rolab_render_draw rolab_warnings rolab_codegen)
-# --no-undefined: a symbol the plugin lacks is a link error here, not a dlopen error at run time.
 # --as-needed: the plugin records only the libraries it calls (not all that OpenCV's targets name).
-target_link_options(rolab_render_plugin PRIVATE LINKER:--no-undefined LINKER:--as-needed)
+target_link_options(rolab_render_plugin PRIVATE LINKER:--as-needed)
+# --no-undefined: a symbol the plugin lacks is a link error here, not a dlopen error at run time.
+# Not with the sanitizers: clang leaves their runtime to the executable, so a module refers to it.
+if(NOT ROLAB_SANITIZE)
+  target_link_options(rolab_render_plugin PRIVATE LINKER:--no-undefined)
+endif()
 # Whatever links the loader gets the plugin built too (rolab, the tests that run it).
 add_dependencies(rolab_render rolab_render_plugin)
