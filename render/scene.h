@@ -1,9 +1,9 @@
 #pragma once
 /// @file scene.h
 /// @brief What a frame shows and how it is styled: the scene, the style, the RGB image, the error
-/// type of render/. Plain data, no GL or OpenCV: the belief log builds scenes from it in every
-/// command, and the drawing code (render/renderer.h, loaded as a plugin through render/drawing.h)
-/// turns them into pixels.
+/// type of render/. Plain data, no GL or OpenCV: the belief log and the scenes built from it need
+/// no drawing code, which (render/renderer.h, loaded as a plugin through render/drawing.h) turns
+/// them into pixels.
 ///
 /// Frame: world coordinates [m] are mapped to pixels so that RenderScene::view fits the image with
 /// equal scale on both axes (letter-boxed), x to the right and y up. Pixel coordinates are
