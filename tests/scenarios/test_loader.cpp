@@ -81,7 +81,7 @@ TEST_F(DefaultYaml, Estimators) {
 TEST_F(DefaultYaml, Output) {
   const OutputConfig& o = s().output;
   EXPECT_TRUE(o.video);
-  EXPECT_TRUE(o.frames);
+  EXPECT_FALSE(o.frames);  // the PNG sequence only when asked for: video.mp4 holds the frames
   EXPECT_EQ(o.width, 1280);
   EXPECT_EQ(o.height, 720);
   EXPECT_EQ(o.fps, 10.0);
