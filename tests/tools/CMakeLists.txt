@@ -8,3 +8,8 @@ target_include_directories(test_run_folders PRIVATE ${PROJECT_SOURCE_DIR})
 add_dependencies(test_run_folders rolab)
 rolab_add_test(bad_inputs SOURCES test_bad_inputs.cpp DEPS rolab::eval)
 add_dependencies(test_bad_inputs rolab)
+# A study as a Slurm job array (tools/slurm/) on a one-node cluster the test starts and stops: needs
+# root and the Debian packages slurm-wlm and munge (tools/dev.sh installs them), fails without them.
+add_test(NAME Slurm.StudyArrayMergesIntoTheLocalSummary
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_slurm.sh $<TARGET_FILE:rolab> ${PROJECT_SOURCE_DIR})
+set_tests_properties(Slurm.StudyArrayMergesIntoTheLocalSummary PROPERTIES TIMEOUT 300)
