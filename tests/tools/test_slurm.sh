@@ -24,7 +24,8 @@ fail() {
 log() { echo "test_slurm: $(awk -v a="$started" -v b="$EPOCHREALTIME" 'BEGIN { printf "%5.1f", b - a }') s: $*" >&2; }
 
 [ "$(id -u)" -eq 0 ] || fail "this test needs root (it starts munged, slurmctld and slurmd; CI runs as root)"
-for c in runuser munged munge unmunge slurmctld slurmd sbatch sinfo squeue scancel python3; do
+command -v runuser >/dev/null || fail "runuser not found (Debian package util-linux)"
+for c in munged munge unmunge slurmctld slurmd sbatch sinfo squeue scancel python3; do
   command -v "$c" >/dev/null ||
     fail "'$c' not found: install the Debian packages slurm-wlm and munge (bash tools/dev.sh installs them)"
 done
