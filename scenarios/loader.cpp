@@ -59,6 +59,51 @@ detail::Check<std::string> knownEstimator() {
   };
 }
 
+// The text as a C string literal would spell it: control characters become visible escapes.
+std::string visible(const std::string& text) {
+  std::string out;
+  for (const char ch : text) {
+    const auto c = static_cast<unsigned char>(ch);
+    if (c == '\t') {
+      out += "\\t";
+    } else if (c == '\n') {
+      out += "\\n";
+    } else if (c == '\r') {
+      out += "\\r";
+    } else if (c == 0) {
+      out += "\\0";
+    } else if (c < 0x20 || c == 0x7f) {
+      static const char kHex[] = "0123456789abcdef";
+      out += "\\x";
+      out += kHex[c >> 4];
+      out += kHex[c & 15];
+    } else {
+      out += ch;
+    }
+  }
+  return out;
+}
+
+bool plainFileName(const std::string& name) {
+  if (name.empty() || name == "." || name == "..") return false;
+  return std::none_of(name.begin(), name.end(), [](char ch) {
+    const auto c = static_cast<unsigned char>(ch);
+    return ch == '/' || c < 0x20 || c == 0x7f;
+  });
+}
+
+// The name becomes the default run folder (runs/<name>-seed<N>, runs/table-<name>): a '/' or a
+// '..' would put that folder anywhere on the disk, and a control character makes a name no
+// shell listing shows as it is.
+detail::Check<std::string> fileNameComponent() {
+  return [](const std::string& name) {
+    if (name.empty()) return std::string("must not be empty");
+    if (plainFileName(name)) return std::string();
+    return "expected a plain file name (no '/', not '.' or '..', no control characters), got '" + visible(name) +
+           "'; it names the run folder runs/<name>-seed<N>";
+  };
+}
+
 // ------------------------------------------------------------------ simulator value helpers ----
 
 // A probability that may be 0 (an effect switched off) or 1: in [0, 1].
@@ -697,7 +742,7 @@ const Section<Scenario>& scenarioSection() {
       {
           // Early: a newer file may have keys this rolab does not know; the version says why.
           early(required(F::value("version", &Scenario::version, supportedVersion()))),
-          F::value("name", &Scenario::name, nonEmpty()),
+          F::value("name", &Scenario::name, fileNameComponent()),
           required(F::value("seed", &Scenario::seed)),
           required(F::value("duration_s", [](auto& s) -> auto& { return s.sim.duration_s; }, positive())),
           required(F::value("dt_s", [](auto& s) -> auto& { return s.sim.dt_s; }, positive())),
@@ -734,9 +779,11 @@ YAML::Node parseDocument(const std::string& yaml, const std::string& file) {
   return root;
 }
 
+// The file's stem is one path component already, unless the file name itself is odd (a
+// control character, or a stem of "." or ".."); the run folder then gets a neutral name.
 std::string defaultName(const std::string& file) {
   const std::string stem = std::filesystem::path(file).stem().string();
-  return stem.empty() ? "scenario" : stem;
+  return plainFileName(stem) ? stem : "scenario";
 }
 
 // yaml-cpp may still throw for input we did not foresee; it carries a mark, so keep the format.

@@ -151,6 +151,20 @@ INSTANTIATE_TEST_SUITE_P(
                 "t.yaml:2:10: ", "unsupported version 2"}),
     caseName);
 
+// The name becomes the default run folder runs/<name>-seed<N>: it must be one plain path component.
+INSTANTIATE_TEST_SUITE_P(
+    Name, RejectedFile,
+    ::testing::Values(
+        BadFile{"NameClimbsOut", kMinimal + "name: ../../../x\n", "t.yaml:12:7: ",
+                "name: expected a plain file name (no '/', not '.' or '..', no control characters), got '../../../x'"},
+        BadFile{"NameAbsolute", kMinimal + "name: /abs/x\n", "t.yaml:12:7: ", "expected a plain file name"},
+        BadFile{"NameDotDot", kMinimal + "name: ..\n", "t.yaml:12:7: ", "got '..'"},
+        BadFile{"NameDot", kMinimal + "name: .\n", "t.yaml:12:7: ", "got '.'"},
+        BadFile{"NameEmpty", kMinimal + "name: \"\"\n", "t.yaml:12:7: ", "name: must not be empty"},
+        BadFile{"NameWithTab", kMinimal + "name: \"a\\tb\"\n", "t.yaml:12:7: ", "no control characters), got 'a\\tb'"},
+        BadFile{"NameWithNul", kMinimal + "name: \"a\\0b\"\n", "t.yaml:12:7: ", "got 'a\\0b'"}),
+    caseName);
+
 TEST(ScenarioError, CarriesItsParts) {
   const ScenarioError e("a.yaml", 3, 7, "bad");
   EXPECT_STREQ(e.what(), "a.yaml:3:7: bad");
