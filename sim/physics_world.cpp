@@ -25,6 +25,19 @@ constexpr double kFreeMotionTolRad = 1e-5;
 // Below this a ray has no direction; Box2D asserts on zero-length rays.
 constexpr double kMinRayLengthM = 1e-6;
 
+// sim_options.h states the engine's per-step limits for the loader's estimates; they must be Box2D's.
+static_assert(kPhysicsMaxTranslationM == static_cast<double>(b2_maxTranslation));
+static_assert(static_cast<float>(kPhysicsMaxRotationRad) == b2_maxRotation);
+
+// Whether Box2D would take one world step of h [s] at velocity (v, w) as it is: its island solver
+// scales the velocity down when h·|v| > b2_maxTranslation or h·|w| > b2_maxRotation, computed in
+// float exactly like this.
+bool withinOneWorldStep(float h, const b2Vec2& v, float w) {
+  const b2Vec2 translation = h * v;
+  const float rotation = h * w;
+  return b2Dot(translation, translation) <= b2_maxTranslationSquared && rotation * rotation <= b2_maxRotationSquared;
+}
+
 b2Vec2 toB2(double x, double y) { return {static_cast<float>(x), static_cast<float>(y)}; }
 
 // Collects every wall fixture along the ray. Wall fixtures carry their index + 1 as user data, so
@@ -122,9 +135,25 @@ Pose2 PhysicsWorld::step(const Pose2& world_T_robot, const DriveCommand& cmd, do
   // double truth never drift apart.
   body->SetTransform(toB2(world_T_robot.x, world_T_robot.y),
                      static_cast<float>(world_T_robot.theta));
-  body->SetLinearVelocity(toB2(cmd.v_mps * c, cmd.v_mps * s));
-  body->SetAngularVelocity(static_cast<float>(cmd.omega_radps));
-  impl_->world.Step(static_cast<float>(dt_s), kVelocityIterations, kPositionIterations);
+  const b2Vec2 velocity = toB2(cmd.v_mps * c, cmd.v_mps * s);
+  const auto omega = static_cast<float>(cmd.omega_radps);
+  // A step Box2D takes whole is one world step, as it always was (so every slower run is unchanged
+  // bit for bit); a faster one is split so that no world step is slowed down. The velocity keeps
+  // the step's starting heading in every sub-step: the sub-steps add up to the same "move v·dt,
+  // then turn ω·dt" as one step, and the robot pushes on after a contact as a driven robot does.
+  std::size_t substeps = 1;
+  if (!withinOneWorldStep(static_cast<float>(dt_s), velocity, omega)) {
+    const double n = physicsSubsteps(cmd.v_mps, cmd.omega_radps, dt_s);
+    ROLAB_ASSERT(n < 1e9, "a step needs too many physics sub-steps (the scenario loader's limits prevent this)");
+    substeps = std::max<std::size_t>(2, static_cast<std::size_t>(n));
+    while (!withinOneWorldStep(static_cast<float>(dt_s / static_cast<double>(substeps)), velocity, omega)) ++substeps;
+  }
+  const auto h = static_cast<float>(dt_s / static_cast<double>(substeps));
+  for (std::size_t k = 0; k < substeps; ++k) {
+    body->SetLinearVelocity(velocity);
+    body->SetAngularVelocity(omega);
+    impl_->world.Step(h, kVelocityIterations, kPositionIterations);
+  }
 
   // Box2D integrates position then angle with the velocities above (symplectic Euler); this is
   // the same step in double. Using it while nothing touches the robot keeps the truth free of
@@ -134,10 +163,14 @@ Pose2 PhysicsWorld::step(const Pose2& world_T_robot, const DriveCommand& cmd, do
                     world_T_robot.theta + cmd.omega_radps * dt_s);
   const b2Vec2 p = body->GetPosition();
   const double angle = body->GetAngle();
+  // Each sub-step rounds the float position once more; the float angle's rounding grows the same way.
+  const double rounding = static_cast<double>(substeps);
   const double tol_m =
-      kFreeMotionTolM + 8.0 * FLT_EPSILON * (std::abs(exact.x) + std::abs(exact.y));
+      kFreeMotionTolM + 8.0 * rounding * FLT_EPSILON * (std::abs(exact.x) + std::abs(exact.y));
+  const double tol_rad =
+      kFreeMotionTolRad + (rounding - 1.0) * 4.0 * FLT_EPSILON * (std::abs(world_T_robot.theta) + std::abs(cmd.omega_radps * dt_s));
   const bool deflected = std::hypot(p.x - exact.x, p.y - exact.y) > tol_m ||
-                         std::abs(wrapAngle(angle - exact.theta)) > kFreeMotionTolRad;
+                         std::abs(wrapAngle(angle - exact.theta)) > tol_rad;
   impl_->last_contact = deflected || impl_->robotTouching();
   if (!impl_->last_contact) return exact;
   return {p.x, p.y, angle};

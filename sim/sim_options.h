@@ -3,6 +3,8 @@
 /// @brief The simulator's options (scenario keys world, robot, beacons, sensors, odometry,
 /// odometry_errors, dt_s, duration_s): plain structs with defaults, filled and validated by the
 /// YAML loader (scenarios/). Units in brackets; ranges of valid values after the text.
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -75,6 +77,24 @@ struct RobotConfig {
   double max_accel_mps2 = 0.0;      ///< [m/s²] limit on |dv/dt|, >= 0; 0: no limit
   double max_angular_accel_radps2 = 0.0;  ///< [rad/s²] limit on |dω/dt|, >= 0; 0: no limit
 };
+
+/// The physics engine (Box2D 2.4) moves a body by at most kPhysicsMaxTranslationM and turns it by
+/// at most kPhysicsMaxRotationRad in one world step, and silently slows a faster body down to that.
+/// The simulator therefore integrates a step in physicsSubsteps() world steps, so that a robot (or
+/// a beacon carrier) moves at its commanded speed and turn rate whatever dt_s.
+inline constexpr double kPhysicsMaxTranslationM = 2.0;                 ///< [m] per world step
+inline constexpr double kPhysicsMaxRotationRad = 1.5707963267948966;  ///< [rad] per world step (π/2)
+
+/// Number of world steps (>= 1) for a step of `dt_s` [s] at forward speed |v_mps| [m/s] and turn rate
+/// |omega_radps| [rad/s]: 1 while the step is within both limits, else enough steps that each stays
+/// 1 % inside them (margin for the engine's single-precision test). A double, so that an estimate for
+/// absurd requests (the scenario loader's limits) cannot overflow.
+inline double physicsSubsteps(double v_mps, double omega_radps, double dt_s) {
+  const double move = std::abs(v_mps) * dt_s, turn = std::abs(omega_radps) * dt_s;
+  if (move <= kPhysicsMaxTranslationM && turn <= kPhysicsMaxRotationRad) return 1.0;
+  constexpr double kMargin = 0.99;
+  return std::ceil(std::max(move / (kMargin * kPhysicsMaxTranslationM), turn / (kMargin * kPhysicsMaxRotationRad)));
+}
 
 // ---------------------------------------------------------------------------------- beacons ----
 enum class BeaconMotionKind : std::uint8_t {

@@ -156,6 +156,66 @@ TEST(Kinematics, ScriptedVelocitiesAreExecutedExactly) {
   }
 }
 
+// Box2D 2.4 moves a body at most 2 m and turns it at most π/2 per world step (b2_maxTranslation,
+// b2_maxRotation) and silently scales a faster velocity down. The simulated robot must still drive
+// the commanded unicycle step: without contact the truth is that step in double precision, so after
+// k steps of length v·dt along a straight line the position is k·v·dt to the rounding of k sums
+// (well under 1e-12 m at these sizes) and each step's turn is ω·dt to rounding.
+struct FastDrive {
+  const char* name;
+  double dt_s, v_mps, omega_radps;
+};
+
+class FastRobot : public ::testing::TestWithParam<FastDrive> {};
+
+TEST_P(FastRobot, DrivesTheRequestedSpeedAndTurnRate) {
+  const FastDrive d = GetParam();
+  SimConfig c = quietConfig();
+  c.dt_s = d.dt_s;
+  c.duration_s = 10.0 * d.dt_s;  // ten steps
+  c.robot.path.kind = PathKind::kScript;
+  c.robot.path.segments = {{c.duration_s, d.v_mps, d.omega_radps}};
+  c.robot.speed_mps = d.v_mps;
+  c.robot.max_turn_rate_radps = std::max(d.omega_radps, 1.0);
+  SimulatedSource source(c, 1);
+  drain(source);
+  const auto& h = source.truthHistory();
+  ASSERT_EQ(h.size(), 11u);
+  for (std::size_t k = 1; k < h.size(); ++k) {
+    const Odometry step = trueIncrement(h[k - 1].pose, h[k].pose);
+    EXPECT_NEAR(step.distance_m, d.v_mps * d.dt_s, 1e-12) << "step " << k;  // v·dt, not Box2D's 2 m
+    EXPECT_NEAR(step.dtheta_rad, wrapAngle(d.omega_radps * d.dt_s), 1e-12) << "step " << k;
+  }
+  if (d.omega_radps == 0.0) {
+    EXPECT_NEAR(h.back().pose.x, 10.0 * d.v_mps * d.dt_s, 1e-12);  // straight along +x
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Kinematics, FastRobot,
+    ::testing::Values(FastDrive{"ThreeMetresPerStep", 1.0, 3.0, 0.0},   // was 2 m per step
+                      FastDrive{"FiftyMetresPerSecond", 0.1, 50.0, 0.0},  // was 20 m/s
+                      FastDrive{"ExactlyTwoMetresPerStep", 0.1, 20.0, 0.0},  // Box2D's limit itself: one world step
+                      FastDrive{"ThreeRadiansPerStep", 1.0, 0.5, 3.0},  // was π/2 per step
+                      FastDrive{"BothLimits", 1.0, 7.0, 2.5}),
+    [](const ::testing::TestParamInfo<FastDrive>& p) { return std::string(p.param.name); });
+
+// A wall still stops a robot that crosses several of Box2D's 2 m limits in one step.
+TEST(Kinematics, FastRobotStillStopsAtAWall) {
+  SimConfig c = quietConfig();
+  c.robot.waypoints = {{40.0, 0.0}};
+  c.robot.speed_mps = 50.0;  // 5 m per 0.1 s step
+  c.robot.radius_m = 0.2;
+  c.world.walls = {{{13.0, -2.0}, {13.0, 2.0}, 0.2}};  // face at x = 12.9
+  SimulatedSource source(c, 1);
+  drain(source);
+  double max_x = -1e9;
+  for (const TruthSample& s : source.truthHistory()) max_x = std::max(max_x, s.pose.x);
+  // As in SimMotion.WallInFrontStopsTheRobot: the centre stops one radius before the face.
+  EXPECT_LT(max_x, 13.0);
+  EXPECT_NEAR(source.truthHistory().back().pose.x, 12.7, 0.02);
+}
+
 TEST(Kinematics, FollowerFactoryMatchesThePathKind) {
   RobotConfig r;
   r.waypoints = {{1.0, 0.0}};
