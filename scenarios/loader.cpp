@@ -736,6 +736,101 @@ void checkRadioIds(const Reader& reader, const Cursor& at, Scenario& scenario) {
   }
 }
 
+// ------------------------------------------------------------------------- world bounds ----
+// The world's bounds frame the view and the evaluation; nothing physical keeps the robot or a
+// beacon inside them, so a start, goal or beacon outside would silently take the run off the
+// picture. Points on the edge count as inside.
+
+bool insideBounds(const WorldConfig& world, const Vec2& p) {
+  return (p.array() >= world.bounds_min.array()).all() && (p.array() <= world.bounds_max.array()).all();
+}
+
+std::string boundsText(const WorldConfig& world) {
+  return "the world bounds min " + detail::showValue(world.bounds_min) + ", max " + detail::showValue(world.bounds_max) +
+         " (world.bounds)";
+}
+
+void requireInside(const Reader& reader, const Cursor& at, const WorldConfig& world, const Vec2& p) {
+  if (!insideBounds(world, p)) reader.fail(at, detail::showValue(p) + " is outside " + boundsText(world));
+}
+
+// A disc (a circle path, a random walk's reach) must fit inside the bounds; reported at its radius.
+void requireDiscInside(const Reader& reader, const Cursor& radius_at, const WorldConfig& world, const char* what,
+                       const Vec2& center, double radius) {
+  const Vec2 lo = center.array() - radius, hi = center.array() + radius;
+  if (insideBounds(world, lo) && insideBounds(world, hi)) return;
+  reader.fail(radius_at, std::string("the ") + what + " around " + detail::showValue(center) + " of radius " +
+                             detail::showValue(radius) + " m reaches " + detail::showValue(lo) + ".." +
+                             detail::showValue(hi) + ", outside " + boundsText(world));
+}
+
+void requireAllInside(const Reader& reader, const Cursor& list, const WorldConfig& world, const std::vector<Vec2>& points) {
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (!insideBounds(world, points[i])) requireInside(reader, list.entry(i), world, points[i]);
+  }
+}
+
+// What a path source drives to, for the kinds that use it (a dumped scenario lists the unused keys
+// with their defaults, which need not fit a small world). A script is open loop: where it ends is
+// known only by driving it.
+void checkPathInside(const Reader& reader, const Cursor& path_at, const WorldConfig& world, const RobotConfig& robot) {
+  const PathConfig& path = robot.path;
+  switch (path.kind) {
+    case PathKind::kWaypoints:
+    case PathKind::kPolygon:
+      requireAllInside(reader, path_at.at("waypoints"), world, robot.waypoints);
+      break;
+    case PathKind::kCircle:
+      requireInside(reader, path_at.at("center"), world, path.center);
+      requireDiscInside(reader, path_at.at("radius_m"), world, "circle", path.center, path.radius_m);
+      break;
+    case PathKind::kLawnmower:
+      requireInside(reader, path_at.at("min"), world, path.area_min);
+      requireInside(reader, path_at.at("max"), world, path.area_max);
+      break;
+    case PathKind::kScript:
+      break;
+  }
+}
+
+void checkInsideWorld(const Reader& reader, const Cursor& at, const Scenario& scenario) {
+  const SimConfig& sim = scenario.sim;
+  const Cursor robot = at.at("robot");
+  const Cursor start = robot.at("start");
+  if (!insideBounds(sim.world, sim.robot.start.translation())) {
+    const std::string where = start.path == robot.path ? "the default start pose " : "";
+    reader.fail(start, where + detail::showValue(sim.robot.start.translation()) + " is outside " + boundsText(sim.world));
+  }
+  checkPathInside(reader, robot.at("path"), sim.world, sim.robot);
+  // One walk along the list (entry(i) would walk it from the start for every beacon).
+  const Cursor list = at.at("beacons");
+  std::size_t i = 0;
+  for (const YAML::Node& element : list.node) {
+    const BeaconConfig& b = sim.beacons[i];
+    const Cursor beacon = list.child(YAML::Node(), element, std::to_string(i++));
+    requireInside(reader, beacon.at("position"), sim.world, b.position);
+    const Cursor motion = beacon.at("motion");
+    switch (b.motion.kind) {
+      case BeaconMotionKind::kStatic:
+        break;
+      case BeaconMotionKind::kWaypoints:
+        requireAllInside(reader, motion.at("waypoints"), sim.world, b.motion.waypoints);
+        break;
+      case BeaconMotionKind::kRandomWalk:
+        requireDiscInside(reader, motion.at("radius_m"), sim.world, "disc", b.position, b.motion.radius_m);
+        break;
+      case BeaconMotionKind::kCarried:
+        checkPathInside(reader, motion.at("carrier").at("path"), sim.world, b.motion.carrier);
+        break;
+    }
+  }
+}
+
+void checkScenario(const Reader& reader, const Cursor& at, Scenario& scenario) {
+  checkRadioIds(reader, at, scenario);
+  checkInsideWorld(reader, at, scenario);
+}
+
 const Section<Scenario>& scenarioSection() {
   using F = Fields<Scenario>;
   static const Section<Scenario> section(
@@ -748,17 +843,23 @@ const Section<Scenario>& scenarioSection() {
           required(F::value("dt_s", [](auto& s) -> auto& { return s.sim.dt_s; }, positive())),
           F::section("world", [](auto& s) -> auto& { return s.sim.world; }, worldSection()),
           required(F::section("robot", [](auto& s) -> auto& { return s.sim.robot; }, robotSection())),
+          // Not empty: with nothing to range to there is nothing to estimate (and ekf-loc cannot start).
           required(F::list("beacons", [](auto& s) -> auto& { return s.sim.beacons; }, beaconSection(),
-                           detail::uniqueBy<BeaconConfig>("id", "beacon id",
-                                                          [](const BeaconConfig& b) { return b.id; }))),
+                           detail::allOf<BeaconConfig>(detail::notEmptyList<BeaconConfig>("beacon"),
+                                                       detail::uniqueBy<BeaconConfig>(
+                                                           "id", "beacon id", [](const BeaconConfig& b) { return b.id; })))),
           F::section("sensors", &Scenario::sim, sensorsSection()),
           F::section("odometry", &Scenario::sim, odometrySection()),
+          // Not empty: `rolab run` runs the estimators on the frames and `rolab table` takes its
+          // settings from the first; a run without one would write a dataset and no estimate.
           required(F::list("estimators", &Scenario::estimators, estimatorSection(),
-                           detail::uniqueBy<EstimatorSpec>("label", "estimator label",
-                                                           [](const EstimatorSpec& e) { return e.label; }))),
+                           detail::allOf<EstimatorSpec>(
+                               detail::notEmptyList<EstimatorSpec>("estimator"),
+                               detail::uniqueBy<EstimatorSpec>("label", "estimator label",
+                                                               [](const EstimatorSpec& e) { return e.label; })))),
           F::section("output", &Scenario::output, outputSection()),
       },
-      checkRadioIds);
+      checkScenario);
   return section;
 }
 

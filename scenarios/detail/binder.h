@@ -142,6 +142,15 @@ ListCheck<U> notEmptyList(std::string what) {
   };
 }
 
+/// Runs `first`, then `second` (e.g. non-empty, then unique).
+template <class U>
+ListCheck<U> allOf(ListCheck<U> first, ListCheck<U> second) {
+  return [first, second](const Reader& reader, const Cursor& list, const std::vector<U>& items) {
+    first(reader, list, items);
+    second(reader, list, items);
+  };
+}
+
 /// Rejects two entries with the same key(entry). `key_name` is the map key to point at.
 template <class U, class KeyOf>
 ListCheck<U> uniqueBy(std::string key_name, std::string what, KeyOf key_of) {

@@ -165,6 +165,56 @@ INSTANTIATE_TEST_SUITE_P(
         BadFile{"NameWithNul", kMinimal + "name: \"a\\0b\"\n", "t.yaml:12:7: ", "got 'a\\0b'"}),
     caseName);
 
+// Empty lists that would leave nothing to range to or nothing to run. A missing key is "Missing/*".
+INSTANTIATE_TEST_SUITE_P(
+    EmptyLists, RejectedFile,
+    ::testing::Values(
+        BadFile{"NoBeacons", replaced(kMinimal, "beacons:\n  - {id: 1, position: [0, 5]}", "beacons: []"), "t.yaml:8:10: ",
+                "beacons: expected at least one beacon"},
+        BadFile{"NoEstimators", replaced(kMinimal, "estimators:\n  - name: ekf-loc", "estimators: []"), "t.yaml:10:13: ",
+                "estimators: expected at least one estimator"}),
+    caseName);
+
+// Everything the robot and the beacons are placed at or sent to lies inside world.bounds (default
+// [-10, -10]..[10, 10]); the message points at the entry and gives the bounds.
+const std::string kBounds = "min [-10, -10], max [10, 10]";
+const std::string kCarried =
+    "  - id: 2\n"                                    // 10, after kMinimal's beacon
+    "    position: [1, 1]\n"                         // 11
+    "    motion:\n"                                  // 12
+    "      type: carried\n"                          // 13
+    "      carrier:\n"                               // 14
+    "        path: {waypoints: [[2, 2], [2, 40]]}\n";  // 15
+
+INSTANTIATE_TEST_SUITE_P(
+    WorldBounds, RejectedFile,
+    ::testing::Values(
+        BadFile{"BeaconOutside", replaced(kMinimal, "position: [0, 5]", "position: [0, 50]"), "t.yaml:9:23: ",
+                "beacons.0.position: [0, 50] is outside the world bounds " + kBounds},
+        BadFile{"StartOutside", replaced(kMinimal, "robot:\n", "robot:\n  start: {x: 20, y: 0, theta: 0}\n"),
+                "t.yaml:6:10: ", "robot.start: [20, 0] is outside the world bounds " + kBounds},
+        BadFile{"WaypointOutside", replaced(kMinimal, "[[1, 0]]", "[[1, 0], [-30, 2]]"), "t.yaml:7:25: ",
+                "robot.path.waypoints.1: [-30, 2] is outside the world bounds " + kBounds},
+        BadFile{"CircleLeaves", replaced(kMinimal, "waypoints: [[1, 0]]", "{type: circle, center: [2, 0], radius_m: 9}"),
+                "t.yaml:7:46: ", "robot.path.radius_m: the circle around [2, 0] of radius 9 m reaches [-7, -9]..[11, 9], "
+                "outside the world bounds " + kBounds},
+        BadFile{"LawnmowerAreaOutside",
+                replaced(kMinimal, "waypoints: [[1, 0]]", "type: lawnmower\n    min: [-5, -5]\n    max: [5, 12]"),
+                "t.yaml:9:10: ", "robot.path.max: [5, 12] is outside the world bounds " + kBounds},
+        BadFile{"BeaconWaypointOutside",
+                replaced(kMinimal, "{id: 1, position: [0, 5]}",
+                         "{id: 1, position: [0, 5], motion: {type: waypoints, waypoints: [[0, 11]]}}"),
+                "t.yaml:9:69: ", "beacons.0.motion.waypoints.0: [0, 11] is outside the world bounds " + kBounds},
+        BadFile{"RandomWalkLeaves",
+                replaced(kMinimal, "{id: 1, position: [0, 5]}",
+                         "{id: 1, position: [0, 9], motion: {type: random_walk, radius_m: 2}}"),
+                "t.yaml:9:69: ", "beacons.0.motion.radius_m: the disc around [0, 9] of radius 2 m reaches [-2, 7]..[2, 11], "
+                "outside the world bounds " + kBounds},
+        BadFile{"CarrierWaypointOutside",
+                replaced(kMinimal, "  - {id: 1, position: [0, 5]}\n", "  - {id: 1, position: [0, 5]}\n" + kCarried),
+                "t.yaml:15:36: ", "beacons.1.motion.carrier.path.waypoints.1: [2, 40] is outside the world bounds " + kBounds}),
+    caseName);
+
 TEST(ScenarioError, CarriesItsParts) {
   const ScenarioError e("a.yaml", 3, 7, "bad");
   EXPECT_STREQ(e.what(), "a.yaml:3:7: bad");

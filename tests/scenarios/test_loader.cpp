@@ -1,7 +1,14 @@
 // Loading valid scenarios: default.yaml's values, the option structs' defaults, file handling.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <vector>
+
 #include "scenario_fixtures.h"
+#include "scenarios/study.h"
 
 namespace rolab::scenarios::testing {
 namespace {
@@ -115,6 +122,51 @@ TEST(Loader, MissingFileIsAnError) {
     EXPECT_TRUE(hasError(e.what(), "/nonexistent/x.yaml: ", "cannot read the scenario file"));
     EXPECT_EQ(e.line(), 0);
   }
+}
+
+TEST(Loader, PointsOnTheWorldBoundsAreInside) {
+  const Scenario s = loadScenarioString(
+      kMinimal + "world:\n  bounds: {min: [-1, 0], max: [1, 5]}\n", "t.yaml",
+      {"robot.start.x=-1", "robot.path.waypoints=[[1, 5]]", "beacons.0.position=[0, 5]"});
+  EXPECT_EQ(s.sim.robot.waypoints[0], Vec2(1.0, 5.0));
+}
+
+std::vector<std::string> filesIn(const std::string& folder) {
+  std::vector<std::string> paths;
+  for (const auto& entry : std::filesystem::directory_iterator(std::string(ROLAB_SOURCE_DIR) + "/" + folder)) {
+    if (entry.path().extension() == ".yaml") paths.push_back(entry.path().string());
+  }
+  std::sort(paths.begin(), paths.end());
+  return paths;
+}
+
+// Each check the loader gains (world bounds, limits) must leave every scenario rolab ships, every
+// study's variations and the test scenarios of other modules loadable as they are.
+TEST(Loader, EveryShippedScenarioAndStudyLoads) {
+  const std::vector<std::string> scenarios = filesIn("scenarios");
+  EXPECT_GE(scenarios.size(), 8u);
+  for (const std::string& path : scenarios) EXPECT_NO_THROW(loadScenarioFile(path)) << path;
+  for (const char* path : {"tests/tools/short.yaml", "tests/render/short_rbpf.yaml"}) {
+    EXPECT_NO_THROW(loadScenarioFile(std::string(ROLAB_SOURCE_DIR) + "/" + path)) << path;
+  }
+  // scenarios/studies holds study files (a top-level `runs:` key) and the scenarios they name.
+  int studies = 0;
+  for (const std::string& path : filesIn("scenarios/studies")) {
+    std::ifstream in(path);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const bool study = text.rfind("runs:", 0) == 0 || text.find("\nruns:") != std::string::npos;
+    studies += study;
+    try {
+      if (study) {
+        loadStudyFile(path);  // loads its scenario with each variation's overrides
+      } else {
+        loadScenarioFile(path);
+      }
+    } catch (const ScenarioError& e) {
+      ADD_FAILURE() << e.what();
+    }
+  }
+  EXPECT_GE(studies, 1);
 }
 
 }  // namespace
