@@ -19,7 +19,10 @@ namespace rolab::sim {
 /// The caller owns the true pose. step() returns the pose after one step of the unicycle command:
 /// without contact that is the exact (double precision) unicycle step, move `v·dt` along the
 /// heading and then turn `ω·dt`, which is what Box2D integrates too, only in float; when a wall
-/// touched or deflected the robot it is Box2D's resolved pose.
+/// touched or deflected the robot it is Box2D's resolved pose. A step that moves more than
+/// kPhysicsMaxTranslationM or turns more than kPhysicsMaxRotationRad (sim_options.h), which Box2D
+/// would silently slow down, is integrated in physicsSubsteps() world steps with the velocity
+/// along the step's starting heading: the same step, and contacts are resolved in every sub-step.
 class PhysicsWorld {
  public:
   PhysicsWorld(const WorldConfig& world, const RobotConfig& robot);
