@@ -7,7 +7,9 @@
 #include <charconv>
 #include <cmath>
 #include <limits>
+#include <string_view>
 #include <system_error>
+#include <unordered_map>
 
 #include "core/suggest.h"
 #include "scenarios/loader.h"
@@ -270,15 +272,16 @@ std::vector<SectionBase::Entry> SectionBase::entries(const Reader& reader, const
   if (!at.node.IsMap()) reader.fail(at, "expected a map, got " + describe(at.node));
   // yaml-cpp keeps every pair of a map, duplicates included, but lookups see only the first: walk
   // the pairs ourselves so that a repeated key is an error rather than a silently ignored line.
+  // The first occurrence of each name is found by hash: a pasted map of 10^5 keys stays linear.
+  std::unordered_map<std::string_view, std::size_t> first;  // views into the nodes' scalars, which `all` keeps alive
   for (const auto& pair : at.node) {
     const YAML::Node key = pair.first;
     if (!key.IsScalar()) reader.failAt(key, "expected a key name, got " + describe(key));
     const FieldInfo* info = find(key.Scalar());
-    const auto earlier = std::find_if(all.begin(), all.end(),
-                                      [&key](const Entry& e) { return e.key.Scalar() == key.Scalar(); });
-    const bool repeated = earlier != all.end();
+    const auto [earlier, inserted] = first.emplace(key.Scalar(), all.size());
+    const bool repeated = !inserted;
     all.push_back({key, pair.second, info ? static_cast<std::size_t>(info - infos_.data()) : kNoField,
-                   repeated ? earlier->key : YAML::Node(), repeated});
+                   repeated ? all[earlier->second].key : YAML::Node(), repeated});
   }
   return all;
 }

@@ -16,6 +16,7 @@
 #include <string>
 #include <string_view>
 #include <type_traits>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -151,18 +152,20 @@ ListCheck<U> allOf(ListCheck<U> first, ListCheck<U> second) {
   };
 }
 
-/// Rejects two entries with the same key(entry). `key_name` is the map key to point at.
+/// Rejects two entries with the same key(entry): the first entry whose key an earlier one has, and
+/// the first of those earlier ones. One pass with a hash map (key_of is called once per entry), so
+/// a list of 10^5 beacons costs 10^5 lookups, not 10^10 comparisons.
 template <class U, class KeyOf>
 ListCheck<U> uniqueBy(std::string key_name, std::string what, KeyOf key_of) {
-  return [key_name, what, key_of](const Reader& reader, const Cursor& list,
-                                  const std::vector<U>& items) {
-    for (std::size_t i = 1; i < items.size(); ++i) {
-      for (std::size_t j = 0; j < i; ++j) {
-        const auto& key = key_of(items[i]);
-        if (key != key_of(items[j])) continue;
-        reader.fail(list.entry(i).at(key_name), "duplicate " + what + " " + showValue(key) +
-                                                    " (also used by " + list.entry(j).path + ")");
-      }
+  return [key_name, what, key_of](const Reader& reader, const Cursor& list, const std::vector<U>& items) {
+    using Key = std::remove_cvref_t<std::invoke_result_t<KeyOf, const U&>>;
+    std::unordered_map<Key, std::size_t> first;
+    first.reserve(items.size());
+    for (std::size_t i = 0; i < items.size(); ++i) {
+      const auto [at, inserted] = first.emplace(key_of(items[i]), i);
+      if (inserted) continue;
+      reader.fail(list.entry(i).at(key_name), "duplicate " + what + " " + showValue(at->first) + " (also used by " +
+                                                  list.entry(at->second).path + ")");
     }
   };
 }
