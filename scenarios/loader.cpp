@@ -5,11 +5,15 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <initializer_list>
 #include <sstream>
+#include <string_view>
 #include <utility>
 
 #include "core/suggest.h"
@@ -826,9 +830,194 @@ void checkInsideWorld(const Reader& reader, const Cursor& at, const Scenario& sc
   }
 }
 
+// -------------------------------------------------------------------------------- limits ----
+// Each estimate is a product of the scenario's numbers. The key reported is the factor furthest
+// above its typical value (the option's default; for the beacon count the largest shipped
+// scenario's, about 20), which is the number a typo or a slip of the exponent made huge; the
+// message spells out the whole product so the other factors are in view too.
+
+const Section<LimitsConfig>& limitsSection() {
+  using F = Fields<LimitsConfig>;
+  static const Section<LimitsConfig> section({
+      F::value("max_steps", &LimitsConfig::max_steps, positive()),
+      F::value("max_ranges", &LimitsConfig::max_ranges, positive()),
+      F::value("max_particle_beacons", &LimitsConfig::max_particle_beacons, positive()),
+      F::value("max_ekf_covariance", &LimitsConfig::max_ekf_covariance, positive()),
+  });
+  return section;
+}
+
+constexpr double kTypicalBeacons = 20.0;
+
+// An estimate to three digits: it is a count the user compares with a limit, not a value to reuse.
+std::string approx(double value) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.3g", value);
+  return buffer;
+}
+
+std::string beaconsText(std::size_t n) { return std::to_string(n) + (n == 1 ? " beacon" : " beacons"); }
+
+std::string exceeds(const char* limit, double value) {
+  return " exceed limits." + std::string(limit) + " = " + detail::showValue(value) + "; raise limits." + limit +
+         " to run this";
+}
+
+// Index of the largest ratio (the first on a tie).
+std::size_t dominant(std::initializer_list<double> ratios) {
+  return static_cast<std::size_t>(std::max_element(ratios.begin(), ratios.end()) - ratios.begin());
+}
+
+void checkSteps(const Reader& reader, const Cursor& at, const Scenario& scenario) {
+  const SimConfig& sim = scenario.sim;
+  const LimitsConfig& limits = scenario.limits;
+  // As SimulatedSource counts its frames.
+  const double steps = std::round(sim.duration_s / sim.dt_s);
+  // The body that needs the most physics sub-steps per step: the robot, or a beacon's carrier.
+  double substeps = physicsSubsteps(sim.robot.speed_mps, sim.robot.max_turn_rate_radps, sim.dt_s);
+  std::size_t carrier = sim.beacons.size();  // none
+  for (std::size_t i = 0; i < sim.beacons.size(); ++i) {
+    const BeaconMotionConfig& m = sim.beacons[i].motion;
+    if (m.kind != BeaconMotionKind::kCarried) continue;
+    const double n = physicsSubsteps(m.carrier.speed_mps, m.carrier.max_turn_rate_radps, sim.dt_s);
+    if (n > substeps) substeps = n, carrier = i;
+  }
+  const double total = steps * substeps;
+  if (total <= limits.max_steps) return;
+
+  const std::string product = detail::showValue(sim.duration_s) + " s / " + detail::showValue(sim.dt_s) + " s";
+  const std::size_t blame = dominant({sim.duration_s / SimConfig{}.duration_s, SimConfig{}.dt_s / sim.dt_s, substeps});
+  if (substeps <= 1.0 || blame != 2) {
+    const std::string message = product + " = " + approx(total) + " simulation steps (duration_s / dt_s" +
+                                (substeps > 1.0 ? " × " + approx(substeps) + " physics sub-steps" : std::string()) + ")" +
+                                exceeds("max_steps", limits.max_steps);
+    reader.fail(at.at(blame == 0 ? "duration_s" : "dt_s"), message);
+  }
+  const bool on_carrier = carrier < sim.beacons.size();
+  const RobotConfig& body = on_carrier ? sim.beacons[carrier].motion.carrier : sim.robot;
+  const Cursor owner = on_carrier ? at.at("beacons").entry(carrier).at("motion").at("carrier") : at.at("robot");
+  const double move = body.speed_mps * sim.dt_s, turn = body.max_turn_rate_radps * sim.dt_s;
+  const bool by_turn = turn / kPhysicsMaxRotationRad > move / kPhysicsMaxTranslationM;
+  const Cursor key = owner.at(by_turn ? "max_turn_rate_radps" : "speed_mps");
+  const std::string key_name = owner.path + (by_turn ? ".max_turn_rate_radps" : ".speed_mps");
+  const std::string why = by_turn ? key_name + " × dt_s = " + approx(turn) + " rad per step, at most π/2 each"
+                                  : key_name + " × dt_s = " + approx(move) + " m per step, at most " +
+                                        detail::showValue(kPhysicsMaxTranslationM) + " m each";
+  reader.fail(key, product + " × " + approx(substeps) + " physics sub-steps = " + approx(total) +
+                       " simulation steps (duration_s / dt_s × sub-steps: " + why + ")" +
+                       exceeds("max_steps", limits.max_steps));
+}
+
+// The deepest node the file has along a dotted key ("sensors.uwb.rate_hz"): the key itself, or the
+// section that would hold it when the default is in use.
+Cursor deepest(const Cursor& at, std::string_view key) {
+  const std::size_t dot = std::min(key.find('.'), key.size());
+  const Cursor next = at.at(key.substr(0, dot));
+  if (next.path == at.path || dot == key.size()) return next;
+  return deepest(next, key.substr(dot + 1));
+}
+
+// One sensor's share of the ranges: slots × links per slot.
+struct RangeTerm {
+  double count = 0.0;
+  std::string what;      // "UWB ranges to the robot"
+  std::string rate_key;  // "sensors.uwb.rate_hz"
+  double rate_hz = 0.0, rate_ratio = 0.0;
+  double links = 0.0, links_ratio = 0.0;
+  std::string links_text;  // "5 beacons", "10 beacon pairs"
+};
+
+void checkRanges(const Reader& reader, const Cursor& at, const Scenario& scenario) {
+  const SimConfig& sim = scenario.sim;
+  const double n = static_cast<double>(sim.beacons.size());
+  const auto slots = [&sim](double rate_hz) { return std::floor(sim.duration_s * rate_hz) + 1.0; };
+  std::vector<RangeTerm> terms;
+  const auto add = [&](const char* what, const char* key, double rate_hz, double default_rate_hz, bool all,
+                       bool pairs) {
+    RangeTerm t;
+    t.what = what;
+    t.rate_key = key;
+    t.rate_hz = rate_hz;
+    t.rate_ratio = rate_hz / default_rate_hz;
+    if (pairs) {
+      t.links = all ? n * (n - 1.0) / 2.0 : n - 1.0;
+      t.links_ratio = t.links / (all ? kTypicalBeacons * (kTypicalBeacons - 1.0) / 2.0 : kTypicalBeacons - 1.0);
+      t.links_text = approx(t.links) + (all ? " beacon pairs" : " beacons per slot");
+    } else {
+      t.links = all ? n : 1.0;
+      t.links_ratio = all ? n / kTypicalBeacons : 0.0;
+      t.links_text = all ? beaconsText(sim.beacons.size()) : "1 beacon per slot";
+    }
+    t.count = slots(rate_hz) * t.links;
+    terms.push_back(t);
+  };
+  if (sim.uwb.enabled) {
+    add("UWB ranges to the robot", "sensors.uwb.rate_hz", sim.uwb.rate_hz, UwbConfig{}.rate_hz,
+        sim.uwb.polling == Polling::kAll, false);
+  }
+  const BeaconRangingConfig& b2b = sim.uwb.beacon_to_beacon;
+  if (b2b.enabled) {
+    add("beacon-to-beacon ranges", "sensors.uwb.beacon_to_beacon.rate_hz", b2b.rate_hz, BeaconRangingConfig{}.rate_hz,
+        b2b.polling == Polling::kAll, true);
+  }
+  if (sim.sonar.enabled) {
+    add("sonar ranges", "sensors.sonar.rate_hz", sim.sonar.rate_hz, SonarConfig{}.rate_hz,
+        sim.sonar.polling == Polling::kAll, false);
+  }
+  double total = 0.0;
+  for (const RangeTerm& t : terms) total += t.count;
+  if (total <= scenario.limits.max_ranges) return;
+
+  const RangeTerm& t = *std::max_element(terms.begin(), terms.end(),
+                                         [](const RangeTerm& a, const RangeTerm& b) { return a.count < b.count; });
+  const std::size_t blame = dominant({sim.duration_s / SimConfig{}.duration_s, t.rate_ratio, t.links_ratio});
+  std::string message = detail::showValue(sim.duration_s) + " s × " + detail::showValue(t.rate_hz) + " Hz × " +
+                        t.links_text + " = " + approx(t.count) + " " + t.what + " (duration_s × " + t.rate_key + " × " +
+                        (t.links_text.find("pairs") != std::string::npos ? "beacon pairs" : "beacons") + ")";
+  if (approx(total) != approx(t.count)) message += ", " + approx(total) + " with the other sensors,";
+  message += exceeds("max_ranges", scenario.limits.max_ranges);
+  if (blame == 0) reader.fail(at.at("duration_s"), message);
+  if (blame == 2) reader.fail(at.at("beacons"), message);
+  reader.fail(deepest(at, t.rate_key), message);
+}
+
+bool holdsBeaconsInState(const std::string& estimator) { return estimator.rfind("ekf-", 0) == 0 && estimator != "ekf-loc"; }
+
+void checkEstimatorState(const Reader& reader, const Cursor& at, const Scenario& scenario) {
+  const std::size_t n = scenario.sim.beacons.size();
+  const LimitsConfig& limits = scenario.limits;
+  for (std::size_t i = 0; i < scenario.estimators.size(); ++i) {
+    const EstimatorSpec& e = scenario.estimators[i];
+    const std::string path = "estimators." + std::to_string(i);
+    if (e.name == "rbpf") {
+      const double particles = e.rbpf.particles;
+      const double beliefs = particles * static_cast<double>(n);
+      if (beliefs <= limits.max_particle_beacons) continue;
+      const std::string message = std::to_string(e.rbpf.particles) + " particles × " + beaconsText(n) + " = " +
+                                  approx(beliefs) + " beacon beliefs (particles × beacons)" +
+                                  exceeds("max_particle_beacons", limits.max_particle_beacons);
+      const double typical_particles = RbpfConfig{}.particles;
+      if (particles / typical_particles >= static_cast<double>(n) / kTypicalBeacons) {
+        reader.fail(at.at("estimators").entry(i).at("rbpf").at("particles"), message);
+      }
+      reader.fail(at.at("beacons"), path + " (rbpf): " + message);
+    }
+    if (holdsBeaconsInState(e.name)) {
+      const double dimension = 3.0 + 2.0 * static_cast<double>(n);
+      if (dimension * dimension <= limits.max_ekf_covariance) continue;
+      reader.fail(at.at("beacons"), path + " (" + e.name + ") holds every beacon in its state: (3 + 2 × " +
+                                        beaconsText(n) + ")² = " + approx(dimension * dimension) +
+                                        " covariance entries" + exceeds("max_ekf_covariance", limits.max_ekf_covariance));
+    }
+  }
+}
+
 void checkScenario(const Reader& reader, const Cursor& at, Scenario& scenario) {
   checkRadioIds(reader, at, scenario);
   checkInsideWorld(reader, at, scenario);
+  checkSteps(reader, at, scenario);
+  checkRanges(reader, at, scenario);
+  checkEstimatorState(reader, at, scenario);
 }
 
 const Section<Scenario>& scenarioSection() {
@@ -858,6 +1047,7 @@ const Section<Scenario>& scenarioSection() {
                                detail::uniqueBy<EstimatorSpec>("label", "estimator label",
                                                                [](const EstimatorSpec& e) { return e.label; })))),
           F::section("output", &Scenario::output, outputSection()),
+          F::section("limits", &Scenario::limits, limitsSection()),
       },
       checkScenario);
   return section;

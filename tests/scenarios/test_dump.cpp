@@ -30,6 +30,10 @@ auto fields(const EkfConfig& e) {  // without e.motion (fields of its own)
 }
 
 auto fields(const OutputConfig& o) { return ROLAB_FIELDS(o.video, o.frames, o.width, o.height, o.fps, o.every_n_steps); }
+
+auto fields(const LimitsConfig& l) {
+  return ROLAB_FIELDS(l.max_steps, l.max_ranges, l.max_particle_beacons, l.max_ekf_covariance);
+}
 #undef ROLAB_FIELDS
 
 /// EXPECT_EQ on every pair of fields of a and b (from fields()), a failure naming the field as
@@ -83,6 +87,7 @@ void expectSameScenario(const Scenario& a, const Scenario& b) {
   ASSERT_EQ(a.estimators.size(), b.estimators.size());
   for (std::size_t i = 0; i < a.estimators.size(); ++i) expectSameEstimator(a.estimators[i], b.estimators[i]);
   expectSameFields(fields(a.output), fields(b.output), "output");
+  expectSameFields(fields(a.limits), fields(b.limits), "limits");
 }
 
 Scenario roundTrip(const Scenario& s) { return loadScenarioString(dumpScenario(s), s.source_path); }
@@ -97,7 +102,8 @@ TEST(Dump, AwkwardDoublesAndNamesRoundTrip) {
       defaultYamlPath(),
       {"name=\"null\"", "seed=18446744073709551615", "sensors.uwb.sigma_m=0.30000000000000004",
        "estimators.0.range.offset=-1e-300", "estimators.0.label=\"7\"", "robot.start.theta=-3.141592653589793",
-       "dt_s=0.1", "world.walls=[]", "output.video=false"});
+       "dt_s=0.1", "world.walls=[]", "output.video=false", "limits.max_steps=123456789",
+       "limits.max_ranges=1e+300", "limits.max_particle_beacons=0.1", "limits.max_ekf_covariance=1e9"});
   EXPECT_EQ(s.name, "null");  // text, not YAML's null: quoted on the way out
   expectSameScenario(s, roundTrip(s));
 }
@@ -105,7 +111,9 @@ TEST(Dump, AwkwardDoublesAndNamesRoundTrip) {
 TEST(Dump, WritesEveryKeyIncludingDefaults) {
   const std::string yaml = dumpScenario(loadScenarioString(kMinimal, "t.yaml"));
   for (const char* key : {"seed: 3", "name: \"t\"", "waypoint_tolerance_m: 0.2", "floor_rad: 0.0005",
-                          "no_odometry_sigma_mps: 0.5", "sigma_theta_rad: 0", "every_n_steps: 1", "label: \"ekf-loc\""}) {
+                          "no_odometry_sigma_mps: 0.5", "sigma_theta_rad: 0", "every_n_steps: 1", "label: \"ekf-loc\"",
+                          "max_steps: 2e+06", "max_ranges: 1e+07", "max_particle_beacons: 500000",
+                          "max_ekf_covariance: 1e+08"}) {
     EXPECT_NE(yaml.find(key), std::string::npos) << key << " missing in\n" << yaml;
   }
 }

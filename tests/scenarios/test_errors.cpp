@@ -215,6 +215,50 @@ INSTANTIATE_TEST_SUITE_P(
                 "t.yaml:15:36: ", "beacons.1.motion.carrier.path.waypoints.1: [2, 40] is outside the world bounds " + kBounds}),
     caseName);
 
+// Requests beyond the limits (default ceilings, scenarios/scenario.h LimitsConfig) are refused
+// before anything runs, at the key that dominates the estimate, with the product spelled out.
+const std::string kRbpf = replaced(kMinimal, "  - name: ekf-loc\n", "  - name: rbpf\n");
+const std::string kFastCarrier =
+    "  - id: 2\n"                                               // 10, after kMinimal's beacon
+    "    position: [1, 1]\n"                                    // 11
+    "    motion:\n"                                             // 12
+    "      type: carried\n"                                     // 13
+    "      carrier: {speed_mps: 1e9, path: {waypoints: [[2, 2]]}}\n";  // 14
+
+INSTANTIATE_TEST_SUITE_P(
+    Limits, RejectedFile,
+    ::testing::Values(
+        BadFile{"LongDuration", replaced(kMinimal, "duration_s: 10", "duration_s: 1e9"), "t.yaml:3:13: ",
+                "duration_s: 1e+09 s / 0.1 s = 1e+10 simulation steps (duration_s / dt_s) exceed limits.max_steps = "
+                "2e+06; raise limits.max_steps to run this"},
+        BadFile{"TinyStep", replaced(kMinimal, "dt_s: 0.1", "dt_s: 1e-9"), "t.yaml:4:7: ",
+                "dt_s: 10 s / 1e-09 s = 1e+10 simulation steps (duration_s / dt_s) exceed limits.max_steps = 2e+06"},
+        BadFile{"FastRobot", replaced(kMinimal, "robot:\n", "robot:\n  speed_mps: 1e9\n"), "t.yaml:6:14: ",
+                "robot.speed_mps: 10 s / 0.1 s × 5.05e+07 physics sub-steps = 5.05e+09 simulation steps (duration_s / "
+                "dt_s × sub-steps: robot.speed_mps × dt_s = 1e+08 m per step, at most 2 m each) exceed limits.max_steps"},
+        BadFile{"FastTurn", replaced(kMinimal, "robot:\n", "robot:\n  max_turn_rate_radps: 1e9\n"), "t.yaml:6:24: ",
+                "robot.max_turn_rate_radps: 10 s / 0.1 s × 6.43e+07 physics sub-steps"},
+        BadFile{"FastCarrier",
+                replaced(kMinimal, "  - {id: 1, position: [0, 5]}\n", "  - {id: 1, position: [0, 5]}\n" + kFastCarrier),
+                "t.yaml:14:28: ", "beacons.1.motion.carrier.speed_mps: 10 s / 0.1 s × 5.05e+07 physics sub-steps"},
+        BadFile{"UwbRate", kMinimal + kUwb + "    rate_hz: 1e9\n", "t.yaml:14:14: ",
+                "sensors.uwb.rate_hz: 10 s × 1e+09 Hz × 1 beacon = 1e+10 UWB ranges to the robot (duration_s × "
+                "sensors.uwb.rate_hz × beacons) exceed limits.max_ranges = 1e+07; raise limits.max_ranges to run this"},
+        BadFile{"SonarRate", kMinimal + "sensors:\n  sonar: {enabled: true, rate_hz: 1e9}\n", "t.yaml:13:35: ",
+                "sensors.sonar.rate_hz: 10 s × 1e+09 Hz × 1 beacon = 1e+10 sonar ranges"},
+        BadFile{"Particles", kRbpf + "    rbpf: {particles: 1000000000}\n", "t.yaml:12:23: ",
+                "estimators.0.rbpf.particles: 1000000000 particles × 1 beacon = 1e+09 beacon beliefs (particles × "
+                "beacons) exceed limits.max_particle_beacons = 500000; raise limits.max_particle_beacons to run this"},
+        // Lowered limits make the other two estimates easy to reach with kMinimal's one beacon.
+        BadFile{"ParticlesByDefault", kRbpf + "limits: {max_particle_beacons: 50}\n", "t.yaml:11:5: ",
+                "estimators.0: 100 particles × 1 beacon = 100 beacon beliefs"},
+        BadFile{"EkfCovariance",
+                replaced(kMinimal, "name: ekf-loc", "name: ekf-slam") + "limits: {max_ekf_covariance: 20}\n",
+                "t.yaml:9:3: ", "beacons: estimators.0 (ekf-slam) holds every beacon in its state: (3 + 2 × 1 beacon)² = "
+                "25 covariance entries exceed limits.max_ekf_covariance = 20"},
+        BadFile{"ZeroLimit", kMinimal + "limits: {max_ranges: 0}\n", "t.yaml:12:22: ", "limits.max_ranges: must be > 0, got 0"}),
+    caseName);
+
 TEST(ScenarioError, CarriesItsParts) {
   const ScenarioError e("a.yaml", 3, 7, "bad");
   EXPECT_STREQ(e.what(), "a.yaml:3:7: bad");

@@ -131,6 +131,16 @@ TEST(Loader, PointsOnTheWorldBoundsAreInside) {
   EXPECT_EQ(s.sim.robot.waypoints[0], Vec2(1.0, 5.0));
 }
 
+// A request beyond a default limit loads once that limit is raised (the limits are ceilings, not rules).
+TEST(Loader, RaisedLimitsLetABigRequestLoad) {
+  const Scenario s = loadScenarioString(replaced(kMinimal, "duration_s: 10", "duration_s: 1e9") +
+                                            "limits: {max_steps: 1e10, max_ranges: 1e11}\n",
+                                        "t.yaml");
+  EXPECT_EQ(s.limits.max_steps, 1e10);
+  EXPECT_EQ(s.limits.max_particle_beacons, LimitsConfig{}.max_particle_beacons);
+  EXPECT_EQ(s.sim.duration_s, 1e9);
+}
+
 std::vector<std::string> filesIn(const std::string& folder) {
   std::vector<std::string> paths;
   for (const auto& entry : std::filesystem::directory_iterator(std::string(ROLAB_SOURCE_DIR) + "/" + folder)) {

@@ -303,12 +303,13 @@ TEST(Study, KilledAndResumedGivesTheUninterruptedSummary) {
 
 TEST(Study, FailingAndHangingRunsAreRecordedAndTheStudyGoesOn) {
   ScratchDir tmp;
+  // "hangs" asks for 1e6 steps: far past the 1 s time limit, and within limits.max_steps.
   const fs::path study = writeStudy(tmp.path(), "failing", 3,
                                     "time_limit_s: 1\n"
                                     "variations:\n"
                                     "  - {name: ok, set: []}\n"
                                     "  - {name: throws, set: [beacons_known=false]}\n"
-                                    "  - {name: hangs, set: [duration_s=1e7]}\n");
+                                    "  - {name: hangs, set: [duration_s=1e5]}\n");
   const fs::path out = tmp.path() / "study";
   const Result r = rolab("study " + study.string() + " --out " + out.string() + " --jobs 2 --no-plots");
   ASSERT_EQ(r.status, 0) << r.err;
