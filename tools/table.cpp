@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <memory>
 #include <optional>
@@ -117,6 +118,15 @@ int tableCommand(const std::vector<std::string>& argv) {
     if (!scenario_path) usage("expected a scenario file\n\n" + std::string(kTableHelp));
     base = scenarios::loadScenarioFile(*scenario_path, sets);
     if (base.estimators.empty()) usage(*scenario_path + ": the scenario lists no estimator to take settings from");
+    // Seeds run from S to S + N - 1; past the largest seed they would wrap to 0 and repeat.
+    const std::uint64_t last_first = std::numeric_limits<std::uint64_t>::max() - static_cast<std::uint64_t>(seeds - 1);
+    if (first_seed.value_or(base.seed) > last_first) {
+      const std::string from = first_seed ? "--first-seed " + std::to_string(*first_seed)
+                                          : "the scenario's seed " + std::to_string(base.seed);
+      usage("--seeds " + std::to_string(seeds) + " from " + from + " would go past the largest seed " +
+            std::to_string(std::numeric_limits<std::uint64_t>::max()) + "; with --seeds " + std::to_string(seeds) +
+            " the first seed can be at most " + std::to_string(last_first));
+    }
     out_dir = out ? fs::path(*out) : fs::path("runs") / ("table-" + base.name);
     if (fs::exists(out_dir)) usage("output folder '" + out_dir.string() + "' already exists; remove it or choose another --out");
   } catch (const std::exception& e) {

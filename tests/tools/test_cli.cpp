@@ -157,6 +157,13 @@ TEST(CliLayer, ABadNumberNamesTheOptionInEveryCommand) {
       {"table " + kShort + " --seeds abc", "rolab table: --seeds expects a whole number >= 1, got 'abc'"},
       {"table " + kShort + " --seeds=0", "rolab table: --seeds expects a whole number >= 1, got '0'"},
       {"table " + kShort + " --first-seed=x", "rolab table: --first-seed expects a whole number >= 0, got 'x'"},
+      // Seeds S..S+N-1 must not wrap past the largest seed to 0.
+      {"table " + kShort + " --first-seed 18446744073709551615 --seeds 2",
+       "rolab table: --seeds 2 from --first-seed 18446744073709551615 would go past the largest seed "
+       "18446744073709551615; with --seeds 2 the first seed can be at most 18446744073709551614"},
+      {"table " + kShort + " --set seed=18446744073709551606 --seeds 20",
+       "rolab table: --seeds 20 from the scenario's seed 18446744073709551606 would go past the largest seed "
+       "18446744073709551615; with --seeds 20 the first seed can be at most 18446744073709551596"},
       {"study s.yaml --out=" + out + " --jobs=many", "rolab study: --jobs expects a whole number from 1 to 4096, got 'many'"},
       {"live --device=linktrack:/dev/null --duration=-1",
        "rolab live: --duration expects a positive number of seconds, got '-1'"},
