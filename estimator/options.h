@@ -68,7 +68,7 @@ struct RbpfConfig {
   double outlier_weight = 0.05;       ///< prior probability that a range is an outlier, in [0, 1)
   double outlier_range_m = 100.0;     ///< [m] outliers are uniform on [0, outlier_range_m], > 0
   int reinit_after_outliers = 3;      ///< a beacon not yet Gaussian whose last N ranges all looked like outliers re-enters as a new ring; 0: never
-  int threads = 0;                    ///< worker threads, >= 0; 0: one per core. Results do not depend on it
+  int threads = 0;                    ///< worker threads, in [0, 1024]; 0: one per core. Results do not depend on it
   int snapshot_particles = 200;       ///< at most this many particles in a belief snapshot, >= 0
   int snapshot_samples = 400;         ///< at most this many samples (and modes) per beacon in a snapshot, >= 0
   bool deep_copy_maps = false;        ///< at resampling give every particle its own copy of every belief instead of sharing them copy-on-write; same results, more memory (to measure what sharing saves)

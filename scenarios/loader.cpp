@@ -598,7 +598,9 @@ const Section<RbpfConfig>& rbpfSection() {
       F::value("outlier_weight", &R::outlier_weight, fraction()),
       F::value("outlier_range_m", &R::outlier_range_m, positive()),
       F::value("reinit_after_outliers", &R::reinit_after_outliers, detail::atLeast(0)),
-      F::value("threads", &R::threads, detail::atLeast(0)),
+      // Beyond the machine's cores more threads only add scheduling; 100000 kept a 1 s run from
+      // finishing within a minute.
+      F::value("threads", &R::threads, detail::atLeastAtMost(0, 1024)),
       F::value("snapshot_particles", &R::snapshot_particles, detail::atLeast(0)),
       F::value("snapshot_samples", &R::snapshot_samples, detail::atLeast(0)),
       F::value("deep_copy_maps", &R::deep_copy_maps),

@@ -132,6 +132,15 @@ Check<I> atLeast(I min) {
   };
 }
 
+/// In [min, max]; below min gives atLeast's message.
+template <class I>
+Check<I> atLeastAtMost(I min, I max) {
+  return [min, max](const I& v) {
+    if (v < min) return atLeast(min)(v);
+    return v <= max ? std::string() : "must be <= " + showValue(max) + ", got " + showValue(v);
+  };
+}
+
 /// Checks a whole list after its entries are read (uniqueness, non-emptiness).
 template <class U>
 using ListCheck = std::function<void(const Reader&, const Cursor& list, const std::vector<U>&)>;

@@ -256,6 +256,9 @@ INSTANTIATE_TEST_SUITE_P(
                 replaced(kMinimal, "name: ekf-loc", "name: ekf-slam") + "limits: {max_ekf_covariance: 20}\n",
                 "t.yaml:9:3: ", "beacons: estimators.0 (ekf-slam) holds every beacon in its state: (3 + 2 × 1 beacon)² = "
                 "25 covariance entries exceed limits.max_ekf_covariance = 20"},
+        // A pool of 100000 threads kept a 1 s run from finishing within a minute.
+        BadFile{"Threads", kRbpf + "    rbpf: {threads: 100000}\n", "t.yaml:12:21: ",
+                "estimators.0.rbpf.threads: must be <= 1024, got 100000"},
         BadFile{"ZeroLimit", kMinimal + "limits: {max_ranges: 0}\n", "t.yaml:12:22: ", "limits.max_ranges: must be > 0, got 0"}),
     caseName);
 
