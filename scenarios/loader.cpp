@@ -5,11 +5,15 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <initializer_list>
 #include <sstream>
+#include <string_view>
 #include <utility>
 
 #include "core/suggest.h"
@@ -56,6 +60,51 @@ detail::Check<std::string> knownEstimator() {
     const std::vector<std::string>& known = knownEstimatorNames();
     if (std::find(known.begin(), known.end(), name) != known.end()) return std::string();
     return unknownMessage("unknown estimator", name, known, "known estimators are");
+  };
+}
+
+// The text as a C string literal would spell it: control characters become visible escapes.
+std::string visible(const std::string& text) {
+  std::string out;
+  for (const char ch : text) {
+    const auto c = static_cast<unsigned char>(ch);
+    if (c == '\t') {
+      out += "\\t";
+    } else if (c == '\n') {
+      out += "\\n";
+    } else if (c == '\r') {
+      out += "\\r";
+    } else if (c == 0) {
+      out += "\\0";
+    } else if (c < 0x20 || c == 0x7f) {
+      static const char kHex[] = "0123456789abcdef";
+      out += "\\x";
+      out += kHex[c >> 4];
+      out += kHex[c & 15];
+    } else {
+      out += ch;
+    }
+  }
+  return out;
+}
+
+bool plainFileName(const std::string& name) {
+  if (name.empty() || name == "." || name == "..") return false;
+  return std::none_of(name.begin(), name.end(), [](char ch) {
+    const auto c = static_cast<unsigned char>(ch);
+    return ch == '/' || c < 0x20 || c == 0x7f;
+  });
+}
+
+// The name becomes the default run folder (runs/<name>-seed<N>, runs/table-<name>): a '/' or a
+// '..' would put that folder anywhere on the disk, and a control character makes a name no
+// shell listing shows as it is.
+detail::Check<std::string> fileNameComponent() {
+  return [](const std::string& name) {
+    if (name.empty()) return std::string("must not be empty");
+    if (plainFileName(name)) return std::string();
+    return "expected a plain file name (no '/', not '.' or '..', no control characters), got '" + visible(name) +
+           "'; it names the run folder runs/<name>-seed<N>";
   };
 }
 
@@ -549,7 +598,9 @@ const Section<RbpfConfig>& rbpfSection() {
       F::value("outlier_weight", &R::outlier_weight, fraction()),
       F::value("outlier_range_m", &R::outlier_range_m, positive()),
       F::value("reinit_after_outliers", &R::reinit_after_outliers, detail::atLeast(0)),
-      F::value("threads", &R::threads, detail::atLeast(0)),
+      // Beyond the machine's cores more threads only add scheduling; 100000 kept a 1 s run from
+      // finishing within a minute.
+      F::value("threads", &R::threads, detail::atLeastAtMost(0, 1024)),
       F::value("snapshot_particles", &R::snapshot_particles, detail::atLeast(0)),
       F::value("snapshot_samples", &R::snapshot_samples, detail::atLeast(0)),
       F::value("deep_copy_maps", &R::deep_copy_maps),
@@ -691,29 +742,316 @@ void checkRadioIds(const Reader& reader, const Cursor& at, Scenario& scenario) {
   }
 }
 
+// ------------------------------------------------------------------------- world bounds ----
+// The world's bounds frame the view and the evaluation; nothing physical keeps the robot or a
+// beacon inside them, so a start, goal or beacon outside would silently take the run off the
+// picture. Points on the edge count as inside.
+
+bool insideBounds(const WorldConfig& world, const Vec2& p) {
+  return (p.array() >= world.bounds_min.array()).all() && (p.array() <= world.bounds_max.array()).all();
+}
+
+std::string boundsText(const WorldConfig& world) {
+  return "the world bounds min " + detail::showValue(world.bounds_min) + ", max " + detail::showValue(world.bounds_max) +
+         " (world.bounds)";
+}
+
+void requireInside(const Reader& reader, const Cursor& at, const WorldConfig& world, const Vec2& p) {
+  if (!insideBounds(world, p)) reader.fail(at, detail::showValue(p) + " is outside " + boundsText(world));
+}
+
+// A disc (a circle path, a random walk's reach) must fit inside the bounds; reported at its radius.
+void requireDiscInside(const Reader& reader, const Cursor& radius_at, const WorldConfig& world, const char* what,
+                       const Vec2& center, double radius) {
+  const Vec2 lo = center.array() - radius, hi = center.array() + radius;
+  if (insideBounds(world, lo) && insideBounds(world, hi)) return;
+  reader.fail(radius_at, std::string("the ") + what + " around " + detail::showValue(center) + " of radius " +
+                             detail::showValue(radius) + " m reaches " + detail::showValue(lo) + ".." +
+                             detail::showValue(hi) + ", outside " + boundsText(world));
+}
+
+void requireAllInside(const Reader& reader, const Cursor& list, const WorldConfig& world, const std::vector<Vec2>& points) {
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (!insideBounds(world, points[i])) requireInside(reader, list.entry(i), world, points[i]);
+  }
+}
+
+// What a path source drives to, for the kinds that use it (a dumped scenario lists the unused keys
+// with their defaults, which need not fit a small world). A script is open loop: where it ends is
+// known only by driving it.
+void checkPathInside(const Reader& reader, const Cursor& path_at, const WorldConfig& world, const RobotConfig& robot) {
+  const PathConfig& path = robot.path;
+  switch (path.kind) {
+    case PathKind::kWaypoints:
+    case PathKind::kPolygon:
+      requireAllInside(reader, path_at.at("waypoints"), world, robot.waypoints);
+      break;
+    case PathKind::kCircle:
+      requireInside(reader, path_at.at("center"), world, path.center);
+      requireDiscInside(reader, path_at.at("radius_m"), world, "circle", path.center, path.radius_m);
+      break;
+    case PathKind::kLawnmower:
+      requireInside(reader, path_at.at("min"), world, path.area_min);
+      requireInside(reader, path_at.at("max"), world, path.area_max);
+      break;
+    case PathKind::kScript:
+      break;
+  }
+}
+
+void checkInsideWorld(const Reader& reader, const Cursor& at, const Scenario& scenario) {
+  const SimConfig& sim = scenario.sim;
+  const Cursor robot = at.at("robot");
+  const Cursor start = robot.at("start");
+  if (!insideBounds(sim.world, sim.robot.start.translation())) {
+    const std::string where = start.path == robot.path ? "the default start pose " : "";
+    reader.fail(start, where + detail::showValue(sim.robot.start.translation()) + " is outside " + boundsText(sim.world));
+  }
+  checkPathInside(reader, robot.at("path"), sim.world, sim.robot);
+  // One walk along the list (entry(i) would walk it from the start for every beacon).
+  const Cursor list = at.at("beacons");
+  std::size_t i = 0;
+  for (const YAML::Node& element : list.node) {
+    const BeaconConfig& b = sim.beacons[i];
+    const Cursor beacon = list.child(YAML::Node(), element, std::to_string(i++));
+    requireInside(reader, beacon.at("position"), sim.world, b.position);
+    const Cursor motion = beacon.at("motion");
+    switch (b.motion.kind) {
+      case BeaconMotionKind::kStatic:
+        break;
+      case BeaconMotionKind::kWaypoints:
+        requireAllInside(reader, motion.at("waypoints"), sim.world, b.motion.waypoints);
+        break;
+      case BeaconMotionKind::kRandomWalk:
+        requireDiscInside(reader, motion.at("radius_m"), sim.world, "disc", b.position, b.motion.radius_m);
+        break;
+      case BeaconMotionKind::kCarried:
+        checkPathInside(reader, motion.at("carrier").at("path"), sim.world, b.motion.carrier);
+        break;
+    }
+  }
+}
+
+// -------------------------------------------------------------------------------- limits ----
+// Each estimate is a product of the scenario's numbers. The key reported is the factor furthest
+// above its typical value (the option's default; for the beacon count the largest shipped
+// scenario's, about 20), which is the number a typo or a slip of the exponent made huge; the
+// message spells out the whole product so the other factors are in view too.
+
+const Section<LimitsConfig>& limitsSection() {
+  using F = Fields<LimitsConfig>;
+  static const Section<LimitsConfig> section({
+      F::value("max_steps", &LimitsConfig::max_steps, positive()),
+      F::value("max_ranges", &LimitsConfig::max_ranges, positive()),
+      F::value("max_particle_beacons", &LimitsConfig::max_particle_beacons, positive()),
+      F::value("max_ekf_covariance", &LimitsConfig::max_ekf_covariance, positive()),
+  });
+  return section;
+}
+
+constexpr double kTypicalBeacons = 20.0;
+
+// An estimate to three digits: it is a count the user compares with a limit, not a value to reuse.
+std::string approx(double value) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.3g", value);
+  return buffer;
+}
+
+std::string beaconsText(std::size_t n) { return std::to_string(n) + (n == 1 ? " beacon" : " beacons"); }
+
+std::string exceeds(const char* limit, double value) {
+  return " exceed limits." + std::string(limit) + " = " + detail::showValue(value) + "; raise limits." + limit +
+         " to run this";
+}
+
+// Index of the largest ratio (the first on a tie).
+std::size_t dominant(std::initializer_list<double> ratios) {
+  return static_cast<std::size_t>(std::max_element(ratios.begin(), ratios.end()) - ratios.begin());
+}
+
+void checkSteps(const Reader& reader, const Cursor& at, const Scenario& scenario) {
+  const SimConfig& sim = scenario.sim;
+  const LimitsConfig& limits = scenario.limits;
+  // As SimulatedSource counts its frames.
+  const double steps = std::round(sim.duration_s / sim.dt_s);
+  // The body that needs the most physics sub-steps per step: the robot, or a beacon's carrier.
+  double substeps = physicsSubsteps(sim.robot.speed_mps, sim.robot.max_turn_rate_radps, sim.dt_s);
+  std::size_t carrier = sim.beacons.size();  // none
+  for (std::size_t i = 0; i < sim.beacons.size(); ++i) {
+    const BeaconMotionConfig& m = sim.beacons[i].motion;
+    if (m.kind != BeaconMotionKind::kCarried) continue;
+    const double n = physicsSubsteps(m.carrier.speed_mps, m.carrier.max_turn_rate_radps, sim.dt_s);
+    if (n > substeps) substeps = n, carrier = i;
+  }
+  const double total = steps * substeps;
+  if (total <= limits.max_steps) return;
+
+  const std::string product = detail::showValue(sim.duration_s) + " s / " + detail::showValue(sim.dt_s) + " s";
+  const std::size_t blame = dominant({sim.duration_s / SimConfig{}.duration_s, SimConfig{}.dt_s / sim.dt_s, substeps});
+  if (substeps <= 1.0 || blame != 2) {
+    const std::string message = product + " = " + approx(total) + " simulation steps (duration_s / dt_s" +
+                                (substeps > 1.0 ? " × " + approx(substeps) + " physics sub-steps" : std::string()) + ")" +
+                                exceeds("max_steps", limits.max_steps);
+    reader.fail(at.at(blame == 0 ? "duration_s" : "dt_s"), message);
+  }
+  const bool on_carrier = carrier < sim.beacons.size();
+  const RobotConfig& body = on_carrier ? sim.beacons[carrier].motion.carrier : sim.robot;
+  const Cursor owner = on_carrier ? at.at("beacons").entry(carrier).at("motion").at("carrier") : at.at("robot");
+  const double move = body.speed_mps * sim.dt_s, turn = body.max_turn_rate_radps * sim.dt_s;
+  const bool by_turn = turn / kPhysicsMaxRotationRad > move / kPhysicsMaxTranslationM;
+  const Cursor key = owner.at(by_turn ? "max_turn_rate_radps" : "speed_mps");
+  const std::string key_name = owner.path + (by_turn ? ".max_turn_rate_radps" : ".speed_mps");
+  const std::string why = by_turn ? key_name + " × dt_s = " + approx(turn) + " rad per step, at most π/2 each"
+                                  : key_name + " × dt_s = " + approx(move) + " m per step, at most " +
+                                        detail::showValue(kPhysicsMaxTranslationM) + " m each";
+  reader.fail(key, product + " × " + approx(substeps) + " physics sub-steps = " + approx(total) +
+                       " simulation steps (duration_s / dt_s × sub-steps: " + why + ")" +
+                       exceeds("max_steps", limits.max_steps));
+}
+
+// The deepest node the file has along a dotted key ("sensors.uwb.rate_hz"): the key itself, or the
+// section that would hold it when the default is in use.
+Cursor deepest(const Cursor& at, std::string_view key) {
+  const std::size_t dot = std::min(key.find('.'), key.size());
+  const Cursor next = at.at(key.substr(0, dot));
+  if (next.path == at.path || dot == key.size()) return next;
+  return deepest(next, key.substr(dot + 1));
+}
+
+// One sensor's share of the ranges: slots × links per slot.
+struct RangeTerm {
+  double count = 0.0;
+  std::string what;      // "UWB ranges to the robot"
+  std::string rate_key;  // "sensors.uwb.rate_hz"
+  double rate_hz = 0.0, rate_ratio = 0.0;
+  double links = 0.0, links_ratio = 0.0;
+  std::string links_text;  // "5 beacons", "10 beacon pairs"
+};
+
+void checkRanges(const Reader& reader, const Cursor& at, const Scenario& scenario) {
+  const SimConfig& sim = scenario.sim;
+  const double n = static_cast<double>(sim.beacons.size());
+  const auto slots = [&sim](double rate_hz) { return std::floor(sim.duration_s * rate_hz) + 1.0; };
+  std::vector<RangeTerm> terms;
+  const auto add = [&](const char* what, const char* key, double rate_hz, double default_rate_hz, bool all,
+                       bool pairs) {
+    RangeTerm t;
+    t.what = what;
+    t.rate_key = key;
+    t.rate_hz = rate_hz;
+    t.rate_ratio = rate_hz / default_rate_hz;
+    if (pairs) {
+      t.links = all ? n * (n - 1.0) / 2.0 : n - 1.0;
+      t.links_ratio = t.links / (all ? kTypicalBeacons * (kTypicalBeacons - 1.0) / 2.0 : kTypicalBeacons - 1.0);
+      t.links_text = approx(t.links) + (all ? " beacon pairs" : " beacons per slot");
+    } else {
+      t.links = all ? n : 1.0;
+      t.links_ratio = all ? n / kTypicalBeacons : 0.0;
+      t.links_text = all ? beaconsText(sim.beacons.size()) : "1 beacon per slot";
+    }
+    t.count = slots(rate_hz) * t.links;
+    terms.push_back(t);
+  };
+  if (sim.uwb.enabled) {
+    add("UWB ranges to the robot", "sensors.uwb.rate_hz", sim.uwb.rate_hz, UwbConfig{}.rate_hz,
+        sim.uwb.polling == Polling::kAll, false);
+  }
+  const BeaconRangingConfig& b2b = sim.uwb.beacon_to_beacon;
+  if (b2b.enabled) {
+    add("beacon-to-beacon ranges", "sensors.uwb.beacon_to_beacon.rate_hz", b2b.rate_hz, BeaconRangingConfig{}.rate_hz,
+        b2b.polling == Polling::kAll, true);
+  }
+  if (sim.sonar.enabled) {
+    add("sonar ranges", "sensors.sonar.rate_hz", sim.sonar.rate_hz, SonarConfig{}.rate_hz,
+        sim.sonar.polling == Polling::kAll, false);
+  }
+  double total = 0.0;
+  for (const RangeTerm& t : terms) total += t.count;
+  if (total <= scenario.limits.max_ranges) return;
+
+  const RangeTerm& t = *std::max_element(terms.begin(), terms.end(),
+                                         [](const RangeTerm& a, const RangeTerm& b) { return a.count < b.count; });
+  const std::size_t blame = dominant({sim.duration_s / SimConfig{}.duration_s, t.rate_ratio, t.links_ratio});
+  std::string message = detail::showValue(sim.duration_s) + " s × " + detail::showValue(t.rate_hz) + " Hz × " +
+                        t.links_text + " = " + approx(t.count) + " " + t.what + " (duration_s × " + t.rate_key + " × " +
+                        (t.links_text.find("pairs") != std::string::npos ? "beacon pairs" : "beacons") + ")";
+  if (approx(total) != approx(t.count)) message += ", " + approx(total) + " with the other sensors,";
+  message += exceeds("max_ranges", scenario.limits.max_ranges);
+  if (blame == 0) reader.fail(at.at("duration_s"), message);
+  if (blame == 2) reader.fail(at.at("beacons"), message);
+  reader.fail(deepest(at, t.rate_key), message);
+}
+
+bool holdsBeaconsInState(const std::string& estimator) { return estimator.rfind("ekf-", 0) == 0 && estimator != "ekf-loc"; }
+
+void checkEstimatorState(const Reader& reader, const Cursor& at, const Scenario& scenario) {
+  const std::size_t n = scenario.sim.beacons.size();
+  const LimitsConfig& limits = scenario.limits;
+  for (std::size_t i = 0; i < scenario.estimators.size(); ++i) {
+    const EstimatorSpec& e = scenario.estimators[i];
+    const std::string path = "estimators." + std::to_string(i);
+    if (e.name == "rbpf") {
+      const double particles = e.rbpf.particles;
+      const double beliefs = particles * static_cast<double>(n);
+      if (beliefs <= limits.max_particle_beacons) continue;
+      const std::string message = std::to_string(e.rbpf.particles) + " particles × " + beaconsText(n) + " = " +
+                                  approx(beliefs) + " beacon beliefs (particles × beacons)" +
+                                  exceeds("max_particle_beacons", limits.max_particle_beacons);
+      const double typical_particles = RbpfConfig{}.particles;
+      if (particles / typical_particles >= static_cast<double>(n) / kTypicalBeacons) {
+        reader.fail(at.at("estimators").entry(i).at("rbpf").at("particles"), message);
+      }
+      reader.fail(at.at("beacons"), path + " (rbpf): " + message);
+    }
+    if (holdsBeaconsInState(e.name)) {
+      const double dimension = 3.0 + 2.0 * static_cast<double>(n);
+      if (dimension * dimension <= limits.max_ekf_covariance) continue;
+      reader.fail(at.at("beacons"), path + " (" + e.name + ") holds every beacon in its state: (3 + 2 × " +
+                                        beaconsText(n) + ")² = " + approx(dimension * dimension) +
+                                        " covariance entries" + exceeds("max_ekf_covariance", limits.max_ekf_covariance));
+    }
+  }
+}
+
+void checkScenario(const Reader& reader, const Cursor& at, Scenario& scenario) {
+  checkRadioIds(reader, at, scenario);
+  checkInsideWorld(reader, at, scenario);
+  checkSteps(reader, at, scenario);
+  checkRanges(reader, at, scenario);
+  checkEstimatorState(reader, at, scenario);
+}
+
 const Section<Scenario>& scenarioSection() {
   using F = Fields<Scenario>;
   static const Section<Scenario> section(
       {
           // Early: a newer file may have keys this rolab does not know; the version says why.
           early(required(F::value("version", &Scenario::version, supportedVersion()))),
-          F::value("name", &Scenario::name, nonEmpty()),
+          F::value("name", &Scenario::name, fileNameComponent()),
           required(F::value("seed", &Scenario::seed)),
           required(F::value("duration_s", [](auto& s) -> auto& { return s.sim.duration_s; }, positive())),
           required(F::value("dt_s", [](auto& s) -> auto& { return s.sim.dt_s; }, positive())),
           F::section("world", [](auto& s) -> auto& { return s.sim.world; }, worldSection()),
           required(F::section("robot", [](auto& s) -> auto& { return s.sim.robot; }, robotSection())),
+          // Not empty: with nothing to range to there is nothing to estimate (and ekf-loc cannot start).
           required(F::list("beacons", [](auto& s) -> auto& { return s.sim.beacons; }, beaconSection(),
-                           detail::uniqueBy<BeaconConfig>("id", "beacon id",
-                                                          [](const BeaconConfig& b) { return b.id; }))),
+                           detail::allOf<BeaconConfig>(detail::notEmptyList<BeaconConfig>("beacon"),
+                                                       detail::uniqueBy<BeaconConfig>(
+                                                           "id", "beacon id", [](const BeaconConfig& b) { return b.id; })))),
           F::section("sensors", &Scenario::sim, sensorsSection()),
           F::section("odometry", &Scenario::sim, odometrySection()),
+          // Not empty: `rolab run` runs the estimators on the frames and `rolab table` takes its
+          // settings from the first; a run without one would write a dataset and no estimate.
           required(F::list("estimators", &Scenario::estimators, estimatorSection(),
-                           detail::uniqueBy<EstimatorSpec>("label", "estimator label",
-                                                           [](const EstimatorSpec& e) { return e.label; }))),
+                           detail::allOf<EstimatorSpec>(
+                               detail::notEmptyList<EstimatorSpec>("estimator"),
+                               detail::uniqueBy<EstimatorSpec>("label", "estimator label",
+                                                               [](const EstimatorSpec& e) { return e.label; })))),
           F::section("output", &Scenario::output, outputSection()),
+          F::section("limits", &Scenario::limits, limitsSection()),
       },
-      checkRadioIds);
+      checkScenario);
   return section;
 }
 
@@ -734,9 +1072,11 @@ YAML::Node parseDocument(const std::string& yaml, const std::string& file) {
   return root;
 }
 
+// The file's stem is one path component already, unless the file name itself is odd (a
+// control character, or a stem of "." or ".."); the run folder then gets a neutral name.
 std::string defaultName(const std::string& file) {
   const std::string stem = std::filesystem::path(file).stem().string();
-  return stem.empty() ? "scenario" : stem;
+  return plainFileName(stem) ? stem : "scenario";
 }
 
 // yaml-cpp may still throw for input we did not foresee; it carries a mark, so keep the format.

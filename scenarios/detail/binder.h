@@ -16,6 +16,7 @@
 #include <string>
 #include <string_view>
 #include <type_traits>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -131,6 +132,15 @@ Check<I> atLeast(I min) {
   };
 }
 
+/// In [min, max]; below min gives atLeast's message.
+template <class I>
+Check<I> atLeastAtMost(I min, I max) {
+  return [min, max](const I& v) {
+    if (v < min) return atLeast(min)(v);
+    return v <= max ? std::string() : "must be <= " + showValue(max) + ", got " + showValue(v);
+  };
+}
+
 /// Checks a whole list after its entries are read (uniqueness, non-emptiness).
 template <class U>
 using ListCheck = std::function<void(const Reader&, const Cursor& list, const std::vector<U>&)>;
@@ -142,18 +152,29 @@ ListCheck<U> notEmptyList(std::string what) {
   };
 }
 
-/// Rejects two entries with the same key(entry). `key_name` is the map key to point at.
+/// Runs `first`, then `second` (e.g. non-empty, then unique).
+template <class U>
+ListCheck<U> allOf(ListCheck<U> first, ListCheck<U> second) {
+  return [first, second](const Reader& reader, const Cursor& list, const std::vector<U>& items) {
+    first(reader, list, items);
+    second(reader, list, items);
+  };
+}
+
+/// Rejects two entries with the same key(entry): the first entry whose key an earlier one has, and
+/// the first of those earlier ones. One pass with a hash map (key_of is called once per entry), so
+/// a list of 10^5 beacons costs 10^5 lookups, not 10^10 comparisons.
 template <class U, class KeyOf>
 ListCheck<U> uniqueBy(std::string key_name, std::string what, KeyOf key_of) {
-  return [key_name, what, key_of](const Reader& reader, const Cursor& list,
-                                  const std::vector<U>& items) {
-    for (std::size_t i = 1; i < items.size(); ++i) {
-      for (std::size_t j = 0; j < i; ++j) {
-        const auto& key = key_of(items[i]);
-        if (key != key_of(items[j])) continue;
-        reader.fail(list.entry(i).at(key_name), "duplicate " + what + " " + showValue(key) +
-                                                    " (also used by " + list.entry(j).path + ")");
-      }
+  return [key_name, what, key_of](const Reader& reader, const Cursor& list, const std::vector<U>& items) {
+    using Key = std::remove_cvref_t<std::invoke_result_t<KeyOf, const U&>>;
+    std::unordered_map<Key, std::size_t> first;
+    first.reserve(items.size());
+    for (std::size_t i = 0; i < items.size(); ++i) {
+      const auto [at, inserted] = first.emplace(key_of(items[i]), i);
+      if (inserted) continue;
+      reader.fail(list.entry(i).at(key_name), "duplicate " + what + " " + showValue(at->first) + " (also used by " +
+                                                  list.entry(at->second).path + ")");
     }
   };
 }

@@ -151,6 +151,117 @@ INSTANTIATE_TEST_SUITE_P(
                 "t.yaml:2:10: ", "unsupported version 2"}),
     caseName);
 
+// The name becomes the default run folder runs/<name>-seed<N>: it must be one plain path component.
+INSTANTIATE_TEST_SUITE_P(
+    Name, RejectedFile,
+    ::testing::Values(
+        BadFile{"NameClimbsOut", kMinimal + "name: ../../../x\n", "t.yaml:12:7: ",
+                "name: expected a plain file name (no '/', not '.' or '..', no control characters), got '../../../x'"},
+        BadFile{"NameAbsolute", kMinimal + "name: /abs/x\n", "t.yaml:12:7: ", "expected a plain file name"},
+        BadFile{"NameDotDot", kMinimal + "name: ..\n", "t.yaml:12:7: ", "got '..'"},
+        BadFile{"NameDot", kMinimal + "name: .\n", "t.yaml:12:7: ", "got '.'"},
+        BadFile{"NameEmpty", kMinimal + "name: \"\"\n", "t.yaml:12:7: ", "name: must not be empty"},
+        BadFile{"NameWithTab", kMinimal + "name: \"a\\tb\"\n", "t.yaml:12:7: ", "no control characters), got 'a\\tb'"},
+        BadFile{"NameWithNul", kMinimal + "name: \"a\\0b\"\n", "t.yaml:12:7: ", "got 'a\\0b'"}),
+    caseName);
+
+// Empty lists that would leave nothing to range to or nothing to run. A missing key is "Missing/*".
+INSTANTIATE_TEST_SUITE_P(
+    EmptyLists, RejectedFile,
+    ::testing::Values(
+        BadFile{"NoBeacons", replaced(kMinimal, "beacons:\n  - {id: 1, position: [0, 5]}", "beacons: []"), "t.yaml:8:10: ",
+                "beacons: expected at least one beacon"},
+        BadFile{"NoEstimators", replaced(kMinimal, "estimators:\n  - name: ekf-loc", "estimators: []"), "t.yaml:10:13: ",
+                "estimators: expected at least one estimator"}),
+    caseName);
+
+// Everything the robot and the beacons are placed at or sent to lies inside world.bounds (default
+// [-10, -10]..[10, 10]); the message points at the entry and gives the bounds.
+const std::string kBounds = "min [-10, -10], max [10, 10]";
+const std::string kCarried =
+    "  - id: 2\n"                                    // 10, after kMinimal's beacon
+    "    position: [1, 1]\n"                         // 11
+    "    motion:\n"                                  // 12
+    "      type: carried\n"                          // 13
+    "      carrier:\n"                               // 14
+    "        path: {waypoints: [[2, 2], [2, 40]]}\n";  // 15
+
+INSTANTIATE_TEST_SUITE_P(
+    WorldBounds, RejectedFile,
+    ::testing::Values(
+        BadFile{"BeaconOutside", replaced(kMinimal, "position: [0, 5]", "position: [0, 50]"), "t.yaml:9:23: ",
+                "beacons.0.position: [0, 50] is outside the world bounds " + kBounds},
+        BadFile{"StartOutside", replaced(kMinimal, "robot:\n", "robot:\n  start: {x: 20, y: 0, theta: 0}\n"),
+                "t.yaml:6:10: ", "robot.start: [20, 0] is outside the world bounds " + kBounds},
+        BadFile{"WaypointOutside", replaced(kMinimal, "[[1, 0]]", "[[1, 0], [-30, 2]]"), "t.yaml:7:25: ",
+                "robot.path.waypoints.1: [-30, 2] is outside the world bounds " + kBounds},
+        BadFile{"CircleLeaves", replaced(kMinimal, "waypoints: [[1, 0]]", "{type: circle, center: [2, 0], radius_m: 9}"),
+                "t.yaml:7:46: ", "robot.path.radius_m: the circle around [2, 0] of radius 9 m reaches [-7, -9]..[11, 9], "
+                "outside the world bounds " + kBounds},
+        BadFile{"LawnmowerAreaOutside",
+                replaced(kMinimal, "waypoints: [[1, 0]]", "type: lawnmower\n    min: [-5, -5]\n    max: [5, 12]"),
+                "t.yaml:9:10: ", "robot.path.max: [5, 12] is outside the world bounds " + kBounds},
+        BadFile{"BeaconWaypointOutside",
+                replaced(kMinimal, "{id: 1, position: [0, 5]}",
+                         "{id: 1, position: [0, 5], motion: {type: waypoints, waypoints: [[0, 11]]}}"),
+                "t.yaml:9:69: ", "beacons.0.motion.waypoints.0: [0, 11] is outside the world bounds " + kBounds},
+        BadFile{"RandomWalkLeaves",
+                replaced(kMinimal, "{id: 1, position: [0, 5]}",
+                         "{id: 1, position: [0, 9], motion: {type: random_walk, radius_m: 2}}"),
+                "t.yaml:9:69: ", "beacons.0.motion.radius_m: the disc around [0, 9] of radius 2 m reaches [-2, 7]..[2, 11], "
+                "outside the world bounds " + kBounds},
+        BadFile{"CarrierWaypointOutside",
+                replaced(kMinimal, "  - {id: 1, position: [0, 5]}\n", "  - {id: 1, position: [0, 5]}\n" + kCarried),
+                "t.yaml:15:36: ", "beacons.1.motion.carrier.path.waypoints.1: [2, 40] is outside the world bounds " + kBounds}),
+    caseName);
+
+// Requests beyond the limits (default ceilings, scenarios/scenario.h LimitsConfig) are refused
+// before anything runs, at the key that dominates the estimate, with the product spelled out.
+const std::string kRbpf = replaced(kMinimal, "  - name: ekf-loc\n", "  - name: rbpf\n");
+const std::string kFastCarrier =
+    "  - id: 2\n"                                               // 10, after kMinimal's beacon
+    "    position: [1, 1]\n"                                    // 11
+    "    motion:\n"                                             // 12
+    "      type: carried\n"                                     // 13
+    "      carrier: {speed_mps: 1e9, path: {waypoints: [[2, 2]]}}\n";  // 14
+
+INSTANTIATE_TEST_SUITE_P(
+    Limits, RejectedFile,
+    ::testing::Values(
+        BadFile{"LongDuration", replaced(kMinimal, "duration_s: 10", "duration_s: 1e9"), "t.yaml:3:13: ",
+                "duration_s: 1e+09 s / 0.1 s = 1e+10 simulation steps (duration_s / dt_s) exceed limits.max_steps = "
+                "2e+06; raise limits.max_steps to run this"},
+        BadFile{"TinyStep", replaced(kMinimal, "dt_s: 0.1", "dt_s: 1e-9"), "t.yaml:4:7: ",
+                "dt_s: 10 s / 1e-09 s = 1e+10 simulation steps (duration_s / dt_s) exceed limits.max_steps = 2e+06"},
+        BadFile{"FastRobot", replaced(kMinimal, "robot:\n", "robot:\n  speed_mps: 1e9\n"), "t.yaml:6:14: ",
+                "robot.speed_mps: 10 s / 0.1 s × 5.05e+07 physics sub-steps = 5.05e+09 simulation steps (duration_s / "
+                "dt_s × sub-steps: robot.speed_mps × dt_s = 1e+08 m per step, at most 2 m each) exceed limits.max_steps"},
+        BadFile{"FastTurn", replaced(kMinimal, "robot:\n", "robot:\n  max_turn_rate_radps: 1e9\n"), "t.yaml:6:24: ",
+                "robot.max_turn_rate_radps: 10 s / 0.1 s × 6.43e+07 physics sub-steps"},
+        BadFile{"FastCarrier",
+                replaced(kMinimal, "  - {id: 1, position: [0, 5]}\n", "  - {id: 1, position: [0, 5]}\n" + kFastCarrier),
+                "t.yaml:14:28: ", "beacons.1.motion.carrier.speed_mps: 10 s / 0.1 s × 5.05e+07 physics sub-steps"},
+        BadFile{"UwbRate", kMinimal + kUwb + "    rate_hz: 1e9\n", "t.yaml:14:14: ",
+                "sensors.uwb.rate_hz: 10 s × 1e+09 Hz × 1 beacon = 1e+10 UWB ranges to the robot (duration_s × "
+                "sensors.uwb.rate_hz × beacons) exceed limits.max_ranges = 1e+07; raise limits.max_ranges to run this"},
+        BadFile{"SonarRate", kMinimal + "sensors:\n  sonar: {enabled: true, rate_hz: 1e9}\n", "t.yaml:13:35: ",
+                "sensors.sonar.rate_hz: 10 s × 1e+09 Hz × 1 beacon = 1e+10 sonar ranges"},
+        BadFile{"Particles", kRbpf + "    rbpf: {particles: 1000000000}\n", "t.yaml:12:23: ",
+                "estimators.0.rbpf.particles: 1000000000 particles × 1 beacon = 1e+09 beacon beliefs (particles × "
+                "beacons) exceed limits.max_particle_beacons = 500000; raise limits.max_particle_beacons to run this"},
+        // Lowered limits make the other two estimates easy to reach with kMinimal's one beacon.
+        BadFile{"ParticlesByDefault", kRbpf + "limits: {max_particle_beacons: 50}\n", "t.yaml:11:5: ",
+                "estimators.0: 100 particles × 1 beacon = 100 beacon beliefs"},
+        BadFile{"EkfCovariance",
+                replaced(kMinimal, "name: ekf-loc", "name: ekf-slam") + "limits: {max_ekf_covariance: 20}\n",
+                "t.yaml:9:3: ", "beacons: estimators.0 (ekf-slam) holds every beacon in its state: (3 + 2 × 1 beacon)² = "
+                "25 covariance entries exceed limits.max_ekf_covariance = 20"},
+        // A pool of 100000 threads kept a 1 s run from finishing within a minute.
+        BadFile{"Threads", kRbpf + "    rbpf: {threads: 100000}\n", "t.yaml:12:21: ",
+                "estimators.0.rbpf.threads: must be <= 1024, got 100000"},
+        BadFile{"ZeroLimit", kMinimal + "limits: {max_ranges: 0}\n", "t.yaml:12:22: ", "limits.max_ranges: must be > 0, got 0"}),
+    caseName);
+
 TEST(ScenarioError, CarriesItsParts) {
   const ScenarioError e("a.yaml", 3, 7, "bad");
   EXPECT_STREQ(e.what(), "a.yaml:3:7: bad");
