@@ -713,14 +713,26 @@ const Names<BeliefLogMode>& beliefLogModeNames() {
   return names;
 }
 
+// OSMesa's largest viewport (GL_MAX_VIEWPORT_DIMS) is 16384: the renderer refuses a larger frame
+// only when it starts drawing, and 100000 x 100000 ran out of memory before it got there.
+constexpr int kMaxFrameSide = 16384;
+
+detail::Check<int> frameSize() {
+  return [](const int& v) {
+    if (v <= kMaxFrameSide) return detail::evenAtLeast(64)(v);
+    return "must be an even number from 64 to " + std::to_string(kMaxFrameSide) +
+           " (the off-screen renderer's largest viewport), got " + std::to_string(v);
+  };
+}
+
 const Section<OutputConfig>& outputSection() {
   using F = Fields<OutputConfig>;
   static const Section<OutputConfig> section({
       F::value("video", &OutputConfig::video),
       F::value("frames", &OutputConfig::frames),
       // Even sizes: the H.264 encoder behind video.mp4 works on 2x2 chroma blocks.
-      F::value("width", &OutputConfig::width, detail::evenAtLeast(64)),
-      F::value("height", &OutputConfig::height, detail::evenAtLeast(64)),
+      F::value("width", &OutputConfig::width, frameSize()),
+      F::value("height", &OutputConfig::height, frameSize()),
       F::value("fps", &OutputConfig::fps, positive()),
       F::value("every_n_steps", &OutputConfig::every_n_steps, detail::atLeast(1)),
       choice<OutputConfig>("layout", &OutputConfig::layout, frameLayoutNames(), "frame layout"),

@@ -259,6 +259,10 @@ INSTANTIATE_TEST_SUITE_P(
         // A pool of 100000 threads kept a 1 s run from finishing within a minute.
         BadFile{"Threads", kRbpf + "    rbpf: {threads: 100000}\n", "t.yaml:12:21: ",
                 "estimators.0.rbpf.threads: must be <= 1024, got 100000"},
+        // 100000 x 100000 ended in std::bad_alloc; the renderer draws at most 16384 x 16384.
+        BadFile{"HugeFrame", kMinimal + kOutput + "  width: 100000\n", "t.yaml:13:10: ",
+                "output.width: must be an even number from 64 to 16384 (the off-screen renderer's largest "
+                "viewport), got 100000"},
         BadFile{"ZeroLimit", kMinimal + "limits: {max_ranges: 0}\n", "t.yaml:12:22: ", "limits.max_ranges: must be > 0, got 0"}),
     caseName);
 
