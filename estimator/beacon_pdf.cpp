@@ -564,7 +564,10 @@ namespace {
 /// out[j] = (1 − ε)·N(z; |s_j − robot|, σ²) for the piece's samples (robot in the ring's frame).
 /// (Surviving samples of a pruned ring are first gathered into a contiguous buffer: a loop that
 /// loads through the index does not vectorize.)
-void inlierDensities(const double* px, const double* py, std::size_t n, double rx, double ry, double z,
+/// Compiled twice, for AVX2 (4 samples per instruction) and for the baseline (SSE2, 2), chosen at
+/// load time by the CPU: every sample's value is the same in both, since each is computed alone by
+/// the same IEEE operations in the same order (no reduction, no contraction: ROLAB_STRICT_FP).
+__attribute__((target_clones("avx2", "default"), noinline)) void inlierDensities(const double* px, const double* py, std::size_t n, double rx, double ry, double z,
                      double half_inv_var, double a_in, double* out) {
   for (std::size_t j = 0; j < n; ++j) {
     const double dx = px[j] - rx, dy = py[j] - ry;
@@ -642,19 +645,30 @@ BeaconPdf::Update BeaconPdf::updateSamples(const Vec2& robot, double z, const Be
   const double b_out = o.likelihood.outlier_weight * o.likelihood.outlier_density;
   const double half_inv_var = 0.5 / var;
   const double inv_total = 1.0 / weight_total_;
-  // In place, the new weights of every piece go to scratch first (the belief must stay as it was
-  // if the likelihood underflows); otherwise straight into the new belief's own arrays.
+  // In place, the new weights overwrite the old ones when the update cannot fail: with an outlier
+  // component every new weight is at least its old one times b_out, so the largest (≥ 1/n of the
+  // old total) keeps the new total positive and, the inputs being finite, nothing is NaN. Else
+  // they go to scratch first (the belief must stay as it was if the likelihood underflows). Not in
+  // place: straight into the new belief's own arrays.
+  const bool overwrite = in_place && b_out >= 1e-250 && std::isfinite(z) && std::isfinite(robot.x()) &&
+                         std::isfinite(robot.y()) && std::isfinite(inv_total) && inv_total > 0.0;
+  const bool use_scratch = in_place && !overwrite;
   std::vector<SamplePiece> next(in_place ? 0 : pieces_.size());
   thread_local std::vector<SampleWeights> scratch;
-  if (in_place && scratch.size() < pieces_.size()) scratch.resize(pieces_.size());
+  if (use_scratch && scratch.size() < pieces_.size()) scratch.resize(pieces_.size());
   std::vector<PieceSums> sums(pieces_.size());
   double total = 0.0, inlier = 0.0;
   thread_local SampleWeights gathered_x, gathered_y, densities;  // not zeroed on resize: filled at once
   for (std::size_t p = 0; p < pieces_.size(); ++p) {
     const SamplePiece& piece = pieces_[p];
     const std::size_t n = piece.size();
+    const bool uniform = piece.weight.empty();
     double* w_out;
-    if (in_place) {
+    if (overwrite) {
+      SampleWeights& w = target->pieces_[p].weight;
+      if (uniform) w.resize(n);  // not zeroed: written below
+      w_out = w.data();
+    } else if (use_scratch) {
       scratch[p].resize(n);
       w_out = scratch[p].data();
     } else {
@@ -687,7 +701,7 @@ BeaconPdf::Update BeaconPdf::updateSamples(const Vec2& robot, double z, const Be
     // that has collapsed sit far from its centre but close to that mean.
     const Vec2 shift = piece.toRing(mean_);
     PieceSums& s = sums[p];
-    if (piece.weight.empty()) {
+    if (uniform) {
       reweigh<true>(px, py, nullptr, piece.uniform_weight, inv_total, n, b_out, shift, densities.data(), w_out, &s,
                     &inlier);
     } else {
@@ -708,6 +722,11 @@ BeaconPdf::Update BeaconPdf::updateSamples(const Vec2& robot, double z, const Be
   std::vector<SamplePiece> pieces = std::move(target->pieces_);
   for (std::size_t p = 0; p < pieces.size(); ++p) {
     SampleWeights& w = pieces[p].weight;
+    if (overwrite) {
+      // An array that earlier prunings left far larger than its samples gives the memory back.
+      if (w.capacity() > 4 * w.size()) SampleWeights(w.begin(), w.end()).swap(w);
+      continue;
+    }
     const SampleWeights& fresh = scratch[p];
     // An array that earlier prunings left far larger than its samples gives the memory back.
     if (w.capacity() > 4 * fresh.size()) {
