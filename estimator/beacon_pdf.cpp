@@ -332,16 +332,17 @@ BeaconPdf::Ptr BeaconPdf::fromSamples(std::vector<WeightedPoint> points, double 
 
 BeaconPdf::Ptr BeaconPdf::fromPieces(std::vector<SamplePiece> pieces, double cell_variance_m2,
                                      std::vector<RangeRecord> history, double log_mass, int outlier_run,
-                                     const BeaconPdfOptions* switch_options, const std::vector<PieceSums>* sums) {
+                                     const BeaconPdfOptions* switch_options, const std::vector<PieceSums>* sums,
+                                     std::vector<SampleWeights>* fresh) {
   auto pdf = std::make_shared<BeaconPdf>(Token{});
   pdf->assignPieces(std::move(pieces), cell_variance_m2, std::move(history), log_mass, outlier_run, switch_options,
-                    sums);
+                    sums, fresh);
   return pdf;
 }
 
 void BeaconPdf::assignPieces(std::vector<SamplePiece> pieces, double cell_variance_m2, std::vector<RangeRecord> history,
                              double log_mass, int outlier_run, const BeaconPdfOptions* switch_options,
-                             const std::vector<PieceSums>* sums) {
+                             const std::vector<PieceSums>* sums, std::vector<SampleWeights>* fresh) {
   BeaconPdf* pdf = this;
   pdf->pieces_.clear();
   pdf->history_.clear();
@@ -357,9 +358,11 @@ void BeaconPdf::assignPieces(std::vector<SamplePiece> pieces, double cell_varian
   // collapsed far from its centre), then turned into the world and combined. When the caller's
   // sums show that nothing falls below the cut, no pass over the samples is needed at all: the
   // weights are stored as they are, with their total (see weight_total_).
-  for (SamplePiece& piece : pieces)
-    if (piece.weight.empty()) piece.weight.assign(piece.size(), piece.uniform_weight);
   const bool have_sums = sums != nullptr && sums->size() == pieces.size();
+  if (fresh != nullptr && (!have_sums || fresh->size() < pieces.size())) fresh = nullptr;  // not a caller's case
+  if (fresh == nullptr)
+    for (SamplePiece& piece : pieces)
+      if (piece.weight.empty()) piece.weight.assign(piece.size(), piece.uniform_weight);
   double w_max = 0.0, w_min = std::numeric_limits<double>::infinity();
   if (have_sums) {
     for (const PieceSums& s : *sums) {
@@ -384,8 +387,24 @@ void BeaconPdf::assignPieces(std::vector<SamplePiece> pieces, double cell_varian
   for (std::size_t p = 0; p < pieces.size(); ++p) {
     SamplePiece& piece = pieces[p];
     PieceSums s;
+    // The weights come from the caller's scratch (fresh) or are the piece's own; survivors are
+    // compacted within that array and, from scratch, copied into the piece at their final count
+    // only: the scratch is warm in the cache, the piece's array may not be.
+    double* w = fresh ? (*fresh)[p].data() : piece.weight.data();
+    const std::size_t n = fresh ? (*fresh)[p].size() : piece.weight.size();
+    const auto store = [&](std::size_t count) {
+      if (fresh == nullptr) {
+        piece.weight.resize(count);
+      } else if (piece.weight.capacity() > 4 * count) {
+        // An array that earlier prunings left far larger than its samples gives the memory back.
+        SampleWeights(w, w + count).swap(piece.weight);
+      } else {
+        piece.weight.assign(w, w + count);
+      }
+    };
     if (!prune) {
       s = (*sums)[p];
+      store(n);
     } else {
       // Compaction. With the caller's sums (they cover every sample), take out the few that are
       // pruned instead of summing the many that survive again; without, sum the survivors about
@@ -393,29 +412,30 @@ void BeaconPdf::assignPieces(std::vector<SamplePiece> pieces, double cell_varian
       if (have_sums) s = (*sums)[p];
       const RingPoints& pts = *piece.points;
       const std::uint32_t* old_index = piece.index ? piece.index->data() : nullptr;
-      auto index = std::make_shared<std::vector<std::uint32_t>>();
-      index->reserve(piece.weight.size());
+      // Survivor indices go to warm scratch first, then into an index of exactly their count.
+      thread_local std::vector<std::uint32_t, DefaultInitAllocator<std::uint32_t>> kept_at;
+      kept_at.resize(n);
       std::size_t out = 0;
       MomentSums<double> acc;  // of the pruned ones, or of the survivors
-      for (std::size_t j = 0; j < piece.weight.size(); ++j) {
-        const double w = piece.weight[j];
+      for (std::size_t j = 0; j < n; ++j) {
+        const double wj = w[j];
         const std::uint32_t at = old_index ? old_index[j] : static_cast<std::uint32_t>(j);
-        const bool keep = w >= cut && w > 0.0;
+        const bool keep = wj >= cut && wj > 0.0;
         if (keep) {
-          piece.weight[out] = w;
-          index->push_back(at);
+          w[out] = wj;
+          kept_at[out] = at;
           if (!have_sums && out == 0) s.shift = pts[at];
           ++out;
         }
         if (keep == have_sums) continue;
-        acc.add(w, pts.x[at] - s.shift.x(), pts.y[at] - s.shift.y());
+        acc.add(wj, pts.x[at] - s.shift.x(), pts.y[at] - s.shift.y());
       }
       // The index is shared by the beliefs that follow until the next pruning; kept only when
       // something is gone (a piece whose every point survives needs none).
-      if (out < piece.weight.size()) {
-        piece.weight.resize(out);
-        piece.index = std::move(index);
-      }
+      if (out < n)
+        piece.index = std::make_shared<std::vector<std::uint32_t>>(kept_at.begin(),
+                                                                   kept_at.begin() + static_cast<std::ptrdiff_t>(out));
+      store(out);
       if (have_sums) {
         s.s0 -= acc.s0;
         s.s1 -= acc.first();
@@ -590,10 +610,27 @@ inline V2 load2(const double* p) {
   std::memcpy(&v, p, sizeof v);
   return v;
 }
+using V4 = double __attribute__((vector_size(32)));
+// The helpers taking or returning V4 are always inlined into reweigh, so the calling convention GCC
+// warns about (AVX registers or memory) never applies to them.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi"
+__attribute__((always_inline)) inline V4 load4(const double* p) {
+  V4 v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+__attribute__((always_inline)) inline V2 low2(V4 v) { return __builtin_shufflevector(v, v, 0, 1); }
+__attribute__((always_inline)) inline V2 high2(V4 v) { return __builtin_shufflevector(v, v, 2, 3); }
+// The products of four samples are taken at once (one AVX2 instruction, or two SSE2 ones), but
+// each sum still receives samples j, j + 1 into its two lanes and then j + 2, j + 3: the same
+// additions in the same order as a loop over pairs, so the sums do not depend on the width. The
+// smallest and largest weight are kept in four lanes (a minimum does not depend on the order).
 template <bool kUniform>
-void reweigh(const double* px, const double* py, const double* w_in, double uniform_w, double inv_total, std::size_t n,
-             double b_out, const Vec2& shift, const double* dens, double* w_out, BeaconPdf::PieceSums* sums,
-             double* inlier) {
+__attribute__((always_inline)) inline void reweighBody(const double* px, const double* py, const double* w_in,
+                                                       double uniform_w, double inv_total, std::size_t n,
+                                                       double b_out, const Vec2& shift, const double* dens,
+                                                       double* w_out, BeaconPdf::PieceSums* sums, double* inlier) {
   const V2 zero = {0.0, 0.0};
   MomentSums<V2> lanes;
   V2 in_sum = zero;
@@ -601,7 +638,38 @@ void reweigh(const double* px, const double* py, const double* w_in, double unif
   V2 w_min = {inf, inf}, w_max = zero;
   const V2 b = {b_out, b_out}, inv = {inv_total, inv_total}, hx = {shift.x(), shift.x()}, hy = {shift.y(), shift.y()};
   const V2 wu = {uniform_w * inv_total, uniform_w * inv_total};
+  const V4 b4 = {b_out, b_out, b_out, b_out}, inv4 = {inv_total, inv_total, inv_total, inv_total};
+  const V4 hx4 = {shift.x(), shift.x(), shift.x(), shift.x()}, hy4 = {shift.y(), shift.y(), shift.y(), shift.y()};
+  const double wu_s = uniform_w * inv_total;
+  const V4 wu4 = {wu_s, wu_s, wu_s, wu_s};
+  V4 w_min4 = {inf, inf, inf, inf}, w_max4 = {0.0, 0.0, 0.0, 0.0};
   std::size_t j = 0;
+  for (; j + 4 <= n; j += 4) {
+    const V4 w = kUniform ? wu4 : load4(w_in + j) * inv4;
+    const V4 in = load4(dens + j);
+    const V4 wn = w * (in + b4);
+    std::memcpy(w_out + j, &wn, sizeof wn);
+    const V4 win = w * in;
+    const V4 dx = load4(px + j) - hx4, dy = load4(py + j) - hy4;
+    const V4 tx = wn * dx, ty = wn * dy;
+    const V4 txx = tx * dx, txy = tx * dy, tyy = ty * dy;
+    in_sum += low2(win);
+    in_sum += high2(win);
+    lanes.s0 += low2(wn);
+    lanes.s0 += high2(wn);
+    lanes.sx += low2(tx);
+    lanes.sx += high2(tx);
+    lanes.sy += low2(ty);
+    lanes.sy += high2(ty);
+    lanes.sxx += low2(txx);
+    lanes.sxx += high2(txx);
+    lanes.sxy += low2(txy);
+    lanes.sxy += high2(txy);
+    lanes.syy += low2(tyy);
+    lanes.syy += high2(tyy);
+    w_min4 = wn < w_min4 ? wn : w_min4;
+    w_max4 = wn > w_max4 ? wn : w_max4;
+  }
   for (; j + 2 <= n; j += 2) {
     const V2 w = kUniform ? wu : load2(w_in + j) * inv;
     const V2 in = load2(dens + j);
@@ -612,6 +680,10 @@ void reweigh(const double* px, const double* py, const double* w_in, double unif
     w_min = wn < w_min ? wn : w_min;
     w_max = wn > w_max ? wn : w_max;
   }
+  w_min = low2(w_min4) < w_min ? low2(w_min4) : w_min;
+  w_min = high2(w_min4) < w_min ? high2(w_min4) : w_min;
+  w_max = low2(w_max4) > w_max ? low2(w_max4) : w_max;
+  w_max = high2(w_max4) > w_max ? high2(w_max4) : w_max;
   MomentSums<double> t{lanes.s0[0] + lanes.s0[1],   lanes.sx[0] + lanes.sx[1],   lanes.sy[0] + lanes.sy[1],
                        lanes.sxx[0] + lanes.sxx[1], lanes.sxy[0] + lanes.sxy[1], lanes.syy[0] + lanes.syy[1]};
   double tin = in_sum[0] + in_sum[1];
@@ -634,6 +706,18 @@ void reweigh(const double* px, const double* py, const double* w_in, double unif
   sums->w_max = hi;
   *inlier += tin;
 }
+/// Compiled for AVX2 and the baseline like inlierDensities, with the same results in both (see
+/// reweighBody); `w_in` null: every old weight is `uniform_w`.
+__attribute__((target_clones("avx2", "default"), noinline)) void reweigh(
+    const double* px, const double* py, const double* w_in, double uniform_w, double inv_total, std::size_t n,
+    double b_out, const Vec2& shift, const double* dens, double* w_out, BeaconPdf::PieceSums* sums, double* inlier) {
+  if (w_in == nullptr) {
+    reweighBody<true>(px, py, nullptr, uniform_w, inv_total, n, b_out, shift, dens, w_out, sums, inlier);
+  } else {
+    reweighBody<false>(px, py, w_in, 0.0, inv_total, n, b_out, shift, dens, w_out, sums, inlier);
+  }
+}
+#pragma GCC diagnostic pop
 
 }  // namespace
 
@@ -645,41 +729,28 @@ BeaconPdf::Update BeaconPdf::updateSamples(const Vec2& robot, double z, const Be
   const double b_out = o.likelihood.outlier_weight * o.likelihood.outlier_density;
   const double half_inv_var = 0.5 / var;
   const double inv_total = 1.0 / weight_total_;
-  // In place, the new weights overwrite the old ones when the update cannot fail: with an outlier
-  // component every new weight is at least its old one times b_out, so the largest (≥ 1/n of the
-  // old total) keeps the new total positive and, the inputs being finite, nothing is NaN. Else
-  // they go to scratch first (the belief must stay as it was if the likelihood underflows). Not in
-  // place: straight into the new belief's own arrays.
-  const bool overwrite = in_place && b_out >= 1e-250 && std::isfinite(z) && std::isfinite(robot.x()) &&
-                         std::isfinite(robot.y()) && std::isfinite(inv_total) && inv_total > 0.0;
-  const bool use_scratch = in_place && !overwrite;
+  // The new weights of every piece go to warm scratch first (the belief must stay as it was if the
+  // likelihood underflows); fromPieces/assignPieces then copy only the survivors of the pruning
+  // into the belief's own arrays, so that the many samples a fresh ring loses at its first
+  // reweighting are never written to memory that is cold.
   std::vector<SamplePiece> next(in_place ? 0 : pieces_.size());
   thread_local std::vector<SampleWeights> scratch;
-  if (use_scratch && scratch.size() < pieces_.size()) scratch.resize(pieces_.size());
+  if (scratch.size() < pieces_.size()) scratch.resize(pieces_.size());
   std::vector<PieceSums> sums(pieces_.size());
   double total = 0.0, inlier = 0.0;
   thread_local SampleWeights gathered_x, gathered_y, densities;  // not zeroed on resize: filled at once
   for (std::size_t p = 0; p < pieces_.size(); ++p) {
     const SamplePiece& piece = pieces_[p];
     const std::size_t n = piece.size();
-    const bool uniform = piece.weight.empty();
-    double* w_out;
-    if (overwrite) {
-      SampleWeights& w = target->pieces_[p].weight;
-      if (uniform) w.resize(n);  // not zeroed: written below
-      w_out = w.data();
-    } else if (use_scratch) {
-      scratch[p].resize(n);
-      w_out = scratch[p].data();
-    } else {
+    scratch[p].resize(n);  // not zeroed (SampleWeights): written below
+    double* w_out = scratch[p].data();
+    if (!in_place) {
       SamplePiece& out = next[p];
       out.points = piece.points;
       out.centre = piece.centre;
       out.cos_turn = piece.cos_turn;
       out.sin_turn = piece.sin_turn;
       out.index = piece.index;  // shared until a pruning changes it
-      out.weight.resize(n);     // not zeroed (SampleWeights): written below
-      w_out = out.weight.data();
     }
     const Vec2 q = piece.toRing(robot);
     const double* px = piece.points->x.data();
@@ -701,11 +772,11 @@ BeaconPdf::Update BeaconPdf::updateSamples(const Vec2& robot, double z, const Be
     // that has collapsed sit far from its centre but close to that mean.
     const Vec2 shift = piece.toRing(mean_);
     PieceSums& s = sums[p];
-    if (uniform) {
-      reweigh<true>(px, py, nullptr, piece.uniform_weight, inv_total, n, b_out, shift, densities.data(), w_out, &s,
+    if (piece.weight.empty()) {
+      reweigh(px, py, nullptr, piece.uniform_weight, inv_total, n, b_out, shift, densities.data(), w_out, &s,
                     &inlier);
     } else {
-      reweigh<false>(px, py, piece.weight.data(), 0.0, inv_total, n, b_out, shift, densities.data(), w_out, &s, &inlier);
+      reweigh(px, py, piece.weight.data(), 0.0, inv_total, n, b_out, shift, densities.data(), w_out, &s, &inlier);
     }
     total += s.s0;
   }
@@ -716,29 +787,14 @@ BeaconPdf::Update BeaconPdf::updateSamples(const Vec2& robot, double z, const Be
     std::vector<RangeRecord> history = history_;
     if (history.size() < kMaxRangeHistory) history.push_back({robot, z});
     return {fromPieces(std::move(next), cell_variance_m2_, std::move(history), log_mass_ + std::log(total), outlier_run,
-                       &o, &sums),
+                       &o, &sums, &scratch),
             total, beta};
   }
   std::vector<SamplePiece> pieces = std::move(target->pieces_);
-  for (std::size_t p = 0; p < pieces.size(); ++p) {
-    SampleWeights& w = pieces[p].weight;
-    if (overwrite) {
-      // An array that earlier prunings left far larger than its samples gives the memory back.
-      if (w.capacity() > 4 * w.size()) SampleWeights(w.begin(), w.end()).swap(w);
-      continue;
-    }
-    const SampleWeights& fresh = scratch[p];
-    // An array that earlier prunings left far larger than its samples gives the memory back.
-    if (w.capacity() > 4 * fresh.size()) {
-      SampleWeights(fresh.begin(), fresh.end()).swap(w);
-    } else {
-      w.assign(fresh.begin(), fresh.end());
-    }
-  }
   std::vector<RangeRecord> history = std::move(target->history_);
   if (history.size() < kMaxRangeHistory) history.push_back({robot, z});
   target->assignPieces(std::move(pieces), cell_variance_m2_, std::move(history), log_mass_ + std::log(total),
-                       outlier_run, &o, &sums);
+                       outlier_run, &o, &sums, &scratch);
   return {target->shared_from_this(), total, beta};
 }
 

@@ -254,14 +254,16 @@ class BeaconPdf : public std::enable_shared_from_this<BeaconPdf> {
 
  private:
   /// Prunes, normalizes and takes the moments; `sums` (one per piece, optional) spare the pass
-  /// over the samples when nothing is to be pruned.
+  /// over the samples when nothing is to be pruned. `fresh` (one per piece, optional, only with
+  /// `sums`): the pieces' weights, in place of their own (which are then overwritten with the
+  /// survivors'); the arrays are used as scratch.
   static Ptr fromPieces(std::vector<SamplePiece> pieces, double cell_variance_m2, std::vector<RangeRecord> history,
                         double log_mass, int outlier_run, const BeaconPdfOptions* switch_options,
-                        const std::vector<PieceSums>* sums = nullptr);
+                        const std::vector<PieceSums>* sums = nullptr, std::vector<SampleWeights>* fresh = nullptr);
   /// Fills this belief as fromPieces() describes (all its sample state is replaced).
   void assignPieces(std::vector<SamplePiece> pieces, double cell_variance_m2, std::vector<RangeRecord> history,
                     double log_mass, int outlier_run, const BeaconPdfOptions* switch_options,
-                    const std::vector<PieceSums>* sums);
+                    const std::vector<PieceSums>* sums, std::vector<SampleWeights>* fresh = nullptr);
   /// The posterior goes into a new belief, or with `target` (this belief, not const) into it.
   Update updateSamples(const Vec2& robot, double z, const BeaconPdfOptions& o, BeaconPdf* target) const;
   Update updateGaussian(const Vec2& robot, double z, const BeaconPdfOptions& o) const;
