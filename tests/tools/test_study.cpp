@@ -330,7 +330,7 @@ TEST(Study, AStudyWithNoFinishedRunFails) {
                                     "time_limit_s: 1\n"
                                     "variations:\n"
                                     "  - {name: throws, set: [beacons_known=false]}\n"
-                                    "  - {name: hangs, set: [duration_s=1e7]}\n");
+                                    "  - {name: hangs, set: [duration_s=1e5]}\n");
   const fs::path out = tmp.path() / "study";
   const Result r = rolab("study " + study.string() + " --out " + out.string() + " --jobs 2 --no-plots");
   EXPECT_EQ(r.status, 1) << r.err;
