@@ -5,7 +5,7 @@ set(bench_libs_range_model rolab::estimator Ceres::ceres)
 set(bench_libs_ekf rolab::estimator)
 set(bench_libs_rbpf rolab::estimator)
 set(bench_libs_render rolab::render rolab::render_draw)  # the drawing code itself, not the plugin
-foreach(b sim render range_model ekf rbpf)
+foreach(b sim render range_model ekf rbpf scenarios)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_${b}.cpp)
     add_executable(bench_${b} bench_${b}.cpp)
     if(DEFINED bench_libs_${b})
