@@ -11,6 +11,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
 #include <stdexcept>
 
 #include "estimator/registry.h"
@@ -136,7 +137,8 @@ const char* kReplayHelpTemplate =
     "  --video           also write frames/, video.mp4 and beliefs.bin (1280x720, one frame per 10 odometry steps)\n"
     "  --no-plots        do not call tools/plot_run.py (plots/*.png)\n"
     "  --set key=value   estimator option, e.g. --set range.scale=0.934 --set range.offset=0.02\n"
-    "                    --set range.sigma_m=0.5 --set gate.probability=0.999\n"
+    "                    --set range.sigma_m=0.5 --set gate.probability=0.999; and the ceiling\n"
+    "                    limits.max_particle_beacons (default 5e5: rbpf particles x the dataset's beacons)\n"
     "  --quiet           no progress on stderr, and no table: stdout is the folder's path alone\n"
     "  --json            print metrics.json on stdout instead of the table and the path\n"
     "\n"
@@ -286,7 +288,20 @@ int replayCommand(const std::vector<std::string>& argv) {
     const auto name = a.value("--estimator");
     if (!name) throw UsageError("--estimator NAME is required (one of: " + estimatorList() + ")");
     seed = a.seed("--seed", 1);
-    sets = a.values("--set");
+    // limits.* keys are the replay's own ceilings (the scenario's limits: section has them too);
+    // the rest are estimator options.
+    LimitsConfig limits;
+    for (const std::string& kv : a.values("--set")) {
+      if (!kv.starts_with("limits.")) {
+        sets.push_back(kv);
+        continue;
+      }
+      const auto eq = kv.find('=');
+      if (eq == std::string::npos || kv.substr(0, eq) != "limits.max_particle_beacons")
+        throw UsageError("--set " + kv + ": a replay takes limits.max_particle_beacons=N (the other limits are "
+                         "about simulation)");
+      limits.max_particle_beacons = parsePositive("--set limits.max_particle_beacons", kv.substr(eq + 1));
+    }
     spec = scenarios::estimatorFromOverrides(*name, sets);
     spec.beacons_known = a.flag("--beacons-known");
     video = a.flag("--video");
@@ -295,6 +310,26 @@ int replayCommand(const std::vector<std::string>& argv) {
     json = a.flag("--json");
     dataset_dir = a.positional()[0];
     ds = hw::readDataset(dataset_dir);
+    if (spec.name == "rbpf") {
+      // Checked before any belief exists: particles × beacons beliefs, as the scenario loader does.
+      std::set<std::uint32_t> beacons;
+      for (const auto& b : ds.tl) beacons.insert(b.id);
+      for (const auto& r : ds.td) {
+        for (const std::uint32_t id : {r.sender, r.receiver}) {
+          if (id != ds.robot_radio) beacons.insert(id);
+        }
+      }
+      const double beliefs = static_cast<double>(spec.rbpf.particles) * static_cast<double>(beacons.size());
+      if (beliefs > limits.max_particle_beacons) {
+        char text[320];
+        std::snprintf(text, sizeof text,
+                      "rbpf.particles: %d particles x %zu beacons of the dataset = %.3g beacon beliefs exceed "
+                      "limits.max_particle_beacons = %.3g; use fewer particles or raise it with --set "
+                      "limits.max_particle_beacons=N",
+                      spec.rbpf.particles, beacons.size(), beliefs, limits.max_particle_beacons);
+        throw UsageError(text);
+      }
+    }
     std::string stem = fs::path(dataset_dir).lexically_normal().filename().string();
     if (stem.empty()) stem = fs::path(dataset_dir).lexically_normal().parent_path().filename().string();
     dir = claimRunDir(a.value("--out"), "replay-" + stem + "-" + spec.name);

@@ -177,6 +177,9 @@ INSTANTIATE_TEST_SUITE_P(
                       });
                     },
                     "--estimator ekf-slam", 0, "", {{}, {}}},
+        DatasetCase{"AbsurdParticleCount", [](const fs::path&) {}, "--estimator rbpf --set rbpf.particles=1000000000",
+                    2, "1000000000 particles x 4 beacons of the dataset = 4e+09 beacon beliefs exceed "
+                       "limits.max_particle_beacons = 5e+05", {}},
         DatasetCase{"TdIsADirectory",
                     [](const fs::path& d) {
                       fs::remove(d / "TD.txt");
