@@ -197,9 +197,8 @@ std::string expectThrowMessage(const std::function<void()>& f) {
   return {};
 }
 
-TEST(BeliefLog, TruncatedRecordIsReportedWithItsByteOffset) {
-  test::ScratchDir dir("belief_log_trunc");
-  const auto path = dir.path() / kBeliefLogFile;
+/// A log of two records whose second is cut short by 5 bytes; returns the second's byte offset.
+std::uint64_t writeLogCutInItsSecondRecord(const std::filesystem::path& path) {
   std::uint64_t after_first = 0;
   {
     BeliefLogWriter w(path, header());
@@ -208,6 +207,13 @@ TEST(BeliefLog, TruncatedRecordIsReportedWithItsByteOffset) {
     w.append(record(2));
   }
   std::filesystem::resize_file(path, std::filesystem::file_size(path) - 5);
+  return after_first;
+}
+
+TEST(BeliefLog, TruncatedRecordIsReportedWithItsByteOffset) {
+  test::ScratchDir dir("belief_log_trunc");
+  const auto path = dir.path() / kBeliefLogFile;
+  const std::uint64_t after_first = writeLogCutInItsSecondRecord(path);
   BeliefLogReader r(path);
   ASSERT_TRUE(r.next().has_value());  // the whole first record is still readable
   const std::string msg = expectThrowMessage([&] { r.next(); });
@@ -218,14 +224,7 @@ TEST(BeliefLog, TruncatedRecordIsReportedWithItsByteOffset) {
 TEST(BeliefLog, UnderStopAtCutTheRecordsBeforeTheCutAreReadAndTheCutIsNamed) {
   test::ScratchDir dir("belief_log_cut");
   const auto path = dir.path() / kBeliefLogFile;
-  std::uint64_t after_first = 0;
-  {
-    BeliefLogWriter w(path, header());
-    w.append(record(1));
-    after_first = w.bytesWritten();
-    w.append(record(2));
-  }
-  std::filesystem::resize_file(path, std::filesystem::file_size(path) - 5);
+  const std::uint64_t after_first = writeLogCutInItsSecondRecord(path);
   BeliefLogReader r(path, TruncatedTail::kStopAtCut);
   ASSERT_TRUE(r.next().has_value());
   EXPECT_TRUE(r.truncation().empty());

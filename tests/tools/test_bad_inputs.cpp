@@ -25,12 +25,7 @@ const fs::path kPlaza = fs::path(ROLAB_SOURCE_DIR) / "tests/data/plaza1";
 using rolab::eval::Json;
 using rolab::test::ScratchDir;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+std::string slurp(const fs::path& p) { return rolab::test::readBytes(p); }
 
 /// Rewrites every row of a whitespace-separated file with `edit` (comments kept).
 void rewriteRows(const fs::path& file, const std::function<std::string(std::vector<std::string>&, std::size_t)>& edit) {

@@ -10,7 +10,6 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -26,12 +25,7 @@ const std::string kShort = std::string(ROLAB_SOURCE_DIR) + "/tests/tools/short.y
 
 using rolab::test::ScratchDir;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+std::string slurp(const fs::path& p) { return rolab::test::readBytes(p); }
 
 /// A plot script that records its pid in PIDS/<pid> and waits while the file HOLD exists.
 struct HeldPlots {
