@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/estimate.h"
@@ -47,6 +48,19 @@ struct StepResult {
   double nis_sum = 0.0;     ///< sum of NIS of the ranges used
 };
 
+/// What an estimator says about its own run once finish() has returned (metrics.json
+/// "estimators.LABEL": `details`, `diagnostics`). Estimators that revise their use of the ranges at
+/// the end (a batch solver) give the final counts, which replace the sums of the StepResults.
+struct EstimatorReport {
+  std::vector<std::pair<std::string, double>> details;  ///< named numbers (NaN: not computed)
+  std::vector<std::string> diagnostics;                 ///< what went wrong, one sentence each
+  struct RangeCounts {
+    long used = 0, rejected = 0, ignored = 0;
+    double nis_sum = 0.0;  ///< NaN when there is no NIS to report
+  };
+  std::optional<RangeCounts> ranges;
+};
+
 class Estimator {
  public:
   virtual ~Estimator() = default;
@@ -65,6 +79,8 @@ class Estimator {
   /// their final trajectory: the initial estimate, then one pose per processed frame, in order.
   /// Either way estimate() afterwards is the final answer, map included.
   virtual std::optional<std::vector<RevisedPose>> finish() { return std::nullopt; }
+  /// After finish(): the run's own account (nothing by default).
+  virtual EstimatorReport report() const { return {}; }
 };
 
 }  // namespace rolab

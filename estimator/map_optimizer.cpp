@@ -10,7 +10,9 @@
 #include <Eigen/Eigenvalues>
 #include <ceres/ceres.h>
 
+#include "estimator/ceres_loss.h"
 #include "estimator/range_model.h"
+#include "estimator/robust_loss.h"
 
 namespace rolab {
 namespace {
@@ -98,26 +100,6 @@ Prepared prepare(const std::vector<BeaconId>& ids, const VecX& q_hat, const MatX
   return prep;
 }
 
-/// ρ(s) of the header, written out independently of Ceres' loss classes so that mapCost checks
-/// them rather than repeats them.
-double robustRho(Loss loss, double a, double s) {
-  switch (loss) {
-    case Loss::kNone: return s;
-    case Loss::kHuber: return s <= a * a ? s : 2.0 * a * std::sqrt(s) - a * a;
-    case Loss::kCauchy: return a * a * std::log1p(s / (a * a));
-  }
-  return s;
-}
-
-ceres::LossFunction* makeLoss(Loss loss, double a) {
-  switch (loss) {
-    case Loss::kNone: return nullptr;
-    case Loss::kHuber: return new ceres::HuberLoss(a);
-    case Loss::kCauchy: return new ceres::CauchyLoss(a);
-  }
-  return nullptr;
-}
-
 /// The prior ½‖L⁻¹(q − q̂)‖² over all beacon blocks at once: linear, so its Jacobian is L⁻¹ itself
 /// and autodiff would only add cost.
 class WhitenedPrior final : public ceres::CostFunction {
@@ -162,7 +144,7 @@ void buildProblem(const Prepared& prep, const VecX& q_hat, const MapOptimizerOpt
     // (c(r) − ‖q_a − q_b‖) / σ_b, written as k·(‖q_a − q_b‖ − c(r)) with k = −1/σ_b: the same bits.
     auto* cost = new ceres::AutoDiffCostFunction<RangeModel::CostResidual, 1, 2, 2>(
         new RangeModel::CostResidual{t.corrected_m, -(1.0 / options.sigma_b_m)});
-    problem.AddResidualBlock(cost, makeLoss(prep.loss, prep.loss_a), blocks[static_cast<std::size_t>(t.a)],
+    problem.AddResidualBlock(cost, detail::makeCeresLoss(prep.loss, prep.loss_a), blocks[static_cast<std::size_t>(t.a)],
                              blocks[static_cast<std::size_t>(t.b)]);
   }
 }

@@ -15,6 +15,7 @@
 ///   ρ(s) = s, so J is exactly Djugash et al. 2006's cost;
 ///   "huber":  ρ(s) = s for s ≤ a², 2a√s − a² otherwise;
 ///   "cauchy": ρ(s) = a² log(1 + s / a²);
+///   "mixture": ρ(s) = min(s, a²) (robust_loss.h; here the crossover a is set directly);
 ///   with a = robust_scale_m / σ_b, i.e. the loss bends where |c(r) − ‖·‖| reaches robust_scale_m.
 ///
 /// The prior is a whitened residual L⁻¹(q − q̂) with P' = L Lᵀ (Cholesky), where P' = sym(P) + δ I:

@@ -7,10 +7,11 @@ namespace rolab {
 namespace {
 
 // The one spelling of each robust loss (the scenario key slam.map_robust_loss uses it too).
-constexpr std::array<std::pair<std::string_view, RobustLoss>, 3> kRobustLossNames{{
+constexpr std::array<std::pair<std::string_view, RobustLoss>, 4> kRobustLossNames{{
     {"none", RobustLoss::kNone},
     {"huber", RobustLoss::kHuber},
     {"cauchy", RobustLoss::kCauchy},
+    {"mixture", RobustLoss::kMixture},
 }};
 
 }  // namespace

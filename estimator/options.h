@@ -74,9 +74,11 @@ struct RbpfConfig {
   bool deep_copy_maps = false;        ///< at resampling give every particle its own copy of every belief instead of sharing them copy-on-write; same results, more memory (to measure what sharing saves)
 };
 
-/// The robust loss of an offline least-squares range term (map_optimizer.h): ρ(s) = s ("none"),
-/// Huber ("huber") or Cauchy ("cauchy"). Spelled by parseRobustLoss/toString, the one list.
-enum class RobustLoss : std::uint8_t { kNone, kHuber, kCauchy };
+/// The robust loss of an offline least-squares range term (map_optimizer.h, smoother.h): ρ(s) = s
+/// ("none"), Huber ("huber"), Cauchy ("cauchy") or the max-mixture of a Gaussian and a uniform
+/// outlier density ("mixture": ρ(s) = min(s, a²), a² where the outlier density wins; see
+/// robust_loss.h). Spelled by parseRobustLoss/toString, the one list.
+enum class RobustLoss : std::uint8_t { kNone, kHuber, kCauchy, kMixture };
 /// The one default: the one the scenario key slam.map_robust_loss has always had.
 inline constexpr RobustLoss kDefaultRobustLoss = RobustLoss::kCauchy;
 /// "none", "huber" or "cauchy"; false (out untouched) for any other name.
@@ -165,6 +167,58 @@ struct EkfSlamConfig {
   MdsOptions mds;
 };
 
+/// How the smoother ("smoother", estimator/smoother.h) gets its first guess.
+enum class SmootherInit : std::uint8_t {
+  kFilter,         ///< "filter": the trajectory and map of the filter named by SmootherOptions::init_filter
+  kDeadReckoning,  ///< "dead-reckoning": integrated odometry, beacons from a probability grid over it
+};
+/// The linear solver of each Levenberg–Marquardt step.
+enum class SmootherSolver : std::uint8_t {
+  kSparseNormalCholesky,  ///< "sparse-normal-cholesky"
+  kSparseSchur,           ///< "sparse-schur": beacons eliminated first
+};
+
+/// Options of the batch smoother "smoother" (key smoother). Noise models are the EKF family's:
+/// range.sigma_m (the start value when estimate_range_noise), range.scale/offset (start values and
+/// prior means of the calibration), motion.* (the odometry factors), slam.b2b_sigma_m.
+struct SmootherOptions {
+  SmootherInit init = SmootherInit::kFilter;  ///< first guess (and the restart's: the other one)
+  std::string init_filter = "ekf-slam";       ///< estimator run online for init "filter" (not "smoother")
+  /// Restart from the other first guess when 2·cost / (expected 2·cost) after the first solve exceeds
+  /// this (> 1; the better solution is kept).
+  double restart_cost_ratio = 3.0;
+  double keyframe_distance_m = 0.0;  ///< [m] a new pose unknown after this much travel; 0: every frame, >= 0
+  double keyframe_turn_rad = 0.0;    ///< [rad] ... or this much turn; 0: every frame, >= 0
+  bool estimate_range_scale = true;   ///< range scale state(s), prior N(range.scale, range_scale_sigma²)
+  bool estimate_range_offset = true;  ///< range offset state(s) [m], prior N(range.offset, range_offset_sigma_m²)
+  RangeCalibrationScope range_calibration_per = RangeCalibrationScope::kGlobal;  ///< as slam.range_calibration_per
+  double range_scale_sigma = 0.1;      ///< > 0
+  double range_offset_sigma_m = 0.5;  ///< [m] > 0
+  bool estimate_heading_drift = true;  ///< one constant odometry heading-rate drift [rad/s], prior N(0, σ²)
+  double heading_drift_sigma_radps = 0.01;  ///< [rad/s] > 0
+  /// Odometry distance scale k (distance k·d for a reported d), prior N(1, σ²). Off by default: with
+  /// unknown beacons a common scale of ranges and distances is observable only through the priors.
+  bool estimate_distance_scale = false;
+  double distance_scale_sigma = 0.05;  ///< > 0
+  bool beacon_to_beacon = true;        ///< use beacon-to-beacon ranges (σ slam.b2b_sigma_m)
+  RobustLoss robust_loss = RobustLoss::kMixture;  ///< of the range terms (robust_loss.h)
+  double robust_scale_m = 0.3;         ///< [m] huber, cauchy: where the loss bends, > 0
+  double outlier_weight = 0.05;        ///< mixture: prior share of outlier ranges, in (0, 1)
+  double outlier_range_m = 0.0;        ///< [m] mixture: outliers uniform on [0, this]; 0: the largest measured range, >= 0
+  /// Fit the range σ and outlier share to the residuals after each solve (EM over the Gaussian +
+  /// uniform mixture) and solve again, until σ moves by less than 2 % (at most noise_rounds solves).
+  bool estimate_range_noise = true;
+  /// Fit the variance factors of the odometry's distance and turn noise (λ_d, λ_θ multiply the
+  /// α-model's σ_d² and σ_θ²) to the residuals by Förstner's variance-component estimator after each
+  /// solve, and solve again (the same rounds as estimate_range_noise).
+  bool estimate_odometry_noise = true;
+  int noise_rounds = 5;                ///< >= 1
+  SmootherSolver solver = SmootherSolver::kSparseNormalCholesky;
+  int max_iterations = 200;            ///< per solve, >= 1
+  double max_solver_time_s = 60.0;     ///< [s] per solve, > 0
+  bool covariance = true;              ///< marginal covariances of the final poses and beacons
+};
+
 /// One estimator to run: a registered name and its options.
 struct EstimatorSpec {
   std::string name = "ekf-loc";  ///< e.g. "ekf-loc"
@@ -173,6 +227,7 @@ struct EstimatorSpec {
   EkfConfig ekf;
   RbpfConfig rbpf;               ///< used by "rbpf" only
   EkfSlamConfig slam;            ///< key slam: the EKF-based methods' options (ekf-loc reads its biases)
+  SmootherOptions smoother;      ///< used by "smoother" only
 };
 
 }  // namespace rolab

@@ -7,6 +7,7 @@
 #include "estimator/ekf_mds.h"
 #include "estimator/ekf_slam.h"
 #include "estimator/rbpf_slam.h"
+#include "estimator/smoother.h"
 
 namespace rolab {
 
@@ -21,6 +22,10 @@ std::unique_ptr<Estimator> makeEstimator(const EstimatorSpec& spec) {
   }
   if (spec.name == "ekf-improved-map") return std::make_unique<EkfImprovedMap>(spec.ekf, s.slam, s.bias, s.improved_map, label);
   if (spec.name == "ekf-mds") return std::make_unique<EkfMds>(spec.ekf, s.slam, s.bias, s.mds, label);
+  if (spec.name == "smoother") {
+    if (spec.smoother.init_filter == "smoother") throw std::invalid_argument("smoother.init_filter cannot be the smoother itself");
+    return std::make_unique<Smoother>(spec);
+  }
   if (spec.name == "rbpf") return std::make_unique<RbpfSlam>(spec.ekf, spec.rbpf, label);
   throw std::invalid_argument("unknown estimator '" + spec.name + "'");
 }

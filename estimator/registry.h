@@ -18,7 +18,8 @@ std::unique_ptr<Estimator> makeEstimator(const EstimatorSpec& spec);
 /// so the scenario loader can ask it without linking the estimators.
 inline const std::vector<std::string>& estimatorNames() {
   static const std::vector<std::string> names{"ekf-loc",          "ekf-slam", "ekf-slam-b2b",
-                                              "ekf-improved-map", "ekf-mds",  "rbpf"};
+                                              "ekf-improved-map", "ekf-mds",  "rbpf",
+                                              "smoother"};
   return names;
 }
 

@@ -679,6 +679,63 @@ const Section<EkfSlamConfig>& slamSection() {
   return section;
 }
 
+const Names<SmootherInit>& smootherInitNames() {
+  static const Names<SmootherInit> names = {{"filter", SmootherInit::kFilter},
+                                            {"dead-reckoning", SmootherInit::kDeadReckoning}};
+  return names;
+}
+const Names<SmootherSolver>& smootherSolverNames() {
+  static const Names<SmootherSolver> names = {{"sparse-normal-cholesky", SmootherSolver::kSparseNormalCholesky},
+                                              {"sparse-schur", SmootherSolver::kSparseSchur}};
+  return names;
+}
+
+// A filter the smoother can start from: any registered estimator but itself.
+detail::Check<std::string> guessFilter() {
+  return [](const std::string& name) {
+    if (name == "smoother") return std::string("must name a filter, not the smoother itself");
+    return knownEstimator()(name);
+  };
+}
+
+const Section<SmootherOptions>& smootherSection() {
+  using F = Fields<SmootherOptions>;
+  using O = SmootherOptions;
+  static const Section<SmootherOptions> section({
+      choice<O>("init", &O::init, smootherInitNames(), "smoother init"),
+      F::value("init_filter", &O::init_filter, guessFilter()),
+      F::value("restart_cost_ratio", &O::restart_cost_ratio, [](const double& v) {
+        return v > 1.0 ? std::string() : "must be > 1, got " + detail::showValue(v);
+      }),
+      F::value("keyframe_distance_m", &O::keyframe_distance_m, nonNegative()),
+      F::value("keyframe_turn_rad", &O::keyframe_turn_rad, nonNegative()),
+      F::value("estimate_range_scale", &O::estimate_range_scale),
+      F::value("estimate_range_offset", &O::estimate_range_offset),
+      choice<O>("range_calibration_per", &O::range_calibration_per, calibrationScopeNames(), "calibration scope"),
+      F::value("range_scale_sigma", &O::range_scale_sigma, positive()),
+      F::value("range_offset_sigma_m", &O::range_offset_sigma_m, positive()),
+      F::value("estimate_heading_drift", &O::estimate_heading_drift),
+      F::value("heading_drift_sigma_radps", &O::heading_drift_sigma_radps, positive()),
+      F::value("estimate_distance_scale", &O::estimate_distance_scale),
+      F::value("distance_scale_sigma", &O::distance_scale_sigma, positive()),
+      F::value("beacon_to_beacon", &O::beacon_to_beacon),
+      choice<O>("robust_loss", &O::robust_loss, robustLossChoices(), "robust loss"),
+      F::value("robust_scale_m", &O::robust_scale_m, positive()),
+      F::value("outlier_weight", &O::outlier_weight, [](const double& v) {
+        return v > 0.0 && v < 1.0 ? std::string() : "must be in (0, 1), got " + detail::showValue(v);
+      }),
+      F::value("outlier_range_m", &O::outlier_range_m, nonNegative()),
+      F::value("estimate_range_noise", &O::estimate_range_noise),
+      F::value("estimate_odometry_noise", &O::estimate_odometry_noise),
+      F::value("noise_rounds", &O::noise_rounds, detail::atLeast(1)),
+      choice<O>("solver", &O::solver, smootherSolverNames(), "smoother solver"),
+      F::value("max_iterations", &O::max_iterations, detail::atLeast(1)),
+      F::value("max_solver_time_s", &O::max_solver_time_s, positive()),
+      F::value("covariance", &O::covariance),
+  });
+  return section;
+}
+
 const Section<EstimatorSpec>& estimatorSection() {
   using F = Fields<EstimatorSpec>;
   static const Section<EstimatorSpec> section(
@@ -695,6 +752,7 @@ const Section<EstimatorSpec>& estimatorSection() {
           F::section("initial", &EstimatorSpec::ekf, initialSection()),
           F::section("rbpf", &EstimatorSpec::rbpf, rbpfSection()),
           F::section("slam", &EstimatorSpec::slam, slamSection()),
+          F::section("smoother", &EstimatorSpec::smoother, smootherSection()),
       },
       [](const Reader&, const Cursor&, EstimatorSpec& spec) {
         if (spec.label.empty()) spec.label = spec.name;

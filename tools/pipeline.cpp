@@ -326,6 +326,14 @@ PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> 
     const double t0 = nowSeconds();
     const auto revised = r.estimator->finish();
     r.finish_ms = 1e3 * (nowSeconds() - t0);
+    r.report = r.estimator->report();
+    if (r.report.ranges) {
+      // A batch solver decides at the end which ranges it used; its counts replace the online ones.
+      r.ranges_used = r.report.ranges->used;
+      r.ranges_rejected = r.report.ranges->rejected;
+      r.ranges_ignored = r.report.ranges->ignored;
+      r.nis_sum = r.report.ranges->nis_sum;
+    }
     if (!revised) continue;
     if (revised->size() != static_cast<std::size_t>(step) + 1) {
       throw std::runtime_error(r.label + ": revised trajectory has " + std::to_string(revised->size()) +
@@ -406,8 +414,15 @@ PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> 
     m["nees_inside_95"] =
         r.nees_steps > 0 ? static_cast<double>(r.nees_inside) / static_cast<double>(r.nees_steps) : kNull;
     m["degenerate_steps"] = r.degenerate_steps;
+    if (!r.report.details.empty()) {
+      eval::Json details = eval::Json::object();
+      for (const auto& [key, value] : r.report.details) details[key] = value;
+      m["details"] = details;
+    }
     eval::Json own = eval::Json::array();
-    for (const std::string& d : runDiagnostics(r, result.truth.empty() ? std::optional<std::size_t>() : path_pairs)) {
+    std::vector<std::string> said = runDiagnostics(r, result.truth.empty() ? std::optional<std::size_t>() : path_pairs);
+    said.insert(said.end(), r.report.diagnostics.begin(), r.report.diagnostics.end());
+    for (const std::string& d : said) {
       own.push(d);
       run_diagnostics.push_back(r.label + ": " + d);
     }

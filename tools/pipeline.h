@@ -85,6 +85,7 @@ struct EstimatorRun {
   double finish_ms = 0.0;                 ///< [ms] Estimator::finish() (the offline pass of two-pass methods)
   std::string pose_errors_csv;            ///< rows of estimates/<label>_pose_errors.csv (no header)
   long nees_steps = 0, nees_inside = 0;   ///< steps with a pose NEES, and those inside its 95 % bounds
+  EstimatorReport report;                 ///< the estimator's own account after finish()
 };
 
 struct PipelineResult {

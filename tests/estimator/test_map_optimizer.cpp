@@ -250,7 +250,7 @@ TEST(MapOptimizer, RobustLossHasOneParserAndOneDefault) {
     ASSERT_TRUE(parseRobustLoss(name, &loss)) << name;
     EXPECT_EQ(toString(loss), name);
   }
-  EXPECT_EQ(robustLossNames(), (std::vector<std::string>{"none", "huber", "cauchy"}));
+  EXPECT_EQ(robustLossNames(), (std::vector<std::string>{"none", "huber", "cauchy", "mixture"}));
   // The scenario key slam.map_robust_loss and the optimizer start from the same default.
   EXPECT_EQ(MapOptimizerOptions{}.robust_loss, kDefaultRobustLoss);
   EXPECT_EQ(ImprovedMapOptions{}.map_robust_loss, RobustLoss::kCauchy);

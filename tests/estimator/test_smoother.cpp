@@ -1,0 +1,381 @@
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include <ceres/ceres.h>
+
+#include "circle_drive.h"
+#include "core/rng.h"
+#include "estimator/motion_model.h"
+#include "estimator/robust_loss.h"
+#include "estimator/smoother.h"
+#include "estimator/smoother_factors.h"
+
+namespace rolab {
+namespace {
+
+using namespace smoother_detail;
+
+// ------------------------------------------------------------------ factor derivatives ----
+
+/// Autodiff Jacobians of `cost` against Ceres' central differences of the same functor, at
+/// `blocks`. Central differences with relative step h = 1e-6 err by O(h²) plus rounding O(ε/h):
+/// below 1e-7 for these residuals of order one.
+void expectJacobiansMatch(ceres::CostFunction& autodiff, ceres::CostFunction& numeric, std::vector<double*> blocks) {
+  const int nr = autodiff.num_residuals();
+  const auto& sizes = autodiff.parameter_block_sizes();
+  std::vector<std::vector<double>> ja(sizes.size()), jn(sizes.size());
+  std::vector<double*> pa, pn;
+  for (std::size_t i = 0; i < sizes.size(); ++i) {
+    ja[i].resize(static_cast<std::size_t>(nr * sizes[i]));
+    jn[i].resize(static_cast<std::size_t>(nr * sizes[i]));
+    pa.push_back(ja[i].data());
+    pn.push_back(jn[i].data());
+  }
+  std::vector<double> ra(static_cast<std::size_t>(nr)), rn(static_cast<std::size_t>(nr));
+  ASSERT_TRUE(autodiff.Evaluate(blocks.data(), ra.data(), pa.data()));
+  ASSERT_TRUE(numeric.Evaluate(blocks.data(), rn.data(), pn.data()));
+  for (int r = 0; r < nr; ++r) EXPECT_DOUBLE_EQ(ra[static_cast<std::size_t>(r)], rn[static_cast<std::size_t>(r)]);
+  for (std::size_t i = 0; i < sizes.size(); ++i) {
+    for (std::size_t e = 0; e < ja[i].size(); ++e) {
+      EXPECT_NEAR(ja[i][e], jn[i][e], 1e-7 * std::max(1.0, std::abs(jn[i][e]))) << "block " << i << " entry " << e;
+    }
+  }
+}
+
+const std::vector<Piece> kPieces{{0.3, 0.2, 0.1}, {0.25, -0.05, 0.1}, {0.1, 0.4, 0.05}};
+
+TEST(SmootherFactors, EveryFactorsAutodiffGradientMatchesCentralDifferences) {
+  std::array<double, 3> a{1.0, -2.0, 0.7}, b{1.4, -1.6, 1.3};
+  std::array<double, 2> beacon{4.0, 3.0}, beacon2{-3.0, 1.0}, cal{0.95, 0.1};
+  double drift = 0.02, k = 1.03;
+  Mat3 U;
+  U << 10.0, 1.0, 0.5, 0.0, 20.0, 2.0, 0.0, 0.0, 30.0;
+  {
+    OdometryFactor f{kPieces, U};
+    ceres::AutoDiffCostFunction<OdometryFactor, 3, 3, 3, 1, 1> ad(new OdometryFactor(f));
+    ceres::NumericDiffCostFunction<OdometryFactor, ceres::CENTRAL, 3, 3, 3, 1, 1> nd(new OdometryFactor(f));
+    expectJacobiansMatch(ad, nd, {a.data(), b.data(), &drift, &k});
+  }
+  {
+    RangeFactor f{kPieces, 5.2, 1.0 / 0.3};
+    ceres::AutoDiffCostFunction<RangeFactor, 1, 3, 2, 2, 1, 1> ad(new RangeFactor(f));
+    ceres::NumericDiffCostFunction<RangeFactor, ceres::CENTRAL, 1, 3, 2, 2, 1, 1> nd(new RangeFactor(f));
+    expectJacobiansMatch(ad, nd, {a.data(), beacon.data(), cal.data(), &drift, &k});
+  }
+  {
+    BeaconRangeFactor f{7.1, 1.0 / 0.1};
+    ceres::AutoDiffCostFunction<BeaconRangeFactor, 1, 2, 2, 2> ad(new BeaconRangeFactor(f));
+    ceres::NumericDiffCostFunction<BeaconRangeFactor, ceres::CENTRAL, 1, 2, 2, 2> nd(new BeaconRangeFactor(f));
+    expectJacobiansMatch(ad, nd, {beacon.data(), beacon2.data(), cal.data()});
+  }
+  {
+    PosePrior f{Vec3(0.9, -2.1, 0.6 + 2.0 * M_PI), U};  // a mean a whole turn away: same heading
+    ceres::AutoDiffCostFunction<PosePrior, 3, 3> ad(new PosePrior(f));
+    ceres::NumericDiffCostFunction<PosePrior, ceres::CENTRAL, 3, 3> nd(new PosePrior(f));
+    expectJacobiansMatch(ad, nd, {a.data()});
+    double r[3];
+    const double* blocks[] = {a.data()};
+    ad.Evaluate(blocks, r, nullptr);
+    EXPECT_NEAR(r[2], 30.0 * 0.1, 1e-9);  // the heading residual is wrapped
+  }
+  {
+    DiagonalPrior<2> f{{1.0, 0.0}, {10.0, 2.0}};
+    ceres::AutoDiffCostFunction<DiagonalPrior<2>, 2, 2> ad(new DiagonalPrior<2>(f));
+    ceres::NumericDiffCostFunction<DiagonalPrior<2>, ceres::CENTRAL, 2, 2> nd(new DiagonalPrior<2>(f));
+    expectJacobiansMatch(ad, nd, {cal.data()});
+  }
+}
+
+TEST(SmootherFactors, ComposedPiecesAreTheMotionModelsArcs) {
+  // With no drift and unit distance scale the smoother moves exactly as the filters' arcPredict.
+  Vec3 pose(1.0, 2.0, -0.4);
+  double x = pose(0), y = pose(1), th = pose(2);
+  composePieces(kPieces, 0.0, 1.0, x, y, th);
+  for (const Piece& p : kPieces) arcPredict(pose, Odometry{p.d, p.dth});
+  EXPECT_NEAR(x, pose(0), 1e-12);
+  EXPECT_NEAR(y, pose(1), 1e-12);
+  EXPECT_NEAR(th, pose(2), 1e-12);
+  // Drift ω turns the robot by −ω·Δt per piece; the distance scale stretches every piece.
+  double x2 = 1.0, y2 = 2.0, th2 = -0.4;
+  composePieces(kPieces, 0.5, 2.0, x2, y2, th2);
+  Vec3 manual(1.0, 2.0, -0.4);
+  for (const Piece& p : kPieces) arcPredict(manual, Odometry{2.0 * p.d, p.dth - 0.5 * p.dt});
+  EXPECT_NEAR(x2, manual(0), 1e-12);
+  EXPECT_NEAR(y2, manual(1), 1e-12);
+  EXPECT_NEAR(th2, manual(2), 1e-12);
+}
+
+// ------------------------------------------------------- problems with a known answer ----
+
+/// A robot standing at `at` for `frames` frames of 0.1 s, ranging the known beacons in turn with the
+/// given measured ranges. Its pose is pinned: a 1e-7 prior and odometry floors of 1e-7, so the
+/// solved calibration is the closed-form regression of the corrected ranges on the true ones.
+struct Standing {
+  Pose2 at{0.0, 0.0, 0.0};
+  std::vector<KnownBeacon> beacons{{BeaconId(1), {5.0, 0.0}}, {BeaconId(2), {0.0, 12.0}}, {BeaconId(3), {-20.0, -3.0}}};
+  std::vector<double> z;  // measured range of frame i, to beacon i % 3
+
+  double trueRange(std::size_t i) const { return (beacons[i % 3].position - at.translation()).norm(); }
+
+  EstimatorSpec spec() const {
+    EstimatorSpec s;
+    s.name = "smoother";
+    s.ekf.range_sigma_m = 0.2;
+    s.ekf.motion_floor_m = 1e-7;
+    s.ekf.motion_floor_rad = 1e-7;
+    s.smoother.init = SmootherInit::kDeadReckoning;
+    s.smoother.estimate_heading_drift = false;
+    s.smoother.estimate_range_noise = false;
+    s.smoother.covariance = false;
+    return s;
+  }
+
+  /// Runs the smoother and returns its estimated (scale, offset) (the fixed one when not estimated).
+  std::pair<double, double> solve(const EstimatorSpec& spec) const {
+    Smoother sm(spec);
+    EstimatorInit init;
+    init.initial_pose = at;
+    init.initial_cov = Mat3::Identity() * 1e-14;
+    init.robot_radio = RadioId(100);
+    init.known_beacons = beacons;
+    sm.reset(init);
+    for (std::size_t i = 0; i < z.size(); ++i) {
+      Frame f;
+      f.time_s = 0.1 * static_cast<double>(i + 1);
+      f.has_odometry = true;
+      f.ranges.push_back(test::uwb(f.time_s, beacons[i % 3], z[i]));
+      sm.process(f);
+    }
+    const auto revised = sm.finish();
+    EXPECT_TRUE(revised);
+    if (revised) {
+      EXPECT_EQ(revised->size(), z.size() + 1);
+    }
+    double scale = spec.ekf.range.scale, offset = spec.ekf.range.offset_m;
+    for (const auto& [key, v] : sm.solveReport().calibration) {
+      if (key == "range_scale") scale = v;
+      if (key == "range_offset_m") offset = v;
+    }
+    EXPECT_EQ(sm.solveReport().range_terms, static_cast<int>(z.size()));
+    return {scale, offset};
+  }
+};
+
+TEST(Smoother, RangeCalibrationIsTheClosedFormRegressionWithItsPriors) {
+  // Ranges 7 % long with a 0.3 m offset and noise: minimize
+  //   Σ (s·z + o − h)² / σ² + (s − 1)² / σ_s² + o² / σ_o²,
+  // a 2x2 linear least-squares problem solved here by its normal equations.
+  Standing w;
+  Rng rng(7);
+  std::normal_distribution<double> noise(0.0, 0.2);
+  for (std::size_t i = 0; i < 60; ++i) w.z.push_back((w.trueRange(i) - 0.3) / 0.934 + noise(rng));
+  const EstimatorSpec spec = w.spec();
+  Eigen::Matrix2d N = Eigen::Matrix2d::Zero();
+  Eigen::Vector2d g = Eigen::Vector2d::Zero();
+  const double is2 = 1.0 / (0.2 * 0.2);
+  for (std::size_t i = 0; i < w.z.size(); ++i) {
+    const Eigen::Vector2d row(w.z[i], 1.0);
+    N += is2 * row * row.transpose();
+    g += is2 * row * w.trueRange(i);
+  }
+  const double ps = 1.0 / std::pow(spec.smoother.range_scale_sigma, 2), po = 1.0 / std::pow(spec.smoother.range_offset_sigma_m, 2);
+  N(0, 0) += ps;
+  N(1, 1) += po;
+  g(0) += ps * 1.0;
+  const Eigen::Vector2d expected = N.ldlt().solve(g);
+  const auto [scale, offset] = w.solve(spec);
+  // Ceres' stopping rule (a relative cost change of 1e-10) leaves errors of order 1e-6 here.
+  EXPECT_NEAR(scale, expected(0), 1e-5);
+  EXPECT_NEAR(offset, expected(1), 1e-5);
+  // And it is near the truth: within 4σ of the regression's own uncertainty.
+  const Eigen::Matrix2d cov = N.inverse();
+  EXPECT_NEAR(scale, 0.934, 4.0 * std::sqrt(cov(0, 0)) + 0.1);  // the prior pulls towards 1 a little
+}
+
+/// The 1-D offset that minimizes Σ ρ(((o − e_i)/σ)²) + (o/σ_o)², by golden-section search on
+/// [lo, hi] (a convex cost there for these data).
+double minimizeOffset(RobustLoss loss, double a, const std::vector<double>& e, double sigma, double sigma_o, double lo,
+                      double hi) {
+  auto cost = [&](double o) {
+    double J = (o / sigma_o) * (o / sigma_o);
+    for (double v : e) J += robustRho(loss, a, ((o - v) / sigma) * ((o - v) / sigma));
+    return J;
+  };
+  const double phi = 0.5 * (std::sqrt(5.0) - 1.0);
+  double x1 = hi - phi * (hi - lo), x2 = lo + phi * (hi - lo);
+  for (int it = 0; it < 200; ++it) {
+    if (cost(x1) < cost(x2)) {
+      hi = x2;
+    } else {
+      lo = x1;
+    }
+    x1 = hi - phi * (hi - lo);
+    x2 = lo + phi * (hi - lo);
+  }
+  return 0.5 * (lo + hi);
+}
+
+TEST(Smoother, EachRobustLossGivesItsKnownOffset) {
+  // Offset only (scale fixed at 1); 40 ranges with noise, 4 of them 3 m long (outliers). The offset
+  // minimizes Σ ρ(((o − e_i)/σ)²) + (o/σ_o)² with e_i = h_i − z_i, computed here directly.
+  Standing w;
+  Rng rng(11);
+  std::normal_distribution<double> noise(0.0, 0.2);
+  std::vector<double> e;
+  for (std::size_t i = 0; i < 40; ++i) {
+    const double z = w.trueRange(i) - 0.25 + noise(rng) + (i % 10 == 3 ? 3.0 : 0.0);
+    w.z.push_back(z);
+    e.push_back(w.trueRange(i) - z);
+  }
+  EstimatorSpec spec = w.spec();
+  spec.smoother.estimate_range_scale = false;
+  const double sigma = spec.ekf.range_sigma_m, so = spec.smoother.range_offset_sigma_m;
+  for (const RobustLoss loss : {RobustLoss::kNone, RobustLoss::kHuber, RobustLoss::kCauchy, RobustLoss::kMixture}) {
+    spec.smoother.robust_loss = loss;
+    spec.smoother.outlier_weight = 0.05;
+    spec.smoother.outlier_range_m = 30.0;
+    const double a = loss == RobustLoss::kMixture ? std::sqrt(mixtureCrossover(sigma, 0.05, 30.0))
+                                                  : spec.smoother.robust_scale_m / sigma;
+    const double expected = minimizeOffset(loss, a, e, sigma, so, -1.0, 1.5);
+    const double offset = w.solve(spec).second;
+    // Ceres stops when the cost changes by less than 1e-10 of itself (J ≈ 40 here); with the
+    // cost's curvature n/σ² = 1000 that leaves |δo| ≲ √(2·4e-9/1000) ≈ 3e-6.
+    EXPECT_NEAR(offset, expected, 1e-5) << toString(loss);
+    if (loss == RobustLoss::kNone) {
+      // The weighted mean, outliers included: pulled 0.3 m towards them.
+      const double mean = std::accumulate(e.begin(), e.end(), 0.0) / (e.size() + sigma * sigma / (so * so));
+      EXPECT_NEAR(offset, mean, 1e-5);
+    } else {
+      EXPECT_NEAR(offset, 0.25, 4.0 * sigma / std::sqrt(36.0)) << toString(loss);
+    }
+  }
+}
+
+// ---------------------------------------------------------- marginals against Monte-Carlo ----
+
+struct McRun {
+  double pose_nees = 0.0;
+  std::vector<double> beacon_nees;
+};
+
+/// One noisy drive of the test circle (150 frames, 15 s) among three unknown beacons, smoothed;
+/// NEES of the final pose and of each beacon from the smoother's marginals. `sigma_factor` scales
+/// the range σ the smoother is told (1: the truth).
+McRun smoothOnce(std::uint64_t seed, double sigma_factor) {
+  const double sigma = 0.1;
+  const std::vector<KnownBeacon> beacons{{BeaconId(1), {0.0, 0.0}}, {BeaconId(2), {7.0, 3.0}}, {BeaconId(3), {-6.0, 5.0}}};
+  EstimatorSpec spec;
+  spec.name = "smoother";
+  spec.ekf.range_sigma_m = sigma * sigma_factor;
+  spec.smoother.estimate_range_scale = false;
+  spec.smoother.estimate_range_offset = false;
+  spec.smoother.estimate_heading_drift = false;
+  spec.smoother.estimate_range_noise = false;
+  spec.smoother.robust_loss = RobustLoss::kNone;
+  spec.slam.slam.init_min_baseline_m = 1.0;
+  Smoother sm(spec);
+  EstimatorInit init;
+  init.initial_pose = Pose2(4.0, 0.0, M_PI / 2);
+  init.robot_radio = RadioId(100);
+  sm.reset(init);
+  Rng rng(seed);
+  std::normal_distribution<double> unit(0.0, 1.0);
+  const Pose2 end = test::driveCircleFrames(150, {}, [&](Frame& f, const Pose2& truth, int k) {
+    // The odometry the α-model describes: the true increment plus its noise.
+    const Vec2 s = ArcMotion::incrementSigma(spec.ekf.motion, f.odometry, spec.ekf.motion_floor_m, spec.ekf.motion_floor_rad);
+    f.odometry.distance_m += s(0) * unit(rng);
+    f.odometry.dtheta_rad += s(1) * unit(rng);
+    for (int j = 0; j < 3; ++j) {
+      const KnownBeacon& b = beacons[static_cast<std::size_t>((k + j) % 3)];
+      f.ranges.push_back(test::uwb(f.time_s, b, (b.position - truth.translation()).norm() + sigma * unit(rng)));
+    }
+    sm.process(f);
+  });
+  sm.finish();
+  const Estimate e = sm.estimate();
+  McRun out;
+  const Vec3 err(e.pose.x - end.x, e.pose.y - end.y, wrapAngle(e.pose.theta - end.theta));
+  out.pose_nees = err.dot(e.pose_cov.ldlt().solve(err));
+  for (const BeaconEstimate& b : e.beacons) {
+    for (const KnownBeacon& t : beacons) {
+      if (t.id == b.id) {
+        const Vec2 d = b.mean - t.position;
+        out.beacon_nees.push_back(d.dot(b.cov.ldlt().solve(d)));
+      }
+    }
+  }
+  EXPECT_EQ(out.beacon_nees.size(), 3u);
+  return out;
+}
+
+TEST(Smoother, MarginalCovariancesMatchMonteCarloErrors) {
+  // Over N independent runs the mean NEES of a d-dimensional error is d when the marginals are right;
+  // its standard error is √(2d/N) for χ²_d values (the three beacons of one run are correlated:
+  // their mean counts as one sample). Bounds: 4 standard errors. Told a range σ three times too
+  // small, the same runs must fail the bound (the test can tell).
+  constexpr int kRuns = 40;
+  for (const double factor : {1.0, 1.0 / 3.0}) {
+    double pose = 0.0, beacon = 0.0;
+    for (int r = 0; r < kRuns; ++r) {
+      const McRun run = smoothOnce(1000 + static_cast<std::uint64_t>(r), factor);
+      pose += run.pose_nees / kRuns;
+      beacon += std::accumulate(run.beacon_nees.begin(), run.beacon_nees.end(), 0.0) / (3.0 * kRuns);
+    }
+    const double pose_bound = 4.0 * std::sqrt(2.0 * 3.0 / kRuns), beacon_bound = 4.0 * std::sqrt(2.0 * 2.0 / kRuns);
+    if (factor == 1.0) {
+      EXPECT_NEAR(pose, 3.0, pose_bound);
+      EXPECT_NEAR(beacon, 2.0, beacon_bound);
+    } else {
+      EXPECT_GT(beacon, 2.0 + beacon_bound) << "a filter told σ/3 must look inconsistent";
+    }
+  }
+}
+
+TEST(Smoother, KeyframesGiveOnePosePerFrameAndTheSameSolutionNearly) {
+  // Keyframes every 0.5 m compose the frames between them exactly; the revised trajectory still has
+  // one pose per frame, at the frames' stamps, and lies within a few σ of the every-frame solution.
+  const std::vector<KnownBeacon> beacons{{BeaconId(1), {0.0, 0.0}}, {BeaconId(2), {7.0, 3.0}}, {BeaconId(3), {-6.0, 5.0}}};
+  auto runWith = [&](double keyframe_m) {
+    EstimatorSpec spec;
+    spec.name = "smoother";
+    spec.smoother.keyframe_distance_m = keyframe_m;
+    spec.smoother.estimate_range_noise = false;
+    Smoother sm(spec);
+    EstimatorInit init;
+    init.initial_pose = Pose2(4.0, 0.0, M_PI / 2);
+    init.robot_radio = RadioId(100);
+    init.known_beacons = beacons;
+    sm.reset(init);
+    Rng rng(5);
+    std::normal_distribution<double> unit(0.0, 1.0);
+    test::driveCircleFrames(200, {}, [&](Frame& f, const Pose2& truth, int k) {
+      const KnownBeacon& b = test::beaconOfFrame(beacons, k);
+      f.ranges.push_back(test::uwb(f.time_s - 0.05, b, (b.position - truth.translation()).norm() + 0.1 * unit(rng)));
+      sm.process(f);
+    });
+    auto revised = sm.finish();
+    EXPECT_TRUE(revised);
+    if (keyframe_m > 0.0) {
+      EXPECT_GE(sm.solveReport().poses, 34);  // 20 m in 0.5 m keyframes (and rounding), plus the start
+      EXPECT_LE(sm.solveReport().poses, 42);
+    } else {
+      EXPECT_EQ(sm.solveReport().poses, 201);
+    }
+    return *revised;
+  };
+  const auto every = runWith(0.0), keyed = runWith(0.5);
+  ASSERT_EQ(every.size(), 201u);
+  ASSERT_EQ(keyed.size(), 201u);
+  for (std::size_t i = 0; i < every.size(); ++i) {
+    EXPECT_DOUBLE_EQ(every[i].time_s, keyed[i].time_s);
+    const double d = (every[i].pose.translation() - keyed[i].pose.translation()).norm();
+    const double s = std::sqrt(every[i].pose_cov(0, 0) + every[i].pose_cov(1, 1) + keyed[i].pose_cov(0, 0) + keyed[i].pose_cov(1, 1));
+    EXPECT_LT(d, 4.0 * s + 1e-9) << "pose " << i;
+  }
+}
+
+}  // namespace
+}  // namespace rolab
