@@ -162,6 +162,7 @@ void separateRobotFromSurvey(Dataset& ds, const std::string& robot_from) {
   ds.notes.push_back("TL.txt: radio " + std::to_string(ds.robot_radio) + " is the robot (" + robot_from +
                      ") and also a beacon in TL.txt; its ranges are taken as the robot's and beacon " +
                      std::to_string(ds.robot_radio) + " is left out of the survey");
+  ds.robot_in_survey = true;
   ds.tl.erase(it);
 }
 

@@ -74,6 +74,9 @@ struct Dataset {
   /// (no robot.txt), readers infer it with inferRobotRadio().
   std::uint32_t robot_radio = 0;
   bool robot_radio_given = false;  ///< stated by the folder (robot.txt), not inferred
+  /// TL.txt listed the robot's radio (robot.txt) as a beacon too; that row is left out of `tl`
+  /// (and a note says so).
+  bool robot_in_survey = false;
   /// What the reader repaired or noticed, one sentence each (DatasetSource::diagnostics() lists
   /// them first): ground truth sorted by time, the robot's id removed from the survey.
   std::vector<std::string> notes;
