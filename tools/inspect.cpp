@@ -314,10 +314,7 @@ int inspectCommand(const std::vector<std::string>& argv) {
         throw UsageError("--json " + *v + ": no folder " + parent.string() + " to write it in");
     }
     dataset = a.positional()[0];
-    std::error_code ec;
-    if (!fs::exists(dataset, ec)) throw UsageError(dataset + ": no such dataset folder");
-    if (!fs::is_directory(dataset, ec)) throw UsageError(dataset + ": not a folder (a dataset is a folder of files)");
-    ds = hw::readDataset(dataset);
+    ds = hw::readDataset(dataset);  // its errors are the ones rolab replay reports
   } catch (const std::exception& e) {  // usage and dataset errors (file:line:col: message)
     return reportFailure("inspect", e, 2);
   }

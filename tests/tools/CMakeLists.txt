@@ -6,6 +6,9 @@ rolab_add_test(tools_cli SOURCES test_cli_args.cpp DEPS rolab::tools)
 rolab_add_test(run_folders SOURCES test_run_folders.cpp)
 target_include_directories(test_run_folders PRIVATE ${PROJECT_SOURCE_DIR})
 add_dependencies(test_run_folders rolab)
+# rolab inspect on datasets rolab run writes, spoiled one quirk at a time, and on Plaza1.
+rolab_add_test(inspect_cli SOURCES test_inspect.cpp DEPS rolab::eval)
+add_dependencies(test_inspect_cli rolab)
 rolab_add_test(bad_inputs SOURCES test_bad_inputs.cpp DEPS rolab::eval)
 add_dependencies(test_bad_inputs rolab)
 # A study as a Slurm job array (tools/slurm/) on a one-node cluster the test starts and stops: needs

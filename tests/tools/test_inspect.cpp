@@ -1,0 +1,316 @@
+// `rolab inspect` through the real binary: on datasets that `rolab run` writes, with each quirk
+// alone and all together, it names each quirk and nothing else; its text and its --json hold the
+// same findings; bad input is reported as `rolab replay` reports it, and nothing is written then.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <numbers>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "eval/json.h"
+#include "tests/support/cli.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kRolab = std::string(ROLAB_BINARY_DIR) + "/bin/rolab";
+const std::string kScenario = std::string(ROLAB_SOURCE_DIR) + "/tests/tools/inspect.yaml";
+const fs::path kPlaza = fs::path(ROLAB_SOURCE_DIR) / "tests/data/plaza1";
+
+using rolab::eval::Json;
+using rolab::test::ScratchDir;
+using Result = rolab::test::CommandResult;
+
+Result rolab(const std::string& args) { return rolab::test::runCommand(kRolab + " " + args); }
+
+/// Rewrites the data rows of a whitespace-separated file: `edit` returns the new line, or "" to
+/// drop the row (comment lines are kept).
+void rewriteRows(const fs::path& file, const std::function<std::string(const std::vector<std::string>&)>& edit) {
+  std::istringstream in(rolab::test::readBytes(file));
+  std::string out;
+  for (std::string line; std::getline(in, line);) {
+    if (line.empty() || line[0] == '#') {
+      out += line + "\n";
+      continue;
+    }
+    std::istringstream f(line);
+    std::vector<std::string> fields;
+    for (std::string x; f >> x;) fields.push_back(x);
+    const std::string edited = edit(fields);
+    if (!edited.empty()) out += edited + "\n";
+  }
+  std::ofstream(file, std::ios::binary) << out;
+}
+
+/// The ground truth's heading column turned by π (a heading convention off by half a turn).
+void flipHeading(const fs::path& dataset) {
+  rewriteRows(dataset / "GT.txt", [](const std::vector<std::string>& f) {
+    char heading[64];
+    std::snprintf(heading, sizeof heading, "%.9g", std::stod(f[3]) + std::numbers::pi);
+    return f[0] + " " + f[1] + " " + f[2] + " " + heading;
+  });
+}
+
+/// No range from 40 s to 100 s: a 60 s outage.
+void cutRanges(const fs::path& dataset) {
+  rewriteRows(dataset / "TD.txt", [](const std::vector<std::string>& f) {
+    const double t = std::stod(f[0]);
+    if (t >= 40.0 && t < 100.0) return std::string();
+    std::string line;
+    for (const std::string& x : f) line += (line.empty() ? "" : " ") + x;
+    return line;
+  });
+}
+
+/// The ranges the simulator made outliers (dataset/range_truth.txt, column 8), outside the cut.
+std::size_t simulatedOutliers(const fs::path& dataset, bool cut) {
+  std::istringstream in(rolab::test::readBytes(dataset / "range_truth.txt"));
+  std::size_t n = 0;
+  for (std::string line; std::getline(in, line);) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream f(line);
+    double t, sender, receiver, sensor, true_range, range, los, outlier;
+    EXPECT_TRUE(f >> t >> sender >> receiver >> sensor >> true_range >> range >> los >> outlier) << line;
+    if (cut && t >= 40.0 && t < 100.0) continue;
+    n += outlier == 1.0 ? 1 : 0;
+  }
+  return n;
+}
+
+std::set<std::string> warningTopics(const Json& report) {
+  std::set<std::string> out;
+  for (const Json& f : report.find("findings")->items()) {
+    if (f.text("severity") == "warning") out.insert(f.text("topic"));
+  }
+  return out;
+}
+
+std::string joined(const std::set<std::string>& s) {
+  std::string out;
+  for (const std::string& x : s) out += (out.empty() ? "" : ", ") + x;
+  return out;
+}
+
+const Json& at(const Json& j, const std::string& a, const std::string& b) { return *j.find(a)->find(b); }
+
+struct Quirk {
+  std::string name;
+  std::string sets;                               ///< rolab run --set options
+  std::function<void(const fs::path&)> edit;      ///< then applied to the written dataset/
+  std::set<std::string> warnings;                 ///< what inspect must warn about, and nothing else
+};
+
+// Each quirk alone and all together (the list): the ground-truth heading off by π, a
+// heading drift of 5 mrad/s, a range scale 1.07 and offset 0.2 m, 10 % outliers, a 60 s range
+// outage. The outliers read U[1, 5] m long, at least 10 σ of the 0.1 m noise, so the 5 σ rule
+// finds every one; the numbers are checked within 4 of their standard errors.
+TEST(Inspect, NamesEachSimulatedQuirkAloneAndAllTogether) {
+  const std::string drift = " --set odometry.heading_drift_radps=0.005";
+  const std::string range = " --set sensors.uwb.scale=1.07 --set sensors.uwb.offset_m=0.2";
+  const std::string outliers =
+      " --set sensors.uwb.multipath.probability=0.1 --set sensors.uwb.multipath.distribution=uniform"
+      " --set sensors.uwb.multipath.min_m=1 --set sensors.uwb.multipath.max_m=5";
+  const std::function<void(const fs::path&)> none = [](const fs::path&) {};
+  const std::vector<Quirk> quirks = {
+      {"clean", "", none, {}},
+      {"heading_flip", "", flipHeading, {"truth_heading"}},
+      {"drift", drift, none, {"turn_rate_bias", "still_turn_rate"}},
+      {"range_scale_offset", range, none, {"range_calibration"}},
+      {"outliers", outliers, none, {"range_outliers"}},
+      {"outage", "", cutRanges, {"range_gap"}},
+      {"all", drift + range + outliers,
+       [](const fs::path& d) {
+         flipHeading(d);
+         cutRanges(d);
+       },
+       {"truth_heading", "turn_rate_bias", "still_turn_rate", "range_calibration", "range_outliers", "range_gap"}},
+  };
+  ScratchDir tmp;
+  for (const Quirk& q : quirks) {
+    SCOPED_TRACE(q.name);
+    const fs::path run = tmp.path() / q.name;
+    const Result r = rolab("run " + kScenario + " --quiet --no-video --no-plots --out " + run.string() + q.sets);
+    ASSERT_EQ(r.status, 0) << r.err;
+    const fs::path dataset = run / "dataset";
+    q.edit(dataset);
+    const fs::path json = tmp.path() / (q.name + ".json");
+    const Result in = rolab("inspect " + dataset.string() + " --json " + json.string());
+    ASSERT_EQ(in.status, 0) << in.err;
+    EXPECT_EQ(in.err, "");
+    const Json report = Json::parseFile(json);
+    EXPECT_EQ(warningTopics(report), q.warnings) << joined(warningTopics(report)) << "\n" << in.out;
+
+    const bool all = q.name == "all";
+    if (q.warnings.contains("turn_rate_bias")) {
+      const Json& o = *report.find("odometry");
+      EXPECT_NEAR(o.number("turn_rate_bias_radps"), 0.005, 4.0 * o.number("turn_rate_bias_se_radps"));
+      const Json& s = *report.find("stand_still");  // the odometry alone: the drift is all it reports there
+      EXPECT_NEAR(s.number("turn_rate_radps"), 0.005, 1e-6);
+    }
+    if (q.warnings.contains("range_calibration")) {
+      const Json& e = *report.find("range_error");
+      EXPECT_NEAR(e.number("sensor_scale"), 1.07, 4.0 * e.number("sensor_scale_se"));
+      EXPECT_NEAR(e.number("sensor_offset_m"), 0.2, 4.0 * e.number("sensor_offset_se_m"));
+    }
+    if (q.warnings.contains("range_outliers")) {
+      EXPECT_EQ(at(report, "range_error", "outliers").number(), static_cast<double>(simulatedOutliers(dataset, all)));
+    }
+    if (q.warnings.contains("truth_heading")) {
+      const Json& h = *report.find("heading");
+      // The corners, where the robot turns in place, pull the mean a little (−0.006 rad when clean).
+      EXPECT_LT(std::abs(std::remainder(h.number("mean_diff_rad") - std::numbers::pi, 2.0 * std::numbers::pi)), 0.05);
+      EXPECT_GT(h.number("share_opposite"), 0.95);
+    }
+    if (q.warnings.contains("range_gap")) {
+      const Json& s = at(report, "streams", "robot_ranges");
+      ASSERT_EQ(s.number("gap_count"), 1.0);
+      const Json& gap = s.find("gaps")->items()[0];
+      EXPECT_NEAR(gap.items()[0].number(), 39.8, 1e-9);  // the last slot before the cut, 5 Hz
+      EXPECT_NEAR(gap.items()[1].number(), 100.0, 1e-9);
+    }
+    // The text names every warning the JSON holds, with its hint.
+    for (const Json& f : report.find("findings")->items()) {
+      EXPECT_NE(in.out.find(f.text("severity") + (f.text("severity") == "info" ? "     " : "  ") + f.text("text") + "\n"),
+                std::string::npos)
+          << f.text("text");
+      if (!f.find("hint")->isNull()) {
+        EXPECT_NE(in.out.find("hint: " + f.text("hint") + "\n"), std::string::npos);
+      }
+    }
+  }
+}
+
+TEST(Inspect, Plaza1ReportAndItsJson) {
+  ScratchDir tmp;
+  const fs::path json = tmp.path() / "plaza.json";
+  const Result r = rolab("inspect " + kPlaza.string() + " --json " + json.string());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.out.rfind("dataset " + kPlaza.string() + " (Plaza layout), robot radio 2\n", 0), 0u) << r.out;
+  const Json report = Json::parseFile(json);
+  EXPECT_EQ(report.text("dataset"), kPlaza.string());
+  EXPECT_EQ(report.text("format"), "plaza");
+  // The same findings in the same order, text and JSON.
+  std::vector<std::string> text_findings;
+  std::istringstream lines(r.out);
+  bool in_findings = false;
+  for (std::string line; std::getline(lines, line);) {
+    if (line.starts_with("findings: ")) in_findings = true;
+    else if (in_findings && !line.starts_with("         hint: ")) text_findings.push_back(line.substr(9));
+  }
+  std::vector<std::string> json_findings;
+  for (const Json& f : report.find("findings")->items()) json_findings.push_back(f.text("text"));
+  EXPECT_EQ(text_findings, json_findings);
+  EXPECT_EQ(warningTopics(report), (std::set<std::string>{"time_order", "repeated_stamps", "range_gap", "range_calibration"}));
+  EXPECT_NEAR(at(report, "range_error", "scale").number(), 0.934, 0.0005);
+  EXPECT_EQ(at(report, "range_file_order", "reordered").number(), 198.0);
+  EXPECT_NEAR(at(report, "dead_reckoning", "ate_rmse_m").number(), 1.97, 0.005);
+  // Plaza has no beacon-to-beacon ranges: their times and rate are null, not 0.
+  const Json& b2b = at(report, "streams", "beacon_ranges");
+  EXPECT_EQ(b2b.number("rows"), 0.0);
+  for (const char* k : {"first_s", "last_s", "rate_hz", "median_step_s", "longest_gap_s"}) EXPECT_TRUE(b2b.find(k)->isNull()) << k;
+  EXPECT_TRUE(at(report, "range_file_order", "max_jump_s").isNumber());
+  EXPECT_TRUE(at(at(report, "streams", "odometry"), "time_order", "max_jump_s").isNull());  // no jump back
+}
+
+TEST(Inspect, WithoutGroundTruthTheTruthNumbersAreNull) {
+  ScratchDir tmp;
+  const fs::path data = tmp.path() / "data";
+  fs::copy(kPlaza, data, fs::copy_options::recursive);
+  fs::remove(data / "GT.txt");
+  const fs::path json = tmp.path() / "r.json";
+  const Result r = rolab("inspect " + data.string() + " --json " + json.string());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("info     no ground truth: the range error, heading and odometry checks need it\n"), std::string::npos);
+  const Json report = Json::parseFile(json);
+  EXPECT_FALSE(at(report, "truth", "present").boolean());
+  for (const char* k : {"bias_m", "scale", "sensor_scale", "residual_sigma_m", "outlier_share"})
+    EXPECT_TRUE(at(report, "range_error", k).isNull()) << k;
+  EXPECT_TRUE(at(report, "heading", "mean_diff_rad").isNull());
+  EXPECT_TRUE(at(report, "odometry", "turn_rate_bias_radps").isNull());
+  EXPECT_TRUE(at(report, "odometry", "heading_is_odometry").isNull());
+  EXPECT_TRUE(at(report, "odometry", "distance_scale").isNull());
+  EXPECT_TRUE(at(report, "dead_reckoning", "ate_rmse_m").isNull());
+  EXPECT_TRUE(at(report, "truth", "path_m").isNull());
+  EXPECT_EQ(at(report, "streams", "robot_ranges").number("rows"), 3529.0);  // what needs no truth is there
+}
+
+// Bad input gets the message `rolab replay` gives for it (the dataset readers'
+// "FILE:LINE:COL: expected ..., got ..."), exit status 2, and no JSON file.
+TEST(Inspect, BadInputIsReportedLikeReplayAndNothingIsWritten) {
+  ScratchDir tmp;
+  const fs::path json = tmp.path() / "r.json";
+  const auto spoiled = [&](const std::string& name, const std::function<void(const fs::path&)>& spoil) {
+    const fs::path d = tmp.path() / name;
+    fs::copy(kPlaza, d, fs::copy_options::recursive);
+    spoil(d);
+    return d;
+  };
+  const fs::path bad_row = spoiled("bad_row", [](const fs::path& d) {
+    std::string td = rolab::test::readBytes(d / "TD.txt");
+    td.replace(td.find('\n', td.find('\n') + 1) + 1, 8, "3858.x62");  // line 3's time
+    std::ofstream(d / "TD.txt", std::ios::binary) << td;
+  });
+  const fs::path short_row = spoiled("short_row", [](const fs::path& d) { std::ofstream(d / "TL.txt", std::ios::app) << "7 1.0\n"; });
+  const fs::path dir_file = spoiled("dir_file", [](const fs::path& d) {
+    fs::remove(d / "TD.txt");
+    fs::create_directory(d / "TD.txt");
+  });
+  const fs::path missing = tmp.path() / "no_such", empty = tmp.path() / "empty", plain = tmp.path() / "a_file";
+  fs::create_directory(empty);
+  std::ofstream(plain) << "x\n";
+  for (const fs::path& d : {bad_row, short_row, dir_file, missing, empty, plain}) {
+    const Result in = rolab("inspect " + d.string() + " --json " + json.string());
+    const Result replay = rolab("replay " + d.string() + " --estimator ekf-loc --no-plots --quiet --out " +
+                                (tmp.path() / "never").string());
+    EXPECT_EQ(in.status, 2) << d;
+    EXPECT_EQ(replay.status, 2) << d;
+    ASSERT_TRUE(replay.err.starts_with("rolab replay: ")) << replay.err;
+    EXPECT_EQ(in.err, "rolab inspect: " + replay.err.substr(14)) << d;
+    EXPECT_EQ(in.out, "");
+    EXPECT_FALSE(fs::exists(json));
+  }
+  EXPECT_NE(rolab("inspect " + bad_row.string()).err.find(bad_row.string() + "/TD.txt:3:1: expected a number for time [s], got '3858.x62'"),
+            std::string::npos);
+
+  struct Usage {
+    std::string args, message;
+  };
+  const std::string nowhere = missing.string();
+  for (const Usage& u : std::vector<Usage>{
+           {"inspect " + kPlaza.string() + " --json " + tmp.path().string(),
+            "rolab inspect: --json " + tmp.path().string() + ": is a directory, not a file"},
+           {"inspect " + kPlaza.string() + " --json " + nowhere + "/r.json",
+            "rolab inspect: --json " + nowhere + "/r.json: no folder " + nowhere + " to write it in"},
+           {"inspect " + kPlaza.string() + " --jsn x", "rolab inspect: unknown option '--jsn'; did you mean '--json'?"},
+           {"inspect " + kPlaza.string() + " --json", "rolab inspect: --json needs a value"},
+       }) {
+    const Result r = rolab(u.args);
+    EXPECT_EQ(r.status, 2) << u.args;
+    EXPECT_EQ(r.err, u.message + "\n") << u.args;
+    EXPECT_EQ(r.out, "") << u.args;
+  }
+  const Result none = rolab("inspect");
+  EXPECT_EQ(none.status, 2);
+  EXPECT_TRUE(none.err.starts_with("rolab inspect: expected one dataset folder\n")) << none.err;
+  EXPECT_FALSE(fs::exists(json));
+}
+
+TEST(Inspect, IsInTheTopLevelHelpAndHasItsOwn) {
+  const Result top = rolab("--help");
+  EXPECT_NE(top.out.find("\n  inspect  a dataset doctor"), std::string::npos) << top.out;
+  const Result help = rolab("help inspect"), own = rolab("inspect --help");
+  EXPECT_EQ(help.status, 0);
+  EXPECT_EQ(help.out, own.out);
+  EXPECT_TRUE(help.out.starts_with("usage: rolab inspect DATASET_DIR [--json FILE]\n")) << help.out;
+  EXPECT_EQ(rolab("inspct x").err.rfind("rolab: unknown command 'inspct'; did you mean 'inspect'?", 0), 0u);
+}
+
+}  // namespace
