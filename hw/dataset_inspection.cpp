@@ -370,6 +370,12 @@ DatasetInspection inspectDataset(const Dataset& ds, const InspectionOptions& opt
       }
       out.self_ranges += r.sender == r.receiver ? 1 : 0;
     }
+    std::vector<std::tuple<double, std::uint32_t, std::uint32_t, double>> rows;
+    for (const RangeRow& r : ds.td) {
+      if (std::isfinite(r.time_s)) rows.emplace_back(r.time_s, r.sender, r.receiver, r.range_m);
+    }
+    std::sort(rows.begin(), rows.end());
+    for (std::size_t i = 1; i < rows.size(); ++i) out.range_copies += rows[i] == rows[i - 1] ? 1 : 0;
     out.robot_ranges = summarizeStream(robot_t, robot_k);
     out.beacon_ranges = summarizeStream(beacon_t, beacon_k);
     std::vector<double> finite;
@@ -673,14 +679,16 @@ DatasetInspection inspectDataset(const Dataset& ds, const InspectionOptions& opt
                "rolab replay adds the increment of a row not later than the previous frame to the next frame; "
                "reorder the file if its rows were shuffled");
   }
-  if (out.robot_ranges.repeated_stamps + out.beacon_ranges.repeated_stamps > 0) {
-    found.warn("repeated_stamps",
-               format("%s: %s the time and the two radios of an earlier range", file.ranges.c_str(),
-                      plural(out.robot_ranges.repeated_stamps + out.beacon_ranges.repeated_stamps, "range repeats",
-                             "ranges repeat")
-                          .c_str()),
-               "each copy counts as a measurement of its own and weighs that range twice: remove the copies, or "
-               "raise range.sigma_m");
+  if (const std::size_t n = out.robot_ranges.repeated_stamps + out.beacon_ranges.repeated_stamps; n > 0) {
+    const std::size_t copies = out.range_copies;
+    std::string text = format("%s: %s the time and the two radios of an earlier range", file.ranges.c_str(),
+                              plural(n, "range repeats", "ranges repeat").c_str());
+    text += copies == n       ? std::string(", the value too (copies)")
+            : copies == 0     ? std::string(" with another value")
+                              : format(" (%zu of them the value too)", copies);
+    found.warn("repeated_stamps", text,
+               "each is used as a measurement of its own: remove copies (they weigh a range twice); two values of "
+               "one link at one time are a logging fault, which a larger range.sigma_m tolerates");
   }
   if (out.odometry.repeated_stamps > 0) {
     found.warn("repeated_stamps",
@@ -756,9 +764,10 @@ DatasetInspection inspectDataset(const Dataset& ds, const InspectionOptions& opt
       if (n > top_n) top = id, top_n = n;
     }
     found.warn("no_robot_ranges",
-               format("none of the %s involves the robot's radio %u; the most frequent sender is radio %u (%s)",
+               format("none of the %s involves the robot's radio %u; the most frequent sender is radio %u (%s)%s",
                       plural(ds.td.size(), "range", "ranges").c_str(), robot, top,
-                      plural(top_n, "range", "ranges").c_str()),
+                      plural(top_n, "range", "ranges").c_str(),
+                      survey.contains(top) ? (", which " + file.survey + " lists as a beacon").c_str() : ""),
                "write the robot's radio id in robot.txt (robot-range estimators ignore every range until then)");
   }
   if (!out.unknown_ids.empty()) {
@@ -816,11 +825,12 @@ DatasetInspection inspectDataset(const Dataset& ds, const InspectionOptions& opt
     const std::string sigma = format("--set range.sigma_m=%.2g", re.residual_sigma_m);
     if (significant && rms > kCalibrationShareOfSigma * re.residual_sigma_m) {
       found.warn("range_calibration",
-                 format("the ranges read %.2f m %s on average (std %.2f m over %s): measured ≈ %.4f × true %+.3f m; "
-                        "the correction true ≈ %.4f × measured %+.3f m leaves %.3f m std",
+                 format("the ranges read %.2f m %s on average (std %.2f m over %s): measured ≈ %.4f × true %s %.3f m; "
+                        "the correction true ≈ %.4f × measured %s %.3f m leaves %.3f m std",
                         std::abs(re.bias_m), re.bias_m >= 0 ? "long" : "short", re.std_m,
-                        plural(re.ranges, "range", "ranges").c_str(), re.sensor_scale, re.sensor_offset_m, re.scale,
-                        re.offset_m, re.residual_sigma_m),
+                        plural(re.ranges, "range", "ranges").c_str(), re.sensor_scale,
+                        re.sensor_offset_m < 0 ? "−" : "+", std::abs(re.sensor_offset_m), re.scale,
+                        re.offset_m < 0 ? "−" : "+", std::abs(re.offset_m), re.residual_sigma_m),
                  format("--set range.scale=%.4g --set range.offset=%.3g %s, or estimate them online: --set "
                         "slam.estimate_range_scale=true --set slam.estimate_range_offset=true",
                         re.scale, re.offset_m, sigma.c_str()));

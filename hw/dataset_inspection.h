@@ -14,9 +14,9 @@
 ///    rate = (rows − 1) / (last − first), the median step between consecutive distinct times (in
 ///    time order), the time order of the rows as the file has them (timeOrderStats), repeated
 ///    stamps (a row at the time of an earlier one; for ranges: the same time and the same two
-///    radios) and gaps: consecutive distinct times farther apart than
-///    max(kGapMinS, kGapFactor × median step). TD.txt as a whole gets its time order too (what
-///    DatasetSource reorders and `rolab replay` reports).
+///    radios; range_copies counts those with the same value too) and gaps: consecutive distinct
+///    times farther apart than max(kGapMinS, kGapFactor × median step). TD.txt as a whole gets
+///    its time order too (what DatasetSource reorders and `rolab replay` reports).
 ///  - Stand-still: an odometry step of duration dt is still when |distance| ≤ kStillSpeedMps·dt
 ///    and |dθ| ≤ kStillTurnRadps·dt (SensorBiasOptions' still test, defaults); maximal runs of
 ///    still steps lasting ≥ kStillMinS are the periods. The odometry's turn rate over every still
@@ -194,6 +194,7 @@ struct DatasetInspection {
   std::vector<BeaconSummary> beacons;  ///< by id
 
   bool robot_in_survey = false;
+  std::size_t range_copies = 0;                       ///< TD rows equal to an earlier one in time, radios and value
   std::size_t self_ranges = 0;                        ///< sender == receiver
   std::map<std::uint32_t, std::size_t> unknown_ids;   ///< robot ranges to radios not in TL.txt (TL.txt not empty)
   std::size_t beacon_ranges_unknown = 0;              ///< beacon ranges with an end not in TL.txt (TL.txt not empty)

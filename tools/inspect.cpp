@@ -148,33 +148,39 @@ std::string inspectionText(const hw::DatasetInspection& in, const std::string& d
   appendFormat(out, "duration %s s (%s to %s s)\n\n", num(in.duration_s, "%.1f").c_str(), num(in.first_s, "%.3f").c_str(),
                num(in.last_s, "%.3f").c_str());
 
-  out += "stream            rows      from [s]        to [s]  rate [Hz]  step [s]  out of order  repeated  gaps  longest gap [s]\n";
+  out += "stream          rows      from [s]        to [s]  rate [Hz]  step [s]  out of order  repeated  gaps  longest [s]\n";
   const std::pair<const char*, const hw::StreamSummary*> streams[] = {
       {"odometry", &in.odometry}, {"robot ranges", &in.robot_ranges}, {"beacon ranges", &in.beacon_ranges},
       {"ground truth", &in.truth}};
   for (const auto& [name, s] : streams) {
-    out += cell(name, 14, false) + cell(std::to_string(s->rows), 8) + cell(num(s->first_s, "%.3f"), 14) +
+    out += cell(name, 14, false) + cell(std::to_string(s->rows), 6) + cell(num(s->first_s, "%.3f"), 14) +
            cell(num(s->last_s, "%.3f"), 14) + cell(num(s->rate_hz, "%.2f"), 11) + cell(num(s->median_step_s, "%.3f"), 10) +
            cell(timeOrder(s->order), 14) + cell(std::to_string(s->repeated_stamps), 10) +
-           cell(std::to_string(s->gaps.size()), 6) + cell(num(s->longestGap(), "%.1f"), 17) + "\n";
+           cell(std::to_string(s->gaps.size()), 6) + cell(num(s->longestGap(), "%.1f"), 13) + "\n";
   }
 
-  out += "\nbeacon  TL      x [m]      y [m]  ranges      from [s]        to [s]  min [m]  max [m]  pause [s]"
-         "  bias [m]  std [m]   scale  offset [m]  sigma [m]  outliers\n";
-  const auto errorCells = [](const hw::RangeError& e) {
-    std::string s = cell(num(e.bias_m, "%+.3f"), 10) + cell(num(e.std_m, "%.3f"), 9) + cell(num(e.scale, "%.4f"), 8) +
-                    cell(num(e.offset_m, "%+.3f"), 12) + cell(num(e.residual_sigma_m, "%.3f"), 11);
-    s += cell(e.ranges > 0 ? std::to_string(e.outliers) : std::string("-"), 10);
-    return s;
-  };
+  out += "\nbeacon  TL.txt      x [m]      y [m]  ranges      from [s]        to [s]  min [m]  max [m]  longest pause [s]\n";
   for (const hw::BeaconSummary& b : in.beacons) {
-    out += cell(std::to_string(b.id), 6, false) + cell(b.surveyed ? "yes" : "no", 4) + cell(num(b.x, "%.3f"), 11) +
+    out += cell(std::to_string(b.id), 6, false) + cell(b.surveyed ? "yes" : "no", 8) + cell(num(b.x, "%.3f"), 11) +
            cell(num(b.y, "%.3f"), 11) + cell(std::to_string(b.ranges), 8) + cell(num(b.first_s, "%.3f"), 14) +
            cell(num(b.last_s, "%.3f"), 14) + cell(num(b.min_m, "%.2f"), 9) + cell(num(b.max_m, "%.2f"), 9) +
-           cell(num(b.longest_pause_s, "%.1f"), 11) + errorCells(b.error) + "\n";
+           cell(num(b.longest_pause_s, "%.1f"), 19) + "\n";
   }
-  out += cell("all", 6, false) + cell("", 26) + cell(std::to_string(in.robot_ranges.rows), 8) + cell("", 62) +
-         errorCells(in.range_error) + "\n";
+
+  if (in.range_error.ranges > 0) {
+    out += "\nrange error against the truth: measured - true, and the correction true = scale x measured + offset\n";
+    out += cell("", 14, false) + cell("ranges", 7) + cell("mean [m]", 11) + cell("std [m]", 9) + cell("scale", 10) +
+           cell("offset [m]", 12) + cell("sigma [m]", 11) + cell("outliers", 10) + "\n";
+    const auto errorRow = [](const std::string& name, const hw::RangeError& e) {
+      return cell(name, 14, false) + cell(std::to_string(e.ranges), 7) + cell(num(e.bias_m, "%+.3f"), 11) +
+             cell(num(e.std_m, "%.3f"), 9) + cell(num(e.scale, "%.4f"), 10) + cell(num(e.offset_m, "%+.3f"), 12) +
+             cell(num(e.residual_sigma_m, "%.3f"), 11) + cell(std::to_string(e.outliers), 10) + "\n";
+    };
+    for (const hw::BeaconSummary& b : in.beacons) {
+      if (b.error.ranges > 0) out += errorRow("beacon " + std::to_string(b.id), b.error);
+    }
+    out += errorRow("all", in.range_error);
+  }
 
   std::size_t warnings = 0;
   for (const hw::Finding& f : in.findings) warnings += f.severity == hw::Severity::kWarning ? 1 : 0;
@@ -202,6 +208,7 @@ eval::Json inspectionJson(const hw::DatasetInspection& in, const std::string& da
   streams["beacon_ranges"] = streamJson(in.beacon_ranges);
   streams["ground_truth"] = streamJson(in.truth);
   j["range_file_order"] = orderJson(in.range_file_order);
+  j["range_copies"] = in.range_copies;
   {
     const hw::StandStill& s = in.stand_still;
     eval::Json& st = j["stand_still"];

@@ -360,6 +360,7 @@ TEST(Inspection, TimeOrderAndRepeatedStampsAreCounted) {
   const DatasetInspection in = inspectDataset(ds);
   EXPECT_EQ(in.range_file_order.reordered, 2u);  // the late one, and the copy at the end
   EXPECT_EQ(in.robot_ranges.repeated_stamps, 1u);
+  EXPECT_EQ(in.range_copies, 1u);  // value and all
   EXPECT_EQ(in.odometry.repeated_stamps, 1u);
   EXPECT_EQ(in.odometry.order.reordered, 0u);  // equal times are in order
   EXPECT_TRUE(isWarning(in, "time_order"));
