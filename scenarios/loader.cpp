@@ -48,19 +48,26 @@ std::string formatWhat(const std::string& file, int line, int column, const std:
 constexpr auto self = [](auto& x) -> auto& { return x; };
 
 detail::Check<int> supportedVersion() {
-  return [](const int& v) {
-    return v == kVersion ? std::string()
-                         : "unsupported version " + std::to_string(v) + "; this rolab reads version " +
-                               std::to_string(kVersion);
-  };
+  return {std::to_string(kVersion), [](const int& v) {
+            return v == kVersion ? std::string()
+                                 : "unsupported version " + std::to_string(v) + "; this rolab reads version " +
+                                       std::to_string(kVersion);
+          }};
+}
+
+// "a|b|c", as `rolab keys` prints the names a key accepts.
+std::string alternatives(const std::vector<std::string>& names) {
+  std::string out;
+  for (const std::string& n : names) out += (out.empty() ? "" : "|") + n;
+  return out;
 }
 
 detail::Check<std::string> knownEstimator() {
-  return [](const std::string& name) {
-    const std::vector<std::string>& known = knownEstimatorNames();
-    if (std::find(known.begin(), known.end(), name) != known.end()) return std::string();
-    return unknownMessage("unknown estimator", name, known, "known estimators are");
-  };
+  return {alternatives(knownEstimatorNames()), [](const std::string& name) {
+            const std::vector<std::string>& known = knownEstimatorNames();
+            if (std::find(known.begin(), known.end(), name) != known.end()) return std::string();
+            return unknownMessage("unknown estimator", name, known, "known estimators are");
+          }};
 }
 
 // The text as a C string literal would spell it: control characters become visible escapes.
@@ -100,21 +107,21 @@ bool plainFileName(const std::string& name) {
 // '..' would put that folder anywhere on the disk, and a control character makes a name no
 // shell listing shows as it is.
 detail::Check<std::string> fileNameComponent() {
-  return [](const std::string& name) {
-    if (name.empty()) return std::string("must not be empty");
-    if (plainFileName(name)) return std::string();
-    return "expected a plain file name (no '/', not '.' or '..', no control characters), got '" + visible(name) +
-           "'; it names the run folder runs/<name>-seed<N>";
-  };
+  return {"a file name", [](const std::string& name) {
+            if (name.empty()) return std::string("must not be empty");
+            if (plainFileName(name)) return std::string();
+            return "expected a plain file name (no '/', not '.' or '..', no control characters), got '" + visible(name) +
+                   "'; it names the run folder runs/<name>-seed<N>";
+          }};
 }
 
 // ------------------------------------------------------------------ simulator value helpers ----
 
 // A probability that may be 0 (an effect switched off) or 1: in [0, 1].
 detail::Check<double> inUnitInterval() {
-  return [](const double& v) {
-    return v >= 0.0 && v <= 1.0 ? std::string() : "must be in [0, 1], got " + detail::showValue(v);
-  };
+  return {"[0, 1]", [](const double& v) {
+            return v >= 0.0 && v <= 1.0 ? std::string() : "must be in [0, 1], got " + detail::showValue(v);
+          }};
 }
 
 template <class E>
@@ -124,7 +131,13 @@ using Names = std::vector<std::pair<std::string, E>>;
 // names the kind of value in messages ("unknown path type 'circel'; did you mean 'circle'?").
 template <class T, class Proj, class E = detail::Member<T, Proj>>
 detail::Field<T> choice(std::string key, Proj proj, const Names<E>& names, std::string what) {
-  return {detail::FieldInfo{std::move(key)},
+  detail::FieldInfo info;
+  info.key = std::move(key);
+  info.type = "choice";
+  std::vector<std::string> spellings;
+  for (const auto& [name, value] : names) spellings.push_back(name);
+  info.range = alternatives(spellings);
+  return {std::move(info),
           [proj, &names, what](const Reader& reader, const Cursor& at, T& obj) {
             std::string text;
             detail::readValue(reader, at, text);
@@ -185,8 +198,10 @@ void requireEntries(const Reader& reader, const Cursor& at, std::string_view key
 template <class T>
 std::vector<detail::Field<T>> pollingFields() {
   using F = Fields<T>;
-  return {choice<T>("polling", &T::polling, pollingNames(), "polling"),
-          F::value("jitter_s", &T::jitter_s, nonNegative())};
+  return {choice<T>("polling", &T::polling, pollingNames(), "polling")
+              .doc("", "every link in reach per slot, or one"),
+          F::value("jitter_s", &T::jitter_s, nonNegative())
+              .doc("s", "stamps late by U[0, jitter_s), < 1/rate_hz")};
 }
 
 // Jitter must stay below the slot period, or slots would overtake each other.
@@ -204,7 +219,8 @@ void checkJitter(const Reader& reader, const Cursor& at, T& sensor) {
 const Section<Pose2>& poseSection() {
   using F = Fields<Pose2>;
   static const Section<Pose2> section(
-      {F::value("x", &Pose2::x), F::value("y", &Pose2::y), F::value("theta", &Pose2::theta)},
+      {F::value("x", &Pose2::x).doc("m", "start position, x"), F::value("y", &Pose2::y).doc("m", "start position, y"),
+       F::value("theta", &Pose2::theta).doc("rad", "start heading (wrapped into (-π, π])")},
       // Pose2 keeps theta in (-pi, pi]; 4 rad is still a heading someone may write, so wrap it.
       [](const Reader&, const Cursor&, Pose2& pose) { pose.theta = wrapAngle(pose.theta); });
   return section;
@@ -213,7 +229,8 @@ const Section<Pose2>& poseSection() {
 const Section<WorldConfig>& boundsSection() {
   using F = Fields<WorldConfig>;
   static const Section<WorldConfig> section(
-      {F::value("min", &WorldConfig::bounds_min), F::value("max", &WorldConfig::bounds_max)},
+      {F::value("min", &WorldConfig::bounds_min).doc("m", "lower-left corner of the world (and of the view)"),
+       F::value("max", &WorldConfig::bounds_max).doc("m", "upper-right corner, above min in x and in y")},
       [](const Reader& reader, const Cursor& at, WorldConfig& world) {
         if ((world.bounds_min.array() < world.bounds_max.array()).all()) return;
         reader.fail(at.at("max"), "min must be below max in x and in y, got min " +
@@ -226,9 +243,11 @@ const Section<WorldConfig>& boundsSection() {
 const Section<WallConfig>& wallSection() {
   using F = Fields<WallConfig>;
   static const Section<WallConfig> section(
-      {required(F::value("from", &WallConfig::from)), required(F::value("to", &WallConfig::to)),
-       F::value("thickness_m", &WallConfig::thickness_m, positive()),
-       F::value("material", &WallConfig::material)},
+      {required(F::value("from", &WallConfig::from).doc("m", "segment start")),
+       required(F::value("to", &WallConfig::to).doc("m", "segment end, not equal to from")),
+       F::value("thickness_m", &WallConfig::thickness_m, positive()).doc("m", "wall thickness"),
+       F::value("material", &WallConfig::material)
+           .doc("", "a world.materials name; \"\": sensors.uwb.nlos")},
       // A zero-length wall has no direction to give it thickness; the simulator cannot build it.
       [](const Reader& reader, const Cursor& at, WallConfig& wall) {
         if (wall.from == wall.to) reader.fail(at.at("to"), "must differ from 'from' (a wall needs a length)");
@@ -239,9 +258,11 @@ const Section<WallConfig>& wallSection() {
 const Section<MaterialConfig>& materialSection() {
   using F = Fields<MaterialConfig>;
   static const Section<MaterialConfig> section({
-      required(F::value("name", &MaterialConfig::name, nonEmpty())),
-      F::value("nlos_bias_m", &MaterialConfig::nlos_bias_m, nonNegative()),
-      F::value("nlos_sigma_m", &MaterialConfig::nlos_sigma_m, nonNegative()),
+      required(F::value("name", &MaterialConfig::name, nonEmpty()).doc("", "what walls' material names")),
+      F::value("nlos_bias_m", &MaterialConfig::nlos_bias_m, nonNegative())
+          .doc("m", "added to a UWB range per crossing of such a wall"),
+      F::value("nlos_sigma_m", &MaterialConfig::nlos_sigma_m, nonNegative())
+          .doc("m", "scale of the Student-t noise each crossing adds"),
   });
   return section;
 }
@@ -262,9 +283,12 @@ void checkWallMaterials(const Reader& reader, const Cursor& at, WorldConfig& wor
 const Section<WorldConfig>& worldSection() {
   using F = Fields<WorldConfig>;
   static const Section<WorldConfig> section(
-      {F::section("bounds", self, boundsSection()), F::list("walls", &WorldConfig::walls, wallSection()),
+      {F::section("bounds", self, boundsSection()),
+       F::list("walls", &WorldConfig::walls, wallSection())
+           .doc("", "segments the robot collides with and radio links cross"),
        F::list("materials", &WorldConfig::materials, materialSection(),
-               detail::uniqueBy<MaterialConfig>("name", "material", [](const MaterialConfig& m) { return m.name; }))},
+               detail::uniqueBy<MaterialConfig>("name", "material", [](const MaterialConfig& m) { return m.name; }))
+           .doc("", "wall materials (NLOS bias and noise), by name")},
       checkWallMaterials);
   return section;
 }
@@ -272,9 +296,9 @@ const Section<WorldConfig>& worldSection() {
 const Section<VelocitySegment>& segmentSection() {
   using F = Fields<VelocitySegment>;
   static const Section<VelocitySegment> section({
-      required(F::value("duration_s", &VelocitySegment::duration_s, positive())),
-      F::value("v_mps", &VelocitySegment::v_mps),
-      F::value("omega_radps", &VelocitySegment::omega_radps),
+      required(F::value("duration_s", &VelocitySegment::duration_s, positive()).doc("s", "how long the segment lasts")),
+      F::value("v_mps", &VelocitySegment::v_mps).doc("m/s", "forward speed (negative: backwards)"),
+      F::value("omega_radps", &VelocitySegment::omega_radps).doc("rad/s", "turn rate, counter-clockwise positive"),
   });
   return section;
 }
@@ -298,16 +322,22 @@ std::vector<detail::Field<RobotConfig>> pathFields() {
   const auto path = [](auto member) {
     return [member](auto& r) -> auto& { return r.path.*member; };
   };
-  return {choice<RobotConfig>("type", path(&PathConfig::kind), pathKindNames(), "path type"),
-          F::values("waypoints", &RobotConfig::waypoints), F::value("loop", &RobotConfig::loop),
-          F::value("dwell_s", path(&PathConfig::dwell_s), nonNegative()),
-          F::value("center", path(&PathConfig::center)),
-          F::value("radius_m", path(&PathConfig::radius_m), positive()),
-          F::value("clockwise", path(&PathConfig::clockwise)),
-          F::value("min", path(&PathConfig::area_min)), F::value("max", path(&PathConfig::area_max)),
-          F::value("spacing_m", path(&PathConfig::spacing_m), positive()),
-          choice<RobotConfig>("lanes", path(&PathConfig::lanes), axisNames(), "lane axis"),
-          F::list("segments", path(&PathConfig::segments), segmentSection())};
+  return {choice<RobotConfig>("type", path(&PathConfig::kind), pathKindNames(), "path type")
+              .doc("", "what drives the robot (keys below name their type)"),
+          F::values("waypoints", &RobotConfig::waypoints)
+              .doc("m", "waypoints, polygon: points in order, at least one"),
+          F::value("loop", &RobotConfig::loop).doc("", "restart after the last waypoint (script: segments)"),
+          F::value("dwell_s", path(&PathConfig::dwell_s), nonNegative()).doc("s", "polygon: standing time at each corner"),
+          F::value("center", path(&PathConfig::center)).doc("m", "circle: centre"),
+          F::value("radius_m", path(&PathConfig::radius_m), positive()).doc("m", "circle: radius"),
+          F::value("clockwise", path(&PathConfig::clockwise)).doc("", "circle: drive clockwise"),
+          F::value("min", path(&PathConfig::area_min)).doc("m", "lawnmower: lower-left corner of the area"),
+          F::value("max", path(&PathConfig::area_max)).doc("m", "lawnmower: upper-right corner, above min"),
+          F::value("spacing_m", path(&PathConfig::spacing_m), positive()).doc("m", "lawnmower: distance between lanes"),
+          choice<RobotConfig>("lanes", path(&PathConfig::lanes), axisNames(), "lane axis")
+              .doc("", "lawnmower: the axis the lanes run along"),
+          F::list("segments", path(&PathConfig::segments), segmentSection())
+              .doc("", "script: velocity segments in order, at least one")};
 }
 
 const Section<RobotConfig>& pathSection() {
@@ -325,12 +355,15 @@ const Section<RobotConfig>& carrierPathSection() {
 // Speed, turn and acceleration limits and body size: the same keys for the robot and a carrier.
 std::vector<detail::Field<RobotConfig>> withMotionLimits(std::vector<detail::Field<RobotConfig>> fields) {
   using F = Fields<RobotConfig>;
-  for (const auto& f : {F::value("speed_mps", &RobotConfig::speed_mps, positive()),
-                  F::value("max_turn_rate_radps", &RobotConfig::max_turn_rate_radps, positive()),
-                  F::value("waypoint_tolerance_m", &RobotConfig::waypoint_tolerance_m, positive()),
-                  F::value("radius_m", &RobotConfig::radius_m, positive()),
-                  F::value("max_accel_mps2", &RobotConfig::max_accel_mps2, nonNegative()),
-                  F::value("max_angular_accel_radps2", &RobotConfig::max_angular_accel_radps2, nonNegative())})
+  for (const auto& f :
+       {F::value("speed_mps", &RobotConfig::speed_mps, positive()).doc("m/s", "cruise speed"),
+        F::value("max_turn_rate_radps", &RobotConfig::max_turn_rate_radps, positive()).doc("rad/s", "fastest turn"),
+        F::value("waypoint_tolerance_m", &RobotConfig::waypoint_tolerance_m, positive())
+            .doc("m", "a waypoint is reached within this"),
+        F::value("radius_m", &RobotConfig::radius_m, positive()).doc("m", "body radius, for collisions"),
+        F::value("max_accel_mps2", &RobotConfig::max_accel_mps2, nonNegative()).doc("m/s²", "limit on |dv/dt|; 0: none"),
+        F::value("max_angular_accel_radps2", &RobotConfig::max_angular_accel_radps2, nonNegative())
+            .doc("rad/s²", "limit on |dω/dt|; 0: none")})
     fields.push_back(f);
   return fields;
 }
@@ -338,7 +371,7 @@ std::vector<detail::Field<RobotConfig>> withMotionLimits(std::vector<detail::Fie
 const Section<RobotConfig>& robotSection() {
   using F = Fields<RobotConfig>;
   static const Section<RobotConfig> section(withMotionLimits({
-      F::value("radio_id", &RobotConfig::radio_id),
+      F::value("radio_id", &RobotConfig::radio_id).doc("", "the robot's radio id (TD.txt sender)"),
       F::section("start", &RobotConfig::start, poseSection()),
       required(F::section("path", self, pathSection())),
   }));
@@ -359,10 +392,14 @@ const Section<BeaconMotionConfig>& beaconMotionSection() {
   using F = Fields<BeaconMotionConfig>;
   using M = BeaconMotionConfig;
   static const Section<BeaconMotionConfig> section(
-      {choice<M>("type", &M::kind, beaconMotionNames(), "beacon motion"), F::values("waypoints", &M::waypoints),
-       F::value("speed_mps", &M::speed_mps, positive()), F::value("loop", &M::loop),
-       F::value("sigma_m_per_sqrt_s", &M::sigma_m_per_sqrt_s, nonNegative()),
-       F::value("radius_m", &M::radius_m, positive()), F::value("heading_rad", &M::heading_rad),
+      {choice<M>("type", &M::kind, beaconMotionNames(), "beacon motion").doc("", "how the beacon moves"),
+       F::values("waypoints", &M::waypoints).doc("m", "waypoints: its path, at least one"),
+       F::value("speed_mps", &M::speed_mps, positive()).doc("m/s", "waypoints: speed along the path"),
+       F::value("loop", &M::loop).doc("", "waypoints: back to position, round again"),
+       F::value("sigma_m_per_sqrt_s", &M::sigma_m_per_sqrt_s, nonNegative())
+           .doc("m/√s", "random_walk: per-axis std σ·√t after t"),
+       F::value("radius_m", &M::radius_m, positive()).doc("m", "random_walk: stays this near position"),
+       F::value("heading_rad", &M::heading_rad).doc("rad", "carried: the carrier's start heading"),
        F::section("carrier", &M::carrier, carrierSection())},
       [](const Reader& reader, const Cursor& at, BeaconMotionConfig& motion) {
         requireEntries(reader, at, "waypoints", motion.kind == BeaconMotionKind::kWaypoints && motion.waypoints.empty(),
@@ -381,29 +418,36 @@ const Section<BeaconMotionConfig>& beaconMotionSection() {
 }
 
 // Each off interval is [from, to) in seconds, 0 <= from < to.
-void checkOffIntervals(const Reader& reader, const Cursor& list, const std::vector<Vec2>& intervals) {
-  for (std::size_t i = 0; i < intervals.size(); ++i) {
-    if (intervals[i].x() >= 0.0 && intervals[i].x() < intervals[i].y()) continue;
-    reader.fail(list.entry(i), "expected [from, to] with 0 <= from < to, got " + detail::showValue(intervals[i]));
-  }
+detail::ListCheck<Vec2> offIntervals() {
+  return {"0 <= from < to", [](const Reader& reader, const Cursor& list, const std::vector<Vec2>& intervals) {
+            for (std::size_t i = 0; i < intervals.size(); ++i) {
+              if (intervals[i].x() >= 0.0 && intervals[i].x() < intervals[i].y()) continue;
+              reader.fail(list.entry(i),
+                          "expected [from, to] with 0 <= from < to, got " + detail::showValue(intervals[i]));
+            }
+          }};
 }
 
 const Section<BeaconConfig>& beaconSection() {
   using F = Fields<BeaconConfig>;
   static const Section<BeaconConfig> section(
-      {required(F::value("id", &BeaconConfig::id)), required(F::value("position", &BeaconConfig::position)),
+      {required(F::value("id", &BeaconConfig::id).doc("", "radio id, unique, not the robot's")),
+       required(F::value("position", &BeaconConfig::position).doc("m", "position (of a moving beacon: where it starts)")),
        F::section("motion", &BeaconConfig::motion, beaconMotionSection()),
-       F::values("off_intervals", &BeaconConfig::off_intervals, checkOffIntervals)});
+       F::values("off_intervals", &BeaconConfig::off_intervals, offIntervals())
+           .doc("s", "[from, to) intervals when the beacon is off")});
   return section;
 }
 
 const Section<UwbNlosConfig>& nlosSection() {
   using F = Fields<UwbNlosConfig>;
   static const Section<UwbNlosConfig> section({
-      F::value("enabled", &UwbNlosConfig::enabled),
-      F::value("bias_m", &UwbNlosConfig::bias_m, nonNegative()),
-      F::value("sigma_m", &UwbNlosConfig::sigma_m, nonNegative()),
-      F::value("dof", &UwbNlosConfig::dof, detail::atLeast(1)),
+      F::value("enabled", &UwbNlosConfig::enabled).doc("", "ranges through walls read long (world.walls)"),
+      F::value("bias_m", &UwbNlosConfig::bias_m, nonNegative())
+          .doc("m", "bias per wall crossed, for walls without a material"),
+      F::value("sigma_m", &UwbNlosConfig::sigma_m, nonNegative())
+          .doc("m", "Student-t noise scale per wall crossed, the same walls"),
+      F::value("dof", &UwbNlosConfig::dof, detail::atLeast(1)).doc("", "Student-t degrees of freedom (smaller: heavier)"),
   });
   return section;
 }
@@ -411,10 +455,13 @@ const Section<UwbNlosConfig>& nlosSection() {
 const Section<OutlierConfig>& outlierSection() {
   using F = Fields<OutlierConfig>;
   static const Section<OutlierConfig> section(
-      {F::value("probability", &OutlierConfig::probability, inUnitInterval()),
-       choice<OutlierConfig>("distribution", &OutlierConfig::distribution, excessNames(), "distribution"),
-       F::value("mean_m", &OutlierConfig::mean_m, positive()), F::value("min_m", &OutlierConfig::min_m, nonNegative()),
-       F::value("max_m", &OutlierConfig::max_m, nonNegative())},
+      {F::value("probability", &OutlierConfig::probability, inUnitInterval())
+           .doc("", "share of ranges that read long"),
+       choice<OutlierConfig>("distribution", &OutlierConfig::distribution, excessNames(), "distribution")
+           .doc("", "how the excess length is drawn"),
+       F::value("mean_m", &OutlierConfig::mean_m, positive()).doc("m", "exponential: mean excess"),
+       F::value("min_m", &OutlierConfig::min_m, nonNegative()).doc("m", "uniform: least excess"),
+       F::value("max_m", &OutlierConfig::max_m, nonNegative()).doc("m", "uniform: largest excess, >= min_m")},
       [](const Reader& reader, const Cursor& at, OutlierConfig& outlier) {
         if (outlier.max_m >= outlier.min_m) return;
         reader.fail(at.at("max_m"), "must be >= min_m = " + detail::showValue(outlier.min_m) + ", got " +
@@ -426,9 +473,11 @@ const Section<OutlierConfig>& outlierSection() {
 const Section<DropoutConfig>& dropoutSection() {
   using F = Fields<DropoutConfig>;
   static const Section<DropoutConfig> section({
-      F::value("probability_near", &DropoutConfig::probability_near, inUnitInterval()),
-      F::value("probability_far", &DropoutConfig::probability_far, inUnitInterval()),
-      F::value("exponent", &DropoutConfig::exponent, positive()),
+      F::value("probability_near", &DropoutConfig::probability_near, inUnitInterval())
+          .doc("", "chance of no range on a link of length 0"),
+      F::value("probability_far", &DropoutConfig::probability_far, inUnitInterval())
+          .doc("", "chance of no range at max_range_m"),
+      F::value("exponent", &DropoutConfig::exponent, positive()).doc("", "ramp between: (d / max_range_m)^exponent"),
   });
   return section;
 }
@@ -436,8 +485,8 @@ const Section<DropoutConfig>& dropoutSection() {
 const Section<BeaconRangingConfig>& beaconRangingSection() {
   using F = Fields<BeaconRangingConfig>;
   static const Section<BeaconRangingConfig> section(
-      concat({F::value("enabled", &BeaconRangingConfig::enabled),
-              F::value("rate_hz", &BeaconRangingConfig::rate_hz, positive())},
+      concat({F::value("enabled", &BeaconRangingConfig::enabled).doc("", "beacons range each other (the UWB model above)"),
+              F::value("rate_hz", &BeaconRangingConfig::rate_hz, positive()).doc("Hz", "ranging slots per second")},
              pollingFields<BeaconRangingConfig>()),
       checkJitter<BeaconRangingConfig>);
   return section;
@@ -446,10 +495,13 @@ const Section<BeaconRangingConfig>& beaconRangingSection() {
 const Section<UwbConfig>& uwbSection() {
   using F = Fields<UwbConfig>;
   static const Section<UwbConfig> section(
-      concat(concat({F::value("enabled", &UwbConfig::enabled), F::value("rate_hz", &UwbConfig::rate_hz, positive()),
-                     F::value("sigma_m", &UwbConfig::sigma_m, nonNegative()),
-                     F::value("max_range_m", &UwbConfig::max_range_m, positive()),
-                     F::value("scale", &UwbConfig::scale, positive()), F::value("offset_m", &UwbConfig::offset_m)},
+      concat(concat({F::value("enabled", &UwbConfig::enabled).doc("", "a UWB radio on the robot ranges to the beacons"),
+                     F::value("rate_hz", &UwbConfig::rate_hz, positive()).doc("Hz", "ranging slots per second"),
+                     F::value("sigma_m", &UwbConfig::sigma_m, nonNegative()).doc("m", "Gaussian range noise std"),
+                     F::value("max_range_m", &UwbConfig::max_range_m, positive())
+                         .doc("m", "beacons farther away give no range"),
+                     F::value("scale", &UwbConfig::scale, positive()).doc("", "range = scale · true length + offset_m + noise"),
+                     F::value("offset_m", &UwbConfig::offset_m).doc("m", "constant range offset (see scale)")},
                     pollingFields<UwbConfig>()),
              {F::section("nlos", &UwbConfig::nlos, nlosSection()),
               F::section("multipath", &UwbConfig::multipath, outlierSection()),
@@ -461,20 +513,24 @@ const Section<UwbConfig>& uwbSection() {
 
 // The cone is a full angle: a sonar that hears all around has 2π.
 detail::Check<double> beamWidth() {
-  return [](const double& v) {
-    return v > 0.0 && v <= 2.0 * M_PI ? std::string() : "must be in (0, 2π], got " + detail::showValue(v);
-  };
+  return {"(0, 2π]", [](const double& v) {
+            return v > 0.0 && v <= 2.0 * M_PI ? std::string() : "must be in (0, 2π], got " + detail::showValue(v);
+          }};
 }
 
 const Section<SonarConfig>& sonarSection() {
   using F = Fields<SonarConfig>;
   using S = SonarConfig;
   static const Section<SonarConfig> section(
-      concat({F::value("enabled", &S::enabled), F::value("rate_hz", &S::rate_hz, positive()),
-              F::value("sigma_m", &S::sigma_m, nonNegative()), F::value("sigma_per_m", &S::sigma_per_m, nonNegative()),
-              F::value("max_range_m", &S::max_range_m, positive()),
-              F::value("beam_width_rad", &S::beam_width_rad, beamWidth()), F::value("heading_rad", &S::heading_rad),
-              F::value("missed_probability", &S::missed_probability, inUnitInterval()),
+      concat({F::value("enabled", &S::enabled).doc("", "a sonar on the robot, ranging in a cone"),
+              F::value("rate_hz", &S::rate_hz, positive()).doc("Hz", "pings per second"),
+              F::value("sigma_m", &S::sigma_m, nonNegative()).doc("m", "range noise std at range 0"),
+              F::value("sigma_per_m", &S::sigma_per_m, nonNegative()).doc("m/m", "growth of that std with range"),
+              F::value("max_range_m", &S::max_range_m, positive()).doc("m", "farthest echo"),
+              F::value("beam_width_rad", &S::beam_width_rad, beamWidth()).doc("rad", "full cone angle"),
+              F::value("heading_rad", &S::heading_rad).doc("rad", "cone axis, relative to the robot's heading"),
+              F::value("missed_probability", &S::missed_probability, inUnitInterval())
+                  .doc("", "chance that an echo is missed"),
               F::section("late", &S::late, outlierSection())},
              pollingFields<SonarConfig>()),
       checkJitter<SonarConfig>);
@@ -495,25 +551,32 @@ std::vector<detail::Field<T>> alphaFields(Proj to_alphas) {
     return [to_alphas, member](auto& obj) -> auto& { return std::invoke(to_alphas, obj).*member; };
   };
   using F = Fields<T>;
-  return {F::value("alpha_dd", alpha(&OdometryNoiseConfig::alpha_dd), nonNegative()),
-          F::value("alpha_dt", alpha(&OdometryNoiseConfig::alpha_dt), nonNegative()),
-          F::value("alpha_tt", alpha(&OdometryNoiseConfig::alpha_tt), nonNegative()),
-          F::value("alpha_td", alpha(&OdometryNoiseConfig::alpha_td), nonNegative())};
+  return {F::value("alpha_dd", alpha(&OdometryNoiseConfig::alpha_dd), nonNegative())
+              .doc("m/m", "distance std per metre driven (α-model)"),
+          F::value("alpha_dt", alpha(&OdometryNoiseConfig::alpha_dt), nonNegative())
+              .doc("m/rad", "distance std per radian turned"),
+          F::value("alpha_tt", alpha(&OdometryNoiseConfig::alpha_tt), nonNegative())
+              .doc("rad/rad", "heading std per radian turned"),
+          F::value("alpha_td", alpha(&OdometryNoiseConfig::alpha_td), nonNegative())
+              .doc("rad/m", "heading std per metre driven")};
 }
 
 const Section<OdometrySlipConfig>& slipSection() {
   using F = Fields<OdometrySlipConfig>;
   static const Section<OdometrySlipConfig> section({
-      F::value("probability", &OdometrySlipConfig::probability, inUnitInterval()),
-      F::value("distance_m", &OdometrySlipConfig::distance_m, nonNegative()),
-      F::value("heading_rad", &OdometrySlipConfig::heading_rad, nonNegative()),
+      F::value("probability", &OdometrySlipConfig::probability, inUnitInterval())
+          .doc("", "chance that a moving step slips"),
+      F::value("distance_m", &OdometrySlipConfig::distance_m, nonNegative())
+          .doc("m", "a slip adds U[0, distance_m) along the motion"),
+      F::value("heading_rad", &OdometrySlipConfig::heading_rad, nonNegative())
+          .doc("rad", "and U[-heading_rad, heading_rad) to the turn"),
   });
   return section;
 }
 
 // A scale error of -1 or less would report no motion or motion backwards.
 detail::Check<double> aboveMinusOne() {
-  return [](const double& v) { return v > -1.0 ? std::string() : "must be > -1, got " + detail::showValue(v); };
+  return {"> -1", [](const double& v) { return v > -1.0 ? std::string() : "must be > -1, got " + detail::showValue(v); }};
 }
 
 // The simulator's odometry: the α-noise plus its systematic errors, side by side in one map.
@@ -524,8 +587,10 @@ const Section<SimConfig>& odometrySection() {
   };
   static const Section<SimConfig> section(
       concat(alphaFields<SimConfig>(&SimConfig::odometry),
-             {F::value("scale_error", errors(&OdometryErrorConfig::scale_error), aboveMinusOne()),
-              F::value("heading_drift_radps", errors(&OdometryErrorConfig::heading_drift_radps)),
+             {F::value("scale_error", errors(&OdometryErrorConfig::scale_error), aboveMinusOne())
+                  .doc("", "reported distance: (1 + scale_error) · true"),
+              F::value("heading_drift_radps", errors(&OdometryErrorConfig::heading_drift_radps))
+                  .doc("rad/s", "heading drift added to every reported turn"),
               F::section("slip", errors(&OdometryErrorConfig::slip), slipSection())}));
   return section;
 }
@@ -533,16 +598,18 @@ const Section<SimConfig>& odometrySection() {
 const Section<EkfConfig>& rangeSection() {
   using F = Fields<EkfConfig>;
   static const Section<EkfConfig> section({
-      F::value("sigma_m", &EkfConfig::range_sigma_m, positive()),
-      F::value("scale", [](auto& c) -> auto& { return c.range.scale; }, positive()),
-      F::value("offset", [](auto& c) -> auto& { return c.range.offset_m; }),
+      F::value("sigma_m", &EkfConfig::range_sigma_m, positive()).doc("m", "σ of a corrected range"),
+      F::value("scale", [](auto& c) -> auto& { return c.range.scale; }, positive())
+          .doc("", "corrected range = scale · measured + offset"),
+      F::value("offset", [](auto& c) -> auto& { return c.range.offset_m; }).doc("m", "added after scale"),
   });
   return section;
 }
 
 const Section<EkfConfig>& gateSection() {
   static const Section<EkfConfig> section(
-      {Fields<EkfConfig>::value("probability", &EkfConfig::gate_probability, detail::probability())});
+      {Fields<EkfConfig>::value("probability", &EkfConfig::gate_probability, detail::probability())
+           .doc("", "Mahalanobis gate on each range, a χ²₁ quantile; 1: no gate")});
   return section;
 }
 
@@ -550,16 +617,19 @@ const Section<EkfConfig>& motionSection() {
   using F = Fields<EkfConfig>;
   static const Section<EkfConfig> section(
       concat(alphaFields<EkfConfig>(&EkfConfig::motion),
-             {F::value("floor_m", &EkfConfig::motion_floor_m, nonNegative()),
-              F::value("floor_rad", &EkfConfig::motion_floor_rad, nonNegative())}));
+             {F::value("floor_m", &EkfConfig::motion_floor_m, nonNegative()).doc("m", "least distance std per step"),
+              F::value("floor_rad", &EkfConfig::motion_floor_rad, nonNegative())
+                  .doc("rad", "least heading std per step")}));
   return section;
 }
 
 const Section<EkfConfig>& initialSection() {
   using F = Fields<EkfConfig>;
   static const Section<EkfConfig> section({
-      F::value("sigma_xy_m", &EkfConfig::initial_sigma_xy_m, nonNegative()),
-      F::value("sigma_theta_rad", &EkfConfig::initial_sigma_theta_rad, nonNegative()),
+      F::value("sigma_xy_m", &EkfConfig::initial_sigma_xy_m, nonNegative())
+          .doc("m", "extra start position std (0: the start's own)"),
+      F::value("sigma_theta_rad", &EkfConfig::initial_sigma_theta_rad, nonNegative())
+          .doc("rad", "extra start heading std"),
   });
   return section;
 }
@@ -576,34 +646,47 @@ const Names<RbpfProposal>& proposalNames() {
 
 // A weight or probability that may be 0 but not 1: in [0, 1).
 detail::Check<double> fraction() {
-  return [](const double& v) {
-    return v >= 0.0 && v < 1.0 ? std::string() : "must be in [0, 1), got " + detail::showValue(v);
-  };
+  return {"[0, 1)", [](const double& v) {
+            return v >= 0.0 && v < 1.0 ? std::string() : "must be in [0, 1), got " + detail::showValue(v);
+          }};
 }
 
 const Section<RbpfConfig>& rbpfSection() {
   using F = Fields<RbpfConfig>;
   using R = RbpfConfig;
   static const Section<RbpfConfig> section({
-      F::value("particles", &R::particles, detail::atLeast(1)),
-      choice<R>("representation", &R::representation, representationNames(), "beacon representation"),
-      choice<R>("proposal", &R::proposal, proposalNames(), "proposal"),
-      F::value("ring_samples_per_m", &R::ring_samples_per_m, positive()),
-      F::value("ring_max_samples", &R::ring_max_samples, detail::atLeast(1)),
-      F::value("sog_spacing_sigmas", &R::sog_spacing_sigmas, positive()),
-      F::value("negligible_weight", &R::negligible_weight, fraction()),
-      F::value("gaussian_std_m", &R::gaussian_std_m, positive()),
-      F::value("merge_mahalanobis", &R::merge_mahalanobis, nonNegative()),
-      F::value("ess_threshold", &R::ess_threshold, detail::probability()),
-      F::value("outlier_weight", &R::outlier_weight, fraction()),
-      F::value("outlier_range_m", &R::outlier_range_m, positive()),
-      F::value("reinit_after_outliers", &R::reinit_after_outliers, detail::atLeast(0)),
+      F::value("particles", &R::particles, detail::atLeast(1)).doc("", "robot path hypotheses"),
+      choice<R>("representation", &R::representation, representationNames(), "beacon representation")
+          .doc("", "new beacon ring: samples or Gaussians"),
+      choice<R>("proposal", &R::proposal, proposalNames(), "proposal")
+          .doc("", "odometry, or with ranges to Gaussians"),
+      F::value("ring_samples_per_m", &R::ring_samples_per_m, positive())
+          .doc("1/m", "mc: samples per metre of ring"),
+      F::value("ring_max_samples", &R::ring_max_samples, detail::atLeast(1)).doc("", "mc: most samples on one ring"),
+      F::value("sog_spacing_sigmas", &R::sog_spacing_sigmas, positive())
+          .doc("", "sog: mode spacing, in range σ"),
+      F::value("negligible_weight", &R::negligible_weight, fraction())
+          .doc("", "prune below this × the largest weight"),
+      F::value("gaussian_std_m", &R::gaussian_std_m, positive())
+          .doc("m", "turn Gaussian when std is below this"),
+      F::value("merge_mahalanobis", &R::merge_mahalanobis, nonNegative())
+          .doc("", "sog: merge modes closer than this"),
+      F::value("ess_threshold", &R::ess_threshold, detail::probability())
+          .doc("", "resample when ESS < this × particles"),
+      F::value("outlier_weight", &R::outlier_weight, fraction()).doc("", "prior probability of an outlier range"),
+      F::value("outlier_range_m", &R::outlier_range_m, positive()).doc("m", "outliers are uniform on [0, this]"),
+      F::value("reinit_after_outliers", &R::reinit_after_outliers, detail::atLeast(0))
+          .doc("", "new ring after N outliers; 0: never"),
       // Beyond the machine's cores more threads only add scheduling; 100000 kept a 1 s run from
       // finishing within a minute.
-      F::value("threads", &R::threads, detail::atLeastAtMost(0, 1024)),
-      F::value("snapshot_particles", &R::snapshot_particles, detail::atLeast(0)),
-      F::value("snapshot_samples", &R::snapshot_samples, detail::atLeast(0)),
-      F::value("deep_copy_maps", &R::deep_copy_maps),
+      F::value("threads", &R::threads, detail::atLeastAtMost(0, 1024))
+          .doc("", "worker threads; 0: one per core"),
+      F::value("snapshot_particles", &R::snapshot_particles, detail::atLeast(0))
+          .doc("", "most particles in a snapshot"),
+      F::value("snapshot_samples", &R::snapshot_samples, detail::atLeast(0))
+          .doc("", "most samples per beacon in a snapshot"),
+      F::value("deep_copy_maps", &R::deep_copy_maps)
+          .doc("", "copy maps at resampling (more memory)"),
   });
   return section;
 }
@@ -643,62 +726,94 @@ const Section<EkfSlamConfig>& slamSection() {
   using I = ImprovedMapOptions;
   using M = MdsOptions;
   static const Section<EkfSlamConfig> section({
-      F::value("grid_resolution_m", in(&S::slam, &L::grid_resolution_m), positive()),
-      F::value("grid_outlier_nats", in(&S::slam, &L::grid_outlier_nats), positive()),
-      F::value("init_min_ranges", in(&S::slam, &L::init_min_ranges), detail::atLeast(1)),
-      F::value("init_min_baseline_m", in(&S::slam, &L::init_min_baseline_m), nonNegative()),
-      F::value("init_separation_m", in(&S::slam, &L::init_separation_m), positive()),
-      F::value("init_peak_ratio", in(&S::slam, &L::init_peak_ratio), [](const double& v) {
-        return v > 1.0 ? std::string() : "must be > 1, got " + detail::showValue(v);
-      }),
-      F::value("b2b_sigma_m", in(&S::slam, &L::b2b_sigma_m), positive()),
-      F::value("estimate_range_scale", in(&S::bias, &B::estimate_range_scale)),
-      F::value("estimate_range_offset", in(&S::bias, &B::estimate_range_offset)),
+      F::value("grid_resolution_m", in(&S::slam, &L::grid_resolution_m), positive())
+          .doc("m", "cell of a new beacon's grid"),
+      F::value("grid_outlier_nats", in(&S::slam, &L::grid_outlier_nats), positive())
+          .doc("nats", "cap on one range's penalty"),
+      F::value("init_min_ranges", in(&S::slam, &L::init_min_ranges), detail::atLeast(1))
+          .doc("", "ranges before a beacon enters"),
+      F::value("init_min_baseline_m", in(&S::slam, &L::init_min_baseline_m), nonNegative())
+          .doc("m", "robot baseline those ranges span"),
+      F::value("init_separation_m", in(&S::slam, &L::init_separation_m), positive())
+          .doc("m", "peak beats every cell this far"),
+      F::value("init_peak_ratio", in(&S::slam, &L::init_peak_ratio),
+               {"> 1", [](const double& v) { return v > 1.0 ? std::string() : "must be > 1, got " + detail::showValue(v); }})
+          .doc("", "by this likelihood ratio"),
+      F::value("b2b_sigma_m", in(&S::slam, &L::b2b_sigma_m), positive()).doc("m", "σ of a beacon-to-beacon range"),
+      F::value("estimate_range_scale", in(&S::bias, &B::estimate_range_scale))
+          .doc("", "range scale state(s)"),
+      F::value("estimate_range_offset", in(&S::bias, &B::estimate_range_offset))
+          .doc("", "range offset state(s)"),
       choice<S>("range_calibration_per", in(&S::bias, &B::range_calibration_per), calibrationScopeNames(),
-                "calibration scope"),
-      F::value("range_scale_sigma", in(&S::bias, &B::range_scale_sigma), positive()),
-      F::value("range_offset_sigma_m", in(&S::bias, &B::range_offset_sigma_m), positive()),
-      F::value("estimate_heading_drift", in(&S::bias, &B::estimate_heading_drift)),
-      F::value("heading_drift_sigma_radps", in(&S::bias, &B::heading_drift_sigma_radps), positive()),
-      F::value("heading_drift_walk_radps", in(&S::bias, &B::heading_drift_walk_radps), nonNegative()),
-      F::value("still_max_speed_mps", in(&S::bias, &B::still_max_speed_mps), positive()),
-      F::value("still_max_turn_radps", in(&S::bias, &B::still_max_turn_radps), positive()),
-      F::value("passes", in(&S::slam, &L::passes), [](const int& v) {
-        return v == 1 || v == 2 ? std::string() : "must be 1 or 2, got " + std::to_string(v);
-      }),
-      F::value("second_pass_sigma_m", in(&S::slam, &L::second_pass_sigma_m), positive()),
-      F::value("map_prior_b2b", in(&S::improved_map, &I::map_prior_b2b)),
-      choice<S>("map_robust_loss", in(&S::improved_map, &I::map_robust_loss), robustLossChoices(), "robust loss"),
-      F::value("map_robust_scale_m", in(&S::improved_map, &I::map_robust_scale_m), positive()),
-      F::value("mds_stop_min_s", in(&S::mds, &M::mds_stop_min_s), positive()),
-      F::value("mds_stop_max_speed_mps", in(&S::mds, &M::mds_stop_max_speed_mps), positive()),
-      F::value("mds_min_corners", in(&S::mds, &M::mds_min_corners), detail::atLeast(3)),
-      F::value("mds_max_fit_rms_m", in(&S::mds, &M::mds_max_fit_rms_m), positive()),
-      F::value("mds_init_sigma_m", in(&S::mds, &M::mds_init_sigma_m), positive()),
+                "calibration scope")
+          .doc("", "one pair, per sensor or per beacon"),
+      F::value("range_scale_sigma", in(&S::bias, &B::range_scale_sigma), positive()).doc("", "prior σ of a scale state"),
+      F::value("range_offset_sigma_m", in(&S::bias, &B::range_offset_sigma_m), positive())
+          .doc("m", "prior σ of an offset state"),
+      F::value("estimate_heading_drift", in(&S::bias, &B::estimate_heading_drift))
+          .doc("", "heading-rate drift state"),
+      F::value("heading_drift_sigma_radps", in(&S::bias, &B::heading_drift_sigma_radps), positive())
+          .doc("rad/s", "prior σ of the drift (from 0)"),
+      F::value("heading_drift_walk_radps", in(&S::bias, &B::heading_drift_walk_radps), nonNegative())
+          .doc("rad/s/√s", "random walk of the drift"),
+      F::value("still_max_speed_mps", in(&S::bias, &B::still_max_speed_mps), positive())
+          .doc("m/s", "slower is standing (drift seen)"),
+      F::value("still_max_turn_radps", in(&S::bias, &B::still_max_turn_radps), positive())
+          .doc("rad/s", "and turning slower than this"),
+      F::value("passes", in(&S::slam, &L::passes),
+               {"1 or 2", [](const int& v) {
+                  return v == 1 || v == 2 ? std::string() : "must be 1 or 2, got " + std::to_string(v);
+                }})
+          .doc("", "2: rerun with pass 1's map"),
+      F::value("second_pass_sigma_m", in(&S::slam, &L::second_pass_sigma_m), positive())
+          .doc("m", "beacon σ when pass 2 starts"),
+      F::value("map_prior_b2b", in(&S::improved_map, &I::map_prior_b2b))
+          .doc("", "improved map: prior from SLAM2"),
+      choice<S>("map_robust_loss", in(&S::improved_map, &I::map_robust_loss), robustLossChoices(), "robust loss")
+          .doc("", "improved map: range terms' loss"),
+      F::value("map_robust_scale_m", in(&S::improved_map, &I::map_robust_scale_m), positive())
+          .doc("m", "improved map: loss bends here"),
+      F::value("mds_stop_min_s", in(&S::mds, &M::mds_stop_min_s), positive())
+          .doc("s", "mds: stop this long = corner"),
+      F::value("mds_stop_max_speed_mps", in(&S::mds, &M::mds_stop_max_speed_mps), positive())
+          .doc("m/s", "mds: slower is standing"),
+      F::value("mds_min_corners", in(&S::mds, &M::mds_min_corners), detail::atLeast(3))
+          .doc("", "mds: corners the map needs"),
+      F::value("mds_max_fit_rms_m", in(&S::mds, &M::mds_max_fit_rms_m), positive())
+          .doc("m", "mds: largest corner-fit RMS"),
+      F::value("mds_init_sigma_m", in(&S::mds, &M::mds_init_sigma_m), positive())
+          .doc("m", "mds: least σ of a placed beacon"),
   });
   return section;
 }
 
-const Section<EstimatorSpec>& estimatorSection() {
+// The keys `rolab replay` takes from its command line instead (--estimator, --beacons-known).
+bool chosenByReplay(const std::string& key) { return key == "name" || key == "beacons_known"; }
+
+std::vector<detail::Field<EstimatorSpec>> estimatorFields() {
   using F = Fields<EstimatorSpec>;
-  static const Section<EstimatorSpec> section(
-      {
-          // Early: once estimator kinds have options of their own, the name decides which keys exist.
-          early(F::value("name", &EstimatorSpec::name, knownEstimator())),
-          F::value("label", &EstimatorSpec::label, nonEmpty()),
-          F::value("beacons_known", &EstimatorSpec::beacons_known),
-          F::section("range", &EstimatorSpec::ekf, rangeSection()),
-          F::section("gate", &EstimatorSpec::ekf, gateSection()),
-          F::section("motion", &EstimatorSpec::ekf, motionSection()),
-          F::value("no_odometry_sigma_mps", [](auto& e) -> auto& { return e.ekf.no_odometry_sigma_mps; },
-                   nonNegative()),
-          F::section("initial", &EstimatorSpec::ekf, initialSection()),
-          F::section("rbpf", &EstimatorSpec::rbpf, rbpfSection()),
-          F::section("slam", &EstimatorSpec::slam, slamSection()),
-      },
-      [](const Reader&, const Cursor&, EstimatorSpec& spec) {
-        if (spec.label.empty()) spec.label = spec.name;
-      });
+  return {
+      // Early: once estimator kinds have options of their own, the name decides which keys exist.
+      early(F::value("name", &EstimatorSpec::name, knownEstimator()).doc("", "which estimator")),
+      F::value("label", &EstimatorSpec::label, nonEmpty()).doc("", "names estimates/<label>.*; \"\": the name"),
+      F::value("beacons_known", &EstimatorSpec::beacons_known).doc("", "give it the surveyed beacon positions"),
+      F::section("range", &EstimatorSpec::ekf, rangeSection()),
+      F::section("gate", &EstimatorSpec::ekf, gateSection()),
+      F::section("motion", &EstimatorSpec::ekf, motionSection()),
+      F::value("no_odometry_sigma_mps", [](auto& e) -> auto& { return e.ekf.no_odometry_sigma_mps; }, nonNegative())
+          .doc("m/s", "speed std of a frame without odometry"),
+      F::section("initial", &EstimatorSpec::ekf, initialSection()),
+      F::section("rbpf", &EstimatorSpec::rbpf, rbpfSection()),
+      F::section("slam", &EstimatorSpec::slam, slamSection()),
+  };
+}
+
+void defaultLabel(const Reader&, const Cursor&, EstimatorSpec& spec) {
+  if (spec.label.empty()) spec.label = spec.name;
+}
+
+const Section<EstimatorSpec>& estimatorSection() {
+  static const Section<EstimatorSpec> section(estimatorFields(), defaultLabel);
   return section;
 }
 
@@ -718,27 +833,30 @@ const Names<BeliefLogMode>& beliefLogModeNames() {
 constexpr int kMaxFrameSide = 16384;
 
 detail::Check<int> frameSize() {
-  return [](const int& v) {
-    if (v <= kMaxFrameSide) return detail::evenAtLeast(64)(v);
-    return "must be an even number from 64 to " + std::to_string(kMaxFrameSide) +
-           " (the off-screen renderer's largest viewport), got " + std::to_string(v);
-  };
+  return {"even, 64 to " + std::to_string(kMaxFrameSide), [](const int& v) {
+            if (v <= kMaxFrameSide) return detail::evenAtLeast(64)(v);
+            return "must be an even number from 64 to " + std::to_string(kMaxFrameSide) +
+                   " (the off-screen renderer's largest viewport), got " + std::to_string(v);
+          }};
 }
 
 const Section<OutputConfig>& outputSection() {
   using F = Fields<OutputConfig>;
   static const Section<OutputConfig> section({
-      F::value("video", &OutputConfig::video),
-      F::value("frames", &OutputConfig::frames),
+      F::value("video", &OutputConfig::video).doc("", "draw video.mp4 (rolab run --no-video)"),
+      F::value("frames", &OutputConfig::frames).doc("", "also keep them as frames/frame_NNNNN.png"),
       // Even sizes: the H.264 encoder behind video.mp4 works on 2x2 chroma blocks.
-      F::value("width", &OutputConfig::width, frameSize()),
-      F::value("height", &OutputConfig::height, frameSize()),
-      F::value("fps", &OutputConfig::fps, positive()),
-      F::value("every_n_steps", &OutputConfig::every_n_steps, detail::atLeast(1)),
-      choice<OutputConfig>("layout", &OutputConfig::layout, frameLayoutNames(), "frame layout"),
-      choice<OutputConfig>("log_beliefs", &OutputConfig::log_beliefs, beliefLogModeNames(), "log_beliefs value"),
-      F::value("gif", &OutputConfig::gif),
-      F::value("plots", &OutputConfig::plots),
+      F::value("width", &OutputConfig::width, frameSize()).doc("px", "frame width"),
+      F::value("height", &OutputConfig::height, frameSize()).doc("px", "frame height"),
+      F::value("fps", &OutputConfig::fps, positive()).doc("1/s", "video frames per second"),
+      F::value("every_n_steps", &OutputConfig::every_n_steps, detail::atLeast(1))
+          .doc("", "draw one frame every N simulation steps"),
+      choice<OutputConfig>("layout", &OutputConfig::layout, frameLayoutNames(), "frame layout")
+          .doc("", "all in one view, or a panel each"),
+      choice<OutputConfig>("log_beliefs", &OutputConfig::log_beliefs, beliefLogModeNames(), "log_beliefs value")
+          .doc("", "write beliefs.bin (auto: with video)"),
+      F::value("gif", &OutputConfig::gif).doc("", "also write video.gif (with video)"),
+      F::value("plots", &OutputConfig::plots).doc("", "run tools/plot_run.py: plots/*.png"),
   });
   return section;
 }
@@ -850,13 +968,21 @@ void checkInsideWorld(const Reader& reader, const Cursor& at, const Scenario& sc
 // scenario's, about 20), which is the number a typo or a slip of the exponent made huge; the
 // message spells out the whole product so the other factors are in view too.
 
+// The one limit a replay reads too (rolab replay's keys).
+detail::Field<LimitsConfig> maxParticleBeacons() {
+  return Fields<LimitsConfig>::value("max_particle_beacons", &LimitsConfig::max_particle_beacons, positive())
+      .doc("", "per rbpf: refuse more particles × beacons");
+}
+
 const Section<LimitsConfig>& limitsSection() {
   using F = Fields<LimitsConfig>;
   static const Section<LimitsConfig> section({
-      F::value("max_steps", &LimitsConfig::max_steps, positive()),
-      F::value("max_ranges", &LimitsConfig::max_ranges, positive()),
-      F::value("max_particle_beacons", &LimitsConfig::max_particle_beacons, positive()),
-      F::value("max_ekf_covariance", &LimitsConfig::max_ekf_covariance, positive()),
+      F::value("max_steps", &LimitsConfig::max_steps, positive())
+          .doc("", "refuse more simulation steps (× physics sub-steps)"),
+      F::value("max_ranges", &LimitsConfig::max_ranges, positive()).doc("", "refuse more ranges than this from the sensors"),
+      maxParticleBeacons(),
+      F::value("max_ekf_covariance", &LimitsConfig::max_ekf_covariance, positive())
+          .doc("", "per ekf-* but ekf-loc: refuse more covariance entries"),
   });
   return section;
 }
@@ -1039,18 +1165,22 @@ const Section<Scenario>& scenarioSection() {
   static const Section<Scenario> section(
       {
           // Early: a newer file may have keys this rolab does not know; the version says why.
-          early(required(F::value("version", &Scenario::version, supportedVersion()))),
-          F::value("name", &Scenario::name, fileNameComponent()),
-          required(F::value("seed", &Scenario::seed)),
-          required(F::value("duration_s", [](auto& s) -> auto& { return s.sim.duration_s; }, positive())),
-          required(F::value("dt_s", [](auto& s) -> auto& { return s.sim.dt_s; }, positive())),
+          early(required(F::value("version", &Scenario::version, supportedVersion()).doc("", "scenario file format"))),
+          F::value("name", &Scenario::name, fileNameComponent())
+              .doc("", "run folder runs/<name>-seed<N>; \"\": file stem"),
+          required(F::value("seed", &Scenario::seed).doc("", "master seed of every random stream")),
+          required(F::value("duration_s", [](auto& s) -> auto& { return s.sim.duration_s; }, positive())
+                       .doc("s", "simulated time")),
+          required(F::value("dt_s", [](auto& s) -> auto& { return s.sim.dt_s; }, positive())
+                       .doc("s", "simulation and odometry step")),
           F::section("world", [](auto& s) -> auto& { return s.sim.world; }, worldSection()),
           required(F::section("robot", [](auto& s) -> auto& { return s.sim.robot; }, robotSection())),
           // Not empty: with nothing to range to there is nothing to estimate (and ekf-loc cannot start).
           required(F::list("beacons", [](auto& s) -> auto& { return s.sim.beacons; }, beaconSection(),
                            detail::allOf<BeaconConfig>(detail::notEmptyList<BeaconConfig>("beacon"),
                                                        detail::uniqueBy<BeaconConfig>(
-                                                           "id", "beacon id", [](const BeaconConfig& b) { return b.id; })))),
+                                                           "id", "beacon id", [](const BeaconConfig& b) { return b.id; })))
+                       .doc("", "the radios the robot ranges to")),
           F::section("sensors", &Scenario::sim, sensorsSection()),
           F::section("odometry", &Scenario::sim, odometrySection()),
           // Not empty: `rolab run` runs the estimators on the frames and `rolab table` takes its
@@ -1059,11 +1189,36 @@ const Section<Scenario>& scenarioSection() {
                            detail::allOf<EstimatorSpec>(
                                detail::notEmptyList<EstimatorSpec>("estimator"),
                                detail::uniqueBy<EstimatorSpec>("label", "estimator label",
-                                                               [](const EstimatorSpec& e) { return e.label; })))),
+                                                               [](const EstimatorSpec& e) { return e.label; })))
+                       .doc("", "estimators run on the same frames")),
           F::section("output", &Scenario::output, outputSection()),
           F::section("limits", &Scenario::limits, limitsSection()),
       },
       checkScenario);
+  return section;
+}
+
+// ------------------------------------------------------------------------------- replay ----
+
+// The replay's ceilings: the one limit that is not about simulation.
+const Section<LimitsConfig>& replayLimitsSection() {
+  static const Section<LimitsConfig> section({maxParticleBeacons()});
+  return section;
+}
+
+// rolab replay's keys in one map: the estimator's (the command's flags choose name and
+// beacons_known) beside `limits`.
+const Section<ReplayOptions>& replaySection() {
+  static const Section<ReplayOptions> section(
+      [] {
+        std::vector<detail::Field<EstimatorSpec>> own;
+        for (detail::Field<EstimatorSpec>& f : estimatorFields()) {
+          if (!chosenByReplay(f.info.key)) own.push_back(std::move(f));
+        }
+        return concat(detail::lifted<ReplayOptions>(own, &ReplayOptions::estimator),
+                      {Fields<ReplayOptions>::section("limits", &ReplayOptions::limits, replayLimitsSection())});
+      }(),
+      [](const Reader& reader, const Cursor& at, ReplayOptions& options) { defaultLabel(reader, at, options.estimator); });
   return section;
 }
 
@@ -1091,6 +1246,20 @@ std::string defaultName(const std::string& file) {
   return plainFileName(stem) ? stem : "scenario";
 }
 
+// The whole file as text; `what` names it in the error ("scenario file").
+std::string readText(const std::string& path, const std::string& what) {
+  std::error_code ignored;
+  std::ifstream in(path, std::ios::binary);
+  if (!in || std::filesystem::is_directory(path, ignored)) {
+    const std::string reason = std::filesystem::is_directory(path, ignored) ? "is a directory" : std::strerror(errno);
+    throw ScenarioError(path, 0, 0, "cannot read the " + what + " (" + reason + ")");
+  }
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw ScenarioError(path, 0, 0, "cannot read the " + what + " (read error)");
+  return text.str();
+}
+
 // yaml-cpp may still throw for input we did not foresee; it carries a mark, so keep the format.
 template <class Body>
 auto translatingYamlErrors(const std::string& file, Body body) {
@@ -1115,25 +1284,30 @@ const std::vector<std::string>& knownEstimatorNames() {
   return estimatorNames();
 }
 
+ConfigFile readConfigFile(const std::string& path) { return {path, readText(path, "config file")}; }
+
 Scenario loadScenarioFile(const std::string& path, const Overrides& overrides) {
-  std::error_code ignored;
-  std::ifstream in(path, std::ios::binary);
-  if (!in || std::filesystem::is_directory(path, ignored)) {
-    const std::string reason = std::filesystem::is_directory(path, ignored) ? "is a directory" : std::strerror(errno);
-    throw ScenarioError(path, 0, 0, "cannot read the scenario file (" + reason + ")");
-  }
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw ScenarioError(path, 0, 0, "cannot read the scenario file (read error)");
-  return loadScenarioString(text.str(), path, overrides);
+  return loadScenarioFile(path, {}, overrides);
+}
+
+Scenario loadScenarioFile(const std::string& path, const std::vector<ConfigFile>& configs, const Overrides& overrides) {
+  return loadScenarioString(readText(path, "scenario file"), path, configs, overrides);
 }
 
 Scenario loadScenarioString(const std::string& yaml, const std::string& file_for_errors,
                             const Overrides& overrides) {
+  return loadScenarioString(yaml, file_for_errors, {}, overrides);
+}
+
+Scenario loadScenarioString(const std::string& yaml, const std::string& file_for_errors,
+                            const std::vector<ConfigFile>& configs, const Overrides& overrides) {
   return translatingYamlErrors(file_for_errors, [&] {
     Reader reader(file_for_errors);
     const YAML::Node root = parseDocument(yaml, file_for_errors);
     const detail::Broadcast to_estimators{"estimators", &estimatorSection()};
+    for (const ConfigFile& config : configs) {
+      detail::applyOverlay(root, scenarioSection(), &to_estimators, config.path, config.text, reader);
+    }
     detail::applyOverrides(root, scenarioSection(), &to_estimators, overrides, reader);
     Scenario scenario;
     scenario.name = defaultName(file_for_errors);
@@ -1157,6 +1331,36 @@ EstimatorSpec estimatorFromOverrides(const std::string& name, const Overrides& o
     estimatorSection().read(reader, Cursor{root, YAML::Node(), ""}, spec);
     return spec;
   });
+}
+
+ReplayOptions replayOptions(const std::string& name, const std::vector<ConfigFile>& configs,
+                            const Overrides& overrides) {
+  if (const std::string problem = knownEstimator()(name); !problem.empty()) {
+    throw ScenarioError("estimator", 0, 0, problem);
+  }
+  return translatingYamlErrors("estimator", [&] {
+    Reader reader("estimator");
+    YAML::Node root(YAML::NodeType::Map);
+    for (const ConfigFile& config : configs) detail::applyOverlay(root, replaySection(), nullptr, config.path, config.text, reader);
+    detail::applyOverrides(root, replaySection(), nullptr, overrides, reader);
+    ReplayOptions options;
+    options.estimator.name = name;
+    options.estimator.beacons_known = false;
+    replaySection().read(reader, Cursor{root, YAML::Node(), ""}, options);
+    return options;
+  });
+}
+
+std::vector<KeyDoc> scenarioKeys() {
+  std::vector<KeyDoc> keys;
+  detail::describeKeys(scenarioSection(), "", keys);
+  return keys;
+}
+
+std::vector<KeyDoc> replayKeys() {
+  std::vector<KeyDoc> keys;
+  detail::describeKeys(replaySection(), "", keys);
+  return keys;
 }
 
 std::string dumpScenario(const Scenario& scenario) {

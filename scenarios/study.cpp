@@ -12,6 +12,7 @@
 #include "core/rng.h"
 #include "scenarios/detail/binder.h"
 #include "scenarios/detail/document.h"
+#include "scenarios/keys.h"
 #include "scenarios/loader.h"
 
 namespace rolab::scenarios {
@@ -42,18 +43,18 @@ struct StudyFile {
 };
 
 detail::Check<int> supportedVersion() {
-  return [](const int& v) {
-    return v == kStudyVersion ? std::string()
-                              : "unsupported study version " + std::to_string(v) + "; this rolab reads version " +
-                                    std::to_string(kStudyVersion);
-  };
+  return {std::to_string(kStudyVersion), [](const int& v) {
+            return v == kStudyVersion ? std::string()
+                                      : "unsupported study version " + std::to_string(v) +
+                                            "; this rolab reads version " + std::to_string(kStudyVersion);
+          }};
 }
 
 const Section<VariationEntry>& variationSection() {
   using F = Fields<VariationEntry>;
   static const Section<VariationEntry> section({
-      required(F::value("name", &VariationEntry::name, detail::nonEmpty())),
-      F::values("set", &VariationEntry::set),
+      required(F::value("name", &VariationEntry::name, detail::nonEmpty()).doc("", "the variation's name in the summary")),
+      F::values("set", &VariationEntry::set).doc("", "its --set overrides, after the study's set"),
   });
   return section;
 }
@@ -61,8 +62,9 @@ const Section<VariationEntry>& variationSection() {
 const Section<GridAxis>& gridSection() {
   using F = Fields<GridAxis>;
   static const Section<GridAxis> section({
-      required(F::value("key", &GridAxis::key, detail::nonEmpty())),
-      required(F::values("values", &GridAxis::values, detail::notEmptyList<std::string>("value"))),
+      required(F::value("key", &GridAxis::key, detail::nonEmpty()).doc("", "a --set key")),
+      required(F::values("values", &GridAxis::values, detail::notEmptyList<std::string>("value"))
+                   .doc("", "its values; every combination of the axes runs")),
   });
   return section;
 }
@@ -70,21 +72,31 @@ const Section<GridAxis>& gridSection() {
 const Section<StudyFile>& studySection() {
   using F = Fields<StudyFile>;
   static const Section<StudyFile> section({
-      early(required(F::value("version", [](auto& s) -> auto& { return s.spec.version; }, supportedVersion()))),
-      F::value("name", [](auto& s) -> auto& { return s.spec.name; }, detail::nonEmpty()),
-      required(F::value("scenario", [](auto& s) -> auto& { return s.spec.scenario; }, detail::nonEmpty())),
-      required(F::value("runs", [](auto& s) -> auto& { return s.spec.runs; }, detail::atLeast(1))),
-      required(F::value("seed", [](auto& s) -> auto& { return s.spec.seed; })),
+      early(required(F::value("version", [](auto& s) -> auto& { return s.spec.version; }, supportedVersion())
+                         .doc("", "study file format"))),
+      F::value("name", [](auto& s) -> auto& { return s.spec.name; }, detail::nonEmpty())
+          .doc("", "\"\": the file stem"),
+      required(F::value("scenario", [](auto& s) -> auto& { return s.spec.scenario; }, detail::nonEmpty())
+                   .doc("", "scenario file, relative to this file")),
+      required(F::value("runs", [](auto& s) -> auto& { return s.spec.runs; }, detail::atLeast(1))
+                   .doc("", "Monte-Carlo runs per variation")),
+      required(F::value("seed", [](auto& s) -> auto& { return s.spec.seed; })
+                   .doc("", "run i gets one seed in every variation")),
       required(F::value("divergence_threshold_m", [](auto& s) -> auto& { return s.spec.divergence_threshold_m; },
-                        detail::positive())),
-      F::value("time_limit_s", [](auto& s) -> auto& { return s.spec.time_limit_s; }, detail::positive()),
-      F::value("burn_in_s", [](auto& s) -> auto& { return s.spec.burn_in_s; }, detail::nonNegative()),
-      F::values("set", &StudyFile::set),
+                        detail::positive())
+                   .doc("m", "diverged: position error above this")),
+      F::value("time_limit_s", [](auto& s) -> auto& { return s.spec.time_limit_s; }, detail::positive())
+          .doc("s", "wall-clock limit per run"),
+      F::value("burn_in_s", [](auto& s) -> auto& { return s.spec.burn_in_s; }, detail::nonNegative())
+          .doc("s", "left out of the ANEES before this"),
+      F::values("set", &StudyFile::set).doc("", "--set overrides for every run"),
       F::list("variations", &StudyFile::variations, variationSection(),
               detail::uniqueBy<VariationEntry>("name", "variation name",
-                                               [](const VariationEntry& v) { return v.name; })),
+                                               [](const VariationEntry& v) { return v.name; }))
+          .doc("", "named --set lists; none: one, base"),
       F::list("grid", &StudyFile::grid, gridSection(),
-              detail::uniqueBy<GridAxis>("key", "grid key", [](const GridAxis& g) { return g.key; })),
+              detail::uniqueBy<GridAxis>("key", "grid key", [](const GridAxis& g) { return g.key; }))
+          .doc("", "--set value axes, times the variations"),
   });
   return section;
 }
@@ -191,6 +203,12 @@ void validateVariations(const std::vector<Expanded>& all, const StudySpec& spec)
 }
 
 }  // namespace
+
+std::vector<KeyDoc> studyKeys() {
+  std::vector<KeyDoc> keys;
+  detail::describeKeys(studySection(), "", keys);
+  return keys;
+}
 
 std::uint64_t runSeed(std::uint64_t study_seed, int run_index) {
   return RngStreams(study_seed).seedFor("study.run", static_cast<std::uint64_t>(run_index));

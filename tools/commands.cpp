@@ -68,6 +68,25 @@ void printOutcome(const eval::Json& metrics, const fs::path& folder, bool quiet,
   std::printf("%s\n", folder.string().c_str());
 }
 
+/// Copies each overlay file into `folder`/config/ ("config/1-NAME", numbered in the order they were
+/// applied) and returns the list for the run's JSON: [{"file", "from", "copy"}].
+eval::Json writeConfigCopies(const std::vector<ConfigCopy>& configs, const fs::path& folder) {
+  eval::Json list = eval::Json::array();
+  if (configs.empty()) return list;
+  fs::create_directories(folder / "config");
+  for (std::size_t i = 0; i < configs.size(); ++i) {
+    const ConfigCopy& c = configs[i];
+    const std::string copy = "config/" + std::to_string(i + 1) + "-" + fs::path(c.file.path).filename().string();
+    writeFileAtomic(folder / copy, c.file.text);
+    eval::Json entry = eval::Json::object();
+    entry["file"] = c.file.path;
+    entry["from"] = c.from;
+    entry["copy"] = copy;
+    list.push(entry);
+  }
+  return list;
+}
+
 EstimatorRun makeRun(const EstimatorSpec& spec, const EstimatorInit& base, const std::vector<KnownBeacon>& surveyed) {
   EstimatorRun run;
   run.label = spec.label.empty() ? spec.name : spec.label;
@@ -93,8 +112,8 @@ void boundsOf(const std::vector<Vec2>& pts, Vec2* lo, Vec2* hi) {
 }
 
 const char* kRunHelp =
-    "usage: rolab run SCENARIO.yaml [--out DIR] [--seed N] [--no-video] [--no-plots] [--set key=value]...\n"
-    "                 [--quiet] [--json]\n"
+    "usage: rolab run SCENARIO.yaml [--out DIR] [--seed N] [--no-video] [--no-plots] [--config FILE]...\n"
+    "                 [--set key=value]... [--quiet] [--json]\n"
     "\n"
     "Simulates SCENARIO and runs every estimator it lists on the same frames.\n"
     "Writes a run folder (default runs/<scenario>-seed<N>, numbered if it exists), prints a results\n"
@@ -106,12 +125,19 @@ const char* kRunHelp =
     "  --seed N         master seed (overrides the scenario's seed)\n"
     "  --no-video       no frames/ and no video.mp4\n"
     "  --no-plots       do not call tools/plot_run.py (output.plots=false)\n"
+    "  --config FILE    a YAML map of the keys --set takes (range.scale: 0.95, or sensors: {uwb: {rate_hz: 2}}),\n"
+    "                   validated like the scenario (FILE:LINE:COL); may be given more than once\n"
     "  --set key=value  override a scenario value, validated like the file, e.g.\n"
     "                   --set sensors.uwb.sigma_m=0.2   --set range.scale=0.95 (every estimator)\n"
+    "                   --set 'sensors.uwb={rate_hz: 1, sigma_m: 0.2}' (a map merges into the section)\n"
     "  --quiet          no progress on stderr, and no table: stdout is the folder's path alone\n"
     "  --json           print metrics.json on stdout instead of the table and the path\n"
     "\n"
-    "Run folder: scenario.yaml (resolved, seed included), dataset/ (GT DR TD TL, range_truth, beacon_truth), truth.tum,\n"
+    "Precedence, lowest first: the scenario file, each --config FILE in order, each --set in order (--seed\n"
+    "last). Every key, its type, default, unit and range: rolab keys.\n"
+    "\n"
+    "Run folder: scenario.yaml (resolved, seed included), config/ (a copy of each --config FILE, listed in\n"
+    "metrics.json source.config), dataset/ (GT DR TD TL, range_truth, beacon_truth), truth.tum,\n"
     "estimates/<estimator>.tum, metrics.json, frames/, video.mp4 (video.gif with output.gif), beliefs.bin (the\n"
     "belief log `rolab render` draws from; output.log_beliefs auto|true|false, auto = with video), plots/*.png\n"
     "(tools/plot_run.py with /usr/bin/python3 and matplotlib; output.plots). Output keys: output.layout\n"
@@ -120,7 +146,7 @@ const char* kRunHelp =
 // The estimator list comes from the registry (estimatorNames), the one place that names them.
 const char* kReplayHelpTemplate =
     "usage: rolab replay DATASET_DIR --estimator NAME [--beacons-known] [--seed N] [--out DIR] [--video] [--no-plots]\n"
-    "                    [--set key=value]... [--quiet] [--json]\n"
+    "                    [--no-profile] [--config FILE]... [--set key=value]... [--quiet] [--json]\n"
     "\n"
     "Runs one estimator on a recorded dataset folder (Plaza layout GT/DR/TD/TL.txt, or the Labyrinth\n"
     "layout Indoor_UWB_Input.txt/Indoor_UWB_GT.txt). Ranges are replayed in time order (how many had to be\n"
@@ -136,11 +162,20 @@ const char* kReplayHelpTemplate =
     "  --out DIR         run folder to create (must not exist); default runs/replay-<dataset>-<estimator>\n"
     "  --video           also write frames/, video.mp4 and beliefs.bin (1280x720, one frame per 10 odometry steps)\n"
     "  --no-plots        do not call tools/plot_run.py (plots/*.png)\n"
+    "  --no-profile      do not read DATASET_DIR/rolab.yaml\n"
+    "  --config FILE     a YAML map of the keys --set takes (range: {scale: 0.934, offset: 0.02}), validated\n"
+    "                    like a scenario (FILE:LINE:COL); may be given more than once\n"
     "  --set key=value   estimator option, e.g. --set range.scale=0.934 --set range.offset=0.02\n"
     "                    --set range.sigma_m=0.5 --set gate.probability=0.999; and the ceiling\n"
     "                    limits.max_particle_beacons (default 5e5: rbpf particles x the dataset's beacons)\n"
     "  --quiet           no progress on stderr, and no table: stdout is the folder's path alone\n"
     "  --json            print metrics.json on stdout instead of the table and the path\n"
+    "\n"
+    "A dataset's profile DATASET_DIR/rolab.yaml, when the folder has one, holds its settings (a calibration,\n"
+    "the range sigma) in the --config format. Precedence, lowest first: the defaults, DATASET_DIR/rolab.yaml,\n"
+    "each --config FILE in order, each --set in order. replay.json lists the files applied (copies in config/).\n"
+    "The keys: rolab keys estimators (without the estimators.N. prefix; name and beacons_known are\n"
+    "--estimator and --beacons-known).\n"
     "\n"
     "Prints a results table (as rolab run does) and the run folder's path as the last line.\n";
 
@@ -164,7 +199,7 @@ eval::Json simulateToRunDir(const Scenario& scn, const fs::path& run_dir, bool q
   return simulateToRunDir(scn, dir, quiet);
 }
 
-eval::Json simulateToRunDir(const Scenario& scn, StagedDir& dir, bool quiet) {
+eval::Json simulateToRunDir(const Scenario& scn, StagedDir& dir, bool quiet, const std::vector<ConfigCopy>& configs) {
   writeFileAtomic(dir.staging / "scenario.yaml", scenarios::dumpScenario(scn));
   sim::SimulatedSource sim(scn.sim, scn.seed);
   hw::RecordingSource source(sim);
@@ -218,6 +253,7 @@ eval::Json simulateToRunDir(const Scenario& scn, StagedDir& dir, bool quiet) {
   meta["kind"] = "simulation";
   meta["scenario"] = scn.source_path;
   meta["seed"] = std::to_string(scn.seed);
+  if (!configs.empty()) meta["config"] = writeConfigCopies(configs, dir.staging);
   const PipelineResult result = runPipeline(source, std::move(runs), truth, opt, meta);
 
   for (const auto& t : sim.truthHistory()) source.recorder().addTruth(t.time_s, t.pose);
@@ -233,11 +269,13 @@ eval::Json simulateToRunDir(const Scenario& scn, StagedDir& dir, bool quiet) {
 
 int runCommand(const std::vector<std::string>& argv) {
   Scenario scn;
+  std::vector<ConfigCopy> configs;
   std::unique_ptr<StagedDir> run_dir;
   eval::Json metrics;
   bool quiet = false, json = false;
   try {
-    const Args a("run", argv, {{"--no-video", "--no-plots", "--quiet", "--json", "--help"}, {"--out", "--seed"}, {"--set"}});
+    const Args a("run", argv,
+                 {{"--no-video", "--no-plots", "--quiet", "--json", "--help"}, {"--out", "--seed"}, {"--set", "--config"}});
     if (a.flag("--help")) {
       std::fputs(kRunHelp, stdout);
       return 0;
@@ -248,7 +286,12 @@ int runCommand(const std::vector<std::string>& argv) {
       parseSeed("--seed", *s);  // the message names the option; the scenario gets the text as typed
       sets.push_back("seed=" + *s);
     }
-    scn = scenarios::loadScenarioFile(a.positional()[0], sets);
+    std::vector<scenarios::ConfigFile> files;
+    for (const std::string& path : a.values("--config")) {
+      files.push_back(scenarios::readConfigFile(path));
+      configs.push_back({files.back(), "--config"});
+    }
+    scn = scenarios::loadScenarioFile(a.positional()[0], files, sets);
     if (a.flag("--no-video")) scn.output.video = false;
     if (a.flag("--no-plots")) scn.output.plots = false;
     quiet = a.flag("--quiet");
@@ -260,7 +303,7 @@ int runCommand(const std::vector<std::string>& argv) {
 
   try {
     trapInterrupts();  // SIGINT/SIGTERM end the run between frames; the staging folder is removed
-    metrics = simulateToRunDir(scn, *run_dir, quiet);
+    metrics = simulateToRunDir(scn, *run_dir, quiet, configs);
   } catch (const std::exception& e) {
     return reportFailure("run", e, interrupted() ? 130 : 1);
   }
@@ -274,12 +317,16 @@ int replayCommand(const std::vector<std::string>& argv) {
   hw::Dataset ds;
   std::unique_ptr<StagedDir> dir;
   std::vector<std::string> sets;
+  std::vector<ConfigCopy> configs;
+  std::string profile;  // DATASET_DIR/rolab.yaml when applied
   bool video = false, quiet = false, plots = true, json = false;
   eval::Json metrics;
   std::uint64_t seed = 1;
   try {
     const Args a("replay", argv,
-                 {{"--beacons-known", "--video", "--no-plots", "--quiet", "--json", "--help"}, {"--estimator", "--out", "--seed"}, {"--set"}});
+                 {{"--beacons-known", "--video", "--no-plots", "--no-profile", "--quiet", "--json", "--help"},
+                  {"--estimator", "--out", "--seed"},
+                  {"--set", "--config"}});
     if (a.flag("--help")) {
       std::fputs(replayHelp().c_str(), stdout);
       return 0;
@@ -288,27 +335,29 @@ int replayCommand(const std::vector<std::string>& argv) {
     const auto name = a.value("--estimator");
     if (!name) throw UsageError("--estimator NAME is required (one of: " + estimatorList() + ")");
     seed = a.seed("--seed", 1);
-    // limits.* keys are the replay's own ceilings (the scenario's limits: section has them too);
-    // the rest are estimator options.
-    LimitsConfig limits;
-    for (const std::string& kv : a.values("--set")) {
-      if (!kv.starts_with("limits.")) {
-        sets.push_back(kv);
-        continue;
-      }
-      const auto eq = kv.find('=');
-      if (eq == std::string::npos || kv.substr(0, eq) != "limits.max_particle_beacons")
-        throw UsageError("--set " + kv + ": a replay takes limits.max_particle_beacons=N (the other limits are "
-                         "about simulation)");
-      limits.max_particle_beacons = parsePositive("--set limits.max_particle_beacons", kv.substr(eq + 1));
+    dataset_dir = a.positional()[0];
+    // The dataset's own settings first, then the command line's files, then --set.
+    std::vector<scenarios::ConfigFile> files;
+    const fs::path dataset_profile = fs::path(dataset_dir) / "rolab.yaml";
+    std::error_code ignored;
+    if (!a.flag("--no-profile") && fs::exists(dataset_profile, ignored)) {
+      profile = dataset_profile.string();
+      files.push_back(scenarios::readConfigFile(profile));
+      configs.push_back({files.back(), "profile"});
     }
-    spec = scenarios::estimatorFromOverrides(*name, sets);
+    for (const std::string& path : a.values("--config")) {
+      files.push_back(scenarios::readConfigFile(path));
+      configs.push_back({files.back(), "--config"});
+    }
+    sets = a.values("--set");
+    const scenarios::ReplayOptions options = scenarios::replayOptions(*name, files, sets);
+    const LimitsConfig& limits = options.limits;
+    spec = options.estimator;
     spec.beacons_known = a.flag("--beacons-known");
     video = a.flag("--video");
     plots = !a.flag("--no-plots");
     quiet = a.flag("--quiet");
     json = a.flag("--json");
-    dataset_dir = a.positional()[0];
     ds = hw::readDataset(dataset_dir);
     if (spec.name == "rbpf") {
       // Checked before any belief exists: particles × beacons beliefs, as the scenario loader does.
@@ -372,6 +421,8 @@ int replayCommand(const std::vector<std::string>& argv) {
       r["seed"] = std::to_string(seed);
       r["set"] = eval::Json::array();
       for (const auto& kv : sets) r["set"].push(kv);
+      r["profile"] = profile.empty() ? eval::Json() : eval::Json(profile);
+      r["config"] = writeConfigCopies(configs, dir->staging);
       writeFileAtomic(dir->staging / "replay.json", r.dump());
     }
     std::vector<EstimatorRun> runs;

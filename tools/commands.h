@@ -7,17 +7,25 @@
 #include <vector>
 
 #include "eval/json.h"
+#include "scenarios/loader.h"
 #include "scenarios/scenario.h"
 #include "tools/staged_dir.h"
 
 namespace rolab::tools {
+/// An overlay file a command applied, as its run folder records it (config/ and the run's JSON).
+struct ConfigCopy {
+  scenarios::ConfigFile file;
+  std::string from;  ///< "--config", or "profile" (a dataset's rolab.yaml)
+};
+
 /// Simulates `scn` and runs its estimators into the run folder `run_dir` (staged beside it and
 /// renamed when complete; it must not exist). Returns metrics.json's content. Throws on failure.
 /// `rolab run` and `rolab table` share it.
 eval::Json simulateToRunDir(const Scenario& scn, const std::filesystem::path& run_dir, bool quiet);
 /// The same into a folder already claimed (committed on success; on failure the caller's
-/// StagedDir removes the staging folder).
-eval::Json simulateToRunDir(const Scenario& scn, StagedDir& dir, bool quiet);
+/// StagedDir removes the staging folder). `configs`, the overlay files the scenario was loaded
+/// with, are copied to config/ and listed in metrics.json's source.config.
+eval::Json simulateToRunDir(const Scenario& scn, StagedDir& dir, bool quiet, const std::vector<ConfigCopy>& configs = {});
 /// rolab table SCENARIO: the results table of Djugash et al. 2006 (five methods on the same frames).
 int tableCommand(const std::vector<std::string>& args);
 int runCommand(const std::vector<std::string>& args);

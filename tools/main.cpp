@@ -6,6 +6,7 @@
 //   rolab merge DIR... --out DIR
 //   rolab live --device SPEC [--estimator NAME] [--record DIR] [--duration S]
 //   rolab render RUN_DIR [--layout overlay|side-by-side] [--fps F] [--width W --height H] [--gif] [--every N] [--out DIR]
+//   rolab keys [SECTION]
 //
 // This file is the composition root: it is the only place that wires the simulator, the dataset
 // readers, the estimators, evaluation and rendering together.
@@ -21,6 +22,7 @@
 #include "build_info.h"
 #include "core/suggest.h"
 #include "tools/commands.h"
+#include "tools/keys_cmd.h"
 #include "tools/live.h"
 #include "tools/render_cmd.h"
 #include "tools/study.h"
@@ -40,13 +42,15 @@ const char* kUsage =
     "  live     run an estimator on a UWB/sonar device or a capture of one (rolab live --help)\n"
     "  table    the results table of Djugash et al. 2006: five EKF methods over seeds (rolab table --help)\n"
     "  render   draw a run folder's frames again from its belief log, other size/layout/GIF (rolab render --help)\n"
+    "  keys     every scenario, estimator, output and study key: type, default, unit, range, meaning\n"
+    "           (rolab keys [SECTION], e.g. rolab keys sensors.uwb; rolab keys --help)\n"
     "\n"
     "  help CMD the help of a command (the same as rolab CMD --help)\n"
     "\n"
     "run, replay, study, merge and render write one folder and print its path on stdout; table\n"
     "prints its table, live its estimates. rolab --version prints the version, git revision and build.\n";
 
-const std::vector<std::string> kCommands = {"run", "replay", "study", "merge", "live", "table", "render"};
+const std::vector<std::string> kCommands = {"run", "replay", "study", "merge", "live", "table", "render", "keys"};
 
 int dispatch(const std::string& cmd, const std::vector<std::string>& args) {
   if (cmd == "run") return rolab::tools::runCommand(args);
@@ -56,6 +60,7 @@ int dispatch(const std::string& cmd, const std::vector<std::string>& args) {
   if (cmd == "live") return rolab::tools::liveCommand(args);
   if (cmd == "table") return rolab::tools::tableCommand(args);
   if (cmd == "render") return rolab::tools::renderCommand(args);
+  if (cmd == "keys") return rolab::tools::keysCommand(args);
   const auto near = rolab::closestMatch(cmd, kCommands);
   std::fprintf(stderr, "rolab: unknown command '%s'%s\n\n%s", cmd.c_str(),
                near ? ("; did you mean '" + *near + "'?").c_str() : "", kUsage);

@@ -109,12 +109,17 @@ Cursor Cursor::at(std::string_view name) const {
 bool Reader::locate(const YAML::Node& node, std::string* file, int* line, int* column) const {
   // Latest first: a later override may replace part of an earlier one's value.
   for (auto it = origins_.rbegin(); it != origins_.rend(); ++it) {
-    if (contains(it->root, node)) {
-      *file = it->file;
+    if (!contains(it->root, node)) continue;
+    *file = it->file;
+    if (it->marks) {
+      const YAML::Mark mark = node.Mark();
+      *line = mark.is_null() ? 0 : mark.line + 1;
+      *column = mark.is_null() ? 0 : mark.column + 1;
+    } else {
       *line = it->line;
       *column = it->column + std::max(0, node.Mark().column);
-      return true;
     }
+    return true;
   }
   const YAML::Mark mark = node.Mark();
   if (mark.is_null()) return false;
@@ -131,8 +136,9 @@ void Reader::fail(const Cursor& at, const std::string& message) const {
 void Reader::failAt(const YAML::Node& node, const std::string& message, const YAML::Node& key) const {
   std::string file = file_;
   int line = 0, column = 0;
+  // A --set value has no line of its own to point at; an overlay file's value does, like the file's.
   const bool overridden = std::any_of(origins_.begin(), origins_.end(),
-                                      [&node](const Origin& o) { return contains(o.root, node); });
+                                      [&node](const Origin& o) { return !o.marks && contains(o.root, node); });
   const bool empty_value = node.IsNull() && !overridden;
   if (!(empty_value && locate(key, &file, &line, &column))) locate(node, &file, &line, &column);
   throw ScenarioError(file, line, column, message);
@@ -227,28 +233,28 @@ std::string showValue(const Vec2& value) {
 // ------------------------------------------------------------------------------------ checks ----
 
 Check<double> positive() {
-  return [](const double& v) { return v > 0.0 ? std::string() : "must be > 0, got " + showValue(v); };
+  return {"> 0", [](const double& v) { return v > 0.0 ? std::string() : "must be > 0, got " + showValue(v); }};
 }
 
 Check<double> nonNegative() {
-  return [](const double& v) { return v >= 0.0 ? std::string() : "must be >= 0, got " + showValue(v); };
+  return {">= 0", [](const double& v) { return v >= 0.0 ? std::string() : "must be >= 0, got " + showValue(v); }};
 }
 
 Check<double> probability() {
-  return [](const double& v) {
-    return v > 0.0 && v <= 1.0 ? std::string() : "must be in (0, 1], got " + showValue(v);
-  };
+  return {"(0, 1]", [](const double& v) {
+            return v > 0.0 && v <= 1.0 ? std::string() : "must be in (0, 1], got " + showValue(v);
+          }};
 }
 
 Check<int> evenAtLeast(int min) {
-  return [min](const int& v) {
-    return v >= min && v % 2 == 0 ? std::string()
-                                  : "must be an even number >= " + showValue(min) + ", got " + showValue(v);
-  };
+  return {"even, >= " + showValue(min), [min](const int& v) {
+            return v >= min && v % 2 == 0 ? std::string()
+                                          : "must be an even number >= " + showValue(min) + ", got " + showValue(v);
+          }};
 }
 
 Check<std::string> nonEmpty() {
-  return [](const std::string& v) { return v.empty() ? "must not be empty" : std::string(); };
+  return {"not empty", [](const std::string& v) { return v.empty() ? "must not be empty" : std::string(); }};
 }
 
 // ------------------------------------------------------------------------------- SectionBase ----
@@ -302,6 +308,63 @@ void SectionBase::checkRequired(const Reader& reader, const Cursor& at, const st
     const bool present = std::any_of(seen.begin(), seen.end(), [i](const Entry& e) { return e.field == i; });
     if (!present) reader.fail(at, "missing required key '" + infos_[i].key + "'");
   }
+}
+
+// ---------------------------------------------------------------------------------- key docs ----
+
+namespace {
+
+// A default as YAML reads: text quoted (so "" shows), numbers and choices as they are, [x, y] lists.
+std::string defaultText(const YAML::Node& node, bool quote) {
+  if (node.IsSequence()) {
+    std::string out = "[";
+    for (const YAML::Node& element : node) out += (out.size() > 1 ? ", " : "") + defaultText(element, quote);
+    return out + "]";
+  }
+  if (node.IsMap()) return "{...}";
+  if (!node.IsScalar()) return "";
+  return quote ? "\"" + node.Scalar() + "\"" : node.Scalar();
+}
+
+std::string joined(const std::string& path, const std::string& key) { return path.empty() ? key : path + "." + key; }
+
+void describeWith(const SectionBase& section, const YAML::Node& defaults, const std::string& path,
+                  std::vector<KeyDoc>& out) {
+  std::vector<const FieldInfo*> subsections;
+  for (const FieldInfo& f : section.fields()) {
+    const YAML::Node value = defaults.IsMap() ? defaults[f.key] : YAML::Node();
+    if (f.shape == Shape::kSection) {
+      subsections.push_back(&f);
+      continue;
+    }
+    KeyDoc doc;
+    doc.section = path;
+    doc.key = f.key;
+    doc.type = f.type;
+    doc.required = f.required;
+    const bool text = f.type == "text" || f.type == "[text]";
+    doc.default_value = f.required ? "required" : defaultText(value, text);
+    doc.unit = f.unit;
+    doc.range = f.range;
+    doc.meaning = f.meaning;
+    out.push_back(std::move(doc));
+    if (f.shape == Shape::kSectionList) subsections.push_back(&f);
+  }
+  // Sub-sections after the section's own keys, so each section's keys print together.
+  for (const FieldInfo* f : subsections) {
+    if (f->shape == Shape::kSection) {
+      describeWith(*f->child, defaults.IsMap() ? defaults[f->key] : YAML::Node(), joined(path, f->key), out);
+    } else {
+      // A list's entries start from a default-constructed entry, as the loader reads them.
+      describeKeys(*f->child, joined(joined(path, f->key), "N"), out);
+    }
+  }
+}
+
+}  // namespace
+
+void describeKeys(const SectionBase& section, const std::string& path, std::vector<KeyDoc>& out) {
+  describeWith(section, YAML::Load(section.defaultsYaml()), path, out);
 }
 
 ScenarioError fromYaml(const std::string& file, const YAML::Exception& e) {

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "core/types.h"
+#include "scenarios/keys.h"
 
 namespace rolab::scenarios {
 class ScenarioError;
@@ -34,13 +35,16 @@ ScenarioError fromYaml(const std::string& file, const YAML::Exception& e);
 
 // --------------------------------------------------------------------------- error positions ----
 
-/// A node that did not come from the file (a --set value, or a map made to hold one) and where
-/// errors inside it are reported.
+/// A node that did not come from the file (a --set value, a map made to hold one, or the value of
+/// an overlay file's key) and where errors inside it are reported.
 struct Origin {
   YAML::Node root;   ///< the node and everything below it
-  std::string file;  ///< e.g. "--set"
+  std::string file;  ///< e.g. "--set", or the overlay file
   int line = 0;      ///< e.g. the 1-based position of the override
   int column = 1;    ///< 1-based column of the root's first character
+  /// The nodes carry their own positions in `file` (they were parsed from it: an overlay file);
+  /// line and column are then unused, and an empty value is reported at its key as in the file.
+  bool marks = false;
 };
 
 /// A node being read: the node, the key it hangs under (none for list entries) and its dotted
@@ -114,10 +118,31 @@ std::string showValue(const Vec2& value);
 
 // ---------------------------------------------------------------------------------- checks ----
 
+/// A check and a printable description of what it accepts, as `rolab keys` prints it ("> 0",
+/// "[0, 1]", "not empty"). Empty (false) when a key takes any value of its type.
+template <class Signature>
+class Described;
+
+template <class R, class... A>
+class Described<R(A...)> {
+ public:
+  Described() = default;
+  template <class Fn>
+  Described(std::string accepts, Fn fn) : accepts_(std::move(accepts)), fn_(std::move(fn)) {}
+
+  explicit operator bool() const { return static_cast<bool>(fn_); }
+  R operator()(A... args) const { return fn_(std::forward<A>(args)...); }
+  const std::string& accepts() const { return accepts_; }
+
+ private:
+  std::string accepts_;
+  std::function<R(A...)> fn_;
+};
+
 /// A value check: returns "" when the value is acceptable, else the complete message
 /// ("must be > 0, got -1").
 template <class V>
-using Check = std::function<std::string(const V&)>;
+using Check = Described<std::string(const V&)>;
 
 Check<double> positive();
 Check<double> nonNegative();
@@ -127,38 +152,39 @@ Check<std::string> nonEmpty();
 
 template <class I>
 Check<I> atLeast(I min) {
-  return [min](const I& v) {
-    return v >= min ? std::string() : "must be >= " + showValue(min) + ", got " + showValue(v);
-  };
+  return {">= " + showValue(min), [min](const I& v) {
+            return v >= min ? std::string() : "must be >= " + showValue(min) + ", got " + showValue(v);
+          }};
 }
 
 /// In [min, max]; below min gives atLeast's message.
 template <class I>
 Check<I> atLeastAtMost(I min, I max) {
-  return [min, max](const I& v) {
-    if (v < min) return atLeast(min)(v);
-    return v <= max ? std::string() : "must be <= " + showValue(max) + ", got " + showValue(v);
-  };
+  return {"[" + showValue(min) + ", " + showValue(max) + "]", [min, max](const I& v) {
+            if (v < min) return atLeast(min)(v);
+            return v <= max ? std::string() : "must be <= " + showValue(max) + ", got " + showValue(v);
+          }};
 }
 
 /// Checks a whole list after its entries are read (uniqueness, non-emptiness).
 template <class U>
-using ListCheck = std::function<void(const Reader&, const Cursor& list, const std::vector<U>&)>;
+using ListCheck = Described<void(const Reader&, const Cursor& list, const std::vector<U>&)>;
 
 template <class U>
 ListCheck<U> notEmptyList(std::string what) {
-  return [what](const Reader& reader, const Cursor& list, const std::vector<U>& items) {
-    if (items.empty()) reader.fail(list, "expected at least one " + what);
-  };
+  return {"not empty", [what](const Reader& reader, const Cursor& list, const std::vector<U>& items) {
+            if (items.empty()) reader.fail(list, "expected at least one " + what);
+          }};
 }
 
 /// Runs `first`, then `second` (e.g. non-empty, then unique).
 template <class U>
 ListCheck<U> allOf(ListCheck<U> first, ListCheck<U> second) {
-  return [first, second](const Reader& reader, const Cursor& list, const std::vector<U>& items) {
-    first(reader, list, items);
-    second(reader, list, items);
-  };
+  return {first.accepts() + ", " + second.accepts(),
+          [first, second](const Reader& reader, const Cursor& list, const std::vector<U>& items) {
+            first(reader, list, items);
+            second(reader, list, items);
+          }};
 }
 
 /// Rejects two entries with the same key(entry): the first entry whose key an earlier one has, and
@@ -166,17 +192,42 @@ ListCheck<U> allOf(ListCheck<U> first, ListCheck<U> second) {
 /// a list of 10^5 beacons costs 10^5 lookups, not 10^10 comparisons.
 template <class U, class KeyOf>
 ListCheck<U> uniqueBy(std::string key_name, std::string what, KeyOf key_of) {
-  return [key_name, what, key_of](const Reader& reader, const Cursor& list, const std::vector<U>& items) {
-    using Key = std::remove_cvref_t<std::invoke_result_t<KeyOf, const U&>>;
-    std::unordered_map<Key, std::size_t> first;
-    first.reserve(items.size());
-    for (std::size_t i = 0; i < items.size(); ++i) {
-      const auto [at, inserted] = first.emplace(key_of(items[i]), i);
-      if (inserted) continue;
-      reader.fail(list.entry(i).at(key_name), "duplicate " + what + " " + showValue(at->first) + " (also used by " +
-                                                  list.entry(at->second).path + ")");
-    }
-  };
+  return {"unique " + key_name, [key_name, what, key_of](const Reader& reader, const Cursor& list,
+                                                         const std::vector<U>& items) {
+            using Key = std::remove_cvref_t<std::invoke_result_t<KeyOf, const U&>>;
+            std::unordered_map<Key, std::size_t> first;
+            first.reserve(items.size());
+            for (std::size_t i = 0; i < items.size(); ++i) {
+              const auto [at, inserted] = first.emplace(key_of(items[i]), i);
+              if (inserted) continue;
+              reader.fail(list.entry(i).at(key_name), "duplicate " + what + " " + showValue(at->first) +
+                                                          " (also used by " + list.entry(at->second).path + ")");
+            }
+          }};
+}
+
+/// The type of a leaf as `rolab keys` prints it.
+template <class V>
+std::string typeName();
+template <>
+inline std::string typeName<double>() { return "number"; }
+template <>
+inline std::string typeName<int>() { return "integer"; }
+template <>
+inline std::string typeName<std::uint32_t>() { return "integer"; }
+template <>
+inline std::string typeName<std::uint64_t>() { return "integer"; }
+template <>
+inline std::string typeName<bool>() { return "bool"; }
+template <>
+inline std::string typeName<std::string>() { return "text"; }
+template <>
+inline std::string typeName<Vec2>() { return "[x, y]"; }
+
+/// What any value of the type already is: unsigned integers are >= 0.
+template <class V>
+std::string implicitRange() {
+  return std::is_unsigned_v<V> && !std::is_same_v<V, bool> ? ">= 0" : "";
 }
 
 // ---------------------------------------------------------------------------------- tables ----
@@ -192,6 +243,12 @@ struct FieldInfo {
   const SectionBase* child = nullptr;  ///< for kSection and kSectionList
   bool required = false;
   bool early = false;  ///< read before the other keys (e.g. version: a newer file's keys differ)
+  // What `rolab keys` prints (scenarios/keys.h): type and range come with the field's factory and
+  // check, unit and meaning from doc().
+  std::string type;     ///< "number", "choice", "list", ... (KeyDoc::type)
+  std::string range;    ///< the check's description, or a choice's names ("mc|sog")
+  std::string unit;     ///< "m", "Hz", ...
+  std::string meaning;  ///< one line
 };
 
 /// The untyped view of a section: its keys and what they hold.
@@ -201,6 +258,8 @@ class SectionBase {
   const std::vector<FieldInfo>& fields() const { return infos_; }
   const FieldInfo* find(std::string_view key) const;
   std::vector<std::string> keys() const;
+  /// The section's value in a default-constructed struct, as YAML (the defaults `rolab keys` prints).
+  virtual std::string defaultsYaml() const = 0;
 
  protected:
   /// One key/value pair of a map being read; field is npos for an unknown key.
@@ -225,6 +284,14 @@ struct Field {
   FieldInfo info;
   std::function<void(const Reader&, const Cursor&, T&)> read;
   std::function<void(YAML::Emitter&, const T&)> write;
+
+  /// The key's unit ("m", "Hz", "rad/s"; "" for none) and one line of what it means, for
+  /// `rolab keys`: F::value("rate_hz", &UwbConfig::rate_hz, positive()).doc("Hz", "ranging slots per second").
+  Field doc(std::string unit, std::string meaning) && {
+    info.unit = std::move(unit);
+    info.meaning = std::move(meaning);
+    return std::move(*this);
+  }
 };
 
 template <class T>
@@ -273,6 +340,14 @@ class Section : public SectionBase {
     out << YAML::EndMap;
   }
 
+  std::string defaultsYaml() const override {
+    YAML::Emitter out;
+    write(out, T{});
+    return out.c_str();
+  }
+
+  const std::vector<Field<T>>& fieldList() const { return fields_; }
+
  private:
   static constexpr std::size_t npos = static_cast<std::size_t>(-1);
 
@@ -294,7 +369,7 @@ struct Fields {
   /// A scalar (or [x, y]) leaf, read with readValue and checked with `check`.
   template <class Proj, class V = Member<T, Proj>>
   static Field<T> value(std::string key, Proj proj, std::type_identity_t<Check<V>> check = {}) {
-    return {FieldInfo{std::move(key)},
+    return {info(std::move(key), Shape::kLeaf, nullptr, typeName<V>(), check ? check.accepts() : implicitRange<V>()),
             [proj, check](const Reader& reader, const Cursor& at, T& obj) {
               V v{};
               readValue(reader, at, v);
@@ -309,7 +384,7 @@ struct Fields {
   /// A nested map read into the struct `proj` reaches (which may be obj itself).
   template <class Proj, class U = Member<T, Proj>>
   static Field<T> section(std::string key, Proj proj, const Section<U>& sub) {
-    return {FieldInfo{std::move(key), Shape::kSection, &sub},
+    return {info(std::move(key), Shape::kSection, &sub, "map", ""),
             [proj, &sub](const Reader& reader, const Cursor& at, T& obj) {
               sub.read(reader, at, std::invoke(proj, obj));
             },
@@ -320,7 +395,7 @@ struct Fields {
   template <class Proj, class U = typename Member<T, Proj>::value_type>
   static Field<T> list(std::string key, Proj proj, const Section<U>& sub,
                        std::type_identity_t<ListCheck<U>> check = {}) {
-    return {FieldInfo{std::move(key), Shape::kSectionList, &sub},
+    return {info(std::move(key), Shape::kSectionList, &sub, "list", check ? check.accepts() : ""),
             [proj, &sub, check](const Reader& reader, const Cursor& at, T& obj) {
               std::invoke(proj, obj) = readList<U>(reader, at, check, [&sub](const Reader& r, const Cursor& c) {
                 U item{};
@@ -338,7 +413,7 @@ struct Fields {
   /// A list of leaves (e.g. waypoints [[x, y], ...]).
   template <class Proj, class V = typename Member<T, Proj>::value_type>
   static Field<T> values(std::string key, Proj proj, std::type_identity_t<ListCheck<V>> check = {}) {
-    return {FieldInfo{std::move(key), Shape::kLeafList},
+    return {info(std::move(key), Shape::kLeafList, nullptr, listOf(typeName<V>()), check ? check.accepts() : ""),
             [proj, check](const Reader& reader, const Cursor& at, T& obj) {
               std::invoke(proj, obj) = readList<V>(reader, at, check, [](const Reader& r, const Cursor& c) {
                 V v{};
@@ -354,6 +429,24 @@ struct Fields {
   }
 
  private:
+  // Appended, not `"[" + ...`: that makes GCC 12 warn falsely (-Wrestrict).
+  static std::string listOf(const std::string& type) {
+    std::string out = "[";
+    out += type;
+    out += ']';
+    return out;
+  }
+
+  static FieldInfo info(std::string key, Shape shape, const SectionBase* child, std::string type, std::string range) {
+    FieldInfo i;
+    i.key = std::move(key);
+    i.shape = shape;
+    i.child = child;
+    i.type = std::move(type);
+    i.range = std::move(range);
+    return i;
+  }
+
   template <class U, class ReadOne>
   static std::vector<U> readList(const Reader& reader, const Cursor& at, const ListCheck<U>& check,
                                  ReadOne read_one) {
@@ -368,6 +461,25 @@ struct Fields {
     return items;
   }
 };
+
+/// The fields of a section over U as fields of T that reach U through `proj`: U's keys beside T's
+/// own, in one map (rolab replay's keys: an estimator's and limits).
+template <class T, class U, class Proj>
+std::vector<Field<T>> lifted(const std::vector<Field<U>>& fields, Proj proj) {
+  std::vector<Field<T>> out;
+  for (const Field<U>& f : fields) {
+    out.push_back({f.info, [f, proj](const Reader& reader, const Cursor& at, T& obj) { f.read(reader, at, std::invoke(proj, obj)); },
+                   [f, proj](YAML::Emitter& e, const T& obj) { f.write(e, std::invoke(proj, obj)); }});
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------------------------- key docs ----
+
+/// Appends a KeyDoc (scenarios/keys.h) for every key of `section` and of its sub-sections, whose
+/// map sits at `path` ("" at the top); defaults from section.defaultsYaml(), list entries' from
+/// their own section's.
+void describeKeys(const SectionBase& section, const std::string& path, std::vector<KeyDoc>& out);
 
 /// Appends `more` to `fields` (sections that share a group of keys).
 template <class T>
