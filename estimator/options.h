@@ -2,7 +2,9 @@
 /// @file options.h
 /// @brief The estimators' options (scenario key estimators.N): the EKF family's shared options,
 /// the particle filter's, and one struct per EKF-based method (SLAM, sensor biases, improved map,
-/// MDS). Plain structs with defaults, filled and validated by the YAML loader (scenarios/).
+/// MDS). Plain structs with defaults, filled and validated by the YAML loader (scenarios/). Each
+/// key's allowed range is its check in the loader's table, printed with a line of meaning and these
+/// defaults by `rolab keys estimators`.
 #include <cstdint>
 #include <string>
 #include <string_view>
@@ -16,7 +18,7 @@ namespace rolab {
 ///   corrected = scale * measured + offset.
 /// (Plaza1's ranges read ~7 % long: scale 0.934, offset 0.02 corrects them.)
 struct RangeCalibration {
-  double scale = 1.0;   ///< > 0
+  double scale = 1.0;
   double offset_m = 0.0;///< [m]
 };
 
@@ -30,9 +32,9 @@ enum class RangeCalibrationScope : std::uint8_t {
 /// Options shared by the EKF family. Process noise follows the same α-model as the simulator's
 /// odometry (plus a floor, so a standing robot keeps a little uncertainty).
 struct EkfConfig {
-  double range_sigma_m = 0.1;          ///< [m] σ of a (corrected) range, > 0
+  double range_sigma_m = 0.1;          ///< [m] σ of a (corrected) range
   RangeCalibration range;              ///< applied to measured ranges
-  double gate_probability = 0.99;      ///< Mahalanobis gate on each range, χ²₁ quantile in (0, 1); 1 disables
+  double gate_probability = 0.99;      ///< Mahalanobis gate on each range, χ²₁ quantile; 1 disables
   OdometryNoiseConfig motion;          ///< process noise α parameters
   double motion_floor_m = 0.001;       ///< [m] per-step distance std floor
   double motion_floor_rad = 0.0005;    ///< [rad] per-step heading std floor
@@ -55,22 +57,22 @@ enum class RbpfProposal : std::uint8_t {
 };
 
 struct RbpfConfig {
-  int particles = 100;  ///< robot path hypotheses, >= 1
+  int particles = 100;  ///< robot path hypotheses
   BeaconRepresentation representation = BeaconRepresentation::kSamples;  ///< how a new beacon enters a map
   RbpfProposal proposal = RbpfProposal::kStandard;  ///< how particles draw the robot's motion
-  double ring_samples_per_m = 10.0;   ///< [1/m] mc: samples per metre of ring circumference, > 0
-  int ring_max_samples = 4000;        ///< mc: at most this many samples on one ring, >= 1
-  double sog_spacing_sigmas = 2.0;    ///< sog: mode spacing along the ring in range σ (mode std = spacing / 2), > 0
-  double negligible_weight = 1e-5;    ///< samples and modes below this fraction of the largest weight are pruned, in [0, 1)
-  double gaussian_std_m = 0.3;        ///< [m] a sample or mixture beacon becomes one Gaussian once the largest std of its Gaussian fit is below this, > 0
-  double merge_mahalanobis = 0.5;     ///< sog: modes closer than this Mahalanobis distance merge, >= 0
-  double ess_threshold = 0.5;         ///< resample when the effective sample size < ess_threshold × particles, in (0, 1]
-  double outlier_weight = 0.05;       ///< prior probability that a range is an outlier, in [0, 1)
-  double outlier_range_m = 100.0;     ///< [m] outliers are uniform on [0, outlier_range_m], > 0
+  double ring_samples_per_m = 10.0;   ///< [1/m] mc: samples per metre of ring circumference
+  int ring_max_samples = 4000;        ///< mc: at most this many samples on one ring
+  double sog_spacing_sigmas = 2.0;    ///< sog: mode spacing along the ring in range σ (mode std = spacing / 2)
+  double negligible_weight = 1e-5;    ///< samples and modes below this fraction of the largest weight are pruned
+  double gaussian_std_m = 0.3;        ///< [m] a sample or mixture beacon becomes one Gaussian once the largest std of its Gaussian fit is below this
+  double merge_mahalanobis = 0.5;     ///< sog: modes closer than this Mahalanobis distance merge
+  double ess_threshold = 0.5;         ///< resample when the effective sample size < ess_threshold × particles
+  double outlier_weight = 0.05;       ///< prior probability that a range is an outlier
+  double outlier_range_m = 100.0;     ///< [m] outliers are uniform on [0, outlier_range_m]
   int reinit_after_outliers = 3;      ///< a beacon not yet Gaussian whose last N ranges all looked like outliers re-enters as a new ring; 0: never
-  int threads = 0;                    ///< worker threads, in [0, 1024]; 0: one per core. Results do not depend on it
-  int snapshot_particles = 200;       ///< at most this many particles in a belief snapshot, >= 0
-  int snapshot_samples = 400;         ///< at most this many samples (and modes) per beacon in a snapshot, >= 0
+  int threads = 0;                    ///< worker threads; 0: one per core. Results do not depend on it
+  int snapshot_particles = 200;       ///< at most this many particles in a belief snapshot
+  int snapshot_samples = 400;         ///< at most this many samples (and modes) per beacon in a snapshot
   bool deep_copy_maps = false;        ///< at resampling give every particle its own copy of every belief instead of sharing them copy-on-write; same results, more memory (to measure what sharing saves)
 };
 
@@ -94,17 +96,17 @@ struct SensorBiasOptions {
   /// per beacon (for the robot's ranges to it; beacon-to-beacon ranges then use the fixed
   /// range.scale/range.offset, since neither end is the robot's radio).
   RangeCalibrationScope range_calibration_per = RangeCalibrationScope::kGlobal;
-  double range_scale_sigma = 0.1;     ///< prior σ of the scale state (starts at range.scale), > 0
-  double range_offset_sigma_m = 0.5;  ///< [m] prior σ of the offset state (starts at range.offset), > 0
+  double range_scale_sigma = 0.1;     ///< prior σ of the scale state (starts at range.scale)
+  double range_offset_sigma_m = 0.5;  ///< [m] prior σ of the offset state (starts at range.offset)
   /// Add an odometry heading-rate drift b [rad/s] to the state: the robot turns by dθ − b·Δt for a
   /// reported dθ. It is observed through the ranges, and directly while the robot stands still
   /// (reported |d| < still_max_speed_mps·Δt and |dθ| < still_max_turn_radps·Δt over a frame):
   /// then the true turn is 0, so dθ/Δt measures b (σ: the α-model's σ_θ of the frame over Δt).
   bool estimate_heading_drift = false;
-  double heading_drift_sigma_radps = 0.01;        ///< [rad/s] prior σ of b (starts at 0), > 0
-  double heading_drift_walk_radps = 1e-4;         ///< [rad/s/√s] random walk of b, >= 0
-  double still_max_speed_mps = 0.005;             ///< [m/s] > 0
-  double still_max_turn_radps = 0.05;             ///< [rad/s] > 0
+  double heading_drift_sigma_radps = 0.01;        ///< [rad/s] prior σ of b (starts at 0)
+  double heading_drift_walk_radps = 1e-4;         ///< [rad/s/√s] random walk of b
+  double still_max_speed_mps = 0.005;             ///< [m/s]
+  double still_max_turn_radps = 0.05;             ///< [rad/s]
 };
 
 /// Options of "ekf-improved-map" (estimator/ekf_improved_map.h; keys slam.map_*).
@@ -114,16 +116,16 @@ struct ImprovedMapOptions {
   /// pipeline; the optimizer then uses ranges the prior already holds a second time).
   bool map_prior_b2b = false;
   RobustLoss map_robust_loss = kDefaultRobustLoss;  ///< none is Djugash et al. 2006's J exactly
-  double map_robust_scale_m = 0.3;                  ///< [m] where the loss bends, > 0
+  double map_robust_scale_m = 0.3;                  ///< [m] where the loss bends
 };
 
 /// Options of "ekf-mds" (estimator/ekf_mds.h; keys slam.mds_*).
 struct MdsOptions {
-  double mds_stop_min_s = 1.0;           ///< [s] a stop this long is a corner (virtual node), > 0
-  double mds_stop_max_speed_mps = 0.02;  ///< [m/s] odometry speed below which the robot stands, > 0
-  int mds_min_corners = 3;               ///< corners the patched map must hold to initialize, >= 3
-  double mds_max_fit_rms_m = 1.0;        ///< [m] largest RMS of the corners' fit onto dead reckoning, > 0
-  double mds_init_sigma_m = 0.3;         ///< [m] floor of the σ an MDS-placed beacon enters with, > 0
+  double mds_stop_min_s = 1.0;           ///< [s] a stop this long is a corner (virtual node)
+  double mds_stop_max_speed_mps = 0.02;  ///< [m/s] odometry speed below which the robot stands
+  int mds_min_corners = 3;               ///< corners the patched map must hold to initialize
+  double mds_max_fit_rms_m = 1.0;        ///< [m] largest RMS of the corners' fit onto dead reckoning
+  double mds_init_sigma_m = 0.3;         ///< [m] floor of the σ an MDS-placed beacon enters with
 };
 
 /// Options of EKF range-only SLAM ("ekf-slam", "ekf-slam-b2b"; Djugash et al. 2006):
@@ -139,21 +141,21 @@ struct MdsOptions {
 /// by a likelihood ratio of at least `init_peak_ratio`. The beacon then enters with the mean and
 /// covariance of the grid's posterior within `init_separation_m` of the peak.
 struct SlamOptions {
-  double grid_resolution_m = 0.25;  ///< [m] > 0
-  double grid_outlier_nats = 8.0;   ///< per-range cap on the log-likelihood penalty, > 0
-  int init_min_ranges = 10;         ///< >= 1
+  double grid_resolution_m = 0.25;  ///< [m]
+  double grid_outlier_nats = 8.0;   ///< per-range cap on the log-likelihood penalty
+  int init_min_ranges = 10;
   double init_min_baseline_m = 2.0; ///< [m] >= 0, largest distance between the robot positions used
-  double init_separation_m = 2.0;   ///< [m] > 0
-  double init_peak_ratio = 100.0;   ///< > 1
+  double init_separation_m = 2.0;   ///< [m]
+  double init_peak_ratio = 100.0;
   bool beacon_to_beacon = false;    ///< use beacon-to-beacon ranges as EKF updates (ekf-slam-b2b sets it)
-  double b2b_sigma_m = 0.1;         ///< [m] σ of a beacon-to-beacon range, > 0
+  double b2b_sigma_m = 0.1;         ///< [m] σ of a beacon-to-beacon range
   /// 2: after the run, EKF-SLAM runs again over the same frames from the initial pose with every
   /// beacon of the first pass in the state from the start, each with σ = second_pass_sigma_m
   /// around its first-pass position (finish() returns the second pass's trajectory). The first
   /// pass fixes its map frame from dead reckoning at initialization time; the second anchors the
   /// map to the start, where the robot pose is known. 1: one online pass.
   int passes = 1;
-  double second_pass_sigma_m = 4.0;  ///< [m] > 0
+  double second_pass_sigma_m = 4.0;  ///< [m]
 };
 
 /// Everything under the scenario key `slam`: the options of each EKF-based method, side by side

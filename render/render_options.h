@@ -1,7 +1,8 @@
 #pragma once
 /// @file render_options.h
 /// @brief What a run draws and writes beside its numbers (scenario key output): video, frames,
-/// layout, belief log, GIF, plots. Filled and validated by the YAML loader (scenarios/).
+/// layout, belief log, GIF, plots. Filled and validated by the YAML loader (scenarios/); each
+/// key's allowed range and meaning: `rolab keys output`.
 #include <cstdint>
 
 namespace rolab {
@@ -22,10 +23,10 @@ enum class BeliefLogMode : std::uint8_t {
 struct OutputConfig {
   bool video = true;      ///< write frames/ and video.mp4
   bool frames = false;    ///< also keep the PNG frame sequence (when video is on); video.mp4 holds the same frames
-  int width = 1280;       ///< [px] even, >= 64
-  int height = 720;       ///< [px] even, >= 64
-  double fps = 10.0;      ///< [1/s] > 0
-  int every_n_steps = 1;  ///< draw one frame every N simulation steps, >= 1
+  int width = 1280;       ///< [px]
+  int height = 720;       ///< [px]
+  double fps = 10.0;      ///< [1/s]
+  int every_n_steps = 1;  ///< draw one frame every N simulation steps
   FrameLayout layout = FrameLayout::kOverlay;
   BeliefLogMode log_beliefs = BeliefLogMode::kAuto;
   bool gif = false;       ///< also write video.gif (when video is on)

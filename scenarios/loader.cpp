@@ -1213,7 +1213,13 @@ const Section<ReplayOptions>& replaySection() {
       [] {
         std::vector<detail::Field<EstimatorSpec>> own;
         for (detail::Field<EstimatorSpec>& f : estimatorFields()) {
-          if (!chosenByReplay(f.info.key)) own.push_back(std::move(f));
+          if (!chosenByReplay(f.info.key)) {
+            own.push_back(std::move(f));
+          } else {
+            own.push_back(Fields<EstimatorSpec>::refused(
+                f.info.key, "a replay takes this from its command line (--" +
+                                std::string(f.info.key == "name" ? "estimator NAME" : "beacons-known") + ")"));
+          }
         }
         return concat(detail::lifted<ReplayOptions>(own, &ReplayOptions::estimator),
                       {Fields<ReplayOptions>::section("limits", &ReplayOptions::limits, replayLimitsSection())});

@@ -2,7 +2,9 @@
 /// @file sim_options.h
 /// @brief The simulator's options (scenario keys world, robot, beacons, sensors, odometry,
 /// odometry_errors, dt_s, duration_s): plain structs with defaults, filled and validated by the
-/// YAML loader (scenarios/). Units in brackets; ranges of valid values after the text.
+/// YAML loader (scenarios/). Units in brackets, and the conditions between fields; each key's
+/// allowed range is its check in the loader's table and its line of meaning is there too, printed
+/// with these defaults by `rolab keys`.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -18,9 +20,9 @@ namespace rolab {
 // ------------------------------------------------------------------------------------ world ----
 /// What a wall is made of, as far as a radio link through it is concerned (see UwbNlosConfig).
 struct MaterialConfig {
-  std::string name = {};     ///< referenced by WallConfig::material; unique, not empty
-  double nlos_bias_m = 0.3;  ///< [m] added to a UWB range for each crossing of such a wall, >= 0
-  double nlos_sigma_m = 0.2; ///< [m] scale of the Student-t noise each crossing adds, >= 0
+  std::string name = {};     ///< referenced by WallConfig::material; unique
+  double nlos_bias_m = 0.3;  ///< [m] added to a UWB range for each crossing of such a wall
+  double nlos_sigma_m = 0.2; ///< [m] scale of the Student-t noise each crossing adds
 };
 
 struct WorldConfig {
@@ -44,7 +46,7 @@ enum class Axis : std::uint8_t { kX, kY };
 
 /// One piece of a scripted velocity profile.
 struct VelocitySegment {
-  double duration_s = 1.0;   ///< [s] > 0
+  double duration_s = 1.0;   ///< [s]
   double v_mps = 0.0;        ///< [m/s] forward speed (negative: backwards)
   double omega_radps = 0.0;  ///< [rad/s] turn rate, counter-clockwise positive
 };
@@ -53,13 +55,13 @@ struct VelocitySegment {
 /// ignored.
 struct PathConfig {
   PathKind kind = PathKind::kWaypoints;
-  double dwell_s = 0.0;              ///< [s] polygon: standing time at every corner, >= 0
+  double dwell_s = 0.0;              ///< [s] polygon: standing time at every corner
   Vec2 center = Vec2::Zero();        ///< [m] circle centre
-  double radius_m = 5.0;             ///< [m] circle radius, > 0
+  double radius_m = 5.0;             ///< [m] circle radius
   bool clockwise = false;            ///< circle direction (default counter-clockwise)
   Vec2 area_min{-5.0, -5.0};         ///< [m] lawnmower area, lower-left corner
   Vec2 area_max{5.0, 5.0};           ///< [m] lawnmower area, upper-right corner (> area_min)
-  double spacing_m = 1.0;            ///< [m] lawnmower lane spacing, > 0
+  double spacing_m = 1.0;            ///< [m] lawnmower lane spacing
   Axis lanes = Axis::kX;             ///< lawnmower lanes run parallel to this axis
   std::vector<VelocitySegment> segments = {};  ///< script: at least one
 };
@@ -69,13 +71,13 @@ struct RobotConfig {
   Pose2 start;                      ///< initial world_T_robot
   std::vector<Vec2> waypoints;      ///< [m] visited in order; at least one for path kinds waypoints and polygon
   bool loop = false;                ///< start again from the first waypoint after the last (script: replay the segments)
-  double speed_mps = 0.5;           ///< [m/s] cruise speed, > 0
-  double max_turn_rate_radps = 1.0; ///< [rad/s] > 0
+  double speed_mps = 0.5;           ///< [m/s] cruise speed
+  double max_turn_rate_radps = 1.0; ///< [rad/s]
   double waypoint_tolerance_m = 0.2;///< [m] a waypoint counts as reached inside this radius
   double radius_m = 0.2;            ///< [m] body radius for collisions
   PathConfig path = {};             ///< path source; waypoints/loop above belong to it
-  double max_accel_mps2 = 0.0;      ///< [m/s²] limit on |dv/dt|, >= 0; 0: no limit
-  double max_angular_accel_radps2 = 0.0;  ///< [rad/s²] limit on |dω/dt|, >= 0; 0: no limit
+  double max_accel_mps2 = 0.0;      ///< [m/s²] limit on |dv/dt|; 0: no limit
+  double max_angular_accel_radps2 = 0.0;  ///< [rad/s²] limit on |dω/dt|; 0: no limit
 };
 
 /// The physics engine (Box2D 2.4) moves a body by at most kPhysicsMaxTranslationM and turns it by
@@ -107,10 +109,10 @@ enum class BeaconMotionKind : std::uint8_t {
 struct BeaconMotionConfig {
   BeaconMotionKind kind = BeaconMotionKind::kStatic;
   std::vector<Vec2> waypoints = {};  ///< [m] waypoints: at least one
-  double speed_mps = 0.5;            ///< [m/s] waypoints: speed along the path, > 0
+  double speed_mps = 0.5;            ///< [m/s] waypoints: speed along the path
   bool loop = false;                 ///< waypoints: return to position and go round again
-  double sigma_m_per_sqrt_s = 0.1;   ///< [m/√s] random walk: per-axis std after t is σ·√t, >= 0
-  double radius_m = 2.0;             ///< [m] random walk: stays within this of position, > 0
+  double sigma_m_per_sqrt_s = 0.1;   ///< [m/√s] random walk: per-axis std after t is σ·√t
+  double radius_m = 2.0;             ///< [m] random walk: stays within this of position
   /// carried: the second robot (a Box2D body of carrier.radius_m that collides with the walls,
   /// not with the main robot), with its own path source and limits. Its start pose is
   /// (BeaconConfig::position, heading_rad); carrier.start and carrier.radio_id are unused (the
@@ -139,19 +141,19 @@ enum class ExcessDistribution : std::uint8_t { kExponential, kUniform };
 /// Outliers as a mixture: with `probability` a range reads long by an excess length drawn from
 /// the distribution (multipath reflections for UWB, late echoes for sonar).
 struct OutlierConfig {
-  double probability = 0.0;  ///< per range, in [0, 1]; 0 disables
+  double probability = 0.0;  ///< per range; 0 disables
   ExcessDistribution distribution = ExcessDistribution::kExponential;
-  double mean_m = 1.0;       ///< [m] exponential: mean excess, > 0
-  double min_m = 0.0;        ///< [m] uniform: lower bound, >= 0
+  double mean_m = 1.0;       ///< [m] exponential: mean excess
+  double min_m = 0.0;        ///< [m] uniform: lower bound
   double max_m = 2.0;        ///< [m] uniform: upper bound, >= min_m
 };
 
 /// Range-dependent dropouts: a link of true length d gives no range with probability
 /// near + (far − near)·(d / max_range_m)^exponent.
 struct DropoutConfig {
-  double probability_near = 0.0;  ///< at d = 0, in [0, 1]
-  double probability_far = 0.0;   ///< at d = max_range_m, in [0, 1]
-  double exponent = 1.0;          ///< shape of the ramp, > 0
+  double probability_near = 0.0;  ///< at d = 0
+  double probability_far = 0.0;   ///< at d = max_range_m
+  double exponent = 1.0;          ///< shape of the ramp
 };
 
 /// Non-line-of-sight UWB links: a link whose straight segment crosses walls (Box2D ray cast)
@@ -160,9 +162,9 @@ struct DropoutConfig {
 /// use bias_m and sigma_m below.
 struct UwbNlosConfig {
   bool enabled = false;  ///< false: walls do not change ranges (range truth still marks crossed links)
-  double bias_m = 0.3;   ///< [m] default material's bias per crossing, >= 0
-  double sigma_m = 0.2;  ///< [m] default material's noise scale per crossing, >= 0
-  int dof = 3;           ///< Student-t degrees of freedom, >= 1 (smaller: heavier tails)
+  double bias_m = 0.3;   ///< [m] default material's bias per crossing
+  double sigma_m = 0.2;  ///< [m] default material's noise scale per crossing
+  int dof = 3;           ///< Student-t degrees of freedom (smaller: heavier tails)
 };
 
 /// Ranges between beacons, measured with the UWB model of UwbConfig (noise, bias, NLOS,
@@ -171,7 +173,7 @@ struct UwbNlosConfig {
 /// the next beacon (in list order) range every other beacon in reach.
 struct BeaconRangingConfig {
   bool enabled = false;
-  double rate_hz = 1.0;   ///< [Hz] slots per second, > 0
+  double rate_hz = 1.0;   ///< [Hz] slots per second
   Polling polling = Polling::kAll;
   double jitter_s = 0.0;  ///< [s] slot timestamps are late by U[0, jitter_s), < 1 / rate_hz
 };
@@ -181,10 +183,10 @@ struct BeaconRangingConfig {
 /// for a link of true length d, unless it drops out.
 struct UwbConfig {
   bool enabled = true;
-  double rate_hz = 5.0;       ///< [Hz] ranging slots per second, > 0
-  double sigma_m = 0.1;       ///< [m] Gaussian noise std, >= 0
-  double max_range_m = 100.0; ///< [m] beacons farther away give no range, > 0
-  double scale = 1.0;         ///< scale factor on the true range, > 0 (Plaza's radios: ~1.07)
+  double rate_hz = 5.0;       ///< [Hz] ranging slots per second
+  double sigma_m = 0.1;       ///< [m] Gaussian noise std
+  double max_range_m = 100.0; ///< [m] beacons farther away give no range
+  double scale = 1.0;         ///< scale factor on the true range (Plaza's radios: ~1.07)
   double offset_m = 0.0;      ///< [m] constant offset
   Polling polling = Polling::kAll;  ///< kAll: each slot ranges every beacon in reach
   double jitter_s = 0.0;      ///< [s] slot timestamps are late by U[0, jitter_s), < 1 / rate_hz
@@ -200,13 +202,13 @@ struct UwbConfig {
 /// and an echo is missed with missed_probability.
 struct SonarConfig {
   bool enabled = false;
-  double rate_hz = 2.0;         ///< [Hz] pings per second, > 0
-  double sigma_m = 0.01;        ///< [m] noise std at range 0, >= 0
-  double sigma_per_m = 0.01;    ///< [m/m] growth of the noise std with range, >= 0
-  double max_range_m = 6.0;     ///< [m] > 0
-  double beam_width_rad = 0.5;  ///< [rad] full cone angle, in (0, 2π]
+  double rate_hz = 2.0;         ///< [Hz] pings per second
+  double sigma_m = 0.01;        ///< [m] noise std at range 0
+  double sigma_per_m = 0.01;    ///< [m/m] growth of the noise std with range
+  double max_range_m = 6.0;     ///< [m]
+  double beam_width_rad = 0.5;  ///< [rad] full cone angle
   double heading_rad = 0.0;     ///< [rad] cone axis relative to the robot heading
-  double missed_probability = 0.0;  ///< per echo, in [0, 1]
+  double missed_probability = 0.0;  ///< per echo
   OutlierConfig late = {};      ///< late echoes (read long)
   Polling polling = Polling::kAll;
   double jitter_s = 0.0;        ///< [s] ping timestamps are late by U[0, jitter_s), < 1 / rate_hz
@@ -216,20 +218,20 @@ struct SonarConfig {
 /// (1 + scale_error)·d, the reported heading change gains heading_drift_radps·dt, and a step in
 /// motion slips with slip.probability (see OdometrySlipConfig).
 struct OdometrySlipConfig {
-  double probability = 0.0;  ///< per moving step, in [0, 1]; 0 disables
-  double distance_m = 0.05;  ///< [m] a slip adds U[0, distance_m) along the motion, >= 0
-  double heading_rad = 0.02; ///< [rad] and U[-heading_rad, heading_rad) to the heading change, >= 0
+  double probability = 0.0;  ///< per moving step; 0 disables
+  double distance_m = 0.05;  ///< [m] a slip adds U[0, distance_m) along the motion
+  double heading_rad = 0.02; ///< [rad] and U[-heading_rad, heading_rad) to the heading change
 };
 
 struct OdometryErrorConfig {
-  double scale_error = 0.0;          ///< relative distance error, > -1
+  double scale_error = 0.0;          ///< relative distance error
   double heading_drift_radps = 0.0;  ///< [rad/s] heading drift
   OdometrySlipConfig slip = {};
 };
 
 struct SimConfig {
-  double dt_s = 0.1;        ///< [s] simulation and odometry step, > 0
-  double duration_s = 60.0; ///< [s] > 0
+  double dt_s = 0.1;        ///< [s] simulation and odometry step
+  double duration_s = 60.0; ///< [s]
   WorldConfig world;
   RobotConfig robot;
   std::vector<BeaconConfig> beacons;

@@ -332,6 +332,7 @@ void describeWith(const SectionBase& section, const YAML::Node& defaults, const 
                   std::vector<KeyDoc>& out) {
   std::vector<const FieldInfo*> subsections;
   for (const FieldInfo& f : section.fields()) {
+    if (!f.listed) continue;
     const YAML::Node value = defaults.IsMap() ? defaults[f.key] : YAML::Node();
     if (f.shape == Shape::kSection) {
       subsections.push_back(&f);

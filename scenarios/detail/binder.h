@@ -249,6 +249,7 @@ struct FieldInfo {
   std::string range;    ///< the check's description, or a choice's names ("mc|sog")
   std::string unit;     ///< "m", "Hz", ...
   std::string meaning;  ///< one line
+  bool listed = true;   ///< false: a key refused with a pointer elsewhere (Fields::refused); not listed
 };
 
 /// The untyped view of a section: its keys and what they hold.
@@ -379,6 +380,15 @@ struct Fields {
               std::invoke(proj, obj) = std::move(v);
             },
             [proj](YAML::Emitter& out, const T& obj) { writeValue(out, std::invoke(proj, obj)); }};
+  }
+
+  /// A key that is refused with `why` (e.g. "the estimator is rolab replay's --estimator"):
+  /// where a command takes a value from elsewhere, a clearer error than "unknown key".
+  static Field<T> refused(std::string key, std::string why) {
+    FieldInfo i = info(std::move(key), Shape::kLeaf, nullptr, "", "");
+    i.listed = false;
+    return {std::move(i), [why](const Reader& reader, const Cursor& at, T&) { reader.fail(at, why); },
+            [](YAML::Emitter& out, const T&) { out << YAML::Null; }};
   }
 
   /// A nested map read into the struct `proj` reaches (which may be obj itself).

@@ -22,10 +22,57 @@ TEST(Overrides, SetValuesAnywhere) {
   EXPECT_EQ(s.output.fps, 5.0);  // output: is not in the file at all
 }
 
-TEST(Overrides, ReplaceAWholeSectionWithAFlowMap) {
+TEST(Overrides, SetAWholeSectionWithAFlowMap) {
   const Scenario s = load({"robot.start={x: 1, y: 2, theta: 0.5}"});
   EXPECT_EQ(s.sim.robot.start.x, 1.0);
   EXPECT_EQ(s.sim.robot.start.theta, 0.5);
+}
+
+const std::string kWithUwb = kMinimal +
+                             "sensors:\n"                                        // 12
+                             "  uwb:\n"                                          // 13
+                             "    max_range_m: 40\n"                             // 14
+                             "    nlos: {bias_m: 0.5, sigma_m: 0.3}\n";          // 15
+
+TEST(Overrides, AMapMergesIntoTheSectionKeyByKey) {
+  // The section's other keys keep the file's values (a map used to reset them to the defaults).
+  const Scenario s = load({"sensors.uwb={rate_hz: 1}"}, kWithUwb);
+  EXPECT_EQ(s.sim.uwb.rate_hz, 1.0);
+  EXPECT_EQ(s.sim.uwb.max_range_m, 40.0);
+  EXPECT_EQ(s.sim.uwb.nlos.bias_m, 0.5);
+}
+
+TEST(Overrides, AMapMergesRecursively) {
+  const Scenario s = load({"sensors={uwb: {nlos: {bias_m: 0.7}, sigma_m: 0.2}}"}, kWithUwb);
+  EXPECT_EQ(s.sim.uwb.nlos.bias_m, 0.7);
+  EXPECT_EQ(s.sim.uwb.nlos.sigma_m, 0.3);
+  EXPECT_EQ(s.sim.uwb.sigma_m, 0.2);
+  EXPECT_EQ(s.sim.uwb.max_range_m, 40.0);
+}
+
+TEST(Overrides, AMapMergesIntoEveryEstimator) {
+  const Scenario s = load({"range={scale: 2}"}, kMinimal + "    range: {sigma_m: 0.3}\n" + "  - {name: ekf-loc, label: b}\n");
+  ASSERT_EQ(s.estimators.size(), 2u);
+  EXPECT_EQ(s.estimators[0].ekf.range.scale, 2.0);
+  EXPECT_EQ(s.estimators[0].ekf.range_sigma_m, 0.3);
+  EXPECT_EQ(s.estimators[1].ekf.range.scale, 2.0);
+  EXPECT_EQ(s.estimators[1].ekf.range_sigma_m, EkfConfig{}.range_sigma_m);
+}
+
+TEST(Overrides, AListReplacesTheList) {
+  const Scenario s = load({"beacons=[{id: 7, position: [1, 1]}]"}, kMinimal + "  - {name: ekf-loc, label: b}\n");
+  ASSERT_EQ(s.sim.beacons.size(), 1u);
+  EXPECT_EQ(s.sim.beacons[0].id, 7u);
+  EXPECT_EQ(load({"estimators.0={label: a}"}).estimators[0].name, "ekf-loc");  // an entry is a map: it merges
+}
+
+TEST(Overrides, AMergedMapRefusesARepeatedKeyAndReportsAnEmptyValueAtItsKey) {
+  EXPECT_TRUE(hasError(errorOf(kWithUwb, {"sensors.uwb={rate_hz: 1, rate_hz: 2}"}), "--set:1:26: ",
+                       "duplicate key 'rate_hz'"));
+  EXPECT_TRUE(hasError(errorOf(kWithUwb, {"sensors.uwb={max_range_m: }"}), "--set:1:14: ",
+                       "sensors.uwb.max_range_m: expected a number, got nothing"));
+  EXPECT_TRUE(hasError(errorOf(kWithUwb, {"sensors.uwb={max_rang_m: 3}"}), "--set:1:14: ",
+                       "unknown key 'max_rang_m'; did you mean 'max_range_m'?"));
 }
 
 TEST(Overrides, EstimatorKeysApplyToEveryEstimator) {

@@ -1,0 +1,287 @@
+// scenarios/keys.h: the keys `rolab keys` lists are the keys the loader reads and writes, each
+// accepted by --set, with the defaults and ranges the loader really applies.
+#include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <map>
+#include <optional>
+#include <set>
+
+#include "scenario_fixtures.h"
+#include "scenarios/keys.h"
+
+namespace rolab::scenarios::testing {
+namespace {
+
+// A scenario with one entry in every list the loader has (walls, materials, path segments,
+// beacons, a beacon's carrier's path segments, estimators), so that its dump holds every key.
+const std::string kEveryList =
+    "version: 1\n"
+    "seed: 3\n"
+    "duration_s: 10\n"
+    "dt_s: 0.1\n"
+    "world:\n"
+    "  walls: [{from: [-1, 4], to: [1, 4], material: glass}]\n"
+    "  materials: [{name: glass}]\n"
+    "robot:\n"
+    "  path:\n"
+    "    waypoints: [[1, 0]]\n"
+    "    segments: [{duration_s: 1}]\n"
+    "beacons:\n"
+    "  - id: 1\n"
+    "    position: [0, 5]\n"
+    "    off_intervals: [[1, 2]]\n"
+    "    motion: {carrier: {path: {segments: [{duration_s: 1}]}}}\n"
+    "estimators:\n"
+    "  - name: ekf-loc\n";
+
+std::string dumpOf(const std::string& yaml, const Overrides& overrides = {}) {
+  return dumpScenario(loadScenarioString(yaml, "t.yaml", overrides));
+}
+
+// The dotted path of every key under `node` as rolab keys spells it: maps are walked into, a
+// list of maps is a key and its first entry is walked as "N"; anything else is a key.
+void walk(const YAML::Node& node, const std::string& path, std::map<std::string, YAML::Node>& out) {
+  for (const auto& pair : node) {
+    const std::string key = path.empty() ? pair.first.Scalar() : path + "." + pair.first.Scalar();
+    const YAML::Node value = pair.second;
+    if (value.IsMap()) {
+      walk(value, key, out);
+      continue;
+    }
+    out[key] = value;
+    if (value.IsSequence() && value.size() > 0 && value[0].IsMap()) walk(value[0], key + ".N", out);
+  }
+}
+
+std::map<std::string, YAML::Node> dumpedKeys(const std::string& yaml) {
+  std::map<std::string, YAML::Node> keys;
+  walk(YAML::Load(dumpOf(yaml)), "", keys);
+  return keys;
+}
+
+std::set<std::string> paths(const std::vector<KeyDoc>& docs) {
+  std::set<std::string> out;
+  for (const KeyDoc& d : docs) out.insert(d.path());
+  return out;
+}
+
+std::string flow(const YAML::Node& node) {
+  YAML::Emitter out;
+  out << YAML::Flow << node;
+  return out.c_str();
+}
+
+std::string inQuotes(const std::string& text) {
+  std::string out = "\"";
+  out += text;
+  out += '"';
+  return out;
+}
+
+std::string withIndex(std::string path) {
+  for (std::size_t at = path.find(".N"); at != std::string::npos; at = path.find(".N", at)) {
+    if (at + 2 == path.size() || path[at + 2] == '.') path.replace(at, 2, ".0");
+    ++at;
+  }
+  return path;
+}
+
+TEST(Keys, AreTheKeysADumpedScenarioHas) {
+  // dumpScenario writes every key of every table; `rolab keys` must list exactly those.
+  std::set<std::string> dumped;
+  for (const auto& [path, node] : dumpedKeys(kEveryList)) dumped.insert(path);
+  EXPECT_EQ(paths(scenarioKeys()), dumped);
+}
+
+TEST(Keys, EveryKeyIsAcceptedBySetAndKeepsItsValue) {
+  // Each key, set to the value the scenario already has, loads and leaves the scenario unchanged.
+  const std::string before = dumpOf(kEveryList);
+  for (const auto& [path, node] : dumpedKeys(kEveryList)) {
+    const std::string override = withIndex(path) + "=" + flow(node);
+    std::string after;
+    try {
+      after = dumpOf(kEveryList, {override});
+    } catch (const ScenarioError& e) {
+      ADD_FAILURE() << override << ": " << e.what();
+      continue;
+    }
+    EXPECT_EQ(after, before) << override;
+  }
+}
+
+TEST(Keys, EstimatorKeysAreAcceptedWithoutTheirPrefix) {
+  const std::string before = dumpOf(kEveryList);
+  std::set<std::string> top;
+  for (const KeyDoc& d : scenarioKeys()) {
+    if (d.section.empty()) top.insert(d.key);
+  }
+  std::set<std::string> shadowed;
+  int checked = 0;
+  for (const auto& [path, node] : dumpedKeys(kEveryList)) {
+    if (path.rfind("estimators.N.", 0) != 0) continue;
+    const std::string key = path.substr(13);
+    // A key the scenario has at its top is the scenario's (name), not every estimator's.
+    if (top.count(key.substr(0, key.find('.')))) {
+      shadowed.insert(key);
+      continue;
+    }
+    const std::string override = key + "=" + flow(node);
+    EXPECT_EQ(dumpOf(kEveryList, {override}), before) << override;
+    ++checked;
+  }
+  EXPECT_EQ(shadowed, std::set<std::string>{"name"});
+  EXPECT_GT(checked, 50);  // range, gate, motion, initial, rbpf, slam and the estimator's own
+}
+
+TEST(Keys, DefaultsAreTheLoadersDefaults) {
+  // A key the minimal scenario leaves out gets the default rolab keys prints: compared with the
+  // dump of kMinimal (its one beacon and one estimator stand for beacons.N and estimators.N).
+  std::map<std::string, YAML::Node> loaded;
+  walk(YAML::Load(dumpOf(kMinimal)), "", loaded);
+  const std::set<std::string> written = {"version", "seed", "duration_s", "dt_s", "robot.path.waypoints",
+                                         "beacons", "beacons.N.id", "beacons.N.position", "estimators",
+                                         "estimators.N.name"};
+  // Derived by the loader after reading: the file's stem, and the estimator's name.
+  const std::set<std::string> derived = {"name", "estimators.N.label"};
+  int compared = 0;
+  for (const KeyDoc& d : scenarioKeys()) {
+    const std::string path = d.path();
+    const auto it = loaded.find(path);
+    if (it == loaded.end() || written.count(path) || derived.count(path)) continue;
+    const YAML::Node& node = it->second;
+    std::string text = node.IsScalar() ? node.Scalar() : flow(node);
+    if (node.IsScalar() && d.type == "text") text = inQuotes(text);
+    EXPECT_EQ(d.default_value, text) << path;
+    ++compared;
+  }
+  EXPECT_GT(compared, 150);
+  for (const KeyDoc& d : scenarioKeys()) {
+    if (d.path() == "seed" || d.path() == "beacons.N.id") {
+      EXPECT_EQ(d.default_value, "required") << d.path();
+    }
+  }
+}
+
+TEST(Keys, EveryKeyHasATypeAndEveryLeafAUnitOrNone) {
+  for (const KeyDoc& d : scenarioKeys()) {
+    EXPECT_FALSE(d.type.empty()) << d.path();
+    EXPECT_EQ(d.meaning.find('\n'), std::string::npos) << d.path();
+    EXPECT_EQ(d.default_value.empty(), false) << d.path();
+  }
+  const std::vector<KeyDoc> keys = scenarioKeys();
+  std::map<std::string, const KeyDoc*> by_path;
+  for (const KeyDoc& d : keys) by_path[d.path()] = &d;
+  EXPECT_EQ(by_path.at("sensors.uwb.rate_hz")->unit, "Hz");
+  EXPECT_EQ(by_path.at("sensors.uwb.rate_hz")->range, "> 0");
+  EXPECT_EQ(by_path.at("sensors.uwb.rate_hz")->default_value, "5");
+  EXPECT_EQ(by_path.at("estimators.N.rbpf.representation")->range, "mc|sog");
+  EXPECT_EQ(by_path.at("estimators.N.rbpf.representation")->default_value, "mc");
+  EXPECT_EQ(by_path.at("estimators.N.name")->default_value, "\"ekf-loc\"");
+  EXPECT_EQ(by_path.at("world.bounds.min")->default_value, "[-10, -10]");
+  EXPECT_EQ(by_path.at("beacons")->range, "not empty, unique id");
+}
+
+// ------------------------------------------------------------------------ printed ranges ----
+
+// An interval as rolab keys prints it ("> 0", ">= 1", "[0, 1]", "(0, 1]", "[0, 1)"), or nothing
+// for any other text ("1 or 2", "mc|sog", "(0, 2π]").
+struct Interval {
+  std::optional<double> lo, hi;
+  bool lo_closed = false, hi_closed = false;
+};
+
+std::optional<double> number(const std::string& text) {
+  std::size_t used = 0;
+  try {
+    const double v = std::stod(text, &used);
+    if (used == text.size()) return v;
+  } catch (const std::exception&) {
+  }
+  return std::nullopt;
+}
+
+std::optional<Interval> parseRange(const std::string& range) {
+  Interval i;
+  if (range.rfind(">= ", 0) == 0 || range.rfind("> ", 0) == 0) {
+    i.lo_closed = range[1] == '=';
+    i.lo = number(range.substr(i.lo_closed ? 3 : 2));
+    return i.lo ? std::optional(i) : std::nullopt;
+  }
+  const std::size_t comma = range.find(", ");
+  if (range.size() < 5 || comma == std::string::npos || (range[0] != '[' && range[0] != '(') ||
+      (range.back() != ']' && range.back() != ')'))
+    return std::nullopt;
+  i.lo_closed = range[0] == '[';
+  i.hi_closed = range.back() == ']';
+  i.lo = number(range.substr(1, comma - 1));
+  i.hi = number(range.substr(comma + 2, range.size() - comma - 3));
+  return i.lo && i.hi ? std::optional(i) : std::nullopt;
+}
+
+std::string text(double v, bool integer) {
+  if (integer) return std::to_string(static_cast<long long>(std::llround(v)));
+  char buffer[40];
+  std::snprintf(buffer, sizeof buffer, "%.17g", v);
+  return buffer;
+}
+
+TEST(Keys, PrintedRangesAreWhatTheChecksAccept) {
+  // At each bound of a printed interval, the value on the bound, just inside and just outside it:
+  // outside is refused at the key ("must be ..." or, for an unsigned key, "expected an integer
+  // in ..."), inside is not refused for its range (another key's limit may still object).
+  int intervals = 0;
+  for (const KeyDoc& d : scenarioKeys()) {
+    if (d.type != "number" && d.type != "integer") continue;
+    const std::optional<Interval> range = parseRange(d.range);
+    if (!range) continue;
+    ++intervals;
+    const bool integer = d.type == "integer";
+    const std::string key = withIndex(d.path());
+    const auto refusedForRange = [&](double v) {
+      const std::string what = errorOf(kEveryList, {key + "=" + text(v, integer)});
+      return what.find(key + ": must be") != std::string::npos ||
+             what.find(key + ": expected an integer in") != std::string::npos;
+    };
+    for (const auto& [bound, closed, outward] : {std::tuple{range->lo, range->lo_closed, -1.0},
+                                                 std::tuple{range->hi, range->hi_closed, 1.0}}) {
+      if (!bound) continue;
+      const double step = integer ? 1.0 : 1e-6 * std::max(1.0, std::abs(*bound));
+      EXPECT_EQ(refusedForRange(*bound), !closed) << key << " = " << *bound << " (" << d.range << ")";
+      EXPECT_TRUE(refusedForRange(*bound + outward * step)) << key << " just outside " << d.range;
+      EXPECT_FALSE(refusedForRange(*bound - outward * step)) << key << " just inside " << d.range;
+    }
+  }
+  EXPECT_GT(intervals, 100);
+}
+
+// ---------------------------------------------------------------------------- study, replay ----
+
+TEST(Keys, StudyKeysAreTheStudyFilesKeys) {
+  const std::set<std::string> expected = {"version", "name", "scenario", "runs", "seed", "divergence_threshold_m",
+                                          "time_limit_s", "burn_in_s", "set", "variations", "variations.N.name",
+                                          "variations.N.set", "grid", "grid.N.key", "grid.N.values"};
+  EXPECT_EQ(paths(studyKeys()), expected);
+}
+
+TEST(Keys, ReplayKeysAreTheEstimatorKeysLessTheFlagsPlusOneLimit) {
+  std::set<std::string> expected;
+  for (const KeyDoc& d : scenarioKeys()) {
+    const std::string path = d.path();
+    if (path.rfind("estimators.N.", 0) == 0 && path != "estimators.N.name" && path != "estimators.N.beacons_known")
+      expected.insert(path.substr(13));
+  }
+  expected.insert("limits.max_particle_beacons");
+  EXPECT_EQ(paths(replayKeys()), expected);
+  // Each is accepted by a replay with the value a scenario's estimator has.
+  std::map<std::string, YAML::Node> dumped = dumpedKeys(kEveryList);
+  for (const std::string& key : expected) {
+    const std::string from = key == "limits.max_particle_beacons" ? key : "estimators.N." + key;
+    const std::string override = key + "=" + flow(dumped.at(from));
+    EXPECT_NO_THROW(replayOptions("rbpf", {}, {override})) << override;
+  }
+}
+
+}  // namespace
+}  // namespace rolab::scenarios::testing
