@@ -165,9 +165,16 @@ std::string keysText(const std::string& section) {
     if (const auto near = closestMatch(section, sectionNames(all))) {
       message += "; did you mean '" + *near + "'?";
     } else {
+      // The files and the top-level sections (names with keys under them).
       std::string tops;
-      for (const std::string& name : sectionNames(all)) {
-        if (name.find('.') == std::string::npos) tops += (tops.empty() ? "" : ", ") + name;
+      const std::vector<std::string> names = sectionNames(all);
+      for (const std::string& name : names) {
+        const bool top = name.find('.') == std::string::npos;
+        const bool has_keys = name == "scenario" || name == "study" ||
+                              std::any_of(names.begin(), names.end(), [&name](const std::string& n) {
+                                return n.size() > name.size() && n.compare(0, name.size() + 1, name + ".") == 0;
+                              });
+        if (top && has_keys) tops += (tops.empty() ? "" : ", ") + name;
       }
       message += "; sections are " + tops + " and their sub-sections (rolab keys lists them)";
     }

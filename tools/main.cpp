@@ -48,7 +48,8 @@ const char* kUsage =
     "  help CMD the help of a command (the same as rolab CMD --help)\n"
     "\n"
     "run, replay, study, merge and render write one folder and print its path on stdout; table\n"
-    "prints its table, live its estimates. rolab --version prints the version, git revision and build.\n";
+    "prints its table, live its estimates, keys its list. rolab --version prints the version, git\n"
+    "revision and build.\n";
 
 const std::vector<std::string> kCommands = {"run", "replay", "study", "merge", "live", "table", "render", "keys"};
 
