@@ -5,7 +5,8 @@
 /// for metrics and drawing; outputs land in a run folder.
 ///
 /// Run folder layout (a contract later work extends, never breaks):
-///   scenario.yaml            resolved scenario, seed included (run) / replay.yaml (replay)
+///   scenario.yaml            resolved scenario, seed included (run) / replay.json (replay)
+///   config/N-NAME            copies of the overlay files applied (--config, a dataset's rolab.yaml), when any
 ///   dataset/                 GT.txt DR.txt TD.txt TL.txt robot.txt (simulated runs)
 ///   truth.tum                ground truth, TUM (t x y z qx qy qz qw), z = 0
 ///   estimates/<label>.tum    one trajectory per estimator, same stamps as truth where truth exists
