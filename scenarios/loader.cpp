@@ -1224,7 +1224,9 @@ const Section<ReplayOptions>& replaySection() {
         return concat(detail::lifted<ReplayOptions>(own, &ReplayOptions::estimator),
                       {Fields<ReplayOptions>::section("limits", &ReplayOptions::limits, replayLimitsSection())});
       }(),
-      [](const Reader& reader, const Cursor& at, ReplayOptions& options) { defaultLabel(reader, at, options.estimator); });
+      [](const Reader& reader, const Cursor& at, ReplayOptions& options) {
+        defaultLabel(reader, at, options.estimator);
+      });
   return section;
 }
 
@@ -1347,7 +1349,9 @@ ReplayOptions replayOptions(const std::string& name, const std::vector<ConfigFil
   return translatingYamlErrors("estimator", [&] {
     Reader reader("estimator");
     YAML::Node root(YAML::NodeType::Map);
-    for (const ConfigFile& config : configs) detail::applyOverlay(root, replaySection(), nullptr, config.path, config.text, reader);
+    for (const ConfigFile& config : configs) {
+      detail::applyOverlay(root, replaySection(), nullptr, config.path, config.text, reader);
+    }
     detail::applyOverrides(root, replaySection(), nullptr, overrides, reader);
     ReplayOptions options;
     options.estimator.name = name;

@@ -478,7 +478,8 @@ template <class T, class U, class Proj>
 std::vector<Field<T>> lifted(const std::vector<Field<U>>& fields, Proj proj) {
   std::vector<Field<T>> out;
   for (const Field<U>& f : fields) {
-    out.push_back({f.info, [f, proj](const Reader& reader, const Cursor& at, T& obj) { f.read(reader, at, std::invoke(proj, obj)); },
+    out.push_back({f.info,
+                   [f, proj](const Reader& reader, const Cursor& at, T& obj) { f.read(reader, at, std::invoke(proj, obj)); },
                    [f, proj](YAML::Emitter& e, const T& obj) { f.write(e, std::invoke(proj, obj)); }});
   }
   return out;

@@ -5,6 +5,7 @@
 #include <charconv>
 #include <functional>
 #include <optional>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -124,32 +125,26 @@ YAML::Node parseValue(const std::string& text, const Source& source) {
   }
 }
 
-/// The first value under the scalar key `name` in `map`, or an empty handle.
-std::optional<YAML::Node> valueOf(const YAML::Node& map, const std::string& name) {
-  for (auto it = map.begin(); it != map.end(); ++it) {
-    if (it->first.IsScalar() && it->first.Scalar() == name) return it->second;
-  }
-  return std::nullopt;
-}
-
 class Applier {
  public:
   Applier(Reader& reader, const Source& source) : reader_(reader), source_(source) {}
 
   void apply(YAML::Node root, const std::vector<Step>& steps, YAML::Node value) {
     // An overlay file's empty value ("seed:") has its mark at the next token; report it at its key.
+    // (A new handle, not an assignment: YAML::Node's operator= writes through to the file's node.)
     const bool empty_in_file = source_.marks && value.IsNull();
-    if (empty_in_file) value = YAML::Node(YAML::NodeType::Null);
+    const YAML::Node placed = empty_in_file ? YAML::Node(YAML::NodeType::Null) : value;
     std::optional<Cursor> at(Cursor{root, YAML::Node(), ""});
     for (std::size_t i = 0; i < steps.size(); ++i) {
       const bool last = i + 1 == steps.size();
       const YAML::Node fresh =
-          last ? value : YAML::Node(steps[i].holds == Holds::kList ? YAML::NodeType::Sequence : YAML::NodeType::Map);
+          last ? placed : YAML::Node(steps[i].holds == Holds::kList ? YAML::NodeType::Sequence : YAML::NodeType::Map);
       at.emplace(steps[i].index ? intoList(*at, steps[i], fresh, last) : intoMap(*at, steps[i], fresh, last));
     }
     // After the maps made to hold it: the reader searches the newest origin first, and the value
     // (not the map around it) is what an error inside the value is about.
-    reader_.addOrigin(empty_in_file ? Origin{value, source_.file, source_.line, source_.key_column} : source_.ofValue(value));
+    reader_.addOrigin(empty_in_file ? Origin{placed, source_.file, source_.line, source_.key_column}
+                                    : source_.ofValue(placed));
     for (Origin& o : nulls_) reader_.addOrigin(std::move(o));
   }
 
@@ -164,27 +159,30 @@ class Applier {
     slot = fresh;  // rebinds the tree's node, so the old value is replaced in place
   }
 
+  // One pass over each map, names looked up by hash: merging a pasted map of 10^5 keys stays linear.
   void merge(YAML::Node target, const YAML::Node& source) {
-    std::vector<YAML::Node> seen;
+    std::unordered_map<std::string, YAML::Node> present, seen;
+    for (auto it = target.begin(); it != target.end(); ++it) {
+      if (it->first.IsScalar()) present.emplace(it->first.Scalar(), it->second);
+    }
     for (auto it = source.begin(); it != source.end(); ++it) {
       const YAML::Node key = it->first;
-      YAML::Node value = it->second;
       if (key.IsScalar()) {
         // Merged into a map that may have the key already, a repeat would silently win: refuse it.
-        for (const YAML::Node& earlier : seen) {
-          if (earlier.Scalar() != key.Scalar()) continue;
+        const auto [earlier, first] = seen.emplace(key.Scalar(), key);
+        if (!first) {
           const auto [line, column] = source_.positionOf(key);
           throw ScenarioError(source_.file, line, column,
                               "duplicate key '" + key.Scalar() + "'" +
-                                  (source_.marks ? " (first given at line " + std::to_string(earlier.Mark().line + 1) + ")"
+                                  (source_.marks ? " (first given at line " +
+                                                       std::to_string(earlier->second.Mark().line + 1) + ")"
                                                  : std::string()));
         }
-        seen.push_back(key);
       }
-      if (value.IsNull()) value = nullAt(key);
-      const std::optional<YAML::Node> slot = key.IsScalar() ? valueOf(target, key.Scalar()) : std::nullopt;
-      if (slot) {
-        place(*slot, value);
+      const YAML::Node value = it->second.IsNull() ? nullAt(key) : YAML::Node(it->second);
+      const auto slot = key.IsScalar() ? present.find(key.Scalar()) : present.end();
+      if (slot != present.end()) {
+        place(slot->second, value);
       } else {
         target.force_insert(key, value);
       }
@@ -335,7 +333,9 @@ void applyOverlay(YAML::Node root, const SectionBase& schema, const Broadcast* b
   for (std::size_t k = 0; k < keys.size(); ++k) {
     const YAML::Node& key = keys[k];
     const YAML::Mark mark = key.Mark();
-    if (!key.IsScalar()) throw ScenarioError(file, mark.line + 1, mark.column + 1, "expected a key name, got " + describe(key));
+    if (!key.IsScalar()) {
+      throw ScenarioError(file, mark.line + 1, mark.column + 1, "expected a key name, got " + describe(key));
+    }
     for (std::size_t j = 0; j < k; ++j) {
       if (keys[j].Scalar() != key.Scalar()) continue;
       throw ScenarioError(file, mark.line + 1, mark.column + 1,
