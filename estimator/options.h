@@ -212,7 +212,8 @@ struct SmootherOptions {
   bool estimate_range_noise = true;
   /// Fit the variance factors of the odometry's distance and turn noise (λ_d, λ_θ multiply the
   /// α-model's σ_d² and σ_θ²) to the residuals by Förstner's variance-component estimator after each
-  /// solve, and solve again (the same rounds as estimate_range_noise).
+  /// solve, and solve again (the same rounds as estimate_range_noise). With given beacons only: with
+  /// unknown beacons the odometry is the map's only reference of scale and rotation.
   bool estimate_odometry_noise = true;
   int noise_rounds = 5;                ///< >= 1
   SmootherSolver solver = SmootherSolver::kSparseNormalCholesky;

@@ -885,7 +885,11 @@ std::optional<std::vector<RevisedPose>> Smoother::finish() {
   Noise noise{spec_.ekf.range_sigma_m, o.outlier_weight, o.outlier_range_m > 0.0 ? o.outlier_range_m : std::max(1.0, L.max_range_m)};
   const bool first_from_filter = o.init == SmootherInit::kFilter && guess_;
   const bool fit_range = o.estimate_range_noise && o.robust_loss == RobustLoss::kMixture;
-  const bool fit_odometry = o.estimate_odometry_noise && !L.odometry.empty();
+  // Only against given beacons: with unknown beacons the odometry is the map's only reference of
+  // scale and rotation, and loosening it lets them drift with it (fitted there, on a 20-beacon
+  // circle the distance factor ran to 11 and the range scale to 0.94, the map 8 times worse; on
+  // Plaza1 the turn factor to 5, the map rotating 3.4 m off).
+  const bool fit_odometry = o.estimate_odometry_noise && !L.odometry.empty() && beacons_known;
   auto solveWithNoise = [&](Solution& s) {
     int rounds = 0;
     for (;;) {
@@ -1019,6 +1023,10 @@ std::optional<std::vector<RevisedPose>> Smoother::finish() {
   report_.outlier_share = noise.share;
   report_.odometry_lambda_d = noise.lambda_d;
   report_.odometry_lambda_theta = noise.lambda_theta;
+  if (best.cov_ok) {
+    report_.odometry_redundancy_d = best.odo_den[0];
+    report_.odometry_redundancy_theta = best.odo_den[1];
+  }
   report_.covariance_ok = best.cov_ok;
   report_.message = best.message;
   for (const auto& [key, v] : best.cal) {
@@ -1094,6 +1102,8 @@ EstimatorReport Smoother::report() const {
   put("outlier_share", s.outlier_share);
   put("odometry_variance_factor_distance", s.odometry_lambda_d);
   put("odometry_variance_factor_turn", s.odometry_lambda_theta);
+  put("odometry_redundancy_distance", s.odometry_redundancy_d);
+  put("odometry_redundancy_turn", s.odometry_redundancy_theta);
   put("solve_ms", s.solve_ms);
   put("covariance_ms", s.covariance_ms);
   for (const auto& [key, v] : s.calibration) put(key, v);

@@ -26,7 +26,11 @@
 ///   has the prior N(initial pose, initial covariance).
 /// Range terms go through the robust loss smoother.robust_loss (robust_loss.h). With "mixture" and
 /// smoother.estimate_range_noise, σ and the outlier share are fitted to the residuals by EM after a
-/// solve and the problem is solved again until σ settles (at most smoother.noise_rounds solves).
+/// solve and the problem is solved again until σ settles (at most smoother.noise_rounds solves);
+/// with given beacons and smoother.estimate_odometry_noise, the variance factors of the odometry's
+/// distance and turn noise too (Förstner's variance components, the configured α's counting as 20
+/// degrees of freedom). With unknown beacons the α's stay as configured: the odometry is then the
+/// map's only reference of scale and rotation.
 ///
 /// First guess: the filter smoother.init_filter run online beside (its trajectory and map; a
 /// two-pass filter's revised trajectory), or dead reckoning with each beacon at the peak of a
@@ -41,6 +45,7 @@
 /// Online (process()), the estimate is the filter's; the solution exists after finish(). The
 /// smoother keeps every frame until finish(). Deterministic: one thread, no randomness of its own
 /// (the first-guess filter's seed is the run's).
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -73,6 +78,10 @@ struct SmootherReport {
   double outlier_share = 0.0;    ///< mixture: outlier share at the end (fitted or configured)
   double odometry_lambda_d = 1.0;      ///< variance factor of the odometry's distance noise at the end
   double odometry_lambda_theta = 1.0;  ///< ... of its turn noise
+  /// Redundancy (degrees of freedom) of the odometry's distance and turn parts at the solution
+  /// (Σ tr(Q̃ R), see solve()); NaN when the marginals were not computed.
+  double odometry_redundancy_d = std::numeric_limits<double>::quiet_NaN();
+  double odometry_redundancy_theta = std::numeric_limits<double>::quiet_NaN();
   double solve_ms = 0.0;         ///< wall time of the solves
   double covariance_ms = 0.0;    ///< wall time of the marginals
   bool covariance_ok = false;

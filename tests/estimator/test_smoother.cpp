@@ -334,6 +334,53 @@ TEST(Smoother, MarginalCovariancesMatchMonteCarloErrors) {
   }
 }
 
+TEST(Smoother, OdometryVarianceFactorsAreFittedAgainstGivenBeacons) {
+  // Odometry noise drawn with every α tripled (variances × 9), three surveyed beacons. The fitted
+  // factors estimate 9 with the configured α's counting as 20 degrees of freedom at 1: the expected
+  // value is (9·r + 20)/(r + 20) for redundancy r, and a χ²_r ratio has relative σ √(2/r); bounds 4σ.
+  // With the noise as configured the factors stay near 1 by the same rule.
+  const std::vector<KnownBeacon> beacons{{BeaconId(1), {0.0, 0.0}}, {BeaconId(2), {7.0, 3.0}}, {BeaconId(3), {-6.0, 5.0}}};
+  for (const double truth : {9.0, 1.0}) {
+    EstimatorSpec spec;
+    spec.name = "smoother";
+    spec.smoother.estimate_range_noise = false;
+    spec.smoother.robust_loss = RobustLoss::kNone;
+    spec.smoother.estimate_heading_drift = false;
+    spec.smoother.estimate_range_scale = false;
+    spec.smoother.estimate_range_offset = false;
+    spec.smoother.noise_rounds = 30;
+    // Odometry about as precise as the ranges, so both parts carry redundancy to fit from.
+    spec.ekf.range_sigma_m = 0.02;
+    spec.ekf.motion = {0.1, 0.0, 0.1, 0.05};
+    Smoother sm(spec);
+    EstimatorInit init;
+    init.initial_pose = Pose2(4.0, 0.0, M_PI / 2);
+    init.robot_radio = RadioId(100);
+    init.known_beacons = beacons;
+    sm.reset(init);
+    Rng rng(21);
+    std::normal_distribution<double> unit(0.0, 1.0);
+    test::driveCircleFrames(1500, {}, [&](Frame& f, const Pose2& t, int k) {
+      const Vec2 s = ArcMotion::incrementSigma(spec.ekf.motion, f.odometry, spec.ekf.motion_floor_m, spec.ekf.motion_floor_rad);
+      f.odometry.distance_m += std::sqrt(truth) * s(0) * unit(rng);
+      f.odometry.dtheta_rad += std::sqrt(truth) * s(1) * unit(rng);
+      (void)k;
+      for (const KnownBeacon& b : beacons)
+        f.ranges.push_back(test::uwb(f.time_s, b, (b.position - t.translation()).norm() + 0.02 * unit(rng)));
+      sm.process(f);
+    });
+    sm.finish();
+    const SmootherReport& r = sm.solveReport();
+    for (const auto& [lambda, red] : {std::pair{r.odometry_lambda_d, r.odometry_redundancy_d},
+                                      std::pair{r.odometry_lambda_theta, r.odometry_redundancy_theta}}) {
+      ASSERT_TRUE(std::isfinite(red));
+      ASSERT_GT(red, 20.0) << "too little redundancy for the test to mean anything";
+      const double expected = (truth * red + 20.0) / (red + 20.0);
+      EXPECT_NEAR(lambda, expected, 4.0 * std::sqrt(2.0 / red) * expected) << "truth " << truth << ", redundancy " << red;
+    }
+  }
+}
+
 TEST(Smoother, KeyframesGiveOnePosePerFrameAndTheSameSolutionNearly) {
   // Keyframes every 0.5 m compose the frames between them exactly; the revised trajectory still has
   // one pose per frame, at the frames' stamps, and lies within a few σ of the every-frame solution.

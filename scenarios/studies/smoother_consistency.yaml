@@ -1,0 +1,20 @@
+# Monte-Carlo consistency of the batch smoother (rolab study, keys: rolab keys study). On
+# benign_loc.yaml the noise model the smoother starts from equals the simulator's (range σ 0.1 m, the
+# same α's); it still fits the range σ and the odometry's variance factors to each run, as it does
+# on real data. Pose NEES comes from the revised trajectory and its marginals; the map's NEES is the
+# final map's (metrics.json beacon_nees_mean of each run).
+#
+#   build/bin/rolab study scenarios/studies/smoother_consistency.yaml --out studies/smoother
+version: 1
+name: smoother_consistency
+scenario: benign_loc.yaml
+runs: 20
+seed: 2026
+divergence_threshold_m: 1.0
+time_limit_s: 120
+burn_in_s: 0
+variations:
+  - name: known-beacons
+    set: [estimators.0.name=smoother, estimators.0.label=smoother]
+  - name: slam
+    set: [estimators.0.name=smoother, estimators.0.label=smoother, estimators.0.beacons_known=false]
