@@ -65,6 +65,13 @@ std::string cell(double v) {
 }
 }  // namespace
 
+void BeaconErrorSeries::reviseLast(const std::vector<BeaconEstimate>& estimated, const std::vector<KnownBeacon>& truth) {
+  if (rows_.empty()) return;
+  const Row last = rows_.back();
+  rows_.pop_back();
+  add(last.step, last.time_s, estimated, truth);
+}
+
 std::string BeaconErrorSeries::csv(const std::vector<KnownBeacon>& truth) const {
   std::string text = "step,time_s,mapped,rmse_m,rmse_aligned_m,nees_mean";
   for (const KnownBeacon& k : truth) {

@@ -44,6 +44,9 @@ class BeaconErrorSeries {
  public:
   void add(long step, double time_s, const std::vector<BeaconEstimate>& estimated, const std::vector<KnownBeacon>& truth);
   bool empty() const { return rows_.empty(); }
+  /// Replaces the last row's metrics with those of `estimated` (same step and time): the final map of
+  /// an estimator that revises its answer at the end. No-op when the series is empty.
+  void reviseLast(const std::vector<BeaconEstimate>& estimated, const std::vector<KnownBeacon>& truth);
   std::string csv(const std::vector<KnownBeacon>& truth) const;
 
  private:

@@ -319,8 +319,10 @@ PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> 
   result.frames = step;
   const long video_frames = sink.finish();
 
-  // Two-pass estimators revise their trajectory now; the per-step pose errors follow it (the
-  // per-step beacon errors stay those of the online pass: the revision is one final map).
+  // Two-pass estimators revise their trajectory now; the per-step pose errors follow it. The
+  // per-step beacon errors stay those of the online pass, but for the last step: the revision is one
+  // final map, and it is the map at the last step (so a study's final beacon error and the last
+  // step's beacon NEES are the final map's).
   for (std::size_t k = 0; k < runs.size(); ++k) {
     EstimatorRun& r = runs[k];
     const double t0 = nowSeconds();
@@ -335,6 +337,7 @@ PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> 
       r.nis_sum = r.report.ranges->nis_sum;
     }
     if (!revised) continue;
+    if (!beacons_now.empty()) r.beacon_errors.reviseLast(r.estimator->estimate().beacons, beacons_now);
     if (revised->size() != static_cast<std::size_t>(step) + 1) {
       throw std::runtime_error(r.label + ": revised trajectory has " + std::to_string(revised->size()) +
                                " poses, expected " + std::to_string(step + 1) + " (initial + one per frame)");
