@@ -157,6 +157,8 @@ struct Solution {
   bool cov_ok = false;
   std::array<double, 2> odo_num{0.0, 0.0}, odo_den{0.0, 0.0};  // variance components (see solve)
   std::map<BeaconId, std::pair<int, int>> beacon_outliers;     // robot ranges beyond the bend, and all
+  std::map<CalibrationKey, std::array<double, 2>> cal_sigma;   // σ of (scale, offset), from the marginals
+  double drift_sigma = kNaN, k_sigma = kNaN;
 };
 
 /// Everything the solves share: the timeline and the terms on it.
@@ -660,9 +662,10 @@ void solve(Solution& s, const Layout& L, const EstimatorInit& init, const Estima
     return at;
   };
   for (auto& [id, v] : s.beacons) beacon_column[id] = addOther(v.data());
-  for (auto& [key, v] : s.cal) addOther(v.data());
-  addOther(&s.drift);
-  addOther(&s.k);
+  std::map<CalibrationKey, int> cal_column;
+  for (auto& [key, v] : s.cal) cal_column[key] = addOther(v.data());
+  const int drift_column = addOther(&s.drift);
+  const int k_column = addOther(&s.k);
   eo.apply_loss_function = true;
   ceres::CRSMatrix J;
   s.pose_cov.assign(s.poses.size(), Mat3::Constant(kNaN));
@@ -711,6 +714,25 @@ void solve(Solution& s, const Layout& L, const EstimatorInit& init, const Estima
   for (const auto& [id, col] : beacon_column) {
     s.beacon_cov[id] = col < 0 ? Mat2::Zero() : Mat2(M.other.block<2, 2>(col - 3 * np, col - 3 * np));
   }
+  // σ of the calibration states (NaN for what is held fixed); a block with one entry held has a
+  // one-column tangent space (the estimated entry).
+  auto sigmaAt = [&](int col) { return col < 0 ? kNaN : std::sqrt(M.other(col - 3 * np, col - 3 * np)); };
+  s.cal_sigma.clear();
+  for (const auto& [key, col] : cal_column) {
+    std::array<double, 2> sd{kNaN, kNaN};
+    if (col >= 0) {
+      if (o.estimate_range_scale && o.estimate_range_offset) {
+        sd = {sigmaAt(col), sigmaAt(col + 1)};
+      } else if (o.estimate_range_scale) {
+        sd[0] = sigmaAt(col);
+      } else {
+        sd[1] = sigmaAt(col);
+      }
+    }
+    s.cal_sigma[key] = sd;
+  }
+  s.drift_sigma = sigmaAt(drift_column);
+  s.k_sigma = sigmaAt(k_column);
 }
 
 /// Poses of the timeline integrated from the start by the odometry alone.
@@ -1030,11 +1052,25 @@ std::optional<std::vector<RevisedPose>> Smoother::finish() {
   report_.covariance_ok = best.cov_ok;
   report_.message = best.message;
   for (const auto& [key, v] : best.cal) {
-    if (o.estimate_range_scale) report_.calibration.emplace_back("range_scale" + keyName(key), v[0]);
-    if (o.estimate_range_offset) report_.calibration.emplace_back("range_offset_m" + keyName(key), v[1]);
+    const auto sd = best.cal_sigma.find(key);
+    const std::array<double, 2> sigma = sd != best.cal_sigma.end() ? sd->second : std::array<double, 2>{kNaN, kNaN};
+    if (o.estimate_range_scale) {
+      report_.calibration.emplace_back("range_scale" + keyName(key), v[0]);
+      report_.calibration_sigma.emplace_back("range_scale" + keyName(key), sigma[0]);
+    }
+    if (o.estimate_range_offset) {
+      report_.calibration.emplace_back("range_offset_m" + keyName(key), v[1]);
+      report_.calibration_sigma.emplace_back("range_offset_m" + keyName(key), sigma[1]);
+    }
   }
-  if (o.estimate_heading_drift) report_.calibration.emplace_back("heading_drift_radps", best.drift);
-  if (o.estimate_distance_scale) report_.calibration.emplace_back("distance_scale", best.k);
+  if (o.estimate_heading_drift) {
+    report_.calibration.emplace_back("heading_drift_radps", best.drift);
+    report_.calibration_sigma.emplace_back("heading_drift_radps", best.drift_sigma);
+  }
+  if (o.estimate_distance_scale) {
+    report_.calibration.emplace_back("distance_scale", best.k);
+    report_.calibration_sigma.emplace_back("distance_scale", best.k_sigma);
+  }
 
   // The revised trajectory: one pose per pose of the timeline; between keyframes composed from
   // the keyframe before by the odometry (covariance: the keyframe's plus the odometry's since).
@@ -1107,6 +1143,7 @@ EstimatorReport Smoother::report() const {
   put("solve_ms", s.solve_ms);
   put("covariance_ms", s.covariance_ms);
   for (const auto& [key, v] : s.calibration) put(key, v);
+  for (const auto& [key, v] : s.calibration_sigma) put(key + "_sigma", v);
   if (s.solves > 0 && !s.converged) r.diagnostics.push_back("the smoother stopped before convergence: " + s.message);
   if (spec_.smoother.covariance && s.solves > 0 && !s.covariance_ok)
     r.diagnostics.push_back("the smoother's information matrix is singular: no marginal covariances (pose and beacon NEES are null)");

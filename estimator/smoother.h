@@ -86,6 +86,7 @@ struct SmootherReport {
   double covariance_ms = 0.0;    ///< wall time of the marginals
   bool covariance_ok = false;
   std::vector<std::pair<std::string, double>> calibration;  ///< e.g. ("range_scale", 0.934), ("heading_drift_radps", …)
+  std::vector<std::pair<std::string, double>> calibration_sigma;  ///< their marginal σ, same names (NaN: not computed)
   std::string message;           ///< Ceres' last summary line, or what went wrong
 };
 

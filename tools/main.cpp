@@ -7,6 +7,7 @@
 //   rolab live --device SPEC [--estimator NAME] [--record DIR] [--duration S]
 //   rolab render RUN_DIR [--layout overlay|side-by-side] [--fps F] [--width W --height H] [--gif] [--every N] [--out DIR]
 //   rolab inspect DATASET_DIR [--json FILE]
+//   rolab calibrate DATASET_DIR [--out FILE] [--beacons-known]
 //   rolab keys [SECTION]
 //
 // This file is the composition root: it is the only place that wires the simulator, the dataset
@@ -23,6 +24,7 @@
 #include "build_info.h"
 #include "core/suggest.h"
 #include "tools/commands.h"
+#include "tools/calibrate.h"
 #include "tools/inspect.h"
 #include "tools/keys_cmd.h"
 #include "tools/live.h"
@@ -45,16 +47,17 @@ const char* kUsage =
     "  table    the results table of Djugash et al. 2006: five EKF methods over seeds (rolab table --help)\n"
     "  render   draw a run folder's frames again from its belief log, other size/layout/GIF (rolab render --help)\n"
     "  inspect  a dataset doctor: what a dataset folder holds and what is wrong with it (rolab inspect --help)\n"
+    "  calibrate fit a dataset's range and odometry models, write its profile (rolab calibrate --help)\n"
     "  keys     every scenario, estimator, output and study key: type, default, unit, range, meaning\n"
     "           (rolab keys [SECTION], e.g. rolab keys sensors.uwb; rolab keys --help)\n"
     "\n"
     "  help CMD the help of a command (the same as rolab CMD --help)\n"
     "\n"
     "run, replay, study, merge and render write one folder and print its path on stdout; table\n"
-    "prints its table, live its estimates, inspect its report, keys its list. rolab --version prints\n"
-    "the version, git revision and build.\n";
+    "prints its table, live its estimates, inspect its report, calibrate its profile (or its path\n"
+    "with --out), keys its list. rolab --version prints the version, git revision and build.\n";
 
-const std::vector<std::string> kCommands = {"run", "replay", "study", "merge", "live", "table", "render", "inspect", "keys"};
+const std::vector<std::string> kCommands = {"run", "replay", "study", "merge", "live", "table", "render", "inspect", "calibrate", "keys"};
 
 int dispatch(const std::string& cmd, const std::vector<std::string>& args) {
   if (cmd == "run") return rolab::tools::runCommand(args);
@@ -65,6 +68,7 @@ int dispatch(const std::string& cmd, const std::vector<std::string>& args) {
   if (cmd == "table") return rolab::tools::tableCommand(args);
   if (cmd == "render") return rolab::tools::renderCommand(args);
   if (cmd == "inspect") return rolab::tools::inspectCommand(args);
+  if (cmd == "calibrate") return rolab::tools::calibrateCommand(args);
   if (cmd == "keys") return rolab::tools::keysCommand(args);
   const auto near = rolab::closestMatch(cmd, kCommands);
   std::fprintf(stderr, "rolab: unknown command '%s'%s\n\n%s", cmd.c_str(),

@@ -9,6 +9,9 @@ add_dependencies(test_run_folders rolab)
 # rolab inspect on datasets rolab run writes, spoiled one quirk at a time, and on Plaza1.
 rolab_add_test(inspect_cli SOURCES test_inspect.cpp DEPS rolab::eval)
 add_dependencies(test_inspect_cli rolab)
+# rolab calibrate on a dataset with a known range scale, offset and drift.
+rolab_add_test(calibrate_cli SOURCES test_calibrate.cpp DEPS rolab::eval)
+add_dependencies(test_calibrate_cli rolab)
 rolab_add_test(bad_inputs SOURCES test_bad_inputs.cpp DEPS rolab::eval)
 add_dependencies(test_bad_inputs rolab)
 # A study as a Slurm job array (tools/slurm/) on a one-node cluster the test starts and stops: needs

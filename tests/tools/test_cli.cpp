@@ -226,7 +226,7 @@ TEST(CliLayer, VersionAndHelpOfACommand) {
   ASSERT_EQ(v.status, 0);
   EXPECT_TRUE(std::regex_match(v.out, std::regex(R"(rolab \d+\.\d+\.\d+ \(git ([0-9a-f]{12}(-modified)?|unknown), \w+ build\)\n)")))
       << v.out;
-  for (const char* cmd : {"run", "replay", "study", "merge", "live", "table", "render", "inspect", "keys"}) {
+  for (const char* cmd : {"run", "replay", "study", "merge", "live", "table", "render", "inspect", "calibrate", "keys"}) {
     const Result help = runCmd(std::string("help ") + cmd), own = runCmd(std::string(cmd) + " --help");
     EXPECT_EQ(help.status, 0) << cmd;
     EXPECT_EQ(help.out, own.out) << cmd;  // rolab help CMD is rolab CMD --help

@@ -1,0 +1,85 @@
+// `rolab calibrate` through the real binary: on a dataset `rolab run` writes with a known range
+// scale, offset and heading drift, the profile recovers each within 3 of its own reported σ; the
+// profile is what `rolab replay` then reads; bad input and an existing --out are refused.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <regex>
+#include <string>
+
+#include "tests/support/cli.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kRolab = std::string(ROLAB_BINARY_DIR) + "/bin/rolab";
+const std::string kScenario = std::string(ROLAB_SOURCE_DIR) + "/tests/tools/inspect.yaml";
+
+using rolab::test::ScratchDir;
+using Result = rolab::test::CommandResult;
+
+Result rolab(const std::string& args) { return rolab::test::runCommand(kRolab + " " + args); }
+
+/// The value and the "±S (1 sigma)" of `key:` in the profile text (σ NaN when absent).
+std::pair<double, double> valueAndSigma(const std::string& text, const std::string& key) {
+  std::smatch m;
+  const std::regex line("\\b" + key + ": ([-+0-9.eE]+)[^\\n]*?(±([-+0-9.eE]+) \\(1 sigma\\))?\\n");
+  if (!std::regex_search(text, m, line)) return {std::nan(""), std::nan("")};
+  return {std::stod(m[1]), m[3].matched ? std::stod(m[3]) : std::nan("")};
+}
+
+TEST(Calibrate, RecoversRangeScaleOffsetAndDriftWithinThreeOfItsSigma) {
+  // The sensor reads z = 1.07·h + 0.2: the correction h = s·z + o has s = 1/1.07, o = −0.2/1.07.
+  // The odometry reports 5 mrad/s more turn than the robot made: the drift state is +0.005.
+  ScratchDir tmp;
+  const fs::path run = tmp.path() / "run";
+  const Result r = rolab("run " + kScenario + " --quiet --no-video --no-plots --out " + run.string() +
+                         " --set sensors.uwb.scale=1.07 --set sensors.uwb.offset_m=0.2 --set odometry.heading_drift_radps=0.005");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const fs::path dataset = run / "dataset";
+  const Result c = rolab("calibrate " + dataset.string() + " --beacons-known");
+  ASSERT_EQ(c.status, 0) << c.err;
+  const auto [scale, s_sigma] = valueAndSigma(c.out, "scale");
+  const auto [offset, o_sigma] = valueAndSigma(c.out, "offset");
+  ASSERT_TRUE(std::isfinite(s_sigma) && std::isfinite(o_sigma)) << c.out;
+  EXPECT_NEAR(scale, 1.0 / 1.07, 3.0 * s_sigma) << c.out;
+  EXPECT_NEAR(offset, -0.2 / 1.07, 3.0 * o_sigma) << c.out;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(c.out, m, std::regex(R"(heading-rate drift: ([-+0-9.eE]+) rad/s, ±([-+0-9.eE]+) \(1 sigma\))")))
+      << c.out;
+  EXPECT_NEAR(std::stod(m[1]), 0.005, 3.0 * std::stod(m[2])) << c.out;
+  EXPECT_NE(c.out.find("estimate_heading_drift: true"), std::string::npos) << c.out;
+  // The range σ is the simulator's 0.1 m, within what 3000-odd residuals allow (and the model's
+  // small position errors): 10 %.
+  EXPECT_NEAR(valueAndSigma(c.out, "sigma_m").first, 0.1, 0.01) << c.out;
+
+  // Saved as the dataset's rolab.yaml, rolab replay reads it and says so.
+  const Result w = rolab("calibrate " + dataset.string() + " --beacons-known --out " + (dataset / "rolab.yaml").string());
+  ASSERT_EQ(w.status, 0) << w.err;
+  EXPECT_EQ(rolab::test::readBytes(dataset / "rolab.yaml"), c.out);
+  const Result again = rolab("calibrate " + dataset.string() + " --out " + (dataset / "rolab.yaml").string());
+  EXPECT_EQ(again.status, 2);
+  EXPECT_NE(again.err.find("exists; give --force"), std::string::npos) << again.err;
+  const fs::path replay = tmp.path() / "replay";
+  const Result p = rolab("replay " + dataset.string() + " --estimator ekf-loc --beacons-known --quiet --no-plots --out " +
+                         replay.string());
+  ASSERT_EQ(p.status, 0) << p.err;
+  EXPECT_NE(rolab::test::readBytes(replay / "replay.json").find("rolab.yaml"), std::string::npos);
+}
+
+TEST(Calibrate, BadInputIsRefusedAndNothingIsWritten) {
+  ScratchDir tmp;
+  const Result missing = rolab("calibrate " + (tmp.path() / "nothing").string() + " --out " + (tmp.path() / "p.yaml").string());
+  EXPECT_EQ(missing.status, 2);
+  EXPECT_FALSE(fs::exists(tmp.path() / "p.yaml"));
+  const Result bad_key = rolab("calibrate " + std::string(ROLAB_SOURCE_DIR) + "/tests/data/plaza1 --set smoother.robust_los=none");
+  EXPECT_EQ(bad_key.status, 2);
+  EXPECT_NE(bad_key.err.find("robust_loss"), std::string::npos) << bad_key.err;  // the suggestion
+  const Result help = rolab("help calibrate");
+  EXPECT_EQ(help.status, 0);
+  EXPECT_NE(help.out.find("usage: rolab calibrate"), std::string::npos);
+}
+
+}  // namespace
