@@ -336,6 +336,36 @@ double StreamSummary::gapTotal() const {
   return total;
 }
 
+HeadingCheck checkTruthHeading(const Dataset& ds) {
+  HeadingCheck h;
+  for (const GroundTruthRow& r : ds.gt) {
+    if (!r.has_theta) return h;
+  }
+  const std::vector<Stretch> stretches = movingStretches(ds.gt);
+  double c = 0.0, s = 0.0;
+  std::size_t opposite = 0;
+  for (const Stretch& st : stretches) {
+    const GroundTruthRow& a = ds.gt[st.a];
+    const GroundTruthRow& k = ds.gt[st.k];
+    const double travel = std::atan2(k.y - a.y, k.x - a.x);
+    const double heading = a.theta + 0.5 * wrapAngle(k.theta - a.theta);
+    const double diff = wrapAngle(heading - travel);
+    c += std::cos(diff);
+    s += std::sin(diff);
+    opposite += std::abs(diff) > 0.5 * kPi ? 1 : 0;
+  }
+  h.stretches = stretches.size();
+  if (!stretches.empty()) {
+    const double n = static_cast<double>(stretches.size());
+    const double rbar = std::hypot(c, s) / n;
+    h.mean_diff_rad = std::atan2(s, c);
+    h.circular_std_rad = rbar > 0.0 ? std::sqrt(-2.0 * std::log(std::min(rbar, 1.0))) : kNaN;
+    h.mean_diff_se_rad = h.circular_std_rad / std::sqrt(n);
+    h.share_opposite = static_cast<double>(opposite) / n;
+  }
+  return h;
+}
+
 DatasetInspection inspectDataset(const Dataset& ds, const InspectionOptions& options) {
   DatasetInspection out;
   Findings found;
@@ -435,7 +465,9 @@ DatasetInspection inspectDataset(const Dataset& ds, const InspectionOptions& opt
   EstimatorInit init;
   init.time_s = kNaN;
   const std::vector<std::string> start_notes = startOnDataset(init, ds, known);
-  out.has_truth = !ds.gt.empty() && start_notes.empty();
+  // The start took the truth's time exactly when it used the truth (startOnDataset); its other
+  // note, a heading off its travel, is this inspection's own truth_heading finding.
+  out.has_truth = !ds.gt.empty() && init.time_s == ds.gt.front().time_s;
   out.truth_has_heading =
       out.has_truth && std::all_of(ds.gt.begin(), ds.gt.end(), [](const GroundTruthRow& r) { return r.has_theta; });
   const TruthTrack truth(out.has_truth ? ds.gt : std::vector<GroundTruthRow>{});
@@ -535,31 +567,7 @@ DatasetInspection inspectDataset(const Dataset& ds, const InspectionOptions& opt
   for (auto& [id, s] : beacons) out.beacons.push_back(s);
 
   // Heading against the direction of travel.
-  if (out.truth_has_heading) {
-    const std::vector<Stretch> stretches = movingStretches(ds.gt);
-    double c = 0.0, s = 0.0;
-    std::size_t opposite = 0;
-    for (const Stretch& st : stretches) {
-      const GroundTruthRow& a = ds.gt[st.a];
-      const GroundTruthRow& k = ds.gt[st.k];
-      const double travel = std::atan2(k.y - a.y, k.x - a.x);
-      const double heading = a.theta + 0.5 * wrapAngle(k.theta - a.theta);
-      const double diff = wrapAngle(heading - travel);
-      c += std::cos(diff);
-      s += std::sin(diff);
-      opposite += std::abs(diff) > 0.5 * kPi ? 1 : 0;
-    }
-    HeadingCheck& h = out.heading;
-    h.stretches = stretches.size();
-    if (!stretches.empty()) {
-      const double n = static_cast<double>(stretches.size());
-      const double rbar = std::hypot(c, s) / n;
-      h.mean_diff_rad = std::atan2(s, c);
-      h.circular_std_rad = rbar > 0.0 ? std::sqrt(-2.0 * std::log(std::min(rbar, 1.0))) : kNaN;
-      h.mean_diff_se_rad = h.circular_std_rad / std::sqrt(n);
-      h.share_opposite = static_cast<double>(opposite) / n;
-    }
-  }
+  if (out.truth_has_heading) out.heading = checkTruthHeading(ds);
 
   // Odometry against the truth.
   if (out.has_truth) {
@@ -806,7 +814,9 @@ DatasetInspection inspectDataset(const Dataset& ds, const InspectionOptions& opt
   if (ds.gt.empty()) {
     found.info("no_truth", "no ground truth: the range error, heading and odometry checks need it");
   }
-  for (const std::string& note : start_notes) found.warn("truth_not_overlapping", note, "check the time stamps of GT.txt");
+  if (!ds.gt.empty() && !out.has_truth) {
+    for (const std::string& note : start_notes) found.warn("truth_not_overlapping", note, "check the time stamps of GT.txt");
+  }
   if (out.has_truth && !out.truth_has_heading) {
     found.info("truth_positions_only",
                "the ground truth has positions only: the heading check and the turn-rate bias need headings");

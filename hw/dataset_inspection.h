@@ -170,6 +170,11 @@ struct OdometryCheck {
   double distance_scale_se = kNaN;
 };
 
+/// The heading check alone (see the header's definition): empty (0 stretches) when a GT row has no
+/// heading. rolab replay uses it to start from the direction of travel when the truth's heading is
+/// off by a near-constant angle.
+HeadingCheck checkTruthHeading(const Dataset& ds);
+
 /// Path errors of the dead-reckoned path, as the caller's scorer computes them.
 struct PathErrors {
   std::size_t pairs = 0;

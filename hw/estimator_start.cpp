@@ -1,5 +1,7 @@
 #include "hw/estimator_start.h"
 
+#include "hw/dataset_inspection.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -46,7 +48,18 @@ std::vector<std::string> startOnDataset(EstimatorInit& init, const Dataset& ds, 
   if (truth_usable) {
     init.time_s = ds.gt.front().time_s;
     Pose2 p0(ds.gt.front().x, ds.gt.front().y, ds.gt.front().theta);
-    if (!ds.gt.front().has_theta) {
+    const bool off = truthHeadingIsOff(ds);
+    if (off) {
+      const HeadingCheck h = checkTruthHeading(ds);
+      char text[400];
+      std::snprintf(text, sizeof text,
+                    "the ground truth's heading differs from its own direction of travel by %.3f rad on average "
+                    "(circular std %.3f rad over %zu moving stretches): the estimator starts from the direction "
+                    "of travel of the first 0.3 m instead, and the truth's headings are taken from its travel",
+                    h.mean_diff_rad, h.circular_std_rad, h.stretches);
+      notes.emplace_back(text);
+    }
+    if (!ds.gt.front().has_theta || off) {
       // Position-only truth: take the heading of the first 0.3 m of true motion.
       for (const auto& r : ds.gt) {
         const Vec2 d(r.x - p0.x, r.y - p0.y);
@@ -63,6 +76,13 @@ std::vector<std::string> startOnDataset(EstimatorInit& init, const Dataset& ds, 
     startBareTag(init, surveyed);
   }
   return notes;
+}
+
+bool truthHeadingIsOff(const Dataset& ds) {
+  const HeadingCheck h = checkTruthHeading(ds);
+  // Near-constant: the differences cluster (circular std under 0.5 rad) around a mean beyond the
+  // inspection's warning threshold; a handful of stretches says nothing.
+  return h.stretches >= 10 && std::abs(h.mean_diff_rad) > kHeadingWarnRad && h.circular_std_rad < 0.5;
 }
 
 }  // namespace rolab::hw

@@ -26,6 +26,15 @@ void startBareTag(EstimatorInit& init, const std::vector<KnownBeacon>& surveyed)
 /// Ground truth whose time span does not overlap the odometry's (or, without odometry, the
 /// ranges') is not used for the start: the estimator starts as without truth, and the returned
 /// notes (one sentence each, for the run's diagnostics) say so. Empty when nothing needs saying.
+///  When the truth's heading is off its own direction of travel by a near-constant angle
+///  (truthHeadingIsOff), the start heading is that of the first 0.3 m of true motion too, and a note
+///  says so.
 std::vector<std::string> startOnDataset(EstimatorInit& init, const Dataset& ds, const std::vector<KnownBeacon>& surveyed);
+
+/// The truth has headings, and they differ from its direction of travel (hw::checkTruthHeading) by a
+/// mean beyond 0.1 rad with a circular std under 0.5 rad over at least 10 moving stretches: a
+/// heading convention or mounting off by a constant (π: a reversed axis). rolab replay then scores
+/// against headings from travel (hw::headingsFromTravel).
+bool truthHeadingIsOff(const Dataset& ds);
 
 }  // namespace rolab::hw

@@ -155,6 +155,9 @@ const char* kReplayHelpTemplate =
     "The estimator starts at the first pose of GT.txt when the folder has ground truth (for position-only\n"
     "truth, the heading is that of the first 0.3 m of true motion), else at the origin; this fixes the map\n"
     "frame, so unaligned errors are meaningful. Aligned errors (best rigid 2-D fit) are reported beside them.\n"
+    "When GT.txt's heading differs from its own direction of travel by a near-constant angle (mean beyond\n"
+    "0.1 rad, circular std under 0.5 rad: a convention off by pi, say), the replay says so, starts from the\n"
+    "direction of travel and scores headings against it.\n"
     "\n"
     "  --estimator NAME  one of: @NAMES@\n"
     "  --beacons-known   give the surveyed beacon positions (TL.txt) to the estimator\n"
@@ -392,10 +395,17 @@ int replayCommand(const std::vector<std::string>& argv) {
     std::vector<eval::TimedPose> gt;
     // Position-only truth gets the direction of travel as its heading (said in truth.tum), so that
     // heading errors and pose NEES mean something; a heading of 0 throughout did not.
-    const std::vector<double> heading = hw::headingsFromTravel(ds.gt);
+    // A truth heading off its own travel by a constant is replaced by the travel direction too
+    // (startOnDataset says so in its notes).
+    const bool heading_off = hw::truthHeadingIsOff(ds);
+    std::vector<hw::GroundTruthRow> gt_rows = ds.gt;
+    if (heading_off) {
+      for (auto& r : gt_rows) r.has_theta = false;
+    }
+    const std::vector<double> heading = hw::headingsFromTravel(gt_rows);
     bool position_only = false;
-    for (std::size_t i = 0; i < ds.gt.size(); ++i) {
-      const auto& r = ds.gt[i];
+    for (std::size_t i = 0; i < gt_rows.size(); ++i) {
+      const auto& r = gt_rows[i];
       position_only = position_only || !r.has_theta;
       gt.push_back({r.time_s, Pose2(r.x, r.y, heading[i])});
     }
@@ -445,7 +455,9 @@ int replayCommand(const std::vector<std::string>& argv) {
       };
     }
     truth.beacons = tl;
-    if (position_only)
+    if (heading_off)
+      truth.tum_note = "heading: the direction of travel (the ground truth's own heading is off it by a constant), hw::headingsFromTravel";
+    else if (position_only)
       truth.tum_note = "heading: the direction of travel (the ground truth has positions only), hw::headingsFromTravel";
 
     PipelineOptions opt;

@@ -4,7 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <regex>
 #include <string>
 
@@ -80,6 +83,46 @@ TEST(Calibrate, BadInputIsRefusedAndNothingIsWritten) {
   const Result help = rolab("help calibrate");
   EXPECT_EQ(help.status, 0);
   EXPECT_NE(help.out.find("usage: rolab calibrate"), std::string::npos);
+}
+
+/// ATE of `rolab replay DATASET --estimator ekf-loc --beacons-known` and its stderr.
+std::pair<double, std::string> replayAte(const fs::path& dataset, const fs::path& out) {
+  const Result r = rolab("replay " + dataset.string() + " --estimator ekf-loc --beacons-known --no-plots --json --out " + out.string());
+  EXPECT_EQ(r.status, 0) << r.err;
+  std::smatch m;
+  if (!std::regex_search(r.out, m, std::regex(R"("ate_rmse_m": ([-+0-9.eE]+))"))) return {std::nan(""), r.err};
+  return {std::stod(m[1]), r.err};
+}
+
+TEST(ReplayStart, ATruthHeadingOffByPiIsSaidAndTheStartIsTheDirectionOfTravel) {
+  // The truth's heading column turned by π (a reversed convention): the replay says so, starts from
+  // the direction of travel and ends as on the clean dataset (within 20 %, the issue's bound); the
+  // clean dataset gets no such note.
+  ScratchDir tmp;
+  const fs::path run = tmp.path() / "run";
+  ASSERT_EQ(rolab("run " + kScenario + " --quiet --no-video --no-plots --out " + run.string()).status, 0);
+  const auto [clean, clean_err] = replayAte(run / "dataset", tmp.path() / "clean");
+  EXPECT_EQ(clean_err.find("direction of travel by"), std::string::npos) << clean_err;
+  const fs::path gt = run / "dataset" / "GT.txt";
+  std::istringstream in(rolab::test::readBytes(gt));
+  std::string flipped;
+  for (std::string line; std::getline(in, line);) {
+    if (line.empty() || line[0] == '#') {
+      flipped += line + "\n";
+      continue;
+    }
+    std::istringstream f(line);
+    double t, x, y, th;
+    f >> t >> x >> y >> th;
+    char row[160];
+    std::snprintf(row, sizeof row, "%.9f %.9g %.9g %.9g\n", t, x, y, th + M_PI);
+    flipped += row;
+  }
+  std::ofstream(gt, std::ios::binary) << flipped;
+  const auto [ate, err] = replayAte(run / "dataset", tmp.path() / "flipped");
+  EXPECT_NE(err.find("differs from its own direction of travel by"), std::string::npos) << err;
+  EXPECT_LT(ate, 1.2 * clean) << err;
+  EXPECT_NE(rolab::test::readBytes(tmp.path() / "flipped" / "truth.tum").find("off it by a constant"), std::string::npos);
 }
 
 }  // namespace
