@@ -4,8 +4,10 @@
 set(bench_libs_range_model rolab::estimator Ceres::ceres)
 set(bench_libs_ekf rolab::estimator)
 set(bench_libs_rbpf rolab::estimator)
+# The smoother's Plaza1 case reads the dataset (hw) with the replay's options (scenarios).
+set(bench_libs_smoother rolab::estimator rolab::hw rolab::scenarios)
 set(bench_libs_render rolab::render rolab::render_draw)  # the drawing code itself, not the plugin
-foreach(b sim render range_model ekf rbpf scenarios)
+foreach(b sim render range_model ekf rbpf smoother scenarios)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_${b}.cpp)
     add_executable(bench_${b} bench_${b}.cpp)
     if(DEFINED bench_libs_${b})
@@ -15,6 +17,9 @@ foreach(b sim render range_model ekf rbpf scenarios)
     endif()
   endif()
 endforeach()
+if(TARGET bench_smoother)
+  target_compile_definitions(bench_smoother PRIVATE ROLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
 
 # Peak memory of a 1000-particle, 50-beacon RBPF run, copy-on-write maps against deep copies.
 add_executable(rbpf_memory rbpf_memory.cpp)

@@ -1,14 +1,17 @@
 #!/usr/bin/python3
 """Scaling of rolab's estimators, from the Google Benchmark suites.
 
-Runs bench_ekf and bench_rbpf (Release builds give meaningful numbers) with --benchmark_format=json,
-keeps the series below, fits the exponent k of t = c·N^k by least squares on log t against log N,
-and prints a Markdown table of the times and the fitted exponents:
+Runs bench_ekf, bench_rbpf and bench_smoother (Release builds give meaningful numbers) with
+--benchmark_format=json, keeps the series below, fits the exponent k of t = c·N^k by least squares on
+log t against log N, and prints a Markdown table of the times and the fitted exponents:
 
   EKF-SLAM step against beacons in the state (10..200)   expected: k <= 2 (O(n^2) Joseph update)
   RBPF step against particles (10..1000), 20 beacons     expected: k ~ 1
   RBPF step against beacons (5..200), 100 particles      (an O(N·M) estimate pass and map copies)
   systematic resampling against particles (100..10000)   expected: k ~ 1
+  smoother batch solve (finish()) against poses (1000..100000)   expected: k ~ 1 (sparse solver)
+  fixed-lag smoother step against the window (5..60 s)   (listed as skipped while the estimator
+                                                          smoother-fixed-lag is not in the build)
 
 Times are CPU times of the benchmarking thread (every series runs on one thread), which a shared,
 loaded machine disturbs less than wall time; with --repetitions R > 1 the median of R runs.
@@ -33,7 +36,12 @@ SERIES = [
     ("bench_rbpf", "BM_RbpfStepParticles", "RBPF step, 20 beacons", "particles", "~ 1", lambda k: 0.85 <= k <= 1.15),
     ("bench_rbpf", "BM_RbpfStepBeacons", "RBPF step, 100 particles", "beacons", "", None),
     ("bench_rbpf", "BM_SystematicResample", "systematic resampling", "particles", "~ 1", lambda k: 0.85 <= k <= 1.15),
+    ("bench_smoother", "BM_SmootherBatchPoses", "smoother batch solve", "poses", "~ 1", lambda k: 0.8 <= k <= 1.3),
+    ("bench_smoother", "BM_SmootherFixedLagStep", "fixed-lag smoother step", "window_s", "", None),
 ]
+# Families whose benchmark skips itself (SkipWithError) when what it measures is not in the build:
+# reported as skipped, not as a failure.
+SKIPPABLE = {"BM_SmootherFixedLagStep"}
 UNIT_US = {"ns": 1e-3, "us": 1.0, "ms": 1e3, "s": 1e6}
 NAME = re.compile(r"^(BM_\w+?)/(\w+):(\d+)(?:/|$)")
 
@@ -55,7 +63,7 @@ def points(report, family, repetitions):
     result = {}
     for b in report.get("benchmarks", []):
         m = NAME.match(b.get("run_name", b["name"]))
-        if not m or m.group(1) != family:
+        if not m or m.group(1) != family or b.get("error_occurred"):
             continue
         if b.get("run_type") == "aggregate" and b.get("aggregate_name") != want:
             continue
@@ -65,6 +73,15 @@ def points(report, family, repetitions):
         per_range = b.get("per_range")  # a rate inverted: seconds per range
         result[int(m.group(3))] = (b["cpu_time"] * scale, per_range * 1e6 if per_range is not None else None)
     return result
+
+
+def skip_message(report, family):
+    """The message of a family whose benchmarks all skipped themselves, else None."""
+    for b in report.get("benchmarks", []):
+        m = NAME.match(b.get("run_name", b["name"]))
+        if m and m.group(1) == family and b.get("error_occurred"):
+            return b.get("error_message", "")
+    return None
 
 
 def big_o(report, family):
@@ -84,6 +101,8 @@ def slope(ns, ts):
 def fmt_us(t):
     if t is None or not math.isfinite(t):
         return "–"
+    if t >= 1e6:
+        return f"{t / 1e6:.2f} s"
     if t >= 1000.0:
         return f"{t / 1000.0:.2f} ms"
     if t >= 1.0:
@@ -93,7 +112,7 @@ def fmt_us(t):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--bin", default="build/bin", help="folder with bench_ekf and bench_rbpf (default build/bin)")
+    ap.add_argument("--bin", default="build/bin", help="folder with bench_ekf, bench_rbpf and bench_smoother (default build/bin)")
     ap.add_argument("--min-time", type=float, default=None, help="--benchmark_min_time per benchmark [s]")
     ap.add_argument("--repetitions", type=int, default=1, help="runs per benchmark; the median is used")
     ap.add_argument("--json-in", action="append", default=[],
@@ -127,7 +146,7 @@ def main():
     ctx = next(iter(reports.values())).get("context", {})
     if ctx:
         print(f"Machine: {ctx.get('num_cpus', '?')} CPUs at {ctx.get('mhz_per_cpu', '?')} MHz, load average "
-              f"{', '.join(f'{x:.2f}' for x in ctx.get('load_avg', []))}; times are CPU times per step"
+              f"{', '.join(f'{x:.2f}' for x in ctx.get('load_avg', []))}; times are CPU times per step (per solve for the batch smoother)"
               + (f", median of {args.repetitions} runs" if args.repetitions > 1 else "") + ".\n")
     print("| series | N | time per step | per range | fitted exponent k (all N) | k (upper half) | benchmark's fit | expected |")
     print("|---|---|---:|---:|---:|---:|---|---|")
@@ -135,7 +154,11 @@ def main():
     for binary, family, label, nname, expected, check in SERIES:
         pts = points(reports[binary], family, args.repetitions)
         if not pts:
-            failures.append(f"{family}: no results")
+            skipped = skip_message(reports[binary], family) if family in SKIPPABLE else None
+            if skipped is not None:
+                print(f"| {label} | skipped: {skipped} | | | | | | {expected} |")
+            else:
+                failures.append(f"{family}: no results")
             continue
         ns = sorted(pts)
         ts = [pts[n][0] for n in ns]
