@@ -28,8 +28,10 @@
 // "smoother-fixed-lag" with smoother.window_s = T, after 2·T seconds of frames (the window full),
 // the frames continuing the drive;
 // skipped with a message while that estimator is not registered (estimator/registry.h).
+// Besides Google Benchmark's flags, --set KEY=VALUE (repeatable) sets an estimator key for every
+// series, as `rolab replay --set` does (e.g. smoother.noise_rounds=1 to see what a round costs).
 //   build/bin/bench_smoother
-//   build/bin/bench_smoother --benchmark_filter=Plaza1
+//   build/bin/bench_smoother --benchmark_filter=Plaza1 --set smoother.covariance=false
 #include <benchmark/benchmark.h>
 #include <sys/resource.h>
 
@@ -37,6 +39,8 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
+#include <exception>
 #include <memory>
 #include <string>
 #include <vector>
@@ -111,13 +115,27 @@ class SyntheticDrive {
   std::size_t k_ = 0;
 };
 
-/// The options of `rolab replay --estimator NAME` with `overrides`, and the drive's range σ.
-EstimatorSpec driveSpec(const std::string& name, const scenarios::Overrides& overrides = {}) {
-  scenarios::Overrides all{"range.sigma_m=" + std::to_string(kDriveRangeSigma_m)};
-  all.insert(all.end(), overrides.begin(), overrides.end());
+/// The command line's --set overrides (main()), applied after every series' own.
+scenarios::Overrides& extraOverrides() {
+  static scenarios::Overrides overrides;
+  return overrides;
+}
+
+/// The options of `rolab replay --estimator NAME --set ...` with `overrides` and the command line's
+/// --set (beacons unknown).
+EstimatorSpec replaySpec(const std::string& name, const scenarios::Overrides& overrides) {
+  scenarios::Overrides all = overrides;
+  all.insert(all.end(), extraOverrides().begin(), extraOverrides().end());
   EstimatorSpec spec = scenarios::replayOptions(name, {}, all).estimator;
   spec.beacons_known = false;
   return spec;
+}
+
+/// replaySpec with the drive's range σ.
+EstimatorSpec driveSpec(const std::string& name, const scenarios::Overrides& overrides = {}) {
+  scenarios::Overrides all{"range.sigma_m=" + std::to_string(kDriveRangeSigma_m)};
+  all.insert(all.end(), overrides.begin(), overrides.end());
+  return replaySpec(name, all);
 }
 
 /// Process CPU time [s], user + system, of every thread.
@@ -194,8 +212,7 @@ void BM_SmootherPlaza1(benchmark::State& state) {
   std::vector<Frame> frames;
   hw::DatasetSource source(ds);
   while (auto f = source.next()) frames.push_back(std::move(*f));
-  EstimatorSpec spec = scenarios::replayOptions("smoother", {}, {}).estimator;
-  spec.beacons_known = false;
+  const EstimatorSpec spec = replaySpec("smoother", {});
   timeFinish(
       state,
       [&] {
@@ -230,4 +247,30 @@ BENCHMARK(BM_SmootherFixedLagStep)->ArgName("window_s")->ArgsProduct({{5, 10, 30
 
 }  // namespace
 
-BENCHMARK_MAIN();
+// Google Benchmark's flags, plus --set KEY=VALUE (repeatable): an estimator key, as `rolab replay
+// --set` takes it, applied to the smoother of every series (for profiling: e.g. --set
+// smoother.noise_rounds=1, --set smoother.covariance=false).
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--set" && i + 1 < argc) {
+      extraOverrides().push_back(argv[++i]);
+    } else if (arg.rfind("--set=", 0) == 0) {
+      extraOverrides().push_back(arg.substr(6));
+    } else {
+      std::fprintf(stderr, "bench_smoother: unknown argument '%s' (Google Benchmark's flags, or --set KEY=VALUE)\n",
+                   arg.c_str());
+      return 2;
+    }
+  }
+  try {
+    (void)replaySpec("smoother", {});  // a bad --set fails here, before any benchmark (positions: its order)
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_smoother: %s\n", e.what());
+    return 2;
+  }
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
