@@ -15,8 +15,9 @@
 // with the start) with the timer paused; the timed part is finish() alone (feeding also runs the
 // online first-guess filter, which is not the batch solve). finish() includes the first-guess
 // filter's finish, the problem layout, every Ceres solve of the noise rounds and restarts, and the
-// marginals. Counters: poses, iterations (Levenberg–Marquardt, all solves), solves, solve_ms and
-// covariance_ms (the Smoother's own split of the time: SmootherReport). The sparse solver over a
+// marginals. Counters (SmootherReport of the last run): poses, lm_iterations (Levenberg–Marquardt
+// iterations, all solves), solves, restarted, solve_ms and covariance_ms (the Smoother's own split
+// of the wall time), cpu_s (as for Plaza1). The sparse solver over a
 // banded problem should make the time linear in N (scaling.py fits k).
 //
 // BM_SmootherPlaza1: tests/data/plaza1 read and replayed as `rolab replay tests/data/plaza1
@@ -169,7 +170,7 @@ void timeFinish(benchmark::State& state, Make&& make, const std::vector<Frame>& 
     state.ResumeTiming();
   }
   state.counters["poses"] = last.poses;
-  state.counters["iterations"] = last.iterations;
+  state.counters["lm_iterations"] = last.iterations;  // not "iterations": the JSON has Google Benchmark's own
   state.counters["solves"] = last.solves;
   state.counters["solve_ms"] = last.solve_ms;
   state.counters["covariance_ms"] = last.covariance_ms;
