@@ -17,13 +17,15 @@
 // filter's finish, the problem layout, every Ceres solve of the noise rounds and restarts, and the
 // marginals. Counters (SmootherReport of the last run): poses, lm_iterations (Levenberg–Marquardt
 // iterations, all solves), solves, restarted, solve_ms and covariance_ms (the Smoother's own split
-// of the wall time), cpu_s (as for Plaza1). The sparse solver over a
+// of the wall time), cpu_s (as for Plaza1), beacons (placed) and beacon_rms_m (their RMS error
+// against the true positions: a check that the timed solve found the map). The sparse solver over a
 // banded problem should make the time linear in N (scaling.py fits k).
 //
 // BM_SmootherPlaza1: tests/data/plaza1 read and replayed as `rolab replay tests/data/plaza1
 // --estimator smoother` does (hw::readDataset, hw::startOnDataset, hw::DatasetSource, the options
 // of scenarios::replayOptions, beacons unknown); the timed part is finish(). Counter cpu_s: the
-// process CPU time (getrusage, user + system) of finish(), the figure issue 16 asks to be <= 2 s.
+// process CPU time (getrusage, user + system) of finish(), the figure issue 16 asks to be <= 2 s;
+// beacons and beacon_rms_m against the surveyed positions (TL.txt).
 //
 // BM_SmootherFixedLagStep/window_s:T: process() of one frame of the synthetic drive through
 // "smoother-fixed-lag" with smoother.window_s = T, after 2·T seconds of frames (the window full),
@@ -149,9 +151,11 @@ double processCpuSeconds() {
 
 /// Times finish() of a Smoother made by `make` and fed `frames` (feeding untimed), once per
 /// iteration; sets the SmootherReport counters and cpu_s (process CPU time of one finish()).
+/// Returns the last run's estimate after finish().
 template <class Make>
-void timeFinish(benchmark::State& state, Make&& make, const std::vector<Frame>& frames) {
+Estimate timeFinish(benchmark::State& state, Make&& make, const std::vector<Frame>& frames) {
   SmootherReport last;
+  Estimate estimate;
   double cpu_s = 0.0;
   std::int64_t runs = 0;
   for (auto _ : state) {
@@ -165,6 +169,7 @@ void timeFinish(benchmark::State& state, Make&& make, const std::vector<Frame>& 
     benchmark::DoNotOptimize(revised);
     state.PauseTiming();
     last = sm->solveReport();
+    estimate = sm->estimate();
     ++runs;
     sm.reset();  // the smoother and its problem freed untimed
     state.ResumeTiming();
@@ -177,6 +182,23 @@ void timeFinish(benchmark::State& state, Make&& make, const std::vector<Frame>& 
   state.counters["restarted"] = last.restarted ? 1.0 : 0.0;
   state.counters["cpu_s"] = runs > 0 ? cpu_s / static_cast<double>(runs) : 0.0;
   if (!last.converged) state.SetLabel("last solve not converged: " + last.message);
+  return estimate;
+}
+
+/// Counters beacons (placed) and beacon_rms_m (RMS error of those `truth` has; no alignment, the
+/// start pose fixes the map frame): that the timed solve found the map.
+void beaconCounters(benchmark::State& state, const Estimate& e, const std::vector<KnownBeacon>& truth) {
+  double sq = 0.0;
+  std::size_t n = 0;
+  for (const BeaconEstimate& b : e.beacons) {
+    for (const KnownBeacon& t : truth) {
+      if (t.id != b.id) continue;
+      sq += (b.mean - t.position).squaredNorm();
+      ++n;
+    }
+  }
+  state.counters["beacons"] = static_cast<double>(e.beacons.size());
+  state.counters["beacon_rms_m"] = n > 0 ? std::sqrt(sq / static_cast<double>(n)) : std::nan("");
 }
 
 void BM_SmootherBatchPoses(benchmark::State& state) {
@@ -186,7 +208,7 @@ void BM_SmootherBatchPoses(benchmark::State& state) {
   frames.reserve(poses - 1);
   for (std::size_t k = 1; k < poses; ++k) frames.push_back(drive.next());
   const EstimatorSpec spec = driveSpec("smoother");
-  timeFinish(
+  const Estimate e = timeFinish(
       state,
       [&] {
         auto sm = std::make_unique<Smoother>(spec);
@@ -195,6 +217,7 @@ void BM_SmootherBatchPoses(benchmark::State& state) {
       },
       frames);
   state.SetComplexityN(static_cast<int64_t>(poses));
+  beaconCounters(state, e, spiralBeacons(kBeacons));
 }
 BENCHMARK(BM_SmootherBatchPoses)
     ->ArgName("poses")
@@ -214,7 +237,7 @@ void BM_SmootherPlaza1(benchmark::State& state) {
   hw::DatasetSource source(ds);
   while (auto f = source.next()) frames.push_back(std::move(*f));
   const EstimatorSpec spec = replaySpec("smoother", {});
-  timeFinish(
+  const Estimate e = timeFinish(
       state,
       [&] {
         auto sm = std::make_unique<Smoother>(spec);
@@ -223,6 +246,7 @@ void BM_SmootherPlaza1(benchmark::State& state) {
       },
       frames);
   state.counters["frames"] = static_cast<double>(frames.size());
+  beaconCounters(state, e, tl);  // against the surveyed positions (TL.txt)
 }
 BENCHMARK(BM_SmootherPlaza1)->Unit(benchmark::kMillisecond);
 
