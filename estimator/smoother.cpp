@@ -437,7 +437,7 @@ MatX inverseOn(const Marginals& M, const std::vector<int>& cols) {
 
 /// Builds the problem on `s`'s values, solves it in place and fills the costs and residuals.
 void solve(Solution& s, const Layout& L, const EstimatorInit& init, const EstimatorSpec& spec,
-           const Noise& noise, bool beacons_known, bool with_covariance) {
+           const Noise& noise, bool beacons_known, bool with_covariance, bool minimize = true) {
   const SmootherOptions& o = spec.smoother;
   ceres::Problem::Options popt;
   popt.loss_function_ownership = ceres::TAKE_OWNERSHIP;
@@ -603,15 +603,20 @@ void solve(Solution& s, const Layout& L, const EstimatorInit& init, const Estima
   sopt.gradient_tolerance = 1e-12;
   sopt.parameter_tolerance = 1e-10;
   sopt.logging_type = ceres::SILENT;
-  ceres::Solver::Summary summary;
-  ceres::Solve(sopt, &problem, &summary);
-  s.initial_cost = 2.0 * summary.initial_cost;
-  s.cost = 2.0 * summary.final_cost;
-  s.iterations += static_cast<int>(summary.iterations.size());
-  s.converged = summary.termination_type == ceres::CONVERGENCE;
-  s.message = summary.BriefReport();
-  const int terms = problem.NumResidualBlocks();
-  (void)terms;
+  if (minimize) {
+    ceres::Solver::Summary summary;
+    ceres::Solve(sopt, &problem, &summary);
+    s.initial_cost = 2.0 * summary.initial_cost;
+    s.cost = 2.0 * summary.final_cost;
+    s.iterations += static_cast<int>(summary.iterations.size());
+    s.converged = summary.termination_type == ceres::CONVERGENCE;
+    s.message = summary.BriefReport();
+  } else {
+    // At a solution already (the marginals' pass): the problem is only evaluated.
+    double cost = 0.0;
+    problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost, nullptr, nullptr, nullptr);
+    s.cost = 2.0 * cost;
+  }
   s.expected_cost = std::max(1.0, expected - estimated);
 
   // Residuals [m] of the range terms at the solution, and how many lie beyond the loss's bend.
@@ -1018,12 +1023,10 @@ std::optional<std::vector<RevisedPose>> Smoother::finish() {
   }
   report_.solve_ms = nowMs() - t0;
   if (o.covariance) {
-    // The marginals at the kept solution: one more solve from it (it stops at once) keeps its
-    // problem for ceres::Covariance.
+    // The marginals at the kept solution, under the noise fitted last (the problem is built again
+    // with it and evaluated, not minimized: the fit moved σ by less than its settling test).
     const double t1 = nowMs();
-    const int iterations = best.iterations;
-    solve(best, L, init_, spec_, noise, beacons_known, true);
-    best.iterations = iterations;
+    solve(best, L, init_, spec_, noise, beacons_known, true, false);
     report_.covariance_ms = nowMs() - t1;
   }
 
