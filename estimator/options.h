@@ -180,7 +180,7 @@ enum class SmootherSolver : std::uint8_t {
   kSparseSchur,           ///< "sparse-schur": beacons eliminated first
 };
 
-/// Options of the batch smoother "smoother" (key smoother). Noise models are the EKF family's:
+/// Options of the batch smoother "smoother" and of "smoother-fixed-lag" (key smoother). Noise models are the EKF family's:
 /// range.sigma_m (the start value when estimate_range_noise), range.scale/offset (start values and
 /// prior means of the calibration), motion.* (the odometry factors), slam.b2b_sigma_m.
 struct SmootherOptions {
@@ -219,6 +219,10 @@ struct SmootherOptions {
   int max_iterations = 200;            ///< per solve, >= 1
   double max_solver_time_s = 60.0;     ///< [s] per solve, > 0
   bool covariance = true;              ///< marginal covariances of the final poses and beacons
+  // smoother-fixed-lag only (smoother_fixed_lag.h):
+  double window_s = 30.0;              ///< [s] poses older than this before the newest are marginalized, > 0
+  int solve_every_n_frames = 1;        ///< a window solve every this many frames, >= 1
+  int iterations_per_step = 3;         ///< Levenberg–Marquardt iterations per window solve, >= 1
 };
 
 /// One estimator to run: a registered name and its options.

@@ -8,6 +8,7 @@
 #include "estimator/ekf_slam.h"
 #include "estimator/rbpf_slam.h"
 #include "estimator/smoother.h"
+#include "estimator/smoother_fixed_lag.h"
 
 namespace rolab {
 
@@ -25,6 +26,11 @@ std::unique_ptr<Estimator> makeEstimator(const EstimatorSpec& spec) {
   if (spec.name == "smoother") {
     if (spec.smoother.init_filter == "smoother") throw std::invalid_argument("smoother.init_filter cannot be the smoother itself");
     return std::make_unique<Smoother>(spec);
+  }
+  if (spec.name == "smoother-fixed-lag") {
+    if (spec.smoother.init_filter == "smoother" || spec.smoother.init_filter == "smoother-fixed-lag")
+      throw std::invalid_argument("smoother.init_filter must name a filter, not a smoother");
+    return std::make_unique<SmootherFixedLag>(spec);
   }
   if (spec.name == "rbpf") return std::make_unique<RbpfSlam>(spec.ekf, spec.rbpf, label);
   throw std::invalid_argument("unknown estimator '" + spec.name + "'");

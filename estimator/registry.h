@@ -19,7 +19,7 @@ std::unique_ptr<Estimator> makeEstimator(const EstimatorSpec& spec);
 inline const std::vector<std::string>& estimatorNames() {
   static const std::vector<std::string> names{"ekf-loc",          "ekf-slam", "ekf-slam-b2b",
                                               "ekf-improved-map", "ekf-mds",  "rbpf",
-                                              "smoother"};
+                                              "smoother", "smoother-fixed-lag"};
   return names;
 }
 

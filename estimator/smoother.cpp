@@ -23,6 +23,7 @@
 #include "estimator/robust_loss.h"
 #include "estimator/sensor_bias.h"
 #include "estimator/smoother_factors.h"
+#include "estimator/smoother_internal.h"
 
 namespace rolab {
 namespace {
@@ -37,6 +38,11 @@ double nowMs() {
   using namespace std::chrono;
   return duration<double, std::milli>(steady_clock::now().time_since_epoch()).count();
 }
+
+}  // namespace
+
+// Shared with the fixed-lag smoother (smoother_internal.h).
+namespace smoother_detail {
 
 /// U with Uᵀ U = Σ⁻¹ (Σ symmetrized; a tiny diagonal keeps an ill-conditioned Σ invertible).
 Mat3 sqrtInformation(const Mat3& cov) {
@@ -71,6 +77,11 @@ std::string keyName(const CalibrationKey& key) {
   return "";
 }
 
+}  // namespace smoother_detail
+
+namespace {
+
+
 // ------------------------------------------------------------------ problem structure ----
 
 /// A robot range, placed on the timeline.
@@ -93,46 +104,6 @@ struct OdometryTerm {
   std::array<Mat3, 3> parts;  // SegmentNoise's parts
 };
 
-/// Relative pose covariance (in the start frame) of a run of frame pieces under the α-model, in
-/// three parts that propagate separately (the propagation is linear in them): the distance part
-/// (σ_d² and the sideways floor), the turn part (σ_θ²), and the no-odometry walk. The smoother
-/// scales the first two by the variance factors it fits to the data (λ_d, λ_θ).
-class SegmentNoise {
- public:
-  enum Part { kDistance = 0, kTurn = 1, kWalk = 2 };
-  explicit SegmentNoise(const EkfConfig& ekf) : ekf_(ekf) {}
-  /// Adds `piece`, a share `fraction` of a frame with increment `frame_u` (has_odometry) lasting span_s.
-  void add(const Piece& piece, double fraction, bool has_odometry, const Odometry& frame_u, double span_s) {
-    if (!has_odometry) {
-      const double q2 = std::pow(ekf_.no_odometry_sigma_mps * span_s, 2) * fraction;
-      parts_[kWalk](0, 0) += q2;
-      parts_[kWalk](1, 1) += q2;
-      parts_[kWalk](2, 2) += span_s * span_s * fraction;
-      return;
-    }
-    const Eigen::Vector2d sig = incrementSigma(ekf_.motion, frame_u, ekf_.motion_floor_m, ekf_.motion_floor_rad);
-    Mat3 F;
-    Mat32 G;
-    arcPredict(rel_, Odometry{piece.d, piece.dth}, &F, &G);
-    for (Mat3& c : parts_) c = F * c * F.transpose();
-    parts_[kDistance] += sig(0) * sig(0) * fraction * G.col(0) * G.col(0).transpose();
-    parts_[kTurn] += sig(1) * sig(1) * fraction * G.col(1) * G.col(1).transpose();
-    // A unicycle's increment noise has rank 2 (no sideways slip); a sideways σ of the distance
-    // floor per frame makes the 3x3 information exist, and is the EKF's model as that floor → 0.
-    const double lateral2 = ekf_.motion_floor_m * ekf_.motion_floor_m * fraction;
-    parts_[kDistance](0, 0) += lateral2;
-    parts_[kDistance](1, 1) += lateral2;
-  }
-  Mat3 cov(double lambda_d = 1.0, double lambda_theta = 1.0) const {
-    return lambda_d * parts_[kDistance] + lambda_theta * parts_[kTurn] + parts_[kWalk];
-  }
-  const std::array<Mat3, 3>& parts() const { return parts_; }
-
- private:
-  EkfConfig ekf_;
-  Vec3 rel_ = Vec3::Zero();
-  std::array<Mat3, 3> parts_{Mat3::Zero(), Mat3::Zero(), Mat3::Zero()};
-};
 
 // -------------------------------------------------------------------------- the solver ----
 
@@ -262,21 +233,10 @@ Layout layoutOf(const FrameLog& frames, const EstimatorInit& init, const Estimat
   return L;
 }
 
-/// The marginal covariances H⁻¹ of a problem whose Jacobian J (H = JᵀJ) has the columns of the
-/// variable poses first (3 each, in time order) and m other columns after them: each term touches
-/// at most two consecutive poses, so the pose block A of H is block tridiagonal and
-///   H = [A B; Bᵀ C],  S = C − Bᵀ A⁻¹ B,  H⁻¹ = [A⁻¹ + X S⁻¹ Xᵀ, −X S⁻¹; ·, S⁻¹],  X = A⁻¹ B.
-/// A⁻¹'s diagonal and first off-diagonal blocks come from the block LDLᵀ of A and a backward pass
-/// (the Rauch–Tung–Striebel recursion); X from the same factorization. O(poses · m²) time and
-/// memory, where ceres::Covariance's sparse QR took 20–30 s on Plaza1's 9 658 poses.
-struct Marginals {
-  bool ok = false;
-  int np = 0, m = 0;
-  std::vector<Mat3> pose;  // Σ(k, k)
-  std::vector<Mat3> next;  // Σ(k, k + 1)
-  MatX pose_other;         // Σ_AC, 3·np × m
-  MatX other;              // Σ_CC, m × m
-};
+}  // namespace
+
+// Shared with the fixed-lag smoother (smoother_internal.h).
+namespace smoother_detail {
 
 Marginals marginalsOf(const ceres::CRSMatrix& J, int np, int m) {
   Marginals out;
@@ -369,6 +329,11 @@ Marginals marginalsOf(const ceres::CRSMatrix& J, int np, int m) {
   out.ok = true;
   return out;
 }
+
+}  // namespace smoother_detail
+
+namespace {
+
 
 /// The EM fit of (σ, ε) of a Gaussian + uniform-on-[0, R] mixture to residuals r [m].
 std::pair<double, double> fitRangeNoise(const std::vector<double>& r, double sigma, double share, double R) {

@@ -800,8 +800,8 @@ const Names<SmootherSolver>& smootherSolverNames() {
 
 // A filter the smoother can start from: any registered estimator but itself.
 detail::Check<std::string> guessFilter() {
-  return {"an estimator name but smoother", [](const std::string& name) {
-            if (name == "smoother") return std::string("must name a filter, not the smoother itself");
+  return {"an estimator name but a smoother", [](const std::string& name) {
+            if (name == "smoother" || name == "smoother-fixed-lag") return std::string("must name a filter, not a smoother");
             return knownEstimator()(name);
           }};
 }
@@ -843,6 +843,11 @@ const Section<SmootherOptions>& smootherSection() {
       F::value("max_iterations", &O::max_iterations, detail::atLeast(1)).doc("", "Levenberg–Marquardt iterations per solve"),
       F::value("max_solver_time_s", &O::max_solver_time_s, positive()).doc("s", "time limit per solve"),
       F::value("covariance", &O::covariance).doc("", "marginal covariances of poses and beacons"),
+      F::value("window_s", &O::window_s, positive()).doc("s", "smoother-fixed-lag: poses older than this are marginalized"),
+      F::value("solve_every_n_frames", &O::solve_every_n_frames, detail::atLeast(1))
+          .doc("", "smoother-fixed-lag: a window solve every this many frames"),
+      F::value("iterations_per_step", &O::iterations_per_step, detail::atLeast(1))
+          .doc("", "smoother-fixed-lag: Levenberg–Marquardt iterations per window solve"),
   });
   return section;
 }

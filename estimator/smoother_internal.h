@@ -1,0 +1,126 @@
+#pragma once
+/// @file smoother_internal.h
+/// @brief What the batch smoother (smoother.h) and the fixed-lag smoother (smoother_fixed_lag.h)
+/// share: the odometry noise of a run of frames, calibration keys, square-root informations and
+/// the block-tridiagonal marginals. Internal to the estimator module.
+#include <array>
+#include <functional>
+#include <cmath>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <ceres/ceres.h>
+
+#include "core/measurement.h"
+#include "core/types.h"
+#include "estimator/motion_model.h"
+#include "estimator/options.h"
+#include "estimator/sensor_bias.h"
+#include "estimator/smoother_factors.h"
+
+namespace rolab::smoother_detail {
+
+/// U with Uᵀ U = Σ⁻¹ (Σ symmetrized; a tiny diagonal keeps an ill-conditioned Σ invertible).
+Mat3 sqrtInformation(const Mat3& cov);
+
+/// Which calibration pair a range uses (sensor_bias.h's rule); nothing: the fixed calibration.
+std::optional<CalibrationKey> calibrationKey(const RangeMeasurement& z, RangeCalibrationScope scope);
+
+/// The suffix of a calibration's report name: "" (global), "_uwb", "_beacon7".
+std::string keyName(const CalibrationKey& key);
+
+/// Relative pose covariance (in the start frame) of a run of frame pieces under the α-model, in
+/// three parts that propagate separately (the propagation is linear in them): the distance part
+/// (σ_d² and the sideways floor), the turn part (σ_θ²), and the no-odometry walk. The smoother
+/// scales the first two by the variance factors it fits to the data (λ_d, λ_θ).
+class SegmentNoise {
+ public:
+  enum Part { kDistance = 0, kTurn = 1, kWalk = 2 };
+  explicit SegmentNoise(const EkfConfig& ekf) : ekf_(ekf) {}
+  /// Adds `piece`, a share `fraction` of a frame with increment `frame_u` (has_odometry) lasting span_s.
+  void add(const Piece& piece, double fraction, bool has_odometry, const Odometry& frame_u, double span_s) {
+    if (!has_odometry) {
+      const double q2 = std::pow(ekf_.no_odometry_sigma_mps * span_s, 2) * fraction;
+      parts_[kWalk](0, 0) += q2;
+      parts_[kWalk](1, 1) += q2;
+      parts_[kWalk](2, 2) += span_s * span_s * fraction;
+      return;
+    }
+    const Eigen::Vector2d sig = incrementSigma(ekf_.motion, frame_u, ekf_.motion_floor_m, ekf_.motion_floor_rad);
+    Mat3 F;
+    Mat32 G;
+    arcPredict(rel_, Odometry{piece.d, piece.dth}, &F, &G);
+    for (Mat3& c : parts_) c = F * c * F.transpose();
+    parts_[kDistance] += sig(0) * sig(0) * fraction * G.col(0) * G.col(0).transpose();
+    parts_[kTurn] += sig(1) * sig(1) * fraction * G.col(1) * G.col(1).transpose();
+    // A unicycle's increment noise has rank 2 (no sideways slip); a sideways σ of the distance
+    // floor per frame makes the 3x3 information exist, and is the EKF's model as that floor → 0.
+    const double lateral2 = ekf_.motion_floor_m * ekf_.motion_floor_m * fraction;
+    parts_[kDistance](0, 0) += lateral2;
+    parts_[kDistance](1, 1) += lateral2;
+  }
+  Mat3 cov(double lambda_d = 1.0, double lambda_theta = 1.0) const {
+    return lambda_d * parts_[kDistance] + lambda_theta * parts_[kTurn] + parts_[kWalk];
+  }
+  const std::array<Mat3, 3>& parts() const { return parts_; }
+
+ private:
+  EkfConfig ekf_;
+  Vec3 rel_ = Vec3::Zero();
+  std::array<Mat3, 3> parts_{Mat3::Zero(), Mat3::Zero(), Mat3::Zero()};
+};
+
+/// The marginal covariances H⁻¹ of a problem whose Jacobian J (H = JᵀJ) has the columns of the
+/// variable poses first (3 each, in time order) and m other columns after them: each term touches
+/// at most two consecutive poses, so the pose block A of H is block tridiagonal and
+///   H = [A B; Bᵀ C],  S = C − Bᵀ A⁻¹ B,  H⁻¹ = [A⁻¹ + X S⁻¹ Xᵀ, −X S⁻¹; ·, S⁻¹],  X = A⁻¹ B.
+/// A⁻¹'s diagonal and first off-diagonal blocks come from the block LDLᵀ of A and a backward pass
+/// (the Rauch–Tung–Striebel recursion); X from the same factorization. O(poses · m²) time and
+/// memory, where ceres::Covariance's sparse QR took 20–30 s on Plaza1's 9 658 poses.
+struct Marginals {
+  bool ok = false;
+  int np = 0, m = 0;
+  std::vector<Mat3> pose;  // Σ(k, k)
+  std::vector<Mat3> next;  // Σ(k, k + 1)
+  MatX pose_other;         // Σ_AC, 3·np × m
+  MatX other;              // Σ_CC, m × m
+};
+
+Marginals marginalsOf(const ceres::CRSMatrix& J, int np, int m);
+
+/// A dense linear prior ½‖U Δ + e‖² over parameter blocks of ambient sizes `sizes`: Δ the stacked
+/// differences of the blocks to `mean`, the third entry (a heading [rad]) of an `angular` block
+/// wrapped. The fixed-lag smoother's marginalization prior (smoother_fixed_lag.h).
+class DenseLinearPrior final : public ceres::CostFunction {
+ public:
+  DenseLinearPrior(std::vector<int> sizes, std::vector<bool> angular, Eigen::VectorXd mean, MatX U, Eigen::VectorXd e);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  std::vector<int> sizes_;
+  std::vector<bool> angular_;
+  Eigen::VectorXd mean_;
+  MatX U_;
+  Eigen::VectorXd e_;
+};
+
+/// What marginalizeBlock added: the prior's residual block (null when none), its rank and width
+/// (tangent size of the separator) and the separator's blocks.
+struct MarginalizedPrior {
+  ceres::ResidualBlockId id = nullptr;
+  int rows = 0;
+  int columns = 0;
+  std::vector<double*> blocks;
+};
+
+/// Removes `block` and every term touching it from `problem` (built with enable_fast_removal),
+/// replacing those terms by their Gauss–Newton linearization at the current values with `block`
+/// eliminated (the Schur complement of the information onto the separator: the other variable
+/// blocks of those terms; robust weights applied as the solver does): one DenseLinearPrior over
+/// the separator, whose gradient and curvature at the current values are those of the removed
+/// terms minimized over `block`. For a linear problem the solution over the remaining blocks is
+/// unchanged. `angular(b)`: the block b is a pose (x, y, θ) whose θ differences wrap.
+MarginalizedPrior marginalizeBlock(ceres::Problem& problem, double* block, const std::function<bool(const double*)>& angular);
+
+}  // namespace rolab::smoother_detail

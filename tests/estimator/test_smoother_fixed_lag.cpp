@@ -1,0 +1,261 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+#include <vector>
+
+#include <ceres/ceres.h>
+
+#include "circle_drive.h"
+#include "core/rng.h"
+#include "estimator/motion_model.h"
+#include "estimator/smoother.h"
+#include "estimator/smoother_fixed_lag.h"
+#include "estimator/smoother_internal.h"
+
+namespace rolab {
+namespace {
+
+using namespace smoother_detail;
+
+// ------------------------------------------------------------- the marginalization prior ----
+
+/// A linear term r = Σ_i A_i x_i − b over blocks of the given sizes.
+class LinearTerm final : public ceres::CostFunction {
+ public:
+  LinearTerm(std::vector<MatX> A, Eigen::VectorXd b) : A_(std::move(A)), b_(std::move(b)) {
+    set_num_residuals(static_cast<int>(b_.size()));
+    for (const MatX& a : A_) mutable_parameter_block_sizes()->push_back(static_cast<int>(a.cols()));
+  }
+  bool Evaluate(double const* const* x, double* r, double** J) const override {
+    Eigen::VectorXd v = -b_;
+    for (std::size_t i = 0; i < A_.size(); ++i)
+      v += A_[i] * Eigen::Map<const Eigen::VectorXd>(x[i], A_[i].cols());
+    Eigen::Map<Eigen::VectorXd>(r, v.size()) = v;
+    if (J == nullptr) return true;
+    for (std::size_t i = 0; i < A_.size(); ++i) {
+      if (J[i] == nullptr) continue;
+      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(J[i], A_[i].rows(), A_[i].cols()) = A_[i];
+    }
+    return true;
+  }
+
+ private:
+  std::vector<MatX> A_;
+  Eigen::VectorXd b_;
+};
+
+/// A chain of three "poses" (3-vectors), a "beacon" (2), a scalar and a constant block, joined by
+/// random linear terms: a linear-Gaussian problem with a unique minimum.
+struct LinearChain {
+  std::array<std::array<double, 3>, 3> pose{};
+  std::array<double, 2> beacon{};
+  double scalar = 0.0;
+  std::array<double, 2> fixed{0.7, -0.4};
+  ceres::Problem problem;
+
+  static ceres::Problem::Options options() {
+    ceres::Problem::Options o;
+    o.enable_fast_removal = true;
+    return o;
+  }
+  explicit LinearChain(std::uint64_t seed) : problem(options()) {
+    Rng rng(seed);
+    std::normal_distribution<double> unit(0.0, 1.0);
+    auto mat = [&](int r, int c) {
+      MatX m(r, c);
+      for (int i = 0; i < r; ++i)
+        for (int j = 0; j < c; ++j) m(i, j) = unit(rng) + (i == j ? 3.0 : 0.0);
+      return m;
+    };
+    auto vec = [&](int n) {
+      Eigen::VectorXd v(n);
+      for (int i = 0; i < n; ++i) v(i) = unit(rng);
+      return v;
+    };
+    // Start values away from the minimum, headings small (no wrap is involved).
+    for (auto& p : pose) p = {2.0 * unit(rng), 2.0 * unit(rng), 0.3 * unit(rng)};
+    beacon = {unit(rng), unit(rng)};
+    scalar = unit(rng);
+    problem.AddParameterBlock(fixed.data(), 2);
+    problem.SetParameterBlockConstant(fixed.data());
+    problem.AddResidualBlock(new LinearTerm({mat(3, 3), mat(3, 2)}, vec(3)), nullptr, pose[0].data(), fixed.data());
+    for (int k = 0; k + 1 < 3; ++k)
+      problem.AddResidualBlock(new LinearTerm({mat(3, 3), mat(3, 3), mat(3, 1)}, vec(3)), nullptr, pose[k].data(),
+                               pose[k + 1].data(), &scalar);
+    for (int k = 0; k < 3; ++k)
+      problem.AddResidualBlock(new LinearTerm({mat(2, 3), mat(2, 2), mat(2, 1)}, vec(2)), nullptr, pose[k].data(),
+                               beacon.data(), &scalar);
+    problem.AddResidualBlock(new LinearTerm({mat(1, 1)}, vec(1)), nullptr, &scalar);
+  }
+  void solve() {
+    ceres::Solver::Options o;
+    o.linear_solver_type = ceres::DENSE_QR;
+    o.max_num_iterations = 100;
+    o.function_tolerance = 1e-20;
+    o.gradient_tolerance = 1e-20;
+    o.parameter_tolerance = 1e-20;
+    ceres::Solver::Summary s;
+    ceres::Solve(o, &problem, &s);
+  }
+  bool isPose(const double* b) const {
+    return b == pose[0].data() || b == pose[1].data() || b == pose[2].data();
+  }
+};
+
+TEST(SmootherFixedLag, MarginalizingALinearProblemsBlocksKeepsTheSolutionOfTheRest) {
+  // The prior is the removed terms' exact quadratic, minimized over the removed block: for a linear
+  // problem the minimum over the remaining blocks is unchanged, up to rounding (1e-9 for values of
+  // order one and a well-conditioned problem). Marginalized at start values far from the minimum,
+  // and twice (the second folds the first prior in).
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    LinearChain full(seed), lag(seed);
+    full.solve();
+    const MarginalizedPrior first = marginalizeBlock(lag.problem, lag.pose[0].data(), [&](const double* b) { return lag.isPose(b); });
+    EXPECT_EQ(first.columns, 3 + 2 + 1);  // pose 1, the beacon, the scalar (the constant block is not in it)
+    // Pose 0's terms have 3 + 3 + 2 rows over (pose 0, separator), 9 columns: rank 8, of which
+    // pose 0 takes 3.
+    EXPECT_EQ(first.rows, 5);
+    lag.solve();
+    for (int k = 1; k < 3; ++k)
+      for (int i = 0; i < 3; ++i) EXPECT_NEAR(lag.pose[k][i], full.pose[k][i], 1e-9) << seed << " pose " << k;
+    for (int i = 0; i < 2; ++i) EXPECT_NEAR(lag.beacon[i], full.beacon[i], 1e-9);
+    EXPECT_NEAR(lag.scalar, full.scalar, 1e-9);
+
+    LinearChain twice(seed);
+    marginalizeBlock(twice.problem, twice.pose[0].data(), [&](const double* b) { return twice.isPose(b); });
+    const MarginalizedPrior second = marginalizeBlock(twice.problem, twice.pose[1].data(), [&](const double* b) { return twice.isPose(b); });
+    EXPECT_EQ(second.columns, 3 + 2 + 1);
+    EXPECT_EQ(twice.problem.NumParameterBlocks(), 4);  // pose 2, beacon, scalar, the constant block
+    twice.solve();
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(twice.pose[2][i], full.pose[2][i], 1e-9) << seed;
+    for (int i = 0; i < 2; ++i) EXPECT_NEAR(twice.beacon[i], full.beacon[i], 1e-9);
+    EXPECT_NEAR(twice.scalar, full.scalar, 1e-9);
+  }
+}
+
+// ------------------------------------------------------------- the estimator on a circle ----
+
+const std::vector<KnownBeacon> kBeacons{{BeaconId(1), {0.0, 0.0}}, {BeaconId(2), {7.0, 3.0}}, {BeaconId(3), {-6.0, 5.0}}};
+
+EstimatorSpec circleSpec(double window_s) {
+  EstimatorSpec spec;
+  spec.ekf.range_sigma_m = 0.1;
+  spec.smoother.estimate_range_noise = false;
+  spec.smoother.estimate_odometry_noise = false;
+  spec.smoother.robust_loss = RobustLoss::kNone;
+  spec.smoother.window_s = window_s;
+  spec.slam.slam.init_min_baseline_m = 1.0;
+  return spec;
+}
+
+/// One noisy drive of the test circle (`steps` frames of 0.1 s, three ranges each) among three
+/// unknown beacons, through `est`; `each` is called after every frame.
+template <class Each>
+void driveThrough(Estimator& est, int steps, std::uint64_t seed, const EstimatorSpec& spec, Each&& each) {
+  EstimatorInit init;
+  init.initial_pose = Pose2(4.0, 0.0, M_PI / 2);
+  init.robot_radio = RadioId(100);
+  est.reset(init);
+  Rng rng(seed);
+  std::normal_distribution<double> unit(0.0, 1.0);
+  test::driveCircleFrames(steps, {}, [&](Frame& f, const Pose2& truth, int k) {
+    const Vec2 s = ArcMotion::incrementSigma(spec.ekf.motion, f.odometry, spec.ekf.motion_floor_m, spec.ekf.motion_floor_rad);
+    f.odometry.distance_m += s(0) * unit(rng);
+    f.odometry.dtheta_rad += s(1) * unit(rng);
+    for (int j = 0; j < 3; ++j) {
+      const KnownBeacon& b = kBeacons[static_cast<std::size_t>((k + j) % 3)];
+      f.ranges.push_back(test::uwb(f.time_s, b, (b.position - truth.translation()).norm() + 0.1 * unit(rng)));
+    }
+    est.process(f);
+    each(k);
+  });
+  est.finish();
+}
+
+Estimate batchOf(EstimatorSpec spec, int steps, std::uint64_t seed) {
+  spec.name = "smoother";
+  Smoother sm(spec);
+  driveThrough(sm, steps, seed, spec, [](int) {});
+  return sm.estimate();
+}
+
+/// Mahalanobis distance of a − b under cov.
+template <int N>
+double sigmas(const Eigen::Matrix<double, N, 1>& d, const Eigen::Matrix<double, N, N>& cov) {
+  return std::sqrt(d.dot(cov.ldlt().solve(d)));
+}
+
+TEST(SmootherFixedLag, AWindowOverTheWholeRunIsTheBatchSolution) {
+  // No pose is marginalized: the final solve minimizes the batch's cost over the batch's unknowns,
+  // from another start. Both stop at Ceres' tolerances (relative cost change 1e-10 of a cost of
+  // about the number of terms, ~600): the cost differs by ≲ 1e-7, so each estimate by ≲ √(2·1e-7)
+  // ≈ 5e-4 of its σ; 1e-2 σ is the bound.
+  const EstimatorSpec spec = circleSpec(1000.0);
+  const int steps = 150;
+  const Estimate batch = batchOf(spec, steps, 7);
+  SmootherFixedLag lag(spec);
+  driveThrough(lag, steps, 7, spec, [](int) {});
+  const Estimate e = lag.estimate();
+  EXPECT_EQ(lag.lagReport().poses_marginalized, 0);
+  ASSERT_EQ(e.beacons.size(), batch.beacons.size());
+  ASSERT_EQ(e.beacons.size(), 3u);
+  for (std::size_t i = 0; i < e.beacons.size(); ++i) {
+    EXPECT_EQ(e.beacons[i].id, batch.beacons[i].id);
+    const Vec2 d = e.beacons[i].mean - batch.beacons[i].mean;
+    EXPECT_LT(sigmas<2>(d, batch.beacons[i].cov), 1e-2) << "beacon " << e.beacons[i].id.value << " off by " << d.transpose();
+    // The same information: the marginals agree as well (to the same relative order).
+    EXPECT_NEAR(e.beacons[i].cov(0, 0), batch.beacons[i].cov(0, 0), 1e-2 * batch.beacons[i].cov(0, 0));
+  }
+  const Vec3 d(e.pose.x - batch.pose.x, e.pose.y - batch.pose.y, wrapAngle(e.pose.theta - batch.pose.theta));
+  EXPECT_LT(sigmas<3>(d, batch.pose_cov), 1e-2) << d.transpose();
+  EXPECT_NEAR(e.pose_cov(0, 0), batch.pose_cov(0, 0), 1e-2 * batch.pose_cov(0, 0));
+}
+
+TEST(SmootherFixedLag, AShortWindowStaysWithinTheBatchMarginals) {
+  // With a 3 s window (30 poses of the 300) the old poses enter through a prior linearized once;
+  // the final estimate differs from the batch's by that linearization only, well inside the batch's
+  // uncertainty: within 3 σ of the batch marginals (a loose bound; the linearization error is
+  // second order in the marginalized poses' errors, a fraction of σ).
+  const EstimatorSpec spec = circleSpec(3.0);
+  const int steps = 300;
+  const Estimate batch = batchOf(spec, steps, 11);
+  SmootherFixedLag lag(spec);
+  driveThrough(lag, steps, 11, spec, [](int) {});
+  const Estimate e = lag.estimate();
+  EXPECT_GT(lag.lagReport().poses_marginalized, 250);
+  ASSERT_EQ(e.beacons.size(), 3u);
+  ASSERT_EQ(batch.beacons.size(), 3u);
+  for (std::size_t i = 0; i < e.beacons.size(); ++i) {
+    const Vec2 d = e.beacons[i].mean - batch.beacons[i].mean;
+    EXPECT_LT(sigmas<2>(d, batch.beacons[i].cov), 3.0) << "beacon " << e.beacons[i].id.value << " off by " << d.transpose();
+    EXPECT_TRUE(e.beacons[i].cov.allFinite());
+  }
+  const Vec3 d(e.pose.x - batch.pose.x, e.pose.y - batch.pose.y, wrapAngle(e.pose.theta - batch.pose.theta));
+  EXPECT_LT(sigmas<3>(d, batch.pose_cov), 3.0) << d.transpose();
+  EXPECT_TRUE(e.pose_cov.allFinite());
+}
+
+TEST(SmootherFixedLag, TheWindowNeverHoldsMorePosesThanItsSpanAllows) {
+  // A pose unknown per frame of 0.1 s, a 2 s window: never more than 2 / 0.1 + 2 pose blocks (21 in
+  // [t − 2 s, t] after a step, one more while it solves), and
+  // once the run is longer than the window, no fewer than the window's 20 (nothing lost early).
+  EstimatorSpec spec = circleSpec(2.0);
+  SmootherFixedLag lag(spec);
+  const double bound = spec.smoother.window_s / 0.1 + 2.0;
+  int most = 0;
+  driveThrough(lag, 200, 5, spec, [&](int k) {
+    most = std::max(most, lag.windowPoses());
+    EXPECT_LE(lag.windowPoses(), bound) << "frame " << k;
+    if (k > 30) {
+      EXPECT_GE(lag.windowPoses(), 20) << "frame " << k;
+    }
+  });
+  // During a solve the window holds the pose about to leave too: still within the bound.
+  EXPECT_LE(most, lag.lagReport().max_window_poses);
+  EXPECT_LE(lag.lagReport().max_window_poses, bound);
+  EXPECT_EQ(lag.lagReport().poses_marginalized, 201 - lag.windowPoses());
+}
+
+}  // namespace
+}  // namespace rolab
