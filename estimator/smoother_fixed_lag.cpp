@@ -113,20 +113,30 @@ MarginalizedPrior marginalizeBlock(ceres::Problem& problem, double* block, const
     Hs -= Hos.transpose() * HooInv * Hos;
     gs -= Hos.transpose() * (HooInv * g.head(no));
   }
-  // ½ Δᵀ Hs Δ + gsᵀ Δ = ½‖U Δ + e‖² + const with Uᵀ U = Hs, Uᵀ e = gs (U over Hs's range).
-  Eigen::SelfAdjointEigenSolver<MatX> eig(0.5 * (Hs + Hs.transpose()));
-  const double top = std::max(eig.eigenvalues().maxCoeff(), 0.0);
+  // ½ Δᵀ Hs Δ + gsᵀ Δ = ½‖U Δ + e‖² + const with Uᵀ U = Hs, Uᵀ e = gs (U over Hs's range). The
+  // range is taken on the Jacobi-scaled D Hs D (D = diag(Hs)^−½): poses carry informations of
+  // 1e6 and more where a beacon has a few units, and a threshold on the unscaled spectrum would
+  // keep the rounding noise of a direction no term observes, whose e = vᵀg/√λ then pulls that
+  // direction arbitrarily far.
+  Eigen::VectorXd D(ns), Dinv(ns);
+  for (int i = 0; i < ns; ++i) {
+    Dinv(i) = Hs(i, i) > 0.0 ? std::sqrt(Hs(i, i)) : 0.0;
+    D(i) = Hs(i, i) > 0.0 ? 1.0 / Dinv(i) : 0.0;
+  }
+  const MatX Hn = D.asDiagonal() * (0.5 * (Hs + Hs.transpose())) * D.asDiagonal();
+  const Eigen::VectorXd gn = D.asDiagonal() * gs;
+  Eigen::SelfAdjointEigenSolver<MatX> eig(Hn);
   std::vector<Eigen::Index> kept;
   for (Eigen::Index i = 0; i < eig.eigenvalues().size(); ++i) {
-    if (eig.eigenvalues()(i) > 1e-12 * top && eig.eigenvalues()(i) > 0.0) kept.push_back(i);
+    if (eig.eigenvalues()(i) > 1e-12) kept.push_back(i);  // the scaled spectrum lies in [0, ns]
   }
   MatX Ut(static_cast<Eigen::Index>(kept.size()), ns);
   Eigen::VectorXd e(static_cast<Eigen::Index>(kept.size()));
   for (std::size_t j = 0; j < kept.size(); ++j) {
     const double l = eig.eigenvalues()(kept[j]);
     const Eigen::VectorXd v = eig.eigenvectors().col(kept[j]);
-    Ut.row(static_cast<Eigen::Index>(j)) = std::sqrt(l) * v.transpose();
-    e(static_cast<Eigen::Index>(j)) = v.dot(gs) / std::sqrt(l);
+    Ut.row(static_cast<Eigen::Index>(j)) = std::sqrt(l) * (Dinv.asDiagonal() * v).transpose();  // U = Λ^½ Vᵀ D⁻¹
+    e(static_cast<Eigen::Index>(j)) = v.dot(gn) / std::sqrt(l);
   }
   // From tangent to ambient coordinates: a block on a manifold (a subset of a calibration pair
   // held) moves by Plus-Jacobian S in its tangent; Δ_tangent = (SᵀS)⁻¹Sᵀ Δ_ambient.
@@ -374,9 +384,9 @@ void SmootherFixedLag::placeBeacons() {
 
 StepResult SmootherFixedLag::process(const Frame& frame) {
   const SmootherOptions& o = spec_.smoother;
-  StepResult result = guess_->process(frame);  // online counts: the filter's (as the batch's)
+  guess_->process(frame);
   ++report_.frames;
-  const long terms_before = report_.range_terms;
+  const long terms_before = report_.range_terms, ignored_before = report_.ignored_ranges;
   const double span = frame.time_s - t_prev_;
   const Odometry u = frame.has_odometry ? frame.odometry : Odometry{};
   const long anchor = poses_.back().serial;
@@ -458,8 +468,11 @@ StepResult SmootherFixedLag::process(const Frame& frame) {
   // Marginalize at the estimate just solved.
   while (poses_.size() >= 2 && poses_.front().time_s < poses_.back().time_s - o.window_s) marginalizeOldest();
   if (solved && o.covariance) updateCovariance();
-  const long used = report_.range_terms - terms_before;
-  result.ranges_used = static_cast<int>(used);
+  // The terms this frame added (ranges waiting for their beacon count when they enter); no gate,
+  // no NIS: a robust loss weighs the ranges instead.
+  StepResult result;
+  result.ranges_used = static_cast<int>(report_.range_terms - terms_before);
+  result.ranges_ignored = static_cast<int>(report_.ignored_ranges - ignored_before);
   return result;
 }
 
@@ -592,6 +605,13 @@ EstimatorReport SmootherFixedLag::report() const {
   }
   if (spec_.smoother.estimate_heading_drift) put("heading_drift_radps", drift_);
   if (spec_.smoother.estimate_distance_scale) put("distance_scale", k_);
+  // The counts of the terms the window used (the online StepResults are the filter's).
+  EstimatorReport::RangeCounts c;
+  c.used = s.range_terms;
+  c.rejected = 0;
+  c.ignored = s.ignored_ranges;
+  c.nis_sum = kNaN;
+  r.ranges = c;
   if (s.solves > 0 && !s.converged) r.diagnostics.push_back("the fixed-lag smoother's final solve stopped before convergence: " + s.message);
   return r;
 }

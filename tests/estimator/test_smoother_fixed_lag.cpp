@@ -224,6 +224,7 @@ TEST(SmootherFixedLag, AShortWindowStaysWithinTheBatchMarginals) {
   driveThrough(lag, steps, 11, spec, [](int) {});
   const Estimate e = lag.estimate();
   EXPECT_GT(lag.lagReport().poses_marginalized, 250);
+  EXPECT_EQ(lag.lagReport().prior_rows, lag.lagReport().prior_columns);  // every separator direction observed
   ASSERT_EQ(e.beacons.size(), 3u);
   ASSERT_EQ(batch.beacons.size(), 3u);
   for (std::size_t i = 0; i < e.beacons.size(); ++i) {
