@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <set>
 
 #include <Eigen/Eigenvalues>
 #include <ceres/ceres.h>
@@ -439,10 +440,10 @@ StepResult SmootherFixedLag::process(const Frame& frame) {
   const bool key = every_frame || (o.keyframe_distance_m > 0.0 && travelled_ >= o.keyframe_distance_m) ||
                    (o.keyframe_turn_rad > 0.0 && turned_ >= o.keyframe_turn_rad);
   if (key) {
-    const PoseNode& a = poses_.back();
+    PoseNode& a = poses_.back();
     double x = a.x[0], y = a.x[1], th = a.x[2];
     composePieces(run_, drift_, k_, x, y, th);  // the first guess: the odometry from the newest pose
-    const double* a_block = a.x.data();
+    double* a_block = a.x.data();  // a deque keeps its elements in place when it grows at an end
     PoseNode& n = poses_.emplace_back();
     n.time_s = frame.time_s;
     n.serial = next_serial_++;
@@ -451,7 +452,7 @@ StepResult SmootherFixedLag::process(const Frame& frame) {
     const Mat3 U = sqrtInformation(noise_->noise.cov());
     auto* f = new OdometryFactor{run_, U};
     problem_->AddResidualBlock(new ceres::AutoDiffCostFunction<OdometryFactor, 3, 3, 3, 1, 1>(f), nullptr,
-                               const_cast<double*>(a_block), n.x.data(), &drift_, &k_);
+                               a_block, n.x.data(), &drift_, &k_);
     ++report_.poses_added;
     run_.clear();
     noise_->noise = SegmentNoise(spec_.ekf);

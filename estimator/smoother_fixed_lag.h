@@ -22,8 +22,9 @@
 ///   ½‖U Δ + e‖² over those blocks (Δ: the difference to the linearization point, headings
 ///   wrapped; Uᵀe the gradient, so a linear problem is solved exactly). A prior touching the
 ///   marginalized pose is folded in the same way, so there is one prior, over the current separator.
-/// The window holds at most window_s / Δt + 1 pose unknowns (Δt the frame period): per-step work is
-/// bounded by the window, not by the run length.
+/// After a step the window holds at most window_s / Δt + 1 pose unknowns (Δt the frame period), one
+/// more during its solve (the pose about to leave): per-step work is bounded by the window and the
+/// number of beacons, not by the run length.
 ///
 /// Noise: the configured range σ, outlier share and odometry α-model (the batch's EM and variance
 /// components need the whole run); mixture outliers are uniform on [0, smoother.outlier_range_m],
