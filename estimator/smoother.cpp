@@ -6,7 +6,6 @@
 #include <cmath>
 #include <limits>
 #include <map>
-#include <cstdio>
 #include <cstdlib>
 #include <set>
 
@@ -1044,10 +1043,8 @@ std::optional<std::vector<RevisedPose>> Smoother::finish() {
   // the keyframe before by the odometry (covariance: the keyframe's plus the odometry's since).
   std::vector<RevisedPose> out;
   out.reserve(L.unknown_of_pose.size());
-  double t_prev = init_.time_s;
   for (std::size_t k = 0; k < L.unknown_of_pose.size(); ++k) {
     const double t = k == 0 ? init_.time_s : frames_[k - 1].time_s;
-    t_prev = t;
     const int j = L.unknown_of_pose[k];
     RevisedPose rp;
     rp.time_s = t;
@@ -1069,7 +1066,6 @@ std::optional<std::vector<RevisedPose>> Smoother::finish() {
     }
     out.push_back(rp);
   }
-  (void)t_prev;
   Estimate e;
   e.time_s = out.back().time_s;
   e.pose = out.back().pose;
