@@ -42,8 +42,27 @@ double BeaconGrid::baseline_m() const {
   return best;
 }
 
+double BeaconGrid::spread_m() const {
+  if (positions_.size() < 2) return 0.0;
+  Vec2 mean = Vec2::Zero();
+  for (const auto& p : positions_) mean += p;
+  mean /= static_cast<double>(positions_.size());
+  Mat2 C = Mat2::Zero();
+  for (const auto& p : positions_) C += (p - mean) * (p - mean).transpose();
+  C /= static_cast<double>(positions_.size());
+  // Smaller eigenvalue of the 2×2 scatter, in closed form.
+  const double tr = C.trace(), det = C(0, 0) * C(1, 1) - C(0, 1) * C(1, 0);
+  const double lmin = 0.5 * tr - std::sqrt(std::max(0.0, 0.25 * tr * tr - det));
+  return std::sqrt(std::max(0.0, lmin));
+}
+
 std::optional<Gaussian2> BeaconGrid::dominantPeak() const {
   if (ranges_ < config_.init_min_ranges || baseline_m() < config_.init_min_baseline_m) return std::nullopt;
+  // Ranges taken along one straight line cannot tell a beacon from its mirror image across that
+  // line: whatever ratio the grid shows between the two comes from the noise of the dead-reckoned
+  // positions, not from the beacon. A simulated square drive whose first leg is 16 m straight
+  // mapped all four beacons mirrored (28 m RMS) before this test.
+  if (spread_m() < config_.init_min_spread_m) return std::nullopt;
   const auto best_it = std::max_element(logl_.begin(), logl_.end());
   const std::size_t best = static_cast<std::size_t>(best_it - logl_.begin());
   const double lmax = *best_it;

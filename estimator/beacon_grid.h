@@ -27,6 +27,8 @@ class BeaconGrid {
 
   int ranges() const { return ranges_; }
   double baseline_m() const;
+  /// [m] std of the robot positions across their main direction (0 on a straight line).
+  double spread_m() const;
   /// Cell centres and their normalized posterior weights above 1e-6 of the peak (for drawing).
   std::vector<WeightedPoint> samples(std::size_t max_points) const;
 

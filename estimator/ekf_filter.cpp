@@ -15,6 +15,22 @@ Estimate EkfState::poseEstimate() const {
   return e;
 }
 
+void EkfState::reportNoise(EstimatorReport& r) const {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const bool sigma_fitted = range_noise.sigmaMax() > 0.0;
+  r.details.emplace_back("range_sigma_m", sigma_fitted ? range_noise.sigma() : nan);
+  r.details.emplace_back("range_sigma_min_m", sigma_fitted ? range_noise.sigmaMin() : nan);
+  r.details.emplace_back("range_sigma_max_m", sigma_fitted ? range_noise.sigmaMax() : nan);
+  const bool motion = motion_noise.enabled() && motion_noise.count() > 0;
+  r.details.emplace_back("odometry_variance_factor_distance", motion ? motion_noise.factor(0) : nan);
+  r.details.emplace_back("odometry_variance_factor_turn", motion ? motion_noise.factor(1) : nan);
+  if (sigma_fitted && range_noise.atUpperBound())
+    r.diagnostics.push_back("the ranges scatter more than range.adapt_max_factor x range.sigma_m allows (fitted sigma capped at " +
+                            std::to_string(range_noise.sigma()) + " m): raise range.sigma_m or look for unmodelled bias");
+  if (motion && motion_noise.atUpperBound())
+    r.diagnostics.push_back("the odometry noise the ranges ask for reached motion.adapt_max_factor: the odometry may be wrong (scale, drift) rather than noisy");
+}
+
 EkfFilter::EkfFilter(const EkfConfig& config, const SensorBiasOptions& bias)
     : config_(config),
       bias_(bias),
@@ -32,10 +48,28 @@ EkfState EkfFilter::start(const EstimatorInit& init, const std::map<CalibrationK
   s.P(2, 2) += config_.initial_sigma_theta_rad * config_.initial_sigma_theta_rad;
   s.bias = SensorBias(bias_, config_.range);
   s.bias.reset(s.x, s.P, restart);
+  s.range_noise = RangeNoiseAdapter(config_.range_adaptation, config_.range_sigma_m);
+  s.motion_noise = MotionNoiseAdapter(config_.motion_adaptation);
   return s;
 }
 
+namespace {
+// H M Hᵀ for a sparse row H.
+double quadratic(const MatX& M, const std::vector<SparseEntry>& H) {
+  double q = 0.0;
+  for (const auto& a : H)
+    for (const auto& b : H) q += a.value * b.value * M(a.index, b.index);
+  return q;
+}
+}  // namespace
+
 bool EkfFilter::update(EkfState& s, double nu, const std::vector<SparseEntry>& H, double R, StepResult& result) const {
+  const int n = static_cast<int>(s.x.size());
+  VecX PHt;
+  if (s.motion_noise.enabled()) {
+    PHt = VecX::Zero(n);
+    for (const auto& e : H) PHt += s.P.col(e.index) * e.value;
+  }
   const std::optional<double> nis = sparseUpdate(s.x, s.P, nu, H, R, gate_chi2_);
   if (!nis) {
     ++result.ranges_rejected;
@@ -43,7 +77,50 @@ bool EkfFilter::update(EkfState& s, double nu, const std::vector<SparseEntry>& H
   }
   ++result.ranges_used;
   result.nis_sum += *nis;
+  if (s.motion_noise.enabled()) {
+    // The sensitivities through the update (noise_adaptation.h), from their values before it:
+    // d⁺ = d − K (H d) + ∂K ν, ∂K = (D Hᵀ − K H D Hᵀ) / S; D⁺ = (I − KH) D (I − KH)ᵀ.
+    double S = R;
+    for (const auto& e : H) S += e.value * PHt(e.index);
+    const VecX K = PHt / S;
+    for (int j = 0; j < 2; ++j) {
+      MatX& D = s.motion_noise.covarianceSensitivity(j, n);
+      VecX& d = s.motion_noise.meanSensitivity(j, n);
+      VecX DHt = VecX::Zero(n);
+      for (const auto& e : H) DHt += D.col(e.index) * e.value;
+      double hdh = 0.0, hd = 0.0;
+      for (const auto& e : H) {
+        hdh += e.value * DHt(e.index);
+        hd += e.value * d(e.index);
+      }
+      d += (DHt - K * hdh) * (nu / S) - K * hd;
+      D.noalias() -= K * DHt.transpose();
+      D.noalias() -= DHt * K.transpose();
+      D.noalias() += (hdh * K) * K.transpose();
+    }
+  }
   return true;
+}
+
+bool EkfFilter::updateRobotRange(EkfState& s, double nu, const std::vector<SparseEntry>& H,
+                                 StepResult& result) const {
+  // The variance in use is the one fitted from the ranges before this one: the range being tested
+  // at the gate does not vote on its own acceptance.
+  const double R = s.range_noise.variance();
+  const double s0 = quadratic(s.P, H);
+  double hdh[2] = {0.0, 0.0}, hd[2] = {0.0, 0.0};
+  if (s.motion_noise.enabled()) {
+    const int n = static_cast<int>(s.x.size());
+    for (int j = 0; j < 2; ++j) {
+      hdh[j] = quadratic(s.motion_noise.covarianceSensitivity(j, n), H);
+      const VecX& d = s.motion_noise.meanSensitivity(j, n);
+      for (const auto& e : H) hd[j] += e.value * d(e.index);
+    }
+  }
+  const bool used = update(s, nu, H, R, result);
+  s.range_noise.record(nu, s0);
+  if (used) s.motion_noise.record(nu, s0 + R, hdh, hd);
+  return used;
 }
 
 void EkfFilter::predict(EkfState& s, const Odometry& piece, double fraction, const Odometry& frame_increment,
@@ -52,7 +129,31 @@ void EkfFilter::predict(EkfState& s, const Odometry& piece, double fraction, con
   // noise summed over a frame does not depend on how the ranges split it.
   const Eigen::Vector2d sig =
       incrementSigma(config_.motion, frame_increment, config_.motion_floor_m, config_.motion_floor_rad);
-  const Mat2 Q = (sig.array().square() * fraction).matrix().asDiagonal();
+  const Eigen::Vector2d var = sig.array().square() * fraction;
+  if (s.motion_noise.enabled()) {
+    // The sensitivities go through the same transition, each with its own channel's noise (and no
+    // drift walk, which does not depend on q), from the mean before this prediction.
+    const int n = static_cast<int>(s.x.size());
+    const int di = s.bias.driftIndex();
+    const double dt = span_s * fraction;
+    Vec3 pose = s.x.head<3>();
+    Mat3 F;
+    Mat32 G;
+    arcPredict(pose, Odometry{piece.distance_m, piece.dtheta_rad - (di >= 0 ? s.x(di) : 0.0) * dt}, &F, &G);
+    for (int j = 0; j < 2; ++j) {
+      VecX x = s.x;
+      Mat2 Qj = Mat2::Zero();
+      Qj(j, j) = var(j);
+      predictPose(x, s.motion_noise.covarianceSensitivity(j, n), piece, Qj, dt, di, 0.0);
+      VecX& d = s.motion_noise.meanSensitivity(j, n);
+      Vec3 top = F * d.head<3>();
+      if (di >= 0) top += -dt * G.col(1) * d(di);
+      d.head<3>() = top;
+    }
+  }
+  Mat2 Q = Mat2::Zero();
+  Q(0, 0) = s.motion_noise.factor(0) * var(0);
+  Q(1, 1) = s.motion_noise.factor(1) * var(1);
   predictPose(s.x, s.P, piece, Q, span_s * fraction, s.bias.driftIndex(), s.bias.driftWalk());
 }
 

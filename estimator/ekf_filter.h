@@ -20,6 +20,7 @@
 #include "core/types.h"
 #include "estimator/ekf_core.h"
 #include "estimator/motion_model.h"
+#include "estimator/noise_adaptation.h"
 #include "estimator/options.h"
 #include "estimator/sensor_bias.h"
 
@@ -34,9 +35,15 @@ struct EkfState {
   MatX P = MatX::Identity(3, 3);
   SensorBias bias;                           ///< indices of the bias states in x
   std::vector<RangeMeasurement> latest;      ///< ranges the last frame applied
+  RangeNoiseAdapter range_noise;             ///< the robot ranges' σ now (fitted from the innovations)
+  MotionNoiseAdapter motion_noise;           ///< the odometry noise factors now, and ∂P/∂factor
 
   /// Pose mean and covariance at time_s (no beacons).
   Estimate poseEstimate() const;
+  /// Adds the noise the adapters settled on to `r` (details range_sigma_m, range_sigma_min_m,
+  /// range_sigma_max_m, odometry_variance_factor_distance/_turn, NaN where an adapter is off) and a
+  /// diagnostic when one ended at a bound of its range (the data asked for more than it may give).
+  void reportNoise(EstimatorReport& r) const;
 };
 
 /// The shared filter: configuration and gate; it works on an EkfState the estimator owns.
@@ -59,6 +66,9 @@ class EkfFilter {
 
   /// sparseUpdate at the gate, counted in `result` (used and NIS, or rejected); true when applied.
   bool update(EkfState& s, double nu, const std::vector<SparseEntry>& H, double R, StepResult& result) const;
+  /// A robot range: update() with the adapted range variance s.range_noise.variance(), after
+  /// recording the innovation ν and its predicted variance H P Hᵀ in the adapter (gated or not).
+  bool updateRobotRange(EkfState& s, double nu, const std::vector<SparseEntry>& H, StepResult& result) const;
 
  private:
   void predict(EkfState& s, const Odometry& piece, double fraction, const Odometry& frame_increment,

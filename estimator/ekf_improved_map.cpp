@@ -7,7 +7,7 @@ namespace rolab {
 
 EkfImprovedMap::EkfImprovedMap(const EkfConfig& ekf, const SlamOptions& slam, const SensorBiasOptions& bias,
                                const ImprovedMapOptions& options, std::string name)
-    : ekf_(ekf), slam_config_(slam), bias_(bias), options_(options), name_(std::move(name)) {
+    : ekf_(ekf.resolved(false)), slam_config_(slam), bias_(bias.resolved(false)), options_(options), name_(std::move(name)) {
   slam_config_.beacon_to_beacon = options.map_prior_b2b;
 }
 

@@ -10,7 +10,7 @@ EkfLocalization::EkfLocalization(const EkfConfig& config, std::string name)
     : EkfLocalization(config, SensorBiasOptions{}, std::move(name)) {}
 
 EkfLocalization::EkfLocalization(const EkfConfig& config, const SensorBiasOptions& bias, std::string name)
-    : filter_(config, bias), name_(std::move(name)) {}
+    : filter_(config.resolved(true), bias.resolved(true)), name_(std::move(name)) {}
 
 void EkfLocalization::reset(const EstimatorInit& init) {
   if (init.known_beacons.empty())
@@ -37,7 +37,7 @@ bool EkfLocalization::updateRange(const RangeMeasurement& z, StepResult& result)
   }
   std::vector<SparseEntry> H{{0, H_p(0)}, {1, H_p(1)}};
   const double c = state_.bias.corrected(z, state_.x, state_.P, &H);
-  if (!filter_.update(state_, c - h, H, filter_.config().range_sigma_m * filter_.config().range_sigma_m, result))
+  if (!filter_.updateRobotRange(state_, c - h, H, result))
     return false;
   state_.latest.push_back(z);
   return true;
@@ -51,6 +51,12 @@ Estimate EkfLocalization::estimate() const {
   Estimate e = state_.poseEstimate();
   for (const auto& b : beacon_list_) e.beacons.push_back({b.id, b.position, Mat2::Zero()});
   return e;
+}
+
+EstimatorReport EkfLocalization::report() const {
+  EstimatorReport r;
+  state_.reportNoise(r);
+  return r;
 }
 
 BeliefSnapshot EkfLocalization::snapshot() const {

@@ -30,6 +30,12 @@ class EkfLocalization final : public Estimator {
   StepResult process(const Frame& frame) override;
   Estimate estimate() const override;
   BeliefSnapshot snapshot() const override;
+  /// The fitted noise (EkfState::reportNoise).
+  EstimatorReport report() const override;
+  /// The odometry noise variance factor in use, j = 0 distance, 1 turn (noise_adaptation.h).
+  double motionNoiseFactor(int j) const { return state_.motion_noise.factor(j); }
+  /// [m] the robot ranges' σ in use.
+  double rangeSigma() const { return state_.range_noise.sigma(); }
 
   /// Robot pose mean and covariance (the first three states).
   Vec3 mean() const { return state_.x.head<3>(); }

@@ -13,7 +13,7 @@ namespace rolab {
 
 EkfMds::EkfMds(const EkfConfig& ekf, const SlamOptions& slam, const SensorBiasOptions& bias, const MdsOptions& mds,
                std::string name)
-    : ekf_(ekf), slam_(slam), bias_(bias), mds_(mds), name_(std::move(name)) {
+    : ekf_(ekf.resolved(false)), slam_(slam), bias_(bias.resolved(false)), mds_(mds), name_(std::move(name)) {
   slam_.beacon_to_beacon = true;
 }
 

@@ -8,7 +8,7 @@
 namespace rolab {
 
 EkfSlam::EkfSlam(const EkfConfig& ekf, const SlamOptions& slam, const SensorBiasOptions& bias, std::string name)
-    : filter_(ekf, bias), slam_(slam), bias_(bias), name_(std::move(name)) {}
+    : filter_(ekf.resolved(false), bias.resolved(false)), slam_(slam), bias_(bias.resolved(false)), name_(std::move(name)) {}
 
 void EkfSlam::reset(const EstimatorInit& init) {
   init_ = init;
@@ -45,14 +45,13 @@ void EkfSlam::addBeacon(BeaconId id, const Gaussian2& g) {
 void EkfSlam::robotRange(const RangeMeasurement& z, StepResult& result) {
   VecX& x = state_.x;
   MatX& P = state_.P;
-  const EkfConfig& ekf = filter_.config();
   const Vec2 p = x.head<2>();
   const int bi = beaconIndex(z.to);
   std::vector<SparseEntry> H;
   const double c = state_.bias.corrected(z, x, P, &H);
   if (bi < 0) {
     // Not yet mapped: accumulate in its grid with the robot's position uncertainty folded in.
-    const double s2 = ekf.range_sigma_m * ekf.range_sigma_m + 0.5 * (P(0, 0) + P(1, 1));
+    const double s2 = state_.range_noise.variance() + 0.5 * (P(0, 0) + P(1, 1));
     auto& grid = state_.pending[z.to];
     if (!grid) {
       grid = std::make_unique<BeaconGrid>(slam_, p, c, std::sqrt(s2));
@@ -78,7 +77,7 @@ void EkfSlam::robotRange(const RangeMeasurement& z, StepResult& result) {
   H.push_back({1, H_p(1)});
   H.push_back({bi, H_b(0)});
   H.push_back({bi + 1, H_b(1)});
-  if (filter_.update(state_, c - h, H, ekf.range_sigma_m * ekf.range_sigma_m, result)) state_.latest.push_back(z);
+  if (filter_.updateRobotRange(state_, c - h, H, result)) state_.latest.push_back(z);
 }
 
 void EkfSlam::beaconRange(const RangeMeasurement& z, StepResult& result) {
@@ -121,6 +120,12 @@ Estimate EkfSlam::estimate() const {
     e.beacons.push_back({id, state_.x.segment<2>(i), state_.P.block<2, 2>(i, i)});
   }
   return e;
+}
+
+EstimatorReport EkfSlam::report() const {
+  EstimatorReport r;
+  state_.reportNoise(r);
+  return r;
 }
 
 BeliefSnapshot EkfSlam::snapshot() const {

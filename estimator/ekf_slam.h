@@ -38,6 +38,8 @@ class EkfSlam final : public Estimator {
   StepResult process(const Frame& frame) override;
   Estimate estimate() const override;
   BeliefSnapshot snapshot() const override;
+  /// The fitted noise (EkfState::reportNoise).
+  EstimatorReport report() const override;
   /// With slam.passes = 2: runs the second pass (see SlamOptions::passes) over the kept frames
   /// and takes its state, so every accessor describes the second pass afterwards; returns its
   /// trajectory. One pass: nothing.

@@ -11,8 +11,19 @@
 #include <vector>
 
 #include "core/config.h"
+#include "estimator/noise_adaptation.h"
 
 namespace rolab {
+
+/// A switch whose default depends on the estimator that reads it ("auto", "true", "false"):
+/// the estimator resolves kAuto (AutoSwitch rules are stated where the key is documented).
+enum class AutoSwitch : std::uint8_t { kAuto, kOn, kOff };
+/// kOn or kOff as given; kAuto as `auto_on` says.
+constexpr AutoSwitch resolveSwitch(AutoSwitch s, bool auto_on) {
+  return s != AutoSwitch::kAuto ? s : (auto_on ? AutoSwitch::kOn : AutoSwitch::kOff);
+}
+/// True for kOn only (an unresolved kAuto reads as off).
+constexpr bool isOn(AutoSwitch s) { return s == AutoSwitch::kOn; }
 
 /// Range calibration applied to every measured range before use:
 ///   corrected = scale * measured + offset.
@@ -32,10 +43,23 @@ enum class RangeCalibrationScope : std::uint8_t {
 /// Options shared by the EKF family. Process noise follows the same α-model as the simulator's
 /// odometry (plus a floor, so a standing robot keeps a little uncertainty).
 struct EkfConfig {
-  double range_sigma_m = 0.1;          ///< [m] σ of a (corrected) range
+  double range_sigma_m = 0.1;          ///< [m] σ of a (corrected) range: the start, and the unit of the adaptation's bounds
+  RangeNoiseAdaptationOptions range_adaptation;  ///< robot-range σ fitted from the innovations (noise_adaptation.h)
   RangeCalibration range;              ///< applied to measured ranges
   double gate_probability = 0.99;      ///< Mahalanobis gate on each range, χ²₁ quantile; 1 disables
-  OdometryNoiseConfig motion;          ///< process noise α parameters
+  OdometryNoiseConfig motion;          ///< process noise α parameters (the start of the adaptation)
+  MotionNoiseAdaptationOptions motion_adaptation;  ///< α-model variance factors fitted from the innovations
+  /// Whether motion_adaptation runs. "auto": on in ekf-loc, off where the beacons are mapped: with
+  /// the map in the state the innovations' likelihood prefers tight ranges and loose odometry,
+  /// which bends the path to the map (Plaza1 ekf-slam, two passes: 6.7 m with it, 0.42 m without).
+  AutoSwitch adapt_motion = AutoSwitch::kAuto;
+  /// This configuration with adapt_motion resolved (kAuto to `auto_on`) into motion_adaptation.enabled.
+  EkfConfig resolved(bool auto_on) const {
+    EkfConfig c = *this;
+    c.adapt_motion = resolveSwitch(adapt_motion, auto_on);
+    c.motion_adaptation.enabled = isOn(c.adapt_motion);
+    return c;
+  }
   double motion_floor_m = 0.001;       ///< [m] per-step distance std floor
   double motion_floor_rad = 0.0005;    ///< [rad] per-step heading std floor
   double no_odometry_sigma_mps = 0.5;  ///< [m/s] random-walk speed std when a frame has no odometry
@@ -91,9 +115,15 @@ const std::vector<std::string>& robustLossNames();
 
 /// Online sensor biases of the EKF family (estimator/sensor_bias.h; keys slam.estimate_range_*,
 /// slam.range_*, slam.heading_drift_*, slam.still_*). ekf-loc and ekf-slam both take them.
+///
+/// The three state switches are "auto" by default: on in ekf-loc (the beacons are given, so a
+/// range scale, offset and heading drift are observable from the first ranges and cost ~1 mm on
+/// data without them), off in the methods that map the beacons (ekf-slam, ekf-slam-b2b,
+/// ekf-improved-map, ekf-mds), where a single pass cannot tell a range scale from the map's scale
+/// (Plaza1, one pass: 4.1 m with them against 1.7 m without).
 struct SensorBiasOptions {
-  bool estimate_range_scale = false;  ///< add range scale factor(s) to the state
-  bool estimate_range_offset = false; ///< add range offset(s) [m] to the state
+  AutoSwitch estimate_range_scale = AutoSwitch::kAuto;  ///< add range scale factor(s) to the state
+  AutoSwitch estimate_range_offset = AutoSwitch::kAuto; ///< add range offset(s) [m] to the state
   /// How many scale/offset pairs: one for every range, one per sensor kind (uwb, sonar), or one
   /// per beacon (for the robot's ranges to it; beacon-to-beacon ranges then use the fixed
   /// range.scale/range.offset, since neither end is the robot's radio).
@@ -104,11 +134,20 @@ struct SensorBiasOptions {
   /// reported dθ. It is observed through the ranges, and directly while the robot stands still
   /// (reported |d| < still_max_speed_mps·Δt and |dθ| < still_max_turn_radps·Δt over a frame):
   /// then the true turn is 0, so dθ/Δt measures b (σ: the α-model's σ_θ of the frame over Δt).
-  bool estimate_heading_drift = false;
+  AutoSwitch estimate_heading_drift = AutoSwitch::kAuto;
   double heading_drift_sigma_radps = 0.01;        ///< [rad/s] prior σ of b (starts at 0)
   double heading_drift_walk_radps = 1e-4;         ///< [rad/s/√s] random walk of b
   double still_max_speed_mps = 0.005;             ///< [m/s]
   double still_max_turn_radps = 0.05;             ///< [rad/s]
+
+  /// These options with every kAuto resolved to `auto_on`.
+  SensorBiasOptions resolved(bool auto_on) const {
+    SensorBiasOptions o = *this;
+    o.estimate_range_scale = resolveSwitch(o.estimate_range_scale, auto_on);
+    o.estimate_range_offset = resolveSwitch(o.estimate_range_offset, auto_on);
+    o.estimate_heading_drift = resolveSwitch(o.estimate_heading_drift, auto_on);
+    return o;
+  }
 };
 
 /// Options of "ekf-improved-map" (estimator/ekf_improved_map.h; keys slam.map_*).
@@ -139,7 +178,8 @@ struct MdsOptions {
 /// max(-½(‖c − p‖ − r)²/σ², -grid_outlier_nats) to every cell c (σ² = range σ² + the robot's
 /// position variance); the cap keeps one outlier range from erasing the true cell.
 /// Dominant peak: after at least `init_min_ranges` ranges taken over a robot baseline of at least
-/// `init_min_baseline_m`, the best cell beats every cell farther than `init_separation_m` from it
+/// `init_min_baseline_m` and spread at least `init_min_spread_m` across their main direction (on a
+/// straight line a beacon and its mirror image are equally likely), the best cell beats every cell farther than `init_separation_m` from it
 /// by a likelihood ratio of at least `init_peak_ratio`. The beacon then enters with the mean and
 /// covariance of the grid's posterior within `init_separation_m` of the peak.
 struct SlamOptions {
@@ -147,6 +187,7 @@ struct SlamOptions {
   double grid_outlier_nats = 8.0;   ///< per-range cap on the log-likelihood penalty
   int init_min_ranges = 10;
   double init_min_baseline_m = 2.0; ///< [m] >= 0, largest distance between the robot positions used
+  double init_min_spread_m = 0.5;   ///< [m] >= 0, least std of those positions across their main direction (mirror ambiguity)
   double init_separation_m = 2.0;   ///< [m]
   double init_peak_ratio = 100.0;
   bool beacon_to_beacon = false;    ///< use beacon-to-beacon ranges as EKF updates (ekf-slam-b2b sets it)

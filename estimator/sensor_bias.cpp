@@ -13,7 +13,7 @@ void SensorBias::reset(VecX& x, MatX& P, const CalibrationMap& restart) {
   pairs_.clear();
   drift_index_ = -1;
   if (estimatesRange() && config_.range_calibration_per == RangeCalibrationScope::kGlobal) addPair(Key::global(), x, P);
-  if (config_.estimate_heading_drift)
+  if (isOn(config_.estimate_heading_drift))
     drift_index_ = appendState(x, P, 0.0, config_.heading_drift_sigma_radps * config_.heading_drift_sigma_radps);
 }
 
@@ -35,9 +35,9 @@ SensorBias::Pair SensorBias::addPair(const Key& key, VecX& x, MatX& P) {
   const auto r = restart_.find(key);
   const RangeCalibration start = r != restart_.end() ? r->second : fixed_;
   Pair p;
-  if (config_.estimate_range_scale)
+  if (isOn(config_.estimate_range_scale))
     p.scale = appendState(x, P, start.scale, config_.range_scale_sigma * config_.range_scale_sigma);
-  if (config_.estimate_range_offset)
+  if (isOn(config_.estimate_range_offset))
     p.offset = appendState(x, P, start.offset_m, config_.range_offset_sigma_m * config_.range_offset_sigma_m);
   pairs_[key] = p;
   return p;

@@ -89,7 +89,7 @@ class SensorBias {
   };
   /// The pair z uses; nothing for a beacon-to-beacon range under per-beacon pairs (fixed calibration).
   std::optional<Key> keyOf(const RangeMeasurement& z) const;
-  bool estimatesRange() const { return config_.estimate_range_scale || config_.estimate_range_offset; }
+  bool estimatesRange() const { return isOn(config_.estimate_range_scale) || isOn(config_.estimate_range_offset); }
   Pair addPair(const Key& key, VecX& x, MatX& P);
   RangeCalibration valueOf(const Pair& p, const VecX& x) const;
 

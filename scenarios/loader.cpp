@@ -595,6 +595,12 @@ const Section<SimConfig>& odometrySection() {
   return section;
 }
 
+const Names<AutoSwitch>& autoSwitchNames() {
+  static const Names<AutoSwitch> names = {
+      {"auto", AutoSwitch::kAuto}, {"true", AutoSwitch::kOn}, {"false", AutoSwitch::kOff}};
+  return names;
+}
+
 const Section<EkfConfig>& rangeSection() {
   using F = Fields<EkfConfig>;
   static const Section<EkfConfig> section({
@@ -602,6 +608,14 @@ const Section<EkfConfig>& rangeSection() {
       F::value("scale", [](auto& c) -> auto& { return c.range.scale; }, positive())
           .doc("", "corrected range = scale · measured + offset"),
       F::value("offset", [](auto& c) -> auto& { return c.range.offset_m; }).doc("m", "added after scale"),
+      F::value("adapt_sigma", [](auto& c) -> auto& { return c.range_adaptation.enabled; })
+          .doc("", "fit σ from the innovations (median)"),
+      F::value("adapt_window", [](auto& c) -> auto& { return c.range_adaptation.window; }, detail::atLeast(1))
+          .doc("", "ranges in σ's moving window"),
+      F::value("adapt_min_factor", [](auto& c) -> auto& { return c.range_adaptation.min_factor; }, positive())
+          .doc("", "fitted σ ≥ this × sigma_m"),
+      F::value("adapt_max_factor", [](auto& c) -> auto& { return c.range_adaptation.max_factor; }, positive())
+          .doc("", "fitted σ ≤ this × sigma_m"),
   });
   return section;
 }
@@ -619,7 +633,17 @@ const Section<EkfConfig>& motionSection() {
       concat(alphaFields<EkfConfig>(&EkfConfig::motion),
              {F::value("floor_m", &EkfConfig::motion_floor_m, nonNegative()).doc("m", "least distance std per step"),
               F::value("floor_rad", &EkfConfig::motion_floor_rad, nonNegative())
-                  .doc("rad", "least heading std per step")}));
+                  .doc("rad", "least heading std per step"),
+              choice<EkfConfig>("adapt", &EkfConfig::adapt_motion, autoSwitchNames(), "motion.adapt value")
+                  .doc("", "fit α variance factors; auto: ekf-loc"),
+              F::value("adapt_rate", [](auto& c) -> auto& { return c.motion_adaptation.rate; }, positive())
+                  .doc("", "log-factor step size per range"),
+              F::value("adapt_prior_sigma", [](auto& c) -> auto& { return c.motion_adaptation.prior_sigma; }, positive())
+                  .doc("", "prior σ of log factor (around 0)"),
+              F::value("adapt_min_factor", [](auto& c) -> auto& { return c.motion_adaptation.min_factor; }, positive())
+                  .doc("", "variance factor ≥ this"),
+              F::value("adapt_max_factor", [](auto& c) -> auto& { return c.motion_adaptation.max_factor; }, positive())
+                  .doc("", "variance factor ≤ this")}));
   return section;
 }
 
@@ -734,24 +758,27 @@ const Section<EkfSlamConfig>& slamSection() {
           .doc("", "ranges before a beacon enters"),
       F::value("init_min_baseline_m", in(&S::slam, &L::init_min_baseline_m), nonNegative())
           .doc("m", "robot baseline those ranges span"),
+      F::value("init_min_spread_m", in(&S::slam, &L::init_min_spread_m), nonNegative())
+          .doc("m", "their std across the path (not a line)"),
       F::value("init_separation_m", in(&S::slam, &L::init_separation_m), positive())
           .doc("m", "peak beats every cell this far"),
       F::value("init_peak_ratio", in(&S::slam, &L::init_peak_ratio),
                {"> 1", [](const double& v) { return v > 1.0 ? std::string() : "must be > 1, got " + detail::showValue(v); }})
           .doc("", "by this likelihood ratio"),
       F::value("b2b_sigma_m", in(&S::slam, &L::b2b_sigma_m), positive()).doc("m", "σ of a beacon-to-beacon range"),
-      F::value("estimate_range_scale", in(&S::bias, &B::estimate_range_scale))
-          .doc("", "range scale state(s)"),
-      F::value("estimate_range_offset", in(&S::bias, &B::estimate_range_offset))
-          .doc("", "range offset state(s)"),
+      choice<S>("estimate_range_scale", in(&S::bias, &B::estimate_range_scale), autoSwitchNames(), "estimate_range_scale value")
+          .doc("", "range scale state(s); auto: ekf-loc"),
+      choice<S>("estimate_range_offset", in(&S::bias, &B::estimate_range_offset), autoSwitchNames(), "estimate_range_offset value")
+          .doc("", "range offset state(s); auto: ekf-loc"),
       choice<S>("range_calibration_per", in(&S::bias, &B::range_calibration_per), calibrationScopeNames(),
                 "calibration scope")
           .doc("", "one pair, per sensor or per beacon"),
       F::value("range_scale_sigma", in(&S::bias, &B::range_scale_sigma), positive()).doc("", "prior σ of a scale state"),
       F::value("range_offset_sigma_m", in(&S::bias, &B::range_offset_sigma_m), positive())
           .doc("m", "prior σ of an offset state"),
-      F::value("estimate_heading_drift", in(&S::bias, &B::estimate_heading_drift))
-          .doc("", "heading-rate drift state"),
+      choice<S>("estimate_heading_drift", in(&S::bias, &B::estimate_heading_drift), autoSwitchNames(),
+                "estimate_heading_drift value")
+          .doc("", "heading-rate drift state; auto: ekf-loc"),
       F::value("heading_drift_sigma_radps", in(&S::bias, &B::heading_drift_sigma_radps), positive())
           .doc("rad/s", "prior σ of the drift (from 0)"),
       F::value("heading_drift_walk_radps", in(&S::bias, &B::heading_drift_walk_radps), nonNegative())

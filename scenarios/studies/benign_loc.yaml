@@ -30,8 +30,12 @@ odometry: {alpha_dd: 0.02, alpha_dt: 0.0, alpha_tt: 0.02, alpha_td: 0.01}
 estimators:
   - name: ekf-loc
     beacons_known: true
-    range: {sigma_m: 0.1}
+    # The filter exactly as configured: a consistency study tests this noise model, which the
+    # online adaptation (range.adapt_sigma, motion.adapt) would re-fit, and there is no sensor
+    # bias here for the bias states (on by default in ekf-loc) to find.
+    range: {sigma_m: 0.1, adapt_sigma: false}
     gate: {probability: 0.999}
-    motion: {alpha_dd: 0.02, alpha_dt: 0.0, alpha_tt: 0.02, alpha_td: 0.01}
+    motion: {alpha_dd: 0.02, alpha_dt: 0.0, alpha_tt: 0.02, alpha_td: 0.01, adapt: false}
+    slam: {estimate_range_scale: false, estimate_range_offset: false, estimate_heading_drift: false}
 output:
   video: false

@@ -155,9 +155,9 @@ TEST(EkfCore, CalibrationStateEntriesMatchCentralDifferences) {
   for (const RangeCalibrationScope per :
        {RangeCalibrationScope::kGlobal, RangeCalibrationScope::kSensor, RangeCalibrationScope::kBeacon}) {
     EkfSlamConfig c;
-    c.bias.estimate_range_scale = true;
-    c.bias.estimate_range_offset = true;
-    c.bias.estimate_heading_drift = true;
+    c.bias.estimate_range_scale = AutoSwitch::kOn;
+    c.bias.estimate_range_offset = AutoSwitch::kOn;
+    c.bias.estimate_heading_drift = AutoSwitch::kOn;
     c.bias.range_calibration_per = per;
     SensorBias bias(c.bias, RangeCalibration{0.98, 0.1});
     VecX x = Vec3(1.0, 2.0, 0.3);
@@ -235,10 +235,10 @@ EkfConfig openGate() {
 
 EkfSlamConfig perBeaconBiasesAndDrift() {
   EkfSlamConfig s;
-  s.bias.estimate_range_scale = true;
-  s.bias.estimate_range_offset = true;
+  s.bias.estimate_range_scale = AutoSwitch::kOn;
+  s.bias.estimate_range_offset = AutoSwitch::kOn;
   s.bias.range_calibration_per = RangeCalibrationScope::kBeacon;
-  s.bias.estimate_heading_drift = true;
+  s.bias.estimate_heading_drift = AutoSwitch::kOn;
   s.slam.beacon_to_beacon = true;
   s.slam.b2b_sigma_m = 0.15;
   return s;
@@ -288,7 +288,7 @@ TEST(EkfCore, EkfSlamRobotAndBeaconRowsMatchCentralDifferences) {
 TEST(EkfCore, EkfSlamGlobalPairEntersTheBeaconToBeaconRow) {
   EkfSlamConfig s = perBeaconBiasesAndDrift();
   s.bias.range_calibration_per = RangeCalibrationScope::kGlobal;
-  s.bias.estimate_heading_drift = false;
+  s.bias.estimate_heading_drift = AutoSwitch::kOff;
   EkfSlam slam(openGate(), s.slam, s.bias, "ekf-slam");
   slam.reset(startAt(Pose2(0.0, 0.0, 0.0)));
   // Layout: pose 0–2, the global pair 3–4, beacon 7 at 5–6, beacon 8 at 7–8.

@@ -9,6 +9,19 @@
 namespace rolab {
 namespace {
 
+// The filter exactly as configured: no noise adaptation and no bias states (these tests check the
+// filter's algebra against closed forms, or one bias state at a time).
+EkfConfig asConfigured(EkfConfig c) {
+  c.range_adaptation.enabled = false;
+  c.adapt_motion = AutoSwitch::kOff;
+  return c;
+}
+SensorBiasOptions noBias() {
+  SensorBiasOptions b;
+  b.estimate_range_scale = b.estimate_range_offset = b.estimate_heading_drift = AutoSwitch::kOff;
+  return b;
+}
+
 EkfConfig noiselessMotion(double range_sigma) {
   EkfConfig c;
   c.range_sigma_m = range_sigma;
@@ -35,7 +48,7 @@ RangeMeasurement rangeTo(std::uint32_t beacon, double r, double t) {
 TEST(EkfLocalization, SingleRangeUpdateHasTheLinearAnswer) {
   // Beacon straight ahead at (10, 0): H = (-1, 0, 0). Prior var_x = 1, R = 0.25, measured 9.5.
   // Expected: K_x = -1/1.25 = -0.8, x = 0 + (-0.8)(9.5 - 10) = 0.4, var_x = 1 - 0.8 = 0.2.
-  EkfLocalization ekf(noiselessMotion(0.5));
+  EkfLocalization ekf(asConfigured(noiselessMotion(0.5)), noBias(), "ekf-loc");
   ekf.reset(initAt(Pose2(0, 0, 0), Vec3(1.0, 1.0, 0.01).asDiagonal(), {{RadioId(1), Vec2(10, 0)}}));
   Frame f;
   f.time_s = 0.1;
@@ -53,7 +66,7 @@ TEST(EkfLocalization, StraightLineWithExactDataStaysOnTruth) {
   // 20 steps of 0.5 m along x with exact odometry and exact ranges to three beacons.
   // Expected: the estimate equals the true pose (10, 0, 0) to rounding.
   const std::vector<KnownBeacon> beacons{{RadioId(1), Vec2(0, 5)}, {RadioId(2), Vec2(12, -4)}, {RadioId(3), Vec2(5, 8)}};
-  EkfLocalization ekf(noiselessMotion(0.05));
+  EkfLocalization ekf(asConfigured(noiselessMotion(0.05)), noBias(), "ekf-loc");
   ekf.reset(initAt(Pose2(0, 0, 0), Mat3::Identity() * 1e-4, beacons));
   for (int k = 1; k <= 20; ++k) {
     Frame f;
@@ -70,7 +83,7 @@ TEST(EkfLocalization, StraightLineWithExactDataStaysOnTruth) {
 }
 
 TEST(EkfLocalization, GateRejectsAFarOutlier) {
-  EkfLocalization ekf(noiselessMotion(0.1));
+  EkfLocalization ekf(asConfigured(noiselessMotion(0.1)), noBias(), "ekf-loc");
   ekf.reset(initAt(Pose2(0, 0, 0), Mat3::Identity() * 0.01, {{RadioId(1), Vec2(10, 0)}}));
   Frame f;
   f.time_s = 0.1;
@@ -94,7 +107,7 @@ Frame splitFrame(double d, double dth, const std::vector<double>& range_times) {
 /// Two default filters from the same start: `whole` gets the frame (d, dth) as one, `split` the
 /// same frame with ranges to an unknown beacon at `range_times`, which split it in time.
 struct SplitPair {
-  EkfLocalization whole{EkfConfig{}}, split{EkfConfig{}};
+  EkfLocalization whole{asConfigured({}), noBias(), "ekf-loc"}, split{asConfigured({}), noBias(), "ekf-loc"};
   int ranges_ignored = 0;  ///< by `split`
 
   SplitPair(const Pose2& start, double d, double dth, const std::vector<double>& range_times) {
@@ -131,7 +144,7 @@ TEST(EkfLocalization, CovarianceStaysSymmetricPositiveDefiniteUnderHammering) {
   c.range_sigma_m = 1e-4;  // very confident ranges stress the update
   c.gate_probability = 1.0;
   const std::vector<KnownBeacon> beacons{{RadioId(1), Vec2(0, 0)}, {RadioId(2), Vec2(1e3, 0)}};
-  EkfLocalization ekf(c);
+  EkfLocalization ekf(asConfigured(c), noBias(), "ekf-loc");
   ekf.reset(initAt(Pose2(5, 5, 0), Mat3::Identity() * 100.0, beacons));
   for (int k = 1; k <= 2000; ++k) {
     Frame f;

@@ -95,7 +95,7 @@ TEST(EkfSlam, MapsUnknownBeaconsOnACircle) {
 TEST(EkfSlam, EstimatesAGlobalRangeScale) {
   // Ranges read 5 % long; the filter starts at scale 1 and must learn 1/1.05 = 0.952.
   EkfSlamConfig c;
-  c.bias.estimate_range_scale = true;
+  c.bias.estimate_range_scale = AutoSwitch::kOn;
   EkfSlam slam(quietEkf(), c.slam, c.bias, "ekf-slam");
   slam.reset(startOnCircle());
   driveCircle(slam, kBeacons, 1500, 1.05);
@@ -152,7 +152,7 @@ TEST(EkfSlam, SecondPassAnchorsTheMapToTheStart) {
 TEST(EkfSlam, EstimatesAHeadingDriftFromStandstills) {
   constexpr double kDrift = 0.02;  // [rad/s]
   EkfSlamConfig c;
-  c.bias.estimate_heading_drift = true;
+  c.bias.estimate_heading_drift = AutoSwitch::kOn;
   EkfConfig e = quietEkf();
   EkfSlam slam(e, c.slam, c.bias, "ekf-slam");
   slam.reset(startOnCircle());
@@ -173,7 +173,7 @@ TEST(EkfSlam, EstimatesAHeadingDriftFromStandstills) {
 
 TEST(EkfSlam, CovarianceStaysSymmetricPositiveDefinite) {
   EkfSlamConfig c;
-  c.bias.estimate_range_scale = c.bias.estimate_range_offset = c.bias.estimate_heading_drift = true;
+  c.bias.estimate_range_scale = c.bias.estimate_range_offset = c.bias.estimate_heading_drift = AutoSwitch::kOn;
   EkfConfig e = quietEkf();
   e.range_sigma_m = 1e-3;
   e.gate_probability = 1.0;

@@ -19,11 +19,24 @@ const std::vector<KnownBeacon> kBeacons{
     {RadioId(1), Vec2(6, 2)}, {RadioId(2), Vec2(-5, 4)}, {RadioId(3), Vec2(1, -6)}, {RadioId(4), Vec2(-3, -5)}};
 constexpr double kSigma = 0.05;  // [m] range noise
 
+// The filter exactly as configured: no noise adaptation and no bias states (these tests check the
+// filter's algebra against closed forms, or one bias state at a time).
+EkfConfig asConfigured(EkfConfig c) {
+  c.range_adaptation.enabled = false;
+  c.adapt_motion = AutoSwitch::kOff;
+  return c;
+}
+SensorBiasOptions noBias() {
+  SensorBiasOptions b;
+  b.estimate_range_scale = b.estimate_range_offset = b.estimate_heading_drift = AutoSwitch::kOff;
+  return b;
+}
+
 EkfConfig quietEkf() {
   EkfConfig c;
   c.range_sigma_m = kSigma;
   c.motion = {0.01, 0.0, 0.01, 0.005};
-  return c;
+  return asConfigured(c);
 }
 
 EstimatorInit startOnCircle() {
@@ -63,8 +76,8 @@ using test::uwb;
 TEST(SensorBias, EkfLocFindsOneRangeOffsetPerBeacon) {
   const std::map<std::uint32_t, double> delta{{1, 0.3}, {2, -0.2}, {3, 0.0}, {4, 0.5}};
   const Distort distort = [&](double t, const KnownBeacon& b, double r, int) { return uwb(t, b, r + delta.at(b.id.value)); };
-  SensorBiasOptions bias;
-  bias.estimate_range_offset = true;
+  SensorBiasOptions bias = noBias();
+  bias.estimate_range_offset = AutoSwitch::kOn;
   bias.range_calibration_per = RangeCalibrationScope::kBeacon;
   EkfLocalization per_beacon(quietEkf(), bias, "ekf-loc");
   per_beacon.reset(startOnCircle());
@@ -112,8 +125,8 @@ TEST(SensorBias, EkfLocFindsOneRangeScalePerSensorKind) {
     }
     return z;
   };
-  SensorBiasOptions bias;
-  bias.estimate_range_scale = true;
+  SensorBiasOptions bias = noBias();
+  bias.estimate_range_scale = AutoSwitch::kOn;
   bias.range_calibration_per = RangeCalibrationScope::kSensor;
   EkfLocalization ekf(quietEkf(), bias, "ekf-loc");
   ekf.reset(startOnCircle());
@@ -134,8 +147,8 @@ TEST(SensorBias, EkfLocFindsOneRangeScalePerSensorKind) {
 // must find the drift within 4σ and resolve it, as ekf-slam does.
 TEST(SensorBias, EkfLocEstimatesAHeadingDriftFromStandstills) {
   constexpr double kDrift = 0.02;
-  SensorBiasOptions bias;
-  bias.estimate_heading_drift = true;
+  SensorBiasOptions bias = noBias();
+  bias.estimate_heading_drift = AutoSwitch::kOn;
   EkfLocalization ekf(quietEkf(), bias, "ekf-loc");
   ekf.reset(startOnCircle());
   const Pose2 truth =
@@ -155,8 +168,9 @@ TEST(SensorBias, WithoutTheDriftStateTheHeadingIsWorse) {
   constexpr double kDrift = 0.02;
   const Distort exact = [](double t, const KnownBeacon& b, double r, int) { return uwb(t, b, r); };
   EkfSlamConfig on;
-  on.bias.estimate_heading_drift = true;
-  EkfLocalization with(quietEkf(), on.bias, "ekf-loc"), without(quietEkf(), SensorBiasOptions{}, "ekf-loc");
+  on.bias = noBias();
+  on.bias.estimate_heading_drift = AutoSwitch::kOn;
+  EkfLocalization with(quietEkf(), on.bias, "ekf-loc"), without(quietEkf(), noBias(), "ekf-loc");
   with.reset(startOnCircle());
   without.reset(startOnCircle());
   const Pose2 truth = drive(with, 1500, exact, kDrift, true);
@@ -169,7 +183,7 @@ TEST(SensorBias, WithoutTheDriftStateTheHeadingIsWorse) {
 TEST(SensorBias, EkfSlamTakesPerBeaconPairs) {
   const std::map<std::uint32_t, double> delta{{1, 0.3}, {2, -0.2}, {3, 0.0}, {4, 0.5}};
   EkfSlamConfig c;
-  c.bias.estimate_range_offset = true;
+  c.bias.estimate_range_offset = AutoSwitch::kOn;
   c.bias.range_calibration_per = RangeCalibrationScope::kBeacon;
   EkfSlam slam(quietEkf(), c.slam, c.bias, "ekf-slam");
   slam.reset(startOnCircle());
@@ -204,7 +218,7 @@ TEST(SensorBias, NoOdometryNoiseDoesNotDependOnHowRangesSplitTheFrame) {
     est.process(f);
     return est.estimate().pose_cov;
   };
-  EkfLocalization a(e), b(e);
+  EkfLocalization a(e, noBias(), "ekf-loc"), b(e, noBias(), "ekf-loc");
   const Mat3 split = run(a, true), whole = run(b, false);
   EXPECT_NEAR(whole(0, 0), 1e-6 + 0.25, 1e-12);  // (0.5 m/s · 1 s)² on the prior
   EXPECT_NEAR(split(0, 0), whole(0, 0), 1e-12);

@@ -146,6 +146,9 @@ EstimatorSpec circleSpec(double window_s) {
   spec.smoother.robust_loss = RobustLoss::kNone;
   spec.smoother.window_s = window_s;
   spec.slam.slam.init_min_baseline_m = 1.0;
+  // Beacons enter as soon as the grid has a peak: this file compares the window with the batch, and
+  // a later entry (the grid's 2-D spread rule) would drop from the window the ranges taken before it.
+  spec.slam.slam.init_min_spread_m = 0.0;
   return spec;
 }
 

@@ -159,7 +159,7 @@ TEST(SlamKeys, RangeCalibrationScope) {
             RangeCalibrationScope::kGlobal);
   const Scenario s = loadScenarioString(kMinimal, "t.yaml", {"slam.range_calibration_per=beacon", "slam.estimate_range_offset=true"});
   EXPECT_EQ(s.estimators[0].slam.bias.range_calibration_per, RangeCalibrationScope::kBeacon);
-  EXPECT_TRUE(s.estimators[0].slam.bias.estimate_range_offset);
+  EXPECT_EQ(s.estimators[0].slam.bias.estimate_range_offset, AutoSwitch::kOn);
   const std::string once = dumpScenario(s);
   EXPECT_NE(once.find("range_calibration_per: \"beacon\""), std::string::npos);
   EXPECT_EQ(dumpScenario(loadScenarioString(once, "dump.yaml")), once);

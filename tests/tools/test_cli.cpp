@@ -113,14 +113,30 @@ TEST(Cli, UnknownOptionIsRejectedWithASuggestion) {
 TEST(Cli, ReplayPlaza1WithKnownBeaconsBeatsThePrototype) {
   ScratchDir tmp;
   const fs::path out = tmp.path() / "plaza";
+  // The data README's range calibration and hand-set noise, used exactly as configured (no bias
+  // states, no noise adaptation).
   const Result r = runCmd("replay " + kPlaza + " --estimator ekf-loc --beacons-known --quiet --no-plots --set range.scale=0.934 "
                           "--set range.offset=0.02 --set range.sigma_m=0.6 --set motion.alpha_dd=0.15 --set motion.alpha_tt=0.0001 "
-                          "--set motion.alpha_td=0.0001 --out " + out.string());
+                          "--set motion.alpha_td=0.0001 --set range.adapt_sigma=false --set motion.adapt=false "
+                          "--set slam.estimate_range_scale=false --set slam.estimate_range_offset=false "
+                          "--set slam.estimate_heading_drift=false --out " + out.string());
   ASSERT_EQ(r.status, 0);
   const std::string metrics = slurp(out / "metrics.json");
   // The bar: a quick gated-EKF prototype reached 0.30 m ATE on these corrected ranges.
   EXPECT_LT(jsonNumber(metrics, "ate_rmse_m"), 0.30);
   EXPECT_GT(jsonNumber(metrics, "reordered_ranges"), 0.0);  // TD.txt is not in time order
+}
+
+// With no flag at all the defaults must find Plaza1's 7 % range scale and 0.5 m range σ from the
+// data (bias states, noise adaptation): before them the same command ended 7.6 m off, worse than
+// dead reckoning (1.97 m, data README). The bar is a fifth of dead reckoning's error.
+TEST(Cli, ReplayPlaza1WithNoFlagsFindsItsOwnNoise) {
+  ScratchDir tmp;
+  const fs::path out = tmp.path() / "plaza";
+  const Result r = runCmd("replay " + kPlaza + " --estimator ekf-loc --beacons-known --quiet --no-plots --out " + out.string());
+  ASSERT_EQ(r.status, 0);
+  const std::string metrics = slurp(out / "metrics.json");
+  EXPECT_LT(jsonNumber(metrics, "ate_rmse_m"), 1.97 / 5);
 }
 
 TEST(Cli, ReplayWithoutBeaconsKnownTellsWhy) {

@@ -1,0 +1,134 @@
+#include "estimator/noise_adaptation.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace rolab {
+
+namespace {
+// Median of χ²₁ (qchisq(0.5, 1)).
+constexpr double kChi2Median1 = 0.45493642311957283;
+
+// Median of ν²/(S₀ + v) over the window: decreasing in v.
+double medianRatio(const std::vector<double>& nu2, const std::vector<double>& s0, double v, std::vector<double>& buf) {
+  buf.resize(nu2.size());
+  for (std::size_t i = 0; i < nu2.size(); ++i) buf[i] = nu2[i] / (s0[i] + v);
+  const std::size_t mid = buf.size() / 2;
+  std::nth_element(buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(mid), buf.end());
+  double m = buf[mid];
+  if (buf.size() % 2 == 0) m = 0.5 * (m + *std::max_element(buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(mid)));
+  return m;
+}
+}  // namespace
+
+RangeNoiseAdapter::RangeNoiseAdapter(const RangeNoiseAdaptationOptions& options, double configured_sigma_m)
+    : options_(options),
+      configured_var_(configured_sigma_m * configured_sigma_m),
+      variance_(configured_var_),
+      upper_var_(configured_var_ * options.max_factor * options.max_factor) {}
+
+double RangeNoiseAdapter::sigma() const { return std::sqrt(variance_); }
+
+double RangeNoiseAdapter::fitVariance(const std::vector<double>& nu2, const std::vector<double>& s0, double lo_m,
+                                      double hi_m) {
+  std::vector<double> buf;
+  double lo = lo_m * lo_m, hi = hi_m * hi_m;
+  if (nu2.empty()) return lo;
+  if (medianRatio(nu2, s0, lo, buf) <= kChi2Median1) return lo;
+  if (medianRatio(nu2, s0, hi, buf) >= kChi2Median1) return hi;
+  // Bisection in log σ²: the bounds span up to 60² in variance and the answer needs ~0.1 % only.
+  double a = std::log(lo), b = std::log(hi);
+  for (int it = 0; it < 30; ++it) {
+    const double m = 0.5 * (a + b);
+    if (medianRatio(nu2, s0, std::exp(m), buf) > kChi2Median1) {
+      a = m;
+    } else {
+      b = m;
+    }
+  }
+  return std::exp(0.5 * (a + b));
+}
+
+void RangeNoiseAdapter::record(double nu_m, double predicted_variance_m2) {
+  if (!options_.enabled || options_.window <= 0) return;
+  if (!std::isfinite(nu_m) || !std::isfinite(predicted_variance_m2) || predicted_variance_m2 < 0.0) return;
+  const std::size_t w = static_cast<std::size_t>(options_.window);
+  if (nu2_.size() < w) {
+    nu2_.push_back(nu_m * nu_m);
+    s0_.push_back(predicted_variance_m2);
+  } else {
+    nu2_[next_] = nu_m * nu_m;
+    s0_[next_] = predicted_variance_m2;
+    next_ = (next_ + 1) % w;
+  }
+  ++count_;
+  if (nu2_.size() < static_cast<std::size_t>(std::max(1, options_.min_samples))) return;
+  const double sigma_cfg = std::sqrt(configured_var_);
+  variance_ = fitVariance(nu2_, s0_, options_.min_factor * sigma_cfg, options_.max_factor * sigma_cfg);
+  const double s = std::sqrt(variance_);
+  sigma_min_seen_ = sigma_min_seen_ == 0.0 ? s : std::min(sigma_min_seen_, s);
+  sigma_max_seen_ = std::max(sigma_max_seen_, s);
+}
+
+MatX& MotionNoiseAdapter::covarianceSensitivity(int j, int n) {
+  MatX& D = D_[static_cast<std::size_t>(j)];
+  const int m = static_cast<int>(D.rows());
+  if (m != n) {
+    MatX R = MatX::Zero(n, n);
+    const int k = std::min(m, n);
+    R.topLeftCorner(k, k) = D.topLeftCorner(k, k);
+    D = std::move(R);
+  }
+  return D;
+}
+
+VecX& MotionNoiseAdapter::meanSensitivity(int j, int n) {
+  VecX& d = d_[static_cast<std::size_t>(j)];
+  const int m = static_cast<int>(d.size());
+  if (m != n) {
+    VecX R = VecX::Zero(n);
+    const int k = std::min(m, n);
+    R.head(k) = d.head(k);
+    d = std::move(R);
+  }
+  return d;
+}
+
+void MotionNoiseAdapter::record(double nu, double S, const double hdh[2], const double hd[2]) {
+  if (!options_.enabled || !(S > 0.0) || !std::isfinite(nu)) return;
+  // Clipped innovation: |ν| ≤ √(clip · S), so one outlier's score is bounded.
+  const double c = std::sqrt(options_.nis_clip * S);
+  const double v = std::clamp(nu, -c, c);
+  double g[2];
+  for (int j = 0; j < 2; ++j) {
+    g[j] = q_[static_cast<std::size_t>(j)] * (-0.5 * (1.0 / S - v * v / (S * S)) * hdh[j] + v / S * hd[j]);
+    if (!std::isfinite(g[j])) return;
+  }
+  const double gam = options_.rate;
+  const double a = count_ == 0 ? 1.0 : gam;
+  f00_ += a * (g[0] * g[0] - f00_);
+  f01_ += a * (g[0] * g[1] - f01_);
+  f11_ += a * (g[1] * g[1] - f11_);
+  ++count_;
+  // A MAP step on θ = log q with the prior θ ~ N(0, prior_sigma²) worth one window (1/γ ranges):
+  // Δθ = γ (F + γΛ₀)⁻¹ (g − γΛ₀ θ), F the running mean of g gᵀ (BHHH). Where the ranges say little
+  // about a channel (F ≪ γΛ₀, e.g. a range σ far above one step's odometry noise) the factor stays
+  // near 1 instead of wandering with the noise of its score; where they say much it follows them.
+  const double l0 = gam / (options_.prior_sigma * options_.prior_sigma);
+  const double th0 = std::log(q_[0]), th1 = std::log(q_[1]);
+  const double A = f00_ + l0, B = f01_, C = f11_ + l0;
+  const double det = A * C - B * B;
+  if (!(det > 0.0)) return;
+  const double r0 = g[0] - l0 * th0, r1 = g[1] - l0 * th1;
+  const double d0 = gam * (C * r0 - B * r1) / det, d1 = gam * (A * r1 - B * r0) / det;
+  const double lo = std::log(options_.min_factor), hi = std::log(options_.max_factor);
+  const double step = 0.1;  // at most a factor e^0.1 per range
+  for (std::size_t j = 0; j < 2; ++j) {
+    const double d = std::clamp(j == 0 ? d0 : d1, -step, step);
+    q_[j] = std::exp(std::clamp(std::log(q_[j]) + d, lo, hi));
+    q_min_[j] = std::min(q_min_[j], q_[j]);
+    q_max_[j] = std::max(q_max_[j], q_[j]);
+  }
+}
+
+}  // namespace rolab

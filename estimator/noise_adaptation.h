@@ -1,0 +1,123 @@
+#pragma once
+/// @file noise_adaptation.h
+/// @brief Range noise σ fitted online from a filter's own innovations (ekf_filter.h uses it for
+/// every robot range of the EKF family), so a dataset whose ranges scatter more than the configured
+/// σ is not gated away range by range.
+///
+/// The model: a range's innovation ν has variance S₀ + σ², S₀ = H P Hᵀ the filter's predicted part
+/// and σ² the range noise. Over the last `window` ranges (gated or not: a σ that is too small must
+/// not starve its own estimate), σ² is the value for which the median of ν²/(S₀ + σ²) equals the
+/// median of χ²₁ (0.4549): robust to a minority of outliers (a median, not a mean) and exact for
+/// Gaussian ranges whatever the mix of S₀ in the window. The result is bounded to
+/// [min_factor, max_factor] × the configured σ; until `min_samples` ranges are in, the configured σ
+/// is used. Deterministic: a pure function of the ranges seen, in order.
+#include <array>
+#include <cstddef>
+#include <vector>
+
+#include "core/types.h"
+
+namespace rolab {
+
+struct RangeNoiseAdaptationOptions {
+  bool enabled = true;        ///< false: σ stays the configured one
+  int window = 60;            ///< ranges in the moving window
+  int min_samples = 10;       ///< fewer: the configured σ
+  double min_factor = 0.5;    ///< σ ≥ min_factor · configured σ
+  double max_factor = 30.0;   ///< σ ≤ max_factor · configured σ
+};
+
+class RangeNoiseAdapter {
+ public:
+  RangeNoiseAdapter() = default;
+  RangeNoiseAdapter(const RangeNoiseAdaptationOptions& options, double configured_sigma_m);
+
+  /// [m²] the range variance to use now.
+  double variance() const { return variance_; }
+  /// [m] its square root.
+  double sigma() const;
+  /// Adds one range's innovation ν [m] and predicted variance S₀ = H P Hᵀ [m²] (without the range
+  /// noise) and refits. Non-finite values are ignored.
+  void record(double nu_m, double predicted_variance_m2);
+  /// Ranges recorded so far (all, not only the window's).
+  std::size_t count() const { return count_; }
+  /// [m] the smallest and largest σ used after min_samples (0 before).
+  double sigmaMin() const { return sigma_min_seen_; }
+  double sigmaMax() const { return sigma_max_seen_; }
+  /// True when the σ in use is the upper bound.
+  bool atUpperBound() const { return sigma_max_seen_ > 0.0 && variance_ >= upper_var_ * (1.0 - 1e-9); }
+
+  /// The fit itself, for tests: σ² from pairs (ν², S₀) by the median rule, bounded to [lo², hi²].
+  static double fitVariance(const std::vector<double>& nu2, const std::vector<double>& s0, double lo_m, double hi_m);
+
+ private:
+  RangeNoiseAdaptationOptions options_;
+  double configured_var_ = 0.0;
+  double variance_ = 0.0;
+  double upper_var_ = 0.0;
+  std::vector<double> nu2_, s0_;  ///< ring buffers of the window
+  std::size_t next_ = 0;
+  std::size_t count_ = 0;
+  double sigma_min_seen_ = 0.0, sigma_max_seen_ = 0.0;
+};
+
+/// Odometry noise scaled online: the filter's increment covariance is diag(q_d σ_d², q_t σ_t²)
+/// with σ_d, σ_t the α-model's (motion_model.h) and q_d, q_t fitted by recursive maximum
+/// likelihood of the innovations (a recursive prediction-error method): per used robot range, a
+/// stochastic Fisher-scoring step on log q.
+///
+/// The filter carries, for each channel j, D_j = ∂P/∂q_j and d_j = ∂x/∂q_j, propagated with P and x
+/// (exact through the prediction; through an update x⁺ = x⁻ + Kν: d⁺ = (I − KH) d⁻ + ∂K ν with
+/// ∂K = (I − KH) D⁻ Hᵀ / S, and D⁺ = (I − KH) D⁻ (I − KH)ᵀ, the Joseph form's derivative at the
+/// optimal gain). The log-likelihood of one innovation, −½(log S + ν²/S), then has the exact score
+/// in log q_j: q_j [−½ (1/S − ν²/S²) H D_j Hᵀ + (ν/S) H d_j]. Most of the information is in the
+/// second term: with a range σ far above the noise one odometry step adds, S hardly depends on q,
+/// but a distance noise set too small makes the innovations of successive ranges agree in sign,
+/// which H d_j sees. The step is a MAP Fisher-scoring step (running outer product of the scores, BHHH, plus a prior on
+/// log q around 0 worth one window of ranges), bounded, and the NIS is clipped at `nis_clip` so an outlier moves q a bounded
+/// step. Ranges the gate rejected do not vote.
+struct MotionNoiseAdaptationOptions {
+  bool enabled = true;      ///< false: q_d = q_t = 1 (the configured α's); set by the estimator from EkfConfig::adapt_motion
+  double rate = 0.003;      ///< step size γ per range (≈ 1 / ranges in the effective window)
+  double min_factor = 0.05; ///< q ≥ min_factor (a variance factor: α ≥ √min_factor · α)
+  double max_factor = 2500; ///< q ≤ max_factor (α ≤ 50 · α)
+  double nis_clip = 9.0;    ///< ν²/S used in the score at most this (χ²₁ 99.7 %)
+  double prior_sigma = 2.0; ///< σ of the prior on log q (centred on 0: the configured α's), worth one window
+};
+
+class MotionNoiseAdapter {
+ public:
+  MotionNoiseAdapter() = default;
+  explicit MotionNoiseAdapter(const MotionNoiseAdaptationOptions& options) : options_(options) {}
+
+  bool enabled() const { return options_.enabled; }
+  /// Variance factors (distance, turn) to multiply the α-model's increment variances by.
+  double factor(int j) const { return q_[static_cast<std::size_t>(j)]; }
+
+  /// D_j = ∂P/∂q_j and d_j = ∂x/∂q_j, resized to n (new states: zero rows, columns, entries).
+  MatX& covarianceSensitivity(int j, int n);
+  VecX& meanSensitivity(int j, int n);
+
+  /// One used robot range: innovation ν, its variance S (with the range noise), H D_j Hᵀ and
+  /// H d_j of both channels, taken before the update. Refits q.
+  void record(double nu, double S, const double hdh[2], const double hd[2]);
+  /// Ranges recorded, and the least/largest factors used.
+  std::size_t count() const { return count_; }
+  std::array<double, 2> factorMin() const { return q_min_; }
+  std::array<double, 2> factorMax() const { return q_max_; }
+  /// True when a factor in use is the upper bound.
+  bool atUpperBound() const {
+    return q_[0] >= options_.max_factor * (1.0 - 1e-9) || q_[1] >= options_.max_factor * (1.0 - 1e-9);
+  }
+
+ private:
+  MotionNoiseAdaptationOptions options_;
+  std::array<double, 2> q_{1.0, 1.0};
+  std::array<double, 2> q_min_{1.0, 1.0}, q_max_{1.0, 1.0};
+  std::array<MatX, 2> D_;
+  std::array<VecX, 2> d_;
+  double f00_ = 0.0, f01_ = 0.0, f11_ = 0.0;  ///< running mean outer product of the scores
+  std::size_t count_ = 0;
+};
+
+}  // namespace rolab

@@ -1,0 +1,128 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/chi2.h"
+#include "core/rng.h"
+#include "estimator/ekf_localization.h"
+#include "estimator/motion_model.h"
+#include "estimator/noise_adaptation.h"
+#include "estimator/range_model.h"
+#include "tests/estimator/circle_drive.h"
+
+namespace rolab {
+namespace {
+
+// Relative std of the median rule's variance estimate from N Gaussian innovations of one variance
+// V: the sample median of ν²/V (a χ²₁ median m = 0.4549) has std 1/(2 f(m) √N), f the χ²₁ density
+// at m (0.4711), so V̂/V has std 1/(2 · 0.4711 · 0.4549 · √N) = 2.333/√N.
+double medianRuleRelativeSigma(int n) { return 1.0 / (2.0 * 0.4711 * 0.4549 * std::sqrt(static_cast<double>(n))); }
+
+// ν ~ N(0, S₀ + σ²) with S₀ = σ² for every range: the fit gives σ² within 4σ of the estimator's
+// own spread (of V = S₀ + σ², which carries all the error of σ̂² = V̂ − S₀).
+TEST(RangeNoiseAdapter, TheMedianRuleFindsTheRangeVariance) {
+  Rng rng = RngStreams(3).stream("test.noise.median");
+  const int n = 20000;
+  const double sigma = 0.5, s0 = sigma * sigma;
+  std::vector<double> nu2(n), S0(n, s0);
+  for (int i = 0; i < n; ++i) nu2[i] = std::pow(std::sqrt(s0 + sigma * sigma) * gaussian(rng), 2);
+  const double v = RangeNoiseAdapter::fitVariance(nu2, S0, 0.01, 100.0);
+  EXPECT_NEAR(v, sigma * sigma, 4.0 * medianRuleRelativeSigma(n) * (s0 + sigma * sigma));
+}
+
+// A fifth of the ranges are gross outliers (20 m long): a median of the ratios moves only to the
+// inliers' 0.5/0.8 quantile, so σ̂² is at most V · q(0.625)/q(0.5) − S₀ (plus the spread), where
+// a mean (covariance matching) would give about 80 m².
+TEST(RangeNoiseAdapter, OutliersMoveTheMedianRuleOnlyAQuantile) {
+  Rng rng = RngStreams(4).stream("test.noise.outliers");
+  const int n = 20000;
+  const double sigma = 0.3;
+  std::vector<double> nu2(n), S0(n, 0.0);
+  for (int i = 0; i < n; ++i) nu2[i] = i % 5 == 0 ? 400.0 : std::pow(sigma * gaussian(rng), 2);
+  const double v = RangeNoiseAdapter::fitVariance(nu2, S0, 0.01, 100.0);
+  const double bound = sigma * sigma * chi2Quantile(0.625, 1.0) / chi2Quantile(0.5, 1.0);
+  EXPECT_GT(v, sigma * sigma);
+  EXPECT_LT(v, bound * (1.0 + 4.0 * medianRuleRelativeSigma(n)));
+}
+
+TEST(RangeNoiseAdapter, StaysWithinItsBoundsAndUsesTheConfiguredSigmaFirst) {
+  RangeNoiseAdaptationOptions o;
+  o.min_samples = 10;
+  RangeNoiseAdapter a(o, 0.1);
+  for (int i = 0; i < 9; ++i) a.record(5.0, 0.0);  // 50 σ: far outside
+  EXPECT_DOUBLE_EQ(a.variance(), 0.01);          // still the configured σ
+  a.record(5.0, 0.0);
+  EXPECT_NEAR(a.sigma(), o.max_factor * 0.1, 1e-9);  // capped
+  RangeNoiseAdapter b(o, 0.1);
+  for (int i = 0; i < 60; ++i) b.record(0.0, 0.0);
+  EXPECT_NEAR(b.sigma(), o.min_factor * 0.1, 1e-9);  // floored
+  o.enabled = false;
+  RangeNoiseAdapter c(o, 0.1);
+  for (int i = 0; i < 60; ++i) c.record(5.0, 0.0);
+  EXPECT_DOUBLE_EQ(c.variance(), 0.01);
+}
+
+// The circle of circle_drive.h among four surveyed beacons, one range per frame (σ 0.05 m), with
+// odometry whose distance noise is `true_dd` per metre while the filter is told 0.01: the motion
+// adaptation must raise the distance factor toward (true_dd / 0.01)² and localize better than the
+// same filter without it.
+struct DistanceNoiseRun {
+  double final_factor = 0.0;
+  double rms_m = 0.0;
+};
+
+DistanceNoiseRun driveWithDistanceNoise(double true_dd, bool adapt) {
+  const std::vector<KnownBeacon> beacons{
+      {RadioId(1), Vec2(6, 2)}, {RadioId(2), Vec2(-5, 4)}, {RadioId(3), Vec2(1, -6)}, {RadioId(4), Vec2(-3, -5)}};
+  EkfConfig c;
+  c.range_sigma_m = 0.05;
+  c.motion = {0.01, 0.0, 0.01, 0.005};
+  c.range_adaptation.enabled = false;
+  c.adapt_motion = adapt ? AutoSwitch::kOn : AutoSwitch::kOff;
+  SensorBiasOptions none;
+  none.estimate_range_scale = none.estimate_range_offset = none.estimate_heading_drift = AutoSwitch::kOff;
+  EkfLocalization ekf(c, none, "ekf-loc");
+  EstimatorInit init;
+  init.initial_pose = Pose2(4.0, 0.0, M_PI / 2);
+  init.initial_cov = Mat3::Identity() * 1e-6;
+  init.robot_radio = RadioId(100);
+  init.known_beacons = beacons;
+  ekf.reset(init);
+  Rng rng = RngStreams(9).stream("test.noise.motion");
+  double se = 0.0;
+  int n = 0;
+  const int steps = 6000;
+  test::driveCircleFrames(steps, {}, [&](Frame& f, const Pose2& truth, int k) {
+    f.odometry.distance_m += true_dd * std::abs(f.odometry.distance_m) * gaussian(rng);
+    const KnownBeacon& b = beacons[static_cast<std::size_t>(k) % beacons.size()];
+    f.ranges = {{f.time_s, RadioId(100), b.id, RangeModel::range(truth, b.position) + 0.05 * gaussian(rng),
+                 SensorKind::kUwb, LinkKind::kRobotToBeacon}};
+    ekf.process(f);
+    const Estimate e = ekf.estimate();
+    if (k > steps / 2) {
+      se += std::pow(e.pose.x - truth.x, 2) + std::pow(e.pose.y - truth.y, 2);
+      ++n;
+    }
+  });
+  return {ekf.motionNoiseFactor(0), std::sqrt(se / n)};
+}
+
+TEST(MotionNoiseAdapter, RaisesAnUnderstatedDistanceNoiseAndLocalizesBetter) {
+  // True distance std 10× the configured one: variance factor 100 (measured: it ends at 85, and RMS
+  // 0.031 m against 0.058 m without adaptation).
+  const DistanceNoiseRun adapted = driveWithDistanceNoise(0.1, true);
+  const DistanceNoiseRun fixed = driveWithDistanceNoise(0.1, false);
+  EXPECT_GT(adapted.final_factor, 10.0) << adapted.final_factor;  // half of the way to 100 in log terms
+  EXPECT_LT(adapted.rms_m, fixed.rms_m) << adapted.rms_m << " vs " << fixed.rms_m;
+}
+
+TEST(MotionNoiseAdapter, LeavesAMatchedNoiseNearWhereItWas) {
+  // The configured α is the true one: the factor stays within its prior's 2σ (e^±4 is the prior's
+  // 2σ on log q with prior_sigma 2; the test asks for well inside: a factor of 3 either way).
+  const DistanceNoiseRun matched = driveWithDistanceNoise(0.01, true);
+  EXPECT_GT(matched.final_factor, 1.0 / 3.0);
+  EXPECT_LT(matched.final_factor, 3.0) << matched.final_factor;
+}
+
+}  // namespace
+}  // namespace rolab
