@@ -3,24 +3,15 @@
 #include <Eigen/Eigenvalues>
 
 #include "core/rng.h"
+#include "tests/estimator/fixed_model.h"
 #include "estimator/ekf_localization.h"
 #include "estimator/range_model.h"
 
 namespace rolab {
 namespace {
 
-// The filter exactly as configured: no noise adaptation and no bias states (these tests check the
-// filter's algebra against closed forms, or one bias state at a time).
-EkfConfig asConfigured(EkfConfig c) {
-  c.range_adaptation.enabled = false;
-  c.adapt_motion = AutoSwitch::kOff;
-  return c;
-}
-SensorBiasOptions noBias() {
-  SensorBiasOptions b;
-  b.estimate_range_scale = b.estimate_range_offset = b.estimate_heading_drift = AutoSwitch::kOff;
-  return b;
-}
+using test::asConfigured;
+using test::noBias;
 
 EkfConfig noiselessMotion(double range_sigma) {
   EkfConfig c;

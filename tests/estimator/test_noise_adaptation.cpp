@@ -9,6 +9,7 @@
 #include "estimator/noise_adaptation.h"
 #include "estimator/range_model.h"
 #include "tests/estimator/circle_drive.h"
+#include "tests/estimator/fixed_model.h"
 
 namespace rolab {
 namespace {
@@ -79,9 +80,7 @@ DistanceNoiseRun driveWithDistanceNoise(double true_dd, bool adapt) {
   c.motion = {0.01, 0.0, 0.01, 0.005};
   c.range_adaptation.enabled = false;
   c.adapt_motion = adapt ? AutoSwitch::kOn : AutoSwitch::kOff;
-  SensorBiasOptions none;
-  none.estimate_range_scale = none.estimate_range_offset = none.estimate_heading_drift = AutoSwitch::kOff;
-  EkfLocalization ekf(c, none, "ekf-loc");
+  EkfLocalization ekf(c, test::noBias(), "ekf-loc");
   EstimatorInit init;
   init.initial_pose = Pose2(4.0, 0.0, M_PI / 2);
   init.initial_cov = Mat3::Identity() * 1e-6;

@@ -8,6 +8,7 @@
 
 #include "circle_drive.h"
 #include "core/rng.h"
+#include "tests/estimator/fixed_model.h"
 #include "estimator/ekf_localization.h"
 #include "estimator/ekf_slam.h"
 #include "estimator/range_model.h"
@@ -19,18 +20,8 @@ const std::vector<KnownBeacon> kBeacons{
     {RadioId(1), Vec2(6, 2)}, {RadioId(2), Vec2(-5, 4)}, {RadioId(3), Vec2(1, -6)}, {RadioId(4), Vec2(-3, -5)}};
 constexpr double kSigma = 0.05;  // [m] range noise
 
-// The filter exactly as configured: no noise adaptation and no bias states (these tests check the
-// filter's algebra against closed forms, or one bias state at a time).
-EkfConfig asConfigured(EkfConfig c) {
-  c.range_adaptation.enabled = false;
-  c.adapt_motion = AutoSwitch::kOff;
-  return c;
-}
-SensorBiasOptions noBias() {
-  SensorBiasOptions b;
-  b.estimate_range_scale = b.estimate_range_offset = b.estimate_heading_drift = AutoSwitch::kOff;
-  return b;
-}
+using test::asConfigured;
+using test::noBias;
 
 EkfConfig quietEkf() {
   EkfConfig c;
