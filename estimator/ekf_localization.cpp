@@ -1,5 +1,7 @@
 #include "estimator/ekf_localization.h"
 
+#include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "estimator/range_model.h"
@@ -16,6 +18,7 @@ void EkfLocalization::reset(const EstimatorInit& init) {
   if (init.known_beacons.empty())
     throw std::invalid_argument(name_ + " needs known beacon positions (surveyed beacons)");
   state_ = filter_.start(init, restart_);
+  reloc_ = Relocalizer(filter_.config().relocalization, filter_.config().range_sigma_m);
   robot_radio_ = init.robot_radio;
   beacons_.clear();
   beacon_list_ = init.known_beacons;
@@ -37,6 +40,7 @@ bool EkfLocalization::updateRange(const RangeMeasurement& z, StepResult& result)
   }
   std::vector<SparseEntry> H{{0, H_p(0)}, {1, H_p(1)}};
   const double c = state_.bias.corrected(z, state_.x, state_.P, &H);
+  reloc_.addRange(z.time_s, pose.translation(), it->second, c);
   if (!filter_.updateRobotRange(state_, c - h, H, result))
     return false;
   state_.latest.push_back(z);
@@ -44,7 +48,29 @@ bool EkfLocalization::updateRange(const RangeMeasurement& z, StepResult& result)
 }
 
 StepResult EkfLocalization::process(const Frame& frame) {
-  return filter_.process(state_, frame, [&](const RangeMeasurement& z, StepResult& r) { updateRange(z, r); });
+  reloc_.beginFrame(state_.time_s, frame.time_s, frame.odometry, frame.has_odometry);
+  const StepResult r =
+      filter_.process(state_, frame, [&](const RangeMeasurement& z, StepResult& res) { updateRange(z, res); });
+  if (const std::optional<Pose2> found = reloc_.check()) {
+    // Restart the pose from the search's answer with the uncertainty of its grid (the refined
+    // grid's cell and heading step, widened 10×: it is a starting point, the ranges do the rest);
+    // the biases keep their estimates, their correlation with the lost pose is dropped.
+    const int n = static_cast<int>(state_.x.size());
+    state_.x(0) = found->x;
+    state_.x(1) = found->y;
+    state_.x(2) = found->theta;
+    state_.P.topRows(3).setZero();
+    state_.P.leftCols(3).setZero();
+    const double sxy = filter_.config().relocalization.grid_m, sth = 2.0 * M_PI / std::max(4, filter_.config().relocalization.headings);
+    state_.P(0, 0) = state_.P(1, 1) = sxy * sxy;
+    state_.P(2, 2) = sth * sth;
+    for (int j = 0; j < 2 && state_.motion_noise.enabled(); ++j) {
+      state_.motion_noise.covarianceSensitivity(j, n).topRows(3).setZero();
+      state_.motion_noise.covarianceSensitivity(j, n).leftCols(3).setZero();
+      state_.motion_noise.meanSensitivity(j, n).head<3>().setZero();
+    }
+  }
+  return r;
 }
 
 Estimate EkfLocalization::estimate() const {
@@ -56,6 +82,28 @@ Estimate EkfLocalization::estimate() const {
 EstimatorReport EkfLocalization::report() const {
   EstimatorReport r;
   state_.reportNoise(r);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const auto& times = reloc_.recoveryTimes();
+  const bool on = filter_.config().relocalization.enabled;
+  r.details.emplace_back("inconsistent_s", on ? reloc_.inconsistentSeconds() : nan);
+  r.details.emplace_back("recoveries", on ? static_cast<double>(times.size()) : nan);
+  r.details.emplace_back("recovery_first_s", times.empty() ? nan : times.front());
+  r.details.emplace_back("recovery_last_s", times.empty() ? nan : times.back());
+  if (!times.empty()) {
+    std::string when;
+    for (std::size_t i = 0; i < std::min<std::size_t>(times.size(), 5); ++i)
+      when += (i ? ", " : "") + std::to_string(static_cast<long>(std::lround(times[i])));
+    if (times.size() > 5) when += ", …";
+    r.diagnostics.push_back("lost its track (the last " + std::to_string(static_cast<int>(filter_.config().relocalization.window_s)) +
+                            " s of ranges disagreed with it) and re-localized " + std::to_string(times.size()) +
+                            (times.size() == 1 ? " time" : " times") + " from the ranges, at t = " + when + " s");
+  } else if (on && reloc_.inconsistentSeconds() >= std::max(60.0, 0.1 * reloc_.elapsedSeconds())) {
+    // A few inconsistent windows are normal while the bias states converge (Plaza1: 18 s at the
+    // start, before the 7 % range scale is learned); a minute, or a tenth of the run, is not.
+    r.diagnostics.push_back("its ranges disagreed with its track for " +
+                            std::to_string(static_cast<long>(std::lround(reloc_.inconsistentSeconds()))) +
+                            " s in all, and no start explained them better");
+  }
   return r;
 }
 

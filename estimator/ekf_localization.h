@@ -14,6 +14,7 @@
 #include "core/estimator.h"
 #include "estimator/ekf_filter.h"
 #include "estimator/options.h"
+#include "estimator/relocalization.h"
 #include "estimator/sensor_bias.h"
 
 namespace rolab {
@@ -30,7 +31,11 @@ class EkfLocalization final : public Estimator {
   StepResult process(const Frame& frame) override;
   Estimate estimate() const override;
   BeliefSnapshot snapshot() const override;
-  /// The fitted noise (EkfState::reportNoise).
+  /// The fitted noise (EkfState::reportNoise) and the self-check (relocalization.h): details
+  /// inconsistent_s, recoveries, recovery_first_s, recovery_last_s; a diagnostic when it
+  /// recovered, or when it was inconsistent for a minute or a tenth of the run without recovering.
+  /// Accessors for tests: recoveries so far.
+  std::size_t recoveries() const { return reloc_.recoveryTimes().size(); }
   EstimatorReport report() const override;
   /// The odometry noise variance factor in use, j = 0 distance, 1 turn (noise_adaptation.h).
   double motionNoiseFactor(int j) const { return state_.motion_noise.factor(j); }
@@ -58,6 +63,7 @@ class EkfLocalization final : public Estimator {
   std::unordered_map<RadioId, Vec2> beacons_;
   std::vector<KnownBeacon> beacon_list_;
   RadioId robot_radio_;
+  Relocalizer reloc_;
 };
 
 }  // namespace rolab

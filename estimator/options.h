@@ -12,6 +12,7 @@
 
 #include "core/config.h"
 #include "estimator/noise_adaptation.h"
+#include "estimator/relocalization.h"
 
 namespace rolab {
 
@@ -53,6 +54,8 @@ struct EkfConfig {
   /// the map in the state the innovations' likelihood prefers tight ranges and loose odometry,
   /// which bends the path to the map (Plaza1 ekf-slam, two passes: 6.7 m with it, 0.42 m without).
   AutoSwitch adapt_motion = AutoSwitch::kAuto;
+  /// ekf-loc's self-check and recovery (relocalization.h; key relocalize).
+  RelocalizationOptions relocalization;
   /// This configuration with adapt_motion resolved (kAuto to `auto_on`) into motion_adaptation.enabled.
   EkfConfig resolved(bool auto_on) const {
     EkfConfig c = *this;

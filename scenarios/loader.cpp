@@ -647,6 +647,25 @@ const Section<EkfConfig>& motionSection() {
   return section;
 }
 
+const Section<EkfConfig>& relocalizeSection() {
+  using F = Fields<EkfConfig>;
+  const auto r = [](auto member) { return [member](auto& c) -> auto& { return c.relocalization.*member; }; };
+  static const Section<EkfConfig> section({
+      F::value("enabled", r(&RelocalizationOptions::enabled)).doc("", "ekf-loc: check the track, re-localize when lost"),
+      F::value("window_s", r(&RelocalizationOptions::window_s), positive()).doc("s", "ranges the check looks at"),
+      F::value("check_every_s", r(&RelocalizationOptions::check_every_s), positive()).doc("s", "time between checks"),
+      F::value("trigger_m", r(&RelocalizationOptions::trigger_m), positive())
+          .doc("m", "residual MAD above max(this, 3σ): lost"),
+      F::value("improvement", r(&RelocalizationOptions::improvement), {"> 1", [](const double& v) {
+                 return v > 1.0 ? std::string() : "must be > 1, got " + detail::showValue(v);
+               }}).doc("", "a restart must cut the MAD this many times"),
+      F::value("grid_m", r(&RelocalizationOptions::grid_m), positive()).doc("m", "position grid of the search"),
+      F::value("headings", r(&RelocalizationOptions::headings), detail::atLeast(4)).doc("", "headings of the search"),
+      F::value("min_ranges", r(&RelocalizationOptions::min_ranges), detail::atLeast(3)).doc("", "fewer in the window: no check"),
+  });
+  return section;
+}
+
 const Section<EkfConfig>& initialSection() {
   using F = Fields<EkfConfig>;
   static const Section<EkfConfig> section({
@@ -895,6 +914,7 @@ std::vector<detail::Field<EstimatorSpec>> estimatorFields() {
       F::value("no_odometry_sigma_mps", [](auto& e) -> auto& { return e.ekf.no_odometry_sigma_mps; }, nonNegative())
           .doc("m/s", "speed std of a frame without odometry"),
       F::section("initial", &EstimatorSpec::ekf, initialSection()),
+      F::section("relocalize", &EstimatorSpec::ekf, relocalizeSection()),
       F::section("rbpf", &EstimatorSpec::rbpf, rbpfSection()),
       F::section("slam", &EstimatorSpec::slam, slamSection()),
       F::section("smoother", &EstimatorSpec::smoother, smootherSection()),

@@ -1,0 +1,89 @@
+// ekf-loc's self-check and recovery (estimator/relocalization.h): a filter started with its heading
+// off by π/2 or π among surveyed beacons must find itself from the ranges and end as well as one
+// started right.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/rng.h"
+#include "estimator/ekf_localization.h"
+#include "estimator/range_model.h"
+#include "tests/estimator/circle_drive.h"
+
+namespace rolab {
+namespace {
+
+struct DriveResult {
+  double rms_last_half_m = 0.0;
+  std::size_t recoveries = 0;
+  EstimatorReport report;
+};
+
+// The circle of circle_drive.h (radius 4 m, 1 m/s) among four surveyed beacons, one range per
+// frame (σ 0.1 m), noisy odometry at the configured α's; the filter starts `heading_error_rad` off.
+DriveResult driveFrom(double heading_error_rad, bool relocalize = true) {
+  const std::vector<KnownBeacon> beacons{
+      {RadioId(1), Vec2(6, 2)}, {RadioId(2), Vec2(-5, 4)}, {RadioId(3), Vec2(1, -6)}, {RadioId(4), Vec2(-3, -5)}};
+  EkfConfig c;
+  c.range_sigma_m = 0.1;
+  c.relocalization.enabled = relocalize;
+  EkfLocalization ekf(c, SensorBiasOptions{}, "ekf-loc");  // the defaults: bias states, adaptation
+  EstimatorInit init;
+  init.initial_pose = Pose2(4.0, 0.0, M_PI / 2 + heading_error_rad);
+  init.initial_cov = Mat3::Identity() * 1e-4;
+  init.robot_radio = RadioId(100);
+  init.known_beacons = beacons;
+  ekf.reset(init);
+  Rng rng = RngStreams(21).stream("test.relocalize");
+  double se = 0.0;
+  int n = 0;
+  const int steps = 3000;  // 300 s
+  test::driveCircleFrames(steps, {}, [&](Frame& f, const Pose2& truth, int k) {
+    const Vec2 s = ArcMotion::incrementSigma(c.motion, f.odometry, c.motion_floor_m, c.motion_floor_rad);
+    f.odometry.distance_m += s(0) * gaussian(rng);
+    f.odometry.dtheta_rad += s(1) * gaussian(rng);
+    const KnownBeacon& b = beacons[static_cast<std::size_t>(k) % beacons.size()];
+    f.ranges = {{f.time_s, RadioId(100), b.id, RangeModel::range(truth, b.position) + 0.1 * gaussian(rng),
+                 SensorKind::kUwb, LinkKind::kRobotToBeacon}};
+    ekf.process(f);
+    if (k > steps / 2) {
+      const Estimate e = ekf.estimate();
+      se += std::pow(e.pose.x - truth.x, 2) + std::pow(e.pose.y - truth.y, 2);
+      ++n;
+    }
+  });
+  return {std::sqrt(se / n), ekf.recoveries(), ekf.report()};
+}
+
+double detail(const EstimatorReport& r, const std::string& key) {
+  for (const auto& [k, v] : r.details)
+    if (k == key) return v;
+  return std::nan("");
+}
+
+TEST(Relocalization, AStartOffByAQuarterOrAHalfTurnIsFoundAndEndsAsWellAsARightOne) {
+  const DriveResult right = driveFrom(0.0);
+  EXPECT_EQ(right.recoveries, 0u);
+  EXPECT_DOUBLE_EQ(detail(right.report, "recoveries"), 0.0);
+  for (const double off : {M_PI / 2, M_PI}) {
+    const DriveResult wrong = driveFrom(off);
+    EXPECT_GE(wrong.recoveries, 1u) << "heading off by " << off;
+    // Found within a minute of ranges.
+    EXPECT_LT(detail(wrong.report, "recovery_first_s"), 60.0) << off;
+    EXPECT_FALSE(wrong.report.diagnostics.empty()) << off;
+    // The bar: the final error within 20 % of a right start's (plus 1 cm for two RMS
+    // values of ~3 cm that differ by noise alone).
+    EXPECT_LT(wrong.rms_last_half_m, 1.2 * right.rms_last_half_m + 0.01) << off;
+  }
+}
+
+TEST(Relocalization, WithoutItAHalfTurnStaysLost) {
+  // The comparison that shows the test above is about the recovery: the plain filter does not
+  // find a start off by π on its own.
+  const DriveResult right = driveFrom(0.0, false);
+  const DriveResult lost = driveFrom(M_PI, false);
+  EXPECT_GT(lost.rms_last_half_m, 10.0 * right.rms_last_half_m);
+}
+
+}  // namespace
+}  // namespace rolab
