@@ -313,4 +313,51 @@ TEST(Inspect, IsInTheTopLevelHelpAndHasItsOwn) {
   EXPECT_EQ(rolab("inspct x").err.rfind("rolab: unknown command 'inspct'; did you mean 'inspect'?", 0), 0u);
 }
 
+// The same quirks replayed with no flag at all (issue 17: "every estimator within 2× its error on
+// the clean dataset"): ekf-loc with surveyed beacons must find the drift, the range scale and
+// offset and the outliers itself (its defaults: bias states, noise fitted online), and start from
+// the direction of travel when the truth's heading is off by π. The 60 s outage (of a 150 s run)
+// is dead reckoning by definition: there the bar is the run's own dead-reckoning error.
+TEST(Inspect, ReplayWithNoFlagStaysWithinTwiceItsCleanErrorOnEachQuirk) {
+  const std::string drift = " --set odometry.heading_drift_radps=0.005";
+  const std::string range = " --set sensors.uwb.scale=1.07 --set sensors.uwb.offset_m=0.2";
+  const std::string outliers =
+      " --set sensors.uwb.multipath.probability=0.1 --set sensors.uwb.multipath.distribution=uniform"
+      " --set sensors.uwb.multipath.min_m=1 --set sensors.uwb.multipath.max_m=5";
+  const std::function<void(const fs::path&)> none = [](const fs::path&) {};
+  struct Case {
+    std::string name, sets;
+    std::function<void(const fs::path&)> edit;
+  };
+  const std::vector<Case> cases = {{"clean", "", none},           {"heading_flip", "", flipHeading},
+                                   {"drift", drift, none},        {"range_scale_offset", range, none},
+                                   {"outliers", outliers, none},  {"outage", "", cutRanges}};
+  ScratchDir tmp;
+  std::map<std::string, double> ate;
+  double outage_dead_reckoning = 0.0;
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    const fs::path run = tmp.path() / c.name;
+    ASSERT_EQ(rolab("run " + kScenario + " --quiet --no-video --no-plots --out " + run.string() + c.sets).status, 0);
+    c.edit(run / "dataset");
+    const fs::path out = tmp.path() / (c.name + "-replay");
+    const Result r = rolab("replay " + (run / "dataset").string() + " --estimator ekf-loc --beacons-known --quiet --no-plots --out " +
+                           out.string());
+    ASSERT_EQ(r.status, 0) << r.err;
+    ate[c.name] = Json::parseFile(out / "metrics.json").find("estimators")->find("ekf-loc")->number("ate_rmse_m");
+    if (c.name == "outage") {
+      // The same data with no range at all: dead reckoning from the same start.
+      const fs::path dr = tmp.path() / "dr";
+      fs::copy(run / "dataset", dr, fs::copy_options::recursive);
+      rewriteRows(dr / "TD.txt", [](const std::vector<std::string>&) { return std::string(); });
+      const fs::path dr_out = tmp.path() / "dr-replay";
+      ASSERT_EQ(rolab("replay " + dr.string() + " --estimator ekf-loc --beacons-known --quiet --no-plots --out " + dr_out.string()).status, 0);
+      outage_dead_reckoning = Json::parseFile(dr_out / "metrics.json").find("estimators")->find("ekf-loc")->number("ate_rmse_m");
+    }
+  }
+  for (const char* q : {"heading_flip", "drift", "range_scale_offset", "outliers"})
+    EXPECT_LT(ate[q], 2.0 * ate["clean"]) << q << ": " << ate[q] << " m against " << ate["clean"] << " m clean";
+  EXPECT_LT(ate["outage"], outage_dead_reckoning) << ate["outage"] << " m against dead reckoning " << outage_dead_reckoning;
+}
+
 }  // namespace
