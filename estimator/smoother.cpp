@@ -186,18 +186,7 @@ Layout layoutOf(const FrameLog& frames, const EstimatorInit& init, const Estimat
           ++L.ignored;
           continue;
         }
-        const double frac = span > 0.0 ? std::clamp((z.time_s - t_prev) / span, 0.0, 1.0) : 1.0;
-        RangeTerm r;
-        r.anchor = anchor;
-        r.pieces = run;
-        const Piece part{u.distance_m * frac, u.dtheta_rad * frac, span * frac};
-        r.pieces.push_back(part);
-        SegmentNoise partial = noise;
-        partial.add(part, frac, f.has_odometry, u, span);
-        r.pos_cov = partial.cov().topLeftCorner<2, 2>();
-        r.z = z.range_m;
-        r.beacon = z.to;
-        r.key = calibrationKey(z, o.range_calibration_per);
+        RangeTerm r = anchoredRange<RangeTerm>(anchor, run, noise, z, u, f.has_odometry, t_prev, span, o.range_calibration_per);
         L.ranges.push_back(std::move(r));
         L.ranged.insert(z.to);
       }

@@ -410,18 +410,7 @@ StepResult SmootherFixedLag::process(const Frame& frame) {
         ++report_.ignored_ranges;
         continue;
       }
-      const double frac = span > 0.0 ? std::clamp((z.time_s - t_prev_) / span, 0.0, 1.0) : 1.0;
-      PendingRange r;
-      r.anchor = anchor;
-      r.pieces = run_;
-      const Piece part{u.distance_m * frac, u.dtheta_rad * frac, span * frac};
-      r.pieces.push_back(part);
-      SegmentNoise partial = noise_->noise;
-      partial.add(part, frac, frame.has_odometry, u, span);
-      r.pos_cov = partial.cov().topLeftCorner<2, 2>();
-      r.z = z.range_m;
-      r.beacon = z.to;
-      r.key = calibrationKey(z, o.range_calibration_per);
+      PendingRange r = anchoredRange<PendingRange>(anchor, run_, noise_->noise, z, u, frame.has_odometry, t_prev_, span, o.range_calibration_per);
       robot.push_back(std::move(r));
     }
     max_range_m_ = std::max(max_range_m_, z.range_m);

@@ -1,4 +1,5 @@
 #pragma once
+#include <algorithm>
 /// @file smoother_internal.h
 /// @brief What the batch smoother (smoother.h) and the fixed-lag smoother (smoother_fixed_lag.h)
 /// share: the odometry noise of a run of frames, calibration keys, square-root informations and
@@ -104,6 +105,29 @@ class DenseLinearPrior final : public ceres::CostFunction {
   MatX U_;
   Eigen::VectorXd e_;
 };
+
+/// The robot range z of a frame that spans `span` [s] from `t_prev` with increment u: the pieces
+/// `run` since the anchor (whose noise is `noise`), plus the share of u up to z's time (as
+/// stepThroughFrame places ranges inside a frame). Written once for the batch's and the window's
+/// range records (`Range`: fields anchor, pieces, pos_cov, z, beacon, key).
+template <class Range, class Anchor>
+Range anchoredRange(Anchor anchor, const std::vector<Piece>& run, const SegmentNoise& noise,
+                                    const RangeMeasurement& z, const Odometry& u, bool has_odometry, double t_prev,
+                                    double span, RangeCalibrationScope scope) {
+  const double frac = span > 0.0 ? std::clamp((z.time_s - t_prev) / span, 0.0, 1.0) : 1.0;
+  Range r;
+  r.anchor = anchor;
+  r.pieces = run;
+  const Piece part{u.distance_m * frac, u.dtheta_rad * frac, span * frac};
+  r.pieces.push_back(part);
+  SegmentNoise partial = noise;
+  partial.add(part, frac, has_odometry, u, span);
+  r.pos_cov = partial.cov().topLeftCorner<2, 2>();
+  r.z = z.range_m;
+  r.beacon = z.to;
+  r.key = calibrationKey(z, scope);
+  return r;
+}
 
 /// What marginalizeBlock added: the prior's residual block (null when none), its rank and width
 /// (tangent size of the separator) and the separator's blocks.

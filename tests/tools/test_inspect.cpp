@@ -101,6 +101,15 @@ std::string joined(const std::set<std::string>& s) {
 
 const Json& at(const Json& j, const std::string& a, const std::string& b) { return *j.find(a)->find(b); }
 
+// The quirks' `rolab run` options: a heading drift of 5 mrad/s; a range scale 1.07 and offset
+// 0.2 m; 10 % outliers reading U[1, 5] m long. And the dataset edit of a quirk that has none.
+const std::string drift = " --set odometry.heading_drift_radps=0.005";
+const std::string range = " --set sensors.uwb.scale=1.07 --set sensors.uwb.offset_m=0.2";
+const std::string outliers =
+    " --set sensors.uwb.multipath.probability=0.1 --set sensors.uwb.multipath.distribution=uniform"
+    " --set sensors.uwb.multipath.min_m=1 --set sensors.uwb.multipath.max_m=5";
+const std::function<void(const fs::path&)> none = [](const fs::path&) {};
+
 struct Quirk {
   std::string name;
   std::string sets;                               ///< rolab run --set options
@@ -113,12 +122,6 @@ struct Quirk {
 // outage. The outliers read U[1, 5] m long, at least 10 σ of the 0.1 m noise, so the 5 σ rule
 // finds every one; the numbers are checked within 4 of their standard errors.
 TEST(Inspect, NamesEachSimulatedQuirkAloneAndAllTogether) {
-  const std::string drift = " --set odometry.heading_drift_radps=0.005";
-  const std::string range = " --set sensors.uwb.scale=1.07 --set sensors.uwb.offset_m=0.2";
-  const std::string outliers =
-      " --set sensors.uwb.multipath.probability=0.1 --set sensors.uwb.multipath.distribution=uniform"
-      " --set sensors.uwb.multipath.min_m=1 --set sensors.uwb.multipath.max_m=5";
-  const std::function<void(const fs::path&)> none = [](const fs::path&) {};
   const std::vector<Quirk> quirks = {
       {"clean", "", none, {}},
       {"heading_flip", "", flipHeading, {"truth_heading"}},
@@ -319,12 +322,6 @@ TEST(Inspect, IsInTheTopLevelHelpAndHasItsOwn) {
 // the direction of travel when the truth's heading is off by π. The 60 s outage (of a 150 s run)
 // is dead reckoning by definition: there the bar is the run's own dead-reckoning error.
 TEST(Inspect, ReplayWithNoFlagStaysWithinTwiceItsCleanErrorOnEachQuirk) {
-  const std::string drift = " --set odometry.heading_drift_radps=0.005";
-  const std::string range = " --set sensors.uwb.scale=1.07 --set sensors.uwb.offset_m=0.2";
-  const std::string outliers =
-      " --set sensors.uwb.multipath.probability=0.1 --set sensors.uwb.multipath.distribution=uniform"
-      " --set sensors.uwb.multipath.min_m=1 --set sensors.uwb.multipath.max_m=5";
-  const std::function<void(const fs::path&)> none = [](const fs::path&) {};
   struct Case {
     std::string name, sets;
     std::function<void(const fs::path&)> edit;
