@@ -1,5 +1,6 @@
 #include "estimator/motion_model.h"
 
+#include "core/arc.h"
 #include "core/pose2.h"
 
 namespace rolab {
@@ -7,8 +8,9 @@ namespace rolab {
 void arcPredict(Vec3& pose, const Odometry& u, Mat3* F, Mat32* G) {
   const double d = u.distance_m, half = 0.5 * u.dtheta_rad;
   const bool tiny = std::abs(half) < 1e-6;
-  // sinc and its derivative by series near 0, where the quotient loses all precision.
-  const double sinc = tiny ? 1.0 - half * half / 6.0 : std::sin(half) / half;
+  // sinc (core/pose2.h, the one arc the simulator drives too) and its derivative by series near
+  // 0, where the quotient loses all precision.
+  const double sinc = chordPerArc(u.dtheta_rad);
   const double dsinc = tiny ? -half / 3.0 : (std::cos(half) - sinc) / half;
   const double chord = d * sinc;
   const double m = pose(2) + half;

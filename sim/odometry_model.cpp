@@ -2,13 +2,24 @@
 
 #include <cmath>
 
+#include "core/arc.h"
+
 namespace rolab::sim {
 
 Odometry trueIncrement(const Pose2& from, const Pose2& to) {
   const double dx = to.x - from.x, dy = to.y - from.y;
   Odometry o;
-  o.distance_m = dx * std::cos(from.theta) + dy * std::sin(from.theta);
   o.dtheta_rad = wrapAngle(to.theta - from.theta);
+  if (o.dtheta_rad == 0.0) {
+    // Kept apart so that straight steps give the same bits as they always did.
+    o.distance_m = dx * std::cos(from.theta) + dy * std::sin(from.theta);
+    return o;
+  }
+  // The arc length of the constant-curvature arc that turns by dθ: the displacement along the
+  // mid heading (the chord of a free step; sideways slip along a wall stays invisible) over
+  // chord/arc. Wheel encoders count that length, not the chord.
+  const double mid = from.theta + 0.5 * o.dtheta_rad;
+  o.distance_m = (dx * std::cos(mid) + dy * std::sin(mid)) / chordPerArc(o.dtheta_rad);
   return o;
 }
 

@@ -9,9 +9,11 @@
 
 namespace rolab::sim {
 
-/// The increment from `from` to `to` as odometry reports it: distance_m is the displacement
-/// projected on the heading of `from` (signed, [m]); dtheta_rad the wrapped heading change [rad].
-/// Sideways displacement (slip along a wall) is invisible to it, as to real wheel encoders.
+/// The increment from `from` to `to` as odometry reports it: dtheta_rad the wrapped heading change
+/// [rad]; distance_m the signed arc length [m] of the constant-curvature arc that turns by it (the
+/// displacement along the mid heading θ + dθ/2 over chordPerArc(dθ), core/pose2.h; for dθ = 0 the
+/// displacement along the heading of `from`). Sideways displacement (slip along a wall) is
+/// invisible to it, as to real wheel encoders. Exact for |dθ| < π (the simulator's free steps).
 Odometry trueIncrement(const Pose2& from, const Pose2& to);
 
 /// Turns true increments (d, dθ) over a step of dt into reported ones:

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdint>
 
+#include "core/arc.h"
 #include "core/assert.h"
 
 namespace rolab::sim {
@@ -135,12 +136,23 @@ Pose2 PhysicsWorld::step(const Pose2& world_T_robot, const DriveCommand& cmd, do
   // double truth never drift apart.
   body->SetTransform(toB2(world_T_robot.x, world_T_robot.y),
                      static_cast<float>(world_T_robot.theta));
-  const b2Vec2 velocity = toB2(cmd.v_mps * c, cmd.v_mps * s);
+  // The robot drives a constant-curvature arc over the step (speed v and turn rate ω held), as
+  // real wheels do and as the estimators' motion model (estimator/motion_model.h) assumes: its end
+  // point is the chord of length v·dt·sinc(ω·dt/2) along the mid-step heading θ + ω·dt/2. Box2D
+  // moves the body along that chord (its velocity is constant within a world step). Moving along
+  // the start heading and then turning, as this did before, left a systematic 1/2·d·dθ sideways
+  // error per turning step that no filter models (6 mm a step at 1 m/s and 1.2 rad/s, dt 0.1 s:
+  // three times the α-model's σ_d), and made filters inconsistent on every turn.
+  const double turn = cmd.omega_radps * dt_s;
+  const double chord_per_arc = chordPerArc(turn);
+  const double mid = world_T_robot.theta + 0.5 * turn;
+  const double cm = turn == 0.0 ? c : std::cos(mid), sm = turn == 0.0 ? s : std::sin(mid);
+  const b2Vec2 velocity = toB2(cmd.v_mps * chord_per_arc * cm, cmd.v_mps * chord_per_arc * sm);
   const auto omega = static_cast<float>(cmd.omega_radps);
   // A step Box2D takes whole is one world step, as it always was (so every slower run is unchanged
   // bit for bit); a faster one is split so that no world step is slowed down. The velocity keeps
-  // the step's starting heading in every sub-step: the sub-steps add up to the same "move v·dt,
-  // then turn ω·dt" as one step, and the robot pushes on after a contact as a driven robot does.
+  // the chord's direction in every sub-step: the sub-steps add up to the same chord and turn as
+  // one step, and the robot pushes on after a contact as a driven robot does.
   std::size_t substeps = 1;
   if (!withinOneWorldStep(static_cast<float>(dt_s), velocity, omega)) {
     const double n = physicsSubsteps(cmd.v_mps, cmd.omega_radps, dt_s);
@@ -159,8 +171,8 @@ Pose2 PhysicsWorld::step(const Pose2& world_T_robot, const DriveCommand& cmd, do
   // the same step in double. Using it while nothing touches the robot keeps the truth free of
   // float quantization (~1e-6 m at 10 m from the origin), so that noise-free odometry integrates
   // to the truth exactly instead of accumulating rounding as fake sideways slip.
-  const Pose2 exact(world_T_robot.x + cmd.v_mps * dt_s * c, world_T_robot.y + cmd.v_mps * dt_s * s,
-                    world_T_robot.theta + cmd.omega_radps * dt_s);
+  const Pose2 exact(world_T_robot.x + cmd.v_mps * dt_s * chord_per_arc * cm,
+                    world_T_robot.y + cmd.v_mps * dt_s * chord_per_arc * sm, world_T_robot.theta + turn);
   const b2Vec2 p = body->GetPosition();
   const double angle = body->GetAngle();
   // Each sub-step rounds the float position once more; the float angle's rounding grows the same way.

@@ -19,7 +19,7 @@
 namespace rolab::sim {
 namespace {
 
-constexpr std::uint64_t kGoldenHash = 0x1e3c75f00ad09a5eull;
+constexpr std::uint64_t kGoldenHash = 0xaa647ceec35ea0d1ull;  // the robot drives arcs (issue 18)
 constexpr std::uint64_t kSeed = 2024;
 
 // Dataset-style formatting: times %.6f, values %.9g, as writePlazaFolder prints them.

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/arc.h"
 #include "sim/odometry_model.h"
 #include "sim/path_follower.h"
 #include "sim/simulated_source.h"
@@ -151,7 +152,9 @@ TEST(Kinematics, ScriptedVelocitiesAreExecutedExactly) {
     } else if (t < 5.0 - 1e-9) {
       v = 0.5, w = 0.2;
     }
-    p = p.compose(Pose2(v * 0.1, 0.0, w * 0.1));
+    // The constant-curvature arc of (v, ω) over the step (core/arc.h), in the robot's frame.
+    const double chord = v * 0.1 * chordPerArc(w * 0.1);
+    p = p.compose(Pose2(chord * std::cos(0.05 * w), chord * std::sin(0.05 * w), w * 0.1));
     ASSERT_NEAR((p.translation() - source.truthHistory()[k + 1].pose.translation()).norm(), 0.0, 1e-9) << "step " << k;
   }
 }

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/arc.h"
 #include "sim/simulated_source.h"
 #include "sim_test_util.h"
 
@@ -60,22 +61,30 @@ TEST(SimMotion, NoiseFreeOdometryIntegratesToTruth) {
   SimConfig c = quietConfig();
   c.robot.waypoints = squarePath();
   c.robot.loop = true;
-  c.duration_s = 60.0;  // three laps, with turns in place
+  c.duration_s = 60.0;  // three laps, turning while driving at the corners
   SimulatedSource source(c, 1);
   const auto frames = drain(source);
   const auto& h = source.truthHistory();
   ASSERT_EQ(h.size(), frames.size() + 1);
 
+  // The robot drives constant-curvature arcs, the motion the estimators assume (core/arc.h), and
+  // the odometry reports their length and turn: integrated along those arcs it lands on the truth
+  // after every step. Moving along the start heading and then turning (as the simulator once did)
+  // misses by d·dθ/2 sideways per turning step (~6 mm at 1 m/s and 1.2 rad/s, dt 0.1 s).
   Pose2 p = h.front().pose;
+  std::size_t turning = 0;
   for (std::size_t k = 0; k < frames.size(); ++k) {
     ASSERT_TRUE(frames[k].has_odometry);
-    // Unicycle step as the header defines it: move along the old heading, then turn.
-    p = p.compose(Pose2(frames[k].odometry.distance_m, 0.0, frames[k].odometry.dtheta_rad));
+    const Odometry& u = frames[k].odometry;
+    if (u.dtheta_rad != 0.0 && u.distance_m > 0.01) ++turning;
+    const double chord = u.distance_m * chordPerArc(u.dtheta_rad);
+    p = p.compose(Pose2(chord * std::cos(0.5 * u.dtheta_rad), chord * std::sin(0.5 * u.dtheta_rad), u.dtheta_rad));
     const Pose2& t = h[k + 1].pose;
     ASSERT_NEAR(p.x, t.x, 1e-9) << "frame " << k;  // expected: exact to rounding
     ASSERT_NEAR(p.y, t.y, 1e-9) << "frame " << k;
     ASSERT_NEAR(wrapAngle(p.theta - t.theta), 0.0, 1e-9) << "frame " << k;
   }
+  EXPECT_GT(turning, 20u);  // the corners are driven, not only turned in place
 }
 
 TEST(SimMotion, FrameCountAndTimes) {
