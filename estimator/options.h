@@ -50,17 +50,25 @@ struct EkfConfig {
   double gate_probability = 0.99;      ///< Mahalanobis gate on each range, χ²₁ quantile; 1 disables
   OdometryNoiseConfig motion;          ///< process noise α parameters (the start of the adaptation)
   MotionNoiseAdaptationOptions motion_adaptation;  ///< α-model variance factors fitted from the innovations
+  /// Whether range_adaptation runs (key range.adapt_sigma). "auto": on, unless the scenario or
+  /// replay options state range.sigma_m — a noise the user states is the noise the filter keeps
+  /// (the loader resolves it, scenarios/loader.cpp); kOn/kOff set range_adaptation.enabled in
+  /// resolved(), kAuto leaves it as it is (true by default).
+  AutoSwitch adapt_range_sigma = AutoSwitch::kAuto;
   /// Whether motion_adaptation runs. "auto": on in ekf-loc, off where the beacons are mapped: with
   /// the map in the state the innovations' likelihood prefers tight ranges and loose odometry,
   /// which bends the path to the map (Plaza1 ekf-slam, two passes: 6.7 m with it, 0.42 m without).
+  /// The loader also turns "auto" off where any motion.alpha_* is stated, as for the range σ.
   AutoSwitch adapt_motion = AutoSwitch::kAuto;
   /// ekf-loc's self-check and recovery (relocalization.h; key relocalize).
   RelocalizationOptions relocalization;
-  /// This configuration with adapt_motion resolved (kAuto to `auto_on`) into motion_adaptation.enabled.
+  /// This configuration with adapt_motion resolved (kAuto to `auto_on`) into motion_adaptation.enabled,
+  /// and a kOn/kOff adapt_range_sigma into range_adaptation.enabled.
   EkfConfig resolved(bool auto_on) const {
     EkfConfig c = *this;
     c.adapt_motion = resolveSwitch(adapt_motion, auto_on);
     c.motion_adaptation.enabled = isOn(c.adapt_motion);
+    if (adapt_range_sigma != AutoSwitch::kAuto) c.range_adaptation.enabled = isOn(adapt_range_sigma);
     return c;
   }
   double motion_floor_m = 0.001;       ///< [m] per-step distance std floor

@@ -608,8 +608,8 @@ const Section<EkfConfig>& rangeSection() {
       F::value("scale", [](auto& c) -> auto& { return c.range.scale; }, positive())
           .doc("", "corrected range = scale · measured + offset"),
       F::value("offset", [](auto& c) -> auto& { return c.range.offset_m; }).doc("m", "added after scale"),
-      F::value("adapt_sigma", [](auto& c) -> auto& { return c.range_adaptation.enabled; })
-          .doc("", "fit σ from the innovations (median)"),
+      choice<EkfConfig>("adapt_sigma", &EkfConfig::adapt_range_sigma, autoSwitchNames(), "range.adapt_sigma value")
+          .doc("", "fit σ from the innovations; auto: unless sigma_m is given"),
       F::value("adapt_window", [](auto& c) -> auto& { return c.range_adaptation.window; }, detail::atLeast(1))
           .doc("", "ranges in σ's moving window"),
       F::value("adapt_min_factor", [](auto& c) -> auto& { return c.range_adaptation.min_factor; }, positive())
@@ -635,7 +635,7 @@ const Section<EkfConfig>& motionSection() {
               F::value("floor_rad", &EkfConfig::motion_floor_rad, nonNegative())
                   .doc("rad", "least heading std per step"),
               choice<EkfConfig>("adapt", &EkfConfig::adapt_motion, autoSwitchNames(), "motion.adapt value")
-                  .doc("", "fit α variance factors; auto: ekf-loc"),
+                  .doc("", "fit α variance factors; auto: ekf-loc, unless an alpha is given"),
               F::value("adapt_rate", [](auto& c) -> auto& { return c.motion_adaptation.rate; }, positive())
                   .doc("", "log-factor step size per range"),
               F::value("adapt_prior_sigma", [](auto& c) -> auto& { return c.motion_adaptation.prior_sigma; }, positive())
@@ -921,12 +921,39 @@ std::vector<detail::Field<EstimatorSpec>> estimatorFields() {
   };
 }
 
-void defaultLabel(const Reader&, const Cursor&, EstimatorSpec& spec) {
+// Whether the estimator's map states `key` of its `section` (overrides and overlays are merged
+// into the tree before it is read, so --set and --config count as stated).
+bool states(const Cursor& at, const char* section, const char* key) {
+  const YAML::Node estimator = at.node;  // const: operator[] must not insert what it looks for
+  if (!estimator.IsMap()) return false;
+  const YAML::Node sub = estimator[section];
+  return sub.IsDefined() && sub.IsMap() && sub[key].IsDefined();
+}
+
+// "auto" noise adaptation resolved: a noise the user states is the noise the filter keeps (a
+// hand-made recipe or a calibrated profile is not re-fitted behind its back), and what is not
+// stated is fitted from the data. Resolved here, where the keys are seen, so that the dumped
+// scenario (which states every key) runs the same filter when it is run again.
+void resolveAdaptation(const Cursor& at, EstimatorSpec& spec) {
+  EkfConfig& ekf = spec.ekf;
+  if (ekf.adapt_range_sigma == AutoSwitch::kAuto) {
+    ekf.adapt_range_sigma = states(at, "range", "sigma_m") ? AutoSwitch::kOff : AutoSwitch::kOn;
+  }
+  if (ekf.adapt_motion == AutoSwitch::kAuto) {
+    const bool stated = states(at, "motion", "alpha_dd") || states(at, "motion", "alpha_dt") ||
+                        states(at, "motion", "alpha_tt") || states(at, "motion", "alpha_td");
+    // On by default in ekf-loc only, as EkfLocalization resolves it (estimator/options.h says why).
+    ekf.adapt_motion = !stated && spec.name == "ekf-loc" ? AutoSwitch::kOn : AutoSwitch::kOff;
+  }
+}
+
+void finishEstimator(const Reader&, const Cursor& at, EstimatorSpec& spec) {
   if (spec.label.empty()) spec.label = spec.name;
+  resolveAdaptation(at, spec);
 }
 
 const Section<EstimatorSpec>& estimatorSection() {
-  static const Section<EstimatorSpec> section(estimatorFields(), defaultLabel);
+  static const Section<EstimatorSpec> section(estimatorFields(), finishEstimator);
   return section;
 }
 
@@ -1338,7 +1365,7 @@ const Section<ReplayOptions>& replaySection() {
                       {Fields<ReplayOptions>::section("limits", &ReplayOptions::limits, replayLimitsSection())});
       }(),
       [](const Reader& reader, const Cursor& at, ReplayOptions& options) {
-        defaultLabel(reader, at, options.estimator);
+        finishEstimator(reader, at, options.estimator);
       });
   return section;
 }

@@ -95,9 +95,31 @@ TEST(Keys, AreTheKeysADumpedScenarioHas) {
   EXPECT_EQ(paths(scenarioKeys()), dumped);
 }
 
+// Stating a noise key (range.sigma_m, motion.alpha_*) turns its "auto" adaptation off, even at
+// the default value (loader.cpp, resolveAdaptation): the one change such an override makes.
+bool statesANoise(const std::string& path) {
+  const auto ends = [&](const std::string& tail) {
+    return path.size() >= tail.size() && path.compare(path.size() - tail.size(), tail.size(), tail) == 0;
+  };
+  return ends("range.sigma_m") || ends("motion.alpha_dd") || ends("motion.alpha_dt") || ends("motion.alpha_tt") ||
+         ends("motion.alpha_td");
+}
+
+// `dump` with the resolved adaptation switches (range.adapt_sigma, motion.adapt) set to false.
+std::string adaptationOff(const std::string& dump) {
+  YAML::Node root = YAML::Load(dump);
+  for (YAML::Node e : root["estimators"]) {
+    e["range"]["adapt_sigma"] = "false";
+    e["motion"]["adapt"] = "false";
+  }
+  return flow(root);
+}
+
 TEST(Keys, EveryKeyIsAcceptedBySetAndKeepsItsValue) {
-  // Each key, set to the value the scenario already has, loads and leaves the scenario unchanged.
+  // Each key, set to the value the scenario already has, loads and leaves the scenario unchanged
+  // (a stated noise also turns its adaptation off, and nothing else).
   const std::string before = dumpOf(kEveryList);
+  int noise_keys = 0;
   for (const auto& [path, node] : dumpedKeys(kEveryList)) {
     const std::string override = withIndex(path) + "=" + flow(node);
     std::string after;
@@ -107,8 +129,48 @@ TEST(Keys, EveryKeyIsAcceptedBySetAndKeepsItsValue) {
       ADD_FAILURE() << override << ": " << e.what();
       continue;
     }
+    if (statesANoise(path)) {
+      ++noise_keys;
+      EXPECT_NE(after, before) << override;
+      EXPECT_EQ(adaptationOff(after), adaptationOff(before)) << override;
+      continue;
+    }
     EXPECT_EQ(after, before) << override;
   }
+  EXPECT_EQ(noise_keys, 5);
+}
+
+// The "auto" adaptation switches as the loader resolves them: what is stated is kept, what is
+// not is fitted; the odometry factors by default in ekf-loc only; an explicit switch wins.
+TEST(Keys, AStatedNoiseIsKeptAndAnUnstatedOneIsFitted) {
+  const auto ekf = [](const std::string& estimator, const Overrides& o) {
+    const Scenario s = loadScenarioString(kEveryList + "  - name: " + estimator + "\n    label: second\n", "t.yaml", o);
+    return s.estimators.at(1).ekf;
+  };
+  EXPECT_EQ(ekf("ekf-loc", {}).adapt_range_sigma, AutoSwitch::kOn);
+  EXPECT_EQ(ekf("ekf-loc", {}).adapt_motion, AutoSwitch::kOn);
+  EXPECT_EQ(ekf("ekf-slam", {}).adapt_range_sigma, AutoSwitch::kOn);
+  EXPECT_EQ(ekf("ekf-slam", {}).adapt_motion, AutoSwitch::kOff);
+  EXPECT_EQ(ekf("ekf-loc", {"range.sigma_m=0.1"}).adapt_range_sigma, AutoSwitch::kOff);
+  EXPECT_EQ(ekf("ekf-loc", {"range.sigma_m=0.1"}).adapt_motion, AutoSwitch::kOn);
+  EXPECT_EQ(ekf("ekf-loc", {"motion.alpha_td=0.01"}).adapt_motion, AutoSwitch::kOff);
+  EXPECT_EQ(ekf("ekf-loc", {"motion.alpha_td=0.01"}).adapt_range_sigma, AutoSwitch::kOn);
+  EXPECT_EQ(ekf("ekf-loc", {"range.sigma_m=0.1", "range.adapt_sigma=true"}).adapt_range_sigma, AutoSwitch::kOn);
+  EXPECT_EQ(ekf("ekf-loc", {"motion.alpha_dd=0.1", "motion.adapt=true"}).adapt_motion, AutoSwitch::kOn);
+  EXPECT_EQ(ekf("ekf-loc", {"range.adapt_sigma=false"}).adapt_range_sigma, AutoSwitch::kOff);
+  // The filter each resolves to (estimator/options.h EkfConfig::resolved).
+  EXPECT_FALSE(ekf("ekf-loc", {"range.sigma_m=0.1"}).resolved(true).range_adaptation.enabled);
+  EXPECT_TRUE(ekf("ekf-loc", {}).resolved(true).range_adaptation.enabled);
+  // The dump states the resolved switch, so that running it again runs the same filter.
+  const std::string once = dumpOf(kEveryList, {"range.sigma_m=0.3"});
+  EXPECT_EQ(dumpScenario(loadScenarioString(once, "again.yaml")), once);
+  const std::string plain = dumpOf(kEveryList);
+  EXPECT_EQ(dumpScenario(loadScenarioString(plain, "again.yaml")), plain);
+  // A replay's own options follow the same rule.
+  EXPECT_EQ(replayOptions("ekf-loc", {}, {}).estimator.ekf.adapt_range_sigma, AutoSwitch::kOn);
+  EXPECT_EQ(replayOptions("ekf-loc", {}, {"range.sigma_m=0.6"}).estimator.ekf.adapt_range_sigma, AutoSwitch::kOff);
+  EXPECT_EQ(replayOptions("ekf-loc", {}, {"motion.alpha_dd=0.15"}).estimator.ekf.adapt_motion, AutoSwitch::kOff);
+  EXPECT_EQ(replayOptions("ekf-loc", {}, {}).estimator.ekf.adapt_motion, AutoSwitch::kOn);
 }
 
 TEST(Keys, EstimatorKeysAreAcceptedWithoutTheirPrefix) {
@@ -128,7 +190,11 @@ TEST(Keys, EstimatorKeysAreAcceptedWithoutTheirPrefix) {
       continue;
     }
     const std::string override = key + "=" + flow(node);
-    EXPECT_EQ(dumpOf(kEveryList, {override}), before) << override;
+    if (statesANoise(key)) {
+      EXPECT_EQ(adaptationOff(dumpOf(kEveryList, {override})), adaptationOff(before)) << override;
+    } else {
+      EXPECT_EQ(dumpOf(kEveryList, {override}), before) << override;
+    }
     ++checked;
   }
   EXPECT_EQ(shadowed, std::set<std::string>{"name"});
@@ -143,8 +209,10 @@ TEST(Keys, DefaultsAreTheLoadersDefaults) {
   const std::set<std::string> written = {"version", "seed", "duration_s", "dt_s", "robot.path.waypoints",
                                          "beacons", "beacons.N.id", "beacons.N.position", "estimators",
                                          "estimators.N.name"};
-  // Derived by the loader after reading: the file's stem, and the estimator's name.
-  const std::set<std::string> derived = {"name", "estimators.N.label"};
+  // Derived by the loader after reading: the file's stem, the estimator's name, and the "auto"
+  // adaptation switches (resolved from the keys the estimator states).
+  const std::set<std::string> derived = {"name", "estimators.N.label", "estimators.N.range.adapt_sigma",
+                                         "estimators.N.motion.adapt"};
   int compared = 0;
   for (const KeyDoc& d : scenarioKeys()) {
     const std::string path = d.path();
