@@ -99,6 +99,7 @@ int tableCommand(const std::vector<std::string>& argv) {
   std::optional<std::uint64_t> first_seed;
   bool quiet = false;
   Scenario base;
+  std::map<std::string, EstimatorSpec> method_settings;  // by estimator name
   fs::path out_dir;
   std::unique_ptr<StagedDir> staged;
   try {
@@ -118,6 +119,16 @@ int tableCommand(const std::vector<std::string>& argv) {
     if (!scenario_path) usage("expected a scenario file\n\n" + std::string(kTableHelp));
     base = scenarios::loadScenarioFile(*scenario_path, sets);
     if (base.estimators.empty()) usage(*scenario_path + ": the scenario lists no estimator to take settings from");
+    // Each method's settings: the first estimator's, loaded again under the method's name, so that
+    // what the loader derives from the name (the "auto" odometry-noise adaptation: ekf-loc only)
+    // is the method's own and not copied from the first estimator.
+    for (const Column& c : kColumns) {
+      const auto& names = estimatorNames();
+      if (std::find(names.begin(), names.end(), c.estimator) == names.end()) continue;
+      scenarios::Overrides as_method = sets;
+      as_method.push_back("estimators.0.name=" + std::string(c.estimator));
+      method_settings[c.estimator] = scenarios::loadScenarioFile(*scenario_path, as_method).estimators.front();
+    }
     // Seeds run from S to S + N - 1; past the largest seed they would wrap to 0 and repeat.
     const std::uint64_t last_first = std::numeric_limits<std::uint64_t>::max() - static_cast<std::uint64_t>(seeds - 1);
     if (first_seed.value_or(base.seed) > last_first) {
@@ -145,12 +156,11 @@ int tableCommand(const std::vector<std::string>& argv) {
       scn.seed = s0 + static_cast<std::uint64_t>(k);
       scn.output.video = false;
       scn.output.plots = false;  // many runs, read by the table; plots would only cost time
-      const EstimatorSpec settings = base.estimators.front();
       scn.estimators.clear();
       for (const Column* c : columns) {
-        const auto& names = estimatorNames();
-        if (std::find(names.begin(), names.end(), c->estimator) == names.end()) continue;
-        EstimatorSpec e = settings;
+        const auto it = method_settings.find(c->estimator);
+        if (it == method_settings.end()) continue;
+        EstimatorSpec e = it->second;
         e.name = c->estimator;
         e.label = c->estimator;
         e.beacons_known = c->beacons_known;
