@@ -130,9 +130,10 @@ const std::vector<std::string>& robustLossNames();
 /// The three state switches are "auto" by default: on in ekf-loc (the beacons are given, so a
 /// range scale, offset and heading drift are observable from the first ranges and cost ~1 mm on
 /// data without them), off in the methods that map the beacons (ekf-slam, ekf-slam-b2b,
-/// ekf-improved-map, ekf-mds). That choice was measured before the grid's 2-D spread rule (Plaza1,
-/// one pass: 4.07 m with them against 1.68 m without); with the rule they help there (1.65 against
-/// 1.84 m) and on simulated quirks, so "on" is the likely next default (README, issue note).
+/// ekf-improved-map, ekf-mds). On Plaza1 (one pass, no flag) they help SLAM a little (1.65 against
+/// 1.84 m), but on djugash_replica, whose ranges the scenario already corrects, they make every map
+/// far worse (SLAM1 rigid beacon RMS 0.037 → 0.293 m, 20 seeds): with the beacons unknown a range
+/// scale trades against the map's scale, so they stay off there unless asked for.
 struct SensorBiasOptions {
   AutoSwitch estimate_range_scale = AutoSwitch::kAuto;  ///< add range scale factor(s) to the state
   AutoSwitch estimate_range_offset = AutoSwitch::kAuto; ///< add range offset(s) [m] to the state
