@@ -1,5 +1,5 @@
 # The composition root: the only target that links every module.
-add_library(rolab_tools STATIC cli.cpp process.cpp staged_dir.cpp results_table.cpp pipeline.cpp commands.cpp study.cpp study_runs.cpp live.cpp table.cpp render_cmd.cpp inspect.cpp keys_cmd.cpp calibrate.cpp)
+add_library(rolab_tools STATIC cli.cpp process.cpp staged_dir.cpp results_table.cpp pipeline.cpp commands.cpp study.cpp study_runs.cpp live.cpp table.cpp render_cmd.cpp inspect.cpp keys_cmd.cpp calibrate.cpp report.cpp compare.cpp)
 add_library(rolab::tools ALIAS rolab_tools)
 target_include_directories(rolab_tools PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rolab_tools PUBLIC rolab::core rolab::scenarios rolab::sim rolab::hw rolab::estimator

@@ -23,7 +23,9 @@
 #include "sim/truth_writer.h"
 #include "tools/cli.h"
 #include "tools/pipeline.h"
+#include "tools/inspect.h"
 #include "tools/process.h"
+#include "tools/report.h"
 #include "tools/results_table.h"
 #include "tools/staged_dir.h"
 
@@ -36,8 +38,8 @@ namespace {
 /// tools/plot_run.py draws plots/*.png of a run folder.
 const PlotScript kPlotRun{"plot_run.py", "ROLAB_PLOT_RUN_SCRIPT", "the run folder is complete"};
 
-/// Claims the final run folder: --out if given (must not exist), else runs/<stem>, runs/<stem>-2,
-/// ... (the first that exists nowhere and that no other live rolab is writing).
+}  // namespace
+
 std::unique_ptr<StagedDir> claimRunDir(const std::optional<std::string>& out, const std::string& stem) {
   if (out) {
     try {
@@ -56,6 +58,8 @@ std::unique_ptr<StagedDir> claimRunDir(const std::optional<std::string>& out, co
     }
   }
 }
+
+namespace {
 
 /// What run and replay print on stdout at the end: the results table and the folder's path last
 /// (the path alone with --quiet, for scripts), or with --json metrics.json alone.
@@ -140,7 +144,8 @@ const char* kRunHelp =
     "metrics.json source.config), dataset/ (GT DR TD TL, range_truth, beacon_truth), truth.tum,\n"
     "estimates/<estimator>.tum, metrics.json, frames/, video.mp4 (video.gif with output.gif), beliefs.bin (the\n"
     "belief log `rolab render` draws from; output.log_beliefs auto|true|false, auto = with video), plots/*.png\n"
-    "(tools/plot_run.py with /usr/bin/python3 and matplotlib; output.plots). Output keys: output.layout\n"
+    "(tools/plot_run.py with /usr/bin/python3 and matplotlib; output.plots), report.html (all of it in one\n"
+    "self-contained page: metrics, diagnostics, plots, video, options; also with --no-plots). Output keys: output.layout\n"
     "overlay|side-by-side, output.gif, output.width/height/fps/every_n_steps, output.frames.\n";
 
 // The estimator list comes from the registry (estimatorNames), the one place that names them.
@@ -181,7 +186,9 @@ const char* kReplayHelpTemplate =
     "The keys: rolab keys estimators (without the estimators.N. prefix; name and beacons_known are\n"
     "--estimator and --beacons-known).\n"
     "\n"
-    "Prints a results table (as rolab run does) and the run folder's path as the last line.\n";
+    "Prints a results table (as rolab run does) and the run folder's path as the last line. The folder holds\n"
+    "what rolab run writes (no dataset/) and replay.json; its report.html adds the dataset's inspection\n"
+    "(rolab inspect).\n";
 
 std::string estimatorList() {
   std::string out;
@@ -266,6 +273,7 @@ eval::Json simulateToRunDir(const Scenario& scn, StagedDir& dir, bool quiet, con
   writeFileAtomic(dir.staging / "dataset" / "range_truth.txt", sim::rangeTruthText(sim.rangeTruth()));
   writeFileAtomic(dir.staging / "dataset" / "beacon_truth.txt", sim::beaconTruthText(sim.beaconTruth()));
   if (scn.output.plots) runPlotScript(kPlotRun, dir.staging, "run");  // before the rename: a folder that exists is whole
+  writeRunReport(dir.staging, dir.final_dir.filename().string());  // last: it embeds the plots
   if (interrupted()) throw std::runtime_error("interrupted by a signal; nothing was written");
   dir.commit();
   return result.metrics;
@@ -477,6 +485,14 @@ int replayCommand(const std::vector<std::string>& argv) {
     meta["reordered_ranges"] = static_cast<long>(source.reorderedRanges());
     const PipelineResult res = runPipeline(source, std::move(runs), truth, opt, meta);
     if (plots) runPlotScript(kPlotRun, dir->staging, "replay");
+    {
+      // The dataset doctor's report of what was replayed, for report.html only (a few ms on Plaza1).
+      RunReportExtras extras;
+      const hw::DatasetInspection inspection = inspectWithEval(ds);
+      extras.inspection_text = inspectionText(inspection, dataset_dir);
+      extras.inspection_json = inspectionJson(inspection, dataset_dir);
+      writeRunReport(dir->staging, dir->final_dir.filename().string(), extras);
+    }
     if (interrupted()) throw std::runtime_error("interrupted by a signal; nothing was written");
     dir->commit();
     metrics = res.metrics;

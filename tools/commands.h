@@ -3,6 +3,8 @@
 /// @brief The rolab sub-commands. Each returns the process exit status: 0 success, 1 failure
 /// during the run, 2 bad usage or bad input (nothing written).
 #include <filesystem>
+#include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -26,6 +28,10 @@ eval::Json simulateToRunDir(const Scenario& scn, const std::filesystem::path& ru
 /// StagedDir removes the staging folder). `configs`, the overlay files the scenario was loaded
 /// with, are copied to config/ and listed in metrics.json's source.config.
 eval::Json simulateToRunDir(const Scenario& scn, StagedDir& dir, bool quiet, const std::vector<ConfigCopy>& configs = {});
+/// Claims the final folder of a run-like command: `out` if given (must not exist; UsageError naming
+/// --out otherwise), else runs/<stem>, runs/<stem>-2, ... (the first that exists nowhere and that
+/// no other live rolab is writing). `rolab run`, `replay` and `compare` share the rule.
+std::unique_ptr<StagedDir> claimRunDir(const std::optional<std::string>& out, const std::string& stem);
 /// rolab table SCENARIO: the results table of Djugash et al. 2006 (five methods on the same frames).
 int tableCommand(const std::vector<std::string>& args);
 int runCommand(const std::vector<std::string>& args);

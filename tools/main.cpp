@@ -9,6 +9,7 @@
 //   rolab inspect DATASET_DIR [--json FILE]
 //   rolab calibrate DATASET_DIR [--out FILE] [--beacons-known]
 //   rolab keys [SECTION]
+//   rolab compare RUN_DIR RUN_DIR... [--out DIR] [--quiet]
 //
 // This file is the composition root: it is the only place that wires the simulator, the dataset
 // readers, the estimators, evaluation and rendering together.
@@ -25,6 +26,7 @@
 #include "core/suggest.h"
 #include "tools/commands.h"
 #include "tools/calibrate.h"
+#include "tools/compare.h"
 #include "tools/inspect.h"
 #include "tools/keys_cmd.h"
 #include "tools/live.h"
@@ -48,16 +50,18 @@ const char* kUsage =
     "  render   draw a run folder's frames again from its belief log, other size/layout/GIF (rolab render --help)\n"
     "  inspect  a dataset doctor: what a dataset folder holds and what is wrong with it (rolab inspect --help)\n"
     "  calibrate fit a dataset's range and odometry models, write its profile (rolab calibrate --help)\n"
+    "  compare  several run folders' reports side by side in one report.html (rolab compare --help)\n"
     "  keys     every scenario, estimator, output and study key: type, default, unit, range, meaning\n"
     "           (rolab keys [SECTION], e.g. rolab keys sensors.uwb; rolab keys --help)\n"
     "\n"
     "  help CMD the help of a command (the same as rolab CMD --help)\n"
     "\n"
-    "run, replay, study, merge and render write one folder and print its path on stdout; table\n"
+    "run, replay, study, merge, render and compare write one folder and print its path on stdout\n"
+    "(run, replay, study and merge with a self-contained report.html in it); table\n"
     "prints its table, live its estimates, inspect its report, calibrate its profile (or its path\n"
     "with --out), keys its list. rolab --version prints the version, git revision and build.\n";
 
-const std::vector<std::string> kCommands = {"run", "replay", "study", "merge", "live", "table", "render", "inspect", "calibrate", "keys"};
+const std::vector<std::string> kCommands = {"run", "replay", "study", "merge", "live", "table", "render", "inspect", "calibrate", "keys", "compare"};
 
 int dispatch(const std::string& cmd, const std::vector<std::string>& args) {
   if (cmd == "run") return rolab::tools::runCommand(args);
@@ -70,6 +74,7 @@ int dispatch(const std::string& cmd, const std::vector<std::string>& args) {
   if (cmd == "inspect") return rolab::tools::inspectCommand(args);
   if (cmd == "calibrate") return rolab::tools::calibrateCommand(args);
   if (cmd == "keys") return rolab::tools::keysCommand(args);
+  if (cmd == "compare") return rolab::tools::compareCommand(args);
   const auto near = rolab::closestMatch(cmd, kCommands);
   std::fprintf(stderr, "rolab: unknown command '%s'%s\n\n%s", cmd.c_str(),
                near ? ("; did you mean '" + *near + "'?").c_str() : "", kUsage);

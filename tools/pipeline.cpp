@@ -110,7 +110,8 @@ static void appendPoseError(EstimatorRun& r, long step, double time_s, const Est
     std::snprintf(buf, sizeof buf, "%.9g", *v);
     nees = buf;
   }
-  appendFormat(text, "%ld,%.6f,%.9g,%.9g,%.9g,%.9g,%s,%.4f\n", step, time_s, err(0), err(1), err(2),
+  // ms_step with significant digits: a fixed %.4f printed a replay's microsecond odometry steps as 0.
+  appendFormat(text, "%ld,%.6f,%.9g,%.9g,%.9g,%.9g,%s,%.4g\n", step, time_s, err(0), err(1), err(2),
                std::hypot(err(0), err(1)), nees.c_str(), ms_step);
 }
 

@@ -18,13 +18,16 @@
 ///     pos_error_m = ||(err_x_m, err_y_m)||; nees_pose = eᵀ P⁻¹ e with the estimator's 3×3 pose
 ///     covariance P over (x, y, θ) (χ² with 3 degrees of freedom for a consistent filter), empty
 ///     when P is not positive definite; ms_step = wall-clock time of that process() call [ms], the
-///     one column that differs between runs of the same seed. Numbers %.9g, times %.6f.
+///     one column that differs between runs of the same seed (%.4g: four significant digits). Numbers %.9g,
+///     times %.6f.
 ///   metrics.json             {"estimators": {label: {ate_rmse_m, ...}}, "source": {...}}
 ///   frames/frame_NNNNN.png   when video is on and frames are kept
 ///   video.mp4                H.264, when video is on
 ///   video.gif                when video and output.gif are on (render::GifWriter)
 ///   beliefs.bin              belief log of every drawn frame (render/belief_log.h), per output.log_beliefs
 ///   plots/*.png              tools/plot_run.py, when output.plots is on and matplotlib is present
+///   report.html              everything above in one self-contained page (tools/report.h), written
+///                            last by `rolab run`/`replay` (not by runPipeline)
 #include <filesystem>
 #include <functional>
 #include <memory>

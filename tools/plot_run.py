@@ -9,7 +9,11 @@ Per estimator label found in RUN_DIR/estimates/:
                              Blanco et al., ICRA 2008, fig. 5) and their RMS;
   <label>_pose.png           from <label>_pose_errors.csv, when the run has it: position error,
                              pose NEES with the two-sided 95 % χ² bounds of one run (n = 3:
-                             [χ²(0.025, 3), χ²(0.975, 3)] = [0.216, 9.348]) and milliseconds per step.
+                             [χ²(0.025, 3), χ²(0.975, 3)] = [0.216, 9.348]) and milliseconds per step
+                             (the title's mean is metrics.json's ms_per_step_mean, "-" when null).
+Time axes count from the run's start: the first stamp of estimates/<label>.tum (the estimator's
+start pose; a replay of Plaza starts at 3856.857 s), said in the axis label when it is not 0.
+A log axis is used only when the series has a positive value (matplotlib warns otherwise).
 `rolab run` and `rolab replay` call this script on every run folder (before it is renamed into
 place) unless output.plots is false or --no-plots is given; a copy sits beside the rolab binary.
 Exit status 3 means matplotlib is missing (one line on stderr; the run itself does not fail).
@@ -17,6 +21,7 @@ Needs numpy and matplotlib (Debian python3-numpy, python3-matplotlib). The outpu
 fixed size and dpi, the Agg backend, no creation date or software version in the files.
 """
 import csv
+import json
 import math
 import os
 import sys
@@ -61,17 +66,55 @@ def read_csv(path):
     return header, cols
 
 
+def run_start(run_dir, label, times):
+    """The run's start time: the first stamp of estimates/<label>.tum, else the first of `times`, else 0."""
+    try:
+        with open(os.path.join(run_dir, "estimates", f"{label}.tum")) as f:
+            for line in f:
+                if line.strip() and not line.startswith("#"):
+                    return float(line.split()[0])
+    except (OSError, ValueError, IndexError):
+        pass
+    finite = [v for v in times if not math.isnan(v)]
+    return finite[0] if finite else 0.0
+
+
+def time_axis(times, start):
+    """(times since the start, axis label)."""
+    label = "time since the start [s]"
+    if start != 0.0:
+        label += f" (start at {start:.3f} s)"
+    return [v - start for v in times], label
+
+
+def log_scale_if_positive(ax, *series):
+    """A log y axis when some value is positive and finite; linear otherwise (nothing to log-scale)."""
+    if any(v > 0 and math.isfinite(v) for s in series for v in s):
+        ax.set_yscale("log")
+
+
+def ms_per_step_mean(run_dir, label):
+    """metrics.json's ms_per_step_mean of `label`: a number, None when null, NaN when unreadable."""
+    try:
+        with open(os.path.join(run_dir, "metrics.json")) as f:
+            m = json.load(f)["estimators"][label]
+    except (OSError, ValueError, KeyError, TypeError):
+        return math.nan
+    v = m.get("ms_per_step_mean", math.nan) if isinstance(m, dict) else math.nan
+    return v if v is None or isinstance(v, (int, float)) else math.nan
+
+
 def save(fig, path):
     fig.savefig(path, dpi=DPI, metadata=PNG_METADATA)
     plt.close(fig)
 
 
-def plot_beacon_errors(path, label, out_path):
+def plot_beacon_errors(path, label, out_path, run_dir):
     header, cols = read_csv(path)
     for needed in ("time_s", "rmse_m"):
         if needed not in cols:
             raise ValueError(f"{path}:1:1: no column {needed!r} in the header")
-    t = cols["time_s"]
+    t, xlabel = time_axis(cols["time_s"], run_start(run_dir, label, cols["time_s"]))
     beacons = [h for h in header if h.startswith("e_")]
     fig, ax = plt.subplots(figsize=FIGSIZE)
     cmap = plt.get_cmap("tab20")
@@ -80,24 +123,24 @@ def plot_beacon_errors(path, label, out_path):
             continue
         ax.plot(t, cols[h], lw=0.9, color=cmap(k % 20), label=f"#{h[2:]}")
     ax.plot(t, cols["rmse_m"], lw=2.2, color="black", label="RMS")
-    ax.set_xlabel("time [s]")
+    ax.set_xlabel(xlabel)
     ax.set_ylabel("beacon error, unaligned [m]")
     finals = [v for v in cols["rmse_m"] if not math.isnan(v)]
     final = f", final RMS {finals[-1]:.3f} m" if finals else ""
     ax.set_title(f"{label}: beacon errors over time{final}")
-    ax.set_yscale("log")
+    log_scale_if_positive(ax, cols["rmse_m"], *(cols[h] for h in beacons))
     ax.grid(True, which="both", lw=0.3, alpha=0.5)
     ax.legend(fontsize=7, ncol=2, loc="upper right", frameon=False)
     fig.tight_layout()
     save(fig, out_path)
 
 
-def plot_pose(path, label, out_path):
+def plot_pose(path, label, out_path, run_dir):
     _, cols = read_csv(path)
     for needed in ("time_s", "pos_error_m", "nees_pose", "ms_step"):
         if needed not in cols:
             raise ValueError(f"{path}:1:1: no column {needed!r} in the header")
-    t = cols["time_s"]
+    t, xlabel = time_axis(cols["time_s"], run_start(run_dir, label, cols["time_s"]))
     fig, axes = plt.subplots(3, 1, figsize=(FIGSIZE[0], 1.6 * FIGSIZE[1]), sharex=True)
     axes[0].plot(t, cols["pos_error_m"], lw=0.9, color="tab:blue")
     axes[0].set_ylabel("position error [m]")
@@ -111,14 +154,20 @@ def plot_pose(path, label, out_path):
     if finite:
         axes[1].set_title(f"NEES inside the 95 % bounds [{NEES3_BOUNDS[0]:.3f}, {NEES3_BOUNDS[1]:.3f}] "
                           f"at {100.0 * inside / len(finite):.1f} % of the steps", fontsize=9)
-    axes[1].set_yscale("log")
+    else:
+        axes[1].set_title("no pose NEES (the estimator gives no pose covariance)", fontsize=9)
+    log_scale_if_positive(axes[1], nees)
     axes[1].set_ylabel("pose NEES")
     axes[2].plot(t, cols["ms_step"], lw=0.6, color="tab:green")
-    ms = [v for v in cols["ms_step"] if not math.isnan(v)]
-    if ms:
-        axes[2].set_title(f"mean {sum(ms) / len(ms):.3f} ms per step", fontsize=9)
+    # The mean of every step as rolab measured it (metrics.json), not of the CSV's rounded column;
+    # significant digits, since a replay's odometry-only steps take microseconds.
+    mean = ms_per_step_mean(run_dir, label)
+    if mean is None:
+        axes[2].set_title("mean - ms per step (no steps)", fontsize=9)
+    elif not math.isnan(mean):
+        axes[2].set_title(f"mean {mean:.3g} ms per step", fontsize=9)
     axes[2].set_ylabel("ms per step")
-    axes[2].set_xlabel("time [s]")
+    axes[2].set_xlabel(xlabel)
     for ax in axes:
         ax.grid(True, lw=0.3, alpha=0.5)
     fig.tight_layout()
@@ -145,12 +194,12 @@ def main(argv):
             be = os.path.join(est_dir, f"{label}_beacon_errors.csv")
             if os.path.exists(be):
                 out = os.path.join(out_dir, f"{label}_beacon_errors.png")
-                plot_beacon_errors(be, label, out)
+                plot_beacon_errors(be, label, out, run_dir)
                 written.append(out)
             pe = os.path.join(est_dir, f"{label}_pose_errors.csv")
             if os.path.exists(pe):
                 out = os.path.join(out_dir, f"{label}_pose.png")
-                plot_pose(pe, label, out)
+                plot_pose(pe, label, out, run_dir)
                 written.append(out)
     except ValueError as e:
         print(e, file=sys.stderr)

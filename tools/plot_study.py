@@ -68,7 +68,8 @@ def plot_nees(series, groups, prefix, dim, title, out, burn_in_s):
         ax.fill_between(t, lo, hi, color="tab:green", alpha=0.2, step="mid", label="95 % bounds")
         ax.plot(t, values, color="tab:blue", lw=1.0, label="ANEES")
         ax.axhline(dim, color="k", lw=0.6, ls="--", label=f"n = {dim}")
-        ax.set_yscale("log")
+        if any(v > 0 and math.isfinite(v) for v in values):
+            ax.set_yscale("log")  # matplotlib warns when there is nothing positive to log-scale
         ax.set_xlabel("time [s]")
         ax.set_ylabel(f"ANEES (n = {dim})")
         if burn_in_s > 0:

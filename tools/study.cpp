@@ -22,6 +22,7 @@
 #include "tools/cli.h"
 #include "tools/pipeline.h"
 #include "tools/process.h"
+#include "tools/report.h"
 #include "tools/staged_dir.h"
 #include "tools/study_runs.h"
 
@@ -91,7 +92,8 @@ const char* kStudyHelp =
     "seeds for every variation). Finished runs land in DIR/runs/ atomically; started again with the\n"
     "same arguments, a study skips what is done. A run that crashes, fails or exceeds time_limit_s is\n"
     "recorded as failed with its reason and the study goes on. Writes DIR/summary.json, summary.csv,\n"
-    "summary.md, anees.csv, runs.csv and plots/ (with /usr/bin/python3 and matplotlib). Exits 1 when\n"
+    "summary.md, anees.csv, runs.csv, plots/ (with /usr/bin/python3 and matplotlib) and report.html (the\n"
+    "summary, failed runs, plots and study in one self-contained page). Exits 1 when\n"
     "no run finished (the summary is still written), 130 when interrupted.\n"
     "\n"
     "  --out DIR      the study folder (created, or resumed when it holds this study)\n"
@@ -109,7 +111,10 @@ const char* kMergeHelp =
     "Combines the folders of the shards of one study (rolab study --shard K/N) into the summary an\n"
     "unsharded study gives (byte-identical summary.json, summary.csv, summary.md, anees.csv). Every run\n"
     "of the study must be in exactly one of the folders, and all must come from the same study file\n"
-    "and scenario.\n";
+    "and scenario. The merged folder also gets plots/ and report.html, as a study folder does.\n"
+    "\n"
+    "  --out DIR      the merged study folder to create (must not exist)\n"
+    "  --no-plots     do not call tools/plot_study.py\n";
 
 // Takes the folder lock: two studies writing one folder would race on its runs.
 int lockFolder(const fs::path& dir) {
@@ -222,6 +227,8 @@ int studyCommand(const std::vector<std::string>& argv) {
     const std::vector<RunRecord> records = scanRecords(root);
     writeSummary(info, records, root);
     if (plots) runPlotScript(kPlotStudy, root, "study");
+    // The study folder is resumed in place, not staged: the report is renamed into place whole.
+    writeStudyReport(root, root.filename().string());
     close(lock);
     // A study with no finished run has no result: say so and fail, whatever the reasons were.
     const long ok = std::count_if(records.begin(), records.end(), [](const RunRecord& r) { return r.ok; });
@@ -309,8 +316,10 @@ int mergeCommand(const std::vector<std::string>& argv) {
     }
     const StudyInfo merged = parseStudyJson(staging.staging / "study.json");
     writeSummary(merged, records, staging.staging);
+    // Plots and report before the rename, like a run folder's: the merged folder lands whole.
+    if (plots) runPlotScript(kPlotStudy, staging.staging, "merge");
+    writeStudyReport(staging.staging, out.filename().string());
     staging.commit();
-    if (plots) runPlotScript(kPlotStudy, out, "merge");
   } catch (const UsageError& e) {
     return reportFailure("merge", e, 2);
   } catch (const std::exception& e) {

@@ -20,6 +20,8 @@
 ///   anees.csv                   per variation, estimator and step: ANEES of pose and beacons, bounds
 ///   runs.csv                    variation,run,seed,status,reason,folder
 ///   plots/                      NEES with bounds and error distributions (tools/plot_study.py)
+///   report.html                 the summary, diagnostics (failed and diverged runs), plots and study.json
+///                               in one self-contained page (tools/report.h)
 ///
 /// Summary of a variation and estimator, over its finished runs (failed runs are listed apart):
 ///  - path error of a run = RMS of pos_error_m over its steps; final error = last pos_error_m;
