@@ -8,8 +8,9 @@
 
 Each command runs into a scratch folder; the digest covers every file whose bytes the same seed
 must reproduce: dataset/, truth.tum, estimates/ (with the ms_step timing column of the pose-error
-CSVs removed), table.csv, and metrics.json with its timing keys removed. Plots, frames and videos
-are left out: they are drawn from those same numbers but carry timings (ms per step) in their text.
+CSVs removed), table.csv, and metrics.json with its timing keys removed. Plots, frames, videos and
+report.html are left out: they are drawn from those same numbers but carry timings (ms per step) in
+their text.
 A reference written on one machine holds on another of the same build (ROLAB_STRICT_FP=ON).
 """
 import argparse
@@ -115,7 +116,7 @@ def normalized(path, folder):
 
 def wanted(rel):
     parts = rel.split(os.sep)
-    if parts[-1].endswith((".png", ".mp4", ".gif", ".bin", ".log", ".py")):
+    if parts[-1].endswith((".png", ".mp4", ".gif", ".bin", ".log", ".py", ".html")):
         return False
     if "plots" in parts or "frames" in parts or "render" in parts:
         return False

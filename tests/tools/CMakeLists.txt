@@ -19,3 +19,13 @@ add_dependencies(test_bad_inputs rolab)
 add_test(NAME Slurm.StudyArrayMergesIntoTheLocalSummary
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_slurm.sh $<TARGET_FILE:rolab> ${PROJECT_SOURCE_DIR})
 set_tests_properties(Slurm.StudyArrayMergesIntoTheLocalSummary PROPERTIES TIMEOUT 300)
+# report.html of run, replay and compare folders: self-contained, holding metrics.json's numbers.
+rolab_add_test(report_cli SOURCES test_report.cpp DEPS rolab::eval)
+add_dependencies(test_report_cli rolab)
+# The same reports opened in headless Chromium (Debian's chromium; tools/dev.sh installs it): no
+# console or load errors, the table holds metrics.json's numbers, the video plays (positive duration).
+# Fails, rather than skips, without chromium.
+find_package(Python3 COMPONENTS Interpreter REQUIRED)
+add_test(NAME ReportChromium.RunAndCompareReportsLoadAndPlay
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_report_chromium.py $<TARGET_FILE:rolab> ${PROJECT_SOURCE_DIR})
+set_tests_properties(ReportChromium.RunAndCompareReportsLoadAndPlay PROPERTIES TIMEOUT 300)
