@@ -81,8 +81,16 @@ int compareCommand(const std::vector<std::string>& argv) {
     names = runNames(dirs);
     quiet = a.flag("--quiet");
     std::string stem = "compare";
-    for (std::size_t i = 0; i < dirs.size() && i < 4; ++i) stem += "-" + dirs[i].filename().string();
-    if (dirs.size() > 4) stem += "-and-" + std::to_string(dirs.size() - 4) + "-more";
+    // Appended piece by piece: GCC 12 warns (-Wrestrict, a false positive) on "-" + string.
+    for (std::size_t i = 0; i < dirs.size() && i < 4; ++i) {
+      stem += '-';
+      stem += dirs[i].filename().string();
+    }
+    if (dirs.size() > 4) {
+      stem += "-and-";
+      stem += std::to_string(dirs.size() - 4);
+      stem += "-more";
+    }
     out = claimRunDir(a.value("--out"), stem);
   } catch (const std::exception& e) {
     return reportFailure("compare", e, 2);

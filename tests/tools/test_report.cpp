@@ -126,8 +126,9 @@ TEST(Report, RunReportIsSelfContainedAndHoldsTheMetrics) {
   // The video embedded as H.264 in MP4; the plots when matplotlib drew them.
   EXPECT_NE(html.find("<video id=\"video\""), std::string::npos);
   EXPECT_NE(html.find("src=\"data:video/mp4;base64,"), std::string::npos);
-  if (fs::exists(out / "plots/ekf-loc_pose.png"))
+  if (fs::exists(out / "plots/ekf-loc_pose.png")) {
     EXPECT_NE(html.find("alt=\"plots/ekf-loc_pose.png\" src=\"data:image/png;base64,"), std::string::npos);
+  }
   const Json metrics = Json::parseFile(out / "metrics.json");
   // ekf-loc given the beacons: 12 scalars at least (ATE, aligned, XTE, final, pairs, ms, steps ...).
   EXPECT_GE(expectMetricsInTable(cells(html), metrics, ""), 12);
