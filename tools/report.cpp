@@ -182,6 +182,13 @@ std::string pageTail() {
 
 bool isScalar(const Json& j) { return !j.isObject() && !j.isArray(); }
 
+/// The JSON text of `j` on one line (Json::dump ends in a newline).
+std::string jsonText(const Json& j) {
+  std::string s = j.dump(0);
+  while (!s.empty() && s.back() == '\n') s.pop_back();
+  return s;
+}
+
 /// The scalar leaves of `j` with dotted keys, in file order. Arrays of scalars are leaves; arrays
 /// holding objects (per-run lists, diagnostics of objects) are left out, as are keys in `skip`
 /// (top level only).
@@ -224,10 +231,10 @@ std::string valueCell(const Json* v, const std::string& run, const std::string& 
   const char* cls = "";
   if (v->isArray()) {
     for (const Json& e : v->items()) shown += (shown.empty() ? "" : ", ") + shownScalar(e);
-    exact = v->dump(0);
+    exact = jsonText(*v);
   } else {
     shown = shownScalar(*v);
-    exact = v->isString() ? v->text() : v->dump(0);
+    exact = v->isString() ? v->text() : jsonText(*v);
     if (v->isNull() || (v->isNumber() && !std::isfinite(v->number())))
       cls = " class=\"null\"";
     else if (v->isNumber())
@@ -305,7 +312,7 @@ std::string diagnosticsBox(const std::vector<std::string>& lines, const std::str
 std::vector<std::string> stringsOf(const Json* list) {
   std::vector<std::string> out;
   if (list == nullptr) return out;
-  for (const Json& e : list->items()) out.push_back(e.isString() ? e.text() : e.dump(0));
+  for (const Json& e : list->items()) out.push_back(e.isString() ? e.text() : jsonText(e));
   return out;
 }
 

@@ -106,7 +106,9 @@ int expectMetricsInTable(const std::vector<Cell>& table, const Json& metrics, co
         EXPECT_EQ(it->second->shown, "-") << key;
         continue;
       }
-      EXPECT_EQ(it->second->value, v.dump(0)) << key;
+      std::string text = v.dump(0);
+      text.pop_back();  // dump() ends in a newline
+      EXPECT_EQ(it->second->value, text) << key;
       // Shown to 6 significant digits (%.6g): within half a unit of the 6th digit.
       const double shown = std::stod(it->second->shown);
       EXPECT_NEAR(shown, v.number(), 5e-6 * std::abs(v.number()) + 1e-300) << key << " shown " << it->second->shown;

@@ -242,6 +242,18 @@ TEST(Study, ShardsMergeIntoTheUnshardedSummary) {
   const Result m = rolab("merge" + shards + " --out " + merged.string() + " --no-plots");
   ASSERT_EQ(m.status, 0) << m.err;
   expectSameSummaries(whole, merged);
+  // The merged folder has its report as a study folder has (written before the rename), holding
+  // the same summary table: equal summaries give equal tables.
+  ASSERT_TRUE(fs::exists(merged / "report.html"));
+  ASSERT_TRUE(fs::exists(whole / "report.html"));
+  const std::string whole_report = slurp(whole / "report.html"), merged_report = slurp(merged / "report.html");
+  const auto table = [](const std::string& html) {
+    const auto from = html.find("<table id=\"metrics\">");
+    return html.substr(from, html.find("</table>", from) - from);
+  };
+  EXPECT_NE(whole_report.find("<table id=\"metrics\">"), std::string::npos);
+  EXPECT_EQ(table(whole_report), table(merged_report));
+  EXPECT_NE(merged_report.find("<h3>merged_from.txt</h3>"), std::string::npos);
   // A folder of another study is refused.
   const fs::path other = writeStudy(tmp.path(), "other", 7, "");
   ASSERT_EQ(rolab("study " + other.string() + " --out " + (tmp.path() / "o").string() + " --no-plots --quiet").status, 0);
@@ -321,6 +333,15 @@ TEST(Study, FailingAndHangingRunsAreRecordedAndTheStudyGoesOn) {
   EXPECT_NE(summary.find("needs known beacon positions"), std::string::npos);  // ekf-loc's own message
   EXPECT_NE(summary.find("time limit of 1 s exceeded"), std::string::npos);
   EXPECT_NE(r.err.find("run 0 failed"), std::string::npos) << r.err;
+  // The study's report lists every failed run with its reason in the diagnostics box.
+  const std::string report = slurp(out / "report.html");
+  const auto box = report.find("<div id=\"diagnostics\" class=\"diagnostics\"><strong>6 diagnostics</strong>");
+  ASSERT_NE(box, std::string::npos) << report.substr(0, 4000);
+  const std::string diags = report.substr(box, report.find("</div>", box) - box);
+  EXPECT_NE(diags.find("throws / ekf-loc: run 0 (seed "), std::string::npos) << diags;
+  EXPECT_NE(diags.find("needs known beacon positions"), std::string::npos) << diags;
+  EXPECT_NE(diags.find("time limit of 1 s exceeded"), std::string::npos) << diags;
+  EXPECT_EQ(report.find("://"), std::string::npos);  // nothing to fetch
 }
 
 // A study in which no run finished has no result: it exited 0 as if it had one.
