@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <map>
 #include <optional>
@@ -88,6 +89,7 @@ h1{font-size:1.5em;margin-bottom:.2em}h2{font-size:1.2em;margin-top:1.6em;border
 .diagnostics li{margin:.2em 0}
 table{border-collapse:collapse;margin:.5em 0}
 th,td{border:1px solid #ccc;padding:2px 8px;vertical-align:top}
+td{max-width:36em;overflow-wrap:anywhere}
 th{background:#f3f3f3;text-align:left}
 td.num{text-align:right;font-family:ui-monospace,monospace}
 td.null{text-align:center;color:#888}
@@ -319,6 +321,15 @@ std::vector<std::string> stringsOf(const Json* list) {
 // ---------------------------------------------------------------------------------------------
 // Files of a folder: plots, video, options.
 
+std::uintmax_t embedLimitBytes() {
+  if (const char* env = std::getenv("ROLAB_REPORT_EMBED_LIMIT_BYTES")) {
+    char* end = nullptr;
+    const unsigned long long v = std::strtoull(env, &end, 10);
+    if (end != env && *end == '\0') return v;
+  }
+  return kEmbedLimitBytes;
+}
+
 std::vector<fs::path> plotsOf(const fs::path& dir) {
   std::vector<fs::path> out;
   std::error_code ec;
@@ -344,15 +355,17 @@ std::string videoElement(const fs::path& dir, const std::string& id, const std::
   std::error_code ec;
   if (!fs::is_regular_file(p, ec)) return {};
   const std::uintmax_t size = fs::file_size(p, ec);
+  const std::uintmax_t limit = embedLimitBytes();
   std::string s;
   // Muted and without autoplay: a report opened in a browser shows the first frame and waits.
-  if (!ec && size > kEmbedLimitBytes) {
+  if (!ec && size > limit) {
     *linked = true;
     char mb[64];
     std::snprintf(mb, sizeof mb, "%.0f MB", static_cast<double>(size) / (1024.0 * 1024.0));
-    s += "<p class=\"note\">The video (" + std::string(mb) + ") is too big to embed (limit " +
-         std::to_string(kEmbedLimitBytes / (1024 * 1024)) + " MB): it is linked as " + htmlEscape(href) +
-         " and plays only beside this report.</p>\n";
+    char lim[64];
+    std::snprintf(lim, sizeof lim, "%.0f MB", static_cast<double>(limit) / (1024.0 * 1024.0));
+    s += "<p class=\"note\" id=\"video-linked\">The video (" + std::string(mb) + ") is too big to embed (limit " +
+         std::string(lim) + "): it is linked as " + htmlEscape(href) + " and plays only beside this report.</p>\n";
     s += "<video id=\"" + id + "\" controls muted preload=\"metadata\" src=\"" + htmlEscape(href) + "\"></video>\n";
     return s;
   }

@@ -30,6 +30,7 @@
 namespace rolab::tools {
 
 /// A video above this size is linked instead of embedded (a data: URI of 50 MB is 67 MB of text).
+/// The environment variable ROLAB_REPORT_EMBED_LIMIT_BYTES (a whole number) replaces it, for tests.
 inline constexpr std::uintmax_t kEmbedLimitBytes = 50ull * 1024 * 1024;
 
 /// What a run folder's own files do not hold but its report should show.

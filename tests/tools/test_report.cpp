@@ -151,6 +151,22 @@ TEST(Report, WrittenWithNoPlotsAndNoVideoToo) {
   EXPECT_GE(expectMetricsInTable(cells(html), Json::parseFile(out / "metrics.json"), ""), 12);
 }
 
+TEST(Report, AVideoOverTheEmbedLimitIsLinkedAndThePageSaysSo) {
+  ScratchDir tmp;
+  const fs::path out = tmp.path() / "run";
+  // A limit of 1000 bytes stands in for 50 MB: the short run's video is larger.
+  const Result r = rolab::test::runCommand("ROLAB_REPORT_EMBED_LIMIT_BYTES=1000 " + kRolab + " run " + kShort +
+                                           " --quiet --no-plots --set output.frames=false --out " + out.string());
+  ASSERT_EQ(r.status, 0) << r.err;
+  ASSERT_GT(fs::file_size(out / "video.mp4"), 1000u);
+  const std::string html = rolab::test::readBytes(out / "report.html");
+  EXPECT_EQ(html.find("data:video/mp4"), std::string::npos);
+  EXPECT_NE(html.find("id=\"video-linked\""), std::string::npos);
+  // The one reference that is not a data: URI is the video beside the report.
+  EXPECT_EQ(references(html), std::vector<std::string>{"video.mp4"});
+  EXPECT_NE(html.find("media-src data: 'self'"), std::string::npos);
+}
+
 TEST(Report, ReplayReportHoldsTheDatasetInspectionAndReplayOptions) {
   ScratchDir tmp;
   const fs::path out = tmp.path() / "replay";

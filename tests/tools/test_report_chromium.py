@@ -5,7 +5,8 @@ run and of a compare folder and this script checks what a user would see:
     <pre id="selftest"> when opened with #selftest; Chromium's stderr has every console message);
   - the metrics table holds every number of metrics.json (data-value exact, the shown text to its
     6 significant digits, "-" for null);
-  - every <video> loads and decodes (readyState >= 2) with a positive duration and a frame size.
+  - every <video> loads and decodes (readyState >= 2) with a positive duration and a frame size,
+    embedded or, over the embed limit, linked beside the report.
 Then it breaks a copy of the run report four ways (a script error, a wrong number, a corrupt video,
 an external image) and requires each to be caught: a check that cannot fail proves nothing.
 
@@ -128,8 +129,9 @@ def check_report(report, runs, videos, profile):
     return problems
 
 
-def rolab(binary, *args, cwd):
-    proc = subprocess.run([binary, *args], cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+def rolab(binary, *args, cwd, env=None):
+    proc = subprocess.run([binary, *args], cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                          env=env)
     if proc.returncode != 0:
         raise SystemExit(f"rolab {' '.join(args)}: exit {proc.returncode}\n{proc.stderr}")
     return proc.stdout
@@ -151,14 +153,21 @@ def main():
         rolab(binary, "run", short, "--quiet", "--set", "output.frames=false", "--out", a, cwd=tmp)
         rolab(binary, "run", short, "--quiet", "--set", "output.frames=false", "--seed", "4", "--out", b, cwd=tmp)
         rolab(binary, "compare", a, b, "--quiet", "--out", cmp_dir, cwd=tmp)
+        # A video over the embed limit (1000 bytes standing in for 50 MB) is linked: it must play too.
+        linked = os.path.join(tmp, "linked")
+        rolab(binary, "run", short, "--quiet", "--no-plots", "--set", "output.frames=false", "--out", linked, cwd=tmp,
+              env=dict(os.environ, ROLAB_REPORT_EMBED_LIMIT_BYTES="1000"))
         with open(os.path.join(a, "metrics.json")) as f:
             ma = json.load(f)
         with open(os.path.join(b, "metrics.json")) as f:
             mb = json.load(f)
+        with open(os.path.join(linked, "metrics.json")) as f:
+            ml = json.load(f)
         profile = os.path.join(tmp, "profile")
 
         for name, report, runs, videos in (("run", os.path.join(a, "report.html"), [("", ma)], 1),
-                                           ("compare", os.path.join(cmp_dir, "report.html"), [("a", ma), ("b", mb)], 2)):
+                                           ("compare", os.path.join(cmp_dir, "report.html"), [("a", ma), ("b", mb)], 2),
+                                           ("linked-video run", os.path.join(linked, "report.html"), [("", ml)], 1)):
             problems = check_report(report, runs, videos, profile)
             print(f"{name} report: {'ok' if not problems else str(len(problems)) + ' problems'}")
             failures += [f"{name} report: {p}" for p in problems]
