@@ -29,3 +29,8 @@ find_package(Python3 COMPONENTS Interpreter REQUIRED)
 add_test(NAME ReportChromium.RunAndCompareReportsLoadAndPlay
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_report_chromium.py $<TARGET_FILE:rolab> ${PROJECT_SOURCE_DIR})
 set_tests_properties(ReportChromium.RunAndCompareReportsLoadAndPlay PROPERTIES TIMEOUT 300)
+# tools/plot_run.py: time axes from the run's start, the mean ms per step from metrics.json, no
+# matplotlib warning (Debian's /usr/bin/python3 with python3-matplotlib, as rolab run calls it).
+add_test(NAME PlotRun.TimeFromTheStartMeanFromMetricsAndNoWarning
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_plot_run.py $<TARGET_FILE:rolab> ${PROJECT_SOURCE_DIR})
+set_tests_properties(PlotRun.TimeFromTheStartMeanFromMetricsAndNoWarning PROPERTIES TIMEOUT 120)
