@@ -10,7 +10,8 @@ Per estimator label found in RUN_DIR/estimates/:
   <label>_pose.png           from <label>_pose_errors.csv, when the run has it: position error,
                              pose NEES with the two-sided 95 % χ² bounds of one run (n = 3:
                              [χ²(0.025, 3), χ²(0.975, 3)] = [0.216, 9.348]) and milliseconds per step
-                             (the title's mean is metrics.json's ms_per_step_mean, "-" when null).
+                             (the title's mean is metrics.json's ms_per_step_mean, "-" when null,
+                             and its finish_ms when 1 ms or more: a batch method's offline pass).
 Time axes count from the run's start: the first stamp of estimates/<label>.tum (the estimator's
 start pose; a replay of Plaza starts at 3856.857 s), said in the axis label when it is not 0.
 A log axis is used only when the series has a positive value (matplotlib warns otherwise).
@@ -93,14 +94,14 @@ def log_scale_if_positive(ax, *series):
         ax.set_yscale("log")
 
 
-def ms_per_step_mean(run_dir, label):
-    """metrics.json's ms_per_step_mean of `label`: a number, None when null, NaN when unreadable."""
+def metric(run_dir, label, key):
+    """metrics.json's `key` of `label`: a number, None when null, NaN when missing or unreadable."""
     try:
         with open(os.path.join(run_dir, "metrics.json")) as f:
             m = json.load(f)["estimators"][label]
     except (OSError, ValueError, KeyError, TypeError):
         return math.nan
-    v = m.get("ms_per_step_mean", math.nan) if isinstance(m, dict) else math.nan
+    v = m.get(key, math.nan) if isinstance(m, dict) else math.nan
     return v if v is None or isinstance(v, (int, float)) else math.nan
 
 
@@ -160,12 +161,17 @@ def plot_pose(path, label, out_path, run_dir):
     axes[1].set_ylabel("pose NEES")
     axes[2].plot(t, cols["ms_step"], lw=0.6, color="tab:green")
     # The mean of every step as rolab measured it (metrics.json), not of the CSV's rounded column;
-    # significant digits, since a replay's odometry-only steps take microseconds.
-    mean = ms_per_step_mean(run_dir, label)
+    # significant digits: a batch method's steps only record (microseconds; "%.3f" printed 0.000)
+    # and its work is the offline pass in finish(), said beside it when it took 1 ms or more.
+    mean = metric(run_dir, label, "ms_per_step_mean")
+    finish = metric(run_dir, label, "finish_ms")
+    extra = ""
+    if isinstance(finish, (int, float)) and finish >= 1.0:
+        extra = f", finish() {finish / 1000.0:.3g} s" if finish >= 1000.0 else f", finish() {finish:.3g} ms"
     if mean is None:
-        axes[2].set_title("mean - ms per step (no steps)", fontsize=9)
+        axes[2].set_title(f"mean - ms per step (no steps){extra}", fontsize=9)
     elif not math.isnan(mean):
-        axes[2].set_title(f"mean {mean:.3g} ms per step", fontsize=9)
+        axes[2].set_title(f"mean {mean:.3g} ms per step{extra}", fontsize=9)
     axes[2].set_ylabel("ms per step")
     axes[2].set_xlabel(xlabel)
     for ax in axes:
