@@ -1,10 +1,11 @@
 #!/usr/bin/python3
 """report.html in a browser: headless Chromium (Debian's chromium package) opens the reports of a
-run and of a compare folder and this script checks what a user would see:
+run, of a compare folder, of a run whose video is linked and of a study, and this script checks
+what a user would see:
   - no console message, script error or failed load (the page's own hooks record them in
     <pre id="selftest"> when opened with #selftest; Chromium's stderr has every console message);
-  - the metrics table holds every number of metrics.json (data-value exact, the shown text to its
-    6 significant digits, "-" for null);
+  - the metrics table holds every number of metrics.json (summary.json for the study; data-value
+    exact, the shown text to its 6 significant digits, "-" for null);
   - every <video> loads and decodes (readyState >= 2) with a positive duration and a frame size,
     embedded or, over the embed limit, linked beside the report.
 Then it breaks a copy of the run report four ways (a script error, a wrong number, a corrupt video,
@@ -78,8 +79,33 @@ def open_in_chromium(report, profile):
     return proc.stdout, console
 
 
-def check_report(report, runs, videos, profile):
-    """Problems of `report`; `runs` = [(data-run name, metrics.json dict)], `videos` = how many."""
+def run_cells(run, metrics):
+    """(data-run, data-col, data-key, value) of every scalar metric of a metrics.json's estimators."""
+    return [(run, label, key, value) for label, m in metrics["estimators"].items() for key, value in m.items()]
+
+
+def flat(prefix, value, out):
+    if isinstance(value, dict):
+        for k, v in value.items():
+            flat(f"{prefix}.{k}" if prefix else k, v, out)
+    elif not isinstance(value, list):
+        out.append((prefix, value))
+
+
+def study_cells(summary):
+    """The same for a summary.json: a column per group ("variation / estimator"), dotted keys."""
+    cells = []
+    for g in summary["groups"]:
+        pairs = []
+        for k, v in g.items():
+            if k not in ("variation", "estimator", "per_run", "failed_runs"):
+                flat(k, v, pairs)
+        cells += [("", f"{g['variation']} / {g['estimator']}", k, v) for k, v in pairs]
+    return cells
+
+
+def check_report(report, expected, videos, profile):
+    """Problems of `report`; `expected` = [(data-run, data-col, data-key, value)], `videos` = how many."""
     problems = []
     dom, console = open_in_chromium(report, profile)
     problems += ["console: " + c for c in console]
@@ -103,29 +129,27 @@ def check_report(report, runs, videos, profile):
         elif (v.get("readyState") or 0) < 2 or not (v.get("width") or 0) > 0:
             problems.append(f"video {v.get('id')}: no decoded frame (readyState {v.get('readyState')}, width {v.get('width')})")
     checked = 0
-    for run, metrics in runs:
-        for label, m in metrics["estimators"].items():
-            for key, value in m.items():
-                if isinstance(value, bool) or not (value is None or isinstance(value, (int, float))):
-                    continue
-                cell = page.cells.get((run, label, key))
-                if cell is None:
-                    problems.append(f"no table cell for {run or 'the run'} / {label} / {key}")
-                    continue
-                checked += 1
-                exact, shown = cell
-                if value is None:
-                    if exact != "null" or shown.strip() != "-":
-                        problems.append(f"{label} {key}: null in metrics.json, cell {exact!r} shown {shown!r}")
-                    continue
-                try:
-                    ok = float(exact) == float(value) and abs(float(shown) - value) <= 5e-6 * abs(value)
-                except ValueError:
-                    ok = False
-                if not ok:
-                    problems.append(f"{label} {key}: metrics.json {value!r}, cell {exact!r} shown {shown!r}")
-    if checked < 12 * len(runs):
-        problems.append(f"only {checked} metric cells checked for {len(runs)} runs")
+    for run, label, key, value in expected:
+        if isinstance(value, bool) or not (value is None or isinstance(value, (int, float))):
+            continue
+        cell = page.cells.get((run, label, key))
+        if cell is None:
+            problems.append(f"no table cell for {run or 'the run'} / {label} / {key}")
+            continue
+        checked += 1
+        exact, shown = cell
+        if value is None:
+            if exact != "null" or shown.strip() != "-":
+                problems.append(f"{label} {key}: null in the JSON, cell {exact!r} shown {shown!r}")
+            continue
+        try:
+            ok = float(exact) == float(value) and abs(float(shown) - value) <= 5e-6 * abs(value)
+        except ValueError:
+            ok = False
+        if not ok:
+            problems.append(f"{label} {key}: the JSON has {value!r}, cell {exact!r} shown {shown!r}")
+    if checked < 12:
+        problems.append(f"only {checked} metric cells checked")
     return problems
 
 
@@ -163,12 +187,20 @@ def main():
             mb = json.load(f)
         with open(os.path.join(linked, "metrics.json")) as f:
             ml = json.load(f)
+        # A study folder's report: the shipped example (100 short runs), its summary.json numbers.
+        study = os.path.join(tmp, "study")
+        rolab(binary, "study", os.path.join(source, "scenarios", "studies", "ekf_loc_consistency.yaml"), "--out", study,
+              "--jobs", "2", "--quiet", cwd=tmp)
+        with open(os.path.join(study, "summary.json")) as f:
+            summary = json.load(f)
         profile = os.path.join(tmp, "profile")
 
-        for name, report, runs, videos in (("run", os.path.join(a, "report.html"), [("", ma)], 1),
-                                           ("compare", os.path.join(cmp_dir, "report.html"), [("a", ma), ("b", mb)], 2),
-                                           ("linked-video run", os.path.join(linked, "report.html"), [("", ml)], 1)):
-            problems = check_report(report, runs, videos, profile)
+        for name, report, expected, videos in (
+                ("run", os.path.join(a, "report.html"), run_cells("", ma), 1),
+                ("compare", os.path.join(cmp_dir, "report.html"), run_cells("a", ma) + run_cells("b", mb), 2),
+                ("linked-video run", os.path.join(linked, "report.html"), run_cells("", ml), 1),
+                ("study", os.path.join(study, "report.html"), study_cells(summary), 0)):
+            problems = check_report(report, expected, videos, profile)
             print(f"{name} report: {'ok' if not problems else str(len(problems)) + ' problems'}")
             failures += [f"{name} report: {p}" for p in problems]
 
@@ -191,7 +223,7 @@ def main():
                 path = os.path.join(a, "broken.html")
                 with open(path, "w") as f:
                     f.write(text)
-                problems = check_report(path, [("", ma)], 1, profile)
+                problems = check_report(path, run_cells("", ma), 1, profile)
                 print(f"broken ({what}): {'caught: ' + problems[0] if problems else 'NOT CAUGHT'}")
                 if not problems:
                     failures.append(f"a report with a {what} passed the checks")
