@@ -19,3 +19,18 @@ add_dependencies(test_bad_inputs rolab)
 add_test(NAME Slurm.StudyArrayMergesIntoTheLocalSummary
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_slurm.sh $<TARGET_FILE:rolab> ${PROJECT_SOURCE_DIR})
 set_tests_properties(Slurm.StudyArrayMergesIntoTheLocalSummary PROPERTIES TIMEOUT 300)
+# report.html of run, replay and compare folders: self-contained, holding metrics.json's numbers.
+rolab_add_test(report_cli SOURCES test_report.cpp DEPS rolab::eval)
+add_dependencies(test_report_cli rolab)
+# The same reports opened in headless Chromium (Debian's chromium; tools/dev.sh installs it): no
+# console or load errors, the table holds metrics.json's numbers, the video plays (positive duration).
+# Fails, rather than skips, without chromium.
+find_package(Python3 COMPONENTS Interpreter REQUIRED)
+add_test(NAME ReportChromium.RunAndCompareReportsLoadAndPlay
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_report_chromium.py $<TARGET_FILE:rolab> ${PROJECT_SOURCE_DIR})
+set_tests_properties(ReportChromium.RunAndCompareReportsLoadAndPlay PROPERTIES TIMEOUT 300)
+# tools/plot_run.py: time axes from the run's start, the mean ms per step from metrics.json, no
+# matplotlib warning (Debian's /usr/bin/python3 with python3-matplotlib, as rolab run calls it).
+add_test(NAME PlotRun.TimeFromTheStartMeanFromMetricsAndNoWarning
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_plot_run.py $<TARGET_FILE:rolab> ${PROJECT_SOURCE_DIR})
+set_tests_properties(PlotRun.TimeFromTheStartMeanFromMetricsAndNoWarning PROPERTIES TIMEOUT 120)
