@@ -40,7 +40,7 @@ const PlotScript kPlotRun{"plot_run.py", "ROLAB_PLOT_RUN_SCRIPT", "the run folde
 
 }  // namespace
 
-std::unique_ptr<StagedDir> claimRunDir(const std::optional<std::string>& out, const std::string& stem) {
+std::unique_ptr<StagedDir> claimOutputDir(const std::optional<std::string>& out, const fs::path& base) {
   if (out) {
     try {
       return std::make_unique<StagedDir>(outputFolder("--out", *out));
@@ -48,7 +48,6 @@ std::unique_ptr<StagedDir> claimRunDir(const std::optional<std::string>& out, co
       throw UsageError(std::string(e.what()) + " (--out)");
     }
   }
-  const fs::path base = fs::path("runs") / stem;
   for (int k = 1;; ++k) {
     const fs::path p = k == 1 ? base : fs::path(base.string() + "-" + std::to_string(k));
     try {
@@ -57,6 +56,10 @@ std::unique_ptr<StagedDir> claimRunDir(const std::optional<std::string>& out, co
       if (k >= 100000) throw;
     }
   }
+}
+
+std::unique_ptr<StagedDir> claimRunDir(const std::optional<std::string>& out, const std::string& stem) {
+  return claimOutputDir(out, fs::path("runs") / stem);
 }
 
 namespace {

@@ -28,9 +28,13 @@ eval::Json simulateToRunDir(const Scenario& scn, const std::filesystem::path& ru
 /// StagedDir removes the staging folder). `configs`, the overlay files the scenario was loaded
 /// with, are copied to config/ and listed in metrics.json's source.config.
 eval::Json simulateToRunDir(const Scenario& scn, StagedDir& dir, bool quiet, const std::vector<ConfigCopy>& configs = {});
-/// Claims the final folder of a run-like command: `out` if given (must not exist; UsageError naming
-/// --out otherwise), else runs/<stem>, runs/<stem>-2, ... (the first that exists nowhere and that
-/// no other live rolab is writing). `rolab run`, `replay` and `compare` share the rule.
+/// The one rule for output folders, shared by every command that writes one (`run`, `replay`,
+/// `table`, `render`, `compare`): a folder named with --out must not exist (UsageError naming
+/// --out otherwise: an explicit name is never changed behind the user's back); a default name that
+/// is taken gets the next free number, `base`, `base-2`, `base-3`, ... (the first that exists
+/// nowhere and that no other live rolab is writing).
+std::unique_ptr<StagedDir> claimOutputDir(const std::optional<std::string>& out, const std::filesystem::path& base);
+/// claimOutputDir with the default runs/<stem> (`run`, `replay`, `compare`).
 std::unique_ptr<StagedDir> claimRunDir(const std::optional<std::string>& out, const std::string& stem);
 /// rolab table SCENARIO: the results table of Djugash et al. 2006 (five methods on the same frames).
 int tableCommand(const std::vector<std::string>& args);

@@ -10,6 +10,7 @@
 #include "render/belief_log.h"
 #include "render/drawing.h"
 #include "tools/cli.h"
+#include "tools/commands.h"
 #include "tools/staged_dir.h"
 
 namespace rolab::tools {
@@ -27,7 +28,7 @@ const char* kRenderHelp =
     "DIR/video.mp4 (H.264) and, with --gif, DIR/video.gif. Needs no display. With the run's own settings\n"
     "the frames equal the run's frames pixel for pixel. Prints DIR.\n"
     "\n"
-    "  --out DIR        folder to create (must not exist); default RUN_DIR/render\n"
+    "  --out DIR        folder to create (must not exist); default RUN_DIR/render (-2, -3, ... when taken)\n"
     "  --layout L       overlay (all estimators in one view) or side-by-side (one panel each);\n"
     "                   default: the run's output.layout\n"
     "  --fps F          video frame rate; default the run's output.fps\n"
@@ -39,7 +40,8 @@ const char* kRenderHelp =
     "  --quiet          no progress on stderr\n";
 
 struct RenderOptions {
-  fs::path run_dir, out;
+  fs::path run_dir;
+  std::optional<std::string> out;  // --out as given (checked by outputFolder in parse)
   std::optional<FrameLayout> layout;
   std::optional<double> fps;
   std::optional<int> width, height;
@@ -55,7 +57,10 @@ RenderOptions parse(const std::vector<std::string>& args) {
   o.gif = a.flag("--gif");
   o.frames = !a.flag("--no-frames");
   o.quiet = a.flag("--quiet");
-  if (const auto v = a.value("--out")) o.out = outputFolder("--out", *v);
+  if (const auto v = a.value("--out")) {
+    outputFolder("--out", *v);  // a malformed name is refused before the log is opened
+    o.out = *v;
+  }
   if (const auto v = a.value("--layout")) {
     if (*v == "overlay") o.layout = FrameLayout::kOverlay;
     else if (*v == "side-by-side") o.layout = FrameLayout::kSideBySide;
@@ -75,8 +80,10 @@ RenderOptions parse(const std::vector<std::string>& args) {
   if (o.width.has_value() != o.height.has_value()) throw UsageError("--width and --height go together");
   o.run_dir = positional[0];
   if (!fs::is_directory(o.run_dir)) throw UsageError(o.run_dir.string() + ": no such run folder");
-  if (o.out.empty()) o.out = o.run_dir / "render";
-  if (pathTaken(o.out)) throw UsageError("output folder '" + o.out.string() + "' already exists; remove it or choose another --out");
+  if (o.out && pathTaken(outputFolder("--out", *o.out))) {
+    throw UsageError("output folder '" + outputFolder("--out", *o.out).string() +
+                     "' already exists; remove it or choose another (--out)");
+  }
   return o;
 }
 
@@ -97,12 +104,17 @@ int renderCommand(const std::vector<std::string>& args) {
   } catch (const std::exception& e) {
     return reportFailure("render", e, 2);
   }
+  fs::path final_dir;
   try {
     const render::BeliefLogHeader& h = reader->header();
     const int width = o.width.value_or(h.width), height = o.height.value_or(h.height);
     const double fps = o.fps.value_or(h.fps);
     const FrameLayout layout = o.layout.value_or(h.layout);
-    StagedDir out(o.out);
+    // The rule of every command (claimOutputDir): --out must not exist; the default RUN_DIR/render
+    // becomes RUN_DIR/render-2, ... when taken.
+    const std::unique_ptr<StagedDir> claimed = claimOutputDir(o.out, o.run_dir / "render");
+    StagedDir& out = *claimed;
+    final_dir = out.final_dir;
     const render::Drawing& drawing = render::drawing();  // loads the drawing plugin
     const auto renderer = drawing.renderer(width, height);
     const auto video = drawing.videoWriter(out.staging / "video.mp4", width, height, fps);
@@ -137,7 +149,7 @@ int renderCommand(const std::vector<std::string>& args) {
   } catch (const std::exception& e) {
     return reportFailure("render", e, 1);
   }
-  std::printf("%s\n", o.out.string().c_str());
+  std::printf("%s\n", final_dir.string().c_str());
   return 0;
 }
 

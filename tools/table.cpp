@@ -36,7 +36,7 @@ const char* kTableHelp =
     "  IMP.MAP  ekf-improved-map (offline map optimization, then localization on it)\n"
     "  VIR.N.   ekf-mds (MDS with the robot's corners as virtual nodes)\n"
     "Every method takes the range, motion and gate settings (and slam.*) of the scenario's first\n"
-    "estimator. Writes one run folder per seed under DIR (default runs/table-<scenario>), and\n"
+    "estimator. Writes one run folder per seed under DIR (default runs/table-<scenario>, numbered -2, -3, ... when taken), and\n"
     "table.md and table.csv there; prints the table on stdout.\n";
 
 struct Column {
@@ -138,8 +138,10 @@ int tableCommand(const std::vector<std::string>& argv) {
             std::to_string(std::numeric_limits<std::uint64_t>::max()) + "; with --seeds " + std::to_string(seeds) +
             " the first seed can be at most " + std::to_string(last_first));
     }
-    out_dir = out ? outputFolder("--out", *out) : fs::path("runs") / ("table-" + base.name);
-    if (pathTaken(out_dir)) usage("output folder '" + out_dir.string() + "' already exists; remove it or choose another --out");
+    // Claimed before the first seed runs: an --out that exists is refused now, a default name that
+    // is taken becomes runs/table-<scenario>-2, ... (claimOutputDir, the rule of every command).
+    staged = claimOutputDir(out, fs::path("runs") / ("table-" + base.name));
+    out_dir = staged->final_dir;
   } catch (const std::exception& e) {
     return reportFailure("table", e, 2);
   }
@@ -150,7 +152,6 @@ int tableCommand(const std::vector<std::string>& argv) {
   for (const Column& c : kColumns) columns.push_back(&c);
   try {
     // Built as DIR.partial and renamed when the table is written: a table folder that exists is whole.
-    staged = std::make_unique<StagedDir>(out_dir);
     for (long k = 0; k < seeds; ++k) {
       Scenario scn = base;
       scn.seed = s0 + static_cast<std::uint64_t>(k);

@@ -200,3 +200,38 @@ TEST(RunFolders, OutSpellingsAreSettledBeforeTheRun) {
 }
 
 }  // namespace
+
+// One rule for output folders in every command that writes one (tools/commands.h claimOutputDir):
+// a taken default name gets the next number, a taken --out is refused with status 2 and nothing
+// written. `table` and `render` refused a taken default name before (run numbered it).
+TEST(RunFolders, EveryCommandNumbersATakenDefaultAndRefusesATakenOut) {
+  ScratchDir tmp;
+  const std::string cd = "cd " + tmp.path().string() + " && " + kRolab + " ";
+  const auto run = rolab::test::runCommand(cd + "run " + kShort +
+                                           " --quiet --no-video --no-plots --set output.log_beliefs=true --out r");
+  ASSERT_EQ(run.status, 0) << run.err;
+
+  const auto render1 = rolab::test::runCommand(cd + "render r --no-frames --quiet");
+  const auto render2 = rolab::test::runCommand(cd + "render r --no-frames --quiet");
+  EXPECT_EQ(render1.status, 0) << render1.err;
+  EXPECT_EQ(render2.status, 0) << render2.err;
+  EXPECT_EQ(render1.out, "r/render\n");
+  EXPECT_EQ(render2.out, "r/render-2\n");
+  EXPECT_TRUE(fs::is_regular_file(tmp.path() / "r" / "render-2" / "video.mp4"));
+  const auto render_out = rolab::test::runCommand(cd + "render r --no-frames --quiet --out r/render");
+  EXPECT_EQ(render_out.status, 2);
+  EXPECT_NE(render_out.err.find("'r/render' already exists"), std::string::npos) << render_out.err;
+  EXPECT_FALSE(fs::exists(tmp.path() / "r" / "render-3"));
+
+  for (int k = 0; k < 2; ++k) {
+    const auto table = rolab::test::runCommand(cd + "table " + kShort + " --seeds 1 --quiet");
+    EXPECT_EQ(table.status, 0) << table.err;
+  }
+  EXPECT_TRUE(fs::is_regular_file(tmp.path() / "runs" / "table-short" / "table.csv"));
+  EXPECT_TRUE(fs::is_regular_file(tmp.path() / "runs" / "table-short-2" / "table.csv"));
+  const auto table_out = rolab::test::runCommand(cd + "table " + kShort + " --seeds 1 --quiet --out runs/table-short");
+  EXPECT_EQ(table_out.status, 2);
+  EXPECT_NE(table_out.err.find("'runs/table-short' already exists"), std::string::npos) << table_out.err;
+  EXPECT_FALSE(fs::exists(tmp.path() / "runs" / "table-short-3"));
+  EXPECT_FALSE(fs::exists(tmp.path() / "runs" / "table-short.partial"));
+}
