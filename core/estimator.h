@@ -45,7 +45,7 @@ struct StepResult {
   int ranges_used = 0;
   int ranges_rejected = 0;  ///< rejected by the gate (outliers)
   int ranges_ignored = 0;   ///< unusable (unknown beacon, self-range, ...)
-  double nis_sum = 0.0;     ///< sum of NIS of the ranges used
+  double nis_sum = 0.0;     ///< sum of NIS of the ranges used; NaN when the estimator has no NIS (a particle filter)
 };
 
 /// What an estimator says about its own run once finish() has returned (metrics.json

@@ -244,6 +244,8 @@ void RbpfSlam::stepParticle(std::size_t i, const Frame& frame, double span_s, co
 
 StepResult RbpfSlam::process(const Frame& frame) {
   StepResult result;
+  // A particle filter has no single innovation variance per range: no NIS (metrics.json null).
+  result.nis_sum = std::numeric_limits<double>::quiet_NaN();
   latest_.clear();
   const double t0 = time_s_, span = frame.time_s - t0;
   std::vector<UsableRange> ranges;

@@ -414,7 +414,7 @@ PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> 
     m["ranges_used"] = r.ranges_used;
     m["ranges_rejected"] = r.ranges_rejected;
     m["ranges_ignored"] = r.ranges_ignored;
-    m["nis_mean"] = r.ranges_used > 0 ? r.nis_sum / static_cast<double>(r.ranges_used) : kNull;
+    m["nis_mean"] = r.ranges_used > 0 && std::isfinite(r.nis_sum) ? r.nis_sum / static_cast<double>(r.ranges_used) : kNull;
     m["nees_inside_95"] =
         r.nees_steps > 0 ? static_cast<double>(r.nees_inside) / static_cast<double>(r.nees_steps) : kNull;
     m["degenerate_steps"] = r.degenerate_steps;

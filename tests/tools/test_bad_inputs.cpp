@@ -200,3 +200,23 @@ TEST(BadDataset, AKnownMapIsNotScoredAsAnEstimate) {
 }
 
 }  // namespace
+
+namespace {
+
+// A particle filter has no NIS: its nis_mean is null, not the 0 it read before (the study then
+// showed "NIS 0.00" against bounds around 1 for every RBPF group).
+TEST(BadDataset, AParticleFilterReportsNoNis) {
+  ScratchDir tmp;
+  const fs::path out = tmp.path() / "out";
+  const auto r = rolab::test::runCommand(kRolab + " run " + std::string(ROLAB_SOURCE_DIR) +
+                                         "/tests/tools/short.yaml --set 'estimators=[{name: rbpf, beacons_known: false, "
+                                         "rbpf: {particles: 20}}]' --no-video --no-plots --quiet --out " + out.string());
+  ASSERT_EQ(r.status, 0) << r.err;
+  const Json m = Json::parseFile(out / "metrics.json");
+  const Json& e = *m.find("estimators")->find("rbpf");
+  EXPECT_GT(e.number("ranges_used"), 0.0);
+  ASSERT_NE(e.find("nis_mean"), nullptr);
+  EXPECT_TRUE(e.find("nis_mean")->isNull()) << e.find("nis_mean")->dump();
+}
+
+}  // namespace
