@@ -183,6 +183,34 @@ TEST(PoseErrors, RowsAreEstimateMinusTruthWithNees) {
 
 // --------------------------------------------------------------------------- the example ----
 
+// The consistency suite's checks that hold today (tools/consistency.sh, README): the default
+// scenario as it ships is consistent (issue 18: ANEES inside its bounds, >= 90 % of the steps),
+// and EKF-SLAM's pose ANEES is inside its bounds when matched and above them with every σ / 3.
+// (Its beacon ANEES, 4.6 against [1.73, 2.29], is not yet: not asserted.)
+TEST(Study, TheDefaultScenarioAndEkfSlamPosesAreConsistent) {
+  ScratchDir tmp;
+  const Result d = rolab("study " + kStudies + "/default_loc.yaml --out " + (tmp.path() / "d").string() +
+                         " --jobs 2 --no-plots --quiet");
+  ASSERT_EQ(d.status, 0) << d.err;
+  auto def = summaryCsv(tmp.path() / "d");
+  ASSERT_EQ(def.count("nominal"), 1u);
+  EXPECT_EQ(def["nominal"]["finished"], "50");
+  EXPECT_GT(std::stod(def["nominal"]["anees_pose_mean"]), std::stod(def["nominal"]["anees_pose_lower"]));
+  EXPECT_LT(std::stod(def["nominal"]["anees_pose_mean"]), std::stod(def["nominal"]["anees_pose_upper"]));
+  EXPECT_GE(std::stod(def["nominal"]["anees_pose_inside"]), 0.90);
+
+  const Result s = rolab("study " + kStudies + "/consistency/ekf_slam.yaml --out " + (tmp.path() / "s").string() +
+                         " --jobs 2 --no-plots --quiet");
+  ASSERT_EQ(s.status, 0) << s.err;
+  auto slam = summaryCsv(tmp.path() / "s");
+  ASSERT_EQ(slam.count("nominal"), 1u);
+  ASSERT_EQ(slam.count("overconfident"), 1u);
+  EXPECT_GT(std::stod(slam["nominal"]["anees_pose_mean"]), std::stod(slam["nominal"]["anees_pose_lower"]));
+  EXPECT_LT(std::stod(slam["nominal"]["anees_pose_mean"]), std::stod(slam["nominal"]["anees_pose_upper"]));
+  EXPECT_GT(std::stod(slam["overconfident"]["anees_pose_mean"]), std::stod(slam["overconfident"]["anees_pose_upper"]));
+  EXPECT_GT(std::stod(slam["overconfident"]["anees_beacon_mean"]), std::stod(slam["overconfident"]["anees_beacon_upper"]));
+}
+
 TEST(Study, ConsistentFilterPassesAndOverconfidentFilterFails) {
   ScratchDir tmp;
   const fs::path out = tmp.path() / "study";
