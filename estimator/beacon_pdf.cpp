@@ -221,8 +221,8 @@ RingShape RingShape::ofSamples(double radius_m, const BeaconPdfOptions& o, Rng& 
     // later range could fall into by chance.
     const double phi = 2.0 * M_PI * (i + uniform01(rng)) / n;
     const double rho = std::abs(radius_m + o.sigma_m * gaussian(rng));
-    points->x[static_cast<std::size_t>(i)] = rho * std::cos(phi);
-    points->y[static_cast<std::size_t>(i)] = rho * std::sin(phi);
+    points->x[static_cast<std::size_t>(i)] = static_cast<float>(rho * std::cos(phi));
+    points->y[static_cast<std::size_t>(i)] = static_cast<float>(rho * std::sin(phi));
   }
   Vec2 m = Vec2::Zero();
   for (std::size_t i = 0; i < points->size(); ++i) m += (*points)[i];
@@ -316,13 +316,15 @@ BeaconPdf::Ptr BeaconPdf::mixture(std::vector<Gaussian2> modes) {
 BeaconPdf::Ptr BeaconPdf::fromSamples(std::vector<WeightedPoint> points, double cell_variance_m2,
                                       std::vector<RangeRecord> history, double log_mass, int outlier_run,
                                       const BeaconPdfOptions* switch_options) {
-  // Explicit points are one piece of their own, in the world frame (centre 0, no turn).
+  // Explicit points are one piece of their own, centred on the first point (no turn): stored in
+  // float, they are then rounded relative to their spread, not to their distance from the origin.
   auto positions = std::make_shared<RingPoints>();
   SamplePiece piece;
+  if (!points.empty()) piece.centre = points.front().p;
   piece.weight.reserve(points.size());
   for (const WeightedPoint& q : points) {
-    positions->push_back(q.p);
-    piece.weight.push_back(q.weight);
+    positions->push_back(q.p - piece.centre);
+    piece.weight.push_back(static_cast<float>(q.weight));
   }
   piece.points = std::move(positions);
   std::vector<SamplePiece> pieces;
@@ -362,7 +364,7 @@ void BeaconPdf::assignPieces(std::vector<SamplePiece> pieces, double cell_varian
   if (fresh != nullptr && (!have_sums || fresh->size() < pieces.size())) fresh = nullptr;  // not a caller's case
   if (fresh == nullptr)
     for (SamplePiece& piece : pieces)
-      if (piece.weight.empty()) piece.weight.assign(piece.size(), piece.uniform_weight);
+      if (piece.weight.empty()) piece.weight.assign(piece.size(), static_cast<float>(piece.uniform_weight));
   double w_max = 0.0, w_min = std::numeric_limits<double>::infinity();
   if (have_sums) {
     for (const PieceSums& s : *sums) {
@@ -390,7 +392,7 @@ void BeaconPdf::assignPieces(std::vector<SamplePiece> pieces, double cell_varian
     // The weights come from the caller's scratch (fresh) or are the piece's own; survivors are
     // compacted within that array and, from scratch, copied into the piece at their final count
     // only: the scratch is warm in the cache, the piece's array may not be.
-    double* w = fresh ? (*fresh)[p].data() : piece.weight.data();
+    float* w = fresh ? (*fresh)[p].data() : piece.weight.data();
     const std::size_t n = fresh ? (*fresh)[p].size() : piece.weight.size();
     const auto store = [&](std::size_t count) {
       if (fresh == nullptr) {
@@ -406,37 +408,50 @@ void BeaconPdf::assignPieces(std::vector<SamplePiece> pieces, double cell_varian
       s = (*sums)[p];
       store(n);
     } else {
-      // Compaction. With the caller's sums (they cover every sample), take out the few that are
-      // pruned instead of summing the many that survive again; without, sum the survivors about
-      // the first of them.
-      if (have_sums) s = (*sums)[p];
+      // Compaction, without branches on the weights (which samples survive follows the ring's
+      // geometry and mispredicts): every sample is written to both lists and only one advances.
+      // The moments are then taken over the shorter list: with the caller's sums (they cover
+      // every sample) the pruned ones are taken out when they are the fewer, else the survivors
+      // are summed again about the same shift; without sums, the survivors about the first of them.
       const RingPoints& pts = *piece.points;
       const std::uint32_t* old_index = piece.index ? piece.index->data() : nullptr;
       // Survivor indices go to warm scratch first, then into an index of exactly their count.
-      thread_local std::vector<std::uint32_t, DefaultInitAllocator<std::uint32_t>> kept_at;
+      thread_local std::vector<std::uint32_t, DefaultInitAllocator<std::uint32_t>> kept_at, gone_at;
+      thread_local SampleWeights gone_w;
       kept_at.resize(n);
-      std::size_t out = 0;
-      MomentSums<double> acc;  // of the pruned ones, or of the survivors
+      gone_at.resize(n);
+      gone_w.resize(n);
+      std::size_t out = 0, gone = 0;
       for (std::size_t j = 0; j < n; ++j) {
-        const double wj = w[j];
+        const float wj = w[j];
         const std::uint32_t at = old_index ? old_index[j] : static_cast<std::uint32_t>(j);
-        const bool keep = wj >= cut && wj > 0.0;
-        if (keep) {
-          w[out] = wj;
-          kept_at[out] = at;
-          if (!have_sums && out == 0) s.shift = pts[at];
-          ++out;
-        }
-        if (keep == have_sums) continue;
-        acc.add(wj, pts.x[at] - s.shift.x(), pts.y[at] - s.shift.y());
+        const bool keep = static_cast<double>(wj) >= cut && wj > 0.0f;
+        w[out] = wj;  // out <= j: only weights already read are overwritten
+        kept_at[out] = at;
+        gone_w[gone] = wj;
+        gone_at[gone] = at;
+        out += keep ? 1 : 0;
+        gone += keep ? 0 : 1;
       }
+      const bool subtract = have_sums && gone < out;
+      if (have_sums) {
+        s = (*sums)[p];
+      } else if (out > 0) {
+        s.shift = pts[kept_at[0]];
+      }
+      MomentSums<double> acc;  // of the pruned ones, or of the survivors
+      const float* acc_w = subtract ? gone_w.data() : w;
+      const std::uint32_t* acc_at = subtract ? gone_at.data() : kept_at.data();
+      const std::size_t acc_n = subtract ? gone : out;
+      for (std::size_t k = 0; k < acc_n; ++k)
+        acc.add(acc_w[k], pts.x[acc_at[k]] - s.shift.x(), pts.y[acc_at[k]] - s.shift.y());
       // The index is shared by the beliefs that follow until the next pruning; kept only when
       // something is gone (a piece whose every point survives needs none).
       if (out < n)
         piece.index = std::make_shared<std::vector<std::uint32_t>>(kept_at.begin(),
                                                                    kept_at.begin() + static_cast<std::ptrdiff_t>(out));
       store(out);
-      if (have_sums) {
+      if (subtract) {
         s.s0 -= acc.s0;
         s.s1 -= acc.first();
         s.s2 -= acc.second();
@@ -490,7 +505,7 @@ std::size_t BeaconPdf::sampleCount() const {
 
 std::size_t BeaconPdf::ownedSampleBytes() const {
   std::size_t bytes = pieces_.capacity() * sizeof(SamplePiece);
-  for (const SamplePiece& piece : pieces_) bytes += piece.weight.capacity() * sizeof(double);
+  for (const SamplePiece& piece : pieces_) bytes += piece.weight.capacity() * sizeof(float);
   return bytes;
 }
 
@@ -581,118 +596,105 @@ BeaconPdf::Update BeaconPdf::updateInPlace(const Vec2& robot, double corrected_r
 namespace {
 
 /// Pass 1 of a reweighting, the costly part and free of reductions so that it vectorizes:
-/// out[j] = (1 − ε)·N(z; |s_j − robot|, σ²) for the piece's samples (robot in the ring's frame).
+/// out[j] = (1 − ε)·N(z; |s_j − robot|, σ²) for the piece's samples (robot in the ring's frame),
+/// in float (see the header, "Precision"): eight samples per AVX2 instruction, four per SSE2 one.
 /// (Surviving samples of a pruned ring are first gathered into a contiguous buffer: a loop that
 /// loads through the index does not vectorize.)
-/// Compiled twice, for AVX2 (4 samples per instruction) and for the baseline (SSE2, 2), chosen at
-/// load time by the CPU: every sample's value is the same in both, since each is computed alone by
-/// the same IEEE operations in the same order (no reduction, no contraction: ROLAB_STRICT_FP).
-__attribute__((target_clones("avx2", "default"), noinline)) void inlierDensities(const double* px, const double* py, std::size_t n, double rx, double ry, double z,
-                     double half_inv_var, double a_in, double* out) {
+/// Compiled twice, for AVX2 and for the baseline (SSE2), chosen at load time by the CPU: every
+/// sample's value is the same in both, since each is computed alone by the same IEEE operations
+/// in the same order (no reduction, no contraction: ROLAB_STRICT_FP).
+__attribute__((target_clones("avx2", "default"), noinline)) void inlierDensities(
+    const float* px, const float* py, std::size_t n, float rx, float ry, float z, float half_inv_var, float a_in,
+    float* out) {
   for (std::size_t j = 0; j < n; ++j) {
-    const double dx = px[j] - rx, dy = py[j] - ry;
-    const double nu = z - std::sqrt(dx * dx + dy * dy);
-    out[j] = a_in * expNonPositive(-half_inv_var * nu * nu);
+    const float dx = px[j] - rx, dy = py[j] - ry;
+    const float nu = z - std::sqrt(dx * dx + dy * dy);
+    out[j] = a_in * expNonPositiveF(-half_inv_var * nu * nu);
   }
 }
 
 /// Pass 2: new weights w·(in + εu)/W from the densities (W the old total, so the new ones
-/// sum to the likelihood: they neither drift nor need a normalizing pass), and the sums of the
-/// update — the likelihood, the inlier mass, the moments of the new weights about `shift` in the
-/// ring frame — with the smallest and largest new weight (whether anything is to be pruned).
-/// Written with two-lane vectors (GCC's vector extension, SSE2 on x86-64): the compiler does not
-/// vectorize floating-point reductions by itself, since that reorders the sums. The order here is
-/// fixed (even samples in lane 0, odd in lane 1, then the lanes added, then the odd last sample),
-/// so results are the same on every machine.
-using V2 = double __attribute__((vector_size(16)));
-inline V2 load2(const double* p) {
-  V2 v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
+/// sum to the likelihood: they neither drift nor need a normalizing pass), rounded to float as
+/// they are stored, and the sums of the update in double — the likelihood, the inlier mass, the
+/// moments of the stored new weights about `shift` in the ring frame — with the smallest and
+/// largest new weight (whether anything is to be pruned).
+/// Written with four-lane vectors (GCC's vector extension: one AVX2 instruction, or two SSE2 ones,
+/// per operation): the compiler does not vectorize floating-point reductions by itself, since that
+/// reorders the sums. The order here is fixed (lane l sums samples l, l + 4, l + 8, …; then the
+/// lanes as (0 + 1) + (2 + 3), then the last n mod 4 samples in order), so results are the same on
+/// every machine and in both clones. Two loops, the weights and then the moments (reading back the
+/// weights just stored, from L1): in one, the eleven accumulators and their constants exceed the
+/// sixteen vector registers and GCC spills the accumulators to the stack.
 using V4 = double __attribute__((vector_size(32)));
-// The helpers taking or returning V4 are always inlined into reweigh, so the calling convention GCC
-// warns about (AVX registers or memory) never applies to them.
+using F4 = float __attribute__((vector_size(16)));
+// The helpers are always inlined into reweigh, so the calling convention GCC warns about (AVX
+// registers or memory) never applies to them; the four-lane float load and store hand their
+// doubles back through pointers (a converted V4 returned by value makes GCC warn at the end of the
+// file, outside the pragma).
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wpsabi"
-__attribute__((always_inline)) inline V4 load4(const double* p) {
-  V4 v;
+__attribute__((always_inline)) inline void load4(const float* p, V4* out) {
+  F4 v;
   std::memcpy(&v, p, sizeof v);
-  return v;
+  *out = __builtin_convertvector(v, V4);
 }
-__attribute__((always_inline)) inline V2 low2(V4 v) { return __builtin_shufflevector(v, v, 0, 1); }
-__attribute__((always_inline)) inline V2 high2(V4 v) { return __builtin_shufflevector(v, v, 2, 3); }
-// The products of four samples are taken at once (one AVX2 instruction, or two SSE2 ones), but
-// each sum still receives samples j, j + 1 into its two lanes and then j + 2, j + 3: the same
-// additions in the same order as a loop over pairs, so the sums do not depend on the width. The
-// smallest and largest weight are kept in four lanes (a minimum does not depend on the order).
+/// Rounds to float, stores, and sets `stored` to the stored values (as doubles, exactly).
+__attribute__((always_inline)) inline void store4(float* p, const V4& v, V4* stored) {
+  const F4 f = __builtin_convertvector(v, F4);
+  std::memcpy(p, &f, sizeof f);
+  *stored = __builtin_convertvector(f, V4);
+}
+__attribute__((always_inline)) inline double laneSum(const V4& v) { return (v[0] + v[1]) + (v[2] + v[3]); }
 template <bool kUniform>
-__attribute__((always_inline)) inline void reweighBody(const double* px, const double* py, const double* w_in,
+__attribute__((always_inline)) inline void reweighBody(const float* px, const float* py, const float* w_in,
                                                        double uniform_w, double inv_total, std::size_t n,
-                                                       double b_out, const Vec2& shift, const double* dens,
-                                                       double* w_out, BeaconPdf::PieceSums* sums, double* inlier) {
-  const V2 zero = {0.0, 0.0};
-  MomentSums<V2> lanes;
-  V2 in_sum = zero;
+                                                       double b_out, const Vec2& shift, const float* dens,
+                                                       float* w_out, BeaconPdf::PieceSums* sums, double* inlier) {
   const double inf = std::numeric_limits<double>::infinity();
-  V2 w_min = {inf, inf}, w_max = zero;
-  const V2 b = {b_out, b_out}, inv = {inv_total, inv_total}, hx = {shift.x(), shift.x()}, hy = {shift.y(), shift.y()};
-  const V2 wu = {uniform_w * inv_total, uniform_w * inv_total};
+  const std::size_t n4 = n - n % 4;
+  // Weights, likelihood, inlier mass, smallest and largest weight.
   const V4 b4 = {b_out, b_out, b_out, b_out}, inv4 = {inv_total, inv_total, inv_total, inv_total};
-  const V4 hx4 = {shift.x(), shift.x(), shift.x(), shift.x()}, hy4 = {shift.y(), shift.y(), shift.y(), shift.y()};
   const double wu_s = uniform_w * inv_total;
   const V4 wu4 = {wu_s, wu_s, wu_s, wu_s};
-  V4 w_min4 = {inf, inf, inf, inf}, w_max4 = {0.0, 0.0, 0.0, 0.0};
-  std::size_t j = 0;
-  for (; j + 4 <= n; j += 4) {
-    const V4 w = kUniform ? wu4 : load4(w_in + j) * inv4;
-    const V4 in = load4(dens + j);
-    const V4 wn = w * (in + b4);
-    std::memcpy(w_out + j, &wn, sizeof wn);
-    const V4 win = w * in;
-    const V4 dx = load4(px + j) - hx4, dy = load4(py + j) - hy4;
-    const V4 tx = wn * dx, ty = wn * dy;
-    const V4 txx = tx * dx, txy = tx * dy, tyy = ty * dy;
-    in_sum += low2(win);
-    in_sum += high2(win);
-    lanes.s0 += low2(wn);
-    lanes.s0 += high2(wn);
-    lanes.sx += low2(tx);
-    lanes.sx += high2(tx);
-    lanes.sy += low2(ty);
-    lanes.sy += high2(ty);
-    lanes.sxx += low2(txx);
-    lanes.sxx += high2(txx);
-    lanes.sxy += low2(txy);
-    lanes.sxy += high2(txy);
-    lanes.syy += low2(tyy);
-    lanes.syy += high2(tyy);
-    w_min4 = wn < w_min4 ? wn : w_min4;
-    w_max4 = wn > w_max4 ? wn : w_max4;
-  }
-  for (; j + 2 <= n; j += 2) {
-    const V2 w = kUniform ? wu : load2(w_in + j) * inv;
-    const V2 in = load2(dens + j);
-    const V2 wn = w * (in + b);
-    std::memcpy(w_out + j, &wn, sizeof wn);
+  V4 s0 = {0.0, 0.0, 0.0, 0.0}, in_sum = s0, w_max = s0, w_min = {inf, inf, inf, inf};
+  for (std::size_t j = 0; j < n4; j += 4) {
+    V4 w = wu4, in, wn;
+    if (!kUniform) {
+      load4(w_in + j, &w);
+      w *= inv4;
+    }
+    load4(dens + j, &in);
+    store4(w_out + j, w * (in + b4), &wn);
     in_sum += w * in;
-    lanes.add(wn, load2(px + j) - hx, load2(py + j) - hy);
+    s0 += wn;
     w_min = wn < w_min ? wn : w_min;
     w_max = wn > w_max ? wn : w_max;
   }
-  w_min = low2(w_min4) < w_min ? low2(w_min4) : w_min;
-  w_min = high2(w_min4) < w_min ? high2(w_min4) : w_min;
-  w_max = low2(w_max4) > w_max ? low2(w_max4) : w_max;
-  w_max = high2(w_max4) > w_max ? high2(w_max4) : w_max;
-  MomentSums<double> t{lanes.s0[0] + lanes.s0[1],   lanes.sx[0] + lanes.sx[1],   lanes.sy[0] + lanes.sy[1],
-                       lanes.sxx[0] + lanes.sxx[1], lanes.sxy[0] + lanes.sxy[1], lanes.syy[0] + lanes.syy[1]};
-  double tin = in_sum[0] + in_sum[1];
-  double lo = std::min(w_min[0], w_min[1]), hi = std::max(w_max[0], w_max[1]);
-  for (; j < n; ++j) {
-    const double w = (kUniform ? uniform_w : w_in[j]) * inv_total;
+  // Moments of the stored weights about the shift.
+  const V4 hx = {shift.x(), shift.x(), shift.x(), shift.x()}, hy = {shift.y(), shift.y(), shift.y(), shift.y()};
+  V4 sx = {0.0, 0.0, 0.0, 0.0}, sy = sx, sxx = sx, sxy = sx, syy = sx;
+  for (std::size_t j = 0; j < n4; j += 4) {
+    V4 wn, x, y;
+    load4(w_out + j, &wn);
+    load4(px + j, &x);
+    load4(py + j, &y);
+    const V4 dx = x - hx, dy = y - hy;
+    const V4 tx = wn * dx, ty = wn * dy;
+    sx += tx;
+    sy += ty;
+    sxx += tx * dx;
+    sxy += tx * dy;
+    syy += ty * dy;
+  }
+  MomentSums<double> t{laneSum(s0), laneSum(sx), laneSum(sy), laneSum(sxx), laneSum(sxy), laneSum(syy)};
+  double tin = laneSum(in_sum);
+  double lo = std::min(std::min(w_min[0], w_min[1]), std::min(w_min[2], w_min[3]));
+  double hi = std::max(std::max(w_max[0], w_max[1]), std::max(w_max[2], w_max[3]));
+  for (std::size_t j = n4; j < n; ++j) {
+    const double w = (kUniform ? uniform_w : static_cast<double>(w_in[j])) * inv_total;
     const double in = dens[j];
-    const double wn = w * (in + b_out);
-    w_out[j] = wn;
+    w_out[j] = static_cast<float>(w * (in + b_out));
+    const double wn = w_out[j];
     tin += w * in;
     t.add(wn, px[j] - shift.x(), py[j] - shift.y());
     lo = std::min(lo, wn);
@@ -709,8 +711,8 @@ __attribute__((always_inline)) inline void reweighBody(const double* px, const d
 /// Compiled for AVX2 and the baseline like inlierDensities, with the same results in both (see
 /// reweighBody); `w_in` null: every old weight is `uniform_w`.
 __attribute__((target_clones("avx2", "default"), noinline)) void reweigh(
-    const double* px, const double* py, const double* w_in, double uniform_w, double inv_total, std::size_t n,
-    double b_out, const Vec2& shift, const double* dens, double* w_out, BeaconPdf::PieceSums* sums, double* inlier) {
+    const float* px, const float* py, const float* w_in, double uniform_w, double inv_total, std::size_t n,
+    double b_out, const Vec2& shift, const float* dens, float* w_out, BeaconPdf::PieceSums* sums, double* inlier) {
   if (w_in == nullptr) {
     reweighBody<true>(px, py, nullptr, uniform_w, inv_total, n, b_out, shift, dens, w_out, sums, inlier);
   } else {
@@ -743,7 +745,7 @@ BeaconPdf::Update BeaconPdf::updateSamples(const Vec2& robot, double z, const Be
     const SamplePiece& piece = pieces_[p];
     const std::size_t n = piece.size();
     scratch[p].resize(n);  // not zeroed (SampleWeights): written below
-    double* w_out = scratch[p].data();
+    float* w_out = scratch[p].data();
     if (!in_place) {
       SamplePiece& out = next[p];
       out.points = piece.points;
@@ -753,8 +755,8 @@ BeaconPdf::Update BeaconPdf::updateSamples(const Vec2& robot, double z, const Be
       out.index = piece.index;  // shared until a pruning changes it
     }
     const Vec2 q = piece.toRing(robot);
-    const double* px = piece.points->x.data();
-    const double* py = piece.points->y.data();
+    const float* px = piece.points->x.data();
+    const float* py = piece.points->y.data();
     if (piece.index) {
       gathered_x.resize(n);
       gathered_y.resize(n);
@@ -767,7 +769,8 @@ BeaconPdf::Update BeaconPdf::updateSamples(const Vec2& robot, double z, const Be
       py = gathered_y.data();
     }
     densities.resize(n);
-    inlierDensities(px, py, n, q.x(), q.y(), z, half_inv_var, a_in, densities.data());
+    inlierDensities(px, py, n, static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(z),
+                    static_cast<float>(half_inv_var), static_cast<float>(a_in), densities.data());
     // The moments are taken about the belief's mean (in this ring's frame): the samples of a ring
     // that has collapsed sit far from its centre but close to that mean.
     const Vec2 shift = piece.toRing(mean_);
@@ -840,7 +843,7 @@ BeaconPdf::Ptr BeaconPdf::withRing(const BeaconPdf& ring, const BeaconPdfOptions
     SampleWeights& w = pieces[p].weight;
     w.resize(log_w[p].size());
     for (std::size_t j = 0; j < w.size(); ++j) {
-      w[j] = std::exp(log_w[p][j] - top);
+      w[j] = static_cast<float>(std::exp(log_w[p][j] - top));
       sum += w[j];
     }
   }

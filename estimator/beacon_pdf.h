@@ -38,11 +38,25 @@
 /// Sample storage: the positions of a ring's samples are made once per range (RingShape) and
 /// shared, read-only, by every particle that places that ring; a particle's belief holds only where
 /// it put the ring (centre and turn), which of the ring's samples survive (an index array shared
-/// by the beliefs that follow until the next pruning), and their weights (8 bytes per sample of
+/// by the beliefs that follow until the next pruning), and their weights (4 bytes per sample of
 /// its own, none at all until the first reweighting). A
 /// range is weighed in the ring's own frame (the robot's position turned into it once per range),
 /// so no sample is ever moved. Why: at first sight every particle needs the whole ring, thousands
 /// of samples, and copying them per particle was most of the memory and time of a step.
+///
+/// Precision: positions (relative to their ring's centre) and weights are stored as float, and a
+/// range's inlier density per sample is evaluated in float (core/fast_exp.h expNonPositiveF);
+/// every sum over samples (likelihood, inlier mass, moments) is taken in double over the weights
+/// as stored, so the belief's mean and covariance are those of its samples to double rounding.
+/// Why: the sample passes are most of a Monte-Carlo step, and float halves their memory traffic
+/// and doubles the lanes of the square root and exp. What it costs: a position is rounded by at
+/// most 2⁻²⁴ of its distance from the centre (0.3 µm at 5 m, against sample spacings of mm and
+/// σ of cm), a sample's density is relative-accurate to 2.5e−7 + 2⁻²²·(1 + ν²/(2σ²)) +
+/// (|ν|/σ²)·2⁻²¹·(z + d) with ν its innovation, z the range and d the sample's distance (the exp,
+/// the roundings of the exponent, and those of d and z, which move ν), a weight is rounded to 2⁻²⁴
+/// of itself per update; and the inlier density is 0 beyond ν²/(2σ²) > 87 (13.2 σ, where
+/// it is below 1.7e−38 of its peak), so without an outlier component a range farther than that
+/// from every sample leaves the belief unchanged (with doubles: 37 σ).
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -78,17 +92,19 @@ struct DefaultInitAllocator : std::allocator<T> {
     ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
   }
 };
-using SampleWeights = std::vector<double, DefaultInitAllocator<double>>;
+/// A belief's own sample weights, in single precision (see BeaconPdf, "Sample storage").
+using SampleWeights = std::vector<float, DefaultInitAllocator<float>>;
 
 /// A ring's sample positions [m, ring frame], made once per range and shared read-only by every
-/// belief that places the ring; coordinates in two arrays (the sample loops vectorize over them).
+/// belief that places the ring; coordinates in two arrays (the sample loops vectorize over them),
+/// in single precision (see BeaconPdf, "Sample storage"); operator[] gives them back exactly.
 struct RingPoints {
-  std::vector<double> x, y;
+  std::vector<float> x, y;
   std::size_t size() const { return x.size(); }
-  Vec2 operator[](std::size_t i) const { return {x[i], y[i]}; }
+  Vec2 operator[](std::size_t i) const { return {static_cast<double>(x[i]), static_cast<double>(y[i])}; }
   void push_back(const Vec2& p) {
-    x.push_back(p.x());
-    y.push_back(p.y());
+    x.push_back(static_cast<float>(p.x()));
+    y.push_back(static_cast<float>(p.y()));
   }
 };
 
@@ -174,7 +190,7 @@ class BeaconPdf : public std::enable_shared_from_this<BeaconPdf> {
   template <class Visit>
   void visitShared(Visit&& visit) const {
     for (const SamplePiece& piece : pieces_) {
-      visit(piece.points.get(), piece.points->size() * 2 * sizeof(double));
+      visit(piece.points.get(), piece.points->size() * 2 * sizeof(float));
       if (piece.index) visit(piece.index.get(), piece.index->size() * sizeof(std::uint32_t));
     }
   }

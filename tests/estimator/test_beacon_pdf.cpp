@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 
 #include "core/rng.h"
@@ -12,10 +13,16 @@
 namespace rolab {
 namespace {
 
-// Sample likelihoods are evaluated to single precision (core/fast_exp.h: relative error below
-// 2.5e-7 each). A sum of positive terms keeps that relative bound; a ratio of two such (a
-// normalized weight, an inlier probability) at most doubles it.
-constexpr double kSampleRel = 2.5e-7;
+// A sample's inlier density is evaluated in float (estimator/beacon_pdf.h, "Precision"): relative
+// error below densityRel(ν, σ, z, d) for innovation ν, range z and sample distance d (the float
+// exp's 2.5e-7, the roundings of the exponent ν²/(2σ²), and those of z and d, which move ν by up
+// to 2⁻²¹·(z + d)). Weights are stored in float, each rounded by at most kWeightRound of itself.
+// A sum of positive terms keeps the largest relative error of its terms; a ratio adds those of
+// its numerator and denominator.
+double densityRel(double nu, double sigma, double z, double d) {
+  return 2.5e-7 + 0x1p-22 * (1.0 + nu * nu / (2.0 * sigma * sigma)) + std::abs(nu) / (sigma * sigma) * 0x1p-21 * (z + d);
+}
+constexpr double kWeightRound = 0x1p-24;
 
 BeaconPdfOptions options(double sigma, double outlier_weight = 0.0) {
   BeaconPdfOptions o;
@@ -101,21 +108,26 @@ TEST(BeaconSamples, ReweightingMatchesTheClosedForm) {
   const std::vector<WeightedPoint> pts{{Vec2(4.0, 0.0), 0.2}, {Vec2(0.0, 4.3), 0.3}, {Vec2(3.0, 3.0), 0.5}};
   const auto pdf = BeaconPdf::samples(pts);
   const double z = 4.1;
-  double f[3], n_in[3], total = 0.0, inlier = 0.0;
+  double f[3], n_in[3], rel[3], total = 0.0, inlier = 0.0, rel_max = 0.0;
   for (int i = 0; i < 3; ++i) {
     const double e = z - pts[i].p.norm();
+    rel[i] = densityRel(e, 0.2, z, pts[i].p.norm());
+    rel_max = std::max(rel_max, rel[i]);
     n_in[i] = std::exp(-0.5 * e * e / 0.04) / std::sqrt(2.0 * M_PI * 0.04);
     f[i] = 0.9 * n_in[i] + 0.1 / 100.0;
     total += pts[i].weight * f[i];
     inlier += pts[i].weight * 0.9 * n_in[i];
   }
   const BeaconPdf::Update u = pdf->update(Vec2::Zero(), z, o);
-  EXPECT_NEAR(u.likelihood, total, kSampleRel * total);
-  EXPECT_NEAR(u.inlier_probability, inlier / total, 2.0 * kSampleRel * inlier / total);
+  // The given weights are stored in float too (one rounding each).
+  const double total_rel = rel_max + kWeightRound;
+  EXPECT_NEAR(u.likelihood, total, total_rel * total);
+  EXPECT_NEAR(u.inlier_probability, inlier / total, 2.0 * total_rel * inlier / total);
   ASSERT_EQ(u.pdf->sampleSet().size(), 3u);
   for (int i = 0; i < 3; ++i) {
     const double expected = pts[i].weight * f[i] / total;
-    EXPECT_NEAR(u.pdf->sampleSet()[i].weight, expected, 2.0 * kSampleRel * expected);
+    // Its density, the normalizer, and the roundings of the given and the stored weight.
+    EXPECT_NEAR(u.pdf->sampleSet()[i].weight, expected, (rel[i] + total_rel + 2.0 * kWeightRound) * expected);
   }
   // The belief that was updated is untouched (beliefs are immutable).
   EXPECT_DOUBLE_EQ(pdf->sampleSet()[0].weight, 0.2);
@@ -130,8 +142,9 @@ TEST(BeaconSamples, NegligibleSamplesArePruned) {
   const auto pdf = BeaconPdf::samples({{Vec2(5.0, 0.0), 1.0}, {Vec2(5.4, 0.0), 1.0}, {Vec2(5.6, 0.0), 1.0}});
   const BeaconPdf::Update u = pdf->update(Vec2::Zero(), 5.0, o);
   ASSERT_EQ(u.pdf->sampleSet().size(), 2u);
+  const double ratio_rel = densityRel(0.4, 0.1, 5.0, 5.4) + densityRel(0.0, 0.1, 5.0, 5.0) + 2.0 * kWeightRound;
   EXPECT_NEAR(u.pdf->sampleSet()[1].weight / u.pdf->sampleSet()[0].weight, std::exp(-8.0),
-              2.0 * kSampleRel * std::exp(-8.0));
+              ratio_rel * std::exp(-8.0));
 }
 
 TEST(BeaconSamples, MomentsAreThoseOfTheSurvivingSamples) {
@@ -182,9 +195,11 @@ TEST(BeaconSamples, SwitchToAGaussianWhenTheFitIsSmall) {
   // Exact weights: the outer two are at range sqrt(100.04), so slightly down-weighted.
   const double e = 10.0 - std::sqrt(100.04), ratio = std::exp(-0.5 * e * e / 0.25);
   const double w_out = ratio / (1.0 + 2.0 * ratio);
-  // The outer weights are ratios (2 × kSampleRel each), the variance their sum times 0.04.
-  EXPECT_NEAR(u.pdf->mean().x(), 0.0, 0.2 * 2.0 * (2.0 * kSampleRel * w_out));
-  EXPECT_NEAR(u.pdf->cov()(0, 0), 2.0 * w_out * 0.04 + 1e-4, 2.0 * w_out * 0.04 * 2.0 * kSampleRel);
+  // The outer weights are ratios (their density's error and the middle one's, and the rounding of
+  // the stored weights), the variance their sum times 0.04.
+  const double w_rel = densityRel(e, 0.5, 10.0, std::sqrt(100.04)) + densityRel(0.0, 0.5, 10.0, 10.0) + 2.0 * kWeightRound;
+  EXPECT_NEAR(u.pdf->mean().x(), 0.0, 0.2 * 2.0 * (w_rel * w_out));
+  EXPECT_NEAR(u.pdf->cov()(0, 0), 2.0 * w_out * 0.04 + 1e-4, 2.0 * w_out * 0.04 * w_rel);
   EXPECT_NEAR(u.pdf->cov()(1, 1), 1e-4, 1e-12);
   ASSERT_EQ(u.pdf->modes().size(), 1u);
 }
