@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "core/fast_exp.h"
+#include "core/fast_math.h"
 #include "estimator/range_model.h"
 
 namespace rolab {
@@ -206,6 +207,30 @@ BeaconPdfOptions BeaconPdfOptions::from(const EkfConfig& shared, const RbpfConfi
 
 // ------------------------------------------------------------------------------ factories ----
 
+namespace {
+
+/// Sample i of a ring of n: angle 2π(i + u_phi[i])/n (stratified: every arc of 2π/n gets exactly
+/// one sample, so the ring has no gaps a later range could fall into by chance), distance
+/// |r + σ·g| with g = √(−2 log u1[i])·cos(2π u2[i]) (Box-Muller, as core/rng.h gaussian()).
+/// Compiled for AVX2 and the baseline (SSE2); each sample alone by the same IEEE operations in
+/// both, so both give the same positions.
+__attribute__((target_clones("avx2", "default"), noinline)) void ringPositions(
+    const double* u_phi, const double* u1, const double* u2, int n, double r, double sigma, float* px, float* py) {
+  const double step = 2.0 * M_PI / n;
+  for (int i = 0; i < n; ++i) {  // int: x86 converts packed 32-bit integers to double, not 64-bit ones
+    const double phi = step * (i + u_phi[i]);
+    double s2, c2, s, c;
+    sinCos(2.0 * M_PI * u2[i], &s2, &c2);
+    const double g = std::sqrt(-2.0 * logUnit(u1[i])) * c2;
+    const double rho = std::abs(r + sigma * g);
+    sinCos(phi, &s, &c);
+    px[i] = static_cast<float>(rho * c);
+    py[i] = static_cast<float>(rho * s);
+  }
+}
+
+}  // namespace
+
 RingShape RingShape::ofSamples(double radius_m, const BeaconPdfOptions& o, Rng& rng) {
   const double circumference = 2.0 * M_PI * std::max(radius_m, 0.0);
   const double wanted = std::ceil(circumference * o.ring_samples_per_m);
@@ -216,14 +241,23 @@ RingShape RingShape::ofSamples(double radius_m, const BeaconPdfOptions& o, Rng& 
   auto points = std::make_shared<RingPoints>();
   points->x.resize(static_cast<std::size_t>(n));
   points->y.resize(static_cast<std::size_t>(n));
-  for (int i = 0; i < n; ++i) {
-    // Stratified angles: every arc of 2π/n gets exactly one sample, so the ring has no gaps a
-    // later range could fall into by chance.
-    const double phi = 2.0 * M_PI * (i + uniform01(rng)) / n;
-    const double rho = std::abs(radius_m + o.sigma_m * gaussian(rng));
-    points->x[static_cast<std::size_t>(i)] = static_cast<float>(rho * std::cos(phi));
-    points->y[static_cast<std::size_t>(i)] = static_cast<float>(rho * std::sin(phi));
+  // The draws first, in the order of one sample after the other (its angle's uniform, then the
+  // two uniforms of its distance's Box-Muller normal, as core/rng.h gaussian() takes them); then
+  // the trigonometry and logarithms in a loop that vectorizes (core/fast_math.h: far more accurate
+  // than the float the positions are stored in). Most of the cost of a ring was the C library's
+  // sin, cos and log, one sample at a time.
+  const std::size_t count = static_cast<std::size_t>(n);
+  thread_local std::vector<double> draws;
+  draws.resize(3 * count);
+  for (std::size_t i = 0; i < count; ++i) {
+    draws[i] = uniform01(rng);
+    draws[count + i] = (static_cast<double>(rng() >> 11) + 1.0) * 0x1.0p-53;  // (0, 1]
+    draws[2 * count + i] = static_cast<double>(rng() >> 11) * 0x1.0p-53;      // [0, 1)
   }
+  const double* u_phi = draws.data();
+  const double* u1 = draws.data() + count;
+  const double* u2 = draws.data() + 2 * count;
+  ringPositions(u_phi, u1, u2, n, radius_m, o.sigma_m, points->x.data(), points->y.data());
   Vec2 m = Vec2::Zero();
   for (std::size_t i = 0; i < points->size(); ++i) m += (*points)[i];
   m /= n;
