@@ -16,6 +16,7 @@
 //   build/bin/bench_rbpf
 #include <benchmark/benchmark.h>
 
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -158,6 +159,42 @@ void ringUpdate(benchmark::State& state, bool samples) {
 void BM_McReweight(benchmark::State& state) { ringUpdate(state, true); }
 void BM_SogUpdate(benchmark::State& state) { ringUpdate(state, false); }
 BENCHMARK(BM_McReweight)->ArgName("radius_m")->Arg(2)->Arg(5)->Arg(10)->Unit(benchmark::kMicrosecond);
+
+// A later range to a sample belief at the density of MRPT's RO-SLAM demo as tools/bench/vs_mrpt
+// sets it (1000 samples per metre of radius: rbpf.ring_samples_per_m = 1000/2π; σ = 0.05 m; pruning
+// at e^-30): a ring of radius `radius_m` around the origin (beacon at (radius_m, 0)), reweighed by
+// the true ranges from (0, 1) and (1, 0), so that the belief has its own weights and a survivor
+// index; then the range from (-1, 0.5), whose update every iteration repeats (gather, densities,
+// weights and moments, pruning). The work of most of a demo step.
+void BM_McReweightDemoDensity(benchmark::State& state) {
+  BeaconPdfOptions o = pdfOptions();
+  o.sigma_m = 0.05;
+  o.ring_samples_per_m = 1000.0 / (2.0 * M_PI);
+  o.ring_max_samples = 10'000'000;
+  o.negligible_weight = std::exp(-30.0);
+  o.gaussian_std_m = 0.07;
+  const double r = static_cast<double>(state.range(0));
+  const Vec2 beacon(r, 0.0);
+  Rng rng = RngStreams(1).stream("bench.ring");
+  BeaconPdf::Ptr prior = RingShape::ofSamples(r, o, rng).placeAt(Vec2::Zero());
+  const std::size_t before = prior->sampleCount();
+  for (const Vec2& robot : {Vec2(0.0, 1.0), Vec2(1.0, 0.0)}) prior = prior->update(robot, (beacon - robot).norm(), o).pdf;
+  const Vec2 robot(-1.0, 0.5);
+  const double z = (beacon - robot).norm();
+  std::size_t after = 0;
+  for (auto _ : state) {
+    const BeaconPdf::Update u = prior->update(robot, z, o);
+    after = u.pdf->sampleCount();
+    benchmark::DoNotOptimize(u.likelihood);
+  }
+  state.counters["ring"] = static_cast<double>(before);
+  state.counters["before"] = static_cast<double>(prior->sampleCount());
+  state.counters["after"] = static_cast<double>(after);
+  // Samples weighed per second (the inverse is the time per sample).
+  state.counters["samples_per_s"] =
+      benchmark::Counter(static_cast<double>(prior->sampleCount()), benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_McReweightDemoDensity)->ArgName("radius_m")->Arg(2)->Arg(5)->Arg(10)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_SogUpdate)->ArgName("radius_m")->Arg(2)->Arg(5)->Arg(10)->Unit(benchmark::kMicrosecond);
 
 // An update of a Gaussian belief (the per-particle, per-range cost once a beacon is mapped).
