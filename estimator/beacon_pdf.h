@@ -92,12 +92,12 @@ struct DefaultInitAllocator : std::allocator<T> {
     ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
   }
 };
-/// A belief's own sample weights, in single precision (see BeaconPdf, "Sample storage").
+/// A belief's own sample weights, in single precision (see BeaconPdf, "Precision").
 using SampleWeights = std::vector<float, DefaultInitAllocator<float>>;
 
 /// A ring's sample positions [m, ring frame], made once per range and shared read-only by every
 /// belief that places the ring; coordinates in two arrays (the sample loops vectorize over them),
-/// in single precision (see BeaconPdf, "Sample storage"); operator[] gives them back exactly.
+/// in single precision (see BeaconPdf, "Precision"); operator[] gives them back exactly.
 struct RingPoints {
   std::vector<float> x, y;
   std::size_t size() const { return x.size(); }
