@@ -3,6 +3,8 @@
 // same findings; bad input is reported as `rolab replay` reports it, and nothing is written then.
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -352,6 +354,9 @@ TEST(Inspect, ReplayWithNoFlagStaysWithinTwiceItsCleanErrorOnEachQuirk) {
       outage_dead_reckoning = Json::parseFile(dr_out / "metrics.json").find("estimators")->find("ekf-loc")->number("ate_rmse_m");
     }
   }
+  // The figures the README quotes, printed where a reader of the test log finds them.
+  for (const auto& [name, value] : ate) std::printf("quirk %-18s ekf-loc ATE %.3f m\n", name.c_str(), value);
+  std::printf("quirk %-18s dead reckoning %.3f m\n", "outage", outage_dead_reckoning);
   for (const char* q : {"heading_flip", "drift", "range_scale_offset", "outliers"})
     EXPECT_LT(ate[q], 2.0 * ate["clean"]) << q << ": " << ate[q] << " m against " << ate["clean"] << " m clean";
   EXPECT_LT(ate["outage"], outage_dead_reckoning) << ate["outage"] << " m against dead reckoning " << outage_dead_reckoning;
