@@ -72,7 +72,7 @@ inline constexpr const char* kDrawingPluginFile = "rolab_render.so";
 /// which returns nullptr when `abi` is not the kDrawingAbi it was built with.
 inline constexpr const char* kDrawingEntryPoint = "rolab_render_drawing";
 /// Changes whenever Drawing, FrameRenderer, FrameEncoder or the types of scene.h change layout.
-inline constexpr std::uint32_t kDrawingAbi = 1;
+inline constexpr std::uint32_t kDrawingAbi = 2;
 using DrawingEntryPoint = const Drawing* (*)(std::uint32_t abi);
 
 /// Where drawing() looks for the plugin: kDrawingPluginFile in the folder of the running

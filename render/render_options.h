@@ -13,6 +13,13 @@ enum class FrameLayout : std::uint8_t {
   kSideBySide,  ///< "side-by-side": one panel per estimator (same world window), truth in each
 };
 
+/// Where each panel's legend (the key of the symbols drawn in it) goes (output.legend).
+enum class LegendMode : std::uint8_t {
+  kAuto,    ///< "auto": in the letterbox when the panel has one wide enough, else as kCorner
+  kOff,     ///< "off": no legend
+  kCorner,  ///< "corner": inside the world window, in the corner (of four) that covers the fewest drawn items
+};
+
 /// When a run writes beliefs.bin (render/belief_log.h), for `rolab render RUN_DIR`.
 enum class BeliefLogMode : std::uint8_t {
   kAuto,  ///< "auto": when video is on (then the log is what the frames are drawn from anyway)
@@ -31,6 +38,7 @@ struct OutputConfig {
   BeliefLogMode log_beliefs = BeliefLogMode::kAuto;
   bool gif = false;       ///< also write video.gif (when video is on)
   bool plots = true;      ///< run tools/plot_run.py on the run folder (needs python3-matplotlib)
+  LegendMode legend = LegendMode::kAuto;
 };
 
 }  // namespace rolab

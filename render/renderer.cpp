@@ -49,11 +49,56 @@ std::vector<Vec2> toPixels(const ViewTransform& t, const std::vector<Vec2>& worl
   return px;
 }
 
-/// Where draw() put the scale bar, so its label can be written next to it after read-back.
+/// Where draw() puts the scale bar of a panel: a function of the view alone, so the legend
+/// placement (legendPlacements) knows it without drawing.
 struct ScaleBar {
   double length_m = 0.0;
-  Vec2 left_px = Vec2::Zero();  ///< left end of the bar (its top edge)
+  Vec2 a = Vec2::Zero();        ///< bottom-left of the bar [panel px]
+  Vec2 b = Vec2::Zero();        ///< top-right of the bar
+  Vec2 left_px = Vec2::Zero();  ///< left end of the bar (its top edge): the label goes above it
+  double tick_px = 0.0;         ///< height of the end ticks
 };
+
+ScaleBar scaleBarGeometry(const ViewTransform& t, double ui) {
+  const double ppm = t.pixelsPerMetre();
+  const Vec2 lo = t.toPixel(t.viewMin()), hi = t.toPixel(t.viewMax());
+  ScaleBar bar;
+  bar.length_m = detail::niceLengthAtMost(0.2 * (hi.x() - lo.x()) / ppm);
+  const double margin = 16.0 * ui;
+  bar.a = Vec2(lo.x() + margin, lo.y() - margin);
+  bar.b = Vec2(bar.a.x() + bar.length_m * ppm, bar.a.y() - 3.0 * ui);
+  bar.left_px = Vec2(bar.a.x(), bar.b.y());
+  bar.tick_px = 9.0 * ui;
+  return bar;
+}
+
+/// Line pattern (GL stipple, see GlPainter::setDash) and beacon-estimate marker of a layer, by
+/// its index, so overlaid estimators differ by more than colour: solid, dashed, dotted, dash-dot;
+/// tilted cross, upright cross, diamond, square.
+std::uint16_t layerDash(std::size_t layer) {
+  static constexpr std::uint16_t kDashes[] = {0xFFFF, 0x0FFF, 0x3333, 0x3F27};
+  return kDashes[layer % 4];
+}
+constexpr double kDashFactorPx = 1.5;
+int layerMarker(std::size_t layer) { return static_cast<int>(layer % 4); }
+
+/// The segments of marker `kind` (layerMarker) of half-size m around c.
+std::vector<Vec2> markerSegments(int kind, const Vec2& c, double m) {
+  switch (kind) {
+    case 1:
+      return {c + Vec2(-m, 0.0), c + Vec2(m, 0.0), c + Vec2(0.0, -m), c + Vec2(0.0, m)};
+    case 2:
+      return {c + Vec2(-m, 0.0), c + Vec2(0.0, -m), c + Vec2(0.0, -m), c + Vec2(m, 0.0),
+              c + Vec2(m, 0.0),  c + Vec2(0.0, m),  c + Vec2(0.0, m),  c + Vec2(-m, 0.0)};
+    case 3: {
+      const double h = 0.75 * m;
+      return {c + Vec2(-h, -h), c + Vec2(h, -h), c + Vec2(h, -h), c + Vec2(h, h),
+              c + Vec2(h, h),   c + Vec2(-h, h), c + Vec2(-h, h), c + Vec2(-h, -h)};
+    }
+    default:
+      return {c + Vec2(-m, -m), c + Vec2(m, m), c + Vec2(-m, m), c + Vec2(m, -m)};
+  }
+}
 
 /// Draws everything that lives in GL, back to front. Text comes later, on the read-back image.
 class SceneDrawer {
@@ -63,26 +108,31 @@ class SceneDrawer {
               const ViewTransform& t, GlPainter& p)
       : scene_(scene), layers_(layers), style_(style), t_(t), p_(p) {}
 
-  ScaleBar drawAll() {
+  void drawAll() {
     background();
-    gridAndFrame();
+    // Everything of the world stays inside its window: ellipses, samples and rings far off do not
+    // spill into the letterbox, the status text or a neighbouring panel.
+    p_.clipTo(viewMinPx(), viewMaxPx());
+    grid();
     walls();
     trueBeacons();
     if (!layers_.empty()) rangeRings(layer(layers_.front()).snapshot);
     for (std::size_t i : layers_) particles(layer(i).snapshot, layerColour(style_, i));
     for (std::size_t i : layers_) beaconBeliefs(layer(i).snapshot, layerColour(style_, i));
-    for (std::size_t i : layers_) beaconEstimates(layer(i).snapshot, layerColour(style_, i));
+    for (std::size_t i : layers_) beaconEstimates(layer(i).snapshot, layerColour(style_, i), layerMarker(i));
     p_.polyline(toPixels(t_, scene_.true_path), withAlpha(style_.truth), style_.path_width_px);
     for (std::size_t i : layers_) {
+      p_.setDash(layerDash(i), kDashFactorPx);
       p_.polyline(toPixels(t_, layer(i).estimated_path), withAlpha(layerColour(style_, i)), style_.path_width_px);
-    }
-    for (std::size_t i : layers_) {
       const Estimate& e = layer(i).snapshot.estimate;
       ellipse(e.pose.translation(), e.pose_cov.topLeftCorner<2, 2>(), withAlpha(layerColour(style_, i)), style_.ellipse_width_px);
+      p_.setDash(0, 1.0);
     }
     if (scene_.has_true_pose) poseTriangle(scene_.true_pose, style_.truth);
     for (std::size_t i : layers_) poseTriangle(layer(i).snapshot.estimate.pose, layerColour(style_, i));
-    return scaleBar();
+    p_.unclip();
+    frame();
+    scaleBar();
   }
 
  private:
@@ -95,7 +145,7 @@ class SceneDrawer {
     p_.fillRect(viewMinPx(), viewMaxPx(), withAlpha(style_.background));
   }
 
-  void gridAndFrame() {
+  void grid() {
     const double step = detail::gridSpacing(t_.pixelsPerMetre(), p_.scaled(style_.min_grid_px));
     const Vec2& lo = t_.viewMin();
     const Vec2& hi = t_.viewMax();
@@ -110,6 +160,9 @@ class SceneDrawer {
       seg.push_back(t_.toPixel({hi.x(), k * step}));
     }
     p_.segments(seg, withAlpha(style_.grid), 1.0);
+  }
+
+  void frame() {
     const Vec2 a = viewMinPx(), b = viewMaxPx();
     p_.polyline({a, {b.x(), a.y()}, b, {a.x(), b.y()}}, withAlpha(style_.frame), 1.5, true);
   }
@@ -187,13 +240,13 @@ class SceneDrawer {
     }
   }
 
-  void beaconEstimates(const BeliefSnapshot& s, const Rgb& colour) {
+  void beaconEstimates(const BeliefSnapshot& s, const Rgb& colour, int marker) {
     const double m = p_.scaled(style_.marker_size_px);
     std::vector<Vec2> crosses;
     for (const BeaconEstimate& b : s.estimate.beacons) {
       ellipse(b.mean, b.cov, withAlpha(colour), style_.ellipse_width_px);
-      const Vec2 c = t_.toPixel(b.mean);
-      crosses.insert(crosses.end(), {c + Vec2(-m, -m), c + Vec2(m, m), c + Vec2(-m, m), c + Vec2(m, -m)});
+      const std::vector<Vec2> seg = markerSegments(marker, t_.toPixel(b.mean), m);
+      crosses.insert(crosses.end(), seg.begin(), seg.end());
     }
     p_.segments(crosses, withAlpha(colour), 2.0);
   }
@@ -217,17 +270,11 @@ class SceneDrawer {
     p_.polyline(tri, withAlpha(darker(colour, 0.55)), 1.0, true);
   }
 
-  ScaleBar scaleBar() {
-    const double ppm = t_.pixelsPerMetre();
-    const Vec2 lo = viewMinPx(), hi = viewMaxPx();
-    const double len_m = detail::niceLengthAtMost(0.2 * (hi.x() - lo.x()) / ppm);
-    const double margin = p_.scaled(16.0);
-    const Vec2 a(lo.x() + margin, lo.y() - margin);  // bottom-left of the bar
-    const Vec2 b(a.x() + len_m * ppm, a.y() - p_.scaled(3.0));
-    const Vec2 up(0.0, p_.scaled(9.0));
-    p_.fillRect(a, b, withAlpha(style_.text));
-    p_.segments({a, a - up, Vec2(b.x(), a.y()), Vec2(b.x(), a.y()) - up}, withAlpha(style_.text), 2.0);
-    return {len_m, Vec2(a.x(), b.y())};
+  void scaleBar() {
+    const ScaleBar bar = scaleBarGeometry(t_, p_.scaled(1.0));
+    const Vec2 up(0.0, bar.tick_px);
+    p_.fillRect(bar.a, bar.b, withAlpha(style_.text));
+    p_.segments({bar.a, bar.a - up, Vec2(bar.b.x(), bar.a.y()), Vec2(bar.b.x(), bar.a.y()) - up}, withAlpha(style_.text), 2.0);
   }
 
   const RenderScene& scene_;
@@ -239,10 +286,14 @@ class SceneDrawer {
 
 cv::Scalar toScalar(const Rgb& c) { return {double(c.r), double(c.g), double(c.b)}; }  // image is RGB
 
+/// Hershey scale of the text for a UI scale: not below 0.75 x the style's, so a 640 x 360 frame
+/// still gets labels about 10 px high (at height/720 they were 5 px there).
+double textScale(const RenderStyle& s, double ui) { return s.text_scale * std::max(ui, 0.75); }
+
 /// Text after read-back: OSMesa has no fonts, OpenCV's Hershey fonts are deterministic.
 class TextOverlay {
  public:
-  TextOverlay(cv::Mat& img, double ui) : img_(img), scale_(0.5 * ui), thickness_(ui < 1.5 ? 1 : 2) {}
+  TextOverlay(cv::Mat& img, double scale) : img_(img), scale_(scale), thickness_(scale < 0.75 ? 1 : 2) {}
 
   cv::Size size(const std::string& s) const {
     int baseline = 0;
@@ -258,6 +309,7 @@ class TextOverlay {
     cv::Mat roi = img_(r);
     cv::addWeighted(roi, 0.2, cv::Mat(roi.size(), roi.type(), toScalar(bg)), 0.8, 0.0, roi);
   }
+  int thickness() const { return thickness_; }
 
  private:
   cv::Mat& img_;
@@ -285,87 +337,191 @@ void flipRgbaToRgb(const cv::Mat& rgba, cv::Mat& rgb) {
   }
 }
 
-/// Status line, layer names, scale-bar label and beacon ids of one panel, on the read-back image.
-void drawText(const RenderScene& scene, const std::vector<std::size_t>& layers, const ScaleBar& bar, double ui,
-              const detail::PanelRect& rect, const RenderStyle& style, cv::Mat& image) {
-  cv::Mat img = image(cv::Rect(rect.x, rect.y, rect.width, rect.height));  // shares the pixels
+cv::Size textSize(const std::string& s, double scale) {
+  int baseline = 0;
+  return cv::getTextSize(s, cv::FONT_HERSHEY_SIMPLEX, scale, scale < 0.75 ? 1 : 2, &baseline);
+}
+
+/// Sizes of a legend's parts at a given scale (1: the panel's UI scale).
+struct LegendMetrics {
+  double text = 0.0;  ///< Hershey scale
+  int pad = 0;
+  int line = 0;   ///< baseline to baseline
+  int glyph = 0;  ///< symbol width
+  int text_h = 0;
+  std::vector<int> label_w;
+};
+
+LegendMetrics legendMetrics(const std::vector<detail::LegendKey>& keys, const RenderStyle& style, double ui, double k) {
+  LegendMetrics m;
+  m.text = textScale(style, ui) * k;
+  m.text_h = textSize("Ag", m.text).height;
+  m.pad = std::max(2, static_cast<int>(std::lround(8.0 * ui * k)));
+  m.line = m.text_h + m.pad;
+  m.glyph = std::max(6, static_cast<int>(std::lround(1.5 * m.text_h)));
+  for (const auto& key : keys) m.label_w.push_back(textSize(key.label, m.text).width);
+  return m;
+}
+
+detail::LegendSize legendSize(const LegendMetrics& m) {
+  detail::LegendSize s;
+  if (m.label_w.empty()) return s;
+  const int n = static_cast<int>(m.label_w.size());
+  s.column_w = 3 * m.pad + m.glyph + *std::max_element(m.label_w.begin(), m.label_w.end());
+  s.column_h = n * m.line + m.pad;
+  double row = 2.0 * m.pad * (n - 1) + 2.0 * m.pad;
+  for (int w : m.label_w) row += m.glyph + m.pad + w;
+  s.row_w = row;
+  s.row_h = m.line + m.pad;
+  return s;
+}
+
+/// The text of one panel laid out (not drawn): what draw() writes and where its legend goes.
+struct PanelText {
+  double ui = 1.0;
+  double text = 0.5;  ///< Hershey scale
+  int pad = 0;
+  int line = 0;
+  int sample_w = 0;  ///< width of an estimator's line-and-marker sample in the status box
+  std::vector<std::pair<std::string, Rgb>> lines;  ///< status line, then one per layer
+  cv::Rect status;
+  std::string bar_label;
+  cv::Point bar_label_at;
+  std::vector<detail::LegendKey> keys;
+  detail::LegendPlacement legend;
+};
+
+PanelText layoutPanelText(const RenderScene& scene, const std::vector<std::size_t>& layers, double ui,
+                          const detail::PanelRect& rect, const RenderStyle& style) {
+  PanelText p;
+  p.ui = ui;
+  p.text = textScale(style, ui);
   const ViewTransform transform(scene.view_min, scene.view_max, rect.width, rect.height);
-  TextOverlay text(img, ui);
-  const int pad = static_cast<int>(std::lround(8.0 * ui));
-  const int line = text.size("Ag").height + pad;
+  p.pad = static_cast<int>(std::lround(8.0 * ui));
+  const int text_h = textSize("Ag", p.text).height;
+  p.line = text_h + p.pad;
+  p.sample_w = static_cast<int>(std::lround(2.2 * text_h));
   char status[96];
   std::snprintf(status, sizeof status, "t = %.1f s   step %ld", scene.time_s, scene.step);
-  std::vector<std::pair<std::string, Rgb>> lines{{status, style.text}};
+  p.lines.emplace_back(status, style.text);
+  int panel_w = textSize(status, p.text).width;
   for (std::size_t i : layers) {
     const std::string& name = scene.layers[i].snapshot.estimator;
-    lines.emplace_back(name.empty() ? "layer " + std::to_string(i) : name, layerColour(style, i));
+    p.lines.emplace_back(name.empty() ? "layer " + std::to_string(i) : name, layerColour(style, i));
+    panel_w = std::max(panel_w, p.sample_w + p.pad + textSize(p.lines.back().first, p.text).width);
   }
-  int panel_w = 0;
-  for (const auto& l : lines) panel_w = std::max(panel_w, text.size(l.first).width);
-  text.panel(cv::Rect(0, 0, panel_w + 2 * pad, static_cast<int>(lines.size()) * line + pad), style.background);
-  for (std::size_t i = 0; i < lines.size(); ++i) {
-    text.put(lines[i].first, cv::Point(pad, static_cast<int>(i + 1) * line), lines[i].second);
+  p.status = cv::Rect(0, 0, panel_w + 2 * p.pad, static_cast<int>(p.lines.size()) * p.line + p.pad);
+
+  const ScaleBar bar = scaleBarGeometry(transform, ui);
+  p.bar_label = formatLength(bar.length_m);
+  p.bar_label_at = cv::Point(static_cast<int>(std::lround(bar.left_px.x() + 6.0 * ui)),
+                             static_cast<int>(std::lround(bar.left_px.y() - 4.0 * ui)));
+  if (style.legend == LegendMode::kOff) return p;
+  p.keys = detail::legendKeys(scene, layers, style);
+  if (p.keys.empty()) return p;
+  const Vec2 lo = transform.toPixel(transform.viewMin()), hi = transform.toPixel(transform.viewMax());
+  const detail::PixelBox world{lo.x(), hi.y(), hi.x(), lo.y()};
+  const cv::Size digit = textSize("0", p.text);
+  const std::vector<detail::DrawnItem> items =
+      detail::drawnItems(scene, layers, style, transform, ui, world, {double(digit.width), double(digit.height)});
+  const cv::Size bar_text = textSize(p.bar_label, p.text);
+  const std::vector<detail::PixelBox> reserved{
+      {double(p.status.x), double(p.status.y), double(p.status.x + p.status.width), double(p.status.y + p.status.height)},
+      {bar.a.x() - 2.0, std::min(bar.b.y() - bar.tick_px, double(p.bar_label_at.y - bar_text.height)) - 2.0,
+       std::max(bar.b.x(), double(p.bar_label_at.x + bar_text.width)) + 2.0, bar.a.y() + 2.0}};
+  const LegendMetrics m = legendMetrics(p.keys, style, ui, 1.0);
+  p.legend = detail::placeLegend(style.legend, rect.width, rect.height, world, legendSize(m), p.pad, items, reserved);
+  return p;
+}
+
+void drawGlyph(cv::Mat& img, detail::LegendGlyph glyph, const cv::Point& c, int size, int thick, const cv::Scalar& col) {
+  using detail::LegendGlyph;
+  switch (glyph) {
+    case LegendGlyph::kLine:
+      cv::line(img, c - cv::Point(size / 2, 0), c + cv::Point(size / 2, 0), col, 2 * thick);
+      break;
+    case LegendGlyph::kSquare:
+      cv::rectangle(img, c - cv::Point(size / 4, size / 4), c + cv::Point(size / 4, size / 4), col, cv::FILLED);
+      break;
+    case LegendGlyph::kCross:
+      cv::drawMarker(img, c, col, cv::MARKER_TILTED_CROSS, size * 2 / 3, thick);
+      cv::ellipse(img, c, cv::Size(size / 2, size / 4), 0.0, 0.0, 360.0, col, thick, cv::LINE_AA);
+      break;
+    case LegendGlyph::kDots:
+      for (int d = -1; d <= 1; ++d) cv::circle(img, c + cv::Point(d * size / 3, (d % 2) * 2), std::max(1, thick), col, cv::FILLED);
+      break;
+    case LegendGlyph::kEllipse:
+      cv::ellipse(img, c, cv::Size(size / 2, size / 4), 0.0, 0.0, 360.0, col, thick, cv::LINE_AA);
+      break;
+    case LegendGlyph::kRing:
+      cv::circle(img, c, std::max(2, size / 2 - 1), col, thick, cv::LINE_AA);
+      break;
   }
+}
 
-  text.put(formatLength(bar.length_m),
-           cv::Point(static_cast<int>(std::lround(bar.left_px.x() + 6.0 * ui)), static_cast<int>(std::lround(bar.left_px.y() - 4.0 * ui))),
-           style.text);
+void drawLegend(const PanelText& p, const RenderStyle& style, cv::Mat& img) {
+  const detail::PixelBox& box = p.legend.box;
+  if (box.empty()) return;
+  const LegendMetrics m = legendMetrics(p.keys, style, p.ui, p.legend.scale);
+  TextOverlay text(img, m.text);
+  const int x0 = static_cast<int>(std::lround(box.x0)), y0 = static_cast<int>(std::lround(box.y0));
+  text.panel(cv::Rect(x0, y0, static_cast<int>(std::lround(box.width())), static_cast<int>(std::lround(box.height()))),
+             style.background);
+  const int half_text = m.text_h / 2;
+  int x = x0 + m.pad;
+  for (std::size_t i = 0; i < p.keys.size(); ++i) {
+    const int base = p.legend.row ? y0 + m.line : y0 + static_cast<int>(i + 1) * m.line;
+    if (!p.legend.row) x = x0 + m.pad;
+    drawGlyph(img, p.keys[i].glyph, cv::Point(x + m.glyph / 2, base - half_text), m.glyph, text.thickness(), toScalar(p.keys[i].colour));
+    text.put(p.keys[i].label, cv::Point(x + m.glyph + m.pad, base), style.text);
+    x += m.glyph + m.pad + m.label_w[i] + 2 * m.pad;
+  }
+}
 
-  if (style.legend) {
-    // A key of the symbols, drawn with the same colours as the scene (the layer's own colour for
-    // what an estimator draws), in the lower right corner where the scale bar is not.
-    enum class Glyph { kLine, kSquare, kCross, kDots, kRing };
-    struct Key {
-      Glyph glyph;
-      Rgb colour;
-      const char* label;
-    };
-    const Rgb est = layers.empty() ? style.text : layerColour(style, layers.front());
-    std::vector<Key> keys{{Glyph::kLine, style.truth, "true path"},
-                          {Glyph::kSquare, style.true_beacon, "true beacon"},
-                          {Glyph::kCross, est, "beacon estimate, 2-sigma ellipse"},
-                          {Glyph::kDots, est, "particles, beacon samples"},
-                          {Glyph::kRing, style.range, "latest ranges"}};
-    if (!scene.walls.empty() || !scene.nlos_ranges.empty()) keys.push_back({Glyph::kRing, style.nlos_range, "latest ranges, NLOS"});
-    const int glyph = static_cast<int>(std::lround(18.0 * ui));
-    const int thick = ui < 1.5 ? 1 : 2;
-    int label_w = 0;
-    for (const Key& k : keys) label_w = std::max(label_w, text.size(k.label).width);
-    const int box_w = 3 * pad + glyph + label_w, box_h = static_cast<int>(keys.size()) * line + pad;
-    const int x0 = img.cols - box_w - pad, y0 = img.rows - box_h - pad;
-    text.panel(cv::Rect(x0, y0, box_w, box_h), style.background);
-    const int half_text = text.size("Ag").height / 2;
-    for (std::size_t i = 0; i < keys.size(); ++i) {
-      const int base = y0 + static_cast<int>(i + 1) * line;
-      const cv::Point c(x0 + pad + glyph / 2, base - half_text);
-      const cv::Scalar col = toScalar(keys[i].colour);
-      switch (keys[i].glyph) {
-        case Glyph::kLine:
-          cv::line(img, c - cv::Point(glyph / 2, 0), c + cv::Point(glyph / 2, 0), col, 2 * thick);
-          break;
-        case Glyph::kSquare:
-          cv::rectangle(img, c - cv::Point(glyph / 4, glyph / 4), c + cv::Point(glyph / 4, glyph / 4), col, cv::FILLED);
-          break;
-        case Glyph::kCross:
-          cv::drawMarker(img, c, col, cv::MARKER_TILTED_CROSS, glyph * 2 / 3, thick);
-          cv::ellipse(img, c, cv::Size(glyph / 2, glyph / 4), 0.0, 0.0, 360.0, col, thick, cv::LINE_AA);
-          break;
-        case Glyph::kDots:
-          for (int d = -1; d <= 1; ++d) cv::circle(img, c + cv::Point(d * glyph / 3, (d % 2) * 2), std::max(1, thick), col, cv::FILLED);
-          break;
-        case Glyph::kRing:
-          cv::circle(img, c, glyph / 2 - 1, col, thick, cv::LINE_AA);
-          break;
+/// Status line (with each layer's line-and-marker sample), scale-bar label, legend and beacon ids
+/// of one panel, on the read-back image.
+void drawText(const RenderScene& scene, const std::vector<std::size_t>& layers, double ui, const detail::PanelRect& rect,
+              const RenderStyle& style, cv::Mat& image) {
+  cv::Mat img = image(cv::Rect(rect.x, rect.y, rect.width, rect.height));  // shares the pixels
+  const ViewTransform transform(scene.view_min, scene.view_max, rect.width, rect.height);
+  const PanelText p = layoutPanelText(scene, layers, ui, rect, style);
+  TextOverlay text(img, p.text);
+  text.panel(p.status, style.background);
+  for (std::size_t i = 0; i < p.lines.size(); ++i) {
+    const int base = static_cast<int>(i + 1) * p.line;
+    int x = p.pad;
+    if (i > 0) {
+      // The layer's path pattern (layerDash, one bit per kDashFactorPx x ui) and its beacon marker.
+      const std::size_t layer = layers[i - 1];
+      const std::uint16_t dash = layerDash(layer);
+      const double bit = kDashFactorPx * ui;
+      const int y = base - textSize("Ag", p.text).height / 2;
+      for (int k = 0; k * bit < p.sample_w; ++k) {
+        if (((dash >> (k % 16)) & 1U) == 0U) continue;
+        const int a = x + static_cast<int>(std::lround(k * bit));
+        const int b = std::min(x + p.sample_w, x + static_cast<int>(std::lround((k + 1) * bit)));
+        cv::line(img, {a, y}, {std::max(a, b - 1), y}, toScalar(p.lines[i].second), std::max(1, static_cast<int>(std::lround(style.path_width_px * ui))));
       }
-      text.put(keys[i].label, cv::Point(x0 + 2 * pad + glyph, base), style.text);
+      const std::vector<Vec2> marker = markerSegments(layerMarker(layer), Vec2(x + 0.5 * p.sample_w, static_cast<double>(y)), 0.6 * style.marker_size_px * ui);
+      for (std::size_t s = 0; s + 1 < marker.size(); s += 2) {
+        cv::line(img, cv::Point(int(std::lround(marker[s].x())), int(std::lround(marker[s].y()))),
+                 cv::Point(int(std::lround(marker[s + 1].x())), int(std::lround(marker[s + 1].y()))), toScalar(p.lines[i].second),
+                 text.thickness(), cv::LINE_AA);
+      }
+      x += p.sample_w + p.pad;
     }
+    text.put(p.lines[i].first, cv::Point(x, base), p.lines[i].second);
   }
+  text.put(p.bar_label, p.bar_label_at, style.text);
+  drawLegend(p, style, img);
 
   if (style.beacon_labels) {
     const double off = 0.5 * style.beacon_size_px * ui + 3.0 * ui;
+    const Vec2 lo = transform.toPixel(transform.viewMin()), hi = transform.toPixel(transform.viewMax());
     for (const KnownBeacon& b : scene.true_beacons) {
       const Vec2 c = transform.toPixel(b.position);
-      if (c.x() < -50.0 || c.y() < -50.0 || c.x() > rect.width + 50.0 || c.y() > rect.height + 50.0) continue;
+      // Only beacons inside the world window: the rest is clipped away in GL too.
+      if (c.x() < lo.x() || c.x() > hi.x() || c.y() < hi.y() || c.y() > lo.y()) continue;
       text.put(std::to_string(b.id.value), cv::Point(static_cast<int>(std::lround(c.x() + off)), static_cast<int>(std::lround(c.y() - off))),
                style.true_beacon);
     }
@@ -373,6 +529,17 @@ void drawText(const RenderScene& scene, const std::vector<std::size_t>& layers, 
 }
 
 }  // namespace
+
+std::vector<detail::LegendPlacement> legendPlacements(const RenderScene& scene, int width, int height, const RenderStyle& style) {
+  (void)ViewTransform(scene.view_min, scene.view_max, width, height);  // validates the window
+  std::vector<detail::LegendPlacement> out;
+  for (const detail::FramePanel& pn : detail::framePanels(scene, width, height)) {
+    detail::LegendPlacement l = layoutPanelText(scene, pn.layers, uiScale(style, pn.rect.height), pn.rect, style).legend;
+    if (!l.box.empty()) l.box = l.box.translated(pn.rect.x, pn.rect.y);
+    out.push_back(l);
+  }
+  return out;
+}
 
 Vec2 worldToPixel(const RenderScene& scene, int width, int height, const Vec2& p) {
   return ViewTransform(scene.view_min, scene.view_max, width, height).toPixel(p);
@@ -441,19 +608,10 @@ Image Renderer::draw(const RenderScene& scene) {
   struct Panel {
     detail::PanelRect rect;
     std::vector<std::size_t> layers;
-    ScaleBar bar;
     double ui = 1.0;
   };
   std::vector<Panel> panels;
-  if (scene.layout == FrameLayout::kSideBySide && scene.layers.size() > 1) {
-    const auto grid = detail::panelGrid(static_cast<int>(scene.layers.size()), m.width, m.height,
-                                        scene.view_max - scene.view_min);
-    for (std::size_t i = 0; i < grid.size(); ++i) panels.push_back({grid[i], {i}, {}, 1.0});
-  } else {
-    Panel all{{0, 0, m.width, m.height}, {}, {}, 1.0};
-    for (std::size_t i = 0; i < scene.layers.size(); ++i) all.layers.push_back(i);
-    panels.push_back(std::move(all));
-  }
+  for (detail::FramePanel& fp : detail::framePanels(scene, m.width, m.height)) panels.push_back({fp.rect, std::move(fp.layers), 1.0});
   if (panels.size() > 1) {
     // Grid leftovers and gaps between panels: letterbox colour.
     glDisable(GL_SCISSOR_TEST);
@@ -464,7 +622,7 @@ Image Renderer::draw(const RenderScene& scene) {
     pn.ui = uiScale(m.style, pn.rect.height);
     const ViewTransform transform(scene.view_min, scene.view_max, pn.rect.width, pn.rect.height);
     GlPainter painter(pn.rect, m.height, m.style.supersample, pn.ui);
-    pn.bar = SceneDrawer(scene, pn.layers, m.style, transform, painter).drawAll();
+    SceneDrawer(scene, pn.layers, m.style, transform, painter).drawAll();
   }
   GlPainter::finish();
 
@@ -481,7 +639,7 @@ Image Renderer::draw(const RenderScene& scene) {
   } else {
     flipRgbaToRgb(fb, img);
   }
-  for (const Panel& pn : panels) drawText(scene, pn.layers, pn.bar, pn.ui, pn.rect, m.style, img);
+  for (const Panel& pn : panels) drawText(scene, pn.layers, pn.ui, pn.rect, m.style, img);
   return out;
 }
 

@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <memory>
 
+#include "render/detail/layout.h"
 #include "render/scene.h"
 
 namespace rolab::render {
@@ -48,6 +49,13 @@ class Renderer {
 /// to the lower-left and view_max to the upper-right corner of the letter-boxed window.
 /// Throws RenderError for an empty or non-finite view window.
 Vec2 worldToPixel(const RenderScene& scene, int width, int height, const Vec2& p);
+
+/// Where draw() puts each panel's legend for this scene, size and style (style.legend decides):
+/// one entry per panel (detail::framePanels order), its box in image pixels, empty when the panel
+/// has none (legend off, or nothing drawn that a legend lists). Computed without drawing, by the
+/// same code draw() uses. Throws RenderError for an empty or non-finite view window.
+std::vector<detail::LegendPlacement> legendPlacements(const RenderScene& scene, int width, int height,
+                                                      const RenderStyle& style = {});
 
 /// Writes an 8-bit RGB PNG (parent directory must exist). Throws RenderError naming the path
 /// when the image is malformed or writing fails.

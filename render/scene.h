@@ -67,13 +67,17 @@ struct RenderStyle {
   double particle_size_px = 2.0;   ///< particle point side
   double sample_size_px = 3.0;     ///< beacon sample point side
   double min_grid_px = 30.0;       ///< grid lines are at least this far apart (1/5 x 10^k m)
-  /// Multiplier for all pixel sizes and text; 0 picks height/720 (at least 0.5).
+  /// Multiplier for all pixel sizes; 0 picks height/720 (at least 0.5).
   double ui_scale = 0.0;
+  /// Text is drawn at OpenCV Hershey scale text_scale x max(UI scale, 0.75), so labels stay about
+  /// 10 px high (digits and capitals) in a 360-pixel-high frame, about 14 px at 720.
+  double text_scale = 0.65;
   /// Render at this many times the resolution and box-filter down (1 = off: pixel-exact colours;
   /// 2 = smooth edges for videos, about 2.5x the frame time at 1280 x 720). Must be 1..4.
   int supersample = 1;
   bool beacon_labels = true;       ///< write each true beacon's id next to its square
-  bool legend = true;              ///< a key of the symbols in the lower right corner of each panel
+  /// A key of the symbols drawn in each panel (only those drawn), placed by detail::placeLegend.
+  LegendMode legend = LegendMode::kAuto;
 };
 
 /// 8-bit RGB image, rows top to bottom, 3 bytes per pixel.

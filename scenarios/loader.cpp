@@ -961,6 +961,11 @@ const Names<FrameLayout>& frameLayoutNames() {
   static const Names<FrameLayout> names = {{"overlay", FrameLayout::kOverlay}, {"side-by-side", FrameLayout::kSideBySide}};
   return names;
 }
+const Names<LegendMode>& legendModeNames() {
+  static const Names<LegendMode> names = {
+      {"auto", LegendMode::kAuto}, {"off", LegendMode::kOff}, {"corner", LegendMode::kCorner}};
+  return names;
+}
 // "true"/"false" as well as "auto": the key reads like the other output switches.
 const Names<BeliefLogMode>& beliefLogModeNames() {
   static const Names<BeliefLogMode> names = {
@@ -997,6 +1002,8 @@ const Section<OutputConfig>& outputSection() {
           .doc("", "write beliefs.bin (auto: with video)"),
       F::value("gif", &OutputConfig::gif).doc("", "also write video.gif (with video)"),
       F::value("plots", &OutputConfig::plots).doc("", "run tools/plot_run.py: plots/*.png"),
+      choice<OutputConfig>("legend", &OutputConfig::legend, legendModeNames(), "legend")
+          .doc("", "key of what is drawn: auto (letterbox, else emptiest corner), corner, off"),
   });
   return section;
 }

@@ -149,7 +149,8 @@ const char* kRunHelp =
     "belief log `rolab render` draws from; output.log_beliefs auto|true|false, auto = with video), plots/*.png\n"
     "(tools/plot_run.py with /usr/bin/python3 and matplotlib; output.plots), report.html (all of it in one\n"
     "self-contained page: metrics, diagnostics, plots, video, options; also with --no-plots). Output keys: output.layout\n"
-    "overlay|side-by-side, output.gif, output.width/height/fps/every_n_steps, output.frames.\n";
+    "overlay|side-by-side, output.legend auto|corner|off, output.gif, output.width/height/fps/every_n_steps,\n"
+    "output.frames.\n";
 
 // The estimator list comes from the registry (estimatorNames), the one place that names them.
 const char* kReplayHelpTemplate =

@@ -168,7 +168,9 @@ class FrameSink {
     path_sizes_.assign(runs.size(), 0);
     if (!o.output.video) return;
     // The drawing plugin is loaded here, only when frames are drawn (render/drawing.h).
-    renderer_ = render::drawing().renderer(o.output.width, o.output.height);
+    render::RenderStyle style;
+    style.legend = o.output.legend;
+    renderer_ = render::drawing().renderer(o.output.width, o.output.height, style);
     // Open the encoders before the run so a missing encoder fails in a second, not after the run.
     video_ = render::drawing().videoWriter(o.run_dir / "video.mp4", o.output.width, o.output.height, o.output.fps);
     if (o.output.gif) gif_ = render::drawing().gifWriter(o.run_dir / "video.gif", o.output.width, o.output.height, o.output.fps);

@@ -21,7 +21,7 @@ namespace {
 
 const char* kRenderHelp =
     "usage: rolab render RUN_DIR [--layout overlay|side-by-side] [--fps F] [--width W --height H] [--gif]\n"
-    "                    [--every N] [--out DIR] [--no-frames] [--quiet]\n"
+    "                    [--every N] [--legend auto|off|corner] [--out DIR] [--no-frames] [--quiet]\n"
     "\n"
     "Draws the frames of a run again from its belief log RUN_DIR/beliefs.bin (written by rolab run and\n"
     "rolab replay when output.log_beliefs is true, or auto with video on) and writes DIR/frames/frame_NNNNN.png,\n"
@@ -36,6 +36,8 @@ const char* kRenderHelp =
     "  --height H\n"
     "  --every N        draw every N-th logged frame (the log has one every output.every_n_steps steps)\n"
     "  --gif            also write video.gif (at most 640 pixels wide)\n"
+    "  --legend L       auto (in the letterbox, else the corner covering the fewest drawn items), corner\n"
+    "                   (that corner always) or off; default auto (the log does not record output.legend)\n"
     "  --no-frames      no PNG frames, only the video(s)\n"
     "  --quiet          no progress on stderr\n";
 
@@ -46,13 +48,14 @@ struct RenderOptions {
   std::optional<double> fps;
   std::optional<int> width, height;
   long every = 1;
+  LegendMode legend = LegendMode::kAuto;
   bool gif = false, frames = true, quiet = false, help = false;
 };
 
 RenderOptions parse(const std::vector<std::string>& args) {
   RenderOptions o;
   const Args a("render", args,
-               {{"--help", "--gif", "--no-frames", "--quiet"}, {"--out", "--layout", "--fps", "--width", "--height", "--every"}, {}});
+               {{"--help", "--gif", "--no-frames", "--quiet"}, {"--out", "--layout", "--fps", "--width", "--height", "--every", "--legend"}, {}});
   o.help = a.flag("--help");
   o.gif = a.flag("--gif");
   o.frames = !a.flag("--no-frames");
@@ -65,6 +68,12 @@ RenderOptions parse(const std::vector<std::string>& args) {
     if (*v == "overlay") o.layout = FrameLayout::kOverlay;
     else if (*v == "side-by-side") o.layout = FrameLayout::kSideBySide;
     else throw UsageError("--layout must be overlay or side-by-side, got '" + *v + "'");
+  }
+  if (const auto v = a.value("--legend")) {
+    if (*v == "auto") o.legend = LegendMode::kAuto;
+    else if (*v == "off") o.legend = LegendMode::kOff;
+    else if (*v == "corner") o.legend = LegendMode::kCorner;
+    else throw UsageError("--legend must be auto, off or corner, got '" + *v + "'");
   }
   if (const auto v = a.value("--fps")) o.fps = parsePositive("--fps", *v);
   for (const char* size : {"--width", "--height"}) {
@@ -116,7 +125,9 @@ int renderCommand(const std::vector<std::string>& args) {
     StagedDir& out = *claimed;
     final_dir = out.final_dir;
     const render::Drawing& drawing = render::drawing();  // loads the drawing plugin
-    const auto renderer = drawing.renderer(width, height);
+    render::RenderStyle style;
+    style.legend = o.legend;
+    const auto renderer = drawing.renderer(width, height, style);
     const auto video = drawing.videoWriter(out.staging / "video.mp4", width, height, fps);
     std::unique_ptr<render::FrameEncoder> gif;
     if (o.gif) gif = drawing.gifWriter(out.staging / "video.gif", width, height, fps);

@@ -21,7 +21,7 @@ Rgb darker(const Rgb& c, double factor) {
 }
 
 GlPainter::GlPainter(const PanelRect& panel, int image_height, int supersample, double size_scale)
-    : supersample_(supersample), size_scale_(size_scale) {
+    : panel_(panel), image_height_(image_height), supersample_(supersample), size_scale_(size_scale) {
   // GL counts framebuffer rows from the bottom, the panel from the top.
   const int s = supersample;
   const int fb_y = (image_height - panel.y - panel.height) * s;
@@ -49,6 +49,33 @@ GlPainter::GlPainter(const PanelRect& panel, int image_height, int supersample, 
   glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
   glEnableClientState(GL_VERTEX_ARRAY);
   glDisableClientState(GL_COLOR_ARRAY);
+  glDisable(GL_LINE_STIPPLE);
+}
+
+void GlPainter::clipTo(const Vec2& a, const Vec2& b) {
+  const int s = supersample_;
+  // Framebuffer pixels of the panel, rows from the bottom as GL counts them.
+  const int px0 = panel_.x * s, py0 = (image_height_ - panel_.y - panel_.height) * s;
+  const int pw = panel_.width * s, ph = panel_.height * s;
+  const double lo_x = std::min(a.x(), b.x()) * s, hi_x = std::max(a.x(), b.x()) * s;
+  const double lo_y = std::min(a.y(), b.y()) * s, hi_y = std::max(a.y(), b.y()) * s;  // from the panel's top
+  const int x0 = std::clamp(static_cast<int>(std::floor(lo_x)), 0, pw), x1 = std::clamp(static_cast<int>(std::ceil(hi_x)), 0, pw);
+  const int top = std::clamp(static_cast<int>(std::floor(lo_y)), 0, ph), bottom = std::clamp(static_cast<int>(std::ceil(hi_y)), 0, ph);
+  glScissor(px0 + x0, py0 + (ph - bottom), x1 - x0, bottom - top);
+}
+
+void GlPainter::unclip() {
+  const int s = supersample_;
+  glScissor(panel_.x * s, (image_height_ - panel_.y - panel_.height) * s, panel_.width * s, panel_.height * s);
+}
+
+void GlPainter::setDash(std::uint16_t pattern, double factor) {
+  if (pattern == 0 || pattern == 0xFFFF) {
+    glDisable(GL_LINE_STIPPLE);
+    return;
+  }
+  glEnable(GL_LINE_STIPPLE);
+  glLineStipple(std::clamp(static_cast<int>(std::lround(scaled(factor) * supersample_)), 1, 256), pattern);
 }
 
 void GlPainter::clear(const Rgb& c) {

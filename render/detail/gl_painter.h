@@ -34,6 +34,14 @@ class GlPainter {
   GlPainter(const PanelRect& panel, int image_height, int supersample, double size_scale);
 
   void clear(const Rgb& c);
+  /// Paints only inside the box between corners a and b [panel px] (and the panel) from now on:
+  /// GL's scissor, on whole framebuffer pixels (the box's edges rounded outwards).
+  void clipTo(const Vec2& a, const Vec2& b);
+  /// Paints the whole panel again.
+  void unclip();
+  /// A line pattern for polyline(): 0 solid, else GL's 16-bit stipple (bit 0 first), each bit
+  /// `factor` [px, before UI scaling] long.
+  void setDash(std::uint16_t pattern, double factor);
   /// Open (or closed) polyline of the given width [px, before UI scaling].
   void polyline(const std::vector<Vec2>& pts, const Rgba& c, double width_px, bool closed = false);
   /// Independent segments: pts[0]-pts[1], pts[2]-pts[3], ...
@@ -54,6 +62,8 @@ class GlPainter {
  private:
   void upload(const std::vector<Vec2>& pts);
 
+  PanelRect panel_;
+  int image_height_ = 0;
   int supersample_ = 1;
   double size_scale_ = 1.0;
   std::vector<float> xy_;  // scratch, reused between calls

@@ -3,9 +3,12 @@
 /// @brief Internal to render/: the world -> pixel transform and the pure geometry draw() needs
 /// (grid spacing, scale-bar length, covariance ellipses, circle tessellation). No GL or OpenCV
 /// here, so tests may include it.
+#include <cstddef>
+#include <string>
 #include <vector>
 
 #include "core/types.h"
+#include "render/scene.h"
 
 namespace rolab::render::detail {
 
@@ -44,6 +47,100 @@ struct PanelRect {
 /// min(panel_w / view_w, panel_h / view_h) of a view window of size `view_extent` [m] (the first
 /// such c on ties). Panel sizes are floor(width / c) x floor(height / rows); the grid is centred.
 std::vector<PanelRect> panelGrid(int n, int width, int height, const Vec2& view_extent);
+
+/// The panels draw() paints: one with every layer (overlay, or a single layer), or one per layer
+/// on detail::panelGrid (side-by-side with two or more layers). `layers`: indices into
+/// scene.layers drawn in the panel (a layer keeps its index's colour and style).
+struct FramePanel {
+  PanelRect rect;
+  std::vector<std::size_t> layers;
+};
+std::vector<FramePanel> framePanels(const RenderScene& scene, int width, int height);
+
+/// An axis-aligned box of pixels [x0, x1) x [y0, y1) (x right, y down); empty unless x1 > x0 and
+/// y1 > y0.
+struct PixelBox {
+  double x0 = 0.0;
+  double y0 = 0.0;
+  double x1 = 0.0;
+  double y1 = 0.0;
+  bool empty() const { return !(x1 > x0 && y1 > y0); }
+  double width() const { return x1 - x0; }
+  double height() const { return y1 - y0; }
+  /// True when the two boxes share some area (touching edges do not count); false if either is empty.
+  bool overlaps(const PixelBox& o) const {
+    return !empty() && !o.empty() && x0 < o.x1 && o.x0 < x1 && y0 < o.y1 && o.y0 < y1;
+  }
+  PixelBox translated(double dx, double dy) const { return {x0 + dx, y0 + dy, x1 + dx, y1 + dy}; }
+};
+
+/// One drawn thing (a beacon with its id label, a path, a particle cloud, an ellipse, a pose):
+/// the boxes its pixels lie in. It counts once however many of its boxes a legend covers.
+using DrawnItem = std::vector<PixelBox>;
+
+/// The id label of a true beacon as the text overlay writes it: `char_w` [px] per digit, `height`
+/// [px] above the baseline. The label's baseline starts at the beacon's centre + (off, -off),
+/// off = (beacon_size_px / 2 + 3) x UI scale.
+struct LabelMetrics {
+  double char_w = 0.0;
+  double height = 0.0;
+};
+
+/// The items of one panel whose placement a legend must respect, in panel pixels, each box clipped
+/// to the world window `world` (what lies outside it is not drawn; boxes left empty are dropped,
+/// items left without a box too): true beacons (square and id label), beacon estimates (cross and
+/// 2-sigma ellipse), beacon-belief samples (one item per belief) and modes, particles (one item per
+/// layer), the true and estimated paths (a box per segment), the pose ellipses and the pose
+/// triangles. Walls, the grid and range circles are the backdrop and are not listed.
+std::vector<DrawnItem> drawnItems(const RenderScene& scene, const std::vector<std::size_t>& layers,
+                                  const RenderStyle& style, const ViewTransform& t, double ui,
+                                  const PixelBox& world, const LabelMetrics& label);
+
+/// The symbols a legend can show.
+enum class LegendGlyph : std::uint8_t { kLine, kSquare, kCross, kDots, kEllipse, kRing };
+struct LegendKey {
+  LegendGlyph glyph = LegendGlyph::kLine;
+  Rgb colour;
+  std::string label;
+};
+/// The keys of what draw() paints in a panel showing `layers`, and only that: the true path (two
+/// points or more), true beacons, beacon estimates, beacon samples, beacon modes, particles (in
+/// the colour of the panel's first layer), latest ranges (the first layer's robot-to-beacon
+/// ranges) and NLOS ranges. Empty when nothing of these is drawn.
+std::vector<LegendKey> legendKeys(const RenderScene& scene, const std::vector<std::size_t>& layers,
+                                  const RenderStyle& style);
+
+/// A legend's size [px] at scale 1, laid out as a column (one key per line, for a letterbox at the
+/// side or a corner) and as a row (all keys on one line, for a letterbox above or below).
+struct LegendSize {
+  double column_w = 0.0;
+  double column_h = 0.0;
+  double row_w = 0.0;
+  double row_h = 0.0;
+};
+
+/// Where placeLegend() put a legend. `box` is empty when there is none (mode off, or an empty size).
+struct LegendPlacement {
+  PixelBox box;
+  bool row = false;           ///< laid out as a row
+  double scale = 1.0;         ///< (0, 1]: drawn this much smaller than its LegendSize to fit
+  bool in_letterbox = false;  ///< outside the world window
+  int covered = 0;            ///< drawn items (DrawnItem) the box overlaps
+  int covered_reserved = 0;   ///< reserved boxes it overlaps
+};
+
+/// Places a legend in a panel_w x panel_h panel whose world window is `world` (panel pixels).
+/// kOff: none. kAuto: in the letterbox (the panel's strip right, left, below or above the world
+/// window, in that order of preference, each tried at its two ends) when a strip holds the legend
+/// with `margin` on each side at a scale >= min_scale (a column beside the window, a row above or
+/// below it) without covering a reserved box or an item; otherwise as kCorner. kCorner: inside the
+/// world window, `margin` from its edges, at the corner (lower right, upper right, lower left,
+/// upper left on ties) that covers the fewest reserved boxes (the status text, the scale bar),
+/// then the fewest items; shrunk (not below min_scale) when the window is smaller than the legend.
+/// Pure: the same input gives the same box.
+LegendPlacement placeLegend(LegendMode mode, double panel_w, double panel_h, const PixelBox& world,
+                            const LegendSize& size, double margin, const std::vector<DrawnItem>& items,
+                            const std::vector<PixelBox>& reserved, double min_scale = 0.6);
 
 /// Smallest spacing of the form {1, 5} x 10^k [m] whose pixel size is at least min_px.
 double gridSpacing(double pixels_per_metre, double min_px);

@@ -5,3 +5,6 @@ rolab_add_test(render
 # End-to-end: rolab run, then rolab render of the same folder (runs the real binary).
 rolab_add_test(render_cli SOURCES test_render_cli.cpp DEPS rolab::render rolab::render_draw)
 add_dependencies(test_render_cli rolab)
+# The legend of the default, indoor_nlos and Blanco (side-by-side) frames covers no beacon (runs the binary).
+rolab_add_test(render_legend SOURCES test_legend_scenarios.cpp DEPS rolab::render rolab::render_draw)
+add_dependencies(test_render_legend rolab)

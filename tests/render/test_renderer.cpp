@@ -209,25 +209,75 @@ TEST_F(RendererTest, NlosRangesAreDrawnInTheirOwnColour) {
   EXPECT_FALSE(test::hasColourNear(img, px({-2.5, 1.5}), nlos_blend, 1, 3));
 }
 
-// The legend is drawn in the lower right corner of the panel (and only with style.legend): the
-// "true beacon" key is a filled square in the true-beacon colour there.
-TEST_F(RendererTest, LegendSitsInTheLowerRightCorner) {
+// The legend is drawn where legendPlacements() says and nowhere else: with and without it the
+// frames differ only inside that box. The fixed scene has 80-px bands above and below the world
+// window, so the legend is a row in the band below, clear of everything drawn.
+TEST_F(RendererTest, LegendIsDrawnWhereItIsPlacedAndNowhereElse) {
   Renderer with(kW, kH);
   RenderStyle none;
-  none.legend = false;
+  none.legend = LegendMode::kOff;
   Renderer without(kW, kH, none);
+  const std::vector<detail::LegendPlacement> placed = legendPlacements(scene_, kW, kH);
+  ASSERT_EQ(placed.size(), 1u);
+  const detail::PixelBox& box = placed[0].box;
+  ASSERT_FALSE(box.empty());
+  EXPECT_TRUE(placed[0].in_letterbox);
+  EXPECT_TRUE(placed[0].row);
+  EXPECT_GE(box.y0, 400.0);  // below the world window (rows 80..400)
+  EXPECT_TRUE(legendPlacements(scene_, kW, kH, none)[0].box.empty());
   const Image a = with.draw(scene_), b = without.draw(scene_);
   int differ = 0, outside = 0;
   for (int y = 0; y < kH; ++y) {
     for (int x = 0; x < kW; ++x) {
       if (!(pixelAt(a, Vec2(x, y)) == pixelAt(b, Vec2(x, y)))) {
         ++differ;
-        if (x < kW / 2 || y < kH / 2) ++outside;
+        // Anti-aliased text may reach one pixel beyond the rounded box.
+        if (x < box.x0 - 1.0 || x >= box.x1 + 1.0 || y < box.y0 - 1.0 || y >= box.y1 + 1.0) ++outside;
       }
     }
   }
   EXPECT_GT(differ, 500);
   EXPECT_EQ(outside, 0);
+}
+
+// What the legend lists is what is drawn: a scene of true beacons alone lists "true beacon" only
+// (the legend used to list paths, samples and ranges in every frame).
+TEST_F(RendererTest, LegendOfABareSceneHasOneKey) {
+  RenderScene bare;
+  bare.view_min = scene_.view_min;
+  bare.view_max = scene_.view_max;
+  bare.true_beacons = scene_.true_beacons;
+  const std::vector<detail::LegendPlacement> placed = legendPlacements(bare, kW, kH);
+  ASSERT_EQ(placed.size(), 1u);
+  const std::vector<detail::LegendPlacement> full = legendPlacements(scene_, kW, kH);
+  // One key in a row is much narrower than the fixed scene's seven.
+  EXPECT_LT(placed[0].box.width(), 0.4 * full[0].box.width());
+}
+
+// Text scales with the frame but not below a readable size: at 640 x 360 (UI scale 0.5) the
+// digits of the status line are at least 10 px high (Hershey scale 0.65 x 0.75: cap height about
+// 0.49 x 21 px); they were 5 px at UI scale x 0.5.
+TEST(Text, DigitsAreAtLeastTenPixelsHighAt640x360) {
+  test::runHeadless();
+  RenderScene s;
+  s.view_min = {0.0, 0.0};
+  s.view_max = {1.0, 1.0};  // a 360 x 360 window from x = 140: the status text starts left of it
+  s.time_s = 10.0;
+  Renderer r(640, 360);
+  const Image img = r.draw(s);
+  int top = 1000, bottom = -1;
+  for (int y = 0; y < 60; ++y) {
+    for (int x = 3; x < 130; ++x) {  // "t = 10.0 s": left of the window's frame line
+      const std::uint8_t* p = img.at(x, y);
+      if (p[0] < 140 && p[1] < 140 && p[2] < 140) {
+        top = std::min(top, y);
+        bottom = std::max(bottom, y);
+      }
+    }
+  }
+  ASSERT_GE(bottom, 0) << "no status text found";
+  EXPECT_GE(bottom - top + 1, 10);
+  EXPECT_LE(bottom - top + 1, 16);
 }
 
 }  // namespace

@@ -2,6 +2,8 @@
 /// a layer's items appear only in its own panel. And the grid that panels are laid out on.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "render/detail/layout.h"
 #include "render/renderer.h"
 #include "test_support.h"
@@ -78,6 +80,47 @@ TEST(SideBySide, EachPanelShowsOnlyItsEstimatorsEllipseAndTheTruth) {
   // The truth is drawn in both panels.
   EXPECT_EQ(test::pixelAt(img, inPanel(s, 0, {-3.3, 3.3})), style.true_beacon);
   EXPECT_EQ(test::pixelAt(img, inPanel(s, 1, {-3.3, 3.3})), style.true_beacon);
+}
+
+// Every panel is clipped to its world window: a sample cloud, an ellipse and range rings that
+// reach far beyond it leave every pixel outside the window (its letterbox and status text, the
+// other panel) as it is without them. They used to spill into the status text and the letterbox.
+TEST(SideBySide, NothingSpillsOutOfAPanelsWorldWindow) {
+  test::runHeadless();
+  RenderStyle style;
+  style.legend = LegendMode::kOff;  // its keys would differ (samples listed or not)
+  Renderer r(kW, kH, style);
+  RenderScene base = twoLayerScene(FrameLayout::kSideBySide);
+  base.view_min = {-5.0, -4.0};  // 10 x 8 m in 320 x 320 panels: 32 px/m, 32-px bands above and below
+  base.view_max = {5.0, 4.0};
+  RenderScene wild = base;
+  BeaconBelief cloud;
+  cloud.id = BeaconId(3);
+  for (int i = -40; i <= 40; ++i) {
+    for (int j = -20; j <= 20; ++j) cloud.samples.push_back({{0.25 * i, 0.25 * j}, 1.0});  // 20 x 10 m
+  }
+  cloud.modes.push_back({{0.0, 0.0}, Mat2::Identity() * 16.0, 1.0});  // a 2-sigma circle of 8 m
+  BeliefSnapshot& snap = wild.layers[0].snapshot;
+  snap.beacons.push_back(cloud);
+  snap.estimate.beacons.push_back({BeaconId(4), {0.0, 0.0}, Mat2::Identity() * 25.0});  // 10 m ellipse
+  snap.particles.push_back({Pose2(0.0, 4.5, 0.0), 1.0});  // in the band above the window
+  RangeMeasurement ring;
+  ring.range_m = 7.0;
+  snap.latest_ranges.push_back(ring);
+  wild.nlos_ranges.push_back(ring);
+  const Image a = r.draw(base), b = r.draw(wild);
+  const Vec2 lo = inPanel(base, 0, base.view_min), hi = inPanel(base, 0, base.view_max);  // panel 0's window
+  ASSERT_NEAR(hi.y(), 32.0, 1e-9);
+  int inside_changed = 0, outside_changed = 0;
+  for (int y = 0; y < kH; ++y) {
+    for (int x = 0; x < kW; ++x) {
+      const bool in_window = x >= lo.x() && x < hi.x() && y >= hi.y() && y < lo.y();
+      const bool same = std::equal(a.at(x, y), a.at(x, y) + 3, b.at(x, y));
+      (in_window ? inside_changed : outside_changed) += same ? 0 : 1;
+    }
+  }
+  EXPECT_GT(inside_changed, 10000);  // the cloud covers the window
+  EXPECT_EQ(outside_changed, 0);
 }
 
 TEST(SideBySide, OverlayDrawsBothEllipsesInOneView) {

@@ -119,6 +119,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadFile{"ZeroFps", kMinimal + kOutput + "  fps: 0\n", "t.yaml:13:8: ", "output.fps: must be > 0, got 0"},
         BadFile{"ZeroEveryNSteps", kMinimal + kOutput + "  every_n_steps: 0\n", "t.yaml:13:18: ",
                 "output.every_n_steps: must be >= 1, got 0"},
+        BadFile{"UnknownLegend", kMinimal + kOutput + "  legend: nowhere\n", "t.yaml:13:11: ",
+                "unknown legend 'nowhere'; expected one of: auto, off, corner"},
         BadFile{"NoWaypoints", replaced(kMinimal, "[[1, 0]]", "[]"), "t.yaml:7:16: ",
                 "robot.path.waypoints: expected at least one waypoint"},
         BadFile{"BoundsMinNotBelowMax", kMinimal + "world:\n  bounds: {min: [0, 0], max: [5, 0]}\n", "t.yaml:13:30: ",

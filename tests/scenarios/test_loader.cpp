@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <utility>
 #include <vector>
 
 #include "scenario_fixtures.h"
@@ -93,6 +94,14 @@ TEST_F(DefaultYaml, Output) {
   EXPECT_EQ(o.height, 720);
   EXPECT_EQ(o.fps, 10.0);
   EXPECT_EQ(o.every_n_steps, 2);
+  EXPECT_EQ(o.legend, LegendMode::kAuto);
+}
+
+TEST(Loader, LegendKeyTakesItsThreeValues) {
+  for (const auto& [text, mode] : {std::pair{"auto", LegendMode::kAuto}, std::pair{"off", LegendMode::kOff},
+                                   std::pair{"corner", LegendMode::kCorner}}) {
+    EXPECT_EQ(loadScenarioString(kMinimal + "output:\n  legend: " + text + "\n", "t.yaml").output.legend, mode) << text;
+  }
 }
 
 TEST(Loader, MinimalScenarioTakesDefaultsAndFileStemAsName) {
