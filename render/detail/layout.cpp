@@ -236,11 +236,11 @@ std::vector<LegendKey> legendKeys(const RenderScene& scene, const std::vector<st
   }
   if (scene.true_path.size() >= 2) keys.push_back({LegendGlyph::kLine, style.truth, "true path"});
   if (!scene.true_beacons.empty()) keys.push_back({LegendGlyph::kSquare, style.true_beacon, "true beacon"});
-  if (estimates) keys.push_back({LegendGlyph::kCross, est, "beacon estimate"});
-  if (samples) keys.push_back({LegendGlyph::kDots, est, "beacon samples"});
-  if (modes) keys.push_back({LegendGlyph::kEllipse, est, "beacon modes"});
+  if (estimates) keys.push_back({LegendGlyph::kCross, est, "estimate"});
+  if (samples) keys.push_back({LegendGlyph::kDots, est, "samples"});
+  if (modes) keys.push_back({LegendGlyph::kEllipse, est, "modes"});
   if (particles) keys.push_back({LegendGlyph::kDots, est, "particles"});
-  if (ranges) keys.push_back({LegendGlyph::kRing, style.range, "latest ranges"});
+  if (ranges) keys.push_back({LegendGlyph::kRing, style.range, "ranges"});
   if (nlos) keys.push_back({LegendGlyph::kRing, style.nlos_range, "NLOS ranges"});
   return keys;
 }
@@ -304,16 +304,35 @@ LegendPlacement placeLegend(LegendMode mode, double panel_w, double panel_h, con
   const double bw = size.column_w * k, bh = size.column_h * k;
   const double xl = world.x0 + margin, xr = world.x1 - margin - bw;
   const double yt = world.y0 + margin, yb = world.y1 - margin - bh;
-  const PixelBox corners[] = {{xr, yb, xr + bw, yb + bh}, {xr, yt, xr + bw, yt + bh}, {xl, yb, xl + bw, yb + bh}, {xl, yt, xl + bw, yt + bh}};
+  // The four corners, each also slid along the two window edges that meet there, towards the
+  // middle in quarter-legend steps: where every corner covers a beacon (beacons are often put in
+  // the corners of a room), a short slide usually frees one.
+  struct Anchor {
+    double x, y, dx, dy;  // corner box position and the slide directions (towards the middle)
+  };
+  const Anchor anchors[] = {{xr, yb, -1.0, -1.0}, {xr, yt, -1.0, 1.0}, {xl, yb, 1.0, -1.0}, {xl, yt, 1.0, 1.0}};
+  const double room_x = std::max(0.0, 0.5 * (xr - xl)), room_y = std::max(0.0, 0.5 * (yb - yt));
+  const double step_x = 0.25 * bw, step_y = 0.25 * bh;
   LegendPlacement best;
+  double best_slide = 0.0;
   bool have = false;
-  for (const PixelBox& b : corners) {
-    LegendPlacement p{b, false, k, false, 0, 0};
+  const auto consider = [&](double x, double y, double slide) {
+    LegendPlacement p{{x, y, x + bw, y + bh}, false, k, false, 0, 0};
     score(p);
-    if (!have || p.covered_reserved < best.covered_reserved ||
-        (p.covered_reserved == best.covered_reserved && p.covered < best.covered)) {
+    const bool better = !have || p.covered_reserved < best.covered_reserved ||
+                        (p.covered_reserved == best.covered_reserved &&
+                         (p.covered < best.covered || (p.covered == best.covered && slide < best_slide)));
+    if (better) {
       best = p;
+      best_slide = slide;
       have = true;
+    }
+  };
+  for (const Anchor& a : anchors) consider(a.x, a.y, 0.0);
+  if (best.covered > 0 || best.covered_reserved > 0) {
+    for (const Anchor& a : anchors) {
+      for (double d = step_x; d <= room_x + 1e-9; d += step_x) consider(a.x + a.dx * d, a.y, d);
+      for (double d = step_y; d <= room_y + 1e-9; d += step_y) consider(a.x, a.y + a.dy * d, d);
     }
   }
   return best;

@@ -103,10 +103,11 @@ struct LegendKey {
   Rgb colour;
   std::string label;
 };
-/// The keys of what draw() paints in a panel showing `layers`, and only that: the true path (two
-/// points or more), true beacons, beacon estimates, beacon samples, beacon modes, particles (in
-/// the colour of the panel's first layer), latest ranges (the first layer's robot-to-beacon
-/// ranges) and NLOS ranges. Empty when nothing of these is drawn.
+/// The keys of what draw() paints in a panel showing `layers`, and only that, labelled short so a
+/// legend fits a letterbox: "true path" (two points or more), "true beacon", "estimate" (beacon
+/// estimates), "samples" and "modes" (beacon beliefs), "particles" (these four in the colour of
+/// the panel's first layer), "ranges" (the first layer's robot-to-beacon latest ranges) and
+/// "NLOS ranges". Empty when nothing of these is drawn.
 std::vector<LegendKey> legendKeys(const RenderScene& scene, const std::vector<std::size_t>& layers,
                                   const RenderStyle& style);
 
@@ -136,7 +137,10 @@ struct LegendPlacement {
 /// below it) without covering a reserved box or an item; otherwise as kCorner. kCorner: inside the
 /// world window, `margin` from its edges, at the corner (lower right, upper right, lower left,
 /// upper left on ties) that covers the fewest reserved boxes (the status text, the scale bar),
-/// then the fewest items; shrunk (not below min_scale) when the window is smaller than the legend.
+/// then the fewest items; when every corner covers something, the corners slid along the window's
+/// edges towards the middle (quarter-legend steps, up to half the free length) are tried too and the
+/// shortest slide among the least-covering wins. Shrunk (not below min_scale) when the window is
+/// smaller than the legend.
 /// Pure: the same input gives the same box.
 LegendPlacement placeLegend(LegendMode mode, double panel_w, double panel_h, const PixelBox& world,
                             const LegendSize& size, double margin, const std::vector<DrawnItem>& items,

@@ -134,15 +134,25 @@ TEST(Legend, CornerTakesTheCornerCoveringFewestItems) {
 }
 
 TEST(Legend, AnItemCountsOnceHoweverManyOfItsBoxesAreCovered) {
-  const PixelBox world{0, 0, 640, 360};
-  // Every corner covers something: lower right a path of 10 boxes (one item), the others two items each.
+  // A window just the legend's size plus margins: every candidate is the same box, 5..105 x 5..65.
+  const PixelBox world{0, 0, 110, 70};
   DrawnItem path;
-  for (int k = 0; k < 10; ++k) path.push_back({540.0 + 10 * k, 300, 550.0 + 10 * k, 310});
-  const std::vector<DrawnItem> items{path,          boxAt(600, 30), boxAt(560, 40), boxAt(30, 330),
-                                     boxAt(60, 320), boxAt(30, 30),  boxAt(60, 40)};
+  for (int k = 0; k < 10; ++k) path.push_back({10.0 + 8 * k, 30, 18.0 + 8 * k, 34});
+  const LegendPlacement p = placeLegend(LegendMode::kCorner, 110, 70, world, kLegend, kMargin, {path, boxAt(50, 50)}, {});
+  EXPECT_EQ(p.covered, 2);
+  EXPECT_NEAR(p.box.x0, kMargin, 1e-9);
+  EXPECT_NEAR(p.box.y0, kMargin, 1e-9);
+}
+
+TEST(Legend, WhenEveryCornerCoversABeaconTheNearestFreeSlideWins) {
+  // A beacon in each corner (as in rooms with beacons in their corners); the lower right one
+  // freed by sliding the legend left by a quarter of its width (25 px) past the beacon.
+  const PixelBox world{0, 0, 640, 360};
+  const std::vector<DrawnItem> items{boxAt(620, 340), boxAt(620, 20), boxAt(20, 340), boxAt(20, 20)};
   const LegendPlacement p = placeLegend(LegendMode::kCorner, 640, 360, world, kLegend, kMargin, items, {});
-  EXPECT_EQ(p.covered, 1);
-  EXPECT_TRUE(p.box.overlaps(path[5]));
+  EXPECT_EQ(p.covered, 0);
+  EXPECT_NEAR(p.box.x1, 635 - 25, 1e-9);
+  EXPECT_NEAR(p.box.y1, 355, 1e-9);
 }
 
 TEST(Legend, CornerModeStaysInsideTheWorldWindowAndAvoidsReservedBoxes) {
@@ -188,7 +198,7 @@ TEST(Legend, ListsOnlyWhatIsDrawn) {
   b.samples.push_back({{1.0, 2.0}, 1.0});
   s.layers[0].snapshot.beacons.push_back(b);
   EXPECT_EQ(labels(legendKeys(s, {0}, style)),
-            (std::vector<std::string>{"true path", "true beacon", "beacon samples", "particles", "latest ranges"}));
+            (std::vector<std::string>{"true path", "true beacon", "samples", "particles", "ranges"}));
   // A panel without the layer that holds them lists none of its things.
   EXPECT_EQ(labels(legendKeys(s, {}, style)), (std::vector<std::string>{"true path", "true beacon"}));
 }

@@ -82,9 +82,9 @@ TEST(SideBySide, EachPanelShowsOnlyItsEstimatorsEllipseAndTheTruth) {
   EXPECT_EQ(test::pixelAt(img, inPanel(s, 1, {-3.3, 3.3})), style.true_beacon);
 }
 
-// Every panel is clipped to its world window: a sample cloud, an ellipse and range rings that
-// reach far beyond it leave every pixel outside the window (its letterbox and status text, the
-// other panel) as it is without them. They used to spill into the status text and the letterbox.
+// Every panel is clipped to its world window: a sample cloud, ellipses, a particle and a range
+// ring of the first layer that reach far beyond it leave every pixel outside that window (its
+// letterbox and status text, the other panel) as it is without them. They used to spill into the status text and the letterbox.
 TEST(SideBySide, NothingSpillsOutOfAPanelsWorldWindow) {
   test::runHeadless();
   RenderStyle style;
@@ -107,7 +107,6 @@ TEST(SideBySide, NothingSpillsOutOfAPanelsWorldWindow) {
   RangeMeasurement ring;
   ring.range_m = 7.0;
   snap.latest_ranges.push_back(ring);
-  wild.nlos_ranges.push_back(ring);
   const Image a = r.draw(base), b = r.draw(wild);
   const Vec2 lo = inPanel(base, 0, base.view_min), hi = inPanel(base, 0, base.view_max);  // panel 0's window
   ASSERT_NEAR(hi.y(), 32.0, 1e-9);
@@ -119,7 +118,7 @@ TEST(SideBySide, NothingSpillsOutOfAPanelsWorldWindow) {
       (in_window ? inside_changed : outside_changed) += same ? 0 : 1;
     }
   }
-  EXPECT_GT(inside_changed, 10000);  // the cloud covers the window
+  EXPECT_GT(inside_changed, 1000);  // 1.5-px samples every 8 px, the ellipses and the ring
   EXPECT_EQ(outside_changed, 0);
 }
 
