@@ -116,6 +116,19 @@ TEST_F(RenderCli, OtherSizeLayoutEveryAndGif) {
   EXPECT_EQ(static_cast<unsigned char>(head[6]) | (static_cast<unsigned char>(head[7]) << 8), 160);
 }
 
+// --legend: off draws none (the frame differs from auto's), corner is accepted, a typo is a usage error.
+TEST_F(RenderCli, LegendOption) {
+  const fs::path off = tmp_->path() / "legend-off", corner = tmp_->path() / "legend-corner", on = tmp_->path() / "legend-auto";
+  ASSERT_EQ(render(run_.string() + " --quiet --every 30 --legend off --out " + off.string()).status, 0);
+  ASSERT_EQ(render(run_.string() + " --quiet --every 30 --legend corner --out " + corner.string()).status, 0);
+  ASSERT_EQ(render(run_.string() + " --quiet --every 30 --out " + on.string()).status, 0);
+  const Image a = readPng(on / "frames" / "frame_00000.png"), b = readPng(off / "frames" / "frame_00000.png");
+  EXPECT_NE(a.rgb, b.rgb);
+  const Result r = render(run_.string() + " --legend nowhere");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("--legend must be auto, off or corner, got 'nowhere'"), std::string::npos) << r.err;
+}
+
 TEST_F(RenderCli, ClearErrorsForMissingTruncatedAndUnknownLogs) {
   // Not a run folder.
   Result r = render((tmp_->path() / "nowhere").string());
