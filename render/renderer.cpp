@@ -422,15 +422,16 @@ PanelText layoutPanelText(const RenderScene& scene, const std::vector<std::size_
   const Vec2 lo = transform.toPixel(transform.viewMin()), hi = transform.toPixel(transform.viewMax());
   const detail::PixelBox world{lo.x(), hi.y(), hi.x(), lo.y()};
   const cv::Size digit = textSize("0", p.text);
+  std::vector<detail::DrawnItem> beacons;
   const std::vector<detail::DrawnItem> items =
-      detail::drawnItems(scene, layers, style, transform, ui, world, {double(digit.width), double(digit.height)});
+      detail::drawnItems(scene, layers, style, transform, ui, world, {double(digit.width), double(digit.height)}, &beacons);
   const cv::Size bar_text = textSize(p.bar_label, p.text);
   const std::vector<detail::PixelBox> reserved{
       {double(p.status.x), double(p.status.y), double(p.status.x + p.status.width), double(p.status.y + p.status.height)},
       {bar.a.x() - 2.0, std::min(bar.b.y() - bar.tick_px, double(p.bar_label_at.y - bar_text.height)) - 2.0,
        std::max(bar.b.x(), double(p.bar_label_at.x + bar_text.width)) + 2.0, bar.a.y() + 2.0}};
   const LegendMetrics m = legendMetrics(p.keys, style, ui, 1.0);
-  p.legend = detail::placeLegend(style.legend, rect.width, rect.height, world, legendSize(m), p.pad, items, reserved);
+  p.legend = detail::placeLegend(style.legend, rect.width, rect.height, world, legendSize(m), p.pad, items, reserved, 0.6, beacons);
   return p;
 }
 
@@ -462,7 +463,18 @@ void drawGlyph(cv::Mat& img, detail::LegendGlyph glyph, const cv::Point& c, int 
 void drawLegend(const PanelText& p, const RenderStyle& style, cv::Mat& img) {
   const detail::PixelBox& box = p.legend.box;
   if (box.empty()) return;
-  const LegendMetrics m = legendMetrics(p.keys, style, p.ui, p.legend.scale);
+  // Text and pads do not shrink exactly in proportion (whole pixels, Hershey glyph rounding), so
+  // the scale is lowered until the legend really fits the box it was placed in: it must not reach
+  // what the placement kept it clear of.
+  double k = p.legend.scale;
+  LegendMetrics m = legendMetrics(p.keys, style, p.ui, k);
+  for (int i = 0; i < 40; ++i) {
+    const detail::LegendSize size = legendSize(m);
+    const double w = p.legend.row ? size.row_w : size.column_w, h = p.legend.row ? size.row_h : size.column_h;
+    if (w <= box.width() + 0.5 && h <= box.height() + 0.5) break;
+    k *= 0.97;
+    m = legendMetrics(p.keys, style, p.ui, k);
+  }
   TextOverlay text(img, m.text);
   const int x0 = static_cast<int>(std::lround(box.x0)), y0 = static_cast<int>(std::lround(box.y0));
   text.panel(cv::Rect(x0, y0, static_cast<int>(std::lround(box.width())), static_cast<int>(std::lround(box.height()))),

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <tuple>
 
 #include "render/scene.h"
 
@@ -161,7 +162,7 @@ bool drawableRange(const RangeMeasurement& r) {
 
 std::vector<DrawnItem> drawnItems(const RenderScene& scene, const std::vector<std::size_t>& layers,
                                   const RenderStyle& style, const ViewTransform& t, double ui, const PixelBox& world,
-                                  const LabelMetrics& label) {
+                                  const LabelMetrics& label, std::vector<DrawnItem>* beacons) {
   std::vector<DrawnItem> items;
   const double beacon_half = 0.5 * style.beacon_size_px * ui;
   const double off = beacon_half + 3.0 * ui;
@@ -172,7 +173,9 @@ std::vector<DrawnItem> drawnItems(const RenderScene& scene, const std::vector<st
     const double digits = static_cast<double>(std::to_string(b.id.value).size());
     add(item, {c.x() + off, c.y() - off - label.height, c.x() + off + digits * label.char_w, c.y() - off + 0.3 * label.height},
         world);
-    if (!item.empty()) items.push_back(std::move(item));
+    if (item.empty()) continue;
+    if (beacons) beacons->push_back(item);
+    items.push_back(std::move(item));
   }
   const double marker = style.marker_size_px * ui;
   const double ellipse_half = 0.5 * style.ellipse_width_px * ui;
@@ -184,7 +187,9 @@ std::vector<DrawnItem> drawnItems(const RenderScene& scene, const std::vector<st
       add(item, around(t.toPixel(b.mean), marker + 1.0, marker + 1.0), world);
       const std::vector<Vec2> poly = ellipsePolygon(b.mean, b.cov, 2.0, t.pixelsPerMetre());
       if (!poly.empty()) add(item, polygonBox(t, poly, ellipse_half), world);
-      if (!item.empty()) items.push_back(std::move(item));
+      if (item.empty()) continue;
+      if (beacons) beacons->push_back(item);
+      items.push_back(std::move(item));
     }
     for (const BeaconBelief& b : s.beacons) {
       DrawnItem item;
@@ -247,21 +252,27 @@ std::vector<LegendKey> legendKeys(const RenderScene& scene, const std::vector<st
 
 LegendPlacement placeLegend(LegendMode mode, double panel_w, double panel_h, const PixelBox& world,
                             const LegendSize& size, double margin, const std::vector<DrawnItem>& items,
-                            const std::vector<PixelBox>& reserved, double min_scale) {
+                            const std::vector<PixelBox>& reserved, double min_scale,
+                            const std::vector<DrawnItem>& priority) {
   LegendPlacement none;
   if (mode == LegendMode::kOff || !(size.column_w > 0.0 && size.column_h > 0.0)) return none;
-  const auto score = [&](LegendPlacement& p) {
-    p.covered = 0;
-    p.covered_reserved = 0;
-    for (const PixelBox& r : reserved) p.covered_reserved += p.box.overlaps(r) ? 1 : 0;
-    for (const DrawnItem& item : items) {
+  const auto count = [](const PixelBox& box, const std::vector<DrawnItem>& of) {
+    int n = 0;
+    for (const DrawnItem& item : of) {
       for (const PixelBox& b : item) {
-        if (p.box.overlaps(b)) {
-          ++p.covered;
+        if (box.overlaps(b)) {
+          ++n;
           break;
         }
       }
     }
+    return n;
+  };
+  const auto score = [&](LegendPlacement& p) {
+    p.covered_reserved = 0;
+    for (const PixelBox& r : reserved) p.covered_reserved += p.box.overlaps(r) ? 1 : 0;
+    p.covered_priority = count(p.box, priority);
+    p.covered = count(p.box, items);
   };
   // The largest scale <= 1 at which a w x h legend fits an avail_w x avail_h space.
   const auto fit = [](double w, double h, double avail_w, double avail_h) {
@@ -293,7 +304,7 @@ LegendPlacement placeLegend(LegendMode mode, double panel_w, double panel_h, con
         ends = {{x, s.area.y1 - margin - bh, x + bw, s.area.y1 - margin}, {x, s.area.y0 + margin, x + bw, s.area.y0 + margin + bh}};
       }
       for (const PixelBox& b : ends) {
-        LegendPlacement p{b, s.row, k, true, 0, 0};
+        LegendPlacement p{b, s.row, k, true, 0, 0, 0};
         score(p);
         if (p.covered == 0 && p.covered_reserved == 0) return p;
       }
@@ -317,11 +328,13 @@ LegendPlacement placeLegend(LegendMode mode, double panel_w, double panel_h, con
   double best_slide = 0.0;
   bool have = false;
   const auto consider = [&](double x, double y, double slide) {
-    LegendPlacement p{{x, y, x + bw, y + bh}, false, k, false, 0, 0};
+    LegendPlacement p{{x, y, x + bw, y + bh}, false, k, false, 0, 0, 0};
     score(p);
-    const bool better = !have || p.covered_reserved < best.covered_reserved ||
-                        (p.covered_reserved == best.covered_reserved &&
-                         (p.covered < best.covered || (p.covered == best.covered && slide < best_slide)));
+    // Lexicographic: reserved boxes, then beacons, then all items, then the slide.
+    const auto key = [](const LegendPlacement& q, double sl) {
+      return std::make_tuple(q.covered_reserved, q.covered_priority, q.covered, sl);
+    };
+    const bool better = !have || key(p, slide) < key(best, best_slide);
     if (better) {
       best = p;
       best_slide = slide;
@@ -329,7 +342,7 @@ LegendPlacement placeLegend(LegendMode mode, double panel_w, double panel_h, con
     }
   };
   for (const Anchor& a : anchors) consider(a.x, a.y, 0.0);
-  if (best.covered > 0 || best.covered_reserved > 0) {
+  if (best.covered > 0 || best.covered_reserved > 0 || best.covered_priority > 0) {
     for (const Anchor& a : anchors) {
       for (double d = step_x; d <= room_x + 1e-9; d += step_x) consider(a.x + a.dx * d, a.y, d);
       for (double d = step_y; d <= room_y + 1e-9; d += step_y) consider(a.x, a.y + a.dy * d, d);

@@ -92,9 +92,11 @@ struct LabelMetrics {
 /// 2-sigma ellipse), beacon-belief samples (one item per belief) and modes, particles (one item per
 /// layer), the true and estimated paths (a box per segment), the pose ellipses and the pose
 /// triangles. Walls, the grid and range circles are the backdrop and are not listed.
+/// `beacons`, when given, receives a copy of the beacon items (true beacons, beacon estimates).
 std::vector<DrawnItem> drawnItems(const RenderScene& scene, const std::vector<std::size_t>& layers,
                                   const RenderStyle& style, const ViewTransform& t, double ui,
-                                  const PixelBox& world, const LabelMetrics& label);
+                                  const PixelBox& world, const LabelMetrics& label,
+                                  std::vector<DrawnItem>* beacons = nullptr);
 
 /// The symbols a legend can show.
 enum class LegendGlyph : std::uint8_t { kLine, kSquare, kCross, kDots, kEllipse, kRing };
@@ -128,6 +130,7 @@ struct LegendPlacement {
   bool in_letterbox = false;  ///< outside the world window
   int covered = 0;            ///< drawn items (DrawnItem) the box overlaps
   int covered_reserved = 0;   ///< reserved boxes it overlaps
+  int covered_priority = 0;   ///< priority items (beacons) it overlaps
 };
 
 /// Places a legend in a panel_w x panel_h panel whose world window is `world` (panel pixels).
@@ -137,14 +140,16 @@ struct LegendPlacement {
 /// below it) without covering a reserved box or an item; otherwise as kCorner. kCorner: inside the
 /// world window, `margin` from its edges, at the corner (lower right, upper right, lower left,
 /// upper left on ties) that covers the fewest reserved boxes (the status text, the scale bar),
-/// then the fewest items; when every corner covers something, the corners slid along the window's
+/// then the fewest `priority` items (the beacons: hiding one is worse than hiding a stretch of
+/// path), then the fewest items; when every corner covers something, the corners slid along the window's
 /// edges towards the middle (quarter-legend steps, up to half the free length) are tried too and the
 /// shortest slide among the least-covering wins. Shrunk (not below min_scale) when the window is
 /// smaller than the legend.
 /// Pure: the same input gives the same box.
 LegendPlacement placeLegend(LegendMode mode, double panel_w, double panel_h, const PixelBox& world,
                             const LegendSize& size, double margin, const std::vector<DrawnItem>& items,
-                            const std::vector<PixelBox>& reserved, double min_scale = 0.6);
+                            const std::vector<PixelBox>& reserved, double min_scale = 0.6,
+                            const std::vector<DrawnItem>& priority = {});
 
 /// Smallest spacing of the form {1, 5} x 10^k [m] whose pixel size is at least min_px.
 double gridSpacing(double pixels_per_metre, double min_px);

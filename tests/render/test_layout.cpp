@@ -155,6 +155,23 @@ TEST(Legend, WhenEveryCornerCoversABeaconTheNearestFreeSlideWins) {
   EXPECT_NEAR(p.box.y1, 355, 1e-9);
 }
 
+TEST(Legend, ABeaconWeighsMoreThanAnyNumberOfOtherItems) {
+  // A column 110 px wide: only the top and bottom anchors and their vertical slides (15 px steps).
+  // A beacon at y = 50 lies under the top box and the slides from it; two path segments at y = 100
+  // and 110 under the bottom box. The bottom wins: two items, but no beacon.
+  const PixelBox world{0, 0, 110, 140};
+  const DrawnItem beacon = boxAt(50, 50);
+  const std::vector<DrawnItem> items{beacon, boxAt(50, 100), boxAt(50, 110)};
+  const LegendPlacement p = placeLegend(LegendMode::kCorner, 110, 140, world, kLegend, kMargin, items, {}, 0.6, {beacon});
+  EXPECT_EQ(p.covered_priority, 0);
+  EXPECT_EQ(p.covered, 2);
+  EXPECT_NEAR(p.box.y0, 75.0, 1e-9);
+  // Without priorities the fewest items win: the top, over the beacon alone.
+  const LegendPlacement q = placeLegend(LegendMode::kCorner, 110, 140, world, kLegend, kMargin, items, {});
+  EXPECT_EQ(q.covered, 1);
+  EXPECT_TRUE(q.box.overlaps(beacon.front()));
+}
+
 TEST(Legend, CornerModeStaysInsideTheWorldWindowAndAvoidsReservedBoxes) {
   const PixelBox world{120, 0, 520, 360};
   // Reserved: the scale bar in the lower left and something in the lower right.

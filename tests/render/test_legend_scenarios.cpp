@@ -75,7 +75,7 @@ TEST_P(LegendInScenario, CoversNoBeaconMarker) {
 INSTANTIATE_TEST_SUITE_P(Scenarios, LegendInScenario,
                          ::testing::Values(Case{"default", "side-by-side"}, Case{"indoor_nlos", "side-by-side"},
                                            Case{"blanco_replica", "side-by-side"}),
-                         [](const ::testing::TestParamInfo<Case>& info) { return std::string(info.param.scenario); });
+                         [](const ::testing::TestParamInfo<Case>& c) { return std::string(c.param.scenario); });
 
 }  // namespace
 }  // namespace rolab::render
