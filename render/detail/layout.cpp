@@ -256,10 +256,24 @@ LegendPlacement placeLegend(LegendMode mode, double panel_w, double panel_h, con
                             const std::vector<DrawnItem>& priority) {
   LegendPlacement none;
   if (mode == LegendMode::kOff || !(size.column_w > 0.0 && size.column_h > 0.0)) return none;
-  const auto count = [](const PixelBox& box, const std::vector<DrawnItem>& of) {
-    int n = 0;
+  // Each item's bounding box first: a candidate that misses it misses all its boxes, which spares
+  // scanning every sample of every belief for each of the few dozen candidates (bench_render).
+  const auto bounds = [](const std::vector<DrawnItem>& of) {
+    std::vector<PixelBox> out;
+    out.reserve(of.size());
     for (const DrawnItem& item : of) {
-      for (const PixelBox& b : item) {
+      PixelBox b{1e300, 1e300, -1e300, -1e300};
+      for (const PixelBox& x : item) b = {std::min(b.x0, x.x0), std::min(b.y0, x.y0), std::max(b.x1, x.x1), std::max(b.y1, x.y1)};
+      out.push_back(b);
+    }
+    return out;
+  };
+  const std::vector<PixelBox> item_bounds = bounds(items), priority_bounds = bounds(priority);
+  const auto count = [](const PixelBox& box, const std::vector<DrawnItem>& of, const std::vector<PixelBox>& of_bounds) {
+    int n = 0;
+    for (std::size_t i = 0; i < of.size(); ++i) {
+      if (!box.overlaps(of_bounds[i])) continue;
+      for (const PixelBox& b : of[i]) {
         if (box.overlaps(b)) {
           ++n;
           break;
@@ -271,8 +285,8 @@ LegendPlacement placeLegend(LegendMode mode, double panel_w, double panel_h, con
   const auto score = [&](LegendPlacement& p) {
     p.covered_reserved = 0;
     for (const PixelBox& r : reserved) p.covered_reserved += p.box.overlaps(r) ? 1 : 0;
-    p.covered_priority = count(p.box, priority);
-    p.covered = count(p.box, items);
+    p.covered_priority = count(p.box, priority, priority_bounds);
+    p.covered = count(p.box, items, item_bounds);
   };
   // The largest scale <= 1 at which a w x h legend fits an avail_w x avail_h space.
   const auto fit = [](double w, double h, double avail_w, double avail_h) {

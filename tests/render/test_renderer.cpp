@@ -256,7 +256,7 @@ TEST_F(RendererTest, LegendOfABareSceneHasOneKey) {
 
 // Text scales with the frame but not below a readable size: at 640 x 360 (UI scale 0.5) the
 // digits of the status line are at least 10 px high (Hershey scale 0.65 x 0.75: cap height about
-// 0.49 x 21 px); they were 5 px at UI scale x 0.5.
+// 0.49 x 21 px); the old scale, 0.5 x UI scale, gave 8 px by this measure.
 TEST(Text, DigitsAreAtLeastTenPixelsHighAt640x360) {
   test::runHeadless();
   RenderScene s;
