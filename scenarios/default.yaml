@@ -47,4 +47,4 @@ output:
   width: 1280
   height: 720
   fps: 10
-  every_n_steps: 2
+  every_n_steps: 4   # a frame every 0.4 s of the 90 s: 225 frames, a 22.5 s video

@@ -93,7 +93,7 @@ TEST_F(DefaultYaml, Output) {
   EXPECT_EQ(o.width, 1280);
   EXPECT_EQ(o.height, 720);
   EXPECT_EQ(o.fps, 10.0);
-  EXPECT_EQ(o.every_n_steps, 2);
+  EXPECT_EQ(o.every_n_steps, 4);  // 225 frames: the first run ends in seconds
   EXPECT_EQ(o.legend, LegendMode::kAuto);
 }
 
