@@ -140,6 +140,7 @@ int tableCommand(const std::vector<std::string>& argv) {
     }
     // Claimed before the first seed runs: an --out that exists is refused now, a default name that
     // is taken becomes runs/table-<scenario>-2, ... (claimOutputDir, the rule of every command).
+    // Built as DIR.partial and renamed when the table is written: a table folder that exists is whole.
     staged = claimOutputDir(out, fs::path("runs") / ("table-" + base.name));
     out_dir = staged->final_dir;
   } catch (const std::exception& e) {
@@ -151,7 +152,6 @@ int tableCommand(const std::vector<std::string>& argv) {
   std::vector<const Column*> columns;
   for (const Column& c : kColumns) columns.push_back(&c);
   try {
-    // Built as DIR.partial and renamed when the table is written: a table folder that exists is whole.
     for (long k = 0; k < seeds; ++k) {
       Scenario scn = base;
       scn.seed = s0 + static_cast<std::uint64_t>(k);
