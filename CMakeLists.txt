@@ -53,10 +53,12 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(box2d REQUIRED)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(Ceres REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+# The MP4 writer (render/video_writer.cpp) calls FFmpeg itself, to choose libx264's preset.
+pkg_check_modules(LIBAV REQUIRED IMPORTED_TARGET libavformat libavcodec libavutil)
 
 # MRPT interop (interop/: rolab-rawlog, dataset folder <-> MRPT rawlog). Optional: AUTO builds it
 # when Debian's libmrpt-dev is installed, ON requires it, OFF never builds it. rolab itself never links MRPT.

@@ -5,7 +5,7 @@ rolab_module(render
   DEPS rolab::core
   PRIVATE_DEPS ${CMAKE_DL_LIBS})
 
-# The drawing code (OSMesa, OpenCV): one set of position-independent objects, linked into the
+# The drawing code (OSMesa, OpenCV, FFmpeg): one set of position-independent objects, linked into the
 # plugin and, directly, into the render tests and benchmarks (rolab::render_draw).
 add_library(rolab_render_draw OBJECT renderer.cpp detail/gl_painter.cpp detail/layout.cpp image_io.cpp
             video_writer.cpp gif_writer.cpp)
@@ -13,8 +13,8 @@ add_library(rolab::render_draw ALIAS rolab_render_draw)
 set_target_properties(rolab_render_draw PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_VISIBILITY_PRESET hidden
                       VISIBILITY_INLINES_HIDDEN ON)
 target_link_libraries(rolab_render_draw
-  PUBLIC rolab::core PkgConfig::OSMESA opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio
-  PRIVATE rolab_warnings rolab_codegen)
+  PUBLIC rolab::core PkgConfig::OSMESA opencv_core opencv_imgproc opencv_imgcodecs
+  PRIVATE PkgConfig::LIBAV rolab_warnings rolab_codegen)
 
 # rolab_render.so beside the executables, where render::drawing() looks for it (/proc/self/exe).
 add_library(rolab_render_plugin MODULE detail/plugin.cpp)

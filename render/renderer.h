@@ -63,11 +63,13 @@ void writePng(const Image& image, const std::filesystem::path& path);
 /// Reads a PNG (or any format OpenCV decodes) as 8-bit RGB. Throws RenderError naming the path.
 Image readPng(const std::filesystem::path& path);
 
-/// H.264 MP4 through OpenCV's VideoWriter (FFmpeg backend, fourcc 'avc1', then 'H264'). Width and
-/// height must be even and positive, fps positive, and the parent directory must exist; otherwise
-/// the constructor throws RenderError. It also throws RenderError when no H.264 encoder can be
-/// opened; then nothing is left at `path` (a file already there may have been truncated by the
-/// attempt, so it is removed too).
+/// H.264 MP4 (FFmpeg's libx264, preset veryfast, CRF 23, 4 encoder threads whatever the machine, so
+/// the same frames give the same bytes; BT.601 limited-range YUV 4:2:0; ROLAB_VIDEO_ENCODER names
+/// another FFmpeg encoder, which the tests use to simulate a missing one). Width
+/// and height must be even and positive, fps in (0, 1000], and the parent directory must exist;
+/// otherwise the constructor throws RenderError. It also throws RenderError when libx264 cannot be
+/// opened or the file cannot be written; then nothing is left at `path` (a file already there may
+/// have been truncated by the attempt, so it is removed too). Frames are RGB, top row first.
 class VideoWriter {
  public:
   VideoWriter(const std::filesystem::path& path, int width, int height, double fps);

@@ -269,14 +269,17 @@ eval::Json simulateToRunDir(const Scenario& scn, StagedDir& dir, bool quiet, con
   meta["scenario"] = scn.source_path;
   meta["seed"] = std::to_string(scn.seed);
   if (!configs.empty()) meta["config"] = writeConfigCopies(configs, dir.staging);
+  // The simulation is over once the estimates are written: the dataset folder and the plots are
+  // written while the drawing thread finishes the video.
+  opt.while_drawing = [&](const PipelineResult&) {
+    for (const auto& t : sim.truthHistory()) source.recorder().addTruth(t.time_s, t.pose);
+    source.recorder().setBeacons(sim.trueBeacons());
+    hw::writePlazaFolder(source.recorder().dataset(), dir.staging / "dataset");
+    writeFileAtomic(dir.staging / "dataset" / "range_truth.txt", sim::rangeTruthText(sim.rangeTruth()));
+    writeFileAtomic(dir.staging / "dataset" / "beacon_truth.txt", sim::beaconTruthText(sim.beaconTruth()));
+    if (scn.output.plots) runPlotScript(kPlotRun, dir.staging, "run");  // before the rename: a folder that exists is whole
+  };
   const PipelineResult result = runPipeline(source, std::move(runs), truth, opt, meta);
-
-  for (const auto& t : sim.truthHistory()) source.recorder().addTruth(t.time_s, t.pose);
-  source.recorder().setBeacons(sim.trueBeacons());
-  hw::writePlazaFolder(source.recorder().dataset(), dir.staging / "dataset");
-  writeFileAtomic(dir.staging / "dataset" / "range_truth.txt", sim::rangeTruthText(sim.rangeTruth()));
-  writeFileAtomic(dir.staging / "dataset" / "beacon_truth.txt", sim::beaconTruthText(sim.beaconTruth()));
-  if (scn.output.plots) runPlotScript(kPlotRun, dir.staging, "run");  // before the rename: a folder that exists is whole
   writeRunReport(dir.staging, dir.final_dir.filename().string());  // last: it embeds the plots
   if (interrupted()) throw std::runtime_error("interrupted by a signal; nothing was written");
   dir.commit();
@@ -487,8 +490,9 @@ int replayCommand(const std::vector<std::string>& argv) {
     meta["path"] = dataset_dir;
     meta["format"] = ds.format;
     meta["reordered_ranges"] = static_cast<long>(source.reorderedRanges());
+    // The plots are drawn while the drawing thread finishes the video.
+    if (plots) opt.while_drawing = [&](const PipelineResult&) { runPlotScript(kPlotRun, dir->staging, "replay"); };
     const PipelineResult res = runPipeline(source, std::move(runs), truth, opt, meta);
-    if (plots) runPlotScript(kPlotRun, dir->staging, "replay");
     {
       // The dataset doctor's report of what was replayed, for report.html only (a few ms on Plaza1).
       RunReportExtras extras;

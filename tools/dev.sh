@@ -29,7 +29,7 @@ cd "$root"
 
 packages=(build-essential cmake ninja-build pkg-config git
   libbox2d-dev libeigen3-dev libopencv-dev libosmesa6-dev libyaml-cpp-dev libgtest-dev libgmock-dev
-  libceres-dev libbenchmark-dev libboost-dev ffmpeg python3-matplotlib python3-numpy
+  libceres-dev libbenchmark-dev libboost-dev libavcodec-dev libavformat-dev ffmpeg python3-matplotlib python3-numpy
   slurm-wlm munge  # the Slurm test starts a one-node cluster (tests/tools/test_slurm.sh)
   chromium)  # the report test opens report.html in headless Chromium (tests/tools/test_report_chromium.py)
 [ "$with_mrpt" -eq 1 ] && packages+=(libmrpt-dev mrpt-apps mrpt-common)  # optional

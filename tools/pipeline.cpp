@@ -2,8 +2,14 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
+#include <deque>
+#include <exception>
+#include <mutex>
+#include <thread>
 #include <cstdio>
 #include <fstream>
 #include <limits>
@@ -146,39 +152,54 @@ void Progress::finish() {
 namespace {
 
 /// Logs the belief snapshots of every drawn frame (beliefs.bin) and draws the frames from those
-/// records (render/belief_log.h), so `rolab render` can redraw them exactly; feeds the encoders
-/// and owns the OSMesa context.
+/// records (render/belief_log.h), so `rolab render` can redraw them exactly.
+///
+/// The drawing (scenes, OSMesa, the encoders, PNG frames) runs in a thread of its own: the
+/// estimators do not wait for it, and the caller writes the rest of the run folder (metrics,
+/// plots) while the last frames are drawn (PipelineOptions::while_drawing). That thread owns the
+/// OSMesa context from creation to destruction (a GL context is current in one thread).
+/// Records wait in a queue bounded in bytes, so a slow renderer slows the run instead of
+/// filling the memory.
 class FrameSink {
  public:
-  FrameSink(const PipelineOptions& o, const TruthChannel& truth, const std::vector<EstimatorRun>& runs) : o_(o) {
+  FrameSink(const PipelineOptions& o, const TruthChannel& truth, const std::vector<EstimatorRun>& runs, long frames_hint)
+      : o_(o) {
     const bool log = o.output.log_beliefs == BeliefLogMode::kOn || (o.output.log_beliefs == BeliefLogMode::kAuto && o.output.video);
     if (!o.output.video && !log) return;
-    render::BeliefLogHeader h;
-    h.view_min = o.view_min;
-    h.view_max = o.view_max;
-    h.width = o.output.width;
-    h.height = o.output.height;
-    h.fps = o.output.fps;
-    h.every_n_steps = o.output.every_n_steps;
-    h.layout = o.output.layout;
-    for (const auto& r : runs) h.labels.push_back(r.label);
-    h.walls = truth.walls;
-    scenes_ = std::make_unique<render::LogSceneBuilder>(h);
-    if (log) log_ = std::make_unique<render::BeliefLogWriter>(o.run_dir / render::kBeliefLogFile, h);
+    header_.view_min = o.view_min;
+    header_.view_max = o.view_max;
+    header_.width = o.output.width;
+    header_.height = o.output.height;
+    header_.fps = o.output.fps;
+    header_.every_n_steps = o.output.every_n_steps;
+    header_.layout = o.output.layout;
+    for (const auto& r : runs) header_.labels.push_back(r.label);
+    header_.walls = truth.walls;
+    enabled_ = true;
+    if (log) log_ = std::make_unique<render::BeliefLogWriter>(o.run_dir / render::kBeliefLogFile, header_);
     path_sizes_.assign(runs.size(), 0);
     if (!o.output.video) return;
-    // The drawing plugin is loaded here, only when frames are drawn (render/drawing.h).
-    render::RenderStyle style;
-    style.legend = o.output.legend;
-    renderer_ = render::drawing().renderer(o.output.width, o.output.height, style);
-    // Open the encoders before the run so a missing encoder fails in a second, not after the run.
-    video_ = render::drawing().videoWriter(o.run_dir / "video.mp4", o.output.width, o.output.height, o.output.fps);
-    if (o.output.gif) gif_ = render::drawing().gifWriter(o.run_dir / "video.gif", o.output.width, o.output.height, o.output.fps);
     if (o.output.frames) fs::create_directories(o.run_dir / "frames");
+    const long every = std::max(1, o.output.every_n_steps);
+    expected_frames_ = frames_hint > 0 ? (frames_hint + every - 1) / every : 0;
+    // The drawing plugin is loaded, and the encoders opened, before the run (in the drawing
+    // thread), so a missing encoder fails in a second, not after the run.
+    worker_ = std::thread([this] { drawLoop(); });
+    std::unique_lock<std::mutex> lock(mu_);
+    ready_cv_.wait(lock, [this] { return ready_ || error_ != nullptr; });
+    if (error_) {
+      lock.unlock();
+      worker_.join();
+      std::rethrow_exception(error_);
+    }
   }
+  ~FrameSink() { stopDrawing(/*abort=*/true); }
+  FrameSink(const FrameSink&) = delete;
+  FrameSink& operator=(const FrameSink&) = delete;
+
   /// Drawing or logging (then recent ranges must be collected).
-  bool enabled() const { return scenes_ != nullptr; }
-  bool drawing() const { return renderer_ != nullptr; }
+  bool enabled() const { return enabled_; }
+  bool drawing() const { return o_.output.video && enabled_; }
 
   /// `recent_ranges`: every range measured since the previous drawn frame (a UWB cycle rarely
   /// falls in exactly the frame that is drawn).
@@ -206,41 +227,151 @@ class FrameSink {
       path_sizes_[k] = r.trajectory.size();
       rec.layers.push_back(std::move(layer));
     }
+    if (!drawing()) {
+      log_->append(rec);
+      return;
+    }
     // Drawn from the record as a reader decodes it, logged or not, so every frame of a run is the
     // frame `rolab render` draws from beliefs.bin.
-    const render::BeliefLogRecord logged =
-        log_ ? log_->append(rec) : render::decodeRecord(render::encodeRecord(rec), rec.layers.size(), "frame");
-    const render::RenderScene scene = scenes_->next(logged);
-    if (!renderer_) return;
-    const render::Image img = renderer_->draw(scene);
-    if (o_.output.frames) {
-      char name[64];
-      std::snprintf(name, sizeof name, "frame_%05ld.png", frame_index_);
-      render::drawing().writePng(img, o_.run_dir / "frames" / name);
+    std::size_t bytes = 0;
+    render::BeliefLogRecord logged;
+    if (log_) {
+      const std::uint64_t before = log_->bytesWritten();
+      logged = log_->append(rec);
+      bytes = static_cast<std::size_t>(log_->bytesWritten() - before);
+    } else {
+      const std::string payload = render::encodeRecord(rec);
+      bytes = payload.size();
+      logged = render::decodeRecord(payload, rec.layers.size(), "frame");
     }
-    video_->add(img);
-    if (gif_) gif_->add(img);
-    ++frame_index_;
+    std::unique_lock<std::mutex> lock(mu_);
+    space_cv_.wait(lock, [&] { return queued_bytes_ + bytes <= kQueueBytes || queue_.empty() || done_; });
+    if (error_) std::rethrow_exception(error_);
+    if (done_) return;  // stopped by an interrupt: the run loop sees it next
+    queue_.push_back({std::move(logged), bytes});
+    queued_bytes_ += bytes;
+    ++frames_queued_;
+    lock.unlock();
+    work_cv_.notify_one();
   }
-  long finish() {
+
+  /// The estimation is over: finishes beliefs.bin, and the drawing thread's progress takes over
+  /// the terminal from the run's.
+  void closeLog() {
     if (log_) log_->close();
-    if (gif_) gif_->close();
-    if (!video_) return 0;
-    video_->close();
-    return video_->framesWritten();
+    std::lock_guard<std::mutex> lock(mu_);
+    loop_done_ = true;
   }
+  /// Waits for the last frame and closes the encoders; returns the number of video frames.
+  /// Throws what the drawing thread threw.
+  long finishVideo() {
+    if (!worker_.joinable()) return 0;
+    stopDrawing(/*abort=*/false);
+    if (error_) std::rethrow_exception(error_);
+    return frames_written_;
+  }
+  long framesQueued() const { return frames_queued_; }
   std::uint64_t logBytes() const { return log_ ? log_->bytesWritten() : 0; }
 
  private:
+  static constexpr std::size_t kQueueBytes = std::size_t{256} << 20;
+  struct Item {
+    render::BeliefLogRecord record;
+    std::size_t bytes;
+  };
+
+  void stopDrawing(bool abort) {
+    if (!worker_.joinable()) return;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      closing_ = true;
+      abort_ = abort_ || abort;
+    }
+    work_cv_.notify_one();
+    worker_.join();
+  }
+
+  void drawLoop() {
+    try {
+      render::RenderStyle style;
+      style.legend = o_.output.legend;
+      render::LogSceneBuilder scenes(header_);
+      std::unique_ptr<render::FrameRenderer> renderer =
+          render::drawing().renderer(o_.output.width, o_.output.height, style);
+      std::unique_ptr<render::FrameEncoder> video =
+          render::drawing().videoWriter(o_.run_dir / "video.mp4", o_.output.width, o_.output.height, o_.output.fps);
+      std::unique_ptr<render::FrameEncoder> gif;
+      if (o_.output.gif) gif = render::drawing().gifWriter(o_.run_dir / "video.gif", o_.output.width, o_.output.height, o_.output.fps);
+      {
+        std::lock_guard<std::mutex> lock(mu_);
+        ready_ = true;
+      }
+      ready_cv_.notify_one();
+      Progress progress("video", expected_frames_, o_.progress);
+      long frame = 0;
+      bool reported = false;
+      for (;;) {
+        Item item;
+        bool report = false;
+        {
+          std::unique_lock<std::mutex> lock(mu_);
+          work_cv_.wait(lock, [this] { return !queue_.empty() || closing_; });
+          if (abort_ || (queue_.empty() && closing_)) break;
+          item = std::move(queue_.front());
+          queue_.pop_front();
+          queued_bytes_ -= item.bytes;
+          report = loop_done_;
+        }
+        space_cv_.notify_one();
+        if (interrupted()) break;  // the run is being abandoned; its folder is removed
+        const render::Image img = renderer->draw(scenes.next(item.record));
+        if (o_.output.frames) {
+          char name[64];
+          std::snprintf(name, sizeof name, "frame_%05ld.png", frame);
+          render::drawing().writePng(img, o_.run_dir / "frames" / name);
+        }
+        video->add(img);
+        if (gif) gif->add(img);
+        ++frame;
+        // Silent while the estimators run: they have their own progress line.
+        if (report && expected_frames_ > 0) {
+          reported = true;
+          progress.update(std::min(frame, expected_frames_));
+        }
+      }
+      if (gif) gif->close();
+      video->close();
+      frames_written_ = video->framesWritten();
+      if (reported) progress.finish();
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(mu_);
+      error_ = std::current_exception();
+    }
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      done_ = true;
+    }
+    ready_cv_.notify_one();
+    space_cv_.notify_all();
+  }
+
   const PipelineOptions& o_;
-  std::unique_ptr<render::LogSceneBuilder> scenes_;
+  render::BeliefLogHeader header_;
+  bool enabled_ = false;
   std::unique_ptr<render::BeliefLogWriter> log_;
-  std::unique_ptr<render::FrameRenderer> renderer_;
-  std::unique_ptr<render::FrameEncoder> video_;
-  std::unique_ptr<render::FrameEncoder> gif_;
   std::size_t true_path_size_ = 0;
   std::vector<std::size_t> path_sizes_;
-  long frame_index_ = 0;
+  long expected_frames_ = 0;
+  long frames_queued_ = 0;
+  long frames_written_ = 0;  // by the drawing thread, read after join
+
+  std::thread worker_;
+  std::mutex mu_;
+  std::condition_variable work_cv_, space_cv_, ready_cv_;
+  std::deque<Item> queue_;
+  std::size_t queued_bytes_ = 0;
+  bool ready_ = false, closing_ = false, abort_ = false, loop_done_ = false, done_ = false;
+  std::exception_ptr error_;
 };
 
 }  // namespace
@@ -249,7 +380,7 @@ PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> 
                            const PipelineOptions& options, eval::Json source_meta) {
   PipelineResult result;
   fs::create_directories(options.run_dir / "estimates");
-  FrameSink sink(options, truth, runs);
+  FrameSink sink(options, truth, runs, static_cast<long>(source.info().frames_hint));
   std::vector<Vec2> true_path;
   Progress progress("run", static_cast<long>(source.info().frames_hint), options.progress);
 
@@ -320,7 +451,7 @@ PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> 
   }
   progress.finish();
   result.frames = step;
-  const long video_frames = sink.finish();
+  sink.closeLog();
 
   // Two-pass estimators revise their trajectory now; the per-step pose errors follow it. The
   // per-step beacon errors stay those of the online pass, but for the last step: the revision is one
@@ -449,11 +580,15 @@ PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> 
     std::fprintf(stderr, "rolab: warning: %s\n", d.c_str());
   }
   metrics["diagnostics"] = all;
-  if (sink.drawing()) metrics["video"]["frames"] = video_frames;
+  // Every queued frame is in the video when finishVideo() below returns; otherwise it throws.
+  if (sink.drawing()) metrics["video"]["frames"] = sink.framesQueued();
   if (sink.logBytes() > 0) metrics["belief_log"]["bytes"] = static_cast<long>(sink.logBytes());
   writeFileAtomic(options.run_dir / "metrics.json", metrics.dump());
   result.metrics = std::move(metrics);
   result.runs = std::move(runs);
+  if (options.while_drawing) options.while_drawing(result);
+  sink.finishVideo();
+  if (interrupted()) throw std::runtime_error("interrupted by a signal; nothing was written");
   return result;
 }
 

@@ -63,6 +63,8 @@ struct TruthChannel {
   std::string tum_note;
 };
 
+struct PipelineResult;
+
 struct PipelineOptions {
   std::filesystem::path run_dir;  ///< where outputs go (the staging folder; renamed by the caller)
   OutputConfig output;
@@ -71,6 +73,10 @@ struct PipelineOptions {
   /// The caller's own findings about the source (e.g. why the start ignored the truth), listed in
   /// metrics.json with the source's diagnostics; the caller prints them.
   std::vector<std::string> notes;
+  /// Called once the estimates, truth.tum and metrics.json are written, while the drawing thread
+  /// may still be drawing the last frames (the caller writes plots here, in parallel with them).
+  /// The video is complete when runPipeline returns; if this throws, the drawing is abandoned.
+  std::function<void(const PipelineResult&)> while_drawing;
 };
 
 struct EstimatorRun {

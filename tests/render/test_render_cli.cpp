@@ -184,8 +184,8 @@ TEST_F(RenderCli, NoLogWithoutVideoUnderAutoAndALogWhenAskedFor) {
 }
 
 TEST_F(RenderCli, MissingEncoderIsAClearErrorAndLeavesNothing) {
-  // OpenCV's switch for its FFmpeg backend: without it there is no H.264 encoder.
-  const std::string no_ffmpeg = "OPENCV_VIDEOIO_PRIORITY_FFMPEG=0";
+  // An encoder name FFmpeg does not know stands for a build without libx264.
+  const std::string no_ffmpeg = "ROLAB_VIDEO_ENCODER=no-such-encoder";
   const fs::path run = tmp_->path() / "noenc_run";
   Result r = rolab("run " + kShort + " --quiet --no-plots --out " + run.string(), no_ffmpeg);
   EXPECT_EQ(r.status, 1);
