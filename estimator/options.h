@@ -105,6 +105,10 @@ struct RbpfConfig {
   double outlier_weight = 0.05;       ///< prior probability that a range is an outlier
   double outlier_range_m = 100.0;     ///< [m] outliers are uniform on [0, outlier_range_m]
   int reinit_after_outliers = 3;      ///< a beacon not yet Gaussian whose last N ranges all looked like outliers re-enters as a new ring; 0: never
+  /// A Gaussian beacon whose last N ranges all looked like outliers re-enters as a new ring; 0: never.
+  /// Larger than reinit_after_outliers: a Gaussian has earned its place (with 5 % outliers, six
+  /// in a row happen once in 6·10⁷ ranges).
+  int reinit_gaussian_after_outliers = 6;
   int threads = 0;                    ///< worker threads; 0: one per core. Results do not depend on it
   int snapshot_particles = 200;       ///< at most this many particles in a belief snapshot
   int snapshot_samples = 400;         ///< at most this many samples (and modes) per beacon in a snapshot

@@ -226,9 +226,14 @@ void RbpfSlam::stepParticle(std::size_t i, const Frame& frame, double span_s, co
                                          : belief->update(at, z.corrected_m, pdf_options_);
     log_w += std::log(std::max(u.likelihood, kLikelihoodFloor));
     inlier[k] = u.inlier_probability;
-    const bool stale_ring = config_.reinit_after_outliers > 0 && u.pdf->kind() != BeaconPdf::Kind::kGaussian &&
-                            u.pdf->outlierRun() >= config_.reinit_after_outliers;
-    if (stale_ring) {
+    const bool gaussian = u.pdf->kind() == BeaconPdf::Kind::kGaussian;
+    const bool stale_ring = config_.reinit_after_outliers > 0 && !gaussian && u.pdf->outlierRun() >= config_.reinit_after_outliers;
+    // A Gaussian is deaf to the ranges that contradict it (each is taken for an outlier and leaves
+    // it unchanged), so one that settled in the wrong place, e.g. from a tiny ring around the robot
+    // that a false short range started, would stay there for good.
+    const bool stale_gaussian = config_.reinit_gaussian_after_outliers > 0 && gaussian &&
+                                u.pdf->outlierRun() >= config_.reinit_gaussian_after_outliers;
+    if (stale_ring || stale_gaussian) {
       p.map.set(z.beacon, rings[k].placeAt(at, 2.0 * M_PI * uniform01(rng)));
     } else if (u.inlier_probability < 0.5 && kind_before != BeaconPdf::Kind::kGaussian &&
                u.pdf->kind() == kind_before) {

@@ -27,6 +27,7 @@
 ///       (estimator/range_likelihood.h) integrated over the belief, and the belief is updated.
 ///     - a belief not yet Gaussian whose last reinit_after_outliers ranges all looked like
 ///       outliers (its ring came from an outlier) re-enters as a new ring from the current range;
+///       so does a Gaussian after reinit_gaussian_after_outliers such ranges (it settled wrongly);
 ///     - otherwise a belief not yet Gaussian that a range contradicts (inlier probability < 1/2)
 ///       gains a second ring from that range, weighed against the earlier ranges
 ///       (BeaconPdf::withRing), so that a ring started by a multipath range can be replaced.

@@ -181,7 +181,8 @@ const Names<Polling>& pollingNames() {
 }
 const Names<ExcessDistribution>& excessNames() {
   static const Names<ExcessDistribution> names = {{"exponential", ExcessDistribution::kExponential},
-                                                  {"uniform", ExcessDistribution::kUniform}};
+                                                  {"uniform", ExcessDistribution::kUniform},
+                                                  {"replace_uniform", ExcessDistribution::kReplaceUniform}};
   return names;
 }
 
@@ -456,12 +457,14 @@ const Section<OutlierConfig>& outlierSection() {
   using F = Fields<OutlierConfig>;
   static const Section<OutlierConfig> section(
       {F::value("probability", &OutlierConfig::probability, inUnitInterval())
-           .doc("", "share of ranges that read long"),
+           .doc("", "share of ranges that are outliers"),
        choice<OutlierConfig>("distribution", &OutlierConfig::distribution, excessNames(), "distribution")
-           .doc("", "how the excess length is drawn"),
+           .doc("", "exponential, uniform: an excess length added to the range; replace_uniform: the range "
+                    "is replaced by a false one in [min_m, max_m) (MRPT's simulator)"),
        F::value("mean_m", &OutlierConfig::mean_m, positive()).doc("m", "exponential: mean excess"),
-       F::value("min_m", &OutlierConfig::min_m, nonNegative()).doc("m", "uniform: least excess"),
-       F::value("max_m", &OutlierConfig::max_m, nonNegative()).doc("m", "uniform: largest excess, >= min_m")},
+       F::value("min_m", &OutlierConfig::min_m, nonNegative()).doc("m", "uniform: least excess; replace_uniform: least false range"),
+       F::value("max_m", &OutlierConfig::max_m, nonNegative())
+           .doc("m", "uniform: largest excess; replace_uniform: largest false range; >= min_m")},
       [](const Reader& reader, const Cursor& at, OutlierConfig& outlier) {
         if (outlier.max_m >= outlier.min_m) return;
         reader.fail(at.at("max_m"), "must be >= min_m = " + detail::showValue(outlier.min_m) + ", got " +
@@ -720,6 +723,8 @@ const Section<RbpfConfig>& rbpfSection() {
       F::value("outlier_range_m", &R::outlier_range_m, positive()).doc("m", "outliers are uniform on [0, this]"),
       F::value("reinit_after_outliers", &R::reinit_after_outliers, detail::atLeast(0))
           .doc("", "new ring after N outliers; 0: never"),
+      F::value("reinit_gaussian_after_outliers", &R::reinit_gaussian_after_outliers, detail::atLeast(0))
+          .doc("", "a Gaussian beacon: new ring after N outliers; 0: never"),
       // Beyond the machine's cores more threads only add scheduling; 100000 kept a 1 s run from
       // finishing within a minute.
       F::value("threads", &R::threads, detail::atLeastAtMost(0, 1024))

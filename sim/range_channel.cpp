@@ -107,6 +107,7 @@ bool RangeChannel::measure(const Link& link, const Obstruction& obstruction, Ran
     outlier = u_event < model_.outlier.probability;
     if (outlier) {
       const OutlierConfig& o = model_.outlier;
+      // For kReplaceUniform `excess` is the false range itself (applied below, after the rest).
       excess = o.distribution == ExcessDistribution::kExponential ? -o.mean_m * std::log1p(-u_length)
                                                                   : o.min_m + (o.max_m - o.min_m) * u_length;
     }
@@ -119,7 +120,13 @@ bool RangeChannel::measure(const Link& link, const Obstruction& obstruction, Ran
   const double sigma = model_.sigma_per_m == 0.0 ? model_.sigma_m : model_.sigma_m + model_.sigma_per_m * d;
   r += sigma * noise;
   if (nlos_applies) r += nlos;
-  if (outlier) r += excess;
+  if (outlier) {
+    if (model_.outlier.distribution == ExcessDistribution::kReplaceUniform) {
+      r = excess;
+    } else {
+      r += excess;
+    }
+  }
   r = std::max(0.0, r);
 
   RangeMeasurement m;

@@ -135,17 +135,22 @@ enum class Polling : std::uint8_t {
   kRoundRobin,  ///< one beacon per slot, in beacon-list order (as two-way-ranging tags poll)
 };
 
-/// Distribution of the extra path length of an outlier.
-enum class ExcessDistribution : std::uint8_t { kExponential, kUniform };
+/// Distribution of the extra path length of an outlier, or of the false range that replaces it.
+enum class ExcessDistribution : std::uint8_t {
+  kExponential,     ///< the range reads long by an Exp(mean_m) excess
+  kUniform,         ///< the range reads long by a U[min_m, max_m) excess
+  kReplaceUniform,  ///< the range is U[min_m, max_m) whatever the truth (MRPT's simulator: 5 % in [0, 2) m)
+};
 
 /// Outliers as a mixture: with `probability` a range reads long by an excess length drawn from
-/// the distribution (multipath reflections for UWB, late echoes for sonar).
+/// the distribution (multipath reflections for UWB, late echoes for sonar), or, with
+/// kReplaceUniform, is replaced by a false range (short ones too, unlike any reflection).
 struct OutlierConfig {
   double probability = 0.0;  ///< per range; 0 disables
   ExcessDistribution distribution = ExcessDistribution::kExponential;
   double mean_m = 1.0;       ///< [m] exponential: mean excess
-  double min_m = 0.0;        ///< [m] uniform: lower bound
-  double max_m = 2.0;        ///< [m] uniform: upper bound, >= min_m
+  double min_m = 0.0;        ///< [m] uniform, replace_uniform: lower bound
+  double max_m = 2.0;        ///< [m] uniform, replace_uniform: upper bound, >= min_m
 };
 
 /// Range-dependent dropouts: a link of true length d gives no range with probability

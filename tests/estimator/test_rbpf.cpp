@@ -402,6 +402,40 @@ TEST(RbpfSlamRun, MapsUnknownBeaconsOnACircle) {
   }
 }
 
+TEST(RbpfSlamRun, AGaussianStartedByAFalseShortRangeReentersAsARing) {
+  // The first range to the beacon is a false 0.05 m (MRPT's simulator draws such outliers from
+  // U[0, 2) m): its ring is so small that it is a Gaussian at once, at the robot, 5 m from the
+  // beacon. Every later range then looks like an outlier to it and leaves it where it is, unless
+  // it re-enters as a ring after rbpf.reinit_gaussian_after_outliers such ranges. Expected: with
+  // the default (6) the beacon ends within 4σ = 0.2 m of the truth; with 0 it stays metres off.
+  const std::vector<Vec2> beacons{Vec2(4, 4)};
+  std::vector<Pose2> truth;
+  std::vector<Frame> frames = circleFrames(beacons, 120, 0.05, 3, &truth);
+  ASSERT_EQ(frames[1].ranges.size(), 1u);
+  frames[1].ranges[0].range_m = 0.05;
+  for (const BeaconRepresentation representation : {BeaconRepresentation::kSamples, BeaconRepresentation::kMixture}) {
+    for (const int reinit : {6, 0}) {
+      EkfConfig shared;
+      shared.range_sigma_m = 0.05;
+      RbpfConfig cfg;
+      cfg.particles = 50;
+      cfg.representation = representation;
+      cfg.reinit_gaussian_after_outliers = reinit;
+      RbpfSlam pf(shared, cfg);
+      pf.reset(initAt(truth.front()));
+      for (const Frame& f : frames) pf.process(f);
+      const Estimate e = pf.estimate();
+      ASSERT_EQ(e.beacons.size(), 1u);
+      const double error = (e.beacons[0].mean - beacons[0]).norm();
+      if (reinit > 0) {
+        EXPECT_LT(error, 0.2) << static_cast<int>(representation);
+      } else {
+        EXPECT_GT(error, 1.0) << static_cast<int>(representation);
+      }
+    }
+  }
+}
+
 TEST(RbpfSlamRun, IgnoresBeaconToBeaconAndForeignRanges) {
   // Expected: a beacon-to-beacon range and a range sent by another radio are ignored, not mapped.
   EkfConfig shared;

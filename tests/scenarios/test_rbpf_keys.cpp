@@ -42,7 +42,8 @@ const RbpfNumber kRbpfNumbers[] = {
     ROLAB_RBPF_NUMBER(negligible_weight, 0.001), ROLAB_RBPF_NUMBER(gaussian_std_m, 0.25),
     ROLAB_RBPF_NUMBER(merge_mahalanobis, 0.7),  ROLAB_RBPF_NUMBER(ess_threshold, 0.4),
     ROLAB_RBPF_NUMBER(outlier_weight, 0.1),     ROLAB_RBPF_NUMBER(outlier_range_m, 60),
-    ROLAB_RBPF_NUMBER(reinit_after_outliers, 0), ROLAB_RBPF_NUMBER(threads, 2),
+    ROLAB_RBPF_NUMBER(reinit_after_outliers, 0), ROLAB_RBPF_NUMBER(reinit_gaussian_after_outliers, 9),
+    ROLAB_RBPF_NUMBER(threads, 2),
     ROLAB_RBPF_NUMBER(snapshot_particles, 30),  ROLAB_RBPF_NUMBER(snapshot_samples, 40)};
 #undef ROLAB_RBPF_NUMBER
 

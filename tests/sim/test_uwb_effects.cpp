@@ -185,6 +185,31 @@ TEST(UwbMultipath, UniformExcessMixture) {
   EXPECT_TRUE(varianceWithin4Sigma(m, 1.0 / 12.0, -1.2));
 }
 
+// MRPT's simulator's outliers: the range is replaced by a U[0, 2) draw, short of the true 10 m.
+TEST(UwbMultipath, ReplacedRangesAreUniformWhateverTheTruth) {
+  SimConfig c = standingConfig();
+  c.uwb = {true, 10.0, 0.1, 100.0};
+  c.uwb.multipath = {0.05, ExcessDistribution::kReplaceUniform, 1.0, 0.0, 2.0};
+  c.duration_s = 300.0;  // 12000 ranges
+  SimulatedSource source(c, 33);
+  const auto ranges = allRanges(drain(source));
+  std::vector<double> replaced;
+  for (std::size_t i = 0; i < ranges.size(); ++i) {
+    if (source.rangeTruth()[i].outlier) {
+      replaced.push_back(ranges[i].range_m);
+      EXPECT_GE(ranges[i].range_m, 0.0);
+      EXPECT_LT(ranges[i].range_m, 2.0);
+    } else {
+      EXPECT_NEAR(ranges[i].range_m, 10.0, 8 * 0.1);  // 8σ: about 1e-15 per range
+    }
+  }
+  EXPECT_TRUE(countWithin4Sigma(replaced.size(), ranges.size(), 0.05));
+  const auto m = moments(replaced);
+  // U[0, 2): mean 1, variance 1/3, excess kurtosis −1.2.
+  EXPECT_TRUE(meanWithin4Sigma(m, 1.0, std::sqrt(1.0 / 3.0)));
+  EXPECT_TRUE(varianceWithin4Sigma(m, 1.0 / 3.0, -1.2));
+}
+
 TEST(UwbMultipath, OutliersLeaveTheNoiseStreamAlone) {
   SimConfig c = standingConfig();
   c.uwb = {true, 10.0, 0.1, 100.0};
