@@ -109,6 +109,10 @@ struct RbpfConfig {
   /// Larger than reinit_after_outliers: a Gaussian has earned its place (with 5 % outliers, six
   /// in a row happen once in 6·10⁷ ranges).
   int reinit_gaussian_after_outliers = 6;
+  /// Add the map's frame uncertainty, which resampling removes from the particle spread, to the
+  /// reported beacon and pose covariances (estimator/rbpf_slam.h, "Frame uncertainty"); means and
+  /// particles are unchanged.
+  bool frame_uncertainty = true;
   int threads = 0;                    ///< worker threads; 0: one per core. Results do not depend on it
   int snapshot_particles = 200;       ///< at most this many particles in a belief snapshot
   int snapshot_samples = 400;         ///< at most this many samples (and modes) per beacon in a snapshot

@@ -5,6 +5,7 @@
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <mutex>
 #include <optional>
@@ -104,6 +105,8 @@ void RbpfSlam::reset(const EstimatorInit& init) {
   weights_.assign(n, 1.0 / static_cast<double>(n));
   last_ess_ = static_cast<double>(n);
   resample_count_ = 0;
+  frame_records_.clear();
+  frame_max_.reset();
   latest_.clear();
   computeEstimate(true);
 }
@@ -341,6 +344,31 @@ void RbpfSlam::resample() {
   ++resample_count_;
 }
 
+Mat2 RbpfSlam::frameShare(BeaconId id, const Vec2& mean, const Mat2& cov, const Mat2& between, const Mat3& pose_cov,
+                          const Vec2& robot) {
+  auto it = frame_records_.find(id);
+  if (it == frame_records_.end()) {
+    // Compact: the same test that turns one particle's belief Gaussian, on the mixture.
+    const Eigen::SelfAdjointEigenSolver<Mat2> eig(cov);
+    if (!(eig.eigenvalues().maxCoeff() < config_.gaussian_std_m * config_.gaussian_std_m)) return Mat2::Zero();
+    if (!frame_max_ || pose_cov.block<2, 2>(0, 0).trace() > frame_max_->pose_cov.block<2, 2>(0, 0).trace()) {
+      frame_max_ = FrameRecord{pose_cov, robot};
+    }
+    it = frame_records_.emplace(id, *frame_max_).first;
+  }
+  // The map turned by the recorded heading error about the recorded robot position, and shifted
+  // by its position error: F = J Σ Jᵀ, J = [I, ∂(R(δθ)(m − a))/∂δθ].
+  const FrameRecord& r = it->second;
+  const Vec2 d = mean - r.anchor;
+  Eigen::Matrix<double, 2, 3> J;
+  J << 1.0, 0.0, -d.y(), 0.0, 1.0, d.x();
+  const Mat2 F = J * r.pose_cov * J.transpose();
+  // Only what the particles' spread of this beacon does not already hold: B + (F − B)⁺ in place of B.
+  const Eigen::SelfAdjointEigenSolver<Mat2> excess(F - between);
+  const Vec2 positive = excess.eigenvalues().cwiseMax(0.0);
+  return excess.eigenvectors() * positive.asDiagonal() * excess.eigenvectors().transpose();
+}
+
 void RbpfSlam::computeEstimate(bool beacons_changed) {
   Estimate e;
   e.time_s = time_s_;
@@ -393,15 +421,29 @@ void RbpfSlam::computeEstimate(bool beacons_changed) {
       if (!(w_sum > 0.0)) continue;
       mean /= w_sum;
       Mat2 cov = Mat2::Zero();
+      Mat2 between = Mat2::Zero();
       for (std::size_t i = 0; i < particles_.size(); ++i) {
         if (beliefs[i] == nullptr) continue;
         const Vec2 d = beliefs[i]->mean() - mean;
         cov += weights_[i] * (beliefs[i]->cov() + d * d.transpose());
+        between += weights_[i] * d * d.transpose();
       }
-      beacon_estimates_.push_back({ids[j], mean, cov / w_sum});
+      between /= w_sum;
+      cov /= w_sum;
+      if (config_.frame_uncertainty) cov += frameShare(ids[j], mean, cov, between, P, e.pose.translation());
+      beacon_estimates_.push_back({ids[j], mean, cov});
     }
   }
   e.beacons = beacon_estimates_;
+  if (config_.frame_uncertainty && frame_max_) {
+    // The pose spread is the robot's error relative to the particles' (by now common) map; the
+    // map's frame error adds to it.
+    Mat3 J = Mat3::Identity();
+    const Vec2 d = e.pose.translation() - frame_max_->anchor;
+    J(0, 2) = -d.y();
+    J(1, 2) = d.x();
+    e.pose_cov += J * frame_max_->pose_cov * J.transpose();
+  }
   estimate_ = std::move(e);
 }
 

@@ -41,8 +41,28 @@
 ///
 /// Estimates: the pose is the weighted particle mean (circular mean for θ) with the weighted
 /// covariance; each beacon is the particle mixture of its beliefs,
-///   mean = Σ w_i m_i,   cov = Σ w_i (P_i + (m_i − mean)(m_i − mean)ᵀ),
-/// which is what beacon NEES is computed from.
+///   mean = Σ w_i m_i,   cov = W + B,   W = Σ w_i P_i,   B = Σ w_i (m_i − mean)(m_i − mean)ᵀ,
+/// plus, with rbpf.frame_uncertainty, the map's frame uncertainty (below); beacon and pose NEES
+/// are computed from these covariances.
+///
+/// Frame uncertainty (RbpfConfig::frame_uncertainty, default on; it changes covariances only,
+/// never a mean or a particle). A rigid shift and turn of the whole map and path changes no range,
+/// so only odometry pins the map to the world, and the error it leaves (the robot's dead-reckoning
+/// error while the first beacons were being mapped) is common to every beacon. At first the
+/// particles hold it in their spread; resampling then descends them all from one early path, and
+/// the spread left describes the map relative to itself (on the Blanco replica the beacon ANEES was
+/// 4.69 against [1.78, 2.23] while, after the best rigid fit of each map, it was 1.80 as expected).
+/// So the filter keeps what the spread showed when it still could: at the step a beacon's mixture
+/// first becomes compact (its largest std below gaussian_std_m), the particles' pose covariance Σ
+/// and mean position a, keeping the largest so far (by the trace of Σ's position block) as the
+/// map's Σ* and a* (a beacon mapped later inherits the frame of the map it is mapped against). A
+/// beacon's covariance becomes W + B + (F − B)⁺ with F = J Σ* Jᵀ, J = [I, R'(m − a*)] (the map
+/// shifted by the position error and turned by the heading error about a*) and (·)⁺ the positive
+/// part: what B still holds of the frame is not counted twice. The pose covariance becomes
+/// P + J_p Σ* J_pᵀ (J_p the same rigid motion acting on the pose): the pose spread is relative to
+/// the particles' common map, so the map's frame error adds to it. Measured (README, "The Blanco
+/// RBPF"): Blanco replica beacon ANEES 4.69 / 3.30 → 2.28 / 2.12 (mc / sog); benign_loc mc pose
+/// 5.55 → 3.03 and beacons 2.89 → 1.95, both inside their bounds.
 ///
 /// Randomness: particle slot i draws its motion only from RngStreams(seed).stream("rbpf.particle",
 /// i), resampling only from stream("rbpf.resample") (outside the parallel loop), and the ring shape
@@ -53,6 +73,7 @@
 /// k, results do not depend on RbpfConfig::threads. Maps are shared after resampling and copied
 /// per beacon on write (estimator/beacon_map.h).
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -133,6 +154,18 @@ class RbpfSlam final : public Estimator {
   Estimate estimate_;
   std::vector<BeaconEstimate> beacon_estimates_;  // the latest beacon mixtures
   std::vector<RangeMeasurement> latest_;
+  // The map's frame uncertainty (see "Frame uncertainty" above): the particles' pose covariance
+  // and mean position at a step where a beacon's mixture became compact.
+  struct FrameRecord {
+    Mat3 pose_cov = Mat3::Zero();
+    Vec2 anchor = Vec2::Zero();
+  };
+  std::map<BeaconId, FrameRecord> frame_records_;  // per beacon: the largest record up to its own
+  std::optional<FrameRecord> frame_max_;             // the largest record so far (by position trace)
+  /// The covariance to add to a beacon's mixture covariance `cov` (its between-particle part
+  /// `between`), recording the beacon's frame record when it first becomes compact.
+  Mat2 frameShare(BeaconId id, const Vec2& mean, const Mat2& cov, const Mat2& between, const Mat3& pose_cov,
+                  const Vec2& robot);
 };
 
 }  // namespace rolab

@@ -735,6 +735,8 @@ const Section<RbpfConfig>& rbpfSection() {
           .doc("", "most samples per beacon in a snapshot"),
       F::value("deep_copy_maps", &R::deep_copy_maps)
           .doc("", "copy maps at resampling (more memory)"),
+      F::value("frame_uncertainty", &R::frame_uncertainty)
+          .doc("", "add the map's frame error that resampling hides to the covariances"),
   });
   return section;
 }

@@ -2,6 +2,8 @@
 // the proposals, and a small SLAM run.
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
+
 #include <cmath>
 #include <map>
 #include <set>
@@ -434,6 +436,44 @@ TEST(RbpfSlamRun, AGaussianStartedByAFalseShortRangeReentersAsARing) {
       }
     }
   }
+}
+
+TEST(RbpfSlamRun, FrameUncertaintyWidensCovariancesAndMovesNoMean) {
+  // rbpf.frame_uncertainty adds the map's frame error to the reported covariances only. Expected,
+  // on the same frames with it on and off: the same means to the bit, every beacon and the pose
+  // covariance larger or equal (on − off positive semi-definite), and strictly larger somewhere.
+  const std::vector<Vec2> beacons{Vec2(4, 4), Vec2(-4, 3), Vec2(0, -5), Vec2(5, -2)};
+  std::vector<Pose2> truth;
+  const std::vector<Frame> frames = circleFrames(beacons, 120, 0.05, 5, &truth);
+  Estimate e[2];
+  for (const bool on : {false, true}) {
+    EkfConfig shared;
+    shared.range_sigma_m = 0.05;
+    RbpfConfig cfg;
+    cfg.particles = 50;
+    cfg.frame_uncertainty = on;
+    RbpfSlam pf(shared, cfg);
+    pf.reset(initAt(truth.front()));
+    for (const Frame& f : frames) pf.process(f);
+    e[on ? 1 : 0] = pf.estimate();
+  }
+  ASSERT_EQ(e[0].beacons.size(), 4u);
+  ASSERT_EQ(e[1].beacons.size(), 4u);
+  EXPECT_EQ(e[0].pose.x, e[1].pose.x);
+  EXPECT_EQ(e[0].pose.y, e[1].pose.y);
+  EXPECT_EQ(e[0].pose.theta, e[1].pose.theta);
+  const Eigen::SelfAdjointEigenSolver<Mat3> pose_gain(e[1].pose_cov - e[0].pose_cov);
+  EXPECT_GE(pose_gain.eigenvalues().minCoeff(), -1e-15);
+  EXPECT_GT(pose_gain.eigenvalues().maxCoeff(), 0.0);
+  double widened = 0.0;
+  for (std::size_t j = 0; j < 4; ++j) {
+    EXPECT_EQ(e[0].beacons[j].id, e[1].beacons[j].id);
+    EXPECT_EQ(e[0].beacons[j].mean, e[1].beacons[j].mean);
+    const Eigen::SelfAdjointEigenSolver<Mat2> gain(e[1].beacons[j].cov - e[0].beacons[j].cov);
+    EXPECT_GE(gain.eigenvalues().minCoeff(), -1e-15) << "beacon " << j;
+    widened = std::max(widened, gain.eigenvalues().maxCoeff());
+  }
+  EXPECT_GT(widened, 0.0);
 }
 
 TEST(RbpfSlamRun, IgnoresBeaconToBeaconAndForeignRanges) {

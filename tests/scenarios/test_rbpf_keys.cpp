@@ -153,6 +153,13 @@ TEST(RbpfKeys, DeepCopyMaps) {
   EXPECT_TRUE(loadScenarioString(kRbpf, "t.yaml", {"rbpf.deep_copy_maps=true"}).estimators[0].rbpf.deep_copy_maps);
 }
 
+TEST(RbpfKeys, FrameUncertainty) {
+  // On by default; off from the file and by --set.
+  EXPECT_TRUE(loadScenarioString(kRbpf, "t.yaml").estimators[0].rbpf.frame_uncertainty);
+  EXPECT_FALSE(loadScenarioString(kRbpf + "    rbpf:\n      frame_uncertainty: false\n", "t.yaml").estimators[0].rbpf.frame_uncertainty);
+  EXPECT_FALSE(loadScenarioString(kRbpf, "t.yaml", {"rbpf.frame_uncertainty=false"}).estimators[0].rbpf.frame_uncertainty);
+}
+
 // The online-bias scope (slam.range_calibration_per): default, values, --set, dump round trip,
 // and a misspelt value rejected with its position.
 TEST(SlamKeys, RangeCalibrationScope) {

@@ -211,6 +211,28 @@ TEST(Study, TheDefaultScenarioAndEkfSlamPosesAreConsistent) {
   EXPECT_GT(std::stod(slam["overconfident"]["anees_beacon_mean"]), std::stod(slam["overconfident"]["anees_beacon_upper"]));
 }
 
+// The particle filter (Monte-Carlo rings) on the noise-matched benign_loc scenario: pose and
+// beacon ANEES inside their 95 % bounds with the simulator's noise (rbpf.frame_uncertainty on:
+// without it the pose ANEES was 5.55 against [2.02, 4.16] and the beacons' 2.89 against
+// [1.59, 2.46]), and both above the bounds with every σ / 3.
+TEST(Study, TheParticleFilterIsConsistentWhereItsNoiseIsMatched) {
+  ScratchDir tmp;
+  const Result s = rolab("study " + kStudies + "/consistency/rbpf_mc.yaml --out " + (tmp.path() / "s").string() +
+                         " --jobs 2 --no-plots --quiet");
+  ASSERT_EQ(s.status, 0) << s.err;
+  auto rows = summaryCsv(tmp.path() / "s");
+  ASSERT_EQ(rows.count("nominal"), 1u);
+  ASSERT_EQ(rows.count("overconfident"), 1u);
+  auto& n = rows["nominal"];
+  EXPECT_GT(std::stod(n["anees_pose_mean"]), std::stod(n["anees_pose_lower"]));
+  EXPECT_LT(std::stod(n["anees_pose_mean"]), std::stod(n["anees_pose_upper"]));
+  EXPECT_GT(std::stod(n["anees_beacon_mean"]), std::stod(n["anees_beacon_lower"]));
+  EXPECT_LT(std::stod(n["anees_beacon_mean"]), std::stod(n["anees_beacon_upper"]));
+  auto& o = rows["overconfident"];
+  EXPECT_GT(std::stod(o["anees_pose_mean"]), std::stod(o["anees_pose_upper"]));
+  EXPECT_GT(std::stod(o["anees_beacon_mean"]), std::stod(o["anees_beacon_upper"]));
+}
+
 TEST(Study, ConsistentFilterPassesAndOverconfidentFilterFails) {
   ScratchDir tmp;
   const fs::path out = tmp.path() / "study";
