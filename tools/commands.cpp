@@ -271,7 +271,7 @@ eval::Json simulateToRunDir(const Scenario& scn, StagedDir& dir, bool quiet, con
   if (!configs.empty()) meta["config"] = writeConfigCopies(configs, dir.staging);
   // The simulation is over once the estimates are written: the dataset folder and the plots are
   // written while the drawing thread finishes the video.
-  opt.while_drawing = [&](const PipelineResult&) {
+  opt.while_drawing = [&] {
     for (const auto& t : sim.truthHistory()) source.recorder().addTruth(t.time_s, t.pose);
     source.recorder().setBeacons(sim.trueBeacons());
     hw::writePlazaFolder(source.recorder().dataset(), dir.staging / "dataset");
@@ -491,7 +491,7 @@ int replayCommand(const std::vector<std::string>& argv) {
     meta["format"] = ds.format;
     meta["reordered_ranges"] = static_cast<long>(source.reorderedRanges());
     // The plots are drawn while the drawing thread finishes the video.
-    if (plots) opt.while_drawing = [&](const PipelineResult&) { runPlotScript(kPlotRun, dir->staging, "replay"); };
+    if (plots) opt.while_drawing = [&] { runPlotScript(kPlotRun, dir->staging, "replay"); };
     const PipelineResult res = runPipeline(source, std::move(runs), truth, opt, meta);
     {
       // The dataset doctor's report of what was replayed, for report.html only (a few ms on Plaza1).

@@ -586,7 +586,7 @@ PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> 
   writeFileAtomic(options.run_dir / "metrics.json", metrics.dump());
   result.metrics = std::move(metrics);
   result.runs = std::move(runs);
-  if (options.while_drawing) options.while_drawing(result);
+  if (options.while_drawing) options.while_drawing();
   sink.finishVideo();
   if (interrupted()) throw std::runtime_error("interrupted by a signal; nothing was written");
   return result;

@@ -63,8 +63,6 @@ struct TruthChannel {
   std::string tum_note;
 };
 
-struct PipelineResult;
-
 struct PipelineOptions {
   std::filesystem::path run_dir;  ///< where outputs go (the staging folder; renamed by the caller)
   OutputConfig output;
@@ -76,7 +74,7 @@ struct PipelineOptions {
   /// Called once the estimates, truth.tum and metrics.json are written, while the drawing thread
   /// may still be drawing the last frames (the caller writes plots here, in parallel with them).
   /// The video is complete when runPipeline returns; if this throws, the drawing is abandoned.
-  std::function<void(const PipelineResult&)> while_drawing;
+  std::function<void()> while_drawing;
 };
 
 struct EstimatorRun {
