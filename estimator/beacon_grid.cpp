@@ -28,28 +28,29 @@ void BeaconGrid::addRange(const Vec2& robot_xy, double range_m, double sigma_m) 
     }
   }
   ++ranges_;
-  positions_.push_back(robot_xy);
+  min_sigma_m_ = rings_.empty() ? sigma_m : std::min(min_sigma_m_, sigma_m);
+  rings_.push_back({robot_xy, range_m, inv2s2});
 }
 
 double BeaconGrid::baseline_m() const {
   double best = 0.0;
   // Robot positions come along a path; comparing each with the first and the last few is enough
   // to see whether the robot has moved, at O(n) cost.
-  for (const auto& p : positions_) {
-    best = std::max(best, (p - positions_.front()).norm());
-    best = std::max(best, (p - positions_.back()).norm());
+  for (const auto& ring : rings_) {
+    best = std::max(best, (ring.robot_xy - rings_.front().robot_xy).norm());
+    best = std::max(best, (ring.robot_xy - rings_.back().robot_xy).norm());
   }
   return best;
 }
 
 double BeaconGrid::spread_m() const {
-  if (positions_.size() < 2) return 0.0;
+  if (rings_.size() < 2) return 0.0;
   Vec2 mean = Vec2::Zero();
-  for (const auto& p : positions_) mean += p;
-  mean /= static_cast<double>(positions_.size());
+  for (const auto& ring : rings_) mean += ring.robot_xy;
+  mean /= static_cast<double>(rings_.size());
   Mat2 C = Mat2::Zero();
-  for (const auto& p : positions_) C += (p - mean) * (p - mean).transpose();
-  C /= static_cast<double>(positions_.size());
+  for (const auto& ring : rings_) C += (ring.robot_xy - mean) * (ring.robot_xy - mean).transpose();
+  C /= static_cast<double>(rings_.size());
   // Smaller eigenvalue of the 2×2 scatter, in closed form.
   const double tr = C.trace(), det = C(0, 0) * C(1, 1) - C(0, 1) * C(1, 0);
   const double lmin = 0.5 * tr - std::sqrt(std::max(0.0, 0.25 * tr * tr - det));
@@ -69,33 +70,66 @@ std::optional<Gaussian2> BeaconGrid::dominantPeak() const {
   const Vec2 peak = cellCenter(static_cast<int>(best % nx_), static_cast<int>(best / nx_));
   const double sep2 = config_.init_separation_m * config_.init_separation_m;
   double rival = -std::numeric_limits<double>::infinity();
+  for (int iy = 0; iy < ny_; ++iy)
+    for (int ix = 0; ix < nx_; ++ix)
+      if ((cellCenter(ix, iy) - peak).squaredNorm() > sep2) rival = std::max(rival, logl_[static_cast<std::size_t>(iy) * nx_ + ix]);
+  if (lmax - rival < std::log(config_.init_peak_ratio)) return std::nullopt;
+  // The peak's region: the cells within init_separation_m of the best one that hold any of its
+  // mass (1e-9 of the best cell's likelihood), padded by two cells on each side: with rings
+  // narrower than a cell the best cell centre can be a cell away from the posterior's mode.
+  const double floor = lmax + std::log(1e-9);
+  Vec2 lo = peak, hi = peak;
+  for (int iy = 0; iy < ny_; ++iy)
+    for (int ix = 0; ix < nx_; ++ix) {
+      const Vec2 c = cellCenter(ix, iy);
+      if ((c - peak).squaredNorm() > sep2 || logl_[static_cast<std::size_t>(iy) * nx_ + ix] < floor) continue;
+      lo = lo.cwiseMin(c);
+      hi = hi.cwiseMax(c);
+    }
+  lo -= Vec2::Constant(2.0 * res_);
+  hi += Vec2::Constant(2.0 * res_);
+  // The moments on the cells alone were biased by the lattice wherever a ring is narrower than a
+  // cell: with σ 0.1 m on 0.25 m cells a simulated beacon's error was 1.4 times its stated σ
+  // (ANEES 4.6 for 2 DOF). They are taken again on a lattice of a quarter of the narrowest
+  // ring's σ (at most 256 points across the region, and never coarser than the grid), from the
+  // kept rings with the same capped log-likelihood: one pass, when the beacon enters.
+  const double extent = (hi - lo).maxCoeff();
+  const double fine = std::min(res_, std::max(0.25 * min_sigma_m_, extent / 256.0));
+  const int fx = std::max(1, static_cast<int>(std::ceil((hi.x() - lo.x()) / fine)));
+  const int fy = std::max(1, static_cast<int>(std::ceil((hi.y() - lo.y()) / fine)));
+  const double cap = config_.grid_outlier_nats;
+  std::vector<double> fl(static_cast<std::size_t>(fx) * fy, 0.0);
+  double fmax = -std::numeric_limits<double>::infinity();
+  for (int iy = 0; iy < fy; ++iy)
+    for (int ix = 0; ix < fx; ++ix) {
+      const Vec2 c = lo + fine * Vec2(ix + 0.5, iy + 0.5);
+      double l = 0.0;
+      for (const auto& ring : rings_) {
+        const double e = (c - ring.robot_xy).norm() - ring.range_m;
+        l -= std::min(e * e * ring.inv2s2, cap);
+      }
+      fl[static_cast<std::size_t>(iy) * fx + ix] = l;
+      fmax = std::max(fmax, l);
+    }
   double w_sum = 0.0;
   Vec2 mean = Vec2::Zero();
-  for (int iy = 0; iy < ny_; ++iy)
-    for (int ix = 0; ix < nx_; ++ix) {
-      const double l = logl_[static_cast<std::size_t>(iy) * nx_ + ix];
-      const Vec2 c = cellCenter(ix, iy);
-      if ((c - peak).squaredNorm() > sep2) {
-        rival = std::max(rival, l);
-      } else {
-        const double w = std::exp(l - lmax);
-        w_sum += w;
-        mean += w * c;
-      }
-    }
-  if (lmax - rival < std::log(config_.init_peak_ratio)) return std::nullopt;
-  mean /= w_sum;
-  Mat2 cov = Mat2::Zero();
-  for (int iy = 0; iy < ny_; ++iy)
-    for (int ix = 0; ix < nx_; ++ix) {
-      const Vec2 c = cellCenter(ix, iy);
+  Mat2 second = Mat2::Zero();
+  for (int iy = 0; iy < fy; ++iy)
+    for (int ix = 0; ix < fx; ++ix) {
+      const Vec2 c = lo + fine * Vec2(ix + 0.5, iy + 0.5);
       if ((c - peak).squaredNorm() > sep2) continue;
-      const Vec2 d = c - mean;
-      cov += std::exp(logl_[static_cast<std::size_t>(iy) * nx_ + ix] - lmax) * d * d.transpose();
+      const double w = std::exp(fl[static_cast<std::size_t>(iy) * fx + ix] - fmax);
+      const Vec2 d = c - peak;  // about the peak, so the moments keep their digits far from the origin
+      w_sum += w;
+      mean += w * d;
+      second += w * d * d.transpose();
     }
-  cov /= w_sum;
-  // A peak narrower than a cell still has a cell's worth of uncertainty (uniform within the cell).
-  cov += Mat2::Identity() * (res_ * res_ / 12.0);
+  mean /= w_sum;
+  Mat2 cov = second / w_sum - mean * mean.transpose();
+  mean += peak;
+  cov = 0.5 * (cov + cov.transpose());
+  // A peak narrower than a lattice cell still has a cell's worth of uncertainty (uniform within it).
+  cov += Mat2::Identity() * (fine * fine / 12.0);
   return Gaussian2{mean, cov, 1.0};
 }
 

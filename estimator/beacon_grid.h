@@ -22,7 +22,11 @@ class BeaconGrid {
   /// position uncertainty.
   void addRange(const Vec2& robot_xy, double range_m, double sigma_m);
 
-  /// The beacon's Gaussian when the grid has one dominant peak (SlamOptions), else nullopt.
+  /// The beacon's Gaussian when the grid has one dominant peak (SlamOptions), else nullopt. The
+  /// peak is found on the grid's cells; its mean and covariance are the posterior's moments on a
+  /// finer lattice (a quarter of the narrowest ring's σ, at most the grid's resolution) over the
+  /// cells that hold the peak's mass, so a ring narrower than a cell does not snap the beacon to
+  /// a cell centre.
   std::optional<Gaussian2> dominantPeak() const;
 
   int ranges() const { return ranges_; }
@@ -31,6 +35,15 @@ class BeaconGrid {
   double spread_m() const;
   /// Cell centres and their normalized posterior weights above 1e-6 of the peak (for drawing).
   std::vector<WeightedPoint> samples(std::size_t max_points) const;
+
+  /// One range the grid holds: where it was taken, the corrected range, 1 / (2 σ²).
+  struct Ring {
+    Vec2 robot_xy;
+    double range_m;
+    double inv2s2;
+  };
+  const std::vector<Ring>& rings() const { return rings_; }
+  double outlierNats() const { return config_.grid_outlier_nats; }
 
   int nx() const { return nx_; }
   int ny() const { return ny_; }
@@ -43,7 +56,8 @@ class BeaconGrid {
   int nx_, ny_;
   std::vector<double> logl_;  // row-major (iy * nx + ix)
   int ranges_ = 0;
-  std::vector<Vec2> positions_;  // where ranges were taken, for the baseline test
+  std::vector<Ring> rings_;  // every range added: the baseline test, the fine moments of dominantPeak()
+  double min_sigma_m_ = 0.0;  // the narrowest ring so far
 };
 
 }  // namespace rolab

@@ -2,6 +2,9 @@
 
 #include <cmath>
 
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+
 #include "estimator/range_model.h"
 #include "estimator/replay.h"
 
@@ -42,6 +45,54 @@ void EkfSlam::addBeacon(BeaconId id, const Gaussian2& g) {
   state_.order.push_back(id);
 }
 
+void EkfSlam::correlateWithPath(const PendingBeacon& pending, const Vec2& b) {
+  MatX& P = state_.P;
+  const int n = static_cast<int>(state_.x.size()) - 2;  // the beacon just added
+  // The beacon's error is a linear function of the errors of what its grid was built from, plus
+  // the grid's own: e_b = L e_x + (independent part). L has two parts.
+  MatX L = MatX::Zero(2, n);
+  // The path: its error averaged over the grid's ranges, ē; the robot's now is ē plus what the
+  // odometry added since, so Cov(ē, robot now) = P̄ and ē's regression on the state is
+  // P̄ P_pp⁻¹ on the robot position. When ranges to other beacons have shrunk P_pp below P̄ since,
+  // that regression would claim more than P̄ allows (a joint that is not positive semi-definite;
+  // ekf-slam-b2b diverged to 14 m on djugash_replica): M is scaled down until M P_pp⁻¹ Mᵀ ≤ P̄.
+  const Mat2 path_cov = pending.robot_cov_sum / pending.grid->ranges();
+  const Mat2 P_pp = P.block<2, 2>(0, 0);
+  const double lambda = Eigen::GeneralizedSelfAdjointEigenSolver<Mat2>(path_cov, P_pp).eigenvalues().maxCoeff();
+  const Mat2 M = path_cov / std::sqrt(std::max(1.0, lambda));
+  const Mat2 K = M * P_pp.inverse();
+  L.leftCols<2>() = K;
+  // The calibration: the grid's rings were drawn with the current range scale and offset, so a
+  // scale error e_s moves every ring by z·e_s and the peak by ∂b/∂c·z·e_s, linearized at the peak
+  // (weighted least squares over the rings the cap did not cut). Without this a beacon entered
+  // certain of a position that holds only for today's scale, and the scale state could no longer
+  // learn (EkfSlam.EstimatesAGlobalRangeScale: 0.971 for 0.952, 4σ = 0.005).
+  const auto& rings = pending.grid->rings();
+  const double cap = pending.grid->outlierNats();
+  Mat2 N = Mat2::Zero();
+  std::vector<Vec2> wu(rings.size(), Vec2::Zero());
+  for (std::size_t i = 0; i < rings.size(); ++i) {
+    const Vec2 d = b - rings[i].robot_xy;
+    const double dist = d.norm();
+    const double e = dist - rings[i].range_m;
+    if (dist < 1e-9 || e * e * rings[i].inv2s2 >= cap) continue;
+    const Vec2 u = d / dist;
+    wu[i] = 2.0 * rings[i].inv2s2 * u;
+    N += wu[i] * u.transpose();
+  }
+  if (std::abs(N.determinant()) > 1e-12 * N.squaredNorm()) {
+    const Mat2 N_inv = N.inverse();
+    for (std::size_t i = 0; i < rings.size() && i < pending.calibration.size(); ++i)
+      for (const auto& entry : pending.calibration[i])
+        if (entry.index < n) L.col(entry.index) -= N_inv * wu[i] * entry.value;  // ∂c/∂x = −entry
+  }
+  const MatX cross = L * P.topLeftCorner(n, n);
+  const Mat2 own = path_cov - K * P_pp * K.transpose();  // the part of ē not seen in the state
+  P.block(n, 0, 2, n) = cross;
+  P.block(0, n, n, 2) = cross.transpose();
+  P.block<2, 2>(n, n) += own + cross * L.transpose();
+}
+
 void EkfSlam::robotRange(const RangeMeasurement& z, StepResult& result) {
   VecX& x = state_.x;
   MatX& P = state_.P;
@@ -50,17 +101,21 @@ void EkfSlam::robotRange(const RangeMeasurement& z, StepResult& result) {
   std::vector<SparseEntry> H;
   const double c = state_.bias.corrected(z, x, P, &H);
   if (bi < 0) {
-    // Not yet mapped: accumulate in its grid with the robot's position uncertainty folded in.
+    // Not yet mapped: accumulate in its grid with the robot's position uncertainty folded in
+    // (its variation between the ranges; the part common to all of them is P̄ below).
     const double s2 = state_.range_noise.variance() + 0.5 * (P(0, 0) + P(1, 1));
-    auto& grid = state_.pending[z.to];
-    if (!grid) {
-      grid = std::make_unique<BeaconGrid>(slam_, p, c, std::sqrt(s2));
+    auto& pending = state_.pending[z.to];
+    if (!pending.grid) {
+      pending.grid = std::make_unique<BeaconGrid>(slam_, p, c, std::sqrt(s2));
     } else {
-      grid->addRange(p, c, std::sqrt(s2));
+      pending.grid->addRange(p, c, std::sqrt(s2));
     }
+    pending.robot_cov_sum += P.block<2, 2>(0, 0);
+    pending.calibration.push_back(std::move(H));
     ++result.ranges_ignored;
-    if (auto g = grid->dominantPeak()) {
+    if (auto g = pending.grid->dominantPeak()) {
       addBeacon(z.to, *g);
+      if (slam_.init_path_correlation) correlateWithPath(pending, g->mean);
       state_.pending.erase(z.to);
     }
     return;
@@ -134,7 +189,7 @@ BeliefSnapshot EkfSlam::snapshot() const {
   s.estimate = estimate();
   s.latest_ranges = state_.latest;
   for (const auto& b : s.estimate.beacons) s.beacons.push_back({b.id, {}, {Gaussian2{b.mean, b.cov, 1.0}}});
-  for (const auto& [id, grid] : state_.pending) s.beacons.push_back({id, grid->samples(2000), {}});
+  for (const auto& [id, pending] : state_.pending) s.beacons.push_back({id, pending.grid->samples(2000), {}});
   return s;
 }
 

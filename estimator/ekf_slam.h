@@ -70,16 +70,29 @@ class EkfSlam final : public Estimator {
   void addBeaconPrior(BeaconId id, const Gaussian2& g);
 
  private:
+  /// A beacon not yet in the state: its grid, the robot position covariance summed over the
+  /// ranges the grid holds (the beacon's position inherits the error of the path it was seen
+  /// from), and per range the calibration states' entries of its corrected range (−∂c/∂x, as
+  /// SensorBias::corrected gives them; its error inherits theirs too).
+  struct PendingBeacon {
+    std::unique_ptr<BeaconGrid> grid;
+    Mat2 robot_cov_sum = Mat2::Zero();
+    std::vector<std::vector<SparseEntry>> calibration;
+  };
   /// The filter's state and the map it grows: all a second pass hands over.
   struct SlamState : EkfState {
     std::map<BeaconId, int> beacons;  // id -> index of x in the state
     std::vector<BeaconId> order;      // initialization order
-    std::map<BeaconId, std::unique_ptr<BeaconGrid>> pending;
+    std::map<BeaconId, PendingBeacon> pending;
   };
 
   void robotRange(const RangeMeasurement& z, StepResult& result);
   void beaconRange(const RangeMeasurement& z, StepResult& result);
   void addBeacon(BeaconId id, const Gaussian2& g);
+  /// Gives the beacon just added (the state's last two, mean `b`) the errors it inherits from the
+  /// robot path and the range calibration its grid `pending` was built with
+  /// (SlamOptions::init_path_correlation).
+  void correlateWithPath(const PendingBeacon& pending, const Vec2& b);
   const FrameLog& log() const { return shared_log_ ? *shared_log_ : kept_; }
 
   EkfFilter filter_;

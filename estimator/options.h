@@ -202,7 +202,15 @@ struct MdsOptions {
 /// `init_min_baseline_m` and spread at least `init_min_spread_m` across their main direction (on a
 /// straight line a beacon and its mirror image are equally likely), the best cell beats every cell farther than `init_separation_m` from it
 /// by a likelihood ratio of at least `init_peak_ratio`. The beacon then enters with the mean and
-/// covariance of the grid's posterior within `init_separation_m` of the peak.
+/// covariance of the grid's posterior within `init_separation_m` of the peak (moments on a lattice
+/// finer than the cells; BeaconGrid::dominantPeak).
+///
+/// `init_path_correlation`: the grid is built from the filter's robot positions, so the beacon
+/// inherits their error. When true it enters with P_bb = G + P̄ (G the grid's covariance, P̄ the
+/// robot position covariance averaged over the grid's ranges) and the cross-covariance that error
+/// implies with the current state, M P_pp⁻¹ P_p•, M = P̄ / √max(1, λ) (λ the largest generalized
+/// eigenvalue of P̄ against P_pp, so the joint stays positive semi-definite when the robot has been
+/// corrected since). False: P_bb = G and no cross-covariance, as in Djugash et al. 2006.
 struct SlamOptions {
   double grid_resolution_m = 0.25;  ///< [m]
   double grid_outlier_nats = 8.0;   ///< per-range cap on the log-likelihood penalty
@@ -211,6 +219,7 @@ struct SlamOptions {
   double init_min_spread_m = 0.5;   ///< [m] >= 0, least std of those positions across their main direction (mirror ambiguity)
   double init_separation_m = 2.0;   ///< [m]
   double init_peak_ratio = 100.0;
+  bool init_path_correlation = true;
   bool beacon_to_beacon = false;    ///< use beacon-to-beacon ranges as EKF updates (ekf-slam-b2b sets it)
   double b2b_sigma_m = 0.1;         ///< [m] σ of a beacon-to-beacon range
   /// 2: after the run, EKF-SLAM runs again over the same frames from the initial pose with every

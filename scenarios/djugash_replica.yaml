@@ -65,6 +65,11 @@ estimators:
     range: {sigma_m: 0.15, scale: 0.934579, offset: 0.0}
     gate: {probability: 0.999}
     motion: {alpha_dd: 0.03, alpha_dt: 0.0, alpha_tt: 0.03, alpha_td: 0.01}
+    # The paper's beacon initialization: a beacon leaves its grid with the grid's covariance
+    # alone. rolab's default (true) also gives it the robot path's and the range calibration's
+    # error it inherits, which makes EKF-SLAM consistent (scenarios/studies/consistency) but moves
+    # this table: SLAM1 XTE 0.125 -> 0.147 m, beacons unaligned 0.213 -> 0.233 m (20 seeds).
+    slam: {init_path_correlation: false}
 output:
   width: 1280
   height: 720

@@ -791,6 +791,8 @@ const Section<EkfSlamConfig>& slamSection() {
       F::value("init_peak_ratio", in(&S::slam, &L::init_peak_ratio),
                {"> 1", [](const double& v) { return v > 1.0 ? std::string() : "must be > 1, got " + detail::showValue(v); }})
           .doc("", "by this likelihood ratio"),
+      F::value("init_path_correlation", in(&S::slam, &L::init_path_correlation))
+          .doc("", "a new beacon shares the robot path's error"),
       F::value("b2b_sigma_m", in(&S::slam, &L::b2b_sigma_m), positive()).doc("m", "σ of a beacon-to-beacon range"),
       choice<S>("estimate_range_scale", in(&S::bias, &B::estimate_range_scale), autoSwitchNames(), "estimate_range_scale value")
           .doc("", "range scale state(s); auto: ekf-loc"),

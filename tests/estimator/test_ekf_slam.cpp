@@ -1,6 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <optional>
+
 #include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 
 #include "circle_drive.h"
 #include "core/rng.h"
@@ -40,6 +43,40 @@ TEST(BeaconGrid, TwoPositionsLeaveTheMirrorAmbiguity) {
   BeaconGrid grid(c.slam, Vec2(0, 0), beacon.norm(), 0.1);
   for (double x : {1.0, 2.0, 3.0, 4.0}) grid.addRange(Vec2(x, 0), (beacon - Vec2(x, 0)).norm(), 0.1);
   EXPECT_FALSE(grid.dominantPeak());
+}
+
+// Rings narrower than a cell (σ 0.05 m on the default 0.25 m cells) from exactly known robot
+// positions along an L (8 m east, then north, a range every 0.2 m), the beacon entering at the
+// first dominant peak: the Gaussian the grid hands over must not claim more than the beacon's
+// error shows. Over 200 beacons at random places within a cell the mean NEES (2 DOF, variance 4
+// per draw) must not exceed 2 by more than 4 · 2/√200 = 0.57. On the cells alone (before the fine
+// moments) it was 8.1 with an RMS error of 0.21 m; now 1.8 and 0.049 m (the lattice's cell
+// variance and entry at the first dominant peak make it a little conservative).
+TEST(BeaconGrid, ItsGaussianDescribesTheErrorOfRingsNarrowerThanACell) {
+  SlamOptions slam;
+  const double sigma = 0.05;
+  Rng rng(2026);
+  const int trials = 200;
+  double nees_sum = 0.0;
+  for (int k = 0; k < trials; ++k) {
+    const Vec2 beacon(-10.0 + 0.25 * uniform01(rng), -7.0 + 0.25 * uniform01(rng));
+    std::optional<BeaconGrid> grid;
+    std::optional<Gaussian2> g;
+    for (int i = 0; i < 400 && !g; i += 2) {
+      const Vec2 robot = i < 80 ? Vec2(-8.0 + 0.1 * i, -5.0) : Vec2(0.0, -5.0 + 0.1 * (i - 80));
+      const double r = (beacon - robot).norm() + sigma * gaussian(rng);
+      if (!grid) {
+        grid.emplace(slam, robot, r, sigma);
+      } else {
+        grid->addRange(robot, r, sigma);
+      }
+      g = grid->dominantPeak();
+    }
+    ASSERT_TRUE(g) << "trial " << k;
+    const Vec2 e = g->mean - beacon;
+    nees_sum += e.dot(g->cov.inverse() * e);
+  }
+  EXPECT_LT(nees_sum / trials, 2.0 + 4.0 * 2.0 / std::sqrt(static_cast<double>(trials)));
 }
 
 EkfConfig quietEkf() {

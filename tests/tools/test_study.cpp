@@ -183,11 +183,12 @@ TEST(PoseErrors, RowsAreEstimateMinusTruthWithNees) {
 
 // --------------------------------------------------------------------------- the example ----
 
-// The consistency suite's checks that hold today (tools/consistency.sh, README): the default
-// scenario as it ships is consistent (issue 18: ANEES inside its bounds, >= 90 % of the steps),
-// and EKF-SLAM's pose ANEES is inside its bounds when matched and above them with every σ / 3.
-// (Its beacon ANEES, 4.6 against [1.73, 2.29], is not yet: not asserted.)
-TEST(Study, TheDefaultScenarioAndEkfSlamPosesAreConsistent) {
+// The consistency suite's checks (tools/consistency.sh, README): the default scenario as it ships
+// is consistent (ANEES inside its bounds, >= 90 % of the steps), and EKF-SLAM with and without
+// beacon-to-beacon ranges is consistent in its poses and its beacons when its noise is matched
+// and above both bounds with every σ / 3. The beacons' ANEES was 4.6 / 4.4 against [1.73, 2.29]
+// before the grid's fine moments and slam.init_path_correlation.
+TEST(Study, TheDefaultScenarioAndEkfSlamAreConsistent) {
   ScratchDir tmp;
   const Result d = rolab("study " + kStudies + "/default_loc.yaml --out " + (tmp.path() / "d").string() +
                          " --jobs 2 --no-plots --quiet");
@@ -199,16 +200,24 @@ TEST(Study, TheDefaultScenarioAndEkfSlamPosesAreConsistent) {
   EXPECT_LT(std::stod(def["nominal"]["anees_pose_mean"]), std::stod(def["nominal"]["anees_pose_upper"]));
   EXPECT_GE(std::stod(def["nominal"]["anees_pose_inside"]), 0.90);
 
-  const Result s = rolab("study " + kStudies + "/consistency/ekf_slam.yaml --out " + (tmp.path() / "s").string() +
-                         " --jobs 2 --no-plots --quiet");
-  ASSERT_EQ(s.status, 0) << s.err;
-  auto slam = summaryCsv(tmp.path() / "s");
-  ASSERT_EQ(slam.count("nominal"), 1u);
-  ASSERT_EQ(slam.count("overconfident"), 1u);
-  EXPECT_GT(std::stod(slam["nominal"]["anees_pose_mean"]), std::stod(slam["nominal"]["anees_pose_lower"]));
-  EXPECT_LT(std::stod(slam["nominal"]["anees_pose_mean"]), std::stod(slam["nominal"]["anees_pose_upper"]));
-  EXPECT_GT(std::stod(slam["overconfident"]["anees_pose_mean"]), std::stod(slam["overconfident"]["anees_pose_upper"]));
-  EXPECT_GT(std::stod(slam["overconfident"]["anees_beacon_mean"]), std::stod(slam["overconfident"]["anees_beacon_upper"]));
+  for (const std::string study : {"ekf_slam", "ekf_slam_b2b"}) {
+    SCOPED_TRACE(study);
+    const fs::path out = tmp.path() / study;
+    const Result s = rolab("study " + kStudies + "/consistency/" + study + ".yaml --out " + out.string() +
+                           " --jobs 2 --no-plots --quiet");
+    ASSERT_EQ(s.status, 0) << s.err;
+    auto slam = summaryCsv(out);
+    ASSERT_EQ(slam.count("nominal"), 1u);
+    ASSERT_EQ(slam.count("overconfident"), 1u);
+    auto& n = slam["nominal"];
+    EXPECT_GT(std::stod(n["anees_pose_mean"]), std::stod(n["anees_pose_lower"]));
+    EXPECT_LT(std::stod(n["anees_pose_mean"]), std::stod(n["anees_pose_upper"]));
+    EXPECT_GT(std::stod(n["anees_beacon_mean"]), std::stod(n["anees_beacon_lower"]));
+    EXPECT_LT(std::stod(n["anees_beacon_mean"]), std::stod(n["anees_beacon_upper"]));
+    auto& o = slam["overconfident"];
+    EXPECT_GT(std::stod(o["anees_pose_mean"]), std::stod(o["anees_pose_upper"]));
+    EXPECT_GT(std::stod(o["anees_beacon_mean"]), std::stod(o["anees_beacon_upper"]));
+  }
 }
 
 // The particle filter (Monte-Carlo rings) on the noise-matched benign_loc scenario: pose and
