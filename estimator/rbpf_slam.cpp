@@ -73,6 +73,14 @@ RbpfSlam::RbpfSlam(const EkfConfig& shared, const RbpfConfig& config, std::strin
 }
 
 void RbpfSlam::reset(const EstimatorInit& init) {
+  // The fit waits for half a window here: a Gaussian that a false range started feeds it up to
+  // reinit_gaussian_after_outliers gross innovations before it re-enters as a ring, and the median
+  // rule holds only while they are a minority (RbpfSlamRun.AGaussianStartedByAFalseShortRange…
+  // ended 3.6 m off with the EKF's 10).
+  RangeNoiseAdaptationOptions adaptation = shared_.resolved(false).range_adaptation;
+  adaptation.min_samples = std::max(adaptation.min_samples, adaptation.window / 2);
+  range_noise_ = RangeNoiseAdapter(adaptation, shared_.range_sigma_m);
+  pdf_options_.sigma_m = shared_.range_sigma_m;
   time_s_ = init.time_s;
   robot_radio_ = init.robot_radio;
   const RngStreams streams(init.seed);
@@ -173,7 +181,7 @@ RbpfSlam::FrameMotion RbpfSlam::drawMotion(const RbpfParticle& p, const Frame& f
   Mat2 P = Q;
   bool informed = false;
   if (config_.proposal == RbpfProposal::kImproved) {
-    const double R = shared_.range_sigma_m * shared_.range_sigma_m;
+    const double R = pdf_options_.sigma_m * pdf_options_.sigma_m;
     for (const UsableRange& z : ranges) {
       const BeaconPdf* b = p.map.find(z.beacon);
       if (b == nullptr || b->kind() != BeaconPdf::Kind::kGaussian) continue;
@@ -224,6 +232,12 @@ void RbpfSlam::stepParticle(std::size_t i, const Frame& frame, double span_s, co
       continue;
     }
     const BeaconPdf::Kind kind_before = belief->kind();
+    double* pred = predicted_.data() + 2 * (i * ranges.size() + k);
+    if (kind_before == BeaconPdf::Kind::kGaussian) {
+      Jac12 H;
+      pred[0] = RangeModel::range(belief->mean(), at, &H, nullptr);
+      pred[1] = (H * belief->cov() * H.transpose())(0, 0);
+    }
     BeaconPdf* own = p.map.writable(z.beacon);
     BeaconPdf::Update u = own != nullptr ? own->updateInPlace(at, z.corrected_m, pdf_options_)
                                          : belief->update(at, z.corrected_m, pdf_options_);
@@ -269,6 +283,8 @@ StepResult RbpfSlam::process(const Frame& frame) {
     ranges.push_back({z.to, f, RangeModel::corrected(z.range_m, shared_.range), k});
   }
   inlier_.assign(particles_.size() * ranges.size(), 0.0);
+  predicted_.assign(2 * particles_.size() * ranges.size(), std::numeric_limits<double>::quiet_NaN());
+  pdf_options_.sigma_m = range_noise_.sigma();  // read by every worker, set only here
   const RngStreams streams(seed_);
   FrameRings rings(ranges, streams, ranges_seen_, pdf_options_, config_.representation);
   ranges_seen_ += ranges.size();
@@ -280,6 +296,7 @@ StepResult RbpfSlam::process(const Frame& frame) {
     pool_.parallelFor(particles_.size(), step);
   }
 
+  recordInnovations(ranges);  // with the weights before this frame's ranges
   normalizeWeights(result);
   // A range counts as used unless the particles, by weight, take it for an outlier.
   for (std::size_t k = 0; k < ranges.size(); ++k) {
@@ -306,6 +323,43 @@ StepResult RbpfSlam::process(const Frame& frame) {
   // Without ranges neither the maps nor the weights changed, so neither did the beacon mixtures.
   computeEstimate(!ranges.empty());
   return result;
+}
+
+void RbpfSlam::recordInnovations(const std::vector<UsableRange>& ranges) {
+  if (ranges.empty()) return;
+  const std::size_t m = ranges.size();
+  for (std::size_t k = 0; k < m; ++k) {
+    double w_sum = 0.0, h_sum = 0.0;
+    for (std::size_t i = 0; i < particles_.size(); ++i) {
+      const double* pred = predicted_.data() + 2 * (i * m + k);
+      if (std::isnan(pred[0])) continue;
+      w_sum += weights_[i];
+      h_sum += weights_[i] * pred[0];
+    }
+    // A beacon still on its ring in most of the weight predicts no single range.
+    if (!(w_sum >= 0.5)) continue;
+    const double z_hat = h_sum / w_sum;
+    double s0 = 0.0;
+    for (std::size_t i = 0; i < particles_.size(); ++i) {
+      const double* pred = predicted_.data() + 2 * (i * m + k);
+      if (std::isnan(pred[0])) continue;
+      s0 += weights_[i] * (pred[1] + (pred[0] - z_hat) * (pred[0] - z_hat));
+    }
+    range_noise_.record(ranges[k].corrected_m - z_hat, s0 / w_sum);
+  }
+}
+
+EstimatorReport RbpfSlam::report() const {
+  EstimatorReport r;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const bool fitted = range_noise_.sigmaMax() > 0.0;
+  r.details.emplace_back("range_sigma_m", fitted ? range_noise_.sigma() : nan);
+  r.details.emplace_back("range_sigma_min_m", fitted ? range_noise_.sigmaMin() : nan);
+  r.details.emplace_back("range_sigma_max_m", fitted ? range_noise_.sigmaMax() : nan);
+  if (fitted && range_noise_.atUpperBound())
+    r.diagnostics.push_back("the ranges scatter more than range.adapt_max_factor x range.sigma_m allows (fitted sigma capped at " +
+                            std::to_string(range_noise_.sigma()) + " m): raise range.sigma_m or look for unmodelled bias");
+  return r;
 }
 
 void RbpfSlam::normalizeWeights(StepResult& result) {

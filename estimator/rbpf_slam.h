@@ -64,6 +64,15 @@
 /// RBPF"): Blanco replica beacon ANEES 4.69 / 3.30 → 2.28 / 2.12 (mc / sog); benign_loc mc pose
 /// 5.55 → 3.03 and beacons 2.89 → 1.95, both inside their bounds.
 ///
+/// Range σ (EkfConfig::range_adaptation, key range.adapt_sigma: "auto" fits it unless
+/// range.sigma_m is stated, as in the EKF family). The σ of every range — ring width, sample and
+/// Gaussian likelihoods, the improved proposal — is a RangeNoiseAdapter's (noise_adaptation.h),
+/// fitted from one predictive innovation per range: over the particles whose belief of the beacon
+/// was Gaussian before the range (at least half of the weight, by the weights before this frame),
+/// ẑ = Σ wᵢhᵢ / Σ wᵢ and ν = z − ẑ with the predicted variance S₀ = Σ wᵢ(HᵢPᵢHᵢᵀ + (hᵢ − ẑ)²) / Σ wᵢ
+/// (the beliefs' own spread plus the particles' spread, which holds the pose uncertainty). The
+/// σ in use for a frame is the one fitted up to the frame before. Off: σ = range.sigma_m always.
+///
 /// Randomness: particle slot i draws its motion only from RngStreams(seed).stream("rbpf.particle",
 /// i), resampling only from stream("rbpf.resample") (outside the parallel loop), and the ring shape
 /// of the k-th usable range since reset only from stream("rbpf.ring", k), seed =
@@ -83,6 +92,7 @@
 #include "core/rng.h"
 #include "estimator/beacon_map.h"
 #include "estimator/beacon_pdf.h"
+#include "estimator/noise_adaptation.h"
 #include "estimator/options.h"
 #include "estimator/thread_pool.h"
 
@@ -109,6 +119,9 @@ class RbpfSlam final : public Estimator {
   /// At most snapshot_particles particles (evenly strided) and, per beacon, the belief of the
   /// heaviest particle: at most snapshot_samples samples (strided) and modes (heaviest).
   BeliefSnapshot snapshot() const override;
+  /// The fitted range σ (range_sigma_m and its extremes; NaN when not fitted) and a diagnostic
+  /// when it sits at its upper bound.
+  EstimatorReport report() const override;
 
   const std::vector<RbpfParticle>& particles() const { return particles_; }
   double lastEffectiveSampleSize() const { return last_ess_; }
@@ -125,6 +138,8 @@ class RbpfSlam final : public Estimator {
   struct FrameMotion;
   class FrameRings;
 
+  /// Feeds range_noise_ one predictive innovation per range of this frame (see "Range σ").
+  void recordInnovations(const std::vector<UsableRange>& ranges);
   void stepParticle(std::size_t i, const Frame& frame, double span_s, const std::vector<UsableRange>& ranges,
                     FrameRings& rings);
   FrameMotion drawMotion(const RbpfParticle& p, const Frame& frame, double span_s,
@@ -149,6 +164,10 @@ class RbpfSlam final : public Estimator {
   std::uint64_t ranges_seen_ = 0;  // usable ranges before this frame: names each range's ring stream
   std::vector<double> weights_;
   std::vector<double> inlier_;  // [particle × usable range] inlier probability, NaN at first sight
+  // [particle × usable range] × (predicted range h, its variance H P Hᵀ) before the range's update,
+  // for beliefs that were Gaussian; NaN otherwise.
+  std::vector<double> predicted_;
+  RangeNoiseAdapter range_noise_;  // the ranges' σ now (pdf_options_.sigma_m follows it)
   double last_ess_ = 0.0;
   long resample_count_ = 0;
   Estimate estimate_;

@@ -438,6 +438,37 @@ TEST(RbpfSlamRun, AGaussianStartedByAFalseShortRangeReentersAsARing) {
   }
 }
 
+// Ranges scatter with σ 0.3 m while the filter is configured with 0.1 m. With range.adapt_sigma
+// the σ it reports (fitted by the median rule over a 60-range window, noise_adaptation.h) must be
+// the data's within 4 of the fit's own standard deviations: the median rule's σ² has a relative
+// spread of 2.333/√60 = 0.30 (RangeNoiseAdapter's tests), so σ's is about 0.15, and 4 of them
+// allow 0.3 · (1 ± 0.60). Measured: 0.41, high (the beacons that became Gaussian while σ was
+// still the configured 0.1 m are surer of themselves than their errors, which the fit reads as
+// range noise). Configured as fixed, it reports no fitted σ (NaN, null in metrics.json).
+TEST(RbpfSlamRun, FitsTheRangeSigmaOfTheData) {
+  const std::vector<Vec2> beacons{Vec2(4, 4), Vec2(-4, 3), Vec2(0, -5), Vec2(5, -2)};
+  std::vector<Pose2> truth;
+  const std::vector<Frame> frames = circleFrames(beacons, 400, 0.3, 6, &truth);
+  for (const bool adapt : {true, false}) {
+    EkfConfig shared;
+    shared.range_sigma_m = 0.1;
+    shared.range_adaptation.enabled = adapt;
+    RbpfConfig cfg;
+    cfg.particles = 50;
+    RbpfSlam pf(shared, cfg);
+    pf.reset(initAt(truth.front()));
+    for (const Frame& f : frames) pf.process(f);
+    double sigma = -1.0;
+    for (const auto& [name, value] : pf.report().details)
+      if (name == "range_sigma_m") sigma = value;
+    if (adapt) {
+      EXPECT_NEAR(sigma, 0.3, 0.3 * 4.0 * 0.5 * 2.333 / std::sqrt(60.0));
+    } else {
+      EXPECT_TRUE(std::isnan(sigma));
+    }
+  }
+}
+
 TEST(RbpfSlamRun, FrameUncertaintyWidensCovariancesAndMovesNoMean) {
   // rbpf.frame_uncertainty adds the map's frame error to the reported covariances only. Expected,
   // on the same frames with it on and off: the same means to the bit, every beacon and the pose
