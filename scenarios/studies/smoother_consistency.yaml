@@ -23,3 +23,7 @@ variations:
     set: [estimators.0.name=smoother, estimators.0.label=smoother, estimators.0.smoother.estimate_range_scale=false, estimators.0.smoother.estimate_range_offset=false]
   - name: slam
     set: [estimators.0.name=smoother, estimators.0.label=smoother, estimators.0.beacons_known=false, estimators.0.smoother.estimate_range_scale=false, estimators.0.smoother.estimate_range_offset=false]
+  # Every σ divided by 3 with the noise fits off (the smoother would otherwise fit the range σ and,
+  # against known beacons, the odometry's factors back): must fail its bounds.
+  - name: overconfident
+    set: [estimators.0.name=smoother, estimators.0.label=smoother, estimators.0.beacons_known=false, estimators.0.smoother.estimate_range_scale=false, estimators.0.smoother.estimate_range_offset=false, estimators.0.smoother.estimate_range_noise=false, estimators.0.smoother.estimate_odometry_noise=false, range.sigma_m=0.0333333, motion.alpha_dd=0.00666667, motion.alpha_tt=0.00666667, motion.alpha_td=0.00333333, motion.floor_m=0.000333333, motion.floor_rad=0.000166667]

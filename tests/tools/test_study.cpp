@@ -18,6 +18,7 @@
 #include <thread>
 #include <vector>
 
+#include "eval/json.h"
 #include "scenarios/loader.h"
 #include "scenarios/study.h"
 #include "tests/support/cli.h"
@@ -240,6 +241,43 @@ TEST(Study, TheParticleFilterIsConsistentWhereItsNoiseIsMatched) {
   auto& o = rows["overconfident"];
   EXPECT_GT(std::stod(o["anees_pose_mean"]), std::stod(o["anees_pose_upper"]));
   EXPECT_GT(std::stod(o["anees_beacon_mean"]), std::stod(o["anees_beacon_upper"]));
+}
+
+// The batch smoother on the noise-matched benign_loc (scenarios/studies/smoother_consistency.yaml):
+// pose ANEES inside its bounds with known and with unknown beacons, and the final map's ANEES
+// (the mean of every run's metrics.json beacon_nees_mean, 20 runs × 4 beacons, the same count the
+// last step's bounds are for) inside its bounds; every σ / 3 with the fits off fails both. The
+// map's ANEES was 1.30 (below 1.59) with the range scale and offset states on (the study file says why).
+TEST(Study, TheSmootherIsConsistentWhereItsNoiseIsMatched) {
+  ScratchDir tmp;
+  const fs::path out = tmp.path() / "s";
+  const Result s = rolab("study " + kStudies + "/smoother_consistency.yaml --out " + out.string() +
+                         " --jobs 2 --no-plots --quiet");
+  ASSERT_EQ(s.status, 0) << s.err;
+  auto rows = summaryCsv(out);
+  ASSERT_EQ(rows.size(), 3u);
+  const auto mapAnees = [&](const std::string& variation_dir) {
+    double sum = 0.0;
+    int n = 0;
+    for (const auto& entry : fs::directory_iterator(out / "runs" / variation_dir)) {
+      const rolab::eval::Json m = rolab::eval::Json::parseFile(entry.path() / "run/metrics.json");
+      sum += m.find("estimators")->find("smoother")->number("beacon_nees_mean");
+      ++n;
+    }
+    EXPECT_EQ(n, 20);
+    return sum / n;
+  };
+  for (const std::string v : {"known-beacons", "slam"}) {
+    SCOPED_TRACE(v);
+    EXPECT_GT(std::stod(rows[v]["anees_pose_mean"]), std::stod(rows[v]["anees_pose_lower"]));
+    EXPECT_LT(std::stod(rows[v]["anees_pose_mean"]), std::stod(rows[v]["anees_pose_upper"]));
+  }
+  const double map = mapAnees("v001"), lower = std::stod(rows["slam"]["anees_beacon_lower"]),
+               upper = std::stod(rows["slam"]["anees_beacon_upper"]);
+  EXPECT_GT(map, lower);
+  EXPECT_LT(map, upper);
+  EXPECT_GT(std::stod(rows["overconfident"]["anees_pose_mean"]), std::stod(rows["overconfident"]["anees_pose_upper"]));
+  EXPECT_GT(mapAnees("v002"), upper);
 }
 
 TEST(Study, ConsistentFilterPassesAndOverconfidentFilterFails) {
