@@ -267,6 +267,11 @@ struct SmootherOptions {
   RangeCalibrationScope range_calibration_per = RangeCalibrationScope::kGlobal;  ///< as slam.range_calibration_per
   double range_scale_sigma = 0.1;      ///< > 0
   double range_offset_sigma_m = 0.5;  ///< [m] > 0
+  /// Keep the range scale/offset states only when the data ask for them: after the last solve the
+  /// problem is solved again with them fixed at their prior means (range.scale, range.offset), and
+  /// that simpler solution is kept when its 2·cost is higher by less than k·ln(n) (the Bayesian
+  /// information criterion: k the states' count, n the range terms). Both at the same fitted noise.
+  bool select_range_calibration = true;
   bool estimate_heading_drift = true;  ///< one constant odometry heading-rate drift [rad/s], prior N(0, σ²)
   double heading_drift_sigma_radps = 0.01;  ///< [rad/s] > 0
   /// Odometry distance scale k (distance k·d for a reported d), prior N(1, σ²). Off by default: with

@@ -974,12 +974,36 @@ std::optional<std::vector<RevisedPose>> Smoother::finish() {
     best = std::move(moved);
     report_.beacons_replaced += static_cast<int>(suspects.size());
   }
+  // The range calibration by model selection. On simulated data with no range bias the states cost
+  // accuracy and consistency (benign_loc: final-map ANEES 1.30, beacon RMS 0.119 m with them,
+  // 1.86 / 0.084 m without; blanco_replica 4.58 / 0.099 against 2.16 / 0.084), while Plaza1's 7 %
+  // scale needs them (2.5 m without). So they stay only where they pay for themselves.
+  EstimatorSpec chosen = spec_;
+  if (o.select_range_calibration && (o.estimate_range_scale || o.estimate_range_offset) && !best.cal.empty()) {
+    chosen.smoother.estimate_range_scale = chosen.smoother.estimate_range_offset = false;
+    Solution plain = best;
+    for (auto& [key, v] : plain.cal) v = {spec_.ekf.range.scale, spec_.ekf.range.offset_m};
+    solve(plain, L, init_, chosen, noise, beacons_known, false);
+    ++report_.solves;
+    const int k = static_cast<int>(best.cal.size()) * ((o.estimate_range_scale ? 1 : 0) + (o.estimate_range_offset ? 1 : 0));
+    const double n = static_cast<double>(std::max<std::size_t>(2, best.range_residuals_m.size()));
+    report_.calibration_cost_gain = plain.cost - best.cost;
+    report_.calibration_cost_threshold = k * std::log(n);
+    if (report_.calibration_cost_gain < report_.calibration_cost_threshold) {
+      best = std::move(plain);
+      report_.calibration_kept = 0.0;
+    } else {
+      chosen = spec_;
+      report_.calibration_kept = 1.0;
+    }
+  }
+  const SmootherOptions& oc = chosen.smoother;
   report_.solve_ms = nowMs() - t0;
   if (o.covariance) {
     // The marginals at the kept solution, under the noise fitted last (the problem is built again
     // with it and evaluated, not minimized: the fit moved σ by less than its settling test).
     const double t1 = nowMs();
-    solve(best, L, init_, spec_, noise, beacons_known, true, false);
+    solve(best, L, init_, chosen, noise, beacons_known, true, false);
     report_.covariance_ms = nowMs() - t1;
   }
 
@@ -1010,11 +1034,11 @@ std::optional<std::vector<RevisedPose>> Smoother::finish() {
   for (const auto& [key, v] : best.cal) {
     const auto sd = best.cal_sigma.find(key);
     const std::array<double, 2> sigma = sd != best.cal_sigma.end() ? sd->second : std::array<double, 2>{kNaN, kNaN};
-    if (o.estimate_range_scale) {
+    if (oc.estimate_range_scale) {
       report_.calibration.emplace_back("range_scale" + keyName(key), v[0]);
       report_.calibration_sigma.emplace_back("range_scale" + keyName(key), sigma[0]);
     }
-    if (o.estimate_range_offset) {
+    if (oc.estimate_range_offset) {
       report_.calibration.emplace_back("range_offset_m" + keyName(key), v[1]);
       report_.calibration_sigma.emplace_back("range_offset_m" + keyName(key), sigma[1]);
     }
@@ -1081,6 +1105,9 @@ EstimatorReport Smoother::report() const {
   put("solves", s.solves);
   put("converged", s.converged ? 1.0 : 0.0);
   put("restarted", s.restarted ? 1.0 : 0.0);
+  put("range_calibration_kept", s.calibration_kept);
+  put("range_calibration_cost_gain", s.calibration_cost_gain);
+  put("range_calibration_cost_threshold", s.calibration_cost_threshold);
   put("beacons_replaced", s.beacons_replaced);
   put("init_dead_reckoning", s.init_used == "dead-reckoning" ? 1.0 : 0.0);
   put("initial_cost", s.initial_cost);

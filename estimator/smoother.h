@@ -68,6 +68,12 @@ struct SmootherReport {
   int solves = 0;
   bool converged = false;        ///< the last solve met a Ceres tolerance
   bool restarted = false;        ///< the second first guess was solved too
+  /// SmootherOptions::select_range_calibration: the range scale/offset states were kept (1), dropped
+  /// as not worth their parameters (0), or not tested (NaN); `calibration_cost_gain` the 2·cost they
+  /// saved, `calibration_cost_threshold` the k·ln(n) they had to save.
+  double calibration_kept = std::numeric_limits<double>::quiet_NaN();
+  double calibration_cost_gain = std::numeric_limits<double>::quiet_NaN();
+  double calibration_cost_threshold = std::numeric_limits<double>::quiet_NaN();
   int beacons_replaced = 0;      ///< beacons placed again because most of their ranges were outliers
   int beacons_replaced_passes = 0;
   std::string init_used;         ///< "filter" or "dead-reckoning": the guess of the kept solution

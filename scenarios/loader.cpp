@@ -878,6 +878,7 @@ const Section<SmootherOptions>& smootherSection() {
           .doc("", "one scale/offset pair for all, per sensor, per beacon"),
       F::value("range_scale_sigma", &O::range_scale_sigma, positive()).doc("", "prior σ of a scale (mean range.scale)"),
       F::value("range_offset_sigma_m", &O::range_offset_sigma_m, positive()).doc("m", "prior σ of an offset (mean range.offset)"),
+      F::value("select_range_calibration", &O::select_range_calibration).doc("", "drop the scale/offset states when BIC says so"),
       F::value("estimate_heading_drift", &O::estimate_heading_drift).doc("", "a constant odometry heading-rate drift"),
       F::value("heading_drift_sigma_radps", &O::heading_drift_sigma_radps, positive()).doc("rad/s", "prior σ of the drift"),
       F::value("estimate_distance_scale", &O::estimate_distance_scale).doc("", "an odometry distance scale (ambiguous without beacons)"),

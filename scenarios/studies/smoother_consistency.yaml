@@ -3,11 +3,10 @@
 # same α's); it still fits the range σ and the odometry's variance factors to each run, as it does
 # on real data. Pose NEES comes from the revised trajectory and its marginals; the map's NEES is the
 # final map's (metrics.json beacon_nees_mean of each run). The range scale and offset states are
-# off, as benign_loc turns ekf-loc's bias states off: the simulator has no range bias, so every run's
-# true scale sits exactly at the states' prior mean, and the marginals, which carry the prior's
-# spread along the directions only odometry can fix (a scale of the whole map), are then wider
-# than the errors (with them: map ANEES 1.30 against [1.59, 2.46], beacon RMS 0.119 m; without:
-# 1.86, 0.084 m; 2026-12-24).
+# the defaults' (smoother.select_range_calibration drops them here: the simulator has no range bias;
+# kept, with every run's true scale at the states' prior mean, the marginals carried the prior's
+# spread along the directions only odometry fixes, and the map's ANEES was 1.30 against
+# [1.59, 2.46] with a beacon RMS of 0.119 m, against 1.87 and 0.084 m now; 2026-12-24).
 #
 #   build/bin/rolab study scenarios/studies/smoother_consistency.yaml --out studies/smoother
 version: 1
@@ -20,9 +19,9 @@ time_limit_s: 120
 burn_in_s: 0
 variations:
   - name: known-beacons
-    set: [estimators.0.name=smoother, estimators.0.label=smoother, estimators.0.smoother.estimate_range_scale=false, estimators.0.smoother.estimate_range_offset=false]
+    set: [estimators.0.name=smoother, estimators.0.label=smoother]
   - name: slam
-    set: [estimators.0.name=smoother, estimators.0.label=smoother, estimators.0.beacons_known=false, estimators.0.smoother.estimate_range_scale=false, estimators.0.smoother.estimate_range_offset=false]
+    set: [estimators.0.name=smoother, estimators.0.label=smoother, estimators.0.beacons_known=false]
   # Every σ divided by 3 with the noise fits off (the smoother would otherwise fit the range σ and,
   # against known beacons, the odometry's factors back): must fail its bounds.
   - name: overconfident

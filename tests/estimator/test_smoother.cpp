@@ -195,6 +195,48 @@ TEST(Smoother, RangeCalibrationIsTheClosedFormRegressionWithItsPriors) {
   EXPECT_NEAR(scale, 0.934, 4.0 * std::sqrt(cov(0, 0)) + 0.1);  // the prior pulls towards 1 a little
 }
 
+// smoother.select_range_calibration on the same standing robot: ranges 7 % long with a 0.3 m offset
+// save far more than k·ln(n) = 2·ln 60 = 8.2 with the two states, so they are kept; unbiased ranges
+// save what the states fit of the noise alone, a χ²₂ draw (mean 2, above 8.2 with probability
+// e^{-4.1} = 1.7 %), so they are dropped and the fixed range.scale / range.offset are used.
+TEST(Smoother, KeepsTheRangeCalibrationOnlyWhereTheDataAskForIt) {
+  for (const bool biased : {true, false}) {
+    SCOPED_TRACE(biased ? "biased" : "unbiased");
+    Standing w;
+    Rng rng(7);
+    std::normal_distribution<double> noise(0.0, 0.2);
+    for (std::size_t i = 0; i < 60; ++i)
+      w.z.push_back((biased ? (w.trueRange(i) - 0.3) / 0.934 : w.trueRange(i)) + noise(rng));
+    EstimatorSpec spec = w.spec();
+    Smoother sm(spec);
+    EstimatorInit init;
+    init.initial_pose = w.at;
+    init.initial_cov = Mat3::Identity() * 1e-14;
+    init.robot_radio = RadioId(100);
+    init.known_beacons = w.beacons;
+    sm.reset(init);
+    for (std::size_t i = 0; i < w.z.size(); ++i) {
+      Frame f;
+      f.time_s = 0.1 * static_cast<double>(i + 1);
+      f.has_odometry = true;
+      f.ranges.push_back(test::uwb(f.time_s, w.beacons[i % 3], w.z[i]));
+      sm.process(f);
+    }
+    ASSERT_TRUE(sm.finish());
+    const SmootherReport& r = sm.solveReport();
+    EXPECT_NEAR(r.calibration_cost_threshold, 2.0 * std::log(60.0), 1e-9);
+    if (biased) {
+      EXPECT_EQ(r.calibration_kept, 1.0);
+      EXPECT_GT(r.calibration_cost_gain, 10.0 * r.calibration_cost_threshold);
+      EXPECT_FALSE(r.calibration.empty());
+    } else {
+      EXPECT_EQ(r.calibration_kept, 0.0);
+      EXPECT_LT(r.calibration_cost_gain, r.calibration_cost_threshold);
+      for (const auto& [key, v] : r.calibration) EXPECT_NE(key.rfind("range_", 0), 0u) << key;
+    }
+  }
+}
+
 /// The 1-D offset that minimizes Σ ρ(((o − e_i)/σ)²) + (o/σ_o)², by golden-section search on
 /// [lo, hi] (a convex cost there for these data).
 double minimizeOffset(RobustLoss loss, double a, const std::vector<double>& e, double sigma, double sigma_o, double lo,
@@ -232,6 +274,7 @@ TEST(Smoother, EachRobustLossGivesItsKnownOffset) {
   }
   EstimatorSpec spec = w.spec();
   spec.smoother.estimate_range_scale = false;
+  spec.smoother.select_range_calibration = false;  // the offset state's closed form, kept whatever it saves
   const double sigma = spec.ekf.range_sigma_m, so = spec.smoother.range_offset_sigma_m;
   for (const RobustLoss loss : {RobustLoss::kNone, RobustLoss::kHuber, RobustLoss::kCauchy, RobustLoss::kMixture}) {
     spec.smoother.robust_loss = loss;

@@ -144,6 +144,8 @@ EstimatorSpec circleSpec(double window_s) {
   spec.smoother.estimate_range_noise = false;
   spec.smoother.estimate_odometry_noise = false;
   spec.smoother.robust_loss = RobustLoss::kNone;
+  // The same model in both: the fixed-lag smoother has no calibration selection.
+  spec.smoother.select_range_calibration = false;
   spec.smoother.window_s = window_s;
   spec.slam.slam.init_min_baseline_m = 1.0;
   // Beacons enter as soon as the grid has a peak: this file compares the window with the batch, and
