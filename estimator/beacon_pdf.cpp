@@ -2,6 +2,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
+#include <immintrin.h>
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -182,6 +183,96 @@ struct MomentSums {
     return m;
   }
 };
+
+/// Splits n samples into survivors (weight w ≥ cut and > 0) and pruned ones, both in storage
+/// order: the survivors' weights are compacted to the front of `w` (in place: a weight is written
+/// only over ones already read) and their ring indices to `kept_at`, the pruned ones' weights and
+/// indices to `gone_w` and `gone_at` (each array holds n); `old_index` null means the identity.
+/// Counts go to *kept and *gone. Without branches on the weights (which samples survive follows the
+/// ring's geometry and mispredicts): every sample is written to both lists and only one advances.
+void splitSurvivorsScalar(float* w, const std::uint32_t* old_index, std::size_t n, double cut,
+                          std::uint32_t* kept_at, float* gone_w, std::uint32_t* gone_at, std::size_t* kept,
+                          std::size_t* gone_count, std::size_t j = 0) {
+  std::size_t out = *kept, gone = *gone_count;
+  for (; j < n; ++j) {
+    const float wj = w[j];
+    const std::uint32_t at = old_index ? old_index[j] : static_cast<std::uint32_t>(j);
+    const bool keep = static_cast<double>(wj) >= cut && wj > 0.0f;
+    w[out] = wj;  // out <= j: only weights already read are overwritten
+    kept_at[out] = at;
+    gone_w[gone] = wj;
+    gone_at[gone] = at;
+    out += keep ? 1 : 0;
+    gone += keep ? 0 : 1;
+  }
+  *kept = out;
+  *gone_count = gone;
+}
+
+/// Lane permutations that move the lanes set in an 8-bit mask to the front, in order (entry m,
+/// lane k: the k-th set bit of m; the lanes after the last are don't-care).
+struct CompactTable {
+  std::uint8_t lanes[256][8];
+  constexpr CompactTable() : lanes{} {
+    for (int m = 0; m < 256; ++m) {
+      int k = 0;
+      for (int b = 0; b < 8; ++b)
+        if (m & (1 << b)) lanes[m][k++] = static_cast<std::uint8_t>(b);
+    }
+  }
+};
+constexpr CompactTable kCompactTable;
+
+/// splitSurvivorsScalar with AVX2, eight samples per step: the same lists (the split is exact, no
+/// arithmetic), so the CPU that runs it changes nothing in the results. The test in double,
+/// (double)w ≥ cut, is made in float against the smallest float not below cut, which holds for
+/// exactly the same floats.
+__attribute__((target("avx2"))) void splitSurvivorsAvx2(float* w, const std::uint32_t* old_index, std::size_t n,
+                                                        double cut, std::uint32_t* kept_at, float* gone_w,
+                                                        std::uint32_t* gone_at, std::size_t* kept,
+                                                        std::size_t* gone_count) {
+  float cut_f = static_cast<float>(cut);
+  if (static_cast<double>(cut_f) < cut) cut_f = std::nextafter(cut_f, std::numeric_limits<float>::infinity());
+  const __m256 cut8 = _mm256_set1_ps(cut_f), zero8 = _mm256_setzero_ps();
+  const __m256i step8 = _mm256_set1_epi32(8);
+  __m256i iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  std::size_t out = 0, gone = 0, j = 0;
+  for (; j + 8 <= n; j += 8) {
+    const __m256 wj = _mm256_loadu_ps(w + j);
+    const __m256i at = old_index ? _mm256_loadu_si256(reinterpret_cast<const __m256i*>(old_index + j)) : iota;
+    iota = _mm256_add_epi32(iota, step8);
+    // Ordered compares: a NaN weight is pruned, as in the scalar test.
+    const __m256 keep = _mm256_and_ps(_mm256_cmp_ps(wj, cut8, _CMP_GE_OQ), _mm256_cmp_ps(wj, zero8, _CMP_GT_OQ));
+    const unsigned mask = static_cast<unsigned>(_mm256_movemask_ps(keep));
+    const __m256i to_kept = _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(kCompactTable.lanes[mask])));
+    const __m256i to_gone =
+        _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(kCompactTable.lanes[~mask & 0xffu])));
+    // All eight lanes are stored; only the first popcount are kept (out + 8 <= j + 8 <= n: inside
+    // the arrays, and in `w` over weights already loaded).
+    _mm256_storeu_ps(w + out, _mm256_permutevar8x32_ps(wj, to_kept));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(kept_at + out), _mm256_permutevar8x32_epi32(at, to_kept));
+    _mm256_storeu_ps(gone_w + gone, _mm256_permutevar8x32_ps(wj, to_gone));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(gone_at + gone), _mm256_permutevar8x32_epi32(at, to_gone));
+    const std::size_t k = static_cast<std::size_t>(__builtin_popcount(mask));
+    out += k;
+    gone += 8 - k;
+  }
+  *kept = out;
+  *gone_count = gone;
+  splitSurvivorsScalar(w, old_index, n, cut, kept_at, gone_w, gone_at, kept, gone_count, j);
+}
+
+void splitSurvivors(float* w, const std::uint32_t* old_index, std::size_t n, double cut, std::uint32_t* kept_at,
+                    float* gone_w, std::uint32_t* gone_at, std::size_t* kept, std::size_t* gone_count) {
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  *kept = 0;
+  *gone_count = 0;
+  if (avx2) {
+    splitSurvivorsAvx2(w, old_index, n, cut, kept_at, gone_w, gone_at, kept, gone_count);
+  } else {
+    splitSurvivorsScalar(w, old_index, n, cut, kept_at, gone_w, gone_at, kept, gone_count);
+  }
+}
 
 }  // namespace
 
@@ -442,8 +533,7 @@ void BeaconPdf::assignPieces(std::vector<SamplePiece> pieces, double cell_varian
       s = (*sums)[p];
       store(n);
     } else {
-      // Compaction, without branches on the weights (which samples survive follows the ring's
-      // geometry and mispredicts): every sample is written to both lists and only one advances.
+      // Compaction (splitSurvivors: survivors and pruned ones, both lists in storage order).
       // The moments are then taken over the shorter list: with the caller's sums (they cover
       // every sample) the pruned ones are taken out when they are the fewer, else the survivors
       // are summed again about the same shift; without sums, the survivors about the first of them.
@@ -456,17 +546,7 @@ void BeaconPdf::assignPieces(std::vector<SamplePiece> pieces, double cell_varian
       gone_at.resize(n);
       gone_w.resize(n);
       std::size_t out = 0, gone = 0;
-      for (std::size_t j = 0; j < n; ++j) {
-        const float wj = w[j];
-        const std::uint32_t at = old_index ? old_index[j] : static_cast<std::uint32_t>(j);
-        const bool keep = static_cast<double>(wj) >= cut && wj > 0.0f;
-        w[out] = wj;  // out <= j: only weights already read are overwritten
-        kept_at[out] = at;
-        gone_w[gone] = wj;
-        gone_at[gone] = at;
-        out += keep ? 1 : 0;
-        gone += keep ? 0 : 1;
-      }
+      splitSurvivors(w, old_index, n, cut, kept_at.data(), gone_w.data(), gone_at.data(), &out, &gone);
       const bool subtract = have_sums && gone < out;
       if (have_sums) {
         s = (*sums)[p];
