@@ -728,91 +728,115 @@ __attribute__((target_clones("avx2", "default"), noinline)) void inlierDensities
 }
 
 /// Pass 2: new weights w·(in + εu)/W from the densities (W the old total, so the new ones
-/// sum to the likelihood: they neither drift nor need a normalizing pass), rounded to float as
-/// they are stored, and the sums of the update in double — the likelihood, the inlier mass, the
-/// moments of the stored new weights about `shift` in the ring frame — with the smallest and
-/// largest new weight (whether anything is to be pruned).
-/// Written with four-lane vectors (GCC's vector extension: one AVX2 instruction, or two SSE2 ones,
-/// per operation): the compiler does not vectorize floating-point reductions by itself, since that
-/// reorders the sums. The order here is fixed (lane l sums samples l, l + 4, l + 8, …; then the
-/// lanes as (0 + 1) + (2 + 3), then the last n mod 4 samples in order), so results are the same on
-/// every machine and in both clones. Two loops, the weights and then the moments (reading back the
-/// weights just stored, from L1): in one, the eleven accumulators and their constants exceed the
-/// sixteen vector registers and GCC spills the accumulators to the stack.
+/// sum to the likelihood: they neither drift nor need a normalizing pass), in float as they are
+/// stored, and the sums of the update — the likelihood, the inlier mass, the moments of the new
+/// weights about `shift` in the ring frame — with the smallest and largest new weight (whether
+/// anything is to be pruned).
+/// Eight float lanes (GCC's vector extension: one AVX2 instruction, or two SSE2 ones, per
+/// operation); the compiler does not vectorize floating-point reductions by itself, since that
+/// reorders the sums. The likelihood (the sum of the stored weights) is summed in double, four
+/// lanes twice over (lane l of the first half takes samples l, l + 8, …, of the second l + 4,
+/// l + 12, …). The inlier mass and the moments are summed per lane in float over a block of
+/// kBlock samples, and the blocks' sums are added in double (lanes as ((0 + 4) + (1 + 5)) +
+/// ((2 + 6) + (3 + 7))); then the last n mod 8 samples, in order, in double. A float block sum of
+/// kBlock terms is rounded by at most kBlock·2⁻²⁴ of the sum of its terms' sizes: the moments are
+/// those of the stored samples to about 1e−6 of their spread about the shift, the order of the
+/// rounding of the positions themselves (see BeaconPdf, "Precision"), while the likelihood, which
+/// normalizes the weights, stays exact to double rounding. The order is fixed, so results are the
+/// same on every machine and in both clones. The shift the moments are taken about is rounded to
+/// float first (PieceSums::shift is that rounded point), so x − shift is a difference of floats.
+/// Why: the same pass in double (four lanes, eleven accumulators, two loops) was a third of a
+/// Monte-Carlo step on the RO-SLAM demo; in float it is one loop with its accumulators in registers.
+using F8 = float __attribute__((vector_size(32)));
 using V4 = double __attribute__((vector_size(32)));
 using F4 = float __attribute__((vector_size(16)));
 // The helpers are always inlined into reweigh, so the calling convention GCC warns about (AVX
-// registers or memory) never applies to them; the four-lane float load and store hand their
-// doubles back through pointers (a converted V4 returned by value makes GCC warn at the end of the
-// file, outside the pragma).
+// registers or memory) never applies to them; they hand their vectors back through pointers (an
+// F8 returned by value makes GCC warn at the end of the file, outside the pragma).
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wpsabi"
-__attribute__((always_inline)) inline void load4(const float* p, V4* out) {
-  F4 v;
-  std::memcpy(&v, p, sizeof v);
-  *out = __builtin_convertvector(v, V4);
+__attribute__((always_inline)) inline void load8(const float* p, F8* out) { std::memcpy(out, p, sizeof *out); }
+__attribute__((always_inline)) inline void splat8(float x, F8* out) { *out = F8{x, x, x, x, x, x, x, x}; }
+/// The lanes of an eight-lane float sum in double, in the order the comment above gives.
+__attribute__((always_inline)) inline double laneSum(const F8& v) {
+  const F4 lo = {v[0], v[1], v[2], v[3]}, hi = {v[4], v[5], v[6], v[7]};
+  const V4 s = __builtin_convertvector(lo, V4) + __builtin_convertvector(hi, V4);
+  return (s[0] + s[1]) + (s[2] + s[3]);
 }
-/// Rounds to float, stores, and sets `stored` to the stored values (as doubles, exactly).
-__attribute__((always_inline)) inline void store4(float* p, const V4& v, V4* stored) {
-  const F4 f = __builtin_convertvector(v, F4);
-  std::memcpy(p, &f, sizeof f);
-  *stored = __builtin_convertvector(f, V4);
-}
-__attribute__((always_inline)) inline double laneSum(const V4& v) { return (v[0] + v[1]) + (v[2] + v[3]); }
 template <bool kUniform>
 __attribute__((always_inline)) inline void reweighBody(const float* px, const float* py, const float* w_in,
                                                        double uniform_w, double inv_total, std::size_t n,
-                                                       double b_out, const Vec2& shift, const float* dens,
+                                                       double b_out, const Vec2& shift_wanted, const float* dens,
                                                        float* w_out, BeaconPdf::PieceSums* sums, double* inlier) {
-  const double inf = std::numeric_limits<double>::infinity();
-  const std::size_t n4 = n - n % 4;
-  // Weights, likelihood, inlier mass, smallest and largest weight.
-  const V4 b4 = {b_out, b_out, b_out, b_out}, inv4 = {inv_total, inv_total, inv_total, inv_total};
-  const double wu_s = uniform_w * inv_total;
-  const V4 wu4 = {wu_s, wu_s, wu_s, wu_s};
-  V4 s0 = {0.0, 0.0, 0.0, 0.0}, in_sum = s0, w_max = s0, w_min = {inf, inf, inf, inf};
-  for (std::size_t j = 0; j < n4; j += 4) {
-    V4 w = wu4, in, wn;
-    if (!kUniform) {
-      load4(w_in + j, &w);
-      w *= inv4;
+  constexpr std::size_t kBlock = 16;  // samples per lane summed in float
+  const float inf = std::numeric_limits<float>::infinity();
+  const std::size_t n8 = n - n % 8;
+  const float inv_f = static_cast<float>(inv_total), b_f = static_cast<float>(b_out);
+  const float wu_f = static_cast<float>(uniform_w * inv_total);
+  const float hx_f = static_cast<float>(shift_wanted.x()), hy_f = static_cast<float>(shift_wanted.y());
+  const Vec2 shift(hx_f, hy_f);
+  F8 inv8, b8, wu8, hx, hy, w_min, w_max, zero;
+  splat8(inv_f, &inv8);
+  splat8(b_f, &b8);
+  splat8(wu_f, &wu8);
+  splat8(hx_f, &hx);
+  splat8(hy_f, &hy);
+  splat8(inf, &w_min);
+  splat8(0.0f, &zero);
+  w_max = zero;
+  V4 d_s0 = {0.0, 0.0, 0.0, 0.0};
+  double t_in = 0.0, t_sx = 0.0, t_sy = 0.0, t_sxx = 0.0, t_sxy = 0.0, t_syy = 0.0;
+  for (std::size_t b = 0; b < n8; b += 8 * kBlock) {
+    const std::size_t e = std::min(n8, b + 8 * kBlock);
+    F8 in_sum = zero, sx = zero, sy = zero, sxx = zero, sxy = zero, syy = zero;
+    for (std::size_t j = b; j < e; j += 8) {
+      F8 w = wu8, in, x, y;
+      if (!kUniform) {
+        load8(w_in + j, &w);
+        w *= inv8;
+      }
+      load8(dens + j, &in);
+      load8(px + j, &x);
+      load8(py + j, &y);
+      const F8 wn = w * (in + b8);
+      std::memcpy(w_out + j, &wn, sizeof wn);
+      in_sum += w * in;
+      const F4 wn_lo = {wn[0], wn[1], wn[2], wn[3]}, wn_hi = {wn[4], wn[5], wn[6], wn[7]};
+      d_s0 += __builtin_convertvector(wn_lo, V4);
+      d_s0 += __builtin_convertvector(wn_hi, V4);
+      w_min = wn < w_min ? wn : w_min;
+      w_max = wn > w_max ? wn : w_max;
+      const F8 dx = x - hx, dy = y - hy;
+      const F8 tx = wn * dx, ty = wn * dy;
+      sx += tx;
+      sy += ty;
+      sxx += tx * dx;
+      sxy += tx * dy;
+      syy += ty * dy;
     }
-    load4(dens + j, &in);
-    store4(w_out + j, w * (in + b4), &wn);
-    in_sum += w * in;
-    s0 += wn;
-    w_min = wn < w_min ? wn : w_min;
-    w_max = wn > w_max ? wn : w_max;
+    t_in += laneSum(in_sum);
+    t_sx += laneSum(sx);
+    t_sy += laneSum(sy);
+    t_sxx += laneSum(sxx);
+    t_sxy += laneSum(sxy);
+    t_syy += laneSum(syy);
   }
-  // Moments of the stored weights about the shift.
-  const V4 hx = {shift.x(), shift.x(), shift.x(), shift.x()}, hy = {shift.y(), shift.y(), shift.y(), shift.y()};
-  V4 sx = {0.0, 0.0, 0.0, 0.0}, sy = sx, sxx = sx, sxy = sx, syy = sx;
-  for (std::size_t j = 0; j < n4; j += 4) {
-    V4 wn, x, y;
-    load4(w_out + j, &wn);
-    load4(px + j, &x);
-    load4(py + j, &y);
-    const V4 dx = x - hx, dy = y - hy;
-    const V4 tx = wn * dx, ty = wn * dy;
-    sx += tx;
-    sy += ty;
-    sxx += tx * dx;
-    sxy += tx * dy;
-    syy += ty * dy;
+  MomentSums<double> t{(d_s0[0] + d_s0[1]) + (d_s0[2] + d_s0[3]), t_sx, t_sy, t_sxx, t_sxy, t_syy};
+  double tin = t_in;
+  double lo = inf, hi = 0.0;
+  for (int l = 0; l < 8; ++l) {
+    lo = std::min(lo, static_cast<double>(w_min[l]));
+    hi = std::max(hi, static_cast<double>(w_max[l]));
   }
-  MomentSums<double> t{laneSum(s0), laneSum(sx), laneSum(sy), laneSum(sxx), laneSum(sxy), laneSum(syy)};
-  double tin = laneSum(in_sum);
-  double lo = std::min(std::min(w_min[0], w_min[1]), std::min(w_min[2], w_min[3]));
-  double hi = std::max(std::max(w_max[0], w_max[1]), std::max(w_max[2], w_max[3]));
-  for (std::size_t j = n4; j < n; ++j) {
-    const double w = (kUniform ? uniform_w : static_cast<double>(w_in[j])) * inv_total;
-    const double in = dens[j];
-    w_out[j] = static_cast<float>(w * (in + b_out));
-    const double wn = w_out[j];
-    tin += w * in;
-    t.add(wn, px[j] - shift.x(), py[j] - shift.y());
-    lo = std::min(lo, wn);
-    hi = std::max(hi, wn);
+  for (std::size_t j = n8; j < n; ++j) {
+    const float w = kUniform ? wu_f : w_in[j] * inv_f;
+    const float in = dens[j];
+    const float wn = w * (in + b_f);
+    w_out[j] = wn;
+    tin += static_cast<double>(w * in);
+    t.add(wn, static_cast<double>(px[j] - hx_f), static_cast<double>(py[j] - hy_f));
+    lo = std::min(lo, static_cast<double>(wn));
+    hi = std::max(hi, static_cast<double>(wn));
   }
   sums->s0 = t.s0;
   sums->shift = shift;

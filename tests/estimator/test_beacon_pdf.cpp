@@ -152,7 +152,10 @@ TEST(BeaconSamples, MomentsAreThoseOfTheSurvivingSamples) {
   // update the belief's mean and covariance must be the weighted moments of the samples it still
   // holds (plus the cell variance), however they were computed (the update sums every sample and
   // takes the pruned ones out again). The arcs left are ~1 m from the ring's centre-to-arc
-  // direction, so the moments are O(1) m²; 1e-9 allows rounding only.
+  // direction, so the moments are O(1) m². The weights must sum to 1 to double rounding; the
+  // moments are summed in float blocks (beacon_pdf.cpp, reweigh: about 1e-6 of the samples' spread
+  // of ~1 m, below the float rounding of the positions themselves at 5 m from the centre, 3e-7 m),
+  // so 1e-5 allows rounding only.
   BeaconPdfOptions o = options(0.1, 0.05);
   o.negligible_weight = 1e-5;
   Rng rng = RngStreams(5).stream("test.ring");
@@ -174,8 +177,8 @@ TEST(BeaconSamples, MomentsAreThoseOfTheSurvivingSamples) {
     for (const WeightedPoint& q : pts) c += q.weight * (q.p - m) * (q.p - m).transpose();
     c += b->cellVariance() * Mat2::Identity();
     EXPECT_NEAR(w_sum, 1.0, 1e-12);
-    EXPECT_LT((b->mean() - m).norm(), 1e-9);
-    EXPECT_LT((b->cov() - c).norm(), 1e-9);
+    EXPECT_LT((b->mean() - m).norm(), 1e-5);
+    EXPECT_LT((b->cov() - c).norm(), 1e-5);
   }
   EXPECT_LT(b->sampleCount(), n0 / 2);  // the ranges did prune
 }
