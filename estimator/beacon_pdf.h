@@ -46,8 +46,11 @@
 ///
 /// Precision: positions (relative to their ring's centre) and weights are stored as float, and a
 /// range's inlier density per sample is evaluated in float (core/fast_exp.h expNonPositiveF);
-/// every sum over samples (likelihood, inlier mass, moments) is taken in double over the weights
-/// as stored, so the belief's mean and covariance are those of its samples to double rounding.
+/// the likelihood (the sum of the weights as stored) is taken in double, the inlier mass and the
+/// moments of a reweighting in float blocks of 16 samples per lane added up in double
+/// (beacon_pdf.cpp, reweigh), so the belief's weights sum to 1 to double rounding and its mean and
+/// covariance are those of its samples to about 1e−6 of their spread (below the rounding of the
+/// positions themselves); the moments after a pruning and those of withRing() are in double.
 /// Why: the sample passes are most of a Monte-Carlo step, and float halves their memory traffic
 /// and doubles the lanes of the square root and exp. What it costs: a position is rounded by at
 /// most 2⁻²⁴ of its distance from the centre (0.3 µm at 5 m, against sample spacings of mm and
