@@ -133,8 +133,8 @@ struct Standing {
     return s;
   }
 
-  /// Runs the smoother and returns its estimated (scale, offset) (the fixed one when not estimated).
-  std::pair<double, double> solve(const EstimatorSpec& spec) const {
+  /// Runs the smoother over the ranges and returns its solve report.
+  SmootherReport run(const EstimatorSpec& spec) const {
     Smoother sm(spec);
     EstimatorInit init;
     init.initial_pose = at;
@@ -154,12 +154,17 @@ struct Standing {
     if (revised) {
       EXPECT_EQ(revised->size(), z.size() + 1);
     }
+    EXPECT_EQ(sm.solveReport().range_terms, static_cast<int>(z.size()));
+    return sm.solveReport();
+  }
+
+  /// Runs the smoother and returns its estimated (scale, offset) (the fixed one when not estimated).
+  std::pair<double, double> solve(const EstimatorSpec& spec) const {
     double scale = spec.ekf.range.scale, offset = spec.ekf.range.offset_m;
-    for (const auto& [key, v] : sm.solveReport().calibration) {
+    for (const auto& [key, v] : run(spec).calibration) {
       if (key == "range_scale") scale = v;
       if (key == "range_offset_m") offset = v;
     }
-    EXPECT_EQ(sm.solveReport().range_terms, static_cast<int>(z.size()));
     return {scale, offset};
   }
 };
@@ -207,23 +212,7 @@ TEST(Smoother, KeepsTheRangeCalibrationOnlyWhereTheDataAskForIt) {
     std::normal_distribution<double> noise(0.0, 0.2);
     for (std::size_t i = 0; i < 60; ++i)
       w.z.push_back((biased ? (w.trueRange(i) - 0.3) / 0.934 : w.trueRange(i)) + noise(rng));
-    EstimatorSpec spec = w.spec();
-    Smoother sm(spec);
-    EstimatorInit init;
-    init.initial_pose = w.at;
-    init.initial_cov = Mat3::Identity() * 1e-14;
-    init.robot_radio = RadioId(100);
-    init.known_beacons = w.beacons;
-    sm.reset(init);
-    for (std::size_t i = 0; i < w.z.size(); ++i) {
-      Frame f;
-      f.time_s = 0.1 * static_cast<double>(i + 1);
-      f.has_odometry = true;
-      f.ranges.push_back(test::uwb(f.time_s, w.beacons[i % 3], w.z[i]));
-      sm.process(f);
-    }
-    ASSERT_TRUE(sm.finish());
-    const SmootherReport& r = sm.solveReport();
+    const SmootherReport r = w.run(w.spec());
     EXPECT_NEAR(r.calibration_cost_threshold, 2.0 * std::log(60.0), 1e-9);
     if (biased) {
       EXPECT_EQ(r.calibration_kept, 1.0);
