@@ -17,16 +17,10 @@ Estimate EkfState::poseEstimate() const {
 
 void EkfState::reportNoise(EstimatorReport& r) const {
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  const bool sigma_fitted = range_noise.sigmaMax() > 0.0;
-  r.details.emplace_back("range_sigma_m", sigma_fitted ? range_noise.sigma() : nan);
-  r.details.emplace_back("range_sigma_min_m", sigma_fitted ? range_noise.sigmaMin() : nan);
-  r.details.emplace_back("range_sigma_max_m", sigma_fitted ? range_noise.sigmaMax() : nan);
+  range_noise.report(r);
   const bool motion = motion_noise.enabled() && motion_noise.count() > 0;
   r.details.emplace_back("odometry_variance_factor_distance", motion ? motion_noise.factor(0) : nan);
   r.details.emplace_back("odometry_variance_factor_turn", motion ? motion_noise.factor(1) : nan);
-  if (sigma_fitted && range_noise.atUpperBound())
-    r.diagnostics.push_back("the ranges scatter more than range.adapt_max_factor x range.sigma_m allows (fitted sigma capped at " +
-                            std::to_string(range_noise.sigma()) + " m): raise range.sigma_m or look for unmodelled bias");
   if (motion && motion_noise.atUpperBound())
     r.diagnostics.push_back("the odometry noise the ranges ask for reached motion.adapt_max_factor: the odometry may be wrong (scale, drift) rather than noisy");
 }

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <string>
 
 namespace rolab {
 
@@ -129,6 +131,17 @@ void MotionNoiseAdapter::record(double nu, double S, const double hdh[2], const 
     q_min_[j] = std::min(q_min_[j], q_[j]);
     q_max_[j] = std::max(q_max_[j], q_[j]);
   }
+}
+
+void RangeNoiseAdapter::report(EstimatorReport& r) const {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const bool fitted = sigmaMax() > 0.0;
+  r.details.emplace_back("range_sigma_m", fitted ? sigma() : nan);
+  r.details.emplace_back("range_sigma_min_m", fitted ? sigmaMin() : nan);
+  r.details.emplace_back("range_sigma_max_m", fitted ? sigmaMax() : nan);
+  if (fitted && atUpperBound())
+    r.diagnostics.push_back("the ranges scatter more than range.adapt_max_factor x range.sigma_m allows (fitted sigma capped at " +
+                            std::to_string(sigma()) + " m): raise range.sigma_m or look for unmodelled bias");
 }
 
 }  // namespace rolab

@@ -15,6 +15,7 @@
 #include <cstddef>
 #include <vector>
 
+#include "core/estimator.h"
 #include "core/types.h"
 
 namespace rolab {
@@ -44,6 +45,12 @@ class RangeNoiseAdapter {
   /// [m] the smallest and largest σ used after min_samples (0 before).
   double sigmaMin() const { return sigma_min_seen_; }
   double sigmaMax() const { return sigma_max_seen_; }
+  /// False: σ stays the configured one (record() does nothing).
+  bool enabled() const { return options_.enabled; }
+  /// Appends range_sigma_m, range_sigma_min_m, range_sigma_max_m (NaN when never fitted) to
+  /// r.details, and a diagnostic when the σ in use is the upper bound: what every estimator that
+  /// fits its range σ reports.
+  void report(EstimatorReport& r) const;
   /// True when the σ in use is the upper bound.
   bool atUpperBound() const { return sigma_max_seen_ > 0.0 && variance_ >= upper_var_ * (1.0 - 1e-9); }
 

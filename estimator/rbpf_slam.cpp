@@ -233,7 +233,7 @@ void RbpfSlam::stepParticle(std::size_t i, const Frame& frame, double span_s, co
     }
     const BeaconPdf::Kind kind_before = belief->kind();
     double* pred = predicted_.data() + 2 * (i * ranges.size() + k);
-    if (kind_before == BeaconPdf::Kind::kGaussian) {
+    if (range_noise_.enabled() && kind_before == BeaconPdf::Kind::kGaussian) {
       Jac12 H;
       pred[0] = RangeModel::range(belief->mean(), at, &H, nullptr);
       pred[1] = (H * belief->cov() * H.transpose())(0, 0);
@@ -326,7 +326,7 @@ StepResult RbpfSlam::process(const Frame& frame) {
 }
 
 void RbpfSlam::recordInnovations(const std::vector<UsableRange>& ranges) {
-  if (ranges.empty()) return;
+  if (ranges.empty() || !range_noise_.enabled()) return;
   const std::size_t m = ranges.size();
   for (std::size_t k = 0; k < m; ++k) {
     double w_sum = 0.0, h_sum = 0.0;
@@ -351,14 +351,7 @@ void RbpfSlam::recordInnovations(const std::vector<UsableRange>& ranges) {
 
 EstimatorReport RbpfSlam::report() const {
   EstimatorReport r;
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  const bool fitted = range_noise_.sigmaMax() > 0.0;
-  r.details.emplace_back("range_sigma_m", fitted ? range_noise_.sigma() : nan);
-  r.details.emplace_back("range_sigma_min_m", fitted ? range_noise_.sigmaMin() : nan);
-  r.details.emplace_back("range_sigma_max_m", fitted ? range_noise_.sigmaMax() : nan);
-  if (fitted && range_noise_.atUpperBound())
-    r.diagnostics.push_back("the ranges scatter more than range.adapt_max_factor x range.sigma_m allows (fitted sigma capped at " +
-                            std::to_string(range_noise_.sigma()) + " m): raise range.sigma_m or look for unmodelled bias");
+  range_noise_.report(r);
   return r;
 }
 
