@@ -25,6 +25,10 @@ void EkfState::reportNoise(EstimatorReport& r) const {
     r.diagnostics.push_back("the odometry noise the ranges ask for reached motion.adapt_max_factor: the odometry may be wrong (scale, drift) rather than noisy");
 }
 
+void EkfFilter::reportGate(EstimatorReport& r) const {
+  if (std::isfinite(gate_chi2_)) r.details.emplace_back("gate_chi2", gate_chi2_);
+}
+
 EkfFilter::EkfFilter(const EkfConfig& config, const SensorBiasOptions& bias)
     : config_(config),
       bias_(bias),

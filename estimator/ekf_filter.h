@@ -54,6 +54,10 @@ class EkfFilter {
   const EkfConfig& config() const { return config_; }
   /// χ²₁ quantile of gate_probability (infinite at probability 1).
   double gate() const { return gate_chi2_; }
+  /// Adds the detail `gate_chi2` (the gate above) when there is a gate: the NIS of the ranges used
+  /// is then a χ²₁ truncated there, and a study's NIS bounds are those of the truncated law
+  /// (eval/consistency.h, nisMoments).
+  void reportGate(EstimatorReport& r) const;
 
   /// A fresh state at init's pose: P = init.initial_cov plus the configured initial σ², then the
   /// bias states that exist from the start (restarted from `restart` where named).

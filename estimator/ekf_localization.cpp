@@ -82,6 +82,7 @@ Estimate EkfLocalization::estimate() const {
 EstimatorReport EkfLocalization::report() const {
   EstimatorReport r;
   state_.reportNoise(r);
+  filter_.reportGate(r);
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const auto& times = reloc_.recoveryTimes();
   const bool on = filter_.config().relocalization.enabled;

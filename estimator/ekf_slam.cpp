@@ -180,6 +180,7 @@ Estimate EkfSlam::estimate() const {
 EstimatorReport EkfSlam::report() const {
   EstimatorReport r;
   state_.reportNoise(r);
+  filter_.reportGate(r);
   return r;
 }
 

@@ -78,10 +78,29 @@ AneesSummary summarizeAnees(const AneesSeries& series, double burn_in_s) {
   return v;
 }
 
-std::pair<double, double> nisBounds(long ranges) {
-  if (ranges <= 0) return {kNaN, kNaN};
+std::pair<double, double> nisMoments(double gate_chi2) {
+  if (!(gate_chi2 < std::numeric_limits<double>::infinity())) return {1.0, 2.0};
+  // X = Z², Z ~ N(0, 1), kept when |Z| ≤ a = √g: E[Z² 1] = P − 2aφ(a), E[Z⁴ 1] = 3P − 2φ(a)(a³ + 3a),
+  // P = P(|Z| ≤ a) (integration by parts of z²φ and z⁴φ).
+  const double a = std::sqrt(std::max(gate_chi2, 0.0));
+  const double phi = std::exp(-0.5 * a * a) / std::sqrt(2.0 * M_PI);
+  const double P = std::erf(a / std::sqrt(2.0));
+  if (!(P > 0.0)) return {kNaN, kNaN};
+  const double m1 = (P - 2.0 * a * phi) / P;
+  const double m2 = (3.0 * P - 2.0 * phi * (a * a * a + 3.0 * a)) / P;
+  return {m1, std::max(m2 - m1 * m1, 0.0)};
+}
+
+std::pair<double, double> nisBounds(long ranges, double sum_mean, double sum_variance) {
+  if (ranges <= 0 || !(sum_mean > 0.0) || !(sum_variance > 0.0)) return {kNaN, kNaN};
   const double m = static_cast<double>(ranges);
-  return {chi2Quantile(0.025, m) / m, chi2Quantile(0.975, m) / m};
+  const double c = sum_variance / (2.0 * sum_mean), k = 2.0 * sum_mean * sum_mean / sum_variance;
+  return {c * chi2Quantile(0.025, k) / m, c * chi2Quantile(0.975, k) / m};
+}
+
+std::pair<double, double> nisBounds(long ranges) {
+  const double m = static_cast<double>(ranges);
+  return nisBounds(ranges, m, 2.0 * m);
 }
 
 std::optional<double> poseNees(const Pose2& estimate, const Mat3& cov, const Pose2& truth) {

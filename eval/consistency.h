@@ -57,8 +57,17 @@ struct AneesSummary {
 };
 AneesSummary summarizeAnees(const AneesSeries& series, double burn_in_s);
 
-/// Two-sided 95 % bounds of the time-averaged NIS per scalar range over `ranges` ranges
-/// (χ²_M(0.025)/M, χ²_M(0.975)/M); NaN for none.
+/// Mean and variance of the NIS of one scalar range a consistent filter uses when its gate keeps
+/// NIS ≤ `gate_chi2` (infinite: no gate): a χ²₁ truncated there, (1, 2) without a gate. A gate at
+/// probability 0.99 (6.63) gives a mean of 0.925: the rejected tail is missing from the mean.
+std::pair<double, double> nisMoments(double gate_chi2);
+
+/// Two-sided 95 % bounds of the time-averaged NIS per scalar range over `ranges` ranges whose NIS
+/// sum has mean `sum_mean` and variance `sum_variance` (the sums of nisMoments over the ranges).
+/// The sum is taken as a scaled χ², c·χ²_k with c·k and 2c²k matching its moments, so without a
+/// gate (c = 1, k = M) these are exactly χ²_M(0.025)/M and χ²_M(0.975)/M. NaN for no ranges.
+std::pair<double, double> nisBounds(long ranges, double sum_mean, double sum_variance);
+/// The same with no gate: (χ²_M(0.025)/M, χ²_M(0.975)/M).
 std::pair<double, double> nisBounds(long ranges);
 
 /// NEES of a pose estimate: e' P⁻¹ e with e = (x, y, wrapped θ) of estimate − truth. nullopt when

@@ -231,6 +231,8 @@ struct Group {
   AneesSeries pose{3}, beacon{2};
   double nis_sum = 0.0;
   long ranges = 0;
+  // The NIS sum a consistent filter would give over those ranges (mean, variance), with each run's gate.
+  double nis_expected_sum = 0.0, nis_expected_variance = 0.0;
 };
 
 /// Adds one finished run's outputs for `label` to the group; throws when they cannot be read.
@@ -275,6 +277,12 @@ void addRun(Group& g, const RunRecord& r, const std::string& label, double thres
       if (std::isfinite(used) && used > 0 && std::isfinite(nis)) {
         g.nis_sum += nis * used;
         g.ranges += static_cast<long>(used);
+        double gate = std::numeric_limits<double>::infinity();
+        if (const Json* d = m->find("details"))
+          if (d->find("gate_chi2")) gate = d->number("gate_chi2");
+        const auto [mean, variance] = nisMoments(gate);
+        g.nis_expected_sum += mean * used;
+        g.nis_expected_variance += variance * used;
       }
     }
   }
@@ -391,7 +399,9 @@ SummaryFiles summaryFiles(const StudyInfo& s, const Summary& sum) {
     const Stats bea = describe(column(g.per_run, &PerRun::beacon_error_m));
     const AneesSummary pose = summarizeAnees(g.pose, s.burn_in_s), beacon = summarizeAnees(g.beacon, s.burn_in_s);
     const double nis = g.ranges > 0 ? g.nis_sum / static_cast<double>(g.ranges) : std::numeric_limits<double>::quiet_NaN();
-    const auto nb = nisBounds(g.ranges);
+    const auto nb = nisBounds(g.ranges, g.nis_expected_sum, g.nis_expected_variance);
+    const double nis_expected =
+        g.ranges > 0 ? g.nis_expected_sum / static_cast<double>(g.ranges) : std::numeric_limits<double>::quiet_NaN();
     const double rate = g.finished > 0 ? static_cast<double>(g.diverged) / static_cast<double>(g.finished)
                                        : std::numeric_limits<double>::quiet_NaN();
 
@@ -413,6 +423,7 @@ SummaryFiles summaryFiles(const StudyInfo& s, const Summary& sum) {
     j["nis"] = Json::object();
     j["nis"]["mean"] = jnum(nis);
     j["nis"]["ranges"] = g.ranges;
+    j["nis"]["expected"] = jnum(nis_expected);
     j["nis"]["lower"] = jnum(nb.first);
     j["nis"]["upper"] = jnum(nb.second);
     j["failed_runs"] = Json::array();

@@ -2,10 +2,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
+#include <random>
+#include <utility>
 #include <numbers>
 #include <stdexcept>
 #include <string>
 
+#include "core/chi2.h"
 #include "core/pose2.h"
 #include "eval/consistency.h"
 #include "eval/study_summary.h"
@@ -70,6 +74,42 @@ TEST(Consistency, NisBoundsAreTheChiSquareQuantilesPerRange) {
   EXPECT_LT(b.first, 1.0);
   EXPECT_GT(b.second, 1.0);
   EXPECT_TRUE(std::isnan(nisBounds(0).first));
+  // Without a gate the moment-matched form is the χ²_M law itself.
+  EXPECT_DOUBLE_EQ(b.first, chi2Quantile(0.025, 100.0) / 100.0);
+  EXPECT_DOUBLE_EQ(b.second, chi2Quantile(0.975, 100.0) / 100.0);
+}
+
+// A gated filter's NIS is a χ²₁ cut at the gate: the moments of nisMoments are those of squared
+// normals kept below it (sample of 400 000, each moment within 4 of its standard errors), and the
+// bounds of a consistent, gated filter hold its mean (0.925 at 0.99) where those without the gate
+// ([0.99, 1.01] for 40 000 ranges) do not.
+TEST(Consistency, NisBoundsOfAGatedFilterAreThoseOfTheTruncatedChiSquare) {
+  const double gate = chi2Quantile(0.99, 1.0);
+  const auto [mean, variance] = nisMoments(gate);
+  std::mt19937_64 rng(2026);
+  std::normal_distribution<double> z;
+  double s1 = 0.0, s2 = 0.0, s4 = 0.0;
+  long kept = 0;
+  for (int i = 0; i < 400000; ++i) {
+    const double x = std::pow(z(rng), 2);
+    if (x > gate) continue;
+    ++kept;
+    s1 += x;
+    s2 += x * x;
+    s4 += x * x * x * x;
+  }
+  const double n = static_cast<double>(kept), m1 = s1 / n, m2 = s2 / n;
+  EXPECT_NEAR(m1, mean, 4.0 * std::sqrt(variance / n));
+  // The sample variance's standard error from the fourth moment of the kept values.
+  EXPECT_NEAR(m2 - m1 * m1, variance, 4.0 * std::sqrt((s4 / n - m2 * m2) / n));
+  EXPECT_NEAR(mean, 0.925, 0.001);
+  EXPECT_EQ(nisMoments(std::numeric_limits<double>::infinity()), std::make_pair(1.0, 2.0));
+
+  const long M = 40000;
+  const auto gated = nisBounds(M, mean * M, variance * M);
+  EXPECT_LT(gated.first, mean);
+  EXPECT_GT(gated.second, mean);
+  EXPECT_GT(nisBounds(M).first, mean);
 }
 
 TEST(Consistency, AneesSummaryStartsAfterTheBurnIn) {
