@@ -5,7 +5,7 @@
 # corrected = range.scale * measured + range.offset (identity here: the simulated radio is unbiased).
 version: 1
 name: default
-seed: 7
+seed: 1                   # the default run is one draw: seeds 1-12 give 89-98 % of steps inside (README "Monte-Carlo studies")
 duration_s: 90.0          # [s]
 dt_s: 0.1                 # [s] simulation / odometry step
 world:

@@ -28,7 +28,7 @@ TEST_F(DefaultYaml, TopLevel) {
   EXPECT_EQ(s().version, 1);
   EXPECT_EQ(s().name, "default");
   EXPECT_EQ(s().source_path, defaultYamlPath());
-  EXPECT_EQ(s().seed, 7u);
+  EXPECT_EQ(s().seed, 1u);
   EXPECT_EQ(s().sim.duration_s, 90.0);
   EXPECT_EQ(s().sim.dt_s, 0.1);
 }
