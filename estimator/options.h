@@ -133,7 +133,8 @@ std::string_view toString(RobustLoss loss);
 const std::vector<std::string>& robustLossNames();
 
 /// Online sensor biases of the EKF family (estimator/sensor_bias.h; keys slam.estimate_range_*,
-/// slam.range_*, slam.heading_drift_*, slam.still_*). ekf-loc and ekf-slam both take them.
+/// slam.range_*, slam.heading_drift_*, slam.still_*). ekf-loc and ekf-slam both take them; the RBPF
+/// takes the heading drift only, one per particle (estimator/rbpf_slam.h, "Heading drift"; auto: off).
 ///
 /// The three state switches are "auto" by default: on in ekf-loc (the beacons are given, so a
 /// range scale, offset and heading drift are observable from the first ranges and cost ~1 mm on

@@ -61,15 +61,19 @@ struct RbpfSlam::FrameMotion {
   }
 };
 
-RbpfSlam::RbpfSlam(const EkfConfig& shared, const RbpfConfig& config, std::string name)
+RbpfSlam::RbpfSlam(const EkfConfig& shared, const RbpfConfig& config, const SensorBiasOptions& bias,
+                   std::string name)
     : shared_(shared),
       config_(config),
+      bias_(bias.resolved(false)),
       name_(std::move(name)),
       pdf_options_(BeaconPdfOptions::from(shared, config)),
       pool_(config.threads),
       resample_rng_(0) {
   if (config_.particles < 1) throw std::invalid_argument(name_ + ": rbpf.particles must be >= 1");
   if (!(shared_.range_sigma_m > 0.0)) throw std::invalid_argument(name_ + ": range.sigma_m must be > 0");
+  if (driftOn() && !(bias_.heading_drift_sigma_radps >= 0.0 && bias_.heading_drift_walk_radps >= 0.0))
+    throw std::invalid_argument(name_ + ": slam.heading_drift_sigma_radps and _walk_radps must be >= 0");
 }
 
 void RbpfSlam::reset(const EstimatorInit& init) {
@@ -109,6 +113,7 @@ void RbpfSlam::reset(const EstimatorInit& init) {
     particles_[i].pose = Pose2(p0.x + d(0), p0.y + d(1), p0.theta + d(2));
     particles_[i].log_weight = -std::log(static_cast<double>(n));
     particles_[i].map = known;
+    if (driftOn()) particles_[i].drift_radps = bias_.heading_drift_sigma_radps * gaussian(rng);
   }
   weights_.assign(n, 1.0 / static_cast<double>(n));
   last_ess_ = static_cast<double>(n);
@@ -172,7 +177,8 @@ RbpfSlam::FrameMotion RbpfSlam::drawMotion(const RbpfParticle& p, const Frame& f
     m.walk = Vec3(q * a, q * b, span_s * c);
     return m;
   }
-  const Vec2 u0(frame.odometry.distance_m, frame.odometry.dtheta_rad);
+  // The drift turns the reported heading change: the particle's own b (0 when not estimated).
+  const Vec2 u0(frame.odometry.distance_m, frame.odometry.dtheta_rad - p.drift_radps * span_s);
   const Vec2 sigma = ArcMotion::incrementSigma(shared_.motion, frame.odometry, shared_.motion_floor_m,
                                                shared_.motion_floor_rad);
   const Mat2 Q = sigma.array().square().max(kMinIncrementVariance).matrix().asDiagonal();
@@ -221,6 +227,10 @@ void RbpfSlam::stepParticle(std::size_t i, const Frame& frame, double span_s, co
   Rng& rng = rngs_[i];
   double log_w = 0.0;
   const FrameMotion motion = drawMotion(p, frame, span_s, ranges, rng, &log_w);
+  // The walk after the frame's motion draws (see "Heading drift"): this frame used the drift as it
+  // was, the next one the walked value.
+  if (driftOn() && frame.has_odometry && span_s > 0.0)
+    p.drift_radps += bias_.heading_drift_walk_radps * std::sqrt(span_s) * gaussian(rng);
   double* inlier = inlier_.data() + i * ranges.size();
   for (std::size_t k = 0; k < ranges.size(); ++k) {
     const UsableRange& z = ranges[k];
@@ -352,6 +362,14 @@ void RbpfSlam::recordInnovations(const std::vector<UsableRange>& ranges) {
 EstimatorReport RbpfSlam::report() const {
   EstimatorReport r;
   range_noise_.report(r);
+  if (driftOn()) {
+    double mean = 0.0, second = 0.0;
+    for (std::size_t i = 0; i < particles_.size(); ++i) mean += weights_[i] * particles_[i].drift_radps;
+    for (std::size_t i = 0; i < particles_.size(); ++i)
+      second += weights_[i] * (particles_[i].drift_radps - mean) * (particles_[i].drift_radps - mean);
+    r.details.emplace_back("heading_drift_radps", mean);
+    r.details.emplace_back("heading_drift_sigma_radps", std::sqrt(second));
+  }
   return r;
 }
 

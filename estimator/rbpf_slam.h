@@ -73,6 +73,14 @@
 /// (the beliefs' own spread plus the particles' spread, which holds the pose uncertainty). The
 /// σ in use for a frame is the one fitted up to the frame before. Off: σ = range.sigma_m always.
 ///
+/// Heading drift (slam.estimate_heading_drift; "auto" is off here, as in the EKFs that map the
+/// beacons). Each particle carries its own odometry heading-rate drift b [rad/s], drawn at reset
+/// from N(0, heading_drift_sigma_radps²) and walking by N(0, heading_drift_walk_radps²·Δt) each
+/// odometry frame; the particle then turns by dθ − b·Δt for a reported dθ (the EKFs' model,
+/// sensor_bias.h). Weights select the drift with the path: a path that turns wrongly puts its map
+/// where the later ranges contradict it. The drift draws come from the particle's own stream, after
+/// its motion draws, and only when the drift is on, so runs without it are unchanged.
+///
 /// Randomness: particle slot i draws its motion only from RngStreams(seed).stream("rbpf.particle",
 /// i), resampling only from stream("rbpf.resample") (outside the parallel loop), and the ring shape
 /// of the k-th usable range since reset only from stream("rbpf.ring", k), seed =
@@ -100,6 +108,7 @@ namespace rolab {
 
 struct RbpfParticle {
   Pose2 pose;               ///< world_T_robot at the latest frame
+  double drift_radps = 0.0; ///< this path's odometry heading-rate drift (0 unless it is estimated)
   double log_weight = 0.0;  ///< normalized so that the weights sum to 1 after each frame
   BeaconMap map;            ///< this path's beacon beliefs
 };
@@ -108,7 +117,10 @@ class RbpfSlam final : public Estimator {
  public:
   /// `shared`: range σ and calibration, motion α-model and floors, no-odometry walk, initial
   /// spread. Throws std::invalid_argument for an option the loader would have rejected.
-  RbpfSlam(const EkfConfig& shared, const RbpfConfig& config, std::string name = "rbpf");
+  /// `bias`: the heading-drift switch and its prior and walk (slam.estimate_heading_drift, auto
+  /// resolved to off; see "Heading drift" above); its range-calibration states are not used.
+  RbpfSlam(const EkfConfig& shared, const RbpfConfig& config, const SensorBiasOptions& bias = {},
+           std::string name = "rbpf");
 
   std::string name() const override { return name_; }
   /// Particles start at init.initial_pose spread by init.initial_cov (+ EkfConfig::initial_*);
@@ -120,13 +132,15 @@ class RbpfSlam final : public Estimator {
   /// heaviest particle: at most snapshot_samples samples (strided) and modes (heaviest).
   BeliefSnapshot snapshot() const override;
   /// The fitted range σ (range_sigma_m and its extremes; NaN when not fitted) and a diagnostic
-  /// when it sits at its upper bound.
+  /// when it sits at its upper bound; with the drift estimated, heading_drift_radps and
+  /// heading_drift_sigma_radps (the particles' weighted mean and spread at the end).
   EstimatorReport report() const override;
 
   const std::vector<RbpfParticle>& particles() const { return particles_; }
   double lastEffectiveSampleSize() const { return last_ess_; }
   long resampleCount() const { return resample_count_; }
   int threads() const { return pool_.threads(); }
+  bool driftOn() const { return bias_.estimate_heading_drift == AutoSwitch::kOn; }
 
  private:
   struct UsableRange {
@@ -151,6 +165,7 @@ class RbpfSlam final : public Estimator {
 
   EkfConfig shared_;
   RbpfConfig config_;
+  SensorBiasOptions bias_;  // resolved: estimate_heading_drift is on or off
   std::string name_;
   BeaconPdfOptions pdf_options_;
   ThreadPool pool_;

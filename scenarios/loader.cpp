@@ -806,7 +806,7 @@ const Section<EkfSlamConfig>& slamSection() {
           .doc("m", "prior σ of an offset state"),
       choice<S>("estimate_heading_drift", in(&S::bias, &B::estimate_heading_drift), autoSwitchNames(),
                 "estimate_heading_drift value")
-          .doc("", "heading-rate drift state; auto: ekf-loc"),
+          .doc("", "heading-rate drift state (rbpf: per particle); auto: ekf-loc"),
       F::value("heading_drift_sigma_radps", in(&S::bias, &B::heading_drift_sigma_radps), positive())
           .doc("rad/s", "prior σ of the drift (from 0)"),
       F::value("heading_drift_walk_radps", in(&S::bias, &B::heading_drift_walk_radps), nonNegative())
