@@ -710,7 +710,19 @@ std::vector<Pose2> deadReckoning(const FrameLog& frames, const EstimatorInit& in
 
 // ------------------------------------------------------------------------- the estimator ----
 
-Smoother::Smoother(const EstimatorSpec& spec) : spec_(spec), name_(spec.label.empty() ? spec.name : spec.label) {}
+namespace smoother_detail {
+void checkObservable(const EstimatorSpec& spec, const std::string& label) {
+  const SmootherOptions& o = spec.smoother;
+  if (!spec.beacons_known && o.estimate_distance_scale && o.estimate_range_scale)
+    throw std::invalid_argument(label + ": smoother.estimate_distance_scale and smoother.estimate_range_scale cannot both be "
+                                "true with unknown beacons: only their ratio is observable (a map scaled with both explains "
+                                "the same data); set one of them false, or give the beacons (--beacons-known)");
+}
+}  // namespace smoother_detail
+
+Smoother::Smoother(const EstimatorSpec& spec) : spec_(spec), name_(spec.label.empty() ? spec.name : spec.label) {
+  checkObservable(spec_, name_);
+}
 Smoother::~Smoother() = default;
 
 void Smoother::reset(const EstimatorInit& init) {

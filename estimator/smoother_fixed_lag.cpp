@@ -190,7 +190,9 @@ struct SmootherFixedLag::RunNoise {
 };
 
 SmootherFixedLag::SmootherFixedLag(const EstimatorSpec& spec)
-    : spec_(spec), name_(spec.label.empty() ? spec.name : spec.label) {}
+    : spec_(spec), name_(spec.label.empty() ? spec.name : spec.label) {
+  smoother_detail::checkObservable(spec_, name_);
+}
 SmootherFixedLag::~SmootherFixedLag() = default;
 
 SmootherFixedLag::PoseNode* SmootherFixedLag::nodeOf(long serial) {

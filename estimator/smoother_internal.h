@@ -22,6 +22,13 @@
 
 namespace rolab::smoother_detail {
 
+/// Throws std::invalid_argument (naming `label`) for options whose problem has no unique answer:
+/// the odometry distance scale and the range scale both estimated against unknown beacons. A map
+/// scaled by λ with both scales multiplied by λ explains the same data (only their ratio is
+/// observable), and the fitted mixture noise shrinks with the map, so the solve runs to a map of
+/// zero size (Plaza1: range scale 0.0, 33.7 m path error, no error raised).
+void checkObservable(const EstimatorSpec& spec, const std::string& label);
+
 /// U with Uᵀ U = Σ⁻¹ (Σ symmetrized; a tiny diagonal keeps an ill-conditioned Σ invertible).
 Mat3 sqrtInformation(const Mat3& cov);
 

@@ -3,12 +3,15 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <stdexcept>
+#include <string>
 
 #include <ceres/ceres.h>
 
 #include "circle_drive.h"
 #include "core/rng.h"
 #include "estimator/motion_model.h"
+#include "estimator/registry.h"
 #include "estimator/robust_loss.h"
 #include "estimator/smoother.h"
 #include "estimator/smoother_factors.h"
@@ -223,6 +226,32 @@ TEST(Smoother, KeepsTheRangeCalibrationOnlyWhereTheDataAskForIt) {
       EXPECT_LT(r.calibration_cost_gain, r.calibration_cost_threshold);
       for (const auto& [key, v] : r.calibration) EXPECT_NE(key.rfind("range_", 0), 0u) << key;
     }
+  }
+}
+
+// With unknown beacons only the ratio of the odometry distance scale to the range scale is
+// observable: both estimated is refused when the estimator is made (batch and fixed-lag), naming
+// the keys; either one alone, or both with the beacons given, is accepted.
+TEST(Smoother, RefusesBothScalesWithUnknownBeacons) {
+  for (const char* name : {"smoother", "smoother-fixed-lag"}) {
+    SCOPED_TRACE(name);
+    EstimatorSpec spec;
+    spec.name = name;
+    spec.beacons_known = false;
+    spec.smoother.estimate_distance_scale = true;
+    spec.smoother.estimate_range_scale = true;
+    try {
+      makeEstimator(spec);
+      ADD_FAILURE() << "accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("smoother.estimate_distance_scale"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("smoother.estimate_range_scale"), std::string::npos) << e.what();
+    }
+    spec.beacons_known = true;
+    EXPECT_NO_THROW(makeEstimator(spec));
+    spec.beacons_known = false;
+    spec.smoother.estimate_range_scale = false;
+    EXPECT_NO_THROW(makeEstimator(spec));
   }
 }
 
