@@ -68,6 +68,8 @@ bool EkfFilter::update(EkfState& s, double nu, const std::vector<SparseEntry>& H
     PHt = VecX::Zero(n);
     for (const auto& e : H) PHt += s.P.col(e.index) * e.value;
   }
+  // The self-check sees every innovation, the gated ones too (a lost filter gates most of them).
+  if (s.nis_check.enabled()) s.nis_check.record(s.time_s, nu * nu / (R + quadratic(s.P, H)));
   const std::optional<double> nis = sparseUpdate(s.x, s.P, nu, H, R, gate_chi2_);
   if (!nis) {
     ++result.ranges_rejected;

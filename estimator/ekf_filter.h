@@ -20,6 +20,7 @@
 #include "core/types.h"
 #include "estimator/ekf_core.h"
 #include "estimator/motion_model.h"
+#include "estimator/nis_check.h"
 #include "estimator/noise_adaptation.h"
 #include "estimator/options.h"
 #include "estimator/sensor_bias.h"
@@ -37,6 +38,7 @@ struct EkfState {
   std::vector<RangeMeasurement> latest;      ///< ranges the last frame applied
   RangeNoiseAdapter range_noise;             ///< the robot ranges' σ now (fitted from the innovations)
   MotionNoiseAdapter motion_noise;           ///< the odometry noise factors now, and ∂P/∂factor
+  NisCheck nis_check;                        ///< the innovations' self-check (disabled unless the estimator sets it)
 
   /// Pose mean and covariance at time_s (no beacons).
   Estimate poseEstimate() const;

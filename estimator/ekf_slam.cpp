@@ -1,6 +1,10 @@
 #include "estimator/ekf_slam.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
+#include <optional>
+#include <string>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
@@ -17,6 +21,7 @@ void EkfSlam::reset(const EstimatorInit& init) {
   init_ = init;
   kept_.clear();
   state_ = SlamState{filter_.start(init, restart_), {}, {}, {}};
+  state_.nis_check = NisCheck(filter_.config().self_check);
   for (const auto& b : init.known_beacons) addBeacon(b.id, Gaussian2{b.position, Mat2::Identity() * 1e-6, 1.0});
 }
 
@@ -159,13 +164,22 @@ void EkfSlam::beaconRange(const RangeMeasurement& z, StepResult& result) {
 
 StepResult EkfSlam::process(const Frame& frame) {
   if (slam_.passes == 2 && !shared_log_) kept_.push_back(frame);
-  return filter_.process(state_, frame, [&](const RangeMeasurement& z, StepResult& result) {
+  const double t0 = state_.time_s;
+  StepResult step = filter_.process(state_, frame, [&](const RangeMeasurement& z, StepResult& result) {
     if (z.link == LinkKind::kRobotToBeacon) {
       robotRange(z, result);
     } else {
       beaconRange(z, result);
     }
   });
+  // Inflate and continue (nis_check.h): the means stay, the robot pose's covariance widens by the
+  // factor (its rows and columns by its square root, P ← D P D, so P stays positive semi-definite).
+  if (const std::optional<double> factor = state_.nis_check.check(t0, frame.time_s)) {
+    const double d = std::sqrt(*factor);
+    state_.P.topRows(3) *= d;
+    state_.P.leftCols(3) *= d;
+  }
+  return step;
 }
 
 Estimate EkfSlam::estimate() const {
@@ -181,6 +195,31 @@ EstimatorReport EkfSlam::report() const {
   EstimatorReport r;
   state_.reportNoise(r);
   filter_.reportGate(r);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const NisCheck& c = state_.nis_check;
+  const auto& times = c.recoveryTimes();
+  r.details.emplace_back("inconsistent_s", c.enabled() ? c.inconsistentSeconds() : nan);
+  r.details.emplace_back("inconsistent_first_s", c.firstInconsistent());
+  r.details.emplace_back("recoveries", c.enabled() ? static_cast<double>(times.size()) : nan);
+  r.details.emplace_back("recovery_first_s", times.empty() ? nan : times.front());
+  r.details.emplace_back("recovery_last_s", times.empty() ? nan : times.back());
+  const std::string how_long = std::to_string(static_cast<long>(std::lround(c.inconsistentSeconds())));
+  if (times.empty() && c.enabled() && c.inconsistentSeconds() >= filter_.config().self_check.act_after_s) {
+    r.diagnostics.push_back("its innovations exceeded their covariance (windowed median NIS above its 99.9 % bound) for " +
+                            how_long + " s in all, from t = " +
+                            std::to_string(static_cast<long>(std::lround(c.firstInconsistent()))) +
+                            " s: its estimate may be off by more than it claims (self_check.inflate=true widens it)");
+  }
+  if (!times.empty()) {
+    std::string when;
+    for (std::size_t i = 0; i < std::min<std::size_t>(times.size(), 5); ++i)
+      when += (i ? ", " : "") + std::to_string(static_cast<long>(std::lround(times[i])));
+    if (times.size() > 5) when += ", …";
+    r.diagnostics.push_back("its innovations exceeded their covariance (windowed median NIS above its 99.9 % bound) for " +
+                            std::to_string(static_cast<long>(std::lround(c.inconsistentSeconds()))) +
+                            " s in all; the covariance was inflated " + std::to_string(times.size()) +
+                            (times.size() == 1 ? " time" : " times") + ", at t = " + when + " s");
+  }
   return r;
 }
 

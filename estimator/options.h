@@ -12,6 +12,7 @@
 
 #include "core/config.h"
 #include "estimator/noise_adaptation.h"
+#include "estimator/nis_check.h"
 #include "estimator/relocalization.h"
 
 namespace rolab {
@@ -62,6 +63,9 @@ struct EkfConfig {
   AutoSwitch adapt_motion = AutoSwitch::kAuto;
   /// ekf-loc's self-check and recovery (relocalization.h; key relocalize).
   RelocalizationOptions relocalization;
+  /// The mapping EKFs' self-check and recovery (nis_check.h; key self_check): a windowed median NIS
+  /// before the gate, and the covariance inflated when it stays too high.
+  NisCheckOptions self_check;
   /// This configuration with adapt_motion resolved (kAuto to `auto_on`) into motion_adaptation.enabled,
   /// and a kOn/kOff adapt_range_sigma into range_adaptation.enabled.
   EkfConfig resolved(bool auto_on) const {

@@ -669,6 +669,22 @@ const Section<EkfConfig>& relocalizeSection() {
   return section;
 }
 
+const Section<EkfConfig>& selfCheckSection() {
+  using F = Fields<EkfConfig>;
+  const auto r = [](auto member) { return [member](auto& c) -> auto& { return c.self_check.*member; }; };
+  static const Section<EkfConfig> section({
+      F::value("enabled", r(&NisCheckOptions::enabled)).doc("", "ekf-slam: windowed NIS check, inflate when off"),
+      F::value("window_ranges", r(&NisCheckOptions::window_ranges), detail::atLeast(5)).doc("", "the last this many updates"),
+      F::value("window_s", r(&NisCheckOptions::window_s), positive()).doc("s", "none older than this"),
+      F::value("act_after_s", r(&NisCheckOptions::act_after_s), nonNegative()).doc("s", "inconsistent this long: say so"),
+      F::value("inflate", r(&NisCheckOptions::inflate)).doc("", "then widen the pose covariance"),
+      F::value("max_inflation", r(&NisCheckOptions::max_inflation), {">= 1", [](const double& v) {
+                 return v >= 1.0 ? std::string() : "must be >= 1, got " + detail::showValue(v);
+               }}).doc("", "largest factor of one inflation"),
+  });
+  return section;
+}
+
 const Section<EkfConfig>& initialSection() {
   using F = Fields<EkfConfig>;
   static const Section<EkfConfig> section({
@@ -925,6 +941,7 @@ std::vector<detail::Field<EstimatorSpec>> estimatorFields() {
           .doc("m/s", "speed std of a frame without odometry"),
       F::section("initial", &EstimatorSpec::ekf, initialSection()),
       F::section("relocalize", &EstimatorSpec::ekf, relocalizeSection()),
+      F::section("self_check", &EstimatorSpec::ekf, selfCheckSection()),
       F::section("rbpf", &EstimatorSpec::rbpf, rbpfSection()),
       F::section("slam", &EstimatorSpec::slam, slamSection()),
       F::section("smoother", &EstimatorSpec::smoother, smootherSection()),

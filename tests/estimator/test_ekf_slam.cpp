@@ -1,14 +1,17 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <optional>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 
 #include "circle_drive.h"
+#include "core/chi2.h"
 #include "core/rng.h"
 #include "estimator/beacon_grid.h"
 #include "estimator/ekf_slam.h"
+#include "estimator/nis_check.h"
 #include "estimator/range_model.h"
 
 namespace rolab {
@@ -127,6 +130,96 @@ TEST(EkfSlam, MapsUnknownBeaconsOnACircle) {
     // off by metres.
     EXPECT_LT(err.norm(), 0.5) << "beacon " << b.id.value;
   }
+}
+
+// The self-check's bound (nis_check.h): over independent windows of 100 consistent innovations
+// (ν²/S ~ χ²₁) at most 0.1 % of the windows are flagged, within 4 binomial σ over 20 000 windows;
+// with the innovations 9 times their claimed variance (median 4.1 against the bound 0.89; a window
+// is missed with probability 1e-7) all are.
+TEST(NisCheck, FlagsAWindowOnlyWhenItsMedianIsImprobable) {
+  NisCheckOptions o;
+  o.act_after_s = 0.0;  // act on the first inconsistent window
+  o.inflate = true;     // (a window is emptied only when acted on)
+  Rng rng = RngStreams(3).stream("test.nis");
+  for (const double variance : {1.0, 9.0}) {
+    NisCheck check(o);
+    const int windows = 20000;
+    int flagged = 0;
+    double t = 0.0;
+    for (int w = 0; w < windows; ++w) {
+      for (int i = 0; i < o.window_ranges; ++i) check.record(t, variance * std::pow(gaussian(rng), 2));
+      if (check.check(t, t + 0.1)) ++flagged;
+      t += 0.1;
+    }
+    const double share = static_cast<double>(flagged) / windows;
+    if (variance == 1.0) {
+      EXPECT_LT(share, 0.001 + 4.0 * std::sqrt(0.001 * 0.999 / windows)) << flagged;
+    } else {
+      EXPECT_EQ(flagged, windows);
+    }
+  }
+  EXPECT_NEAR(NisCheck::medianBound(100), chi2Quantile(0.5 + 3.09 * 0.05, 1.0), 1e-12);
+}
+
+// An odometry slip: at 40 s (the beacons mapped) one frame reports a turn 1.5 rad too large, and
+// the filter, sure of its pose, follows the wrong heading. Expected: the self-check finds its
+// innovations (taken before the gate) inconsistent from then on (first at or after 40 s), and
+// says so in a diagnostic; without the slip it never does (inconsistent_s 0) and the estimate is
+// that of the filter without the check, to the bit; with self_check.inflate it also reports a
+// recovery after 40 s. (Whether inflating helps is a matter of the run: on this circle it made
+// the final error 0.92 m against 0.22 m without; README "Self-check".)
+TEST(EkfSlam, SelfCheckFindsAnOdometrySlip) {
+  for (const bool inflate : {false, true}) {
+    SCOPED_TRACE(inflate ? "inflate" : "report only");
+    EkfConfig c = quietEkf();
+    c.self_check.inflate = inflate;
+    EkfSlam slam(c, SlamOptions{}, SensorBiasOptions{}, "ekf-slam");
+    slam.reset(startOnCircle());
+    Rng rng = RngStreams(9).stream("test.slam");
+    test::driveCircleFrames(900, {}, [&](Frame& f, const Pose2& t, int k) {
+      if (k == 400) f.odometry.dtheta_rad += 1.5;
+      const KnownBeacon& b = test::beaconOfFrame(kBeacons, k);
+      f.ranges.push_back(test::uwb(f.time_s, b, RangeModel::range(t, b.position) + 0.05 * gaussian(rng)));
+      slam.process(f);
+    });
+    const EstimatorReport r = slam.report();
+    double inconsistent = std::nan(""), first = std::nan(""), recoveries = std::nan(""), recovery = std::nan("");
+    for (const auto& [name, value] : r.details) {
+      if (name == "inconsistent_s") inconsistent = value;
+      if (name == "inconsistent_first_s") first = value;
+      if (name == "recoveries") recoveries = value;
+      if (name == "recovery_first_s") recovery = value;
+    }
+    EXPECT_GE(inconsistent, 1.0);
+    EXPECT_GE(first, 40.0);
+    ASSERT_FALSE(r.diagnostics.empty());
+    EXPECT_NE(r.diagnostics.back().find("innovations exceeded their covariance"), std::string::npos) << r.diagnostics.back();
+    if (inflate) {
+      EXPECT_GE(recoveries, 1.0);
+      EXPECT_GE(recovery, 40.0);
+    } else {
+      EXPECT_EQ(recoveries, 0.0);
+    }
+  }
+
+  Eigen::VectorXd mean[2];
+  for (const bool on : {true, false}) {
+    EkfConfig c = quietEkf();
+    c.self_check.enabled = on;
+    c.self_check.inflate = on;
+    EkfSlam slam(c, SlamOptions{}, SensorBiasOptions{}, "ekf-slam");
+    slam.reset(startOnCircle());
+    driveCircle(slam, kBeacons, 900);
+    mean[on ? 0 : 1] = slam.mean();
+    if (on) {
+      for (const auto& [name, value] : slam.report().details) {
+        if (name == "inconsistent_s") {
+          EXPECT_EQ(value, 0.0);
+        }
+      }
+    }
+  }
+  EXPECT_EQ(mean[0], mean[1]);
 }
 
 TEST(EkfSlam, EstimatesAGlobalRangeScale) {
