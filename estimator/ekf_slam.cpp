@@ -216,8 +216,7 @@ EstimatorReport EkfSlam::report() const {
       when += (i ? ", " : "") + std::to_string(static_cast<long>(std::lround(times[i])));
     if (times.size() > 5) when += ", …";
     r.diagnostics.push_back("its innovations exceeded their covariance (windowed median NIS above its 99.9 % bound) for " +
-                            std::to_string(static_cast<long>(std::lround(c.inconsistentSeconds()))) +
-                            " s in all; the covariance was inflated " + std::to_string(times.size()) +
+                            how_long + " s in all; the pose covariance was inflated " + std::to_string(times.size()) +
                             (times.size() == 1 ? " time" : " times") + ", at t = " + when + " s");
   }
   return r;

@@ -38,7 +38,10 @@ class EkfSlam final : public Estimator {
   StepResult process(const Frame& frame) override;
   Estimate estimate() const override;
   BeliefSnapshot snapshot() const override;
-  /// The fitted noise (EkfState::reportNoise).
+  /// The fitted noise (EkfState::reportNoise), the gate, and the self-check (nis_check.h):
+  /// details inconsistent_s, inconsistent_first_s, recoveries, recovery_first_s, recovery_last_s
+  /// (NaN where not computed) and a diagnostic when the innovations were inconsistent for at least
+  /// self_check.act_after_s. With slam.passes 2 these are the second pass's.
   EstimatorReport report() const override;
   /// With slam.passes = 2: runs the second pass (see SlamOptions::passes) over the kept frames
   /// and takes its state, so every accessor describes the second pass afterwards; returns its

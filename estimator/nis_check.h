@@ -12,10 +12,12 @@
 /// χ²₁ draws, the χ²₁ quantile at p = ½ + 3.09·½/√M (normal approximation of the binomial count
 /// below the median; p capped at 0.999), M = window_ranges.
 ///
-/// The recovery ("inflate and continue", with `inflate`): when every check for `act_after_s` has found the window
-/// inconsistent, the whole covariance (robot, beacons, bias states) is multiplied by
-/// median / 0.455 (the factor by which the innovations exceed their claimed variance, at most
-/// `max_inflation`), the window is emptied, and the filter goes on; the means are not touched. A
+/// Reporting: the time the checks found the window inconsistent, and when first. The recovery
+/// ("inflate and continue", only with `inflate`): when every check for `act_after_s` has found the
+/// window inconsistent, check() returns median / 0.455 (the factor by which the innovations exceed
+/// their claimed variance, at most `max_inflation`), by which ekf-slam widens its pose covariance
+/// (P ← D P D, D = √factor on the pose rows and columns; the map and the means are not touched),
+/// the window is emptied, and the filter goes on. A
 /// recovery not followed by a whole consistent window doubles the wait before the next (at most
 /// 16 × act_after_s): a misfit that inflation does not cure is not inflated over and over.
 /// Deterministic (no random draws). The time of an update is that of the frame it belongs to.
