@@ -195,30 +195,7 @@ EstimatorReport EkfSlam::report() const {
   EstimatorReport r;
   state_.reportNoise(r);
   filter_.reportGate(r);
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  const NisCheck& c = state_.nis_check;
-  const auto& times = c.recoveryTimes();
-  r.details.emplace_back("inconsistent_s", c.enabled() ? c.inconsistentSeconds() : nan);
-  r.details.emplace_back("inconsistent_first_s", c.firstInconsistent());
-  r.details.emplace_back("recoveries", c.enabled() ? static_cast<double>(times.size()) : nan);
-  r.details.emplace_back("recovery_first_s", times.empty() ? nan : times.front());
-  r.details.emplace_back("recovery_last_s", times.empty() ? nan : times.back());
-  const std::string how_long = std::to_string(static_cast<long>(std::lround(c.inconsistentSeconds())));
-  if (times.empty() && c.enabled() && c.inconsistentSeconds() >= filter_.config().self_check.act_after_s) {
-    r.diagnostics.push_back("its innovations exceeded their covariance (windowed median NIS above its 99.9 % bound) for " +
-                            how_long + " s in all, from t = " +
-                            std::to_string(static_cast<long>(std::lround(c.firstInconsistent()))) +
-                            " s: its estimate may be off by more than it claims (self_check.inflate=true widens it)");
-  }
-  if (!times.empty()) {
-    std::string when;
-    for (std::size_t i = 0; i < std::min<std::size_t>(times.size(), 5); ++i)
-      when += (i ? ", " : "") + std::to_string(static_cast<long>(std::lround(times[i])));
-    if (times.size() > 5) when += ", …";
-    r.diagnostics.push_back("its innovations exceeded their covariance (windowed median NIS above its 99.9 % bound) for " +
-                            how_long + " s in all; the pose covariance was inflated " + std::to_string(times.size()) +
-                            (times.size() == 1 ? " time" : " times") + ", at t = " + when + " s");
-  }
+  state_.nis_check.report(r, "the pose covariance");
   return r;
 }
 

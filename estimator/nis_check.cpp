@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 #include "core/chi2.h"
 
@@ -66,6 +67,31 @@ std::optional<double> NisCheck::check(double t0_s, double t1_s) {
   // that is not followed by a consistent window doubles the wait for the next (up to 16×).
   backoff_ = std::min(2.0 * backoff_, 16.0);
   return factor;
+}
+
+void NisCheck::report(EstimatorReport& r, const std::string& widened) const {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const bool on = options_.enabled;
+  r.details.emplace_back("inconsistent_s", on ? inconsistent_s_ : nan);
+  r.details.emplace_back("inconsistent_first_s", first_inconsistent_s_);
+  r.details.emplace_back("recoveries", on ? static_cast<double>(recoveries_.size()) : nan);
+  r.details.emplace_back("recovery_first_s", recoveries_.empty() ? nan : recoveries_.front());
+  r.details.emplace_back("recovery_last_s", recoveries_.empty() ? nan : recoveries_.back());
+  const auto whole = [](double v) { return std::to_string(static_cast<long>(std::lround(v))); };
+  const std::string what =
+      "its innovations exceeded their covariance (windowed median NIS above its 99.9 % bound) for " + whole(inconsistent_s_) +
+      " s in all";
+  if (recoveries_.empty() && on && inconsistent_s_ >= options_.act_after_s) {
+    r.diagnostics.push_back(what + ", from t = " + whole(first_inconsistent_s_) +
+                            " s: its estimate may be off by more than it claims (self_check.inflate=true widens it)");
+  }
+  if (!recoveries_.empty()) {
+    std::string when;
+    for (std::size_t i = 0; i < std::min<std::size_t>(recoveries_.size(), 5); ++i) when += (i ? ", " : "") + whole(recoveries_[i]);
+    if (recoveries_.size() > 5) when += ", …";
+    r.diagnostics.push_back(what + "; " + widened + " was widened " + std::to_string(recoveries_.size()) +
+                            (recoveries_.size() == 1 ? " time" : " times") + ", at t = " + when + " s");
+  }
 }
 
 }  // namespace rolab

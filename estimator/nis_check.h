@@ -1,7 +1,7 @@
 #pragma once
 /// @file nis_check.h
-/// @brief The self-check of an EKF that maps its beacons (ekf-slam, ekf-slam-b2b): do its recent
-/// innovations still fit the covariance it claims, and if they have not for a while, widen it.
+/// @brief The self-check of a filter that maps its beacons (ekf-slam, ekf-slam-b2b, rbpf): do its
+/// recent innovations still fit the covariance it claims, and if they have not for a while, widen it.
 ///
 /// The check: over the last `window_ranges` updates (none older than `window_s`; a count rather
 /// than a time, so that it reacts within a second at 20 ranges/s and still has enough ranges at
@@ -16,7 +16,8 @@
 /// ("inflate and continue", only with `inflate`): when every check for `act_after_s` has found the
 /// window inconsistent, check() returns median / 0.455 (the factor by which the innovations exceed
 /// their claimed variance, at most `max_inflation`), by which ekf-slam widens its pose covariance
-/// (P ← D P D, D = √factor on the pose rows and columns; the map and the means are not touched),
+/// (P ← D P D, D = √factor on the pose rows and columns; the map and the means are not touched)
+/// and the RBPF the spread of its particles' poses about their mean (rbpf_slam.h, "Self-check"),
 /// the window is emptied, and the filter goes on. A
 /// recovery not followed by a whole consistent window doubles the wait before the next (at most
 /// 16 × act_after_s): a misfit that inflation does not cure is not inflated over and over.
@@ -25,11 +26,14 @@
 #include <deque>
 #include <limits>
 #include <optional>
+#include <string>
 #include <vector>
+
+#include "core/estimator.h"
 
 namespace rolab {
 
-/// Key self_check (EkfConfig::self_check); read by ekf-slam and ekf-slam-b2b.
+/// Key self_check (EkfConfig::self_check); read by ekf-slam, ekf-slam-b2b and rbpf.
 struct NisCheckOptions {
   bool enabled = true;          ///< false: no check, no recovery
   int window_ranges = 100;      ///< the check looks at the last this many updates (fewer: no check)
@@ -66,6 +70,12 @@ class NisCheck {
   /// runs every frame over overlapping windows, and at 97.5 % with 40 updates a consistent
   /// simulated run was found inconsistent six times in 400 s.
   static double medianBound(std::size_t m);
+
+  /// Into r: details inconsistent_s, inconsistent_first_s, recoveries, recovery_first_s and
+  /// recovery_last_s (NaN, null in metrics.json, when not applicable), and a diagnostic when the
+  /// window was inconsistent for act_after_s or more in all. `widened` says what a recovery widens
+  /// ("the pose covariance", "the particles' pose spread").
+  void report(EstimatorReport& r, const std::string& widened) const;
 
  private:
   struct Sample {

@@ -63,8 +63,9 @@ struct EkfConfig {
   AutoSwitch adapt_motion = AutoSwitch::kAuto;
   /// ekf-loc's self-check and recovery (relocalization.h; key relocalize).
   RelocalizationOptions relocalization;
-  /// The mapping EKFs' self-check and recovery (nis_check.h; key self_check): a windowed median NIS
-  /// before the gate, and the covariance inflated when it stays too high.
+  /// The self-check and recovery of the filters that map beacons, ekf-slam(-b2b) and rbpf
+  /// (nis_check.h; key self_check): a windowed median NIS before the gate (the RBPF's predictive
+  /// innovations), and the pose covariance (the particles' pose spread) widened when it stays too high.
   NisCheckOptions self_check;
   /// This configuration with adapt_motion resolved (kAuto to `auto_on`) into motion_adaptation.enabled,
   /// and a kOn/kOff adapt_range_sigma into range_adaptation.enabled.

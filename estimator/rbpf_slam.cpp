@@ -84,6 +84,7 @@ void RbpfSlam::reset(const EstimatorInit& init) {
   RangeNoiseAdaptationOptions adaptation = shared_.resolved(false).range_adaptation;
   adaptation.min_samples = std::max(adaptation.min_samples, adaptation.window / 2);
   range_noise_ = RangeNoiseAdapter(adaptation, shared_.range_sigma_m);
+  nis_check_ = NisCheck(shared_.self_check);
   pdf_options_.sigma_m = shared_.range_sigma_m;
   time_s_ = init.time_s;
   robot_radio_ = init.robot_radio;
@@ -243,7 +244,7 @@ void RbpfSlam::stepParticle(std::size_t i, const Frame& frame, double span_s, co
     }
     const BeaconPdf::Kind kind_before = belief->kind();
     double* pred = predicted_.data() + 2 * (i * ranges.size() + k);
-    if (range_noise_.enabled() && kind_before == BeaconPdf::Kind::kGaussian) {
+    if (innovationsWanted() && kind_before == BeaconPdf::Kind::kGaussian) {
       Jac12 H;
       pred[0] = RangeModel::range(belief->mean(), at, &H, nullptr);
       pred[1] = (H * belief->cov() * H.transpose())(0, 0);
@@ -306,7 +307,7 @@ StepResult RbpfSlam::process(const Frame& frame) {
     pool_.parallelFor(particles_.size(), step);
   }
 
-  recordInnovations(ranges);  // with the weights before this frame's ranges
+  recordInnovations(ranges, frame.time_s);  // with the weights before this frame's ranges
   normalizeWeights(result);
   // A range counts as used unless the particles, by weight, take it for an outlier.
   for (std::size_t k = 0; k < ranges.size(); ++k) {
@@ -329,14 +330,17 @@ StepResult RbpfSlam::process(const Frame& frame) {
   }
   last_ess_ = effectiveSampleSize(weights_);
   if (last_ess_ < config_.ess_threshold * static_cast<double>(particles_.size())) resample();
+  if (const std::optional<double> factor = nis_check_.check(t0, frame.time_s)) spreadPoses(*factor);
   time_s_ = frame.time_s;
   // Without ranges neither the maps nor the weights changed, so neither did the beacon mixtures.
   computeEstimate(!ranges.empty());
   return result;
 }
 
-void RbpfSlam::recordInnovations(const std::vector<UsableRange>& ranges) {
-  if (ranges.empty() || !range_noise_.enabled()) return;
+void RbpfSlam::recordInnovations(const std::vector<UsableRange>& ranges, double t_s) {
+  if (ranges.empty() || !innovationsWanted()) return;
+  // The σ this frame's updates used (the fit below changes it for the next frame only).
+  const double r = pdf_options_.sigma_m * pdf_options_.sigma_m;
   const std::size_t m = ranges.size();
   for (std::size_t k = 0; k < m; ++k) {
     double w_sum = 0.0, h_sum = 0.0;
@@ -355,13 +359,33 @@ void RbpfSlam::recordInnovations(const std::vector<UsableRange>& ranges) {
       if (std::isnan(pred[0])) continue;
       s0 += weights_[i] * (pred[1] + (pred[0] - z_hat) * (pred[0] - z_hat));
     }
-    range_noise_.record(ranges[k].corrected_m - z_hat, s0 / w_sum);
+    const double nu = ranges[k].corrected_m - z_hat;
+    if (range_noise_.enabled()) range_noise_.record(nu, s0 / w_sum);
+    nis_check_.record(t_s, nu * nu / (s0 / w_sum + r));
+  }
+}
+
+void RbpfSlam::spreadPoses(double factor) {
+  const double d = std::sqrt(factor);
+  double x = 0.0, y = 0.0, c = 0.0, s = 0.0;
+  for (std::size_t i = 0; i < particles_.size(); ++i) {
+    x += weights_[i] * particles_[i].pose.x;
+    y += weights_[i] * particles_[i].pose.y;
+    c += weights_[i] * std::cos(particles_[i].pose.theta);
+    s += weights_[i] * std::sin(particles_[i].pose.theta);
+  }
+  const double theta = std::atan2(s, c);
+  for (RbpfParticle& p : particles_) {
+    p.pose.x = x + d * (p.pose.x - x);
+    p.pose.y = y + d * (p.pose.y - y);
+    p.pose.theta = wrapAngle(theta + d * wrapAngle(p.pose.theta - theta));
   }
 }
 
 EstimatorReport RbpfSlam::report() const {
   EstimatorReport r;
   range_noise_.report(r);
+  nis_check_.report(r, "the particles' pose spread");
   if (driftOn()) {
     double mean = 0.0, second = 0.0;
     for (std::size_t i = 0; i < particles_.size(); ++i) mean += weights_[i] * particles_[i].drift_radps;

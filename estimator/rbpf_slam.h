@@ -73,6 +73,14 @@
 /// (the beliefs' own spread plus the particles' spread, which holds the pose uncertainty). The
 /// σ in use for a frame is the one fitted up to the frame before. Off: σ = range.sigma_m always.
 ///
+/// Self-check (EkfConfig::self_check, nis_check.h; on by default, reporting only): the same
+/// predictive innovations, ν²/(S₀ + σ²) with σ the frame's range σ, go into a NisCheck, whose
+/// windowed median NIS against its 99.9 % bound gives details inconsistent_s / inconsistent_first_s
+/// and a diagnostic. They are computed whenever the σ fit or the check runs (no work otherwise).
+/// With self_check.inflate, a due recovery spreads the particles' poses about their weighted mean
+/// by √factor (positions and headings; the particles' own maps stay), the particle filter's form of
+/// the EKF's P ← D P D on the pose block; the means do not move. Off by default, as in ekf-slam.
+///
 /// Heading drift (slam.estimate_heading_drift; "auto" is off here, as in the EKFs that map the
 /// beacons). Each particle carries its own odometry heading-rate drift b [rad/s], drawn at reset
 /// from N(0, heading_drift_sigma_radps²) and walking by N(0, heading_drift_walk_radps²·Δt) each
@@ -132,7 +140,8 @@ class RbpfSlam final : public Estimator {
   /// heaviest particle: at most snapshot_samples samples (strided) and modes (heaviest).
   BeliefSnapshot snapshot() const override;
   /// The fitted range σ (range_sigma_m and its extremes; NaN when not fitted) and a diagnostic
-  /// when it sits at its upper bound; with the drift estimated, heading_drift_radps and
+  /// when it sits at its upper bound; the self-check's details and diagnostic (NisCheck::report);
+  /// with the drift estimated, heading_drift_radps and
   /// heading_drift_sigma_radps (the particles' weighted mean and spread at the end).
   EstimatorReport report() const override;
 
@@ -152,8 +161,12 @@ class RbpfSlam final : public Estimator {
   struct FrameMotion;
   class FrameRings;
 
-  /// Feeds range_noise_ one predictive innovation per range of this frame (see "Range σ").
-  void recordInnovations(const std::vector<UsableRange>& ranges);
+  /// Feeds range_noise_ and nis_check_ one predictive innovation per range of this frame at time
+  /// t_s (see "Range σ" and "Self-check").
+  void recordInnovations(const std::vector<UsableRange>& ranges, double t_s);
+  /// The self-check's recovery: every particle's pose spread about the weighted mean by √factor.
+  void spreadPoses(double factor);
+  bool innovationsWanted() const { return range_noise_.enabled() || nis_check_.enabled(); }
   void stepParticle(std::size_t i, const Frame& frame, double span_s, const std::vector<UsableRange>& ranges,
                     FrameRings& rings);
   FrameMotion drawMotion(const RbpfParticle& p, const Frame& frame, double span_s,
@@ -183,6 +196,7 @@ class RbpfSlam final : public Estimator {
   // for beliefs that were Gaussian; NaN otherwise.
   std::vector<double> predicted_;
   RangeNoiseAdapter range_noise_;  // the ranges' σ now (pdf_options_.sigma_m follows it)
+  NisCheck nis_check_;             // the self-check (see "Self-check")
   double last_ess_ = 0.0;
   long resample_count_ = 0;
   Estimate estimate_;

@@ -673,11 +673,11 @@ const Section<EkfConfig>& selfCheckSection() {
   using F = Fields<EkfConfig>;
   const auto r = [](auto member) { return [member](auto& c) -> auto& { return c.self_check.*member; }; };
   static const Section<EkfConfig> section({
-      F::value("enabled", r(&NisCheckOptions::enabled)).doc("", "ekf-slam: windowed NIS check, inflate when off"),
+      F::value("enabled", r(&NisCheckOptions::enabled)).doc("", "ekf-slam, rbpf: the windowed NIS self-check"),
       F::value("window_ranges", r(&NisCheckOptions::window_ranges), detail::atLeast(5)).doc("", "the last this many updates"),
       F::value("window_s", r(&NisCheckOptions::window_s), positive()).doc("s", "none older than this"),
       F::value("act_after_s", r(&NisCheckOptions::act_after_s), nonNegative()).doc("s", "inconsistent this long: say so"),
-      F::value("inflate", r(&NisCheckOptions::inflate)).doc("", "then widen the pose covariance"),
+      F::value("inflate", r(&NisCheckOptions::inflate)).doc("", "then widen the pose covariance (rbpf: spread)"),
       F::value("max_inflation", r(&NisCheckOptions::max_inflation), {">= 1", [](const double& v) {
                  return v >= 1.0 ? std::string() : "must be >= 1, got " + detail::showValue(v);
                }}).doc("", "largest factor of one inflation"),

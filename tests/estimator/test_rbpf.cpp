@@ -529,6 +529,71 @@ TEST(RbpfSlamRun, EstimatesTheOdometryHeadingDrift) {
   EXPECT_LT(error[0], 0.5 * error[1]) << "with the drift " << error[0] << " m, without " << error[1] << " m";
 }
 
+// The self-check (nis_check.h) on the RBPF's predictive innovations. Two laps of the circle with
+// four unknown beacons, then at frame 300 (30 s) the odometry reports a 1.5 rad turn that did not
+// happen: every particle's path turns away from its map, the ranges contradict it, and the windowed
+// median NIS (100 ranges, 5 s here) must exceed its bound from then on, never before. Reported
+// only by default (no recovery, a diagnostic); with self_check.inflate the particles' pose spread
+// is widened at least once. Without the slip the check stays silent, and it changes no estimate.
+TEST(RbpfSlamRun, SelfCheckFindsAnOdometrySlip) {
+  const std::vector<Vec2> beacons{Vec2(4, 4), Vec2(-4, 3), Vec2(0, -5), Vec2(5, -2)};
+  std::vector<Pose2> truth;
+  const std::vector<Frame> clean = circleFrames(beacons, 600, 0.05, 8, &truth);
+  std::vector<Frame> slipped = clean;
+  slipped[299].odometry.dtheta_rad += 1.5;
+  const auto detail = [](const EstimatorReport& r, const std::string& key) {
+    for (const auto& [name, value] : r.details)
+      if (name == key) return value;
+    return -1.0;  // absent: fails every expectation below
+  };
+  for (const bool inflate : {false, true}) {
+    SCOPED_TRACE(inflate ? "inflate" : "report only");
+    EkfConfig shared;
+    shared.range_sigma_m = 0.05;
+    shared.self_check.inflate = inflate;
+    RbpfConfig cfg;
+    cfg.particles = 50;
+    RbpfSlam pf(shared, cfg);
+    pf.reset(initAt(truth.front()));
+    for (const Frame& f : slipped) pf.process(f);
+    const EstimatorReport r = pf.report();
+    EXPECT_GE(detail(r, "inconsistent_s"), 1.0);
+    EXPECT_GE(detail(r, "inconsistent_first_s"), 30.0);
+    ASSERT_FALSE(r.diagnostics.empty());
+    EXPECT_NE(r.diagnostics.back().find("innovations exceeded their covariance"), std::string::npos) << r.diagnostics.back();
+    if (inflate) {
+      EXPECT_GE(detail(r, "recoveries"), 1.0);
+      EXPECT_GE(detail(r, "recovery_first_s"), 30.0);
+    } else {
+      EXPECT_EQ(detail(r, "recoveries"), 0.0);
+    }
+  }
+  Estimate e[2];
+  for (const bool on : {true, false}) {
+    EkfConfig shared;
+    shared.range_sigma_m = 0.05;
+    shared.self_check.enabled = on;
+    RbpfConfig cfg;
+    cfg.particles = 50;
+    RbpfSlam pf(shared, cfg);
+    pf.reset(initAt(truth.front()));
+    for (const Frame& f : clean) pf.process(f);
+    e[on ? 0 : 1] = pf.estimate();
+    const EstimatorReport r = pf.report();
+    if (on) {
+      EXPECT_EQ(detail(r, "inconsistent_s"), 0.0);
+      EXPECT_TRUE(r.diagnostics.empty()) << r.diagnostics.front();
+    } else {
+      EXPECT_TRUE(std::isnan(detail(r, "inconsistent_s")));
+    }
+  }
+  EXPECT_EQ(e[0].pose.x, e[1].pose.x);
+  EXPECT_EQ(e[0].pose.y, e[1].pose.y);
+  EXPECT_EQ(e[0].pose.theta, e[1].pose.theta);
+  ASSERT_EQ(e[0].beacons.size(), e[1].beacons.size());
+  for (std::size_t j = 0; j < e[0].beacons.size(); ++j) EXPECT_EQ(e[0].beacons[j].mean, e[1].beacons[j].mean);
+}
+
 TEST(RbpfSlamRun, FrameUncertaintyWidensCovariancesAndMovesNoMean) {
   // rbpf.frame_uncertainty adds the map's frame error to the reported covariances only. Expected,
   // on the same frames with it on and off: the same means to the bit, every beacon and the pose
