@@ -51,10 +51,26 @@ bool DenseLinearPrior::Evaluate(double const* const* parameters, double* residua
   return true;
 }
 
-MarginalizedPrior marginalizeBlock(ceres::Problem& problem, double* block, const std::function<bool(const double*)>& angular) {
+MarginalizedPrior marginalizeBlock(ceres::Problem& problem, double* block, const std::function<bool(const double*)>& angular,
+                                   const std::function<std::uint64_t(ceres::ResidualBlockId)>& order) {
   MarginalizedPrior out;
   std::vector<ceres::ResidualBlockId> terms;
   problem.GetResidualBlocksForParameterBlock(block, &terms);
+  if (order) {
+    std::vector<std::pair<std::uint64_t, ceres::ResidualBlockId>> ranked;
+    ranked.reserve(terms.size());
+    for (ceres::ResidualBlockId id : terms) ranked.emplace_back(order(id), id);
+    std::sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (std::size_t i = 0; i < ranked.size(); ++i) terms[i] = ranked[i].second;
+  }
+  out.removed = terms;
+  // Removing a block removes its terms in Ceres' hash order, which reorders the terms left in the
+  // problem (a removed term's place is taken by the last one): removed one by one in our order,
+  // the problem's layout, and so the solver's sums, are the same in every run.
+  const auto remove = [&] {
+    for (ceres::ResidualBlockId id : terms) problem.RemoveResidualBlock(id);
+    problem.RemoveParameterBlock(block);
+  };
   const bool variable = !problem.IsParameterBlockConstant(block);
   // The separator: the variable blocks the terms share with `block`, in the order met.
   std::vector<double*> separator;
@@ -67,7 +83,7 @@ MarginalizedPrior marginalizeBlock(ceres::Problem& problem, double* block, const
     }
   }
   if (terms.empty() || separator.empty()) {
-    problem.RemoveParameterBlock(block);
+    remove();
     return out;
   }
   // The terms linearized at the current values (robust weights applied as the solver does):
@@ -87,7 +103,7 @@ MarginalizedPrior marginalizeBlock(ceres::Problem& problem, double* block, const
   int ns = 0;
   for (double* b : separator) ns += problem.ParameterBlockTangentSize(b);
   if (!evaluated) {
-    problem.RemoveParameterBlock(block);
+    remove();
     return out;
   }
   MatX Jd = MatX::Zero(J.num_rows, J.num_cols);
@@ -167,7 +183,7 @@ MarginalizedPrior marginalizeBlock(ceres::Problem& problem, double* block, const
     at_t += ts;
     at_a += as;
   }
-  problem.RemoveParameterBlock(block);  // and every term touching it
+  remove();  // and every term touching it
   if (kept.empty()) return out;
   out.rows = static_cast<int>(kept.size());
   out.columns = ns;
@@ -209,6 +225,8 @@ void SmootherFixedLag::reset(const EstimatorInit& init) {
   popt.manifold_ownership = ceres::TAKE_OWNERSHIP;
   popt.enable_fast_removal = true;  // poses and their terms leave the window every frame
   problem_ = std::make_unique<ceres::Problem>(popt);
+  term_serial_.clear();
+  next_term_ = 0;
   poses_.clear();
   next_serial_ = 0;
   beacons_.clear();
@@ -242,11 +260,11 @@ void SmootherFixedLag::reset(const EstimatorInit& init) {
   if (!o.estimate_distance_scale) problem.SetParameterBlockConstant(&k_);
   if (o.estimate_heading_drift) {
     auto* prior = new DiagonalPrior<1>{{0.0}, {1.0 / o.heading_drift_sigma_radps}};
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<DiagonalPrior<1>, 1, 1>(prior), nullptr, &drift_);
+    addTerm(problem.AddResidualBlock(new ceres::AutoDiffCostFunction<DiagonalPrior<1>, 1, 1>(prior), nullptr, &drift_));
   }
   if (o.estimate_distance_scale) {
     auto* prior = new DiagonalPrior<1>{{1.0}, {1.0 / o.distance_scale_sigma}};
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<DiagonalPrior<1>, 1, 1>(prior), nullptr, &k_);
+    addTerm(problem.AddResidualBlock(new ceres::AutoDiffCostFunction<DiagonalPrior<1>, 1, 1>(prior), nullptr, &k_));
   }
   fixed_cal_ = {spec_.ekf.range.scale, spec_.ekf.range.offset_m};
   problem.AddParameterBlock(fixed_cal_.data(), 2);
@@ -269,7 +287,7 @@ void SmootherFixedLag::reset(const EstimatorInit& init) {
     P0(1, 1) += spec_.ekf.initial_sigma_xy_m * spec_.ekf.initial_sigma_xy_m;
     P0(2, 2) += spec_.ekf.initial_sigma_theta_rad * spec_.ekf.initial_sigma_theta_rad;
     auto* prior = new PosePrior{Vec3(first.x[0], first.x[1], first.x[2]), sqrtInformation(P0)};
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PosePrior, 3, 3>(prior), nullptr, first.x.data());
+    addTerm(problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PosePrior, 3, 3>(prior), nullptr, first.x.data()));
     newest_cov_ = P0;
   } else {
     problem.SetParameterBlockConstant(first.x.data());  // the first pose defines the map frame
@@ -300,7 +318,7 @@ double* SmootherFixedLag::calBlock(const std::optional<CalibrationKey>& key) {
     problem.SetManifold(block.data(), new ceres::SubsetManifold(2, {o.estimate_range_scale ? 1 : 0}));
   const RangeCalibration& c0 = spec_.ekf.range;
   auto* prior = new DiagonalPrior<2>{{c0.scale, c0.offset_m}, {1.0 / o.range_scale_sigma, 1.0 / o.range_offset_sigma_m}};
-  problem.AddResidualBlock(new ceres::AutoDiffCostFunction<DiagonalPrior<2>, 2, 2>(prior), nullptr, block.data());
+  addTerm(problem.AddResidualBlock(new ceres::AutoDiffCostFunction<DiagonalPrior<2>, 2, 2>(prior), nullptr, block.data()));
   return block.data();
 }
 
@@ -328,9 +346,9 @@ void SmootherFixedLag::addRange(const PendingRange& t) {
   const double outlier_range = o.outlier_range_m > 0.0 ? o.outlier_range_m : max_range_m_;
   const double bend = mixture ? std::sqrt(mixtureCrossover(sigma_m, o.outlier_weight, outlier_range)) : o.robust_scale_m / sigma;
   auto* f = new RangeFactor{t.pieces, t.z, 1.0 / sigma};
-  problem_->AddResidualBlock(new ceres::AutoDiffCostFunction<RangeFactor, 1, 3, 2, 2, 1, 1>(f),
-                             detail::makeCeresLoss(o.robust_loss, bend), a->x.data(), it->second.data(), calBlock(t.key),
-                             &drift_, &k_);
+  addTerm(problem_->AddResidualBlock(new ceres::AutoDiffCostFunction<RangeFactor, 1, 3, 2, 2, 1, 1>(f),
+                                     detail::makeCeresLoss(o.robust_loss, bend), a->x.data(), it->second.data(),
+                                     calBlock(t.key), &drift_, &k_));
   ++report_.range_terms;
 }
 
@@ -346,8 +364,9 @@ void SmootherFixedLag::addBeaconRange(const PendingBeaconRange& t) {
   const double outlier_range = o.outlier_range_m > 0.0 ? o.outlier_range_m : max_range_m_;
   const double bend = mixture ? std::sqrt(mixtureCrossover(b2b_sigma, o.outlier_weight, outlier_range)) : o.robust_scale_m / b2b_sigma;
   auto* f = new BeaconRangeFactor{t.z, 1.0 / b2b_sigma};
-  problem_->AddResidualBlock(new ceres::AutoDiffCostFunction<BeaconRangeFactor, 1, 2, 2, 2>(f),
-                             detail::makeCeresLoss(o.robust_loss, bend), ia->second.data(), ib->second.data(), calBlock(t.key));
+  addTerm(problem_->AddResidualBlock(new ceres::AutoDiffCostFunction<BeaconRangeFactor, 1, 2, 2, 2>(f),
+                                     detail::makeCeresLoss(o.robust_loss, bend), ia->second.data(), ib->second.data(),
+                                     calBlock(t.key)));
   ++report_.range_terms;
 }
 
@@ -442,8 +461,8 @@ StepResult SmootherFixedLag::process(const Frame& frame) {
     problem_->AddParameterBlock(n.x.data(), 3);
     const Mat3 U = sqrtInformation(noise_->noise.cov());
     auto* f = new OdometryFactor{run_, U};
-    problem_->AddResidualBlock(new ceres::AutoDiffCostFunction<OdometryFactor, 3, 3, 3, 1, 1>(f), nullptr,
-                               a_block, n.x.data(), &drift_, &k_);
+    addTerm(problem_->AddResidualBlock(new ceres::AutoDiffCostFunction<OdometryFactor, 3, 3, 3, 1, 1>(f), nullptr,
+                                       a_block, n.x.data(), &drift_, &k_));
     ++report_.poses_added;
     run_.clear();
     noise_->noise = SegmentNoise(spec_.ekf);
@@ -471,8 +490,11 @@ StepResult SmootherFixedLag::process(const Frame& frame) {
 void SmootherFixedLag::marginalizeOldest() {
   std::set<const double*> pose_blocks;
   for (const PoseNode& p : poses_) pose_blocks.insert(p.x.data());
-  const MarginalizedPrior prior =
-      marginalizeBlock(*problem_, poses_.front().x.data(), [&](const double* b) { return pose_blocks.contains(b); });
+  const MarginalizedPrior prior = marginalizeBlock(
+      *problem_, poses_.front().x.data(), [&](const double* b) { return pose_blocks.contains(b); },
+      [&](ceres::ResidualBlockId id) { return term_serial_.at(id); });
+  for (ceres::ResidualBlockId id : prior.removed) term_serial_.erase(id);
+  if (prior.id != nullptr) addTerm(prior.id);
   poses_.pop_front();
   ++report_.poses_marginalized;
   report_.prior_rows = prior.rows;

@@ -45,6 +45,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "core/estimator.h"
@@ -121,6 +122,8 @@ class SmootherFixedLag final : public Estimator {
   void addBeaconRange(const PendingBeaconRange& r);
   void placeBeacons();
   void marginalizeOldest();
+  /// Ranks a term (a ceres::ResidualBlockId) just added (see marginalizeBlock's `order`).
+  void addTerm(const void* id) { term_serial_[id] = next_term_++; }
   void solve(int max_iterations);
   void updateCovariance();
 
@@ -129,6 +132,8 @@ class SmootherFixedLag final : public Estimator {
   EstimatorInit init_;
   std::unique_ptr<Estimator> guess_;
   std::unique_ptr<ceres::Problem> problem_;
+  std::unordered_map<const void*, std::uint64_t> term_serial_;  // every term in problem_: when it was added
+  std::uint64_t next_term_ = 0;
   std::deque<PoseNode> poses_;       // the window, oldest first (addresses stable: deque ends)
   long next_serial_ = 0;
   std::map<BeaconId, std::array<double, 2>> beacons_;

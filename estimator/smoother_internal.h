@@ -5,6 +5,7 @@
 /// share: the odometry noise of a run of frames, calibration keys, square-root informations and
 /// the block-tridiagonal marginals. Internal to the estimator module.
 #include <array>
+#include <cstdint>
 #include <functional>
 #include <cmath>
 #include <optional>
@@ -143,6 +144,7 @@ struct MarginalizedPrior {
   int rows = 0;
   int columns = 0;
   std::vector<double*> blocks;
+  std::vector<ceres::ResidualBlockId> removed;  ///< the terms it replaced (gone from the problem)
 };
 
 /// Removes `block` and every term touching it from `problem` (built with enable_fast_removal),
@@ -152,6 +154,11 @@ struct MarginalizedPrior {
 /// the separator, whose gradient and curvature at the current values are those of the removed
 /// terms minimized over `block`. For a linear problem the solution over the remaining blocks is
 /// unchanged. `angular(b)`: the block b is a pose (x, y, θ) whose θ differences wrap.
-MarginalizedPrior marginalizeBlock(ceres::Problem& problem, double* block, const std::function<bool(const double*)>& angular);
+/// `order(id)`, when given, ranks the terms (e.g. by when they were added): Ceres hands a block's
+/// terms back in the order of a hash set of their addresses, which changes from run to run, and
+/// the order of the terms is the order of the sums that form the prior, so without a rank the same
+/// run could end in different last digits.
+MarginalizedPrior marginalizeBlock(ceres::Problem& problem, double* block, const std::function<bool(const double*)>& angular,
+                                   const std::function<std::uint64_t(ceres::ResidualBlockId)>& order = {});
 
 }  // namespace rolab::smoother_detail

@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <memory>
+#include <optional>
+#include <string>
 #include <vector>
 
 #include <ceres/ceres.h>
@@ -261,6 +263,39 @@ TEST(SmootherFixedLag, TheWindowNeverHoldsMorePosesThanItsSpanAllows) {
   EXPECT_LE(most, lag.lagReport().max_window_poses);
   EXPECT_LE(lag.lagReport().max_window_poses, bound);
   EXPECT_EQ(lag.lagReport().poses_marginalized, 201 - lag.windowPoses());
+}
+
+TEST(SmootherFixedLag, TheSameRunGivesTheSameBitsWhereverItsMemoryLies) {
+  // Ceres hands back a block's terms, and removes them, in the order of a hash set of their
+  // addresses; the prior's sums and the problem's layout then depend on where the heap put the
+  // terms, and the same run ended in other last digits now and then (Plaza1: 3 of 8 replays). Run
+  // the same 3 s window over the same 300 frames four times, each after a different amount of
+  // memory was taken and kept, so that the terms lie elsewhere each time: every estimate the same
+  // to the bit.
+  const EstimatorSpec spec = circleSpec(3.0);
+  std::vector<std::vector<double>> ballast;
+  std::optional<Estimate> first;
+  for (int run = 0; run < 4; ++run) {
+    for (int k = 0; k < 97 * (run + 1); ++k) ballast.emplace_back(static_cast<std::size_t>(1 + (k * 37) % 301), 0.0);
+    SmootherFixedLag lag(spec);
+    driveThrough(lag, 300, 11, spec, [](int) {});
+    ASSERT_GT(lag.lagReport().poses_marginalized, 250);
+    const Estimate e = lag.estimate();
+    if (!first) {
+      first = e;
+      continue;
+    }
+    SCOPED_TRACE("run " + std::to_string(run));
+    EXPECT_EQ(e.pose.x, first->pose.x);
+    EXPECT_EQ(e.pose.y, first->pose.y);
+    EXPECT_EQ(e.pose.theta, first->pose.theta);
+    EXPECT_EQ(e.pose_cov, first->pose_cov);
+    ASSERT_EQ(e.beacons.size(), first->beacons.size());
+    for (std::size_t i = 0; i < e.beacons.size(); ++i) {
+      EXPECT_EQ(e.beacons[i].mean, first->beacons[i].mean) << "beacon " << e.beacons[i].id.value;
+      EXPECT_EQ(e.beacons[i].cov, first->beacons[i].cov) << "beacon " << e.beacons[i].id.value;
+    }
+  }
 }
 
 }  // namespace
