@@ -499,7 +499,7 @@ void solve(Solution& s, const Layout& L, const EstimatorInit& init, const Estima
       var += u.dot(t.pos_cov * u);
     }
     const double sigma = std::sqrt(var);
-    auto* f = new RangeFactor{t.pieces, t.z, 1.0 / sigma};
+    auto* f = new RangeFactor{t.pieces, t.z, 1.0 / sigma, spec.ekf.range.scale};
     range_blocks.emplace_back(
         problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RangeFactor, 1, 3, 2, 2, 1, 1>(f),
                                  detail::makeCeresLoss(o.robust_loss, lossA(sigma)), a.data(),
@@ -512,7 +512,7 @@ void solve(Solution& s, const Layout& L, const EstimatorInit& init, const Estima
     auto ia = s.beacons.find(t.a), ib = s.beacons.find(t.b);
     if (ia == s.beacons.end() || ib == s.beacons.end()) continue;
     if (fixed.contains(t.a) && fixed.contains(t.b) && !t.key) continue;  // nothing to learn
-    auto* f = new BeaconRangeFactor{t.z, 1.0 / b2b_sigma};
+    auto* f = new BeaconRangeFactor{t.z, 1.0 / b2b_sigma, spec.ekf.range.scale};
     const double a_b2b = mixture ? std::sqrt(mixtureCrossover(b2b_sigma, noise.share, noise.outlier_range_m))
                                  : o.robust_scale_m / b2b_sigma;
     range_blocks.emplace_back(

@@ -81,25 +81,36 @@ struct OdometryFactor {
   }
 };
 
-/// (s·z + o − ‖b − p(t)‖) / σ; at p = b the value is kept and the derivative dropped, as in
-/// RangeModel::CostResidual.
+/// (s·z + o − ‖b − p(t)‖) / (σ·s/s₀), s₀ = `nominal_scale` (range.scale); at p = b the value is
+/// kept and the derivative dropped, as in RangeModel::CostResidual.
+///
+/// Why σ·s/s₀: the noise is the sensor's, on the raw reading z, and σ is stated for the range
+/// corrected at the configured scale s₀ (what the filters use, RangeModel's convention), so a
+/// corrected range s·z + o carries the noise σ·s/s₀. With σ alone, a free scale would also scale the
+/// noise it is weighed by: shrinking s (and the offset making up for it at mid-range) shrinks every
+/// residual's noise part, and the least-squares fit buys that at the odometry's expense. Measured
+/// before this form (Blanco replica, no range bias, unknown beacons, 20 seeds): the fitted scale
+/// 0.981–0.989 (each 4σ or more below 1) and offset +0.02 to +0.07 m in every seed. With s = s₀
+/// (the states fixed, or at their nominal value) the residual is the plain (s·z + o − h)/σ.
 template <typename T>
-T rangeResidual(const T* p, const T* b, const T* cal, double z, double inv_sigma) {
+T rangeResidual(const T* p, const T* b, const T* cal, double z, double inv_sigma, double nominal_scale) {
   const T h = RangeModel::range(p, b);
-  if (RangeModel::isDegenerate(scalarOf(h))) return T((scalarOf(cal[0]) * z + scalarOf(cal[1]) - scalarOf(h)) * inv_sigma);
-  return (cal[0] * z + cal[1] - h) * inv_sigma;
+  if (RangeModel::isDegenerate(scalarOf(h)))
+    return T((scalarOf(cal[0]) * z + scalarOf(cal[1]) - scalarOf(h)) * inv_sigma * nominal_scale / scalarOf(cal[0]));
+  return (cal[0] * z + cal[1] - h) * (inv_sigma * nominal_scale) / cal[0];
 }
 
 struct RangeFactor {
   std::vector<Piece> pieces;  // from the anchor pose to the range's time
   double z = 0.0;
   double inv_sigma = 1.0;
+  double nominal_scale = 1.0;  // s₀, range.scale (see rangeResidual)
 
   template <typename T>
   bool operator()(const T* a, const T* b, const T* cal, const T* drift, const T* k, T* r) const {
     T p[3] = {a[0], a[1], a[2]};
     composePieces(pieces, drift[0], k[0], p[0], p[1], p[2]);
-    r[0] = rangeResidual(p, b, cal, z, inv_sigma);
+    r[0] = rangeResidual(p, b, cal, z, inv_sigma, nominal_scale);
     return true;
   }
 };
@@ -107,9 +118,10 @@ struct RangeFactor {
 struct BeaconRangeFactor {
   double z = 0.0;
   double inv_sigma = 1.0;
+  double nominal_scale = 1.0;  // s₀, range.scale (see rangeResidual)
   template <typename T>
   bool operator()(const T* a, const T* b, const T* cal, T* r) const {
-    r[0] = rangeResidual(a, b, cal, z, inv_sigma);
+    r[0] = rangeResidual(a, b, cal, z, inv_sigma, nominal_scale);
     return true;
   }
 };

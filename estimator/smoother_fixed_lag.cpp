@@ -345,7 +345,7 @@ void SmootherFixedLag::addRange(const PendingRange& t) {
   const bool mixture = o.robust_loss == RobustLoss::kMixture;
   const double outlier_range = o.outlier_range_m > 0.0 ? o.outlier_range_m : max_range_m_;
   const double bend = mixture ? std::sqrt(mixtureCrossover(sigma_m, o.outlier_weight, outlier_range)) : o.robust_scale_m / sigma;
-  auto* f = new RangeFactor{t.pieces, t.z, 1.0 / sigma};
+  auto* f = new RangeFactor{t.pieces, t.z, 1.0 / sigma, spec_.ekf.range.scale};
   addTerm(problem_->AddResidualBlock(new ceres::AutoDiffCostFunction<RangeFactor, 1, 3, 2, 2, 1, 1>(f),
                                      detail::makeCeresLoss(o.robust_loss, bend), a->x.data(), it->second.data(),
                                      calBlock(t.key), &drift_, &k_));
@@ -363,7 +363,7 @@ void SmootherFixedLag::addBeaconRange(const PendingBeaconRange& t) {
   const bool mixture = o.robust_loss == RobustLoss::kMixture;
   const double outlier_range = o.outlier_range_m > 0.0 ? o.outlier_range_m : max_range_m_;
   const double bend = mixture ? std::sqrt(mixtureCrossover(b2b_sigma, o.outlier_weight, outlier_range)) : o.robust_scale_m / b2b_sigma;
-  auto* f = new BeaconRangeFactor{t.z, 1.0 / b2b_sigma};
+  auto* f = new BeaconRangeFactor{t.z, 1.0 / b2b_sigma, spec_.ekf.range.scale};
   addTerm(problem_->AddResidualBlock(new ceres::AutoDiffCostFunction<BeaconRangeFactor, 1, 2, 2, 2>(f),
                                      detail::makeCeresLoss(o.robust_loss, bend), ia->second.data(), ib->second.data(),
                                      calBlock(t.key)));

@@ -63,13 +63,13 @@ TEST(SmootherFactors, EveryFactorsAutodiffGradientMatchesCentralDifferences) {
     expectJacobiansMatch(ad, nd, {a.data(), b.data(), &drift, &k});
   }
   {
-    RangeFactor f{kPieces, 5.2, 1.0 / 0.3};
+    RangeFactor f{kPieces, 5.2, 1.0 / 0.3, 0.97};
     ceres::AutoDiffCostFunction<RangeFactor, 1, 3, 2, 2, 1, 1> ad(new RangeFactor(f));
     ceres::NumericDiffCostFunction<RangeFactor, ceres::CENTRAL, 1, 3, 2, 2, 1, 1> nd(new RangeFactor(f));
     expectJacobiansMatch(ad, nd, {a.data(), beacon.data(), cal.data(), &drift, &k});
   }
   {
-    BeaconRangeFactor f{7.1, 1.0 / 0.1};
+    BeaconRangeFactor f{7.1, 1.0 / 0.1, 0.97};
     ceres::AutoDiffCostFunction<BeaconRangeFactor, 1, 2, 2, 2> ad(new BeaconRangeFactor(f));
     ceres::NumericDiffCostFunction<BeaconRangeFactor, ceres::CENTRAL, 1, 2, 2, 2> nd(new BeaconRangeFactor(f));
     expectJacobiansMatch(ad, nd, {beacon.data(), beacon2.data(), cal.data()});
@@ -172,28 +172,37 @@ struct Standing {
   }
 };
 
-TEST(Smoother, RangeCalibrationIsTheClosedFormRegressionWithItsPriors) {
-  // Ranges 7 % long with a 0.3 m offset and noise: minimize
-  //   Σ (s·z + o − h)² / σ² + (s − 1)² / σ_s² + o² / σ_o²,
-  // a 2x2 linear least-squares problem solved here by its normal equations.
+TEST(Smoother, RangeCalibrationIsTheRegressionWithItsPriors) {
+  // Ranges 7 % long with a 0.3 m offset and noise σ on the reading z: minimize
+  //   Σ (s·z + o − h)² / (σ·s/s₀)² + (s − 1)² / σ_s² + o² / σ_o²   (s₀ = range.scale = 1),
+  // i.e. Σ (z − (h − o)/s)² / σ² with the priors (rangeResidual, smoother_factors.h): a 2-D
+  // nonlinear least-squares problem, solved here by Gauss–Newton with its analytic Jacobian.
   Standing w;
   Rng rng(7);
   std::normal_distribution<double> noise(0.0, 0.2);
   for (std::size_t i = 0; i < 60; ++i) w.z.push_back((w.trueRange(i) - 0.3) / 0.934 + noise(rng));
   const EstimatorSpec spec = w.spec();
+  ASSERT_EQ(spec.ekf.range.scale, 1.0);
+  const double c = 1.0 / 0.2, is = 1.0 / spec.smoother.range_scale_sigma, io = 1.0 / spec.smoother.range_offset_sigma_m;
+  Eigen::Vector2d expected(1.0, 0.0);
   Eigen::Matrix2d N = Eigen::Matrix2d::Zero();
-  Eigen::Vector2d g = Eigen::Vector2d::Zero();
-  const double is2 = 1.0 / (0.2 * 0.2);
-  for (std::size_t i = 0; i < w.z.size(); ++i) {
-    const Eigen::Vector2d row(w.z[i], 1.0);
-    N += is2 * row * row.transpose();
-    g += is2 * row * w.trueRange(i);
+  for (int it = 0; it < 100; ++it) {
+    const double sc = expected(0), of = expected(1);
+    N = Eigen::Matrix2d::Zero();
+    Eigen::Vector2d g = Eigen::Vector2d::Zero();
+    for (std::size_t i = 0; i < w.z.size(); ++i) {
+      const double h = w.trueRange(i);
+      const double r = c * (w.z[i] + (of - h) / sc);
+      const Eigen::Vector2d J(c * (h - of) / (sc * sc), c / sc);
+      N += J * J.transpose();
+      g += J * r;
+    }
+    N(0, 0) += is * is;
+    N(1, 1) += io * io;
+    g(0) += is * is * (sc - 1.0);
+    g(1) += io * io * of;
+    expected -= N.ldlt().solve(g);
   }
-  const double ps = 1.0 / std::pow(spec.smoother.range_scale_sigma, 2), po = 1.0 / std::pow(spec.smoother.range_offset_sigma_m, 2);
-  N(0, 0) += ps;
-  N(1, 1) += po;
-  g(0) += ps * 1.0;
-  const Eigen::Vector2d expected = N.ldlt().solve(g);
   const auto [scale, offset] = w.solve(spec);
   // Ceres' stopping rule (a relative cost change of 1e-10) leaves errors of order 1e-6 here.
   EXPECT_NEAR(scale, expected(0), 1e-5);

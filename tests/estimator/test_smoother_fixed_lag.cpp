@@ -265,6 +265,34 @@ TEST(SmootherFixedLag, TheWindowNeverHoldsMorePosesThanItsSpanAllows) {
   EXPECT_EQ(lag.lagReport().poses_marginalized, 201 - lag.windowPoses());
 }
 
+TEST(Smoother, FitsNoRangeScaleWhereTheRangesHaveNone) {
+  // Unbiased ranges (σ 0.1 m), three unknown beacons, the range scale and offset estimated (the
+  // model selection off, so they always are). The mean fitted scale over 12 drives must be 1 within
+  // 4 of its own standard errors (the marginal σ it reports / √12). Weighing s·z + o by σ alone
+  // let the fit shrink the noise with the scale: on the Blanco replica every one of 20 seeds fitted
+  // 0.981–0.989 at σ ≈ 0.003 (rangeResidual in smoother_factors.h).
+  EstimatorSpec spec = circleSpec(1000.0);
+  spec.name = "smoother";
+  spec.smoother.estimate_range_scale = true;
+  spec.smoother.estimate_range_offset = true;
+  const int n = 12;
+  double sum = 0.0, sigma_sum = 0.0;
+  for (int run = 0; run < n; ++run) {
+    Smoother sm(spec);
+    driveThrough(sm, 300, 100 + static_cast<std::uint64_t>(run), spec, [](int) {});
+    double scale = std::nan(""), sigma = std::nan("");
+    for (const auto& [name, v] : sm.solveReport().calibration)
+      if (name == "range_scale") scale = v;
+    for (const auto& [name, v] : sm.solveReport().calibration_sigma)
+      if (name == "range_scale") sigma = v;
+    ASSERT_TRUE(std::isfinite(scale) && std::isfinite(sigma) && sigma > 0.0) << "run " << run;
+    sum += scale - 1.0;
+    sigma_sum += sigma;
+  }
+  const double mean = sum / n, se = sigma_sum / n / std::sqrt(static_cast<double>(n));
+  EXPECT_LT(std::abs(mean), 4.0 * se) << "mean scale error " << mean << ", standard error " << se;
+}
+
 TEST(SmootherFixedLag, TheSameRunGivesTheSameBitsWhereverItsMemoryLies) {
   // Ceres hands back a block's terms, and removes them, in the order of a hash set of their
   // addresses; the prior's sums and the problem's layout then depend on where the heap put the
