@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <map>
+#include <memory>
 #include <set>
 
 #include "core/rng.h"
@@ -221,6 +222,18 @@ std::vector<Frame> circleFrames(const std::vector<Vec2>& beacons, int frames, do
     out.push_back(std::move(f));
   }
   return out;
+}
+
+/// An RBPF with `shared` noise and `particles` particles (other options the defaults) run over
+/// `frames` from `start`.
+std::unique_ptr<RbpfSlam> runOver(const EkfConfig& shared, const Pose2& start, const std::vector<Frame>& frames,
+                                  int particles = 50) {
+  RbpfConfig cfg;
+  cfg.particles = particles;
+  auto pf = std::make_unique<RbpfSlam>(shared, cfg);
+  pf->reset(initAt(start));
+  for (const Frame& f : frames) pf->process(f);
+  return pf;
 }
 
 TEST(RbpfDeterminism, ResultsDoNotDependOnTheThreadCount) {
@@ -453,13 +466,9 @@ TEST(RbpfSlamRun, FitsTheRangeSigmaOfTheData) {
     EkfConfig shared;
     shared.range_sigma_m = 0.1;
     shared.range_adaptation.enabled = adapt;
-    RbpfConfig cfg;
-    cfg.particles = 50;
-    RbpfSlam pf(shared, cfg);
-    pf.reset(initAt(truth.front()));
-    for (const Frame& f : frames) pf.process(f);
+    const auto pf = runOver(shared, truth.front(), frames);
     double sigma = -1.0;
-    for (const auto& [name, value] : pf.report().details)
+    for (const auto& [name, value] : pf->report().details)
       if (name == "range_sigma_m") sigma = value;
     if (adapt) {
       EXPECT_NEAR(sigma, 0.3, 0.3 * 4.0 * 0.5 * 2.333 / std::sqrt(60.0));
@@ -551,12 +560,7 @@ TEST(RbpfSlamRun, SelfCheckFindsAnOdometrySlip) {
     EkfConfig shared;
     shared.range_sigma_m = 0.05;
     shared.self_check.inflate = inflate;
-    RbpfConfig cfg;
-    cfg.particles = 50;
-    RbpfSlam pf(shared, cfg);
-    pf.reset(initAt(truth.front()));
-    for (const Frame& f : slipped) pf.process(f);
-    const EstimatorReport r = pf.report();
+    const EstimatorReport r = runOver(shared, truth.front(), slipped)->report();
     EXPECT_GE(detail(r, "inconsistent_s"), 1.0);
     EXPECT_GE(detail(r, "inconsistent_first_s"), 30.0);
     ASSERT_FALSE(r.diagnostics.empty());
@@ -573,13 +577,9 @@ TEST(RbpfSlamRun, SelfCheckFindsAnOdometrySlip) {
     EkfConfig shared;
     shared.range_sigma_m = 0.05;
     shared.self_check.enabled = on;
-    RbpfConfig cfg;
-    cfg.particles = 50;
-    RbpfSlam pf(shared, cfg);
-    pf.reset(initAt(truth.front()));
-    for (const Frame& f : clean) pf.process(f);
-    e[on ? 0 : 1] = pf.estimate();
-    const EstimatorReport r = pf.report();
+    const auto pf = runOver(shared, truth.front(), clean);
+    e[on ? 0 : 1] = pf->estimate();
+    const EstimatorReport r = pf->report();
     if (on) {
       EXPECT_EQ(detail(r, "inconsistent_s"), 0.0);
       EXPECT_TRUE(r.diagnostics.empty()) << r.diagnostics.front();
