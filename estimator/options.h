@@ -118,6 +118,11 @@ struct RbpfConfig {
   /// reported beacon and pose covariances (estimator/rbpf_slam.h, "Frame uncertainty"); means and
   /// particles are unchanged.
   bool frame_uncertainty = true;
+  /// [1/√s] With slam.estimate_range_scale on (auto: off in the RBPF), the random walk of each
+  /// particle's range scale, s += walk·√Δt·N(0, 1) per frame: after resampling has narrowed the
+  /// scales drawn at reset (slam.range_scale_sigma) to a few, the walk lets them move on
+  /// (estimator/rbpf_slam.h, "Range scale").
+  double range_scale_walk = 3e-4;
   int threads = 0;                    ///< worker threads; 0: one per core. Results do not depend on it
   int snapshot_particles = 200;       ///< at most this many particles in a belief snapshot
   int snapshot_samples = 400;         ///< at most this many samples (and modes) per beacon in a snapshot
@@ -139,7 +144,8 @@ const std::vector<std::string>& robustLossNames();
 
 /// Online sensor biases of the EKF family (estimator/sensor_bias.h; keys slam.estimate_range_*,
 /// slam.range_*, slam.heading_drift_*, slam.still_*). ekf-loc and ekf-slam both take them; the RBPF
-/// takes the heading drift only, one per particle (estimator/rbpf_slam.h, "Heading drift"; auto: off).
+/// takes the heading drift and the range scale, one per particle (estimator/rbpf_slam.h, "Heading
+/// drift", "Range scale"; auto: off), not the offset.
 ///
 /// The three state switches are "auto" by default: on in ekf-loc (the beacons are given, so a
 /// range scale, offset and heading drift are observable from the first ranges and cost ~1 mm on

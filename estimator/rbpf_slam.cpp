@@ -25,6 +25,9 @@ constexpr double kLikelihoodFloor = 1e-300;
 // χ²₁(0.999): ranges with a larger normalized innovation are kept out of the improved proposal,
 // which is Gaussian and would otherwise be dragged by a multipath range; the weights still see them.
 constexpr double kProposalGateChi2 = 10.828;
+// Smallest range scale a particle may draw or walk to: a ring shrunk to nothing would be a
+// Gaussian at the robot.
+constexpr double kMinRangeScale = 0.5;
 // Smallest variance of a proposal axis [m², rad²]: keeps N(u; ·) finite when a floor is 0.
 constexpr double kMinIncrementVariance = 1e-18;
 
@@ -74,6 +77,8 @@ RbpfSlam::RbpfSlam(const EkfConfig& shared, const RbpfConfig& config, const Sens
   if (!(shared_.range_sigma_m > 0.0)) throw std::invalid_argument(name_ + ": range.sigma_m must be > 0");
   if (driftOn() && !(bias_.heading_drift_sigma_radps >= 0.0 && bias_.heading_drift_walk_radps >= 0.0))
     throw std::invalid_argument(name_ + ": slam.heading_drift_sigma_radps and _walk_radps must be >= 0");
+  if (scaleOn() && !(bias_.range_scale_sigma >= 0.0 && config_.range_scale_walk >= 0.0 && shared_.range.scale > 0.0))
+    throw std::invalid_argument(name_ + ": slam.range_scale_sigma, rbpf.range_scale_walk must be >= 0 and range.scale > 0");
 }
 
 void RbpfSlam::reset(const EstimatorInit& init) {
@@ -115,6 +120,9 @@ void RbpfSlam::reset(const EstimatorInit& init) {
     particles_[i].log_weight = -std::log(static_cast<double>(n));
     particles_[i].map = known;
     if (driftOn()) particles_[i].drift_radps = bias_.heading_drift_sigma_radps * gaussian(rng);
+    particles_[i].range_scale = shared_.range.scale;
+    if (scaleOn())
+      particles_[i].range_scale = std::max(kMinRangeScale, shared_.range.scale + bias_.range_scale_sigma * gaussian(rng));
   }
   weights_.assign(n, 1.0 / static_cast<double>(n));
   last_ess_ = static_cast<double>(n);
@@ -138,6 +146,9 @@ class RbpfSlam::FrameRings {
         options_(options),
         representation_(representation),
         slots_(std::make_unique<Slot[]>(ranges.size())) {}
+
+  /// The stream index of the k-th range's ring ("rbpf.ring").
+  std::uint64_t streamOf(std::size_t k) const { return first_stream_ + k; }
 
   const RingShape& operator[](std::size_t k) {
     Slot& slot = slots_[k];
@@ -188,7 +199,8 @@ RbpfSlam::FrameMotion RbpfSlam::drawMotion(const RbpfParticle& p, const Frame& f
   Mat2 P = Q;
   bool informed = false;
   if (config_.proposal == RbpfProposal::kImproved) {
-    const double R = pdf_options_.sigma_m * pdf_options_.sigma_m;
+    const double range_sigma = pdf_options_.sigma_m * (scaleOn() ? p.range_scale / shared_.range.scale : 1.0);
+    const double R = range_sigma * range_sigma;
     for (const UsableRange& z : ranges) {
       const BeaconPdf* b = p.map.find(z.beacon);
       if (b == nullptr || b->kind() != BeaconPdf::Kind::kGaussian) continue;
@@ -201,7 +213,7 @@ RbpfSlam::FrameMotion RbpfSlam::drawMotion(const RbpfParticle& p, const Frame& f
       const Jac12 H = z.fraction * H_pose * G;  // d range / d u
       const double R_eff = (H_beacon * b->cov() * H_beacon.transpose())(0, 0) + R;
       const double S = (H * P * H.transpose())(0, 0) + R_eff;
-      const double nu = z.corrected_m - h;
+      const double nu = (scaleOn() ? p.range_scale * z.raw_m + shared_.range.offset_m : z.corrected_m) - h;
       if (nu * nu / S > kProposalGateChi2) continue;
       const Vec2 K = P * H.transpose() / S;
       mean += K * nu;
@@ -232,13 +244,42 @@ void RbpfSlam::stepParticle(std::size_t i, const Frame& frame, double span_s, co
   // was, the next one the walked value.
   if (driftOn() && frame.has_odometry && span_s > 0.0)
     p.drift_radps += bias_.heading_drift_walk_radps * std::sqrt(span_s) * gaussian(rng);
+  if (scaleOn() && config_.range_scale_walk > 0.0 && span_s > 0.0)
+    p.range_scale = std::max(kMinRangeScale, p.range_scale + config_.range_scale_walk * std::sqrt(span_s) * gaussian(rng));
   double* inlier = inlier_.data() + i * ranges.size();
+  // With the scale estimated, each path has its own corrected range and so its own ring (drawn from
+  // a stream of this range and this particle slot); otherwise the frame's shared ring shapes.
+  // The noise is the reading's: in corrected units a path with scale s sees σ·s/range.scale (as the
+  // smoother's rangeResidual); with σ alone, a smaller s would be favoured by a factor s per range.
+  BeaconPdfOptions scaled;
+  if (scaleOn()) {
+    scaled = pdf_options_;
+    scaled.sigma_m *= p.range_scale / shared_.range.scale;
+  }
+  const BeaconPdfOptions& po = scaleOn() ? scaled : pdf_options_;
+  const auto ringAt = [&](std::size_t k, double zc, const Vec2& at) {
+    if (!scaleOn()) return rings[k].placeAt(at, 2.0 * M_PI * uniform01(rng));
+    std::optional<RingShape> own;
+    if (config_.representation == BeaconRepresentation::kSamples) {
+      Rng ring_rng = RngStreams(seed_).stream("rbpf.ring_of_particle", rings.streamOf(k) * particles_.size() + i);
+      own = RingShape::ofSamples(zc, po, ring_rng);
+    } else {
+      own = RingShape::ofGaussians(zc, po);
+    }
+    return own->placeAt(at, 2.0 * M_PI * uniform01(rng));
+  };
   for (std::size_t k = 0; k < ranges.size(); ++k) {
     const UsableRange& z = ranges[k];
+    const double zc = scaleOn() ? p.range_scale * z.raw_m + shared_.range.offset_m : z.corrected_m;
     const Vec2 at = motion.at(z.fraction).translation();
     const BeaconPdf* belief = p.map.find(z.beacon);
     if (belief == nullptr) {
-      p.map.set(z.beacon, rings[k].placeAt(at, 2.0 * M_PI * uniform01(rng)));
+      // A first range's likelihood, the beacon's position integrated out of a flat prior, is
+      // ∝ 2π·zc (the ring's length) times the reading's Jacobian s/range.scale: the same for every
+      // path unless the scale is estimated, when it is what keeps a shorter ring (a smaller scale)
+      // from being favoured by the sharper prediction it makes of the next range.
+      if (scaleOn()) log_w += std::log(p.range_scale / shared_.range.scale * std::max(zc, RangeModel::kMinRange_m));
+      p.map.set(z.beacon, ringAt(k, zc, at));
       inlier[k] = std::numeric_limits<double>::quiet_NaN();
       continue;
     }
@@ -246,13 +287,15 @@ void RbpfSlam::stepParticle(std::size_t i, const Frame& frame, double span_s, co
     double* pred = predicted_.data() + 2 * (i * ranges.size() + k);
     if (innovationsWanted() && kind_before == BeaconPdf::Kind::kGaussian) {
       Jac12 H;
-      pred[0] = RangeModel::range(belief->mean(), at, &H, nullptr);
+      // In the units of the range corrected at range.scale, shared by every path's innovation.
+      pred[0] = RangeModel::range(belief->mean(), at, &H, nullptr) - (zc - z.corrected_m);
       pred[1] = (H * belief->cov() * H.transpose())(0, 0);
     }
     BeaconPdf* own = p.map.writable(z.beacon);
-    BeaconPdf::Update u = own != nullptr ? own->updateInPlace(at, z.corrected_m, pdf_options_)
-                                         : belief->update(at, z.corrected_m, pdf_options_);
+    BeaconPdf::Update u = own != nullptr ? own->updateInPlace(at, zc, po) : belief->update(at, zc, po);
     log_w += std::log(std::max(u.likelihood, kLikelihoodFloor));
+    // The likelihood is a density of the corrected range; the reading's is s/range.scale of it.
+    if (scaleOn()) log_w += std::log(p.range_scale / shared_.range.scale);
     inlier[k] = u.inlier_probability;
     const bool gaussian = u.pdf->kind() == BeaconPdf::Kind::kGaussian;
     const bool stale_ring = config_.reinit_after_outliers > 0 && !gaussian && u.pdf->outlierRun() >= config_.reinit_after_outliers;
@@ -262,11 +305,11 @@ void RbpfSlam::stepParticle(std::size_t i, const Frame& frame, double span_s, co
     const bool stale_gaussian = config_.reinit_gaussian_after_outliers > 0 && gaussian &&
                                 u.pdf->outlierRun() >= config_.reinit_gaussian_after_outliers;
     if (stale_ring || stale_gaussian) {
-      p.map.set(z.beacon, rings[k].placeAt(at, 2.0 * M_PI * uniform01(rng)));
+      p.map.set(z.beacon, ringAt(k, zc, at));
     } else if (u.inlier_probability < 0.5 && kind_before != BeaconPdf::Kind::kGaussian &&
                u.pdf->kind() == kind_before) {
       // The samples contradict this range: it may be the right one and their ring the outlier.
-      p.map.set(z.beacon, u.pdf->withRing(*rings[k].placeAt(at, 2.0 * M_PI * uniform01(rng)), pdf_options_));
+      p.map.set(z.beacon, u.pdf->withRing(*ringAt(k, zc, at), po));
     } else if (u.pdf.get() != belief) {
       p.map.set(z.beacon, std::move(u.pdf));
     }
@@ -291,7 +334,7 @@ StepResult RbpfSlam::process(const Frame& frame) {
       continue;
     }
     const double f = span > 0.0 ? std::clamp((z.time_s - t0) / span, 0.0, 1.0) : 1.0;
-    ranges.push_back({z.to, f, RangeModel::corrected(z.range_m, shared_.range), k});
+    ranges.push_back({z.to, f, RangeModel::corrected(z.range_m, shared_.range), z.range_m, k});
   }
   inlier_.assign(particles_.size() * ranges.size(), 0.0);
   predicted_.assign(2 * particles_.size() * ranges.size(), std::numeric_limits<double>::quiet_NaN());
@@ -386,6 +429,14 @@ EstimatorReport RbpfSlam::report() const {
   EstimatorReport r;
   range_noise_.report(r);
   nis_check_.report(r, "the particles' pose spread");
+  if (scaleOn()) {
+    double mean = 0.0, second = 0.0;
+    for (std::size_t i = 0; i < particles_.size(); ++i) mean += weights_[i] * particles_[i].range_scale;
+    for (std::size_t i = 0; i < particles_.size(); ++i)
+      second += weights_[i] * (particles_[i].range_scale - mean) * (particles_[i].range_scale - mean);
+    r.details.emplace_back("range_scale", mean);
+    r.details.emplace_back("range_scale_spread", std::sqrt(second));
+  }
   if (driftOn()) {
     double mean = 0.0, second = 0.0;
     for (std::size_t i = 0; i < particles_.size(); ++i) mean += weights_[i] * particles_[i].drift_radps;

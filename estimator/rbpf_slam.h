@@ -89,6 +89,20 @@
 /// where the later ranges contradict it. The drift draws come from the particle's own stream, after
 /// its motion draws, and only when the drift is on, so runs without it are unchanged.
 ///
+/// Range scale (slam.estimate_range_scale; "auto" is off here). Each particle carries its own
+/// scale s, drawn at reset from N(range.scale, slam.range_scale_sigma²) and walking by
+/// N(0, rbpf.range_scale_walk²·Δt) each frame, and reads every range as s·z + range.offset (the
+/// offset is not estimated). The noise is the reading's, so in corrected units that path's σ is
+/// σ·s/range.scale, and each likelihood is multiplied by s/range.scale (the reading's Jacobian),
+/// a beacon's first range by s/range.scale·(s·z + offset) (the ring's length: its position
+/// integrated out of a flat prior). Without those factors a smaller scale wins: a shorter ring
+/// predicts the next range more sharply (measured: every run collapsed to the smallest scales
+/// drawn, 0.85–0.87 for truths 1.0 and 0.93). A path with its own scale has its own rings, drawn
+/// from stream("rbpf.ring_of_particle", k·N + i) (k as below, N particles, i the slot), so the
+/// shared ring shapes are not used; its predictive innovations go to the σ fit and the self-check
+/// in the units of the range corrected at range.scale. Off, nothing of this runs or draws.
+/// Measured (README, "Range scale in the RBPF"): the simulated scale quirk 1.46 → 0.15 m.
+///
 /// Randomness: particle slot i draws its motion only from RngStreams(seed).stream("rbpf.particle",
 /// i), resampling only from stream("rbpf.resample") (outside the parallel loop), and the ring shape
 /// of the k-th usable range since reset only from stream("rbpf.ring", k), seed =
@@ -117,6 +131,7 @@ namespace rolab {
 struct RbpfParticle {
   Pose2 pose;               ///< world_T_robot at the latest frame
   double drift_radps = 0.0; ///< this path's odometry heading-rate drift (0 unless it is estimated)
+  double range_scale = 1.0; ///< this path's range scale s, corrected = s·z + range.offset (range.scale unless estimated)
   double log_weight = 0.0;  ///< normalized so that the weights sum to 1 after each frame
   BeaconMap map;            ///< this path's beacon beliefs
 };
@@ -125,8 +140,8 @@ class RbpfSlam final : public Estimator {
  public:
   /// `shared`: range σ and calibration, motion α-model and floors, no-odometry walk, initial
   /// spread. Throws std::invalid_argument for an option the loader would have rejected.
-  /// `bias`: the heading-drift switch and its prior and walk (slam.estimate_heading_drift, auto
-  /// resolved to off; see "Heading drift" above); its range-calibration states are not used.
+  /// `bias`: the heading-drift and range-scale switches (auto resolved to off), their priors and the
+  /// drift's walk (see "Heading drift" and "Range scale" above); the offset state is not used.
   RbpfSlam(const EkfConfig& shared, const RbpfConfig& config, const SensorBiasOptions& bias = {},
            std::string name = "rbpf");
 
@@ -142,7 +157,8 @@ class RbpfSlam final : public Estimator {
   /// The fitted range σ (range_sigma_m and its extremes; NaN when not fitted) and a diagnostic
   /// when it sits at its upper bound; the self-check's details and diagnostic (NisCheck::report);
   /// with the drift estimated, heading_drift_radps and
-  /// heading_drift_sigma_radps (the particles' weighted mean and spread at the end).
+  /// heading_drift_sigma_radps (the particles' weighted mean and spread at the end); with the
+  /// range scale estimated, range_scale and range_scale_spread (the same).
   EstimatorReport report() const override;
 
   const std::vector<RbpfParticle>& particles() const { return particles_; }
@@ -150,12 +166,14 @@ class RbpfSlam final : public Estimator {
   long resampleCount() const { return resample_count_; }
   int threads() const { return pool_.threads(); }
   bool driftOn() const { return bias_.estimate_heading_drift == AutoSwitch::kOn; }
+  bool scaleOn() const { return bias_.estimate_range_scale == AutoSwitch::kOn; }
 
  private:
   struct UsableRange {
     BeaconId beacon;
     double fraction = 1.0;     // of the frame's span, at the range's time
     double corrected_m = 0.0;  // RangeModel::corrected
+    double raw_m = 0.0;        // the reading z
     std::size_t frame_index = 0;
   };
   struct FrameMotion;

@@ -741,6 +741,8 @@ const Section<RbpfConfig>& rbpfSection() {
           .doc("", "new ring after N outliers; 0: never"),
       F::value("reinit_gaussian_after_outliers", &R::reinit_gaussian_after_outliers, detail::atLeast(0))
           .doc("", "a Gaussian beacon: new ring after N outliers; 0: never"),
+      F::value("range_scale_walk", &R::range_scale_walk, nonNegative())
+          .doc("1/√s", "per-particle range scale random walk"),
       // Beyond the machine's cores more threads only add scheduling; 100000 kept a 1 s run from
       // finishing within a minute.
       F::value("threads", &R::threads, detail::atLeastAtMost(0, 1024))

@@ -538,6 +538,42 @@ TEST(RbpfSlamRun, EstimatesTheOdometryHeadingDrift) {
   EXPECT_LT(error[0], 0.5 * error[1]) << "with the drift " << error[0] << " m, without " << error[1] << " m";
 }
 
+// Ranges read 5 % long (z = 1.05·h), four unknown beacons, σ 0.05 m, 60 s on the circle. With
+// slam.estimate_range_scale each particle carries its own scale (prior N(1, 0.1²), walk 3e-4/√s):
+// the reported scale must be the truth 1/1.05 within 4 of what the walk alone lets it wander over
+// the run (3e-4·√60 s = 0.0023; the ranges pin it far tighter, σ/(r·√N) ≈ 3e-4), and the final
+// pose error below half of the run that reads the ranges at face value. Off, no scale is reported.
+TEST(RbpfSlamRun, EstimatesTheRangeScale) {
+  const std::vector<Vec2> beacons{Vec2(4, 4), Vec2(-4, 3), Vec2(0, -5), Vec2(5, -2)};
+  std::vector<Pose2> truth;
+  std::vector<Frame> frames = circleFrames(beacons, 600, 0.05, 12, &truth);
+  for (Frame& f : frames)
+    for (RangeMeasurement& z : f.ranges) z.range_m *= 1.05;
+  double error[2] = {0.0, 0.0};
+  for (const bool on : {true, false}) {
+    SCOPED_TRACE(on ? "scale state" : "no scale state");
+    EkfConfig shared;
+    shared.range_sigma_m = 0.05;
+    RbpfConfig cfg;
+    cfg.particles = 100;
+    SensorBiasOptions bias;
+    bias.estimate_range_scale = on ? AutoSwitch::kOn : AutoSwitch::kAuto;  // auto: off in the RBPF
+    RbpfSlam pf(shared, cfg, bias);
+    pf.reset(initAt(truth.front()));
+    for (const Frame& f : frames) pf.process(f);
+    error[on ? 0 : 1] = (pf.estimate().pose.translation() - truth.back().translation()).norm();
+    double scale = std::nan("");
+    for (const auto& [name, value] : pf.report().details)
+      if (name == "range_scale") scale = value;
+    if (on) {
+      EXPECT_NEAR(scale, 1.0 / 1.05, 4.0 * cfg.range_scale_walk * std::sqrt(60.0));
+    } else {
+      EXPECT_TRUE(std::isnan(scale));
+    }
+  }
+  EXPECT_LT(error[0], 0.5 * error[1]) << "with the scale " << error[0] << " m, without " << error[1] << " m";
+}
+
 // The self-check (nis_check.h) on the RBPF's predictive innovations. Two laps of the circle with
 // four unknown beacons, then at frame 300 (30 s) the odometry reports a 1.5 rad turn that did not
 // happen: every particle's path turns away from its map, the ranges contradict it, and the windowed
