@@ -77,6 +77,9 @@ RbpfSlam::RbpfSlam(const EkfConfig& shared, const RbpfConfig& config, const Sens
   if (!(shared_.range_sigma_m > 0.0)) throw std::invalid_argument(name_ + ": range.sigma_m must be > 0");
   if (driftOn() && !(bias_.heading_drift_sigma_radps >= 0.0 && bias_.heading_drift_walk_radps >= 0.0))
     throw std::invalid_argument(name_ + ": slam.heading_drift_sigma_radps and _walk_radps must be >= 0");
+  if (bias_.estimate_range_offset == AutoSwitch::kOn)
+    throw std::invalid_argument(name_ + ": slam.estimate_range_offset is not a state of the RBPF (slam.estimate_range_scale is, "
+                                        "per particle); state the offset as range.offset");
   if (scaleOn() && !(bias_.range_scale_sigma >= 0.0 && config_.range_scale_walk >= 0.0 && shared_.range.scale > 0.0))
     throw std::invalid_argument(name_ + ": slam.range_scale_sigma, rbpf.range_scale_walk must be >= 0 and range.scale > 0");
 }

@@ -813,9 +813,9 @@ const Section<EkfSlamConfig>& slamSection() {
           .doc("", "a new beacon shares the robot path's error"),
       F::value("b2b_sigma_m", in(&S::slam, &L::b2b_sigma_m), positive()).doc("m", "σ of a beacon-to-beacon range"),
       choice<S>("estimate_range_scale", in(&S::bias, &B::estimate_range_scale), autoSwitchNames(), "estimate_range_scale value")
-          .doc("", "range scale state(s); auto: ekf-loc"),
+          .doc("", "range scale state(s) (rbpf: per particle); auto: ekf-loc"),
       choice<S>("estimate_range_offset", in(&S::bias, &B::estimate_range_offset), autoSwitchNames(), "estimate_range_offset value")
-          .doc("", "range offset state(s); auto: ekf-loc"),
+          .doc("", "range offset state(s) (not rbpf); auto: ekf-loc"),
       choice<S>("range_calibration_per", in(&S::bias, &B::range_calibration_per), calibrationScopeNames(),
                 "calibration scope")
           .doc("", "one pair, per sensor or per beacon"),

@@ -8,6 +8,7 @@
 #include <map>
 #include <memory>
 #include <set>
+#include <stdexcept>
 
 #include "core/rng.h"
 #include "estimator/beacon_map.h"
@@ -572,6 +573,10 @@ TEST(RbpfSlamRun, EstimatesTheRangeScale) {
     }
   }
   EXPECT_LT(error[0], 0.5 * error[1]) << "with the scale " << error[0] << " m, without " << error[1] << " m";
+  // The offset is not a state of the RBPF: asking for it is refused, not ignored.
+  SensorBiasOptions offset;
+  offset.estimate_range_offset = AutoSwitch::kOn;
+  EXPECT_THROW(RbpfSlam(EkfConfig{}, RbpfConfig{}, offset), std::invalid_argument);
 }
 
 // The self-check (nis_check.h) on the RBPF's predictive innovations. Two laps of the circle with
