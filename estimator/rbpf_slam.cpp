@@ -202,7 +202,7 @@ RbpfSlam::FrameMotion RbpfSlam::drawMotion(const RbpfParticle& p, const Frame& f
   Mat2 P = Q;
   bool informed = false;
   if (config_.proposal == RbpfProposal::kImproved) {
-    const double range_sigma = pdf_options_.sigma_m * (scaleOn() ? p.range_scale / shared_.range.scale : 1.0);
+    const double range_sigma = pdf_options_.sigma_m * scaleRatio(p);
     const double R = range_sigma * range_sigma;
     for (const UsableRange& z : ranges) {
       const BeaconPdf* b = p.map.find(z.beacon);
@@ -216,7 +216,7 @@ RbpfSlam::FrameMotion RbpfSlam::drawMotion(const RbpfParticle& p, const Frame& f
       const Jac12 H = z.fraction * H_pose * G;  // d range / d u
       const double R_eff = (H_beacon * b->cov() * H_beacon.transpose())(0, 0) + R;
       const double S = (H * P * H.transpose())(0, 0) + R_eff;
-      const double nu = (scaleOn() ? p.range_scale * z.raw_m + shared_.range.offset_m : z.corrected_m) - h;
+      const double nu = correctedFor(p, z) - h;
       if (nu * nu / S > kProposalGateChi2) continue;
       const Vec2 K = P * H.transpose() / S;
       mean += K * nu;
@@ -257,7 +257,7 @@ void RbpfSlam::stepParticle(std::size_t i, const Frame& frame, double span_s, co
   BeaconPdfOptions scaled;
   if (scaleOn()) {
     scaled = pdf_options_;
-    scaled.sigma_m *= p.range_scale / shared_.range.scale;
+    scaled.sigma_m *= scaleRatio(p);
   }
   const BeaconPdfOptions& po = scaleOn() ? scaled : pdf_options_;
   const auto ringAt = [&](std::size_t k, double zc, const Vec2& at) {
@@ -273,7 +273,7 @@ void RbpfSlam::stepParticle(std::size_t i, const Frame& frame, double span_s, co
   };
   for (std::size_t k = 0; k < ranges.size(); ++k) {
     const UsableRange& z = ranges[k];
-    const double zc = scaleOn() ? p.range_scale * z.raw_m + shared_.range.offset_m : z.corrected_m;
+    const double zc = correctedFor(p, z);
     const Vec2 at = motion.at(z.fraction).translation();
     const BeaconPdf* belief = p.map.find(z.beacon);
     if (belief == nullptr) {
@@ -281,7 +281,7 @@ void RbpfSlam::stepParticle(std::size_t i, const Frame& frame, double span_s, co
       // ∝ 2π·zc (the ring's length) times the reading's Jacobian s/range.scale: the same for every
       // path unless the scale is estimated, when it is what keeps a shorter ring (a smaller scale)
       // from being favoured by the sharper prediction it makes of the next range.
-      if (scaleOn()) log_w += std::log(p.range_scale / shared_.range.scale * std::max(zc, RangeModel::kMinRange_m));
+      if (scaleOn()) log_w += std::log(scaleRatio(p) * std::max(zc, RangeModel::kMinRange_m));
       p.map.set(z.beacon, ringAt(k, zc, at));
       inlier[k] = std::numeric_limits<double>::quiet_NaN();
       continue;
@@ -298,7 +298,7 @@ void RbpfSlam::stepParticle(std::size_t i, const Frame& frame, double span_s, co
     BeaconPdf::Update u = own != nullptr ? own->updateInPlace(at, zc, po) : belief->update(at, zc, po);
     log_w += std::log(std::max(u.likelihood, kLikelihoodFloor));
     // The likelihood is a density of the corrected range; the reading's is s/range.scale of it.
-    if (scaleOn()) log_w += std::log(p.range_scale / shared_.range.scale);
+    if (scaleOn()) log_w += std::log(scaleRatio(p));
     inlier[k] = u.inlier_probability;
     const bool gaussian = u.pdf->kind() == BeaconPdf::Kind::kGaussian;
     const bool stale_ring = config_.reinit_after_outliers > 0 && !gaussian && u.pdf->outlierRun() >= config_.reinit_after_outliers;
@@ -432,22 +432,17 @@ EstimatorReport RbpfSlam::report() const {
   EstimatorReport r;
   range_noise_.report(r);
   nis_check_.report(r, "the particles' pose spread");
-  if (scaleOn()) {
+  // A per-particle state's weighted mean and spread (the spread is no error bar: resampling narrows it).
+  const auto meanAndSpread = [&](double RbpfParticle::*state, const char* mean_key, const char* spread_key) {
     double mean = 0.0, second = 0.0;
-    for (std::size_t i = 0; i < particles_.size(); ++i) mean += weights_[i] * particles_[i].range_scale;
+    for (std::size_t i = 0; i < particles_.size(); ++i) mean += weights_[i] * (particles_[i].*state);
     for (std::size_t i = 0; i < particles_.size(); ++i)
-      second += weights_[i] * (particles_[i].range_scale - mean) * (particles_[i].range_scale - mean);
-    r.details.emplace_back("range_scale", mean);
-    r.details.emplace_back("range_scale_spread", std::sqrt(second));
-  }
-  if (driftOn()) {
-    double mean = 0.0, second = 0.0;
-    for (std::size_t i = 0; i < particles_.size(); ++i) mean += weights_[i] * particles_[i].drift_radps;
-    for (std::size_t i = 0; i < particles_.size(); ++i)
-      second += weights_[i] * (particles_[i].drift_radps - mean) * (particles_[i].drift_radps - mean);
-    r.details.emplace_back("heading_drift_radps", mean);
-    r.details.emplace_back("heading_drift_sigma_radps", std::sqrt(second));
-  }
+      second += weights_[i] * (particles_[i].*state - mean) * (particles_[i].*state - mean);
+    r.details.emplace_back(mean_key, mean);
+    r.details.emplace_back(spread_key, std::sqrt(second));
+  };
+  if (scaleOn()) meanAndSpread(&RbpfParticle::range_scale, "range_scale", "range_scale_spread");
+  if (driftOn()) meanAndSpread(&RbpfParticle::drift_radps, "heading_drift_radps", "heading_drift_sigma_radps");
   return r;
 }
 

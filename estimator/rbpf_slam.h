@@ -189,6 +189,12 @@ class RbpfSlam final : public Estimator {
                     FrameRings& rings);
   FrameMotion drawMotion(const RbpfParticle& p, const Frame& frame, double span_s,
                          const std::vector<UsableRange>& ranges, Rng& rng, double* log_correction) const;
+  /// A range as path p reads it: s·z + range.offset with the scale estimated, else z.corrected_m.
+  double correctedFor(const RbpfParticle& p, const UsableRange& z) const {
+    return scaleOn() ? p.range_scale * z.raw_m + shared_.range.offset_m : z.corrected_m;
+  }
+  /// s / range.scale for path p (1 without the scale state): its σ factor and the reading's Jacobian.
+  double scaleRatio(const RbpfParticle& p) const { return scaleOn() ? p.range_scale / shared_.range.scale : 1.0; }
   void normalizeWeights(StepResult& result);
   void resample();
   /// Pose mean and covariance always; the beacon mixtures only when `beacons_changed`.
