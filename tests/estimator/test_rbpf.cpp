@@ -225,13 +225,13 @@ std::vector<Frame> circleFrames(const std::vector<Vec2>& beacons, int frames, do
   return out;
 }
 
-/// An RBPF with `shared` noise and `particles` particles (other options the defaults) run over
-/// `frames` from `start`.
+/// An RBPF with `shared` noise, `particles` particles and the `bias` states (other options the
+/// defaults) run over `frames` from `start`.
 std::unique_ptr<RbpfSlam> runOver(const EkfConfig& shared, const Pose2& start, const std::vector<Frame>& frames,
-                                  int particles = 50) {
+                                  int particles = 50, const SensorBiasOptions& bias = {}) {
   RbpfConfig cfg;
   cfg.particles = particles;
-  auto pf = std::make_unique<RbpfSlam>(shared, cfg);
+  auto pf = std::make_unique<RbpfSlam>(shared, cfg, bias);
   pf->reset(initAt(start));
   for (const Frame& f : frames) pf->process(f);
   return pf;
@@ -515,17 +515,13 @@ TEST(RbpfSlamRun, EstimatesTheOdometryHeadingDrift) {
   for (const bool on : {true, false}) {
     EkfConfig shared;
     shared.range_sigma_m = 0.1;
-    RbpfConfig cfg;
-    cfg.particles = 100;
     SensorBiasOptions bias;
     bias.estimate_heading_drift = on ? AutoSwitch::kOn : AutoSwitch::kAuto;  // auto: off in the RBPF
     bias.heading_drift_sigma_radps = drift;  // the truth is 1σ of the prior
-    RbpfSlam pf(shared, cfg, bias);
-    pf.reset(initAt(truth.front()));
-    for (const Frame& f : frames) pf.process(f);
-    error[on ? 0 : 1] = (pf.estimate().pose.translation() - truth.back().translation()).norm();
+    const auto pf = runOver(shared, truth.front(), frames, 100, bias);
+    error[on ? 0 : 1] = (pf->estimate().pose.translation() - truth.back().translation()).norm();
     double b = std::nan(""), spread = std::nan("");
-    for (const auto& [name, value] : pf.report().details) {
+    for (const auto& [name, value] : pf->report().details) {
       if (name == "heading_drift_radps") b = value;
       if (name == "heading_drift_sigma_radps") spread = value;
     }
@@ -555,19 +551,15 @@ TEST(RbpfSlamRun, EstimatesTheRangeScale) {
     SCOPED_TRACE(on ? "scale state" : "no scale state");
     EkfConfig shared;
     shared.range_sigma_m = 0.05;
-    RbpfConfig cfg;
-    cfg.particles = 100;
     SensorBiasOptions bias;
     bias.estimate_range_scale = on ? AutoSwitch::kOn : AutoSwitch::kAuto;  // auto: off in the RBPF
-    RbpfSlam pf(shared, cfg, bias);
-    pf.reset(initAt(truth.front()));
-    for (const Frame& f : frames) pf.process(f);
-    error[on ? 0 : 1] = (pf.estimate().pose.translation() - truth.back().translation()).norm();
+    const auto pf = runOver(shared, truth.front(), frames, 100, bias);
+    error[on ? 0 : 1] = (pf->estimate().pose.translation() - truth.back().translation()).norm();
     double scale = std::nan("");
-    for (const auto& [name, value] : pf.report().details)
+    for (const auto& [name, value] : pf->report().details)
       if (name == "range_scale") scale = value;
     if (on) {
-      EXPECT_NEAR(scale, 1.0 / 1.05, 4.0 * cfg.range_scale_walk * std::sqrt(60.0));
+      EXPECT_NEAR(scale, 1.0 / 1.05, 4.0 * RbpfConfig{}.range_scale_walk * std::sqrt(60.0));
     } else {
       EXPECT_TRUE(std::isnan(scale));
     }
