@@ -6,6 +6,14 @@
 ///   corrected(z) = scale * z + offset        (measured range z corrected by the calibration)
 ///   innovation ν = corrected(z) - h(p, b)    (the EKFs' and particle filters' convention)
 ///
+/// Noise: range.sigma_m is stated for the range corrected at the configured scale s₀. Where the
+/// scale s is a free state (the smoother's range terms, smoother_factors.h rangeResidual; the
+/// RBPF's per-particle scale, rbpf_slam.h "Range scale") the noise is the raw reading's, so a
+/// corrected range carries σ·s/s₀ and a likelihood of it the Jacobian s/s₀; weighed by σ alone, a
+/// fit shrinks s to shrink the noise (measured in both). The EKFs' scale states keep σ (not
+/// measured there: a Kalman update minimizes no cost of its own that σ·s could lower, and s/s₀
+/// stays within a few per cent of 1, a variance mismatch of that order).
+///
 /// The templated range serves Ceres' AutoDiffCostFunction (T = Jet, through CostResidual) and
 /// plain doubles alike; the analytic Jacobians come out of the same call that computes the value. The robot antenna sits at
 /// the robot origin. At p == b the range is not differentiable: Jacobians are then set to zero and
