@@ -298,10 +298,18 @@ struct SmootherOptions {
   /// Fit the range σ and outlier share to the residuals after each solve (EM over the Gaussian +
   /// uniform mixture) and solve again, until σ moves by less than 2 % (at most noise_rounds solves).
   bool estimate_range_noise = true;
-  /// Fit the variance factors of the odometry's distance and turn noise (λ_d, λ_θ multiply the
-  /// α-model's σ_d² and σ_θ²) to the residuals by Förstner's variance-component estimator after each
-  /// solve, and solve again (the same rounds as estimate_range_noise). With given beacons only: with
-  /// unknown beacons the odometry is the map's only reference of scale and rotation.
+  /// Sideways slip of the odometry [m per metre driven, a standard deviation]: each frame's
+  /// increment may also move across the heading by N(0, (this · |d|)²), without turning. The
+  /// α-model has no such term (a unicycle cannot slip), so a real robot's sideways step had to be
+  /// explained by a turn, which rotates all that follows. Its variance factor is fitted like the
+  /// others, and the part exists only where it is (estimate_odometry_noise; so never in
+  /// smoother-fixed-lag); 0: no slip part. >= 0.
+  double lateral_slip_per_m = 0.1;
+  /// Fit the variance factors of the odometry's distance, turn and slip noise (λ_d, λ_θ, λ_s
+  /// multiply the α-model's σ_d², σ_θ² and the slip's σ_s²) to the residuals by Förstner's
+  /// variance-component estimator after each solve, and solve again (the same rounds as
+  /// estimate_range_noise). The distance part with given beacons only: with unknown beacons the
+  /// odometry's distance is the map's only reference of scale.
   bool estimate_odometry_noise = true;
   int noise_rounds = 5;                ///< >= 1
   SmootherSolver solver = SmootherSolver::kSparseNormalCholesky;

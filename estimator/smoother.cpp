@@ -100,7 +100,7 @@ struct BeaconTerm {
 struct OdometryTerm {
   int a = 0, b = 0;
   std::vector<Piece> pieces;
-  std::array<Mat3, 3> parts;  // SegmentNoise's parts
+  std::array<Mat3, 4> parts;  // SegmentNoise's parts
 };
 
 
@@ -125,7 +125,8 @@ struct Solution {
   std::vector<Mat3> pose_cov;             // per pose unknown (NaN when not computed)
   std::map<BeaconId, Mat2> beacon_cov;
   bool cov_ok = false;
-  std::array<double, 2> odo_num{0.0, 0.0}, odo_den{0.0, 0.0};  // variance components (see solve)
+  // Variance components (see solve) of the odometry's distance, turn and slip parts.
+  std::array<double, 3> odo_num{0.0, 0.0, 0.0}, odo_den{0.0, 0.0, 0.0};
   std::map<BeaconId, std::pair<int, int>> beacon_outliers;     // robot ranges beyond the bend, and all
   std::map<CalibrationKey, std::array<double, 2>> cal_sigma;   // σ of (scale, offset), from the marginals
   double drift_sigma = kNaN, k_sigma = kNaN;
@@ -162,7 +163,10 @@ Layout layoutOf(const FrameLog& frames, const EstimatorInit& init, const Estimat
   const bool every_frame = !(o.keyframe_distance_m > 0.0) && !(o.keyframe_turn_rad > 0.0);
   int anchor = 0;
   std::vector<Piece> run;   // pieces since the anchor
-  SegmentNoise noise(spec.ekf);
+  // The slip part exists where it is fitted: held at its nominal it would be a guess in every
+  // solution, and the fixed-lag smoother, which fits no noise, has none.
+  const double slip_per_m = o.estimate_odometry_noise ? o.lateral_slip_per_m : 0.0;
+  SegmentNoise noise(spec.ekf, slip_per_m);
   double travelled = 0.0, turned = 0.0;
   double t_prev = init.time_s;
   for (std::size_t i = 0; i < n; ++i) {
@@ -211,7 +215,7 @@ Layout layoutOf(const FrameLog& frames, const EstimatorInit& init, const Estimat
       L.anchor_of_pose[pose] = next;
       anchor = next;
       run.clear();
-      noise = SegmentNoise(spec.ekf);
+      noise = SegmentNoise(spec.ekf, slip_per_m);
       travelled = turned = 0.0;
     } else {
       L.anchor_of_pose[pose] = anchor;
@@ -353,7 +357,12 @@ struct Noise {
   double share;
   double outlier_range_m;
   double lambda_d = 1.0;      // variance factor of the odometry's distance part
-  double lambda_theta = 1.0;  // ... and of its turn part
+  double lambda_theta = 1.0;  // ... of its turn part
+  double lambda_slip = 1.0;   // ... and of its sideways slip part
+  /// The factor of variance component c (0 distance, 1 turn, 2 slip) and the SegmentNoise part it scales.
+  double& lambda(int c) { return c == 0 ? lambda_d : c == 1 ? lambda_theta : lambda_slip; }
+  double lambda(int c) const { return c == 0 ? lambda_d : c == 1 ? lambda_theta : lambda_slip; }
+  static int partOf(int c) { return c == 0 ? SegmentNoise::kDistance : c == 1 ? SegmentNoise::kTurn : SegmentNoise::kSlip; }
 };
 
 /// H⁻¹ restricted to the columns `cols` of a Jacobian laid out as Marginals says (pose columns
@@ -460,7 +469,8 @@ void solve(Solution& s, const Layout& L, const EstimatorInit& init, const Estima
   std::vector<Mat3> odometry_u;
   std::vector<ceres::ResidualBlockId> odometry_blocks;
   for (const OdometryTerm& t : L.odometry) {
-    const Mat3 U = sqrtInformation(noise.lambda_d * t.parts[0] + noise.lambda_theta * t.parts[1] + t.parts[2]);
+    const Mat3 U = sqrtInformation(noise.lambda_d * t.parts[SegmentNoise::kDistance] + noise.lambda_theta * t.parts[SegmentNoise::kTurn] +
+                                   t.parts[SegmentNoise::kWalk] + noise.lambda_slip * t.parts[SegmentNoise::kSlip]);
     auto* f = new OdometryFactor{t.pieces, U};
     odometry_u.push_back(U);
     odometry_blocks.push_back(problem.AddResidualBlock(new ceres::AutoDiffCostFunction<OdometryFactor, 3, 3, 3, 1, 1>(f), nullptr,
@@ -638,8 +648,8 @@ void solve(Solution& s, const Layout& L, const EstimatorInit& init, const Estima
   // covariance λ_i Q_i, with whitened residuals e and their covariance R = I − J H⁻¹ Jᵀ,
   //   λ_i ← λ_i · Σ eᵀ Q̃_i e / Σ tr(Q̃_i R),   Q̃_i = U λ_i Q_i Uᵀ,
   // which is 1 when the residuals are as large as the model says (E[eᵀQ̃e] = tr(Q̃R)).
-  s.odo_num = {0.0, 0.0};
-  s.odo_den = {0.0, 0.0};
+  s.odo_num = {0.0, 0.0, 0.0};
+  s.odo_den = {0.0, 0.0, 0.0};
   for (std::size_t t = 0; t < L.odometry.size(); ++t) {
     std::vector<int> cols;
     for (int row = 3 * static_cast<int>(t); row < 3 * static_cast<int>(t) + 3; ++row) {
@@ -659,9 +669,9 @@ void solve(Solution& s, const Layout& L, const EstimatorInit& init, const Estima
     const Mat3 R = Mat3::Identity() - Jt * inverseOn(M, cols) * Jt.transpose();
     const Vec3 e(residuals[3 * t], residuals[3 * t + 1], residuals[3 * t + 2]);
     const Mat3& U = odometry_u[t];
-    for (int i = 0; i < 2; ++i) {
-      const double lambda = i == 0 ? noise.lambda_d : noise.lambda_theta;
-      const Mat3 Q = U * (lambda * L.odometry[t].parts[static_cast<std::size_t>(i)]) * U.transpose();
+    for (int i = 0; i < 3; ++i) {
+      const double lambda = noise.lambda(i);
+      const Mat3 Q = U * (lambda * L.odometry[t].parts[static_cast<std::size_t>(Noise::partOf(i))]) * U.transpose();
       s.odo_num[static_cast<std::size_t>(i)] += e.dot(Q * e);
       s.odo_den[static_cast<std::size_t>(i)] += (Q * R).trace();
     }
@@ -877,11 +887,14 @@ std::optional<std::vector<RevisedPose>> Smoother::finish() {
   Noise noise{spec_.ekf.range_sigma_m, o.outlier_weight, o.outlier_range_m > 0.0 ? o.outlier_range_m : std::max(1.0, L.max_range_m)};
   const bool first_from_filter = o.init == SmootherInit::kFilter && guess_;
   const bool fit_range = o.estimate_range_noise && o.robust_loss == RobustLoss::kMixture;
-  // Only against given beacons: with unknown beacons the odometry is the map's only reference of
-  // scale and rotation, and loosening it lets them drift with it (fitted there, on a 20-beacon
-  // circle the distance factor ran to 11 and the range scale to 0.94, the map 8 times worse; on
-  // Plaza1 the turn factor to 5, the map rotating 3.4 m off).
-  const bool fit_odometry = o.estimate_odometry_noise && !L.odometry.empty() && beacons_known;
+  // The distance part only against given beacons: with unknown beacons the odometry's distance is
+  // the map's only reference of scale (fitted there, on a 20-beacon circle the distance factor ran
+  // to 11 and the range scale to 0.94, the map 8 times worse). The turn and slip parts are fitted
+  // either way: before the slip part existed the turn factor ran to 5 on Plaza1 with unknown
+  // beacons (sideways steps explained as turns, the map rotating 3.4 m off), so the turn factor
+  // was held too, at the α's default; with it the data give turn 0.5 and the rotation halves.
+  const bool fit_odometry = o.estimate_odometry_noise && !L.odometry.empty();
+  auto fitsPart = [&](int c) { return fit_odometry && (c != 0 || beacons_known) && (c != 2 || o.lateral_slip_per_m > 0.0); };
   auto solveWithNoise = [&](Solution& s) {
     int rounds = 0;
     for (;;) {
@@ -901,16 +914,24 @@ std::optional<std::vector<RevisedPose>> Smoother::finish() {
         noise.share = share;
       }
       if (fit_odometry && s.cov_ok) {
-        for (int i = 0; i < 2; ++i) {
+        for (int i = 0; i < 3; ++i) {
           const double num = s.odo_num[static_cast<std::size_t>(i)], den = s.odo_den[static_cast<std::size_t>(i)];
-          if (!(den > 0.0) || !(num >= 0.0)) continue;
+          if (!fitsPart(i) || !(den > 0.0) || !(num >= 0.0)) continue;
           // den is the part's redundancy (its share of the degrees of freedom). Where it is small the
           // ratio is a χ² with few degrees of freedom and the iteration runs away (a factor going to
           // 0 also shrinks its redundancy); the configured α's count as kPriorDof degrees of
           // freedom at λ = 1 (an inverse-gamma prior), so the data decide once den ≫ kPriorDof.
-          constexpr double kPriorDof = 20.0;
-          double& lambda = i == 0 ? noise.lambda_d : noise.lambda_theta;
-          const double next = std::clamp((lambda * num + kPriorDof) / (den + kPriorDof), 1e-4, 1e4);
+          // The slip's prior is "almost none" (kSlipPriorFactor of the nominal): the first solve
+          // runs at the nominal slip so that a sideways step can show itself in the residuals, and
+          // where none does (every simulated drive: no slip) the factor falls to the prior's and the
+          // solution is the α-model's (Blanco replica, vs_mrpt_20, the default scenario: the same
+          // errors to the millimetre); where the data insist it grows (Plaza1: λ_s ≈ 4, redundancy
+          // ≈ 150 with unknown beacons). With a prior at 1 the simulated drives kept λ_s ≈ 0.7
+          // (their redundancy is only 10–30) and lost accuracy (default scenario 0.014 → 0.021 m).
+          constexpr double kPriorDof = 20.0, kSlipPriorFactor = 0.01;
+          const double prior_mean = i == 2 ? kSlipPriorFactor : 1.0;
+          double& lambda = noise.lambda(i);
+          const double next = std::clamp((lambda * num + kPriorDof * prior_mean) / (den + kPriorDof), 1e-4, 1e4);
           settled = settled && std::abs(next / lambda - 1.0) < 0.02;
           lambda = next;
         }
@@ -1037,9 +1058,11 @@ std::optional<std::vector<RevisedPose>> Smoother::finish() {
   report_.outlier_share = noise.share;
   report_.odometry_lambda_d = noise.lambda_d;
   report_.odometry_lambda_theta = noise.lambda_theta;
+  report_.odometry_lambda_slip = noise.lambda_slip;
   if (best.cov_ok) {
     report_.odometry_redundancy_d = best.odo_den[0];
     report_.odometry_redundancy_theta = best.odo_den[1];
+    report_.odometry_redundancy_slip = best.odo_den[2];
   }
   report_.covariance_ok = best.cov_ok;
   report_.message = best.message;
@@ -1130,8 +1153,10 @@ EstimatorReport Smoother::report() const {
   put("outlier_share", s.outlier_share);
   put("odometry_variance_factor_distance", s.odometry_lambda_d);
   put("odometry_variance_factor_turn", s.odometry_lambda_theta);
+  put("odometry_variance_factor_slip", s.odometry_lambda_slip);
   put("odometry_redundancy_distance", s.odometry_redundancy_d);
   put("odometry_redundancy_turn", s.odometry_redundancy_theta);
+  put("odometry_redundancy_slip", s.odometry_redundancy_slip);
   put("solve_ms", s.solve_ms);
   put("covariance_ms", s.covariance_ms);
   for (const auto& [key, v] : s.calibration) put(key, v);

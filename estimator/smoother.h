@@ -84,10 +84,12 @@ struct SmootherReport {
   double outlier_share = 0.0;    ///< mixture: outlier share at the end (fitted or configured)
   double odometry_lambda_d = 1.0;      ///< variance factor of the odometry's distance noise at the end
   double odometry_lambda_theta = 1.0;  ///< ... of its turn noise
+  double odometry_lambda_slip = 1.0;   ///< ... of its sideways slip (smoother.lateral_slip_per_m)
   /// Redundancy (degrees of freedom) of the odometry's distance and turn parts at the solution
   /// (Σ tr(Q̃ R), see solve()); NaN when the marginals were not computed.
   double odometry_redundancy_d = std::numeric_limits<double>::quiet_NaN();
   double odometry_redundancy_theta = std::numeric_limits<double>::quiet_NaN();
+  double odometry_redundancy_slip = std::numeric_limits<double>::quiet_NaN();
   double solve_ms = 0.0;         ///< wall time of the solves
   double covariance_ms = 0.0;    ///< wall time of the marginals
   bool covariance_ok = false;

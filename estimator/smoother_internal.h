@@ -40,13 +40,15 @@ std::optional<CalibrationKey> calibrationKey(const RangeMeasurement& z, RangeCal
 std::string keyName(const CalibrationKey& key);
 
 /// Relative pose covariance (in the start frame) of a run of frame pieces under the α-model, in
-/// three parts that propagate separately (the propagation is linear in them): the distance part
-/// (σ_d² and the sideways floor), the turn part (σ_θ²), and the no-odometry walk. The smoother
-/// scales the first two by the variance factors it fits to the data (λ_d, λ_θ).
+/// four parts that propagate separately (the propagation is linear in them): the distance part
+/// (σ_d² and the sideways floor), the turn part (σ_θ²), the no-odometry walk, and the sideways
+/// slip (σ_s = `lateral_per_m` · |d| per frame, across the direction of travel). The smoother
+/// scales the distance, turn and slip parts by the variance factors it fits to the data (λ_d, λ_θ,
+/// λ_s).
 class SegmentNoise {
  public:
-  enum Part { kDistance = 0, kTurn = 1, kWalk = 2 };
-  explicit SegmentNoise(const EkfConfig& ekf) : ekf_(ekf) {}
+  enum Part { kDistance = 0, kTurn = 1, kWalk = 2, kSlip = 3 };
+  explicit SegmentNoise(const EkfConfig& ekf, double lateral_per_m = 0.0) : ekf_(ekf), lateral_per_m_(lateral_per_m) {}
   /// Adds `piece`, a share `fraction` of a frame with increment `frame_u` (has_odometry) lasting span_s.
   void add(const Piece& piece, double fraction, bool has_odometry, const Odometry& frame_u, double span_s) {
     if (!has_odometry) {
@@ -57,6 +59,9 @@ class SegmentNoise {
       return;
     }
     const Eigen::Vector2d sig = incrementSigma(ekf_.motion, frame_u, ekf_.motion_floor_m, ekf_.motion_floor_rad);
+    // Across the direction of travel at the piece's middle, in the start frame.
+    const double across = rel_(2) + 0.5 * piece.dth;
+    const Vec3 n(-std::sin(across), std::cos(across), 0.0);
     Mat3 F;
     Mat32 G;
     arcPredict(rel_, Odometry{piece.d, piece.dth}, &F, &G);
@@ -68,16 +73,23 @@ class SegmentNoise {
     const double lateral2 = ekf_.motion_floor_m * ekf_.motion_floor_m * fraction;
     parts_[kDistance](0, 0) += lateral2;
     parts_[kDistance](1, 1) += lateral2;
+    // Sideways slip (a skid-steered or bumped robot moves across its heading without turning):
+    // without it a sideways jump can only be explained by a turn, which then rotates everything
+    // after it (Plaza1, unknown beacons: the map rotated 0.06 rad about the start by the first
+    // manoeuvre's 0.12 m sideways step).
+    const double slip = lateral_per_m_ * frame_u.distance_m;  // the frame's σ; a piece carries its share
+    parts_[kSlip] += slip * slip * fraction * n * n.transpose();
   }
-  Mat3 cov(double lambda_d = 1.0, double lambda_theta = 1.0) const {
-    return lambda_d * parts_[kDistance] + lambda_theta * parts_[kTurn] + parts_[kWalk];
+  Mat3 cov(double lambda_d = 1.0, double lambda_theta = 1.0, double lambda_slip = 1.0) const {
+    return lambda_d * parts_[kDistance] + lambda_theta * parts_[kTurn] + parts_[kWalk] + lambda_slip * parts_[kSlip];
   }
-  const std::array<Mat3, 3>& parts() const { return parts_; }
+  const std::array<Mat3, 4>& parts() const { return parts_; }
 
  private:
   EkfConfig ekf_;
+  double lateral_per_m_ = 0.0;
   Vec3 rel_ = Vec3::Zero();
-  std::array<Mat3, 3> parts_{Mat3::Zero(), Mat3::Zero(), Mat3::Zero()};
+  std::array<Mat3, 4> parts_{Mat3::Zero(), Mat3::Zero(), Mat3::Zero(), Mat3::Zero()};
 };
 
 /// The marginal covariances H⁻¹ of a problem whose Jacobian J (H = JᵀJ) has the columns of the

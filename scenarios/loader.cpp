@@ -911,6 +911,8 @@ const Section<SmootherOptions>& smootherSection() {
           .doc("", "mixture: prior share of outlier ranges"),
       F::value("outlier_range_m", &O::outlier_range_m, nonNegative()).doc("m", "mixture: outliers uniform on [0, this]; 0: largest range"),
       F::value("estimate_range_noise", &O::estimate_range_noise).doc("", "fit range σ and outlier share (EM) between solves"),
+      F::value("lateral_slip_per_m", &O::lateral_slip_per_m, nonNegative())
+          .doc("m/m", "odometry sideways slip σ per metre driven (fitted); 0: none"),
       F::value("estimate_odometry_noise", &O::estimate_odometry_noise).doc("", "fit odometry variance factors between solves"),
       F::value("noise_rounds", &O::noise_rounds, detail::atLeast(1)).doc("", "at most this many solves to fit the noise"),
       choice<O>("solver", &O::solver, smootherSolverNames(), "smoother solver").doc("", "linear solver of each LM step"),

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numeric>
 #include <stdexcept>
 #include <string>
@@ -492,6 +493,76 @@ TEST(Smoother, KeyframesGiveOnePosePerFrameAndTheSameSolutionNearly) {
     const double s = std::sqrt(every[i].pose_cov(0, 0) + every[i].pose_cov(1, 1) + keyed[i].pose_cov(0, 0) + keyed[i].pose_cov(1, 1));
     EXPECT_LT(d, 4.0 * s + 1e-9) << "pose " << i;
   }
+}
+
+/// The test circle (600 frames, 60 s) among three unknown beacons, smoothed; the robot is knocked
+/// 0.3 m sideways (outwards, without turning) at each frame of `knocks`, which the odometry does not
+/// see. Returns the beacons' RMS error in the frame of the start pose, and the fitted slip factor.
+std::pair<double, double> smoothKnockedCircle(const std::vector<int>& knocks, double lateral_slip_per_m) {
+  const double sigma = 0.05;
+  const std::vector<KnownBeacon> beacons{{BeaconId(1), {0.0, 0.0}}, {BeaconId(2), {7.0, 3.0}}, {BeaconId(3), {-6.0, 5.0}}};
+  EstimatorSpec spec;
+  spec.name = "smoother";
+  spec.ekf.range_sigma_m = sigma;
+  spec.smoother.estimate_range_scale = false;
+  spec.smoother.estimate_range_offset = false;
+  spec.smoother.estimate_heading_drift = false;
+  spec.smoother.lateral_slip_per_m = lateral_slip_per_m;
+  spec.slam.slam.init_min_baseline_m = 1.0;
+  Smoother sm(spec);
+  EstimatorInit init;
+  init.initial_pose = Pose2(4.0, 0.0, M_PI / 2);
+  init.robot_radio = RadioId(100);
+  sm.reset(init);
+  Rng rng(5);
+  std::normal_distribution<double> unit(0.0, 1.0);
+  Vec2 shift(0.0, 0.0);
+  test::driveCircleFrames(600, {}, [&](Frame& f, const Pose2& circle, int k) {
+    if (std::find(knocks.begin(), knocks.end(), k) != knocks.end())
+      shift += 0.3 * Vec2(std::cos(circle.theta - M_PI / 2), std::sin(circle.theta - M_PI / 2));
+    const Vec2 at = circle.translation() + shift;
+    const Vec2 s = ArcMotion::incrementSigma(spec.ekf.motion, f.odometry, spec.ekf.motion_floor_m, spec.ekf.motion_floor_rad);
+    f.odometry.distance_m += s(0) * unit(rng);
+    f.odometry.dtheta_rad += s(1) * unit(rng);
+    const KnownBeacon& b = test::beaconOfFrame(beacons, k);
+    f.ranges.push_back(test::uwb(f.time_s, b, (b.position - at).norm() + sigma * unit(rng)));
+    sm.process(f);
+  });
+  sm.finish();
+  double sum = 0.0;
+  int n = 0;
+  for (const BeaconEstimate& e : sm.estimate().beacons) {
+    for (const KnownBeacon& t : beacons) {
+      if (t.id != e.id) continue;
+      sum += (e.mean - t.position).squaredNorm();
+      ++n;
+    }
+  }
+  EXPECT_EQ(n, 3);
+  return {std::sqrt(sum / std::max(n, 1)), sm.solveReport().odometry_lambda_slip};
+}
+
+TEST(Smoother, ASidewaysKnockIsASlipNotATurn) {
+  // Knocked sideways three times, the first at 2 s, before the map has formed: the α-model can
+  // only explain a knock by a turn, which turns the map with it about the start pose; with the
+  // slip part (fitted) the knocks are slips. (A knock before the beacons are mapped is not
+  // observable at all: the map forms about the knocked pose, an error of its 0.3 m either way.)
+  const std::vector<int> knocks{20, 150, 300};
+  const auto [with_slip, lambda] = smoothKnockedCircle(knocks, 0.1);
+  const auto [without, unused] = smoothKnockedCircle(knocks, 0.0);
+  (void)unused;
+  std::printf("knocked: beacon RMS %.3f m with the slip part (factor %.3g), %.3f m without\n", with_slip, lambda, without);
+  EXPECT_GT(lambda, 1.0) << "the data ask for slip";
+  EXPECT_LT(with_slip, 0.5 * without);
+  // Not knocked: the fitted factor falls to the prior's "almost none" (0.01 of the nominal, worth 20
+  // degrees of freedom; the slip part's redundancy is then a few), and the map is the α-model's.
+  const auto [clean_slip, clean_lambda] = smoothKnockedCircle({}, 0.1);
+  const auto [clean_plain, unused2] = smoothKnockedCircle({}, 0.0);
+  (void)unused2;
+  std::printf("not knocked: beacon RMS %.4f m with the slip part (factor %.3g), %.4f m without\n", clean_slip, clean_lambda,
+              clean_plain);
+  EXPECT_LT(clean_lambda, 0.1);
+  EXPECT_NEAR(clean_slip, clean_plain, 0.1 * clean_plain);
 }
 
 }  // namespace
