@@ -352,13 +352,20 @@ std::pair<double, double> fitRangeNoise(const std::vector<double>& r, double sig
   return {sigma, share};
 }
 
+// The largest slip factor: 10 × the nominal 0.1 m/m is a third of the distance driven sideways,
+// beyond any wheeled robot. Without a bound the slip soaks up whatever else misfits (Plaza1 with the
+// range scale states off: λ_s 34, the path 9.7 m off; 5 % outlier ranges without a robust loss:
+// λ_s 3 500, 8.3 m), and at the bound the run says so.
+constexpr double kSlipMaxFactor = 10.0;
+
 struct Noise {
   double sigma_m;
   double share;
   double outlier_range_m;
   double lambda_d = 1.0;      // variance factor of the odometry's distance part
   double lambda_theta = 1.0;  // ... of its turn part
-  double lambda_slip = 1.0;   // ... and of its sideways slip part
+  double lambda_slip = 1.0;   // ... and of its sideways slip part (0: dropped)
+  bool slip_tested = false;   // whether the data were asked if they want the slip part
   /// The factor of variance component c (0 distance, 1 turn, 2 slip) and the SegmentNoise part it scales.
   double& lambda(int c) { return c == 0 ? lambda_d : c == 1 ? lambda_theta : lambda_slip; }
   double lambda(int c) const { return c == 0 ? lambda_d : c == 1 ? lambda_theta : lambda_slip; }
@@ -921,17 +928,25 @@ std::optional<std::vector<RevisedPose>> Smoother::finish() {
           // ratio is a χ² with few degrees of freedom and the iteration runs away (a factor going to
           // 0 also shrinks its redundancy); the configured α's count as kPriorDof degrees of
           // freedom at λ = 1 (an inverse-gamma prior), so the data decide once den ≫ kPriorDof.
-          // The slip's prior is "almost none" (kSlipPriorFactor of the nominal): the first solve
-          // runs at the nominal slip so that a sideways step can show itself in the residuals, and
-          // where none does (every simulated drive: no slip) the factor falls to the prior's and the
-          // solution is the α-model's (Blanco replica, vs_mrpt_20, the default scenario: the same
-          // errors to the millimetre); where the data insist it grows (Plaza1: λ_s ≈ 4, redundancy
-          // ≈ 150 with unknown beacons). With a prior at 1 the simulated drives kept λ_s ≈ 0.7
-          // (their redundancy is only 10–30) and lost accuracy (default scenario 0.014 → 0.021 m).
-          constexpr double kPriorDof = 20.0, kSlipPriorFactor = 0.01;
-          const double prior_mean = i == 2 ? kSlipPriorFactor : 1.0;
+          constexpr double kPriorDof = 20.0;
           double& lambda = noise.lambda(i);
-          const double next = std::clamp((lambda * num + kPriorDof * prior_mean) / (den + kPriorDof), 1e-4, 1e4);
+          if (i == 2 && !noise.slip_tested) {
+            // The slip part is a hypothesis: the first solve runs with the nominal slip so that a
+            // sideways step can show itself in the residuals, and the part stays only when the data
+            // alone ask for clearly more than the nominal: num/den, the estimate with no prior, above
+            // 1 by three of its standard deviations √(2/den) (a χ² ratio). Simulated drives (no
+            // slip) give 0.5–1.1 (redundancy 2–35) and drop it, so their solution is the α-model's;
+            // Plaza1 gives 4.7–4.9 (redundancy 210). Kept on every drive with the prior at 1, the
+            // simulated drives held λ_s ≈ 0.7 and lost accuracy (default scenario 0.014 → 0.021 m).
+            noise.slip_tested = true;
+            if (num / den < 1.0 + 3.0 * std::sqrt(2.0 / den)) {
+              lambda = 0.0;
+              settled = false;
+              continue;
+            }
+          }
+          if (i == 2 && lambda == 0.0) continue;
+          const double next = std::clamp((lambda * num + kPriorDof) / (den + kPriorDof), 1e-4, i == 2 ? kSlipMaxFactor : 1e4);
           settled = settled && std::abs(next / lambda - 1.0) < 0.02;
           lambda = next;
         }
@@ -1167,6 +1182,14 @@ EstimatorReport Smoother::report() const {
   if (s.solves > 0 && s.final_cost > spec_.smoother.restart_cost_ratio * s.expected_cost) {
     std::string msg;
     appendFormat(msg, "the smoother's cost is %.1f times its expectation under the model: the noise model does not fit the data", s.final_cost / s.expected_cost);
+    r.diagnostics.push_back(msg);
+  }
+  if (s.solves > 0 && s.odometry_lambda_slip >= kSlipMaxFactor) {
+    std::string msg;
+    appendFormat(msg,
+                 "the odometry's sideways slip is fitted at its bound (%.2f m per metre driven): something else does not "
+                 "fit the data (ranges with outliers and no robust loss? an uncalibrated range scale?)",
+                 spec_.smoother.lateral_slip_per_m * std::sqrt(s.odometry_lambda_slip));
     r.diagnostics.push_back(msg);
   }
   if (s.solves > 0) {

@@ -146,23 +146,31 @@ int calibrateCommand(const std::vector<std::string>& argv) {
     }
     text += "  sigma_m: " + g6(r.range_sigma_m) + "  # [m] EM fit of a Gaussian + uniform mixture to the range residuals; outlier share " +
             g6(r.outlier_share) + "\n";
-    if (spec.beacons_known && o.estimate_odometry_noise) {
+    if (o.estimate_odometry_noise) {
       // α scales with the standard deviation: √λ of the fitted variance factor.
       const double kd = std::sqrt(r.odometry_lambda_d), kt = std::sqrt(r.odometry_lambda_theta);
       const OdometryNoiseConfig& m = spec.ekf.motion;
       text += "motion:\n";
-      const std::string d_note = "  # start value x sqrt(" + g6(r.odometry_lambda_d) +
-                                 "), the variance factor of the odometry's distance noise (Foerstner, redundancy " +
-                                 g6(r.odometry_redundancy_d) + ")\n";
       const std::string t_note = "  # start value x sqrt(" + g6(r.odometry_lambda_theta) +
                                  "), the variance factor of its turn noise (redundancy " + g6(r.odometry_redundancy_theta) + ")\n";
-      text += "  alpha_dd: " + g6(m.alpha_dd * kd) + d_note;
-      text += "  alpha_dt: " + g6(m.alpha_dt * kd) + d_note;
+      if (spec.beacons_known) {
+        const std::string d_note = "  # start value x sqrt(" + g6(r.odometry_lambda_d) +
+                                   "), the variance factor of the odometry's distance noise (Foerstner, redundancy " +
+                                   g6(r.odometry_redundancy_d) + ")\n";
+        text += "  alpha_dd: " + g6(m.alpha_dd * kd) + d_note;
+        text += "  alpha_dt: " + g6(m.alpha_dt * kd) + d_note;
+      } else {
+        text += "  # alpha_dd, alpha_dt: not fitted (needs --beacons-known: without surveyed beacons the odometry's\n"
+                "  # distance is the map's only reference of scale)\n";
+      }
       text += "  alpha_tt: " + g6(m.alpha_tt * kt) + t_note;
       text += "  alpha_td: " + g6(m.alpha_td * kt) + t_note;
+      if (o.lateral_slip_per_m > 0.0)
+        text += "# sideways slip: " + g6(o.lateral_slip_per_m * std::sqrt(r.odometry_lambda_slip)) +
+                " m per metre driven (smoother.lateral_slip_per_m x sqrt(" + g6(r.odometry_lambda_slip) + "), redundancy " +
+                g6(r.odometry_redundancy_slip) + "); the filters' alpha-model has no slip term\n";
     } else {
-      text += "# motion.alpha_*: not fitted (needs --beacons-known: without surveyed beacons the odometry is the\n"
-              "# map's only reference of scale and rotation)\n";
+      text += "# motion.alpha_*: not fitted (smoother.estimate_odometry_noise is false)\n";
     }
     if (o.estimate_heading_drift) {
       const double b = detail(r, "heading_drift_radps"), s = detail(r, "heading_drift_radps", true);

@@ -554,14 +554,14 @@ TEST(Smoother, ASidewaysKnockIsASlipNotATurn) {
   std::printf("knocked: beacon RMS %.3f m with the slip part (factor %.3g), %.3f m without\n", with_slip, lambda, without);
   EXPECT_GT(lambda, 1.0) << "the data ask for slip";
   EXPECT_LT(with_slip, 0.5 * without);
-  // Not knocked: the fitted factor falls to the prior's "almost none" (0.01 of the nominal, worth 20
-  // degrees of freedom; the slip part's redundancy is then a few), and the map is the α-model's.
+  // Not knocked: the data do not ask for more than the nominal slip (by 3σ of the estimate), so the
+  // part is dropped (factor 0) and the map is the α-model's.
   const auto [clean_slip, clean_lambda] = smoothKnockedCircle({}, 0.1);
   const auto [clean_plain, unused2] = smoothKnockedCircle({}, 0.0);
   (void)unused2;
   std::printf("not knocked: beacon RMS %.4f m with the slip part (factor %.3g), %.4f m without\n", clean_slip, clean_lambda,
               clean_plain);
-  EXPECT_LT(clean_lambda, 0.1);
+  EXPECT_EQ(clean_lambda, 0.0);
   EXPECT_NEAR(clean_slip, clean_plain, 0.1 * clean_plain);
 }
 
