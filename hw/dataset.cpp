@@ -159,6 +159,27 @@ void sortGroundTruth(Dataset& ds, const std::string& file) {
 void separateRobotFromSurvey(Dataset& ds, const std::string& robot_from) {
   const auto it = std::find_if(ds.tl.begin(), ds.tl.end(), [&](const BeaconRow& b) { return b.id == ds.robot_radio; });
   if (it == ds.tl.end()) return;
+  const std::uint32_t robot = ds.robot_radio;
+  const auto self = static_cast<std::size_t>(
+      std::count_if(ds.td.begin(), ds.td.end(), [&](const RangeRow& r) { return r.sender == robot && r.receiver == robot; }));
+  if (self > 0) {
+    // A radio cannot range itself: the robot and a beacon share the id. The beacon gets a fresh
+    // id, so the ranges to it are robot ranges and the survey keeps it.
+    std::uint32_t top = robot;
+    for (const BeaconRow& b : ds.tl) top = std::max(top, b.id);
+    for (const RangeRow& r : ds.td) top = std::max({top, r.sender, r.receiver});
+    const std::uint32_t fresh = top + 1;
+    it->id = fresh;
+    for (RangeRow& r : ds.td) {
+      if (r.sender == robot && r.receiver == robot) r.receiver = fresh;
+    }
+    ds.collision_renamed_to = fresh;
+    ds.notes.push_back("TD.txt: radio " + std::to_string(robot) + " is the robot (" + robot_from + ") and also a beacon in TL.txt, and " +
+                       std::to_string(self) + " ranges go from " + std::to_string(robot) + " to " + std::to_string(robot) +
+                       ": two radios share the id; the beacon is called " + std::to_string(fresh) +
+                       " in this run (its ranges are the robot's to it)");
+    return;
+  }
   ds.notes.push_back("TL.txt: radio " + std::to_string(ds.robot_radio) + " is the robot (" + robot_from +
                      ") and also a beacon in TL.txt; its ranges are taken as the robot's and beacon " +
                      std::to_string(ds.robot_radio) + " is left out of the survey");
@@ -204,6 +225,19 @@ std::uint32_t inferRobotRadio(const std::vector<RangeRow>& td, const std::vector
     if (n > best_count) best = id, best_count = n;
   }
   if (best) return *best;
+  // Every sender is a TL beacon. The most frequent one is the robot when it ranges to its own id:
+  // only another radio with the same id, a beacon, can answer (separateRobotFromSurvey renames it).
+  std::map<std::uint32_t, std::size_t> sent, self;
+  for (const RangeRow& r : td) {
+    ++sent[r.sender];
+    if (r.sender == r.receiver) ++self[r.sender];
+  }
+  std::optional<std::uint32_t> top;
+  std::size_t top_count = 0;
+  for (const auto& [id, n] : sent) {
+    if (n > top_count) top = id, top_count = n;
+  }
+  if (top && self.contains(*top)) return *top;
   std::set<std::uint32_t> used = beacons;
   for (const RangeRow& r : td) used.insert({r.sender, r.receiver});
   std::uint32_t id = 0;
@@ -228,6 +262,7 @@ Dataset readPlazaFolder(const fs::path& dir) {
     separateRobotFromSurvey(ds, "robot.txt");
   } else {
     ds.robot_radio = inferRobotRadio(ds.td, ds.tl);
+    separateRobotFromSurvey(ds, "inferred: the most frequent sender, which ranges to its own id");
   }
   sortGroundTruth(ds, "GT.txt");
   return ds;

@@ -77,6 +77,11 @@ struct Dataset {
   /// TL.txt listed the robot's radio (robot.txt) as a beacon too; that row is left out of `tl`
   /// (and a note says so).
   bool robot_in_survey = false;
+  /// Two radios share an id: the robot's radio is also a beacon of TL.txt, and the robot ranges to
+  /// that id (rows sender = receiver = the robot), which only another radio can answer. The beacon
+  /// is renamed to `collision_renamed_to` (the largest id in the folder + 1) in `tl` and in those
+  /// rows, so that both take part, and a note says so; 0 when there was no collision.
+  std::uint32_t collision_renamed_to = 0;
   /// What the reader repaired or noticed, one sentence each (DatasetSource::diagnostics() lists
   /// them first): ground truth sorted by time, the robot's id removed from the survey.
   std::vector<std::string> notes;
@@ -94,8 +99,10 @@ std::vector<double> headingsFromTravel(const std::vector<GroundTruthRow>& gt, do
 
 /// The robot radio of a Plaza folder without robot.txt: the most frequent sender that is not a
 /// beacon in `tl` (ties: the smaller id). With an empty `tl` (TL.txt absent) that is simply the
-/// most frequent sender. When every sender is a TL beacon (or `td` is empty), the smallest id that
-/// is neither a TL beacon nor used in `td`, so that no range is taken for a robot range.
+/// most frequent sender. When every sender is a TL beacon: the most frequent sender if it also
+/// ranges to its own id (two radios sharing an id, the robot and a beacon: Dataset's
+/// collision_renamed_to); otherwise (or when `td` is empty) the smallest id that is neither a TL
+/// beacon nor used in `td`, so that no range is taken for a robot range.
 std::uint32_t inferRobotRadio(const std::vector<RangeRow>& td, const std::vector<BeaconRow>& tl);
 
 /// Reads a Plaza-layout folder: DR.txt and TD.txt required; GT.txt, TL.txt and robot.txt optional.

@@ -374,6 +374,7 @@ DatasetInspection inspectDataset(const Dataset& ds, const InspectionOptions& opt
   out.robot_radio = ds.robot_radio;
   out.robot_radio_given = ds.robot_radio_given;
   out.robot_in_survey = ds.robot_in_survey;
+  out.collision_renamed_to = ds.collision_renamed_to;
   const std::uint32_t robot = ds.robot_radio;
   std::map<std::uint32_t, const BeaconRow*> survey;
   for (const BeaconRow& b : ds.tl) survey[b.id] = &b;
@@ -747,6 +748,19 @@ DatasetInspection inspectDataset(const Dataset& ds, const InspectionOptions& opt
     }
   }
 
+  if (ds.collision_renamed_to != 0) {
+    const std::uint32_t fresh = ds.collision_renamed_to;
+    std::size_t to_it = 0;
+    for (const RangeRow& r : ds.td) to_it += r.sender == robot && r.receiver == fresh ? 1 : 0;
+    found.warn("robot_id_collision",
+               format("radio %u is the robot's (%s) and also a beacon in %s, and the robot ranges to %u (%s): two "
+                      "radios share the id",
+                      robot, ds.robot_radio_given ? "robot.txt" : "the most frequent sender", file.survey.c_str(), robot,
+                      plural(to_it, "range", "ranges").c_str()),
+               format("rolab calls that beacon %u in this run (its ranges are the robot's to it; outputs name it %u): "
+                      "give one of the two radios another id",
+                      fresh, fresh));
+  }
   if (out.robot_in_survey) {
     found.warn("robot_id_collision",
                format("radio %u is the robot's (robot.txt) and also a beacon in %s", robot, file.survey.c_str()),

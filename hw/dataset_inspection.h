@@ -23,7 +23,8 @@
 ///    step, Σdθ / Σdt, measures a heading-rate drift without truth (the true turn is 0 there).
 ///  - Per beacon (every id the robot ranges to, and every TL.txt beacon): range count, time span,
 ///    shortest and longest range, the longest pause between two of its ranges.
-///  - Ids: the robot's radio listed in TL.txt (Dataset::robot_in_survey), ranges from a radio to
+///  - Ids: the robot's radio listed in TL.txt (Dataset::robot_in_survey; or sharing its id with a
+///    beacon, Dataset::collision_renamed_to), ranges from a radio to
 ///    itself, no range involving the robot, and ranges to radios TL.txt does not list, counted per
 ///    radio (robot ranges), and beacon ranges with an end not in TL.txt.
 ///
@@ -199,6 +200,7 @@ struct DatasetInspection {
   std::vector<BeaconSummary> beacons;  ///< by id
 
   bool robot_in_survey = false;
+  std::uint32_t collision_renamed_to = 0;             ///< Dataset::collision_renamed_to
   std::size_t range_copies = 0;                       ///< TD rows equal to an earlier one in time, radios and value
   std::size_t self_ranges = 0;                        ///< sender == receiver
   std::map<std::uint32_t, std::size_t> unknown_ids;   ///< robot ranges to radios not in TL.txt (TL.txt not empty)

@@ -241,6 +241,11 @@ eval::Json inspectionJson(const hw::DatasetInspection& in, const std::string& da
   {
     eval::Json& ids = j["ids"];
     ids["robot_in_survey"] = in.robot_in_survey;
+    if (in.collision_renamed_to != 0) {
+      ids["collision_renamed_to"] = static_cast<double>(in.collision_renamed_to);
+    } else {
+      ids["collision_renamed_to"] = eval::Json();
+    }
     ids["self_ranges"] = in.self_ranges;
     eval::Json unknown = eval::Json::object();
     for (const auto& [id, n] : in.unknown_ids) unknown[std::to_string(id)] = n;

@@ -323,6 +323,26 @@ TEST(Inspection, CollidingIdsAreFound) {
   EXPECT_NE(findingOf(in, "robot_id_collision")->text.find("radio 9 is the robot's"), std::string::npos);
   EXPECT_TRUE(isWarning(in, "reader_note"));  // the reader's own sentence about it
 
+  // The robot's id on a beacon that the robot ranges to: two radios share the id; the reader renames
+  // the beacon and the inspection says which id it has now.
+  test::ScratchDir shared;
+  Dataset twin = build(Drive{}).ds;
+  twin.tl.push_back({kRobot, 3.0, -2.0});
+  twin.td.push_back({5.05, kRobot, kRobot, 4.0});
+  twin.td.push_back({5.55, kRobot, kRobot, 4.1});
+  writePlazaFolder(twin, shared.path());
+  const Dataset twin_read = readPlazaFolder(shared.path());
+  ASSERT_NE(twin_read.collision_renamed_to, 0u);
+  EXPECT_FALSE(twin_read.robot_in_survey);
+  const DatasetInspection twin_in = inspectDataset(twin_read);
+  EXPECT_EQ(twin_in.self_ranges, 0u);  // renamed: robot ranges to the renamed beacon now
+  ASSERT_TRUE(isWarning(twin_in, "robot_id_collision"));
+  EXPECT_NE(findingOf(twin_in, "robot_id_collision")->text.find("and the robot ranges to 9 (2 ranges): two radios share the id"),
+            std::string::npos)
+      << findingOf(twin_in, "robot_id_collision")->text;
+  EXPECT_NE(findingOf(twin_in, "robot_id_collision")->hint.find("rolab calls that beacon " + std::to_string(twin_read.collision_renamed_to)),
+            std::string::npos);
+
   Dataset none = build(Drive{}).ds;
   none.robot_radio = 77;  // a robot radio that no range involves
   const DatasetInspection silent = inspectDataset(none);

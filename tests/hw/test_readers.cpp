@@ -166,6 +166,53 @@ TEST(InferRobotRadio, MostFrequentSenderOutsideTl) {
   // Only beacon senders: an id nobody uses (0 and 1 taken, 2 is the receiver).
   EXPECT_EQ(inferRobotRadio({{0, 0, 2, 1}, {0, 1, 2, 1}}, {{0, 0, 0}, {1, 0, 0}}), 3u);
   EXPECT_EQ(inferRobotRadio({}, {}), 0u);
+  // Only beacon senders, but the most frequent one ranges to its own id: the robot, sharing its id
+  // with a beacon.
+  EXPECT_EQ(inferRobotRadio({{0, 2, 2, 1}, {0, 2, 0, 1}, {0, 0, 2, 1}}, {{0, 0, 0}, {2, 0, 0}}), 2u);
+  // ... and a beacon that ranges to itself is not taken for the robot when it is not the top sender.
+  EXPECT_EQ(inferRobotRadio({{0, 0, 0, 1}, {0, 2, 0, 1}, {0, 2, 0, 1}}, {{0, 0, 0}, {2, 0, 0}}), 1u);
+}
+
+// A robot whose radio id is also a beacon's (ids that collide): a radio cannot range itself, so
+// rows from the robot to its own id are to the other radio; that beacon is renamed (the largest id
+// + 1) in the survey and in those rows, with robot.txt or without, and both take part.
+TEST(ReadPlaza, ARobotSharingItsIdWithABeaconKeepsTheBeacon) {
+  for (const bool given : {true, false}) {
+    SCOPED_TRACE(given ? "robot.txt" : "inferred");
+    test::ScratchDir dir;
+    dir.write("DR.txt", "1 0.1 0\n");
+    dir.write("TD.txt", "1 2 0 5.0\n2 2 2 4.0\n3 2 5 3.0\n4 2 2 4.5\n5 0 5 6.0\n");
+    dir.write("TL.txt", "0 0 0\n2 1 1\n5 5 0\n");
+    if (given) dir.write("robot.txt", "2\n");
+    const Dataset ds = readPlazaFolder(dir.path());
+    EXPECT_EQ(ds.robot_radio, 2u);
+    EXPECT_EQ(ds.collision_renamed_to, 6u);
+    EXPECT_FALSE(ds.robot_in_survey);
+    ASSERT_EQ(ds.tl.size(), 3u);
+    EXPECT_EQ(ds.tl[1].id, 6u);
+    EXPECT_DOUBLE_EQ(ds.tl[1].x, 1.0);
+    EXPECT_EQ(ds.td[1].sender, 2u);
+    EXPECT_EQ(ds.td[1].receiver, 6u);
+    EXPECT_EQ(ds.td[3].receiver, 6u);
+    EXPECT_EQ(ds.td[2].receiver, 5u);  // other rows as they were
+    EXPECT_EQ(ds.td[4].sender, 0u);
+    ASSERT_FALSE(ds.notes.empty());
+    EXPECT_NE(ds.notes.back().find("two radios share the id; the beacon is called 6 in this run"), std::string::npos)
+        << ds.notes.back();
+    // The replay's stream: four robot ranges, two of them to the renamed beacon.
+    const DatasetSource source(ds);
+    EXPECT_EQ(source.info().robot_radio, RadioId(2));
+  }
+  // With no range from the robot to its own id the TL row is the robot itself: left out, as before.
+  test::ScratchDir dir;
+  dir.write("DR.txt", "1 0.1 0\n");
+  dir.write("TD.txt", "1 2 0 5.0\n3 2 5 3.0\n");
+  dir.write("TL.txt", "0 0 0\n2 1 1\n5 5 0\n");
+  dir.write("robot.txt", "2\n");
+  const Dataset ds = readPlazaFolder(dir.path());
+  EXPECT_EQ(ds.collision_renamed_to, 0u);
+  EXPECT_TRUE(ds.robot_in_survey);
+  EXPECT_EQ(ds.tl.size(), 2u);
 }
 
 TEST(ReadPlaza, RobotFileOverridesInference) {
