@@ -332,6 +332,14 @@ struct McRun {
   std::vector<double> beacon_nees;
 };
 
+/// Resets `sm` at the test circle's start (circle_drive.h) with the robot's radio 100 and no beacons given.
+void resetOnTheTestCircle(Smoother& sm) {
+  EstimatorInit init;
+  init.initial_pose = Pose2(4.0, 0.0, M_PI / 2);
+  init.robot_radio = RadioId(100);
+  sm.reset(init);
+}
+
 /// One noisy drive of the test circle (150 frames, 15 s) among three unknown beacons, smoothed;
 /// NEES of the final pose and of each beacon from the smoother's marginals. `sigma_factor` scales
 /// the range σ the smoother is told (1: the truth).
@@ -348,10 +356,7 @@ McRun smoothOnce(std::uint64_t seed, double sigma_factor) {
   spec.smoother.robust_loss = RobustLoss::kNone;
   spec.slam.slam.init_min_baseline_m = 1.0;
   Smoother sm(spec);
-  EstimatorInit init;
-  init.initial_pose = Pose2(4.0, 0.0, M_PI / 2);
-  init.robot_radio = RadioId(100);
-  sm.reset(init);
+  resetOnTheTestCircle(sm);
   Rng rng(seed);
   std::normal_distribution<double> unit(0.0, 1.0);
   const Pose2 end = test::driveCircleFrames(150, {}, [&](Frame& f, const Pose2& truth, int k) {
@@ -510,10 +515,7 @@ std::pair<double, double> smoothKnockedCircle(const std::vector<int>& knocks, do
   spec.smoother.lateral_slip_per_m = lateral_slip_per_m;
   spec.slam.slam.init_min_baseline_m = 1.0;
   Smoother sm(spec);
-  EstimatorInit init;
-  init.initial_pose = Pose2(4.0, 0.0, M_PI / 2);
-  init.robot_radio = RadioId(100);
-  sm.reset(init);
+  resetOnTheTestCircle(sm);
   Rng rng(5);
   std::normal_distribution<double> unit(0.0, 1.0);
   Vec2 shift(0.0, 0.0);
