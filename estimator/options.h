@@ -297,6 +297,7 @@ struct SmootherOptions {
   double outlier_range_m = 0.0;        ///< [m] mixture: outliers uniform on [0, this]; 0: the largest measured range, >= 0
   /// Fit the range σ and outlier share to the residuals after each solve (EM over the Gaussian +
   /// uniform mixture) and solve again, until σ moves by less than 2 % (at most noise_rounds solves).
+  /// smoother-fixed-lag: the σ online from the innovations instead (smoother_fixed_lag.h).
   bool estimate_range_noise = true;
   /// Sideways slip of the odometry [m per metre driven, a standard deviation]: each frame's
   /// increment may also move across the heading by N(0, (this · |d|)²), without turning. The

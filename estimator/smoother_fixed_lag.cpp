@@ -242,6 +242,11 @@ void SmootherFixedLag::reset(const EstimatorInit& init) {
   frames_since_solve_ = 0;
   newest_cov_ = Mat3::Constant(kNaN);
   beacon_cov_.clear();
+  // The range σ as the filters fit it (range.adapt_sigma: on unless range.sigma_m is stated), and
+  // only with smoother.estimate_range_noise, the batch's switch for the same fit.
+  RangeNoiseAdaptationOptions adaptation = spec_.ekf.resolved(false).range_adaptation;
+  adaptation.enabled = adaptation.enabled && o.estimate_range_noise;
+  range_noise_ = RangeNoiseAdapter(adaptation, spec_.ekf.range_sigma_m);
   report_ = {};
   guess_.reset();
   {
@@ -334,7 +339,20 @@ void SmootherFixedLag::addRange(const PendingRange& t) {
   double px = a->x[0], py = a->x[1], th = a->x[2];
   composePieces(t.pieces, drift_, k_, px, py, th);
   const Vec2 ray(it->second[0] - px, it->second[1] - py);
-  const double sigma_m = spec_.ekf.range_sigma_m;
+  // The range σ, fitted online by the filters' rule (noise_adaptation.h) from this range's
+  // innovation at the current estimate, before its term pulls it: ν = corrected range − predicted.
+  // S₀ (the estimate's own share of ν) is taken as 0: the window's marginals are of the poses
+  // before this frame and often singular while σ is still wrong (with the configured 0.1 m every
+  // Plaza1 range is beyond the mixture's bend, so a new beacon has no information), and adding the
+  // ones that exist made σ run to its lower bound on simulated drives (0.05 m for a true 0.1 m: the
+  // window's marginals are conservative). With S₀ = 0 the fits are 0.07–0.09 m there and 0.57–0.59 m
+  // on Plaza1 (the batch's EM: 0.53 m).
+  if (range_noise_.enabled()) {
+    const double h = ray.norm();
+    const std::array<double, 2>& cal = t.key ? cal_.at(*t.key) : fixed_cal_;
+    if (h > 1e-9) range_noise_.record(cal[0] * t.z + cal[1] - h, 0.0);
+  }
+  const double sigma_m = range_noise_.enabled() ? range_noise_.sigma() : spec_.ekf.range_sigma_m;
   double var = sigma_m * sigma_m;
   if (ray.norm() > 1e-9 && t.pieces.size() > 1) {
     const Eigen::Rotation2Dd R(a->x[2]);
@@ -619,6 +637,7 @@ EstimatorReport SmootherFixedLag::report() const {
   }
   if (spec_.smoother.estimate_heading_drift) put("heading_drift_radps", drift_);
   if (spec_.smoother.estimate_distance_scale) put("distance_scale", k_);
+  if (range_noise_.enabled()) range_noise_.report(r);
   // The counts of the terms the window used (the online StepResults are the filter's).
   EstimatorReport::RangeCounts c;
   c.used = s.range_terms;

@@ -26,10 +26,14 @@
 /// more during its solve (the pose about to leave): per-step work is bounded by the window and the
 /// number of beacons, not by the run length.
 ///
-/// Noise: the configured range σ, outlier share and odometry α-model (the batch's EM and variance
-/// components need the whole run); mixture outliers are uniform on [0, smoother.outlier_range_m],
-/// or on [0, largest range so far] when that is 0. smoother.estimate_range_noise and
-/// estimate_odometry_noise, restart_cost_ratio and the beacons' re-placement are batch-only.
+/// Noise: the range σ fitted online as the filters fit it (RangeNoiseAdapter, noise_adaptation.h:
+/// range.adapt_sigma, on unless range.sigma_m is stated, and smoother.estimate_range_noise), from
+/// each robot range's innovation at the window's estimate before its term enters (S₀ taken as 0);
+/// a range term keeps the σ of its arrival. The configured outlier share and odometry α-model (the
+/// batch's EM of the share and its variance components need the whole run); mixture outliers are
+/// uniform on [0, smoother.outlier_range_m], or on [0, largest range so far] when that is 0.
+/// estimate_odometry_noise (so the slip part), restart_cost_ratio and the beacons' re-placement
+/// are batch-only.
 ///
 /// estimate(): the newest pose (between keyframes composed from the newest keyframe) and every
 /// placed beacon, with marginal covariances of the window's information (prior included) computed
@@ -49,6 +53,7 @@
 #include <vector>
 
 #include "core/estimator.h"
+#include "estimator/noise_adaptation.h"
 #include "estimator/options.h"
 #include "estimator/smoother_factors.h"
 #include "estimator/sensor_bias.h"
@@ -151,6 +156,9 @@ class SmootherFixedLag final : public Estimator {
   double max_range_m_ = 1.0;
   long frames_since_solve_ = 0;
   Mat3 newest_cov_ = Mat3::Constant(std::numeric_limits<double>::quiet_NaN());
+  // The robot-range σ, fitted online from each range's innovation as the filters do (new range
+  // terms take the σ of their arrival).
+  RangeNoiseAdapter range_noise_;
   std::map<BeaconId, Mat2> beacon_cov_;
   FixedLagReport report_;
   // SegmentNoise of the run (kept opaque here: smoother_internal.h).

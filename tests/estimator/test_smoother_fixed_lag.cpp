@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <optional>
 #include <string>
@@ -217,6 +218,38 @@ TEST(SmootherFixedLag, AWindowOverTheWholeRunIsTheBatchSolution) {
   const Vec3 d(e.pose.x - batch.pose.x, e.pose.y - batch.pose.y, wrapAngle(e.pose.theta - batch.pose.theta));
   EXPECT_LT(sigmas<3>(d, batch.pose_cov), 1e-2) << d.transpose();
   EXPECT_NEAR(e.pose_cov(0, 0), batch.pose_cov(0, 0), 1e-2 * batch.pose_cov(0, 0));
+}
+
+TEST(SmootherFixedLag, FitsTheRangeSigmaOnline) {
+  // Told σ = 0.02 m for ranges of σ 0.1 m, with the mixture loss (most ranges look like outliers):
+  // the window fits σ from the innovations by the filters' median rule. One window of 60 ranges
+  // estimates σ² with a relative standard deviation of about √(¼/60) / (f(m)·m) = 0.32 (the median
+  // m = 0.455 of χ²₁, density f(m) = 0.439), σ with 0.16: the bound is 4 of those. The fit must also
+  // be worth it: beacons nearer the truth than with the told σ kept.
+  auto runWith = [](bool fit) {
+    EstimatorSpec spec = circleSpec(10.0);
+    spec.ekf.range_sigma_m = 0.02;
+    spec.smoother.robust_loss = RobustLoss::kMixture;
+    spec.smoother.estimate_range_noise = fit;
+    SmootherFixedLag lag(spec);
+    driveThrough(lag, 600, 3, spec, [](int) {});
+    double sigma = std::nan(""), sum = 0.0;
+    for (const auto& [key, v] : lag.report().details) {
+      if (key == "range_sigma_m") sigma = v;
+    }
+    for (const BeaconEstimate& b : lag.estimate().beacons) {
+      for (const KnownBeacon& t : kBeacons) {
+        if (t.id == b.id) sum += (b.mean - t.position).squaredNorm();
+      }
+    }
+    return std::pair{sigma, std::sqrt(sum / 3.0)};
+  };
+  const auto [sigma, fitted_rms] = runWith(true);
+  const auto [unused, told_rms] = runWith(false);
+  (void)unused;
+  std::printf("fitted sigma %.4f m, beacon RMS %.4f m (told 0.02 m kept: %.4f m)\n", sigma, fitted_rms, told_rms);
+  EXPECT_NEAR(sigma, 0.1, 4.0 * 0.16 * 0.1);
+  EXPECT_LT(fitted_rms, told_rms);
 }
 
 TEST(SmootherFixedLag, AShortWindowStaysWithinTheBatchMarginals) {
