@@ -285,6 +285,9 @@ struct SmootherOptions {
   /// information criterion: k the states' count, n the range terms). Both at the same fitted noise.
   bool select_range_calibration = true;
   bool estimate_heading_drift = true;  ///< one constant odometry heading-rate drift [rad/s], prior N(0, σ²)
+  /// Keep the drift only where the data ask for it: solved again with it held at 0, and that kept
+  /// when its 2·cost is higher by less than ln(n) (BIC, n the range and odometry terms).
+  bool select_heading_drift = true;
   double heading_drift_sigma_radps = 0.01;  ///< [rad/s] > 0
   /// Odometry distance scale k (distance k·d for a reported d), prior N(1, σ²). Off by default: with
   /// unknown beacons a common scale of ranges and distances is observable only through the priors.

@@ -1045,6 +1045,28 @@ std::optional<std::vector<RevisedPose>> Smoother::finish() {
       report_.calibration_kept = 1.0;
     }
   }
+  // The heading drift by the same rule (k = 1, n = every range and odometry term): with unknown
+  // beacons a drift that the data do not ask for still turns the map a little about the start
+  // (Plaza1: 4e-5 ± 1e-4 rad/s, kept: 0.646 m path; dropped: 0.534 m), while a real one is plain
+  // (the simulated 5 mrad/s drift: a gain of thousands).
+  if (o.select_heading_drift && chosen.smoother.estimate_heading_drift) {
+    EstimatorSpec without = chosen;
+    without.smoother.estimate_heading_drift = false;
+    Solution plain = best;
+    plain.drift = 0.0;
+    solve(plain, L, init_, without, noise, beacons_known, false);
+    ++report_.solves;
+    const double n = static_cast<double>(std::max<std::size_t>(2, best.range_residuals_m.size() + L.odometry.size()));
+    report_.drift_cost_gain = plain.cost - best.cost;
+    report_.drift_cost_threshold = std::log(n);
+    if (report_.drift_cost_gain < report_.drift_cost_threshold) {
+      best = std::move(plain);
+      chosen = without;
+      report_.drift_kept = 0.0;
+    } else {
+      report_.drift_kept = 1.0;
+    }
+  }
   const SmootherOptions& oc = chosen.smoother;
   report_.solve_ms = nowMs() - t0;
   if (o.covariance) {
@@ -1093,7 +1115,7 @@ std::optional<std::vector<RevisedPose>> Smoother::finish() {
       report_.calibration_sigma.emplace_back("range_offset_m" + keyName(key), sigma[1]);
     }
   }
-  if (o.estimate_heading_drift) {
+  if (oc.estimate_heading_drift) {
     report_.calibration.emplace_back("heading_drift_radps", best.drift);
     report_.calibration_sigma.emplace_back("heading_drift_radps", best.drift_sigma);
   }
@@ -1157,6 +1179,9 @@ EstimatorReport Smoother::report() const {
   put("restarted", s.restarted ? 1.0 : 0.0);
   put("range_calibration_kept", s.calibration_kept);
   put("range_calibration_cost_gain", s.calibration_cost_gain);
+  put("heading_drift_kept", s.drift_kept);
+  put("heading_drift_cost_gain", s.drift_cost_gain);
+  put("heading_drift_cost_threshold", s.drift_cost_threshold);
   put("range_calibration_cost_threshold", s.calibration_cost_threshold);
   put("beacons_replaced", s.beacons_replaced);
   put("init_dead_reckoning", s.init_used == "dead-reckoning" ? 1.0 : 0.0);

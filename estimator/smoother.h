@@ -73,6 +73,11 @@ struct SmootherReport {
   /// saved, `calibration_cost_threshold` the k·ln(n) they had to save.
   double calibration_kept = std::numeric_limits<double>::quiet_NaN();
   double calibration_cost_gain = std::numeric_limits<double>::quiet_NaN();
+  /// The heading drift by the same rule (smoother.select_heading_drift; k = 1, n = range and
+  /// odometry terms): kept (1), dropped (0) or not tested (NaN), its 2·cost gain and threshold.
+  double drift_kept = std::numeric_limits<double>::quiet_NaN();
+  double drift_cost_gain = std::numeric_limits<double>::quiet_NaN();
+  double drift_cost_threshold = std::numeric_limits<double>::quiet_NaN();
   double calibration_cost_threshold = std::numeric_limits<double>::quiet_NaN();
   int beacons_replaced = 0;      ///< beacons placed again because most of their ranges were outliers
   int beacons_replaced_passes = 0;

@@ -105,6 +105,8 @@ int calibrateCommand(const std::vector<std::string>& argv) {
       init.known_beacons = source.info().surveyed;
     }
     spec.label = "smoother";
+    // The profile reports the drift with its σ and decides by 3σ itself: the state stays in.
+    spec.smoother.select_heading_drift = false;
     Smoother smoother(spec);
     smoother.reset(init);
     long frames = 0;

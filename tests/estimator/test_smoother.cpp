@@ -239,6 +239,59 @@ TEST(Smoother, KeepsTheRangeCalibrationOnlyWhereTheDataAskForIt) {
   }
 }
 
+/// Resets `sm` at the test circle's start (circle_drive.h) with the robot's radio 100 and no beacons given.
+void resetOnTheTestCircle(Smoother& sm) {
+  EstimatorInit init;
+  init.initial_pose = Pose2(4.0, 0.0, M_PI / 2);
+  init.robot_radio = RadioId(100);
+  sm.reset(init);
+}
+
+TEST(Smoother, KeepsTheHeadingDriftOnlyWhereTheDataAskForIt) {
+  // The test circle among three unknown beacons, 60 s; the odometry reports 10 mrad/s more turn than
+  // the robot made, or none. The drift is kept when its 2·cost gain exceeds ln(n) (BIC, one state).
+  const std::vector<KnownBeacon> beacons{{BeaconId(1), {0.0, 0.0}}, {BeaconId(2), {7.0, 3.0}}, {BeaconId(3), {-6.0, 5.0}}};
+  for (const double drift : {0.01, 0.0}) {
+    SCOPED_TRACE(drift);
+    EstimatorSpec spec;
+    spec.name = "smoother";
+    spec.ekf.range_sigma_m = 0.05;
+    spec.smoother.estimate_range_scale = false;
+    spec.smoother.estimate_range_offset = false;
+    spec.slam.slam.init_min_baseline_m = 1.0;
+    Smoother sm(spec);
+    resetOnTheTestCircle(sm);
+    Rng rng(11);
+    std::normal_distribution<double> unit(0.0, 1.0);
+    test::CircleDrive how;
+    how.drift_radps = drift;
+    test::driveCircleFrames(600, how, [&](Frame& f, const Pose2& t, int k) {
+      const Vec2 s = ArcMotion::incrementSigma(spec.ekf.motion, f.odometry, spec.ekf.motion_floor_m, spec.ekf.motion_floor_rad);
+      f.odometry.distance_m += s(0) * unit(rng);
+      f.odometry.dtheta_rad += s(1) * unit(rng);
+      const KnownBeacon& b = test::beaconOfFrame(beacons, k);
+      f.ranges.push_back(test::uwb(f.time_s, b, (b.position - t.translation()).norm() + 0.05 * unit(rng)));
+      sm.process(f);
+    });
+    sm.finish();
+    const SmootherReport& r = sm.solveReport();
+    ASSERT_TRUE(std::isfinite(r.drift_cost_gain));
+    EXPECT_NEAR(r.drift_cost_threshold, std::log(600.0 + 600.0), 1e-9);  // 600 ranges, 600 odometry terms
+    const auto named = std::find_if(r.calibration.begin(), r.calibration.end(),
+                                    [](const auto& c) { return c.first == "heading_drift_radps"; });
+    if (drift > 0.0) {
+      EXPECT_EQ(r.drift_kept, 1.0);
+      EXPECT_GT(r.drift_cost_gain, 10.0 * r.drift_cost_threshold);
+      ASSERT_NE(named, r.calibration.end());
+      EXPECT_NEAR(named->second, drift, 0.2 * drift);
+    } else {
+      EXPECT_EQ(r.drift_kept, 0.0);
+      EXPECT_LT(r.drift_cost_gain, r.drift_cost_threshold);
+      EXPECT_EQ(named, r.calibration.end()) << "a dropped drift is not reported as a calibration";
+    }
+  }
+}
+
 // With unknown beacons only the ratio of the odometry distance scale to the range scale is
 // observable: both estimated is refused when the estimator is made (batch and fixed-lag), naming
 // the keys; either one alone, or both with the beacons given, is accepted.
@@ -331,14 +384,6 @@ struct McRun {
   double pose_nees = 0.0;
   std::vector<double> beacon_nees;
 };
-
-/// Resets `sm` at the test circle's start (circle_drive.h) with the robot's radio 100 and no beacons given.
-void resetOnTheTestCircle(Smoother& sm) {
-  EstimatorInit init;
-  init.initial_pose = Pose2(4.0, 0.0, M_PI / 2);
-  init.robot_radio = RadioId(100);
-  sm.reset(init);
-}
 
 /// One noisy drive of the test circle (150 frames, 15 s) among three unknown beacons, smoothed;
 /// NEES of the final pose and of each beacon from the smoother's marginals. `sigma_factor` scales

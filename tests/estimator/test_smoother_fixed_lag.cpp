@@ -147,8 +147,9 @@ EstimatorSpec circleSpec(double window_s) {
   spec.smoother.estimate_range_noise = false;
   spec.smoother.estimate_odometry_noise = false;
   spec.smoother.robust_loss = RobustLoss::kNone;
-  // The same model in both: the fixed-lag smoother has no calibration selection.
+  // The same model in both: the fixed-lag smoother has no calibration or drift selection.
   spec.smoother.select_range_calibration = false;
+  spec.smoother.select_heading_drift = false;
   spec.smoother.window_s = window_s;
   spec.slam.slam.init_min_baseline_m = 1.0;
   // Beacons enter as soon as the grid has a peak: this file compares the window with the batch, and
