@@ -315,6 +315,12 @@ struct SmootherOptions {
   /// estimate_range_noise). The distance part with given beacons only: with unknown beacons the
   /// odometry's distance is the map's only reference of scale.
   bool estimate_odometry_noise = true;
+  /// With estimate_odometry_noise: after the noise has settled, an odometry term whose squared
+  /// w-statistic (whitened residual² over its redundancy) exceeds snooping_critical² has its
+  /// covariance multiplied by that statistic and the problem is solved again (Baarda's data snooping,
+  /// iterated, at most 3 rounds): a wheel spin or a knock is an outlier of the α-model.
+  bool odometry_snooping = true;
+  double snooping_critical = 3.29;  ///< the w-test's critical value (3.29: two-sided α₀ = 0.001), > 0
   int noise_rounds = 5;                ///< >= 1
   SmootherSolver solver = SmootherSolver::kSparseNormalCholesky;
   int max_iterations = 200;            ///< per solve, >= 1

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <cstdio>
 #include <cstdlib>
 #include <set>
 
@@ -127,6 +128,7 @@ struct Solution {
   bool cov_ok = false;
   // Variance components (see solve) of the odometry's distance, turn and slip parts.
   std::array<double, 3> odo_num{0.0, 0.0, 0.0}, odo_den{0.0, 0.0, 0.0};
+  std::vector<double> odo_stat;  // per odometry term its squared w-statistic eᵀe / tr(R) (see solveWithNoise)
   std::map<BeaconId, std::pair<int, int>> beacon_outliers;     // robot ranges beyond the bend, and all
   std::map<CalibrationKey, std::array<double, 2>> cal_sigma;   // σ of (scale, offset), from the marginals
   double drift_sigma = kNaN, k_sigma = kNaN;
@@ -366,6 +368,7 @@ struct Noise {
   double lambda_theta = 1.0;  // ... of its turn part
   double lambda_slip = 1.0;   // ... and of its sideways slip part (0: dropped)
   bool slip_tested = false;   // whether the data were asked if they want the slip part
+  std::vector<double> odo_mult = {};  // per odometry term a covariance multiplier (data snooping); empty: all 1
   /// The factor of variance component c (0 distance, 1 turn, 2 slip) and the SegmentNoise part it scales.
   double& lambda(int c) { return c == 0 ? lambda_d : c == 1 ? lambda_theta : lambda_slip; }
   double lambda(int c) const { return c == 0 ? lambda_d : c == 1 ? lambda_theta : lambda_slip; }
@@ -476,8 +479,9 @@ void solve(Solution& s, const Layout& L, const EstimatorInit& init, const Estima
   std::vector<Mat3> odometry_u;
   std::vector<ceres::ResidualBlockId> odometry_blocks;
   for (const OdometryTerm& t : L.odometry) {
-    const Mat3 U = sqrtInformation(noise.lambda_d * t.parts[SegmentNoise::kDistance] + noise.lambda_theta * t.parts[SegmentNoise::kTurn] +
-                                   t.parts[SegmentNoise::kWalk] + noise.lambda_slip * t.parts[SegmentNoise::kSlip]);
+    const double mult = noise.odo_mult.empty() ? 1.0 : noise.odo_mult[odometry_u.size()];
+    const Mat3 U = sqrtInformation(mult * (noise.lambda_d * t.parts[SegmentNoise::kDistance] + noise.lambda_theta * t.parts[SegmentNoise::kTurn] +
+                                   t.parts[SegmentNoise::kWalk] + noise.lambda_slip * t.parts[SegmentNoise::kSlip]));
     auto* f = new OdometryFactor{t.pieces, U};
     odometry_u.push_back(U);
     odometry_blocks.push_back(problem.AddResidualBlock(new ceres::AutoDiffCostFunction<OdometryFactor, 3, 3, 3, 1, 1>(f), nullptr,
@@ -675,6 +679,8 @@ void solve(Solution& s, const Layout& L, const EstimatorInit& init, const Estima
     }
     const Mat3 R = Mat3::Identity() - Jt * inverseOn(M, cols) * Jt.transpose();
     const Vec3 e(residuals[3 * t], residuals[3 * t + 1], residuals[3 * t + 2]);
+    if (s.odo_stat.size() != L.odometry.size()) s.odo_stat.assign(L.odometry.size(), 0.0);
+    s.odo_stat[t] = e.squaredNorm() / std::max(R.trace(), 1e-9);
     const Mat3& U = odometry_u[t];
     for (int i = 0; i < 3; ++i) {
       const double lambda = noise.lambda(i);
@@ -902,7 +908,7 @@ std::optional<std::vector<RevisedPose>> Smoother::finish() {
   // was held too, at the α's default; with it the data give turn 0.5 and the rotation halves.
   const bool fit_odometry = o.estimate_odometry_noise && !L.odometry.empty();
   auto fitsPart = [&](int c) { return fit_odometry && (c != 0 || beacons_known) && (c != 2 || o.lateral_slip_per_m > 0.0); };
-  auto solveWithNoise = [&](Solution& s) {
+  auto fitNoise = [&](Solution& s) {
     int rounds = 0;
     for (;;) {
       // Marginals are needed only to fit the odometry's variance components.
@@ -911,6 +917,7 @@ std::optional<std::vector<RevisedPose>> Smoother::finish() {
       ++report_.solves;
       if (!(fit_range || fit_odometry) || rounds >= o.noise_rounds) break;
       bool settled = true;
+
       if (fit_range) {
         std::vector<double> robot_residuals(s.range_residuals_m.begin(),
                                             s.range_residuals_m.begin() +
@@ -952,6 +959,39 @@ std::optional<std::vector<RevisedPose>> Smoother::finish() {
         }
       }
       if (settled) break;
+    }
+  };
+  // Data snooping of the odometry (Baarda's w-test, iterated): after the noise has settled, an
+  // odometry term whose squared w-statistic eᵀe / tr(R) (its whitened residual against its
+  // redundancy, R = I − J H⁻¹ Jᵀ of the marginals; for a term whose redundancy lies in one
+  // direction, as an odometry term's mostly does, w² of that direction) exceeds the critical value
+  // k² is an outlier of the α-model: a wheel spin, a knock, a logging glitch. Its covariance is
+  // multiplied by w² (so that it would sit at 1 in the same solution) and the problem solved again,
+  // at most kSnoopRounds times; the α-model keeps every other step. k = 3.29 is the classical
+  // w-test's (two-sided α₀ = 0.001). Plaza1: 186 + 19 of 9 657 terms, known beacons 0.224 → 0.196 m,
+  // unknown 0.542 → 0.352 m path, 0.696 → 0.381 m beacons; the simulated drives of the README table
+  // flag none. After the noise fit, so that what is systematic (an odometry scale error) is in the
+  // variance factors and not flagged. Tried and measured worse on Plaza1: fitting the noise again
+  // after the snooping (0.195 / 0.450 m: the factors fall back, distance 8.0 → 1.2, and the smaller
+  // jumps below the test then bend the path), and snooping inside every round of the fit with the
+  // flagged terms left out of the variance components (0.214 / 0.534 m).
+  auto solveWithNoise = [&](Solution& s) {
+    fitNoise(s);
+    constexpr int kSnoopRounds = 3;
+    if (!fit_odometry || !o.odometry_snooping || !s.cov_ok) return;
+    const double k2 = o.snooping_critical * o.snooping_critical;
+    if (noise.odo_mult.empty()) noise.odo_mult.assign(L.odometry.size(), 1.0);
+    for (int it = 0; it < kSnoopRounds && s.odo_stat.size() == L.odometry.size(); ++it) {
+      int flagged = 0;
+      for (std::size_t t = 0; t < L.odometry.size(); ++t) {
+        if (s.odo_stat[t] > k2) {
+          noise.odo_mult[t] *= s.odo_stat[t];
+          ++flagged;
+        }
+      }
+      if (flagged == 0) break;
+      solve(s, L, init_, spec_, noise, beacons_known, true);
+      ++report_.solves;
     }
   };
   Solution best = makeGuess(first_from_filter);
@@ -1096,6 +1136,7 @@ std::optional<std::vector<RevisedPose>> Smoother::finish() {
   report_.odometry_lambda_d = noise.lambda_d;
   report_.odometry_lambda_theta = noise.lambda_theta;
   report_.odometry_lambda_slip = noise.lambda_slip;
+  report_.odometry_outlier_terms = static_cast<int>(std::count_if(noise.odo_mult.begin(), noise.odo_mult.end(), [](double m) { return m > 1.0; }));
   if (best.cov_ok) {
     report_.odometry_redundancy_d = best.odo_den[0];
     report_.odometry_redundancy_theta = best.odo_den[1];
@@ -1194,6 +1235,7 @@ EstimatorReport Smoother::report() const {
   put("odometry_variance_factor_distance", s.odometry_lambda_d);
   put("odometry_variance_factor_turn", s.odometry_lambda_theta);
   put("odometry_variance_factor_slip", s.odometry_lambda_slip);
+  put("odometry_outlier_terms", s.odometry_outlier_terms);
   put("odometry_redundancy_distance", s.odometry_redundancy_d);
   put("odometry_redundancy_turn", s.odometry_redundancy_theta);
   put("odometry_redundancy_slip", s.odometry_redundancy_slip);

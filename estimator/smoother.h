@@ -90,6 +90,7 @@ struct SmootherReport {
   double odometry_lambda_d = 1.0;      ///< variance factor of the odometry's distance noise at the end
   double odometry_lambda_theta = 1.0;  ///< ... of its turn noise
   double odometry_lambda_slip = 1.0;   ///< ... of its sideways slip (smoother.lateral_slip_per_m)
+  int odometry_outlier_terms = 0;      ///< odometry terms the data snooping inflated (smoother.odometry_snooping)
   /// Redundancy (degrees of freedom) of the odometry's distance and turn parts at the solution
   /// (Σ tr(Q̃ R), see solve()); NaN when the marginals were not computed.
   double odometry_redundancy_d = std::numeric_limits<double>::quiet_NaN();

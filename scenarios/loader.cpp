@@ -915,6 +915,8 @@ const Section<SmootherOptions>& smootherSection() {
       F::value("lateral_slip_per_m", &O::lateral_slip_per_m, nonNegative())
           .doc("m/m", "odometry sideways slip σ per metre driven (fitted); 0: none"),
       F::value("estimate_odometry_noise", &O::estimate_odometry_noise).doc("", "fit odometry variance factors between solves"),
+      F::value("odometry_snooping", &O::odometry_snooping).doc("", "inflate odometry terms that fail the w-test"),
+      F::value("snooping_critical", &O::snooping_critical, positive()).doc("", "the w-test's critical value"),
       F::value("noise_rounds", &O::noise_rounds, detail::atLeast(1)).doc("", "at most this many solves to fit the noise"),
       choice<O>("solver", &O::solver, smootherSolverNames(), "smoother solver").doc("", "linear solver of each LM step"),
       F::value("max_iterations", &O::max_iterations, detail::atLeast(1)).doc("", "Levenberg–Marquardt iterations per solve"),

@@ -292,6 +292,65 @@ TEST(Smoother, KeepsTheHeadingDriftOnlyWhereTheDataAskForIt) {
   }
 }
 
+TEST(Smoother, DataSnoopingInflatesTheOdometrysGlitches) {
+  // The test circle among three surveyed beacons, 60 s; at five frames the odometry reports three
+  // times the distance driven (a wheel spin: 0.2 m, some 30 σ of the α-model's step). The w-test
+  // (k = 3.29) flags those terms (and, iterated, some neighbours that shared their misfit), and the
+  // path is not worse for it. Without glitches the false alarms are Poisson with mean ≈ 600 ·
+  // 0.001: at most 3 (P(≥ 4) ≈ 0.3 %). Off, nothing is flagged. (On Plaza1 the same test takes the
+  // known-beacon path from 0.224 to 0.196 m, README "Data snooping of the odometry"; on this drive
+  // the ranges, every frame, correct a glitch within a second either way.)
+  const std::vector<KnownBeacon> beacons{{BeaconId(1), {0.0, 0.0}}, {BeaconId(2), {7.0, 3.0}}, {BeaconId(3), {-6.0, 5.0}}};
+  const std::vector<int> glitches{90, 200, 310, 420, 530};
+  auto runWith = [&](bool glitchy, bool snooping) {
+    EstimatorSpec spec;
+    spec.name = "smoother";
+    spec.ekf.range_sigma_m = 0.1;
+    spec.smoother.estimate_range_scale = false;
+    spec.smoother.estimate_range_offset = false;
+    spec.smoother.odometry_snooping = snooping;
+    Smoother sm(spec);
+    EstimatorInit init;
+    init.initial_pose = Pose2(4.0, 0.0, M_PI / 2);
+    init.robot_radio = RadioId(100);
+    init.known_beacons = beacons;
+    sm.reset(init);
+    Rng rng(17);
+    std::normal_distribution<double> unit(0.0, 1.0);
+    std::vector<Pose2> truth;
+    test::driveCircleFrames(600, {}, [&](Frame& f, const Pose2& t, int k) {
+      const Vec2 sd = ArcMotion::incrementSigma(spec.ekf.motion, f.odometry, spec.ekf.motion_floor_m, spec.ekf.motion_floor_rad);
+      f.odometry.distance_m += sd(0) * unit(rng);
+      f.odometry.dtheta_rad += sd(1) * unit(rng);
+      if (glitchy && std::find(glitches.begin(), glitches.end(), k) != glitches.end()) f.odometry.distance_m *= 3.0;
+      const KnownBeacon& b = test::beaconOfFrame(beacons, k);
+      f.ranges.push_back(test::uwb(f.time_s, b, (b.position - t.translation()).norm() + 0.1 * unit(rng)));
+      truth.push_back(t);
+      sm.process(f);
+    });
+    const auto revised = sm.finish();
+    EXPECT_TRUE(revised.has_value());
+    double sum = 0.0;
+    std::size_t n = 0;
+    for (const RevisedPose& p : *revised) {
+      const auto k = static_cast<std::size_t>(std::lround(p.time_s / 0.1));
+      if (k < 1 || k > truth.size()) continue;
+      sum += (p.pose.translation() - truth[k - 1].translation()).squaredNorm();
+      ++n;
+    }
+    return std::pair{sm.solveReport().odometry_outlier_terms, std::sqrt(sum / static_cast<double>(std::max<std::size_t>(n, 1)))};
+  };
+  const auto [flagged, with] = runWith(true, true);
+  const auto [none, without] = runWith(true, false);
+  const auto [clean_flags, clean] = runWith(false, true);
+  std::printf("glitches: %d terms flagged, path RMS %.4f m (%.4f m without snooping); clean: %d flagged, %.4f m\n", flagged,
+              with, without, clean_flags, clean);
+  EXPECT_GE(flagged, 5);
+  EXPECT_EQ(none, 0);
+  EXPECT_LT(with, without);
+  EXPECT_LE(clean_flags, 3);
+}
+
 // With unknown beacons only the ratio of the odometry distance scale to the range scale is
 // observable: both estimated is refused when the estimator is made (batch and fixed-lag), naming
 // the keys; either one alone, or both with the beacons given, is accepted.
