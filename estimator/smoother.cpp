@@ -968,7 +968,7 @@ std::optional<std::vector<RevisedPose>> Smoother::finish() {
   // k² is an outlier of the α-model: a wheel spin, a knock, a logging glitch. Its covariance is
   // multiplied by w² (so that it would sit at 1 in the same solution) and the problem solved again,
   // at most kSnoopRounds times; the α-model keeps every other step. k = 3.29 is the classical
-  // w-test's (two-sided α₀ = 0.001). Plaza1: 186 + 19 of 9 657 terms, known beacons 0.224 → 0.196 m,
+  // w-test's (two-sided α₀ = 0.001). Plaza1: 186 of 9 657 terms (147 unknown), known 0.224 → 0.196 m,
   // unknown 0.542 → 0.352 m path, 0.696 → 0.381 m beacons; the simulated drives of the README table
   // flag none. After the noise fit, so that what is systematic (an odometry scale error) is in the
   // variance factors and not flagged. Tried and measured worse on Plaza1: fitting the noise again
@@ -1067,7 +1067,26 @@ std::optional<std::vector<RevisedPose>> Smoother::finish() {
   // 1.86 / 0.084 m without; blanco_replica 4.58 / 0.099 against 2.16 / 0.084), while Plaza1's 7 %
   // scale needs them (2.5 m without). So they stay only where they pay for themselves.
   EstimatorSpec chosen = spec_;
-  if (o.select_range_calibration && (o.estimate_range_scale || o.estimate_range_offset) && !best.cal.empty()) {
+  // A state whose own marginal z² = ((value − prior mean)/σ)² is ten times the BIC threshold is kept
+  // without the extra solve: the likelihood-ratio statistic of the whole set is about its joint
+  // Wald statistic, which no single state's z² exceeds (Plaza1: scale z² ≈ 4 000 against 16; the
+  // solve it saves took 40 iterations, a quarter of the batch).
+  double wald_max = 0.0;
+  for (const auto& [key, v] : best.cal) {
+    const auto sd = best.cal_sigma.find(key);
+    if (sd == best.cal_sigma.end()) continue;
+    const double z_s = (v[0] - spec_.ekf.range.scale) / sd->second[0], z_o = (v[1] - spec_.ekf.range.offset_m) / sd->second[1];
+    if (o.estimate_range_scale && std::isfinite(z_s)) wald_max = std::max(wald_max, z_s * z_s);
+    if (o.estimate_range_offset && std::isfinite(z_o)) wald_max = std::max(wald_max, z_o * z_o);
+  }
+  const int n_cal_states = static_cast<int>(best.cal.size()) * ((o.estimate_range_scale ? 1 : 0) + (o.estimate_range_offset ? 1 : 0));
+  const double cal_threshold =
+      n_cal_states * std::log(static_cast<double>(std::max<std::size_t>(2, best.range_residuals_m.size())));
+  report_.calibration_wald_max = wald_max;
+  if (o.select_range_calibration && n_cal_states > 0 && wald_max > 10.0 * cal_threshold) {
+    report_.calibration_cost_threshold = cal_threshold;
+    report_.calibration_kept = 1.0;
+  } else if (o.select_range_calibration && (o.estimate_range_scale || o.estimate_range_offset) && !best.cal.empty()) {
     chosen.smoother.estimate_range_scale = chosen.smoother.estimate_range_offset = false;
     Solution plain = best;
     for (auto& [key, v] : plain.cal) v = {spec_.ekf.range.scale, spec_.ekf.range.offset_m};
@@ -1220,6 +1239,7 @@ EstimatorReport Smoother::report() const {
   put("restarted", s.restarted ? 1.0 : 0.0);
   put("range_calibration_kept", s.calibration_kept);
   put("range_calibration_cost_gain", s.calibration_cost_gain);
+  put("range_calibration_wald_max", s.calibration_wald_max);
   put("heading_drift_kept", s.drift_kept);
   put("heading_drift_cost_gain", s.drift_cost_gain);
   put("heading_drift_cost_threshold", s.drift_cost_threshold);

@@ -73,6 +73,9 @@ struct SmootherReport {
   /// saved, `calibration_cost_threshold` the k·ln(n) they had to save.
   double calibration_kept = std::numeric_limits<double>::quiet_NaN();
   double calibration_cost_gain = std::numeric_limits<double>::quiet_NaN();
+  /// The largest marginal z² of a calibration state against its prior mean; above ten times the
+  /// threshold the states are kept without the extra solve, and calibration_cost_gain is NaN.
+  double calibration_wald_max = std::numeric_limits<double>::quiet_NaN();
   /// The heading drift by the same rule (smoother.select_heading_drift; k = 1, n = range and
   /// odometry terms): kept (1), dropped (0) or not tested (NaN), its 2·cost gain and threshold.
   double drift_kept = std::numeric_limits<double>::quiet_NaN();

@@ -229,11 +229,14 @@ TEST(Smoother, KeepsTheRangeCalibrationOnlyWhereTheDataAskForIt) {
     EXPECT_NEAR(r.calibration_cost_threshold, 2.0 * std::log(60.0), 1e-9);
     if (biased) {
       EXPECT_EQ(r.calibration_kept, 1.0);
-      EXPECT_GT(r.calibration_cost_gain, 10.0 * r.calibration_cost_threshold);
+      // So plain that the extra solve is skipped: a state's z² alone is ten times the threshold.
+      EXPECT_TRUE(std::isnan(r.calibration_cost_gain));
+      EXPECT_GT(r.calibration_wald_max, 10.0 * r.calibration_cost_threshold);
       EXPECT_FALSE(r.calibration.empty());
     } else {
       EXPECT_EQ(r.calibration_kept, 0.0);
       EXPECT_LT(r.calibration_cost_gain, r.calibration_cost_threshold);
+      EXPECT_LT(r.calibration_wald_max, 10.0 * r.calibration_cost_threshold);
       for (const auto& [key, v] : r.calibration) EXPECT_NE(key.rfind("range_", 0), 0u) << key;
     }
   }
