@@ -242,11 +242,25 @@ TEST(Smoother, KeepsTheRangeCalibrationOnlyWhereTheDataAskForIt) {
   }
 }
 
-/// Resets `sm` at the test circle's start (circle_drive.h) with the robot's radio 100 and no beacons given.
-void resetOnTheTestCircle(Smoother& sm) {
+/// The smoother for the test circle: range σ `sigma_m`, no range scale/offset states, a beacon
+/// entering after 1 m of baseline.
+EstimatorSpec circleSmootherSpec(double sigma_m) {
+  EstimatorSpec spec;
+  spec.name = "smoother";
+  spec.ekf.range_sigma_m = sigma_m;
+  spec.smoother.estimate_range_scale = false;
+  spec.smoother.estimate_range_offset = false;
+  spec.slam.slam.init_min_baseline_m = 1.0;
+  return spec;
+}
+
+/// Resets `sm` at the test circle's start (circle_drive.h) with the robot's radio 100 and `known`
+/// beacons given (none: unknown beacons).
+void resetOnTheTestCircle(Smoother& sm, const std::vector<KnownBeacon>& known = {}) {
   EstimatorInit init;
   init.initial_pose = Pose2(4.0, 0.0, M_PI / 2);
   init.robot_radio = RadioId(100);
+  init.known_beacons = known;
   sm.reset(init);
 }
 
@@ -256,12 +270,7 @@ TEST(Smoother, KeepsTheHeadingDriftOnlyWhereTheDataAskForIt) {
   const std::vector<KnownBeacon> beacons{{BeaconId(1), {0.0, 0.0}}, {BeaconId(2), {7.0, 3.0}}, {BeaconId(3), {-6.0, 5.0}}};
   for (const double drift : {0.01, 0.0}) {
     SCOPED_TRACE(drift);
-    EstimatorSpec spec;
-    spec.name = "smoother";
-    spec.ekf.range_sigma_m = 0.05;
-    spec.smoother.estimate_range_scale = false;
-    spec.smoother.estimate_range_offset = false;
-    spec.slam.slam.init_min_baseline_m = 1.0;
+    const EstimatorSpec spec = circleSmootherSpec(0.05);
     Smoother sm(spec);
     resetOnTheTestCircle(sm);
     Rng rng(11);
@@ -306,18 +315,10 @@ TEST(Smoother, DataSnoopingInflatesTheOdometrysGlitches) {
   const std::vector<KnownBeacon> beacons{{BeaconId(1), {0.0, 0.0}}, {BeaconId(2), {7.0, 3.0}}, {BeaconId(3), {-6.0, 5.0}}};
   const std::vector<int> glitches{90, 200, 310, 420, 530};
   auto runWith = [&](bool glitchy, bool snooping) {
-    EstimatorSpec spec;
-    spec.name = "smoother";
-    spec.ekf.range_sigma_m = 0.1;
-    spec.smoother.estimate_range_scale = false;
-    spec.smoother.estimate_range_offset = false;
+    EstimatorSpec spec = circleSmootherSpec(0.1);
     spec.smoother.odometry_snooping = snooping;
     Smoother sm(spec);
-    EstimatorInit init;
-    init.initial_pose = Pose2(4.0, 0.0, M_PI / 2);
-    init.robot_radio = RadioId(100);
-    init.known_beacons = beacons;
-    sm.reset(init);
+    resetOnTheTestCircle(sm, beacons);
     Rng rng(17);
     std::normal_distribution<double> unit(0.0, 1.0);
     std::vector<Pose2> truth;
@@ -536,11 +537,7 @@ TEST(Smoother, OdometryVarianceFactorsAreFittedAgainstGivenBeacons) {
     spec.ekf.range_sigma_m = 0.02;
     spec.ekf.motion = {0.1, 0.0, 0.1, 0.05};
     Smoother sm(spec);
-    EstimatorInit init;
-    init.initial_pose = Pose2(4.0, 0.0, M_PI / 2);
-    init.robot_radio = RadioId(100);
-    init.known_beacons = beacons;
-    sm.reset(init);
+    resetOnTheTestCircle(sm, beacons);
     Rng rng(21);
     std::normal_distribution<double> unit(0.0, 1.0);
     test::driveCircleFrames(1500, {}, [&](Frame& f, const Pose2& t, int k) {
@@ -574,11 +571,7 @@ TEST(Smoother, KeyframesGiveOnePosePerFrameAndTheSameSolutionNearly) {
     spec.smoother.keyframe_distance_m = keyframe_m;
     spec.smoother.estimate_range_noise = false;
     Smoother sm(spec);
-    EstimatorInit init;
-    init.initial_pose = Pose2(4.0, 0.0, M_PI / 2);
-    init.robot_radio = RadioId(100);
-    init.known_beacons = beacons;
-    sm.reset(init);
+    resetOnTheTestCircle(sm, beacons);
     Rng rng(5);
     std::normal_distribution<double> unit(0.0, 1.0);
     test::driveCircleFrames(200, {}, [&](Frame& f, const Pose2& truth, int k) {
@@ -613,14 +606,9 @@ TEST(Smoother, KeyframesGiveOnePosePerFrameAndTheSameSolutionNearly) {
 std::pair<double, double> smoothKnockedCircle(const std::vector<int>& knocks, double lateral_slip_per_m) {
   const double sigma = 0.05;
   const std::vector<KnownBeacon> beacons{{BeaconId(1), {0.0, 0.0}}, {BeaconId(2), {7.0, 3.0}}, {BeaconId(3), {-6.0, 5.0}}};
-  EstimatorSpec spec;
-  spec.name = "smoother";
-  spec.ekf.range_sigma_m = sigma;
-  spec.smoother.estimate_range_scale = false;
-  spec.smoother.estimate_range_offset = false;
+  EstimatorSpec spec = circleSmootherSpec(sigma);
   spec.smoother.estimate_heading_drift = false;
   spec.smoother.lateral_slip_per_m = lateral_slip_per_m;
-  spec.slam.slam.init_min_baseline_m = 1.0;
   Smoother sm(spec);
   resetOnTheTestCircle(sm);
   Rng rng(5);
