@@ -287,11 +287,15 @@ struct SmootherOptions {
   bool estimate_heading_drift = true;  ///< one constant odometry heading-rate drift [rad/s], prior N(0, σ²)
   /// Keep the drift only where the data ask for it: solved again with it held at 0, and that kept
   /// when its 2·cost is higher by less than ln(n) (BIC, n the range and odometry terms).
-  bool select_heading_drift = true;
+  bool select_heading_drift = true;  ///< ... and the distance scale by the same rule
   double heading_drift_sigma_radps = 0.01;  ///< [rad/s] > 0
-  /// Odometry distance scale k (distance k·d for a reported d), prior N(1, σ²). Off by default: with
-  /// unknown beacons a common scale of ranges and distances is observable only through the priors.
-  bool estimate_distance_scale = false;
+  /// Odometry distance scale k (distance k·d for a reported d), prior N(1, σ²). "auto": in the batch
+  /// smoother with given beacons (and then kept only where the data ask for it, select_heading_drift's
+  /// rule); off with unknown beacons, where a common scale of ranges and distances is observable only
+  /// through the priors, and in smoother-fixed-lag, which has no such selection.
+  AutoSwitch estimate_distance_scale = AutoSwitch::kAuto;
+  /// Whether the batch smoother estimates the distance scale (estimate_distance_scale resolved).
+  bool distanceScale(bool beacons_known) const { return isOn(resolveSwitch(estimate_distance_scale, beacons_known)); }
   double distance_scale_sigma = 0.05;  ///< > 0
   bool beacon_to_beacon = true;        ///< use beacon-to-beacon ranges (σ slam.b2b_sigma_m)
   RobustLoss robust_loss = RobustLoss::kMixture;  ///< of the range terms (robust_loss.h)

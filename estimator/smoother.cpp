@@ -420,7 +420,7 @@ void solve(Solution& s, const Layout& L, const EstimatorInit& init, const Estima
   problem.AddParameterBlock(&s.drift, 1);
   problem.AddParameterBlock(&s.k, 1);
   if (!o.estimate_heading_drift) problem.SetParameterBlockConstant(&s.drift);
-  if (!o.estimate_distance_scale) problem.SetParameterBlockConstant(&s.k);
+  if (!o.distanceScale(beacons_known)) problem.SetParameterBlockConstant(&s.k);
   problem.AddParameterBlock(s.fixed_cal.data(), 2);
   problem.SetParameterBlockConstant(s.fixed_cal.data());
   double expected = 0.0;  // E[Σ ρ] at the truth
@@ -446,7 +446,7 @@ void solve(Solution& s, const Layout& L, const EstimatorInit& init, const Estima
     expected += 1;
     ++estimated;
   }
-  if (o.estimate_distance_scale) {
+  if (o.distanceScale(beacons_known)) {
     auto* prior = new DiagonalPrior<1>{{1.0}, {1.0 / o.distance_scale_sigma}};
     problem.AddResidualBlock(new ceres::AutoDiffCostFunction<DiagonalPrior<1>, 1, 1>(prior), nullptr, &s.k);
     expected += 1;
@@ -736,7 +736,7 @@ std::vector<Pose2> deadReckoning(const FrameLog& frames, const EstimatorInit& in
 namespace smoother_detail {
 void checkObservable(const EstimatorSpec& spec, const std::string& label) {
   const SmootherOptions& o = spec.smoother;
-  if (!spec.beacons_known && o.estimate_distance_scale && o.estimate_range_scale)
+  if (!spec.beacons_known && o.distanceScale(false) && o.estimate_range_scale)
     throw std::invalid_argument(label + ": smoother.estimate_distance_scale and smoother.estimate_range_scale cannot both be "
                                 "true with unknown beacons: only their ratio is observable (a map scaled with both explains "
                                 "the same data); set one of them false, or give the beacons (--beacons-known)");
@@ -1126,6 +1126,27 @@ std::optional<std::vector<RevisedPose>> Smoother::finish() {
       report_.drift_kept = 1.0;
     }
   }
+  // The distance scale (given beacons: "auto") by the same rule: the default scenario with a 3 %
+  // odometry scale error, known beacons, 0.024 m path with the distance variance stretched to absorb
+  // it (factor 25), 0.014 m with the state (0.9705 for 1/1.03); a drive with none drops it.
+  if (o.select_heading_drift && chosen.smoother.distanceScale(beacons_known) && !isOn(o.estimate_distance_scale)) {
+    EstimatorSpec without = chosen;
+    without.smoother.estimate_distance_scale = AutoSwitch::kOff;
+    Solution plain = best;
+    plain.k = 1.0;
+    solve(plain, L, init_, without, noise, beacons_known, false);
+    ++report_.solves;
+    const double n = static_cast<double>(std::max<std::size_t>(2, best.range_residuals_m.size() + L.odometry.size()));
+    report_.distance_scale_cost_gain = plain.cost - best.cost;
+    report_.distance_scale_cost_threshold = std::log(n);
+    if (report_.distance_scale_cost_gain < report_.distance_scale_cost_threshold) {
+      best = std::move(plain);
+      chosen = without;
+      report_.distance_scale_kept = 0.0;
+    } else {
+      report_.distance_scale_kept = 1.0;
+    }
+  }
   const SmootherOptions& oc = chosen.smoother;
   report_.solve_ms = nowMs() - t0;
   if (o.covariance) {
@@ -1179,7 +1200,7 @@ std::optional<std::vector<RevisedPose>> Smoother::finish() {
     report_.calibration.emplace_back("heading_drift_radps", best.drift);
     report_.calibration_sigma.emplace_back("heading_drift_radps", best.drift_sigma);
   }
-  if (o.estimate_distance_scale) {
+  if (oc.distanceScale(beacons_known)) {
     report_.calibration.emplace_back("distance_scale", best.k);
     report_.calibration_sigma.emplace_back("distance_scale", best.k_sigma);
   }
@@ -1243,6 +1264,9 @@ EstimatorReport Smoother::report() const {
   put("heading_drift_kept", s.drift_kept);
   put("heading_drift_cost_gain", s.drift_cost_gain);
   put("heading_drift_cost_threshold", s.drift_cost_threshold);
+  put("distance_scale_kept", s.distance_scale_kept);
+  put("distance_scale_cost_gain", s.distance_scale_cost_gain);
+  put("distance_scale_cost_threshold", s.distance_scale_cost_threshold);
   put("range_calibration_cost_threshold", s.calibration_cost_threshold);
   put("beacons_replaced", s.beacons_replaced);
   put("init_dead_reckoning", s.init_used == "dead-reckoning" ? 1.0 : 0.0);

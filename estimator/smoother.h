@@ -81,6 +81,10 @@ struct SmootherReport {
   double drift_kept = std::numeric_limits<double>::quiet_NaN();
   double drift_cost_gain = std::numeric_limits<double>::quiet_NaN();
   double drift_cost_threshold = std::numeric_limits<double>::quiet_NaN();
+  /// The distance scale ("auto" with given beacons) by the same rule; an explicit true is kept.
+  double distance_scale_kept = std::numeric_limits<double>::quiet_NaN();
+  double distance_scale_cost_gain = std::numeric_limits<double>::quiet_NaN();
+  double distance_scale_cost_threshold = std::numeric_limits<double>::quiet_NaN();
   double calibration_cost_threshold = std::numeric_limits<double>::quiet_NaN();
   int beacons_replaced = 0;      ///< beacons placed again because most of their ranges were outliers
   int beacons_replaced_passes = 0;

@@ -262,12 +262,12 @@ void SmootherFixedLag::reset(const EstimatorInit& init) {
   drift_ = 0.0;
   k_ = 1.0;
   if (!o.estimate_heading_drift) problem.SetParameterBlockConstant(&drift_);
-  if (!o.estimate_distance_scale) problem.SetParameterBlockConstant(&k_);
+  if (!isOn(o.estimate_distance_scale)) problem.SetParameterBlockConstant(&k_);  // auto: off here
   if (o.estimate_heading_drift) {
     auto* prior = new DiagonalPrior<1>{{0.0}, {1.0 / o.heading_drift_sigma_radps}};
     addTerm(problem.AddResidualBlock(new ceres::AutoDiffCostFunction<DiagonalPrior<1>, 1, 1>(prior), nullptr, &drift_));
   }
-  if (o.estimate_distance_scale) {
+  if (isOn(o.estimate_distance_scale)) {
     auto* prior = new DiagonalPrior<1>{{1.0}, {1.0 / o.distance_scale_sigma}};
     addTerm(problem.AddResidualBlock(new ceres::AutoDiffCostFunction<DiagonalPrior<1>, 1, 1>(prior), nullptr, &k_));
   }
@@ -636,7 +636,7 @@ EstimatorReport SmootherFixedLag::report() const {
     if (spec_.smoother.estimate_range_offset) put("range_offset_m" + keyName(key), v[1]);
   }
   if (spec_.smoother.estimate_heading_drift) put("heading_drift_radps", drift_);
-  if (spec_.smoother.estimate_distance_scale) put("distance_scale", k_);
+  if (isOn(spec_.smoother.estimate_distance_scale)) put("distance_scale", k_);
   if (range_noise_.enabled()) range_noise_.report(r);
   // The counts of the terms the window used (the online StepResults are the filter's).
   EstimatorReport::RangeCounts c;

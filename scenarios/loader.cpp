@@ -900,7 +900,8 @@ const Section<SmootherOptions>& smootherSection() {
       F::value("estimate_heading_drift", &O::estimate_heading_drift).doc("", "a constant odometry heading-rate drift"),
       F::value("heading_drift_sigma_radps", &O::heading_drift_sigma_radps, positive()).doc("rad/s", "prior σ of the drift"),
       F::value("select_heading_drift", &O::select_heading_drift).doc("", "drop the drift state when BIC says so"),
-      F::value("estimate_distance_scale", &O::estimate_distance_scale).doc("", "an odometry distance scale (ambiguous without beacons)"),
+      choice<O>("estimate_distance_scale", &O::estimate_distance_scale, autoSwitchNames(), "estimate_distance_scale value")
+          .doc("", "an odometry distance scale; auto: with given beacons (batch)"),
       F::value("distance_scale_sigma", &O::distance_scale_sigma, positive()).doc("", "prior σ of the distance scale (mean 1)"),
       F::value("beacon_to_beacon", &O::beacon_to_beacon).doc("", "use beacon-to-beacon ranges (σ slam.b2b_sigma_m)"),
       choice<O>("robust_loss", &O::robust_loss, robustLossChoices(), "robust loss").doc("", "loss of the range terms"),

@@ -304,6 +304,48 @@ TEST(Smoother, KeepsTheHeadingDriftOnlyWhereTheDataAskForIt) {
   }
 }
 
+TEST(Smoother, EstimatesTheDistanceScaleWithGivenBeaconsWhereTheDataAskForIt) {
+  // The test circle among three surveyed beacons, 60 s; the odometry reports 1.03 × the distance
+  // driven, or the truth. "auto" estimates the distance scale with given beacons and keeps it by the
+  // BIC rule (k = 1, n = 1 200 terms): kept near 1/1.03 (within 4 of its own σ), or dropped.
+  const std::vector<KnownBeacon> beacons{{BeaconId(1), {0.0, 0.0}}, {BeaconId(2), {7.0, 3.0}}, {BeaconId(3), {-6.0, 5.0}}};
+  for (const double scale : {1.03, 1.0}) {
+    SCOPED_TRACE(scale);
+    const EstimatorSpec spec = circleSmootherSpec(0.05);
+    Smoother sm(spec);
+    resetOnTheTestCircle(sm, beacons);
+    Rng rng(13);
+    std::normal_distribution<double> unit(0.0, 1.0);
+    test::CircleDrive how;
+    how.odometry_scale = scale;
+    test::driveCircleFrames(600, how, [&](Frame& f, const Pose2& t, int k) {
+      const Vec2 sd = ArcMotion::incrementSigma(spec.ekf.motion, f.odometry, spec.ekf.motion_floor_m, spec.ekf.motion_floor_rad);
+      f.odometry.distance_m += sd(0) * unit(rng);
+      f.odometry.dtheta_rad += sd(1) * unit(rng);
+      const KnownBeacon& b = test::beaconOfFrame(beacons, k);
+      f.ranges.push_back(test::uwb(f.time_s, b, (b.position - t.translation()).norm() + 0.05 * unit(rng)));
+      sm.process(f);
+    });
+    sm.finish();
+    const SmootherReport& r = sm.solveReport();
+    auto find = [&](const std::vector<std::pair<std::string, double>>& list) {
+      const auto it = std::find_if(list.begin(), list.end(), [](const auto& c) { return c.first == "distance_scale"; });
+      return it == list.end() ? std::nan("") : it->second;
+    };
+    if (scale != 1.0) {
+      EXPECT_EQ(r.distance_scale_kept, 1.0);
+      EXPECT_GT(r.distance_scale_cost_gain, r.distance_scale_cost_threshold);
+      const double k = find(r.calibration), sigma = find(r.calibration_sigma);
+      ASSERT_TRUE(std::isfinite(sigma));
+      EXPECT_NEAR(k, 1.0 / scale, 4.0 * sigma);
+    } else {
+      EXPECT_EQ(r.distance_scale_kept, 0.0);
+      EXPECT_LT(r.distance_scale_cost_gain, r.distance_scale_cost_threshold);
+      EXPECT_TRUE(std::isnan(find(r.calibration))) << "a dropped scale is not reported";
+    }
+  }
+}
+
 TEST(Smoother, DataSnoopingInflatesTheOdometrysGlitches) {
   // The test circle among three surveyed beacons, 60 s; at five frames the odometry reports three
   // times the distance driven (a wheel spin: 0.2 m, some 30 σ of the α-model's step). The w-test
@@ -317,6 +359,9 @@ TEST(Smoother, DataSnoopingInflatesTheOdometrysGlitches) {
   auto runWith = [&](bool glitchy, bool snooping) {
     EstimatorSpec spec = circleSmootherSpec(0.1);
     spec.smoother.odometry_snooping = snooping;
+    // The snooping alone: a distance scale state (on by default with given beacons) takes up a share
+    // of five same-signed glitches on a 60 m drive as a 1.7 % scale (flagged 3, path 0.062 m).
+    spec.smoother.estimate_distance_scale = AutoSwitch::kOff;
     Smoother sm(spec);
     resetOnTheTestCircle(sm, beacons);
     Rng rng(17);
@@ -364,7 +409,7 @@ TEST(Smoother, RefusesBothScalesWithUnknownBeacons) {
     EstimatorSpec spec;
     spec.name = name;
     spec.beacons_known = false;
-    spec.smoother.estimate_distance_scale = true;
+    spec.smoother.estimate_distance_scale = AutoSwitch::kOn;
     spec.smoother.estimate_range_scale = true;
     try {
       makeEstimator(spec);
