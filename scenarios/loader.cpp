@@ -899,7 +899,7 @@ const Section<SmootherOptions>& smootherSection() {
       F::value("select_range_calibration", &O::select_range_calibration).doc("", "drop the scale/offset states when BIC says so"),
       F::value("estimate_heading_drift", &O::estimate_heading_drift).doc("", "a constant odometry heading-rate drift"),
       F::value("heading_drift_sigma_radps", &O::heading_drift_sigma_radps, positive()).doc("rad/s", "prior σ of the drift"),
-      F::value("select_heading_drift", &O::select_heading_drift).doc("", "drop the drift state when BIC says so"),
+      F::value("select_heading_drift", &O::select_heading_drift).doc("", "drop the drift (and an auto distance scale) when BIC says so"),
       choice<O>("estimate_distance_scale", &O::estimate_distance_scale, autoSwitchNames(), "estimate_distance_scale value")
           .doc("", "an odometry distance scale; auto: with given beacons (batch)"),
       F::value("distance_scale_sigma", &O::distance_scale_sigma, positive()).doc("", "prior σ of the distance scale (mean 1)"),
