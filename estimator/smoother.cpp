@@ -6,7 +6,6 @@
 #include <cmath>
 #include <limits>
 #include <map>
-#include <cstdio>
 #include <cstdlib>
 #include <set>
 
@@ -1104,48 +1103,36 @@ std::optional<std::vector<RevisedPose>> Smoother::finish() {
       report_.calibration_kept = 1.0;
     }
   }
-  // The heading drift by the same rule (k = 1, n = every range and odometry term): with unknown
-  // beacons a drift that the data do not ask for still turns the map a little about the start
-  // (Plaza1: 4e-5 ± 1e-4 rad/s, kept: 0.646 m path; dropped: 0.534 m), while a real one is plain
-  // (the simulated 5 mrad/s drift: a gain of thousands).
-  if (o.select_heading_drift && chosen.smoother.estimate_heading_drift) {
+  // The heading drift and the distance scale by the same rule, one state each: dropped (held at its
+  // neutral value) and solved again, the simpler solution kept when its 2·cost is higher by less
+  // than ln(n) (k = 1, n = every range and odometry term). With unknown beacons a drift that the
+  // data do not ask for still turns the map a little about the start (Plaza1: 4e-5 ± 1e-4 rad/s,
+  // kept: 0.646 m path; dropped: 0.534 m, before the snooping), while a real one is plain (the
+  // simulated 5 mrad/s drift: a gain of thousands).
+  auto selectState = [&](auto drop, double& gain, double& threshold, double& kept) {
     EstimatorSpec without = chosen;
-    without.smoother.estimate_heading_drift = false;
     Solution plain = best;
-    plain.drift = 0.0;
+    drop(without.smoother, plain);
     solve(plain, L, init_, without, noise, beacons_known, false);
     ++report_.solves;
-    const double n = static_cast<double>(std::max<std::size_t>(2, best.range_residuals_m.size() + L.odometry.size()));
-    report_.drift_cost_gain = plain.cost - best.cost;
-    report_.drift_cost_threshold = std::log(n);
-    if (report_.drift_cost_gain < report_.drift_cost_threshold) {
+    gain = plain.cost - best.cost;
+    threshold = std::log(static_cast<double>(std::max<std::size_t>(2, best.range_residuals_m.size() + L.odometry.size())));
+    kept = gain < threshold ? 0.0 : 1.0;
+    if (kept == 0.0) {
       best = std::move(plain);
       chosen = without;
-      report_.drift_kept = 0.0;
-    } else {
-      report_.drift_kept = 1.0;
     }
+  };
+  if (o.select_heading_drift && chosen.smoother.estimate_heading_drift) {
+    selectState([](SmootherOptions& w, Solution& p) { w.estimate_heading_drift = false, p.drift = 0.0; }, report_.drift_cost_gain,
+                report_.drift_cost_threshold, report_.drift_kept);
   }
   // The distance scale (given beacons: "auto") by the same rule: the default scenario with a 3 %
   // odometry scale error, known beacons, 0.024 m path with the distance variance stretched to absorb
   // it (factor 25), 0.014 m with the state (0.9705 for 1/1.03); a drive with none drops it.
   if (o.select_heading_drift && chosen.smoother.distanceScale(beacons_known) && !isOn(o.estimate_distance_scale)) {
-    EstimatorSpec without = chosen;
-    without.smoother.estimate_distance_scale = AutoSwitch::kOff;
-    Solution plain = best;
-    plain.k = 1.0;
-    solve(plain, L, init_, without, noise, beacons_known, false);
-    ++report_.solves;
-    const double n = static_cast<double>(std::max<std::size_t>(2, best.range_residuals_m.size() + L.odometry.size()));
-    report_.distance_scale_cost_gain = plain.cost - best.cost;
-    report_.distance_scale_cost_threshold = std::log(n);
-    if (report_.distance_scale_cost_gain < report_.distance_scale_cost_threshold) {
-      best = std::move(plain);
-      chosen = without;
-      report_.distance_scale_kept = 0.0;
-    } else {
-      report_.distance_scale_kept = 1.0;
-    }
+    selectState([](SmootherOptions& w, Solution& p) { w.estimate_distance_scale = AutoSwitch::kOff, p.k = 1.0; },
+                report_.distance_scale_cost_gain, report_.distance_scale_cost_threshold, report_.distance_scale_kept);
   }
   const SmootherOptions& oc = chosen.smoother;
   report_.solve_ms = nowMs() - t0;

@@ -264,6 +264,23 @@ void resetOnTheTestCircle(Smoother& sm, const std::vector<KnownBeacon>& known = 
   sm.reset(init);
 }
 
+/// 600 frames (60 s) of the test circle as `how` says, the α-model's noise on the odometry, one
+/// range (σ `sigma_m`) per frame to `beacons` in turn, through `sm`, then finish().
+void driveNoisyCircle(Smoother& sm, const EstimatorSpec& spec, const test::CircleDrive& how, std::uint64_t seed, double sigma_m,
+                      const std::vector<KnownBeacon>& beacons) {
+  Rng rng(seed);
+  std::normal_distribution<double> unit(0.0, 1.0);
+  test::driveCircleFrames(600, how, [&](Frame& f, const Pose2& t, int k) {
+    const Vec2 s = ArcMotion::incrementSigma(spec.ekf.motion, f.odometry, spec.ekf.motion_floor_m, spec.ekf.motion_floor_rad);
+    f.odometry.distance_m += s(0) * unit(rng);
+    f.odometry.dtheta_rad += s(1) * unit(rng);
+    const KnownBeacon& b = test::beaconOfFrame(beacons, k);
+    f.ranges.push_back(test::uwb(f.time_s, b, (b.position - t.translation()).norm() + sigma_m * unit(rng)));
+    sm.process(f);
+  });
+  sm.finish();
+}
+
 TEST(Smoother, KeepsTheHeadingDriftOnlyWhereTheDataAskForIt) {
   // The test circle among three unknown beacons, 60 s; the odometry reports 10 mrad/s more turn than
   // the robot made, or none. The drift is kept when its 2·cost gain exceeds ln(n) (BIC, one state).
@@ -273,19 +290,9 @@ TEST(Smoother, KeepsTheHeadingDriftOnlyWhereTheDataAskForIt) {
     const EstimatorSpec spec = circleSmootherSpec(0.05);
     Smoother sm(spec);
     resetOnTheTestCircle(sm);
-    Rng rng(11);
-    std::normal_distribution<double> unit(0.0, 1.0);
     test::CircleDrive how;
     how.drift_radps = drift;
-    test::driveCircleFrames(600, how, [&](Frame& f, const Pose2& t, int k) {
-      const Vec2 s = ArcMotion::incrementSigma(spec.ekf.motion, f.odometry, spec.ekf.motion_floor_m, spec.ekf.motion_floor_rad);
-      f.odometry.distance_m += s(0) * unit(rng);
-      f.odometry.dtheta_rad += s(1) * unit(rng);
-      const KnownBeacon& b = test::beaconOfFrame(beacons, k);
-      f.ranges.push_back(test::uwb(f.time_s, b, (b.position - t.translation()).norm() + 0.05 * unit(rng)));
-      sm.process(f);
-    });
-    sm.finish();
+    driveNoisyCircle(sm, spec, how, 11, 0.05, beacons);
     const SmootherReport& r = sm.solveReport();
     ASSERT_TRUE(std::isfinite(r.drift_cost_gain));
     EXPECT_NEAR(r.drift_cost_threshold, std::log(600.0 + 600.0), 1e-9);  // 600 ranges, 600 odometry terms
@@ -314,19 +321,9 @@ TEST(Smoother, EstimatesTheDistanceScaleWithGivenBeaconsWhereTheDataAskForIt) {
     const EstimatorSpec spec = circleSmootherSpec(0.05);
     Smoother sm(spec);
     resetOnTheTestCircle(sm, beacons);
-    Rng rng(13);
-    std::normal_distribution<double> unit(0.0, 1.0);
     test::CircleDrive how;
     how.odometry_scale = scale;
-    test::driveCircleFrames(600, how, [&](Frame& f, const Pose2& t, int k) {
-      const Vec2 sd = ArcMotion::incrementSigma(spec.ekf.motion, f.odometry, spec.ekf.motion_floor_m, spec.ekf.motion_floor_rad);
-      f.odometry.distance_m += sd(0) * unit(rng);
-      f.odometry.dtheta_rad += sd(1) * unit(rng);
-      const KnownBeacon& b = test::beaconOfFrame(beacons, k);
-      f.ranges.push_back(test::uwb(f.time_s, b, (b.position - t.translation()).norm() + 0.05 * unit(rng)));
-      sm.process(f);
-    });
-    sm.finish();
+    driveNoisyCircle(sm, spec, how, 13, 0.05, beacons);
     const SmootherReport& r = sm.solveReport();
     auto find = [&](const std::vector<std::pair<std::string, double>>& list) {
       const auto it = std::find_if(list.begin(), list.end(), [](const auto& c) { return c.first == "distance_scale"; });
