@@ -1068,7 +1068,7 @@ std::optional<std::vector<RevisedPose>> Smoother::finish() {
   EstimatorSpec chosen = spec_;
   // A state whose own marginal z² = ((value − prior mean)/σ)² is ten times the BIC threshold is kept
   // without the extra solve: the likelihood-ratio statistic of the whole set is about its joint
-  // Wald statistic, which no single state's z² exceeds (Plaza1: scale z² ≈ 4 000 against 16; the
+  // Wald statistic, which no single state's z² exceeds (Plaza1: scale z² ≈ 3 900 against 16; the
   // solve it saves took 40 iterations, a quarter of the batch).
   double wald_max = 0.0;
   for (const auto& [key, v] : best.cal) {
@@ -1082,25 +1082,22 @@ std::optional<std::vector<RevisedPose>> Smoother::finish() {
   const double cal_threshold =
       n_cal_states * std::log(static_cast<double>(std::max<std::size_t>(2, best.range_residuals_m.size())));
   report_.calibration_wald_max = wald_max;
-  if (o.select_range_calibration && n_cal_states > 0 && wald_max > 10.0 * cal_threshold) {
+  if (o.select_range_calibration && n_cal_states > 0) {
     report_.calibration_cost_threshold = cal_threshold;
     report_.calibration_kept = 1.0;
-  } else if (o.select_range_calibration && (o.estimate_range_scale || o.estimate_range_offset) && !best.cal.empty()) {
-    chosen.smoother.estimate_range_scale = chosen.smoother.estimate_range_offset = false;
-    Solution plain = best;
-    for (auto& [key, v] : plain.cal) v = {spec_.ekf.range.scale, spec_.ekf.range.offset_m};
-    solve(plain, L, init_, chosen, noise, beacons_known, false);
-    ++report_.solves;
-    const int k = static_cast<int>(best.cal.size()) * ((o.estimate_range_scale ? 1 : 0) + (o.estimate_range_offset ? 1 : 0));
-    const double n = static_cast<double>(std::max<std::size_t>(2, best.range_residuals_m.size()));
-    report_.calibration_cost_gain = plain.cost - best.cost;
-    report_.calibration_cost_threshold = k * std::log(n);
-    if (report_.calibration_cost_gain < report_.calibration_cost_threshold) {
-      best = std::move(plain);
-      report_.calibration_kept = 0.0;
-    } else {
-      chosen = spec_;
-      report_.calibration_kept = 1.0;
+    if (!(wald_max > 10.0 * cal_threshold)) {
+      EstimatorSpec plain_spec = spec_;
+      plain_spec.smoother.estimate_range_scale = plain_spec.smoother.estimate_range_offset = false;
+      Solution plain = best;
+      for (auto& [key, v] : plain.cal) v = {spec_.ekf.range.scale, spec_.ekf.range.offset_m};
+      solve(plain, L, init_, plain_spec, noise, beacons_known, false);
+      ++report_.solves;
+      report_.calibration_cost_gain = plain.cost - best.cost;
+      if (report_.calibration_cost_gain < cal_threshold) {
+        best = std::move(plain);
+        chosen = plain_spec;
+        report_.calibration_kept = 0.0;
+      }
     }
   }
   // The heading drift and the distance scale by the same rule, one state each: dropped (held at its

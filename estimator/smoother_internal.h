@@ -76,7 +76,7 @@ class SegmentNoise {
     // Sideways slip (a skid-steered or bumped robot moves across its heading without turning):
     // without it a sideways jump can only be explained by a turn, which then rotates everything
     // after it (Plaza1, unknown beacons: the map rotated 0.06 rad about the start by the first
-    // manoeuvre's 0.12 m sideways step).
+    // manoeuvre's 0.11 m sideways step).
     const double slip = lateral_per_m_ * frame_u.distance_m;  // the frame's σ; a piece carries its share
     parts_[kSlip] += slip * slip * fraction * n * n.transpose();
   }

@@ -105,8 +105,6 @@ int calibrateCommand(const std::vector<std::string>& argv) {
       init.known_beacons = source.info().surveyed;
     }
     spec.label = "smoother";
-    // The profile reports the drift with its σ and decides by 3σ itself: the state stays in.
-    spec.smoother.select_heading_drift = false;
     Smoother smoother(spec);
     smoother.reset(init);
     long frames = 0;
@@ -134,7 +132,12 @@ int calibrateCommand(const std::vector<std::string>& argv) {
                  "# the start pose only). `rolab replay DATASET` reads it as DATASET/rolab.yaml.\n",
                  dataset_dir.c_str(), frames, r.range_terms, spec.beacons_known ? "surveyed" : "unknown");
     text += "range:\n";
-    if (per_key) {
+    if ((o.estimate_range_scale || o.estimate_range_offset) && r.calibration_kept == 0.0) {
+      // Dropped by the smoother's BIC test: no range.scale/offset state exists to report, and the
+      // start values (range.scale, range.offset) are the calibration the data support.
+      text += "  # scale, offset: none needed, the smoother dropped its range calibration states (BIC: 2 x cost gain " +
+              g6(r.calibration_cost_gain) + " below " + g6(r.calibration_cost_threshold) + ")\n";
+    } else if (per_key) {
       text += "  # range_calibration_per is not global: the per-key pairs are in the comments below; the global\n"
               "  # scale/offset keys keep their start values\n";
       for (const auto& [k, v] : r.calibration) text += "  # " + k + " = " + g6(v) + sigmaNote(detail(r, k, true)) + "\n";
@@ -167,14 +170,22 @@ int calibrateCommand(const std::vector<std::string>& argv) {
       }
       text += "  alpha_tt: " + g6(m.alpha_tt * kt) + t_note;
       text += "  alpha_td: " + g6(m.alpha_td * kt) + t_note;
-      if (o.lateral_slip_per_m > 0.0)
+      if (o.lateral_slip_per_m > 0.0 && r.odometry_lambda_slip > 0.0)
         text += "# sideways slip: " + g6(o.lateral_slip_per_m * std::sqrt(r.odometry_lambda_slip)) +
                 " m per metre driven (smoother.lateral_slip_per_m x sqrt(" + g6(r.odometry_lambda_slip) + "), redundancy " +
                 g6(r.odometry_redundancy_slip) + "); the filters' alpha-model has no slip term\n";
+      else if (o.lateral_slip_per_m > 0.0)
+        text += "# sideways slip: none (the data did not ask for more than the nominal; the smoother dropped it)\n";
     } else {
       text += "# motion.alpha_*: not fitted (smoother.estimate_odometry_noise is false)\n";
     }
-    if (o.estimate_heading_drift) {
+    if (const double k = detail(r, "distance_scale"); std::isfinite(k))
+      text += "# odometry distance scale: " + g6(k) + sigmaNote(detail(r, "distance_scale", true)) +
+              " (the smoother's state, kept by its BIC test); the filters have no such key: scale the odometry\n";
+    if (o.estimate_heading_drift && r.drift_kept == 0.0) {
+      text += "slam:\n  estimate_heading_drift: false  # the smoother dropped its heading-rate drift (BIC: 2 x cost gain " +
+              g6(r.drift_cost_gain) + " below ln(n) = " + g6(r.drift_cost_threshold) + ")\n";
+    } else if (o.estimate_heading_drift) {
       const double b = detail(r, "heading_drift_radps"), s = detail(r, "heading_drift_radps", true);
       const bool significant = std::isfinite(s) && std::abs(b) > 3.0 * s;
       text += "slam:\n  estimate_heading_drift: " + std::string(significant ? "true" : "false") +

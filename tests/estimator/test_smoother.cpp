@@ -302,7 +302,11 @@ TEST(Smoother, KeepsTheHeadingDriftOnlyWhereTheDataAskForIt) {
       EXPECT_EQ(r.drift_kept, 1.0);
       EXPECT_GT(r.drift_cost_gain, 10.0 * r.drift_cost_threshold);
       ASSERT_NE(named, r.calibration.end());
-      EXPECT_NEAR(named->second, drift, 0.2 * drift);
+      const auto sigma = std::find_if(r.calibration_sigma.begin(), r.calibration_sigma.end(),
+                                      [](const auto& c) { return c.first == "heading_drift_radps"; });
+      ASSERT_NE(sigma, r.calibration_sigma.end());
+      ASSERT_TRUE(std::isfinite(sigma->second));
+      EXPECT_NEAR(named->second, drift, 4.0 * sigma->second);  // within 4 of its own σ
     } else {
       EXPECT_EQ(r.drift_kept, 0.0);
       EXPECT_LT(r.drift_cost_gain, r.drift_cost_threshold);

@@ -72,6 +72,26 @@ TEST(Calibrate, RecoversRangeScaleOffsetAndDriftWithinThreeOfItsSigma) {
   EXPECT_NE(rolab::test::readBytes(replay / "replay.json").find("rolab.yaml"), std::string::npos);
 }
 
+TEST(Calibrate, ADatasetWithNoRangeBiasGetsAProfileWithoutOne) {
+  // Unbiased ranges and no drift: the smoother's BIC tests drop the range calibration and the
+  // drift, and the profile says so instead of writing states that do not exist (it once failed its
+  // own validation with "range.scale: expected a number, got nothing"). It is a valid profile.
+  ScratchDir tmp;
+  const fs::path run = tmp.path() / "run";
+  const Result r = rolab("run " + kScenario + " --quiet --no-video --no-plots --out " + run.string());
+  ASSERT_EQ(r.status, 0) << r.err;
+  const fs::path dataset = run / "dataset";
+  const Result c = rolab("calibrate " + dataset.string() + " --out " + (dataset / "rolab.yaml").string());
+  ASSERT_EQ(c.status, 0) << c.err;
+  const std::string profile = rolab::test::readBytes(dataset / "rolab.yaml");
+  EXPECT_NE(profile.find("the smoother dropped its range calibration states"), std::string::npos) << profile;
+  EXPECT_TRUE(std::isnan(valueAndSigma(profile, "scale").first)) << profile;
+  EXPECT_NE(profile.find("estimate_heading_drift: false  # the smoother dropped"), std::string::npos) << profile;
+  const Result p = rolab("replay " + dataset.string() + " --estimator ekf-loc --beacons-known --quiet --no-plots --out " +
+                         (tmp.path() / "replay").string());
+  EXPECT_EQ(p.status, 0) << p.err;
+}
+
 TEST(Calibrate, BadInputIsRefusedAndNothingIsWritten) {
   ScratchDir tmp;
   const Result missing = rolab("calibrate " + (tmp.path() / "nothing").string() + " --out " + (tmp.path() / "p.yaml").string());
