@@ -575,6 +575,16 @@ void solve(Solution& s, const Layout& L, const EstimatorInit& init, const Estima
   sopt.function_tolerance = 1e-10;
   sopt.gradient_tolerance = 1e-12;
   sopt.parameter_tolerance = 1e-10;
+  // Start Levenberg–Marquardt nearly at Gauss–Newton. The damping is diag(JᵀJ)/radius, and the
+  // diagonal of a pose is large (its odometry terms are tight) while the problem's softest
+  // direction, the whole path and map turning about the start (held only by the first odometry
+  // steps), is a collective motion of every pose with a tiny curvature: at Ceres' default radius
+  // (1e4) a step along it is cut to a fraction, every step succeeds, and the radius has to grow ×3
+  // per iteration for a dozen iterations before the step is allowed (Plaza1: 14–16 iterations for
+  // each re-solve from a converged start, moving 2·cost by < 1). A rejected step still shrinks the
+  // radius, so a poor first guess costs a few failed steps, not divergence. Plaza1: 142 → 63
+  // iterations in all, the same solution (path and beacons to the millimetre).
+  sopt.initial_trust_region_radius = kInitialTrustRegionRadius;
   sopt.logging_type = ceres::SILENT;
   if (minimize) {
     ceres::Solver::Summary summary;

@@ -23,6 +23,10 @@
 
 namespace rolab::smoother_detail {
 
+/// Levenberg–Marquardt's first trust-region radius in both smoothers' solves (Ceres' default is
+/// 1e4): large, so the first steps are nearly Gauss–Newton's (why: smoother.cpp, solve()).
+inline constexpr double kInitialTrustRegionRadius = 1e10;
+
 /// Throws std::invalid_argument (naming `label`) for options whose problem has no unique answer:
 /// the odometry distance scale and the range scale both estimated against unknown beacons. A map
 /// scaled by λ with both scales multiplied by λ explains the same data (only their ratio is
