@@ -172,6 +172,16 @@ struct SensorBiasOptions {
   double heading_drift_walk_radps = 1e-4;         ///< [rad/s/√s] random walk of b
   double still_max_speed_mps = 0.005;             ///< [m/s]
   double still_max_turn_radps = 0.05;             ///< [rad/s]
+  /// Self-calibration of the filters that map beacons (estimator/self_calibration.h): after the
+  /// first self_calibration_window_s of frames (or at the end of a shorter run), a batch smoother
+  /// over them tests a range scale/offset and a heading drift (its BIC selections); when it keeps
+  /// either, the filter starts again from the first frame with the ranges corrected and the
+  /// odometry's turn rate corrected by the drift, and goes on from there. "auto": on in ekf-slam,
+  /// ekf-slam-b2b, ekf-improved-map, ekf-mds and rbpf unless the user decided the calibration (any
+  /// of the three states above not "auto", or range.scale / range.offset stated: the loader
+  /// resolves that); never in ekf-loc (its states are on) or the smoothers.
+  AutoSwitch self_calibrate = AutoSwitch::kAuto;
+  double self_calibration_window_s = 120.0;       ///< [s] of frames the batch calibration sees
 
   /// These options with every kAuto resolved to `auto_on`.
   SensorBiasOptions resolved(bool auto_on) const {

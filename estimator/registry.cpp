@@ -7,6 +7,7 @@
 #include "estimator/ekf_mds.h"
 #include "estimator/ekf_slam.h"
 #include "estimator/rbpf_slam.h"
+#include "estimator/self_calibration.h"
 #include "estimator/smoother.h"
 #include "estimator/smoother_fixed_lag.h"
 
@@ -15,6 +16,7 @@ namespace rolab {
 std::unique_ptr<Estimator> makeEstimator(const EstimatorSpec& spec) {
   const std::string label = spec.label.empty() ? spec.name : spec.label;
   const EkfSlamConfig& s = spec.slam;
+  if (selfCalibrates(spec)) return std::make_unique<SelfCalibratingFilter>(spec);
   if (spec.name == "ekf-loc") return std::make_unique<EkfLocalization>(spec.ekf, s.bias, label);
   if (spec.name == "ekf-slam" || spec.name == "ekf-slam-b2b") {
     SlamOptions slam = s.slam;

@@ -18,6 +18,7 @@
 
 #include "core/suggest.h"
 #include "estimator/registry.h"
+#include "estimator/self_calibration.h"
 #include "scenarios/detail/binder.h"
 #include "scenarios/detail/document.h"
 #include "scenarios/detail/overrides.h"
@@ -833,6 +834,10 @@ const Section<EkfSlamConfig>& slamSection() {
           .doc("m/s", "slower is standing (drift seen)"),
       F::value("still_max_turn_radps", in(&S::bias, &B::still_max_turn_radps), positive())
           .doc("rad/s", "and turning slower than this"),
+      choice<S>("self_calibrate", in(&S::bias, &B::self_calibrate), autoSwitchNames(), "self_calibrate value")
+          .doc("", "batch range/drift calibration of the first window, then restart; auto: SLAM filters"),
+      F::value("self_calibration_window_s", in(&S::bias, &B::self_calibration_window_s), positive())
+          .doc("s", "frames the self-calibration sees"),
       F::value("passes", in(&S::slam, &L::passes),
                {"1 or 2", [](const int& v) {
                   return v == 1 || v == 2 ? std::string() : "must be 1 or 2, got " + std::to_string(v);
@@ -979,6 +984,18 @@ void resolveAdaptation(const Cursor& at, EstimatorSpec& spec) {
                         states(at, "motion", "alpha_tt") || states(at, "motion", "alpha_td");
     // On by default in ekf-loc only, as EkfLocalization resolves it (estimator/options.h says why).
     ekf.adapt_motion = !stated && spec.name == "ekf-loc" ? AutoSwitch::kOn : AutoSwitch::kOff;
+  }
+  // A range calibration the user states is the user's (a recipe or a profile), and so is a stated
+  // choice of the online bias states, on or off: the SLAM filters' self-calibration
+  // (estimator/self_calibration.h) does not test them again behind the user's back.
+  SensorBiasOptions& bias = spec.slam.bias;
+  const bool calibration_stated = states(at, "range", "scale") || states(at, "range", "offset") ||
+                                  states(at, "slam", "estimate_range_scale") || states(at, "slam", "estimate_range_offset") ||
+                                  states(at, "slam", "estimate_heading_drift");
+  if (bias.self_calibrate == AutoSwitch::kAuto) {
+    // Resolved to on or off here, as the noise fits are, so the dumped scenario (which states
+    // range.scale) runs the same filter when it is loaded again.
+    bias.self_calibrate = !calibration_stated && selfCalibrates(spec) ? AutoSwitch::kOn : AutoSwitch::kOff;
   }
 }
 

@@ -210,9 +210,9 @@ TEST(Keys, DefaultsAreTheLoadersDefaults) {
                                          "beacons", "beacons.N.id", "beacons.N.position", "estimators",
                                          "estimators.N.name"};
   // Derived by the loader after reading: the file's stem, the estimator's name, and the "auto"
-  // adaptation switches (resolved from the keys the estimator states).
+  // adaptation and self-calibration switches (resolved from the keys the estimator states).
   const std::set<std::string> derived = {"name", "estimators.N.label", "estimators.N.range.adapt_sigma",
-                                         "estimators.N.motion.adapt"};
+                                         "estimators.N.motion.adapt", "estimators.N.slam.self_calibrate"};
   int compared = 0;
   for (const KeyDoc& d : scenarioKeys()) {
     const std::string path = d.path();

@@ -1,0 +1,173 @@
+#include "estimator/self_calibration.h"
+
+#include <cmath>
+#include <exception>
+#include <limits>
+
+#include "core/format.h"
+#include "estimator/registry.h"
+#include "estimator/smoother.h"
+
+namespace rolab {
+
+namespace {
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+bool mapsBeacons(const std::string& name) {
+  return name == "ekf-slam" || name == "ekf-slam-b2b" || name == "ekf-improved-map" || name == "ekf-mds" || name == "rbpf";
+}
+
+double find(const std::vector<std::pair<std::string, double>>& v, const std::string& key) {
+  for (const auto& [k, x] : v)
+    if (k == key) return x;
+  return kNaN;
+}
+}  // namespace
+
+bool selfCalibrates(const EstimatorSpec& spec) {
+  if (!mapsBeacons(spec.name)) return false;
+  const SensorBiasOptions& b = spec.slam.bias;
+  if (b.self_calibrate != AutoSwitch::kAuto) return isOn(b.self_calibrate);
+  // A state the user decided on is the user's way of calibrating: left to the filter. (The
+  // scenario loader also resolves "auto" to off where the range calibration is stated.)
+  return b.estimate_range_scale == AutoSwitch::kAuto && b.estimate_range_offset == AutoSwitch::kAuto &&
+         b.estimate_heading_drift == AutoSwitch::kAuto;
+}
+
+SelfCalibratingFilter::SelfCalibratingFilter(const EstimatorSpec& spec) : spec_(spec) {
+  spec_.slam.bias.self_calibrate = AutoSwitch::kOff;
+  inner_ = makeEstimator(spec_);
+  inner_name_ = inner_->name();
+}
+
+SelfCalibratingFilter::~SelfCalibratingFilter() = default;
+
+void SelfCalibratingFilter::reset(const EstimatorInit& init) {
+  init_ = init;
+  inner_ = makeEstimator(spec_);
+  inner_->reset(init);
+  kept_.clear();
+  calibrated_ = restarted_ = false;
+  last_time_s_ = init.time_s;
+  drift_radps_ = 0.0;
+  revised_.clear();
+  details_.clear();
+  diagnostics_.clear();
+  counts_ = {};
+}
+
+Frame SelfCalibratingFilter::corrected(const Frame& f, double span_s) const {
+  Frame c = f;
+  // The reported turn less the drift's share of this frame: what the smoother's model says the
+  // robot turned (dθ − b·Δt), so the filter needs no drift state of its own.
+  if (c.has_odometry && drift_radps_ != 0.0 && span_s > 0.0) c.odometry.dtheta_rad -= drift_radps_ * span_s;
+  return c;
+}
+
+StepResult SelfCalibratingFilter::process(const Frame& frame) {
+  const double span = frame.time_s - last_time_s_;
+  last_time_s_ = frame.time_s;
+  if (!calibrated_) {
+    kept_.push_back(frame);
+    const StepResult r = inner_->process(frame);
+    if (frame.time_s - init_.time_s >= spec_.slam.bias.self_calibration_window_s) calibrate();
+    return r;
+  }
+  if (!restarted_) return inner_->process(frame);
+  const StepResult r = inner_->process(corrected(frame, span));
+  count(r);
+  const Estimate e = inner_->estimate();
+  revised_.push_back({e.time_s, e.pose, e.pose_cov});
+  return r;
+}
+
+void SelfCalibratingFilter::count(const StepResult& r) {
+  counts_.used += r.ranges_used;
+  counts_.rejected += r.ranges_rejected;
+  counts_.ignored += r.ranges_ignored;
+  counts_.nis_sum += r.nis_sum;
+}
+
+void SelfCalibratingFilter::calibrate() {
+  calibrated_ = true;
+  if (kept_.empty()) return;
+  EstimatorSpec ss = spec_;
+  ss.name = "smoother";
+  ss.label = "self-calibration";
+  ss.smoother.covariance = false;  // the selections need the solve, not the final marginals
+  SmootherReport rep;
+  try {
+    Smoother sm(ss);
+    sm.reset(init_);
+    for (const Frame& f : kept_) sm.process(f);
+    sm.finish();
+    rep = sm.solveReport();
+  } catch (const std::exception& e) {
+    diagnostics_.push_back(std::string("the self-calibration's batch solve failed (") + e.what() + "); the filter ran uncalibrated");
+    kept_.clear();
+    return;
+  }
+  const double t = kept_.back().time_s - init_.time_s;
+  details_.emplace_back("self_calibration_time_s", t);
+  const bool range_kept = rep.calibration_kept == 1.0;
+  const bool drift_kept = rep.drift_kept == 1.0;
+  const double scale = find(rep.calibration, "range_scale"), offset = find(rep.calibration, "range_offset_m");
+  const double drift = find(rep.calibration, "heading_drift_radps");
+  details_.emplace_back("self_calibration_range_kept", std::isnan(rep.calibration_kept) ? kNaN : (range_kept ? 1.0 : 0.0));
+  details_.emplace_back("self_calibration_drift_kept", std::isnan(rep.drift_kept) ? kNaN : (drift_kept ? 1.0 : 0.0));
+  // A solve that does not explain its own data (2·cost far above its expectation: a first guess in
+  // the wrong basin) is no calibration; nor a scale no sensor has.
+  const double ratio = rep.expected_cost > 0.0 ? rep.final_cost / rep.expected_cost : kNaN;
+  bool usable = std::isfinite(ratio) && ratio < 2.0;
+  if (!usable) {
+    std::string m;
+    appendFormat(m, "the self-calibration's batch solve of the first %.0f s did not fit its data (2·cost %.1f× its expectation); the filter ran uncalibrated", t, ratio);
+    diagnostics_.push_back(m);
+  }
+  const bool use_range = usable && range_kept && std::isfinite(scale) && std::isfinite(offset) && scale > 0.5 && scale < 2.0;
+  const bool use_drift = usable && drift_kept && std::isfinite(drift);
+  details_.emplace_back("self_calibration_range_scale", use_range ? scale : kNaN);
+  details_.emplace_back("self_calibration_range_offset_m", use_range ? offset : kNaN);
+  details_.emplace_back("self_calibration_drift_radps", use_drift ? drift : kNaN);
+  if (!use_range && !use_drift) {
+    kept_.clear();
+    return;
+  }
+  EstimatorSpec next = spec_;
+  if (use_range) {
+    next.ekf.range.scale = scale;
+    next.ekf.range.offset_m = offset;
+  }
+  drift_radps_ = use_drift ? drift : 0.0;
+  inner_ = makeEstimator(next);
+  inner_->reset(init_);
+  restarted_ = true;
+  const Estimate e0 = inner_->estimate();
+  revised_.push_back({e0.time_s, e0.pose, e0.pose_cov});
+  double last = init_.time_s;
+  for (const Frame& f : kept_) {
+    count(inner_->process(corrected(f, f.time_s - last)));
+    last = f.time_s;
+    const Estimate e = inner_->estimate();
+    revised_.push_back({e.time_s, e.pose, e.pose_cov});
+  }
+  kept_.clear();
+}
+
+std::optional<std::vector<RevisedPose>> SelfCalibratingFilter::finish() {
+  if (!calibrated_) calibrate();
+  auto own = inner_->finish();
+  if (own) return own;
+  if (restarted_) return revised_;
+  return std::nullopt;
+}
+
+EstimatorReport SelfCalibratingFilter::report() const {
+  EstimatorReport r = inner_->report();
+  for (const auto& d : details_) r.details.push_back(d);
+  for (const auto& d : diagnostics_) r.diagnostics.push_back(d);
+  if (restarted_ && !r.ranges) r.ranges = counts_;
+  return r;
+}
+
+}  // namespace rolab

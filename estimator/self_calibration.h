@@ -1,0 +1,85 @@
+#pragma once
+/// @file self_calibration.h
+/// @brief Self-calibration of the filters that map beacons (key slam.self_calibrate): the first
+/// minutes of a run are solved by the batch smoother (smoother.h), whose model selection says
+/// whether the ranges carry a scale/offset and the odometry a heading-rate drift; when it keeps
+/// either, the filter starts again from the first frame on corrected data and goes on online.
+///
+/// Why: with the beacons unknown, a range scale trades against the map's own scale and only the
+/// odometry tells them apart, so online scale/offset/drift states in a SLAM filter learn them
+/// slowly and can run away (Plaza1 ekf-slam diverged with them; djugash_replica's maps were ruined),
+/// and without them a 7 % range scale or a 5 mrad/s drift ruins the map. The batch solve sees every
+/// pose of the window at once and tests each state against the data (BIC), so where the data hold
+/// no bias nothing changes.
+///
+/// Contract:
+/// - Frames up to `window_s` after the first (SensorBiasOptions::self_calibration_window_s) go to
+///   the wrapped filter as they come (its online estimate is the one reported meanwhile) and are
+///   kept. At the first frame past the window (or in finish(), for a shorter run) the smoother
+///   solves them with the same options (unknown or given beacons as the filter has them).
+/// - Nothing kept: the filter goes on untouched (the run is the same, byte for byte, as without
+///   the self-calibration). Kept: a new filter of the same options, with range.scale and
+///   range.offset set to the smoother's (when the range calibration was kept) and every frame's
+///   reported turn corrected to dθ − b·Δt by the smoother's drift b (when kept; Δt the frame's
+///   span), is reset with the same EstimatorInit (same seed) and replays the kept frames, then
+///   takes every later frame (corrected the same way).
+/// - finish() returns the trajectory of the filter that ran last, from the start (its own
+///   finish()'s when it revises, else its estimate after each frame: the replay of the window,
+///   then online), so the evaluation scores the calibrated run; nothing when nothing was kept.
+/// - report(): the filter's, plus details self_calibration_time_s (when the solve ran, after the
+///   first frame), self_calibration_range_kept / _drift_kept (1, 0; NaN: not run),
+///   self_calibration_range_scale / _range_offset_m / _drift_radps (the values used, NaN when not
+///   kept), and a diagnostic when the solve could not be used.
+/// Deterministic: the smoother has no randomness; the filter is reset with the same seed.
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/estimator.h"
+#include "estimator/options.h"
+#include "estimator/replay.h"
+
+namespace rolab {
+
+/// Whether slam.self_calibrate (resolved) wraps estimator `spec.name`.
+bool selfCalibrates(const EstimatorSpec& spec);
+
+class SelfCalibratingFilter final : public Estimator {
+ public:
+  /// `spec`: the filter's; it is built (makeEstimator) with slam.self_calibrate off.
+  explicit SelfCalibratingFilter(const EstimatorSpec& spec);
+  ~SelfCalibratingFilter() override;
+
+  std::string name() const override { return inner_name_; }
+  void reset(const EstimatorInit& init) override;
+  StepResult process(const Frame& frame) override;
+  Estimate estimate() const override { return inner_->estimate(); }
+  BeliefSnapshot snapshot() const override { return inner_->snapshot(); }
+  std::optional<std::vector<RevisedPose>> finish() override;
+  EstimatorReport report() const override;
+
+ private:
+  /// Solves the kept frames; restarts the filter when a state was kept.
+  void calibrate();
+  /// `f` with its turn corrected by the drift in use (a copy).
+  Frame corrected(const Frame& f, double span_s) const;
+  /// Adds a restarted filter's step to the range counts the report gives.
+  void count(const StepResult& r);
+
+  EstimatorSpec spec_;  // the filter's, self_calibrate off
+  std::string inner_name_;
+  std::unique_ptr<Estimator> inner_;
+  EstimatorInit init_;
+  FrameLog kept_;
+  bool calibrated_ = false;  // the solve has run (whatever it found)
+  bool restarted_ = false;   // a new filter runs on corrected data
+  double last_time_s_ = 0.0;
+  double drift_radps_ = 0.0;
+  std::vector<RevisedPose> revised_;  // restarted: the new filter's estimate after each frame
+  std::vector<std::pair<std::string, double>> details_;
+  std::vector<std::string> diagnostics_;
+  EstimatorReport::RangeCounts counts_;  // restarted: the new filter's, window replay included
+};
+
+}  // namespace rolab
