@@ -129,6 +129,9 @@ void SelfCalibratingFilter::calibrate() {
   details_.emplace_back("self_calibration_range_scale", use_range ? scale : kNaN);
   details_.emplace_back("self_calibration_range_offset_m", use_range ? offset : kNaN);
   details_.emplace_back("self_calibration_drift_radps", use_drift ? drift : kNaN);
+  details_.emplace_back("self_calibration_range_scale_sigma", use_range ? find(rep.calibration_sigma, "range_scale") : kNaN);
+  details_.emplace_back("self_calibration_range_offset_m_sigma", use_range ? find(rep.calibration_sigma, "range_offset_m") : kNaN);
+  details_.emplace_back("self_calibration_drift_radps_sigma", use_drift ? find(rep.calibration_sigma, "heading_drift_radps") : kNaN);
   if (!use_range && !use_drift) {
     kept_.clear();
     return;

@@ -29,7 +29,8 @@
 /// - report(): the filter's, plus details self_calibration_time_s (when the solve ran, after the
 ///   first frame), self_calibration_range_kept / _drift_kept (1, 0; NaN: not run),
 ///   self_calibration_range_scale / _range_offset_m / _drift_radps (the values used, NaN when not
-///   kept), and a diagnostic when the solve could not be used.
+///   kept) and their marginal σ (the same names + _sigma), and a diagnostic when the solve could
+///   not be used.
 /// Deterministic: the smoother has no randomness; the filter is reset with the same seed.
 #include <memory>
 #include <optional>

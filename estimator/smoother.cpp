@@ -768,6 +768,9 @@ void Smoother::reset(const EstimatorInit& init) {
     EstimatorSpec inner = spec_;
     inner.name = spec_.smoother.init_filter;
     inner.label = name_;
+    // The smoother fits the calibration itself: its first guess is the plain filter (and a
+    // self-calibrating one would run a smoother of its own).
+    inner.slam.bias.self_calibrate = AutoSwitch::kOff;
     guess_ = makeEstimator(inner);
     guess_->reset(init);
   }

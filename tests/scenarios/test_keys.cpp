@@ -173,6 +173,25 @@ TEST(Keys, AStatedNoiseIsKeptAndAnUnstatedOneIsFitted) {
   EXPECT_EQ(replayOptions("ekf-loc", {}, {}).estimator.ekf.adapt_motion, AutoSwitch::kOn);
 }
 
+TEST(Keys, TheSelfCalibrationRunsWhereNoCalibrationIsStated) {
+  const auto bias = [](const std::string& estimator, const Overrides& o) {
+    const Scenario s = loadScenarioString(kEveryList + "  - name: " + estimator + "\n    label: second\n", "t.yaml", o);
+    return s.estimators.at(1).slam.bias;
+  };
+  EXPECT_EQ(bias("ekf-slam", {}).self_calibrate, AutoSwitch::kOn);
+  EXPECT_EQ(bias("rbpf", {}).self_calibrate, AutoSwitch::kOn);
+  EXPECT_EQ(bias("ekf-mds", {}).self_calibrate, AutoSwitch::kOn);
+  EXPECT_EQ(bias("ekf-loc", {}).self_calibrate, AutoSwitch::kOff);
+  EXPECT_EQ(bias("smoother", {}).self_calibrate, AutoSwitch::kOff);
+  EXPECT_EQ(bias("ekf-slam", {"range.scale=0.934"}).self_calibrate, AutoSwitch::kOff);
+  EXPECT_EQ(bias("ekf-slam", {"range.offset=0.02"}).self_calibrate, AutoSwitch::kOff);
+  EXPECT_EQ(bias("ekf-slam", {"slam.estimate_heading_drift=false"}).self_calibrate, AutoSwitch::kOff);
+  EXPECT_EQ(bias("rbpf", {"slam.estimate_range_scale=true"}).self_calibrate, AutoSwitch::kOff);
+  EXPECT_EQ(bias("ekf-slam", {"range.scale=0.934", "slam.self_calibrate=true"}).self_calibrate, AutoSwitch::kOn);
+  EXPECT_EQ(replayOptions("ekf-slam", {}, {}).estimator.slam.bias.self_calibrate, AutoSwitch::kOn);
+  EXPECT_EQ(replayOptions("ekf-slam", {}, {"range.scale=0.934"}).estimator.slam.bias.self_calibrate, AutoSwitch::kOff);
+}
+
 TEST(Keys, EstimatorKeysAreAcceptedWithoutTheirPrefix) {
   const std::string before = dumpOf(kEveryList);
   std::set<std::string> top;

@@ -362,4 +362,71 @@ TEST(Inspect, ReplayWithNoFlagStaysWithinTwiceItsCleanErrorOnEachQuirk) {
   EXPECT_LT(ate["outage"], outage_dead_reckoning) << ate["outage"] << " m against dead reckoning " << outage_dead_reckoning;
 }
 
+// The SLAM filters on the same quirks, no flag: ekf-slam and the RBPF map the beacons, so a range
+// scale trades against the map's scale and the drift turns the map; their self-calibration
+// (estimator/self_calibration.h: a batch solve of the first 120 s, then a restart on corrected
+// data) must find the scale, offset and drift, and leave the clean run untouched (nothing kept,
+// the same trajectory to the byte). Each quirk within 2× the clean error; the outage, as for
+// ekf-loc, below the run's dead reckoning. With the self-calibration off, the biased ranges and
+// the drift put both filters beyond 2× (so the bound can fail).
+TEST(Inspect, SlamFiltersWithNoFlagStayWithinTwiceTheirCleanErrorOnEachQuirk) {
+  struct Case {
+    std::string name, sets;
+    std::function<void(const fs::path&)> edit;
+  };
+  const std::vector<Case> cases = {{"clean", "", none},           {"heading_flip", "", flipHeading},
+                                   {"drift", drift, none},        {"range_scale_offset", range, none},
+                                   {"outliers", outliers, none},  {"outage", "", cutRanges},
+                                   {"all", drift + range, none}};
+  ScratchDir tmp;
+  for (const Case& c : cases) {
+    const fs::path run = tmp.path() / c.name;
+    ASSERT_EQ(rolab("run " + kScenario + " --quiet --no-video --no-plots --out " + run.string() + c.sets).status, 0) << c.name;
+    c.edit(run / "dataset");
+  }
+  for (const std::string estimator : {"ekf-slam", "rbpf"}) {
+    SCOPED_TRACE(estimator);
+    std::map<std::string, double> ate;
+    auto replay = [&](const std::string& name, const std::string& flags, const std::string& tag) {
+      const fs::path out = tmp.path() / (name + "-" + estimator + tag);
+      const Result r = rolab("replay " + (tmp.path() / name / "dataset").string() + " --estimator " + estimator +
+                             " --quiet --no-plots --out " + out.string() + flags);
+      EXPECT_EQ(r.status, 0) << r.err;
+      return out;
+    };
+    for (const Case& c : cases) {
+      const fs::path out = replay(c.name, "", "");
+      const Json m = Json::parseFile(out / "metrics.json");
+      const Json* e = m.find("estimators")->find(estimator);
+      ate[c.name] = e->number("ate_rmse_m");
+      const Json* d = e->find("details");
+      const bool biased_range = c.sets.find("uwb.scale") != std::string::npos;
+      const bool drifting = c.sets.find("heading_drift") != std::string::npos;
+      EXPECT_EQ(d->number("self_calibration_range_kept"), biased_range ? 1.0 : 0.0) << c.name;
+      EXPECT_EQ(d->number("self_calibration_drift_kept"), drifting ? 1.0 : 0.0) << c.name;
+      if (biased_range) {
+        EXPECT_NEAR(d->number("self_calibration_range_scale"), 1.0 / 1.07, 4.0 * d->number("self_calibration_range_scale_sigma")) << c.name;
+        EXPECT_NEAR(d->number("self_calibration_range_offset_m"), -0.2 / 1.07, 4.0 * d->number("self_calibration_range_offset_m_sigma"))
+            << c.name;
+      }
+      if (drifting) {
+        EXPECT_NEAR(d->number("self_calibration_drift_radps"), 0.005, 4.0 * d->number("self_calibration_drift_radps_sigma")) << c.name;
+      }
+    }
+    // Nothing kept on clean data: the filter that ran is the one that runs without the self-calibration.
+    const fs::path off = replay("clean", " --set slam.self_calibrate=false", "-off");
+    EXPECT_EQ(rolab::test::readBytes(tmp.path() / ("clean-" + estimator) / "estimates" / (estimator + ".tum")),
+              rolab::test::readBytes(off / "estimates" / (estimator + ".tum")));
+    // Without it the biased data are beyond the bound.
+    for (const char* q : {"range_scale_offset", "all"}) {
+      const fs::path o = replay(q, " --set slam.self_calibrate=false", "-off");
+      const double uncalibrated = Json::parseFile(o / "metrics.json").find("estimators")->find(estimator)->number("ate_rmse_m");
+      EXPECT_GT(uncalibrated, 2.0 * ate["clean"]) << q << " uncalibrated: " << uncalibrated << " m";
+    }
+    for (const auto& [name, value] : ate) std::printf("quirk %-18s %s ATE %.3f m\n", name.c_str(), estimator.c_str(), value);
+    for (const char* q : {"heading_flip", "drift", "range_scale_offset", "outliers", "outage", "all"})
+      EXPECT_LT(ate[q], 2.0 * ate["clean"]) << q << ": " << ate[q] << " m against " << ate["clean"] << " m clean";
+  }
+}
+
 }  // namespace
