@@ -141,6 +141,13 @@ void SelfCalibratingFilter::calibrate() {
     next.ekf.range.scale = scale;
     next.ekf.range.offset_m = offset;
   }
+  // The range σ the solve fitted starts the filter's own online fit (when it has one; a stated σ
+  // is kept): the window's residuals are better evidence than the default, and the fit's bounds
+  // are multiples of this start. Plaza1 ekf-slam: 0.960 → 0.680 m path.
+  const bool sigma_fitted = next.ekf.resolved(false).range_adaptation.enabled;
+  const bool use_sigma = sigma_fitted && std::isfinite(rep.range_sigma_m) && rep.range_sigma_m > 0.0;
+  if (use_sigma) next.ekf.range_sigma_m = rep.range_sigma_m;
+  details_.emplace_back("self_calibration_range_sigma_m", use_sigma ? rep.range_sigma_m : kNaN);
   drift_radps_ = use_drift ? drift : 0.0;
   inner_ = makeEstimator(next);
   inner_->reset(init_);
