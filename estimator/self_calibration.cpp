@@ -133,6 +133,7 @@ void SelfCalibratingFilter::calibrate() {
   details_.emplace_back("self_calibration_range_offset_m_sigma", use_range ? find(rep.calibration_sigma, "range_offset_m") : kNaN);
   details_.emplace_back("self_calibration_drift_radps_sigma", use_drift ? find(rep.calibration_sigma, "heading_drift_radps") : kNaN);
   if (!use_range && !use_drift) {
+    details_.emplace_back("self_calibration_range_sigma_m", kNaN);
     kept_.clear();
     return;
   }
