@@ -48,6 +48,9 @@ void SelfCalibratingFilter::reset(const EstimatorInit& init) {
   inner_->reset(init);
   kept_.clear();
   calibrated_ = restarted_ = false;
+  window_s_ = spec_.slam.bias.self_calibration_window_s;
+  attempts_ = 0;
+  solved_frames_ = 0;
   last_time_s_ = init.time_s;
   drift_radps_ = 0.0;
   revised_.clear();
@@ -70,7 +73,7 @@ StepResult SelfCalibratingFilter::process(const Frame& frame) {
   if (!calibrated_) {
     kept_.push_back(frame);
     const StepResult r = inner_->process(frame);
-    if (frame.time_s - init_.time_s >= spec_.slam.bias.self_calibration_window_s) calibrate();
+    if (frame.time_s - init_.time_s >= window_s_) calibrate(false);
     return r;
   }
   if (!restarted_) return inner_->process(frame);
@@ -88,7 +91,17 @@ void SelfCalibratingFilter::count(const StepResult& r) {
   counts_.nis_sum += r.nis_sum;
 }
 
-void SelfCalibratingFilter::calibrate() {
+void SelfCalibratingFilter::calibrate(bool last) {
+  // Nothing found in a window is tested again on twice the frames, up to kMaxWindows times the
+  // configured window: a run that starts standing still, or with few ranges, cannot decide in its
+  // first minutes, and an unbiased one costs about two batch solves of the longest window. The
+  // last test's account is the one reported.
+  constexpr double kMaxWindows = 16.0;
+  last = last || 2.0 * window_s_ > kMaxWindows * spec_.slam.bias.self_calibration_window_s;
+  ++attempts_;
+  solved_frames_ = kept_.size();
+  details_.clear();
+  diagnostics_.clear();
   calibrated_ = true;
   if (kept_.empty()) return;
   EstimatorSpec ss = spec_;
@@ -109,6 +122,7 @@ void SelfCalibratingFilter::calibrate() {
   }
   const double t = kept_.back().time_s - init_.time_s;
   details_.emplace_back("self_calibration_time_s", t);
+  details_.emplace_back("self_calibration_attempts", attempts_);
   const bool range_kept = rep.calibration_kept == 1.0;
   const bool drift_kept = rep.drift_kept == 1.0;
   const double scale = find(rep.calibration, "range_scale"), offset = find(rep.calibration, "range_offset_m");
@@ -134,6 +148,11 @@ void SelfCalibratingFilter::calibrate() {
   details_.emplace_back("self_calibration_drift_radps_sigma", use_drift ? find(rep.calibration_sigma, "heading_drift_radps") : kNaN);
   if (!use_range && !use_drift) {
     details_.emplace_back("self_calibration_range_sigma_m", kNaN);
+    if (!last) {
+      calibrated_ = false;  // keep the frames; test again at twice the window
+      window_s_ *= 2.0;
+      return;
+    }
     kept_.clear();
     return;
   }
@@ -155,10 +174,10 @@ void SelfCalibratingFilter::calibrate() {
   restarted_ = true;
   const Estimate e0 = inner_->estimate();
   revised_.push_back({e0.time_s, e0.pose, e0.pose_cov});
-  double last = init_.time_s;
+  double previous = init_.time_s;
   for (const Frame& f : kept_) {
-    count(inner_->process(corrected(f, f.time_s - last)));
-    last = f.time_s;
+    count(inner_->process(corrected(f, f.time_s - previous)));
+    previous = f.time_s;
     const Estimate e = inner_->estimate();
     revised_.push_back({e.time_s, e.pose, e.pose_cov});
   }
@@ -166,7 +185,15 @@ void SelfCalibratingFilter::calibrate() {
 }
 
 std::optional<std::vector<RevisedPose>> SelfCalibratingFilter::finish() {
-  if (!calibrated_) calibrate();
+  // A run that ended inside its window: tested on every frame, unless the last test saw them all.
+  if (!calibrated_) {
+    if (kept_.size() > solved_frames_) {
+      calibrate(true);
+    } else {
+      calibrated_ = true;
+      kept_.clear();
+    }
+  }
   auto own = inner_->finish();
   if (own) return own;
   if (restarted_) return revised_;

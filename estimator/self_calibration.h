@@ -16,7 +16,10 @@
 /// - Frames up to `window_s` after the first (SensorBiasOptions::self_calibration_window_s) go to
 ///   the wrapped filter as they come (its online estimate is the one reported meanwhile) and are
 ///   kept. At the first frame past the window (or in finish(), for a shorter run) the smoother
-///   solves them with the same options (unknown or given beacons as the filter has them).
+///   solves them with the same options (unknown or given beacons as the filter has them). When it
+///   keeps nothing the test runs again at twice the window, up to 16 times the configured one (a
+///   run that starts standing still, or with few ranges, cannot decide early); the last test's
+///   account is reported (detail self_calibration_attempts).
 /// - Nothing kept: the filter goes on untouched (the run is the same, byte for byte, as without
 ///   the self-calibration). Kept: a new filter of the same options, with range.scale and
 ///   range.offset set to the smoother's (when the range calibration was kept) and every frame's
@@ -33,6 +36,7 @@
 ///   kept) and their marginal σ (the same names + _sigma), and a diagnostic when the solve could
 ///   not be used.
 /// Deterministic: the smoother has no randomness; the filter is reset with the same seed.
+#include <cstddef>
 #include <memory>
 #include <optional>
 #include <string>
@@ -63,7 +67,7 @@ class SelfCalibratingFilter final : public Estimator {
 
  private:
   /// Solves the kept frames; restarts the filter when a state was kept.
-  void calibrate();
+  void calibrate(bool last);
   /// `f` with its turn corrected by the drift in use (a copy).
   Frame corrected(const Frame& f, double span_s) const;
   /// Adds a restarted filter's step to the range counts the report gives.
@@ -74,7 +78,10 @@ class SelfCalibratingFilter final : public Estimator {
   std::unique_ptr<Estimator> inner_;
   EstimatorInit init_;
   FrameLog kept_;
-  bool calibrated_ = false;  // the solve has run (whatever it found)
+  bool calibrated_ = false;  // decided: a solve kept something, or the last test ran
+  double window_s_ = 0.0;    // the next test's window (doubles while nothing is kept)
+  int attempts_ = 0;
+  std::size_t solved_frames_ = 0;  // frames the last test saw
   bool restarted_ = false;   // a new filter runs on corrected data
   double last_time_s_ = 0.0;
   double drift_radps_ = 0.0;

@@ -429,4 +429,29 @@ TEST(Inspect, SlamFiltersWithNoFlagStayWithinTwiceTheirCleanErrorOnEachQuirk) {
   }
 }
 
+// A run whose ranges start late (none in the first 60 s): the first 30 s window cannot decide, so
+// the self-calibration tests again on twice the frames until it can (here at 120 s) and then keeps
+// the range calibration within 4 of its σ of the truth.
+TEST(Inspect, TheSelfCalibrationTestsAgainWhenItsWindowCannotDecide) {
+  ScratchDir tmp;
+  const fs::path run = tmp.path() / "late";
+  ASSERT_EQ(rolab("run " + kScenario + " --quiet --no-video --no-plots --out " + run.string() + range).status, 0);
+  rewriteRows(run / "dataset" / "TD.txt", [](const std::vector<std::string>& f) {
+    if (std::stod(f[0]) < 60.0) return std::string();
+    std::string line;
+    for (const std::string& x : f) line += (line.empty() ? "" : " ") + x;
+    return line;
+  });
+  const fs::path out = tmp.path() / "replay";
+  const Result r = rolab("replay " + (run / "dataset").string() + " --estimator ekf-slam --quiet --no-plots --out " +
+                         out.string() + " --set slam.self_calibration_window_s=30");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const Json m = Json::parseFile(out / "metrics.json");
+  const Json* d = m.find("estimators")->find("ekf-slam")->find("details");
+  EXPECT_GE(d->number("self_calibration_attempts"), 2.0);
+  EXPECT_GE(d->number("self_calibration_time_s"), 60.0);
+  EXPECT_EQ(d->number("self_calibration_range_kept"), 1.0);
+  EXPECT_NEAR(d->number("self_calibration_range_scale"), 1.0 / 1.07, 4.0 * d->number("self_calibration_range_scale_sigma"));
+}
+
 }  // namespace
