@@ -278,7 +278,16 @@ enum class SmootherSolver : std::uint8_t {
 /// prior means of the calibration), motion.* (the odometry factors), slam.b2b_sigma_m.
 struct SmootherOptions {
   SmootherInit init = SmootherInit::kFilter;  ///< first guess (and the restart's: the other one)
-  std::string init_filter = "ekf-slam";       ///< estimator run online for init "filter" (not "smoother")
+  /// Estimator run online for init "filter" (not a smoother). "auto": ekf-loc with given beacons
+  /// (its range-bias and drift states are on, so a drifting odometry does not ruin the guess:
+  /// Plaza1 with 5 mrad/s added to DR.txt, known beacons, 26.4 m from an ekf-slam guess, whose states
+  /// are off, against 0.196 m), ekf-slam without.
+  std::string init_filter = "auto";
+  /// init_filter with "auto" resolved for a run with (or without) given beacons.
+  std::string initFilter(bool beacons_known) const {
+    if (init_filter != "auto") return init_filter;
+    return beacons_known ? "ekf-loc" : "ekf-slam";
+  }
   /// Restart from the other first guess when 2·cost / (expected 2·cost) after the first solve exceeds
   /// this (> 1; the better solution is kept).
   double restart_cost_ratio = 3.0;

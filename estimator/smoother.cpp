@@ -766,7 +766,7 @@ void Smoother::reset(const EstimatorInit& init) {
   guess_.reset();
   if (spec_.smoother.init == SmootherInit::kFilter) {
     EstimatorSpec inner = spec_;
-    inner.name = spec_.smoother.init_filter;
+    inner.name = spec_.smoother.initFilter(!init.known_beacons.empty());
     inner.label = name_;
     // The smoother fits the calibration itself: its first guess is the plain filter (and a
     // self-calibrating one would run a smoother of its own).

@@ -251,7 +251,7 @@ void SmootherFixedLag::reset(const EstimatorInit& init) {
   guess_.reset();
   {
     EstimatorSpec inner = spec_;
-    inner.name = o.init_filter;
+    inner.name = o.initFilter(!init.known_beacons.empty());
     inner.label = name_;
     // The smoother fits the calibration itself: its first guess is the plain filter (and a
     // self-calibrating one would run a smoother of its own).

@@ -878,7 +878,8 @@ const Names<SmootherSolver>& smootherSolverNames() {
 
 // A filter the smoother can start from: any registered estimator but itself.
 detail::Check<std::string> guessFilter() {
-  return {"an estimator name but a smoother", [](const std::string& name) {
+  return {"auto or an estimator name but a smoother", [](const std::string& name) {
+            if (name == "auto") return std::string();
             if (name == "smoother" || name == "smoother-fixed-lag") return std::string("must name a filter, not a smoother");
             return knownEstimator()(name);
           }};
@@ -889,7 +890,7 @@ const Section<SmootherOptions>& smootherSection() {
   using O = SmootherOptions;
   static const Section<SmootherOptions> section({
       choice<O>("init", &O::init, smootherInitNames(), "smoother init").doc("", "first guess: a filter's run, or dead reckoning"),
-      F::value("init_filter", &O::init_filter, guessFilter()).doc("", "the filter of init: filter"),
+      F::value("init_filter", &O::init_filter, guessFilter()).doc("", "the filter of init: filter; auto: ekf-loc with given beacons, else ekf-slam"),
       F::value("restart_cost_ratio", &O::restart_cost_ratio,
                {"> 1", [](const double& v) { return v > 1.0 ? std::string() : "must be > 1, got " + detail::showValue(v); }})
           .doc("", "solve the other guess too when cost > this × expected"),

@@ -454,4 +454,36 @@ TEST(Inspect, TheSelfCalibrationTestsAgainWhenItsWindowCannotDecide) {
   EXPECT_NEAR(d->number("self_calibration_range_scale"), 1.0 / 1.07, 4.0 * d->number("self_calibration_range_scale_sigma"));
 }
 
+// Real data with a quirk added: Plaza1 whose odometry reports 5 mrad/s more turn than it made
+// (DR.txt's turn column + 0.005·Δt). The smoother with the surveyed beacons must stay within 2× its
+// error on the data as recorded: its first guess with given beacons is ekf-loc, whose drift and
+// range states are on; from ekf-slam's guess (those states off) it ended 26.4 m off, with 44 % of
+// the ranges called outliers.
+TEST(Inspect, TheSmootherWithGivenBeaconsSurvivesADriftingOdometryOnPlaza1) {
+  ScratchDir tmp;
+  const fs::path plaza = fs::path(ROLAB_SOURCE_DIR) / "tests" / "data" / "plaza1";
+  const fs::path drifted = tmp.path() / "plaza1-drift";
+  fs::create_directories(drifted);
+  for (const char* f : {"GT.txt", "DR.txt", "TD.txt", "TL.txt"}) fs::copy_file(plaza / f, drifted / f);
+  double previous = std::nan("");
+  rewriteRows(drifted / "DR.txt", [&](const std::vector<std::string>& f) {
+    const double t = std::stod(f[0]);
+    const double dt = std::isnan(previous) ? 0.2 : t - previous;
+    previous = t;
+    char turn[64];
+    std::snprintf(turn, sizeof turn, "%.9g", std::stod(f[2]) + 0.005 * dt);
+    return f[0] + " " + f[1] + " " + turn;
+  });
+  double ate[2];
+  for (int i = 0; i < 2; ++i) {
+    const fs::path out = tmp.path() / (i == 0 ? "as-recorded" : "drifting");
+    const Result r = rolab("replay " + (i == 0 ? plaza : drifted).string() +
+                           " --estimator smoother --beacons-known --no-profile --quiet --no-plots --out " + out.string());
+    ASSERT_EQ(r.status, 0) << r.err;
+    ate[i] = Json::parseFile(out / "metrics.json").find("estimators")->find("smoother")->number("ate_rmse_m");
+  }
+  std::printf("plaza1 smoother --beacons-known: as recorded %.3f m, odometry drifting 5 mrad/s %.3f m\n", ate[0], ate[1]);
+  EXPECT_LT(ate[1], 2.0 * ate[0]);
+}
+
 }  // namespace
