@@ -51,15 +51,31 @@ std::vector<std::string> startOnDataset(EstimatorInit& init, const Dataset& ds, 
     const bool off = truthHeadingIsOff(ds);
     if (off) {
       const HeadingCheck h = checkTruthHeading(ds);
-      char text[400];
+      // The truth's first heading less the constant, not the direction of the first 0.3 m: that
+      // one stretch carries its own error (Plaza1 with its heading column turned by π: the first
+      // 0.3 m gave a start 0.027 rad off, and with unknown beacons the whole map turns with the start
+      // — smoother 1.214 m against 0.352 m as recorded). Heading conventions differ by multiples of
+      // π/2 (an axis flipped, north against east), so a constant within kConventionRad of one is
+      // that convention and is taken exactly: the measured mean also holds the data's own small
+      // disagreement between heading and travel (Plaza1 0.019 rad, the simulated square 0.004 rad),
+      // which is not the convention's, and which at the start turns the map (0.004 rad: 0.024 →
+      // 0.079 m on the simulated square). Any other constant is subtracted as measured.
+      constexpr double kConventionRad = 0.05;
+      const double quarter = 0.5 * std::numbers::pi;
+      const double convention = quarter * std::round(h.mean_diff_rad / quarter);
+      const bool is_convention = std::abs(wrapAngle(h.mean_diff_rad - convention)) < kConventionRad;
+      const double c = is_convention ? convention : h.mean_diff_rad;
+      p0.theta = wrapAngle(p0.theta - c);
+      char text[480];
       std::snprintf(text, sizeof text,
                     "the ground truth's heading differs from its own direction of travel by %.3f rad on average "
-                    "(circular std %.3f rad over %zu moving stretches): the estimator starts from the direction "
-                    "of travel of the first 0.3 m instead, and the truth's headings are taken from its travel",
-                    h.mean_diff_rad, h.circular_std_rad, h.stretches);
+                    "(circular std %.3f rad over %zu moving stretches): the estimator starts from the truth's "
+                    "first heading less %.3f rad (%s), and the truth's headings are taken from its travel",
+                    h.mean_diff_rad, h.circular_std_rad, h.stretches, c,
+                    is_convention ? "a heading convention, a multiple of pi/2" : "the measured constant");
       notes.emplace_back(text);
     }
-    if (!ds.gt.front().has_theta || off) {
+    if (!ds.gt.front().has_theta) {
       // Position-only truth: take the heading of the first 0.3 m of true motion.
       for (const auto& r : ds.gt) {
         const Vec2 d(r.x - p0.x, r.y - p0.y);

@@ -27,8 +27,8 @@ void startBareTag(EstimatorInit& init, const std::vector<KnownBeacon>& surveyed)
 /// ranges') is not used for the start: the estimator starts as without truth, and the returned
 /// notes (one sentence each, for the run's diagnostics) say so. Empty when nothing needs saying.
 ///  When the truth's heading is off its own direction of travel by a near-constant angle
-///  (truthHeadingIsOff), the start heading is that of the first 0.3 m of true motion too, and a note
-///  says so.
+///  (truthHeadingIsOff) c, the start heading is the first row's less c — less exactly the nearest
+///  multiple of π/2 when c is within 0.05 rad of one (a heading convention) — and a note says so.
 std::vector<std::string> startOnDataset(EstimatorInit& init, const Dataset& ds, const std::vector<KnownBeacon>& surveyed);
 
 /// The truth has headings, and they differ from its direction of travel (hw::checkTruthHeading) by a

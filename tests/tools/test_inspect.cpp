@@ -360,6 +360,9 @@ TEST(Inspect, ReplayWithNoFlagStaysWithinTwiceItsCleanErrorOnEachQuirk) {
   for (const char* q : {"heading_flip", "drift", "range_scale_offset", "outliers"})
     EXPECT_LT(ate[q], 2.0 * ate["clean"]) << q << ": " << ate[q] << " m against " << ate["clean"] << " m clean";
   EXPECT_LT(ate["outage"], outage_dead_reckoning) << ate["outage"] << " m against dead reckoning " << outage_dead_reckoning;
+  // A heading convention off by π is taken exactly: the start is the clean run's (to the rounding
+  // of θ + π − π), so is the run.
+  EXPECT_NEAR(ate["heading_flip"], ate["clean"], 1e-4);
 }
 
 // The SLAM filters on the same quirks, no flag: ekf-slam and the RBPF map the beacons, so a range
@@ -426,6 +429,7 @@ TEST(Inspect, SlamFiltersWithNoFlagStayWithinTwiceTheirCleanErrorOnEachQuirk) {
     for (const auto& [name, value] : ate) std::printf("quirk %-18s %s ATE %.3f m\n", name.c_str(), estimator.c_str(), value);
     for (const char* q : {"heading_flip", "drift", "range_scale_offset", "outliers", "outage", "all"})
       EXPECT_LT(ate[q], 2.0 * ate["clean"]) << q << ": " << ate[q] << " m against " << ate["clean"] << " m clean";
+    EXPECT_NEAR(ate["heading_flip"], ate["clean"], 1e-4);  // the same start (see the ekf-loc test)
   }
 }
 
@@ -484,6 +488,28 @@ TEST(Inspect, TheSmootherWithGivenBeaconsSurvivesADriftingOdometryOnPlaza1) {
   }
   std::printf("plaza1 smoother --beacons-known: as recorded %.3f m, odometry drifting 5 mrad/s %.3f m\n", ate[0], ate[1]);
   EXPECT_LT(ate[1], 2.0 * ate[0]);
+}
+
+// Plaza1 with its truth's heading column turned by π: the replay sees a convention off by π and
+// starts from the recorded first heading less exactly π, so a SLAM run is the recorded one. (From
+// the direction of the first 0.3 m of travel, 0.027 rad off, ekf-slam ended 1.444 m off against
+// 0.781 m: with the beacons unknown the map turns with the start.)
+TEST(Inspect, Plaza1WithItsHeadingTurnedByPiStartsAsRecorded) {
+  ScratchDir tmp;
+  const fs::path plaza = fs::path(ROLAB_SOURCE_DIR) / "tests" / "data" / "plaza1";
+  const fs::path flipped = tmp.path() / "plaza1-flipped";
+  fs::create_directories(flipped);
+  for (const char* f : {"GT.txt", "DR.txt", "TD.txt", "TL.txt"}) fs::copy_file(plaza / f, flipped / f);
+  flipHeading(flipped);
+  double ate[2];
+  for (int i = 0; i < 2; ++i) {
+    const fs::path out = tmp.path() / (i == 0 ? "as-recorded" : "flipped");
+    const Result r = rolab("replay " + (i == 0 ? plaza : flipped).string() +
+                           " --estimator ekf-slam --no-profile --quiet --no-plots --out " + out.string());
+    ASSERT_EQ(r.status, 0) << r.err;
+    ate[i] = Json::parseFile(out / "metrics.json").find("estimators")->find("ekf-slam")->number("ate_rmse_m");
+  }
+  EXPECT_NEAR(ate[1], ate[0], 1e-4);
 }
 
 }  // namespace
