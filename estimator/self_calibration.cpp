@@ -127,12 +127,12 @@ void SelfCalibratingFilter::calibrate(bool last) {
   const bool drift_kept = rep.drift_kept == 1.0;
   const double scale = find(rep.calibration, "range_scale"), offset = find(rep.calibration, "range_offset_m");
   const double drift = find(rep.calibration, "heading_drift_radps");
-  details_.emplace_back("self_calibration_range_kept", std::isnan(rep.calibration_kept) ? kNaN : (range_kept ? 1.0 : 0.0));
-  details_.emplace_back("self_calibration_drift_kept", std::isnan(rep.drift_kept) ? kNaN : (drift_kept ? 1.0 : 0.0));
+  details_.emplace_back("self_calibration_range_kept", rep.calibration_kept);  // 1, 0, or NaN: not tested
+  details_.emplace_back("self_calibration_drift_kept", rep.drift_kept);
   // A solve that does not explain its own data (2·cost far above its expectation: a first guess in
   // the wrong basin) is no calibration; nor a scale no sensor has.
   const double ratio = rep.expected_cost > 0.0 ? rep.final_cost / rep.expected_cost : kNaN;
-  bool usable = std::isfinite(ratio) && ratio < 2.0;
+  const bool usable = std::isfinite(ratio) && ratio < 2.0;
   if (!usable) {
     std::string m;
     appendFormat(m, "the self-calibration's batch solve of the first %.0f s did not fit its data (2·cost %.1f× its expectation); the filter ran uncalibrated", t, ratio);
@@ -163,7 +163,7 @@ void SelfCalibratingFilter::calibrate(bool last) {
   }
   // The range σ the solve fitted starts the filter's own online fit (when it has one; a stated σ
   // is kept): the window's residuals are better evidence than the default, and the fit's bounds
-  // are multiples of this start. Plaza1 ekf-slam: 0.960 → 0.680 m path.
+  // are multiples of this start. Plaza1 ekf-slam: 0.960 → 0.781 m path.
   const bool sigma_fitted = next.ekf.resolved(false).range_adaptation.enabled;
   const bool use_sigma = sigma_fitted && std::isfinite(rep.range_sigma_m) && rep.range_sigma_m > 0.0;
   if (use_sigma) next.ekf.range_sigma_m = rep.range_sigma_m;

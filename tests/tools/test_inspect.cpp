@@ -112,6 +112,27 @@ const std::string outliers =
     " --set sensors.uwb.multipath.min_m=1 --set sensors.uwb.multipath.max_m=5";
 const std::function<void(const fs::path&)> none = [](const fs::path&) {};
 
+/// A quirk dataset for the replay checks: its name, its `rolab run` options, its dataset edit.
+struct ReplayCase {
+  std::string name, sets;
+  std::function<void(const fs::path&)> edit;
+};
+
+/// Clean, each quirk alone, and (with `all`) drift and range bias together.
+std::vector<ReplayCase> replayCases(bool all) {
+  std::vector<ReplayCase> cases = {{"clean", "", none},          {"heading_flip", "", flipHeading},
+                                   {"drift", drift, none},       {"range_scale_offset", range, none},
+                                   {"outliers", outliers, none}, {"outage", "", cutRanges}};
+  if (all) cases.push_back({"all", drift + range, none});
+  return cases;
+}
+
+/// A copy of Plaza1's four data files (no profile) in `dir`, for a test to add a quirk to.
+void copyPlaza(const fs::path& dir) {
+  fs::create_directories(dir);
+  for (const char* f : {"GT.txt", "DR.txt", "TD.txt", "TL.txt"}) fs::copy_file(kPlaza / f, dir / f);
+}
+
 struct Quirk {
   std::string name;
   std::string sets;                               ///< rolab run --set options
@@ -321,20 +342,14 @@ TEST(Inspect, IsInTheTopLevelHelpAndHasItsOwn) {
 // The same quirks replayed with no flag at all (issue 17: "every estimator within 2× its error on
 // the clean dataset"): ekf-loc with surveyed beacons must find the drift, the range scale and
 // offset and the outliers itself (its defaults: bias states, noise fitted online), and start from
-// the direction of travel when the truth's heading is off by π. The 60 s outage (of a 150 s run)
+// the truth's first heading less π when its heading column is off by π (the clean run's start). The 60 s outage (of a 150 s run)
 // is dead reckoning by definition: there the bar is the run's own dead-reckoning error.
 TEST(Inspect, ReplayWithNoFlagStaysWithinTwiceItsCleanErrorOnEachQuirk) {
-  struct Case {
-    std::string name, sets;
-    std::function<void(const fs::path&)> edit;
-  };
-  const std::vector<Case> cases = {{"clean", "", none},           {"heading_flip", "", flipHeading},
-                                   {"drift", drift, none},        {"range_scale_offset", range, none},
-                                   {"outliers", outliers, none},  {"outage", "", cutRanges}};
+  const std::vector<ReplayCase> cases = replayCases(false);
   ScratchDir tmp;
   std::map<std::string, double> ate;
   double outage_dead_reckoning = 0.0;
-  for (const Case& c : cases) {
+  for (const ReplayCase& c : cases) {
     SCOPED_TRACE(c.name);
     const fs::path run = tmp.path() / c.name;
     ASSERT_EQ(rolab("run " + kScenario + " --quiet --no-video --no-plots --out " + run.string() + c.sets).status, 0);
@@ -369,20 +384,13 @@ TEST(Inspect, ReplayWithNoFlagStaysWithinTwiceItsCleanErrorOnEachQuirk) {
 // scale trades against the map's scale and the drift turns the map; their self-calibration
 // (estimator/self_calibration.h: a batch solve of the first 120 s, then a restart on corrected
 // data) must find the scale, offset and drift, and leave the clean run untouched (nothing kept,
-// the same trajectory to the byte). Each quirk within 2× the clean error; the outage, as for
-// ekf-loc, below the run's dead reckoning. With the self-calibration off, the biased ranges and
+// the same trajectory to the byte). Each quirk within 2× the clean error, the 60 s outage too (a
+// SLAM filter's clean error here is 3–5 times ekf-loc's). With the self-calibration off, the biased ranges and
 // the drift put both filters beyond 2× (so the bound can fail).
 TEST(Inspect, SlamFiltersWithNoFlagStayWithinTwiceTheirCleanErrorOnEachQuirk) {
-  struct Case {
-    std::string name, sets;
-    std::function<void(const fs::path&)> edit;
-  };
-  const std::vector<Case> cases = {{"clean", "", none},           {"heading_flip", "", flipHeading},
-                                   {"drift", drift, none},        {"range_scale_offset", range, none},
-                                   {"outliers", outliers, none},  {"outage", "", cutRanges},
-                                   {"all", drift + range, none}};
+  const std::vector<ReplayCase> cases = replayCases(true);
   ScratchDir tmp;
-  for (const Case& c : cases) {
+  for (const ReplayCase& c : cases) {
     const fs::path run = tmp.path() / c.name;
     ASSERT_EQ(rolab("run " + kScenario + " --quiet --no-video --no-plots --out " + run.string() + c.sets).status, 0) << c.name;
     c.edit(run / "dataset");
@@ -397,7 +405,7 @@ TEST(Inspect, SlamFiltersWithNoFlagStayWithinTwiceTheirCleanErrorOnEachQuirk) {
       EXPECT_EQ(r.status, 0) << r.err;
       return out;
     };
-    for (const Case& c : cases) {
+    for (const ReplayCase& c : cases) {
       const fs::path out = replay(c.name, "", "");
       const Json m = Json::parseFile(out / "metrics.json");
       const Json* e = m.find("estimators")->find(estimator);
@@ -465,10 +473,8 @@ TEST(Inspect, TheSelfCalibrationTestsAgainWhenItsWindowCannotDecide) {
 // the ranges called outliers.
 TEST(Inspect, TheSmootherWithGivenBeaconsSurvivesADriftingOdometryOnPlaza1) {
   ScratchDir tmp;
-  const fs::path plaza = fs::path(ROLAB_SOURCE_DIR) / "tests" / "data" / "plaza1";
   const fs::path drifted = tmp.path() / "plaza1-drift";
-  fs::create_directories(drifted);
-  for (const char* f : {"GT.txt", "DR.txt", "TD.txt", "TL.txt"}) fs::copy_file(plaza / f, drifted / f);
+  copyPlaza(drifted);
   double previous = std::nan("");
   rewriteRows(drifted / "DR.txt", [&](const std::vector<std::string>& f) {
     const double t = std::stod(f[0]);
@@ -481,7 +487,7 @@ TEST(Inspect, TheSmootherWithGivenBeaconsSurvivesADriftingOdometryOnPlaza1) {
   double ate[2];
   for (int i = 0; i < 2; ++i) {
     const fs::path out = tmp.path() / (i == 0 ? "as-recorded" : "drifting");
-    const Result r = rolab("replay " + (i == 0 ? plaza : drifted).string() +
+    const Result r = rolab("replay " + (i == 0 ? kPlaza : drifted).string() +
                            " --estimator smoother --beacons-known --no-profile --quiet --no-plots --out " + out.string());
     ASSERT_EQ(r.status, 0) << r.err;
     ate[i] = Json::parseFile(out / "metrics.json").find("estimators")->find("smoother")->number("ate_rmse_m");
@@ -496,15 +502,13 @@ TEST(Inspect, TheSmootherWithGivenBeaconsSurvivesADriftingOdometryOnPlaza1) {
 // 0.781 m: with the beacons unknown the map turns with the start.)
 TEST(Inspect, Plaza1WithItsHeadingTurnedByPiStartsAsRecorded) {
   ScratchDir tmp;
-  const fs::path plaza = fs::path(ROLAB_SOURCE_DIR) / "tests" / "data" / "plaza1";
   const fs::path flipped = tmp.path() / "plaza1-flipped";
-  fs::create_directories(flipped);
-  for (const char* f : {"GT.txt", "DR.txt", "TD.txt", "TL.txt"}) fs::copy_file(plaza / f, flipped / f);
+  copyPlaza(flipped);
   flipHeading(flipped);
   double ate[2];
   for (int i = 0; i < 2; ++i) {
     const fs::path out = tmp.path() / (i == 0 ? "as-recorded" : "flipped");
-    const Result r = rolab("replay " + (i == 0 ? plaza : flipped).string() +
+    const Result r = rolab("replay " + (i == 0 ? kPlaza : flipped).string() +
                            " --estimator ekf-slam --no-profile --quiet --no-plots --out " + out.string());
     ASSERT_EQ(r.status, 0) << r.err;
     ate[i] = Json::parseFile(out / "metrics.json").find("estimators")->find("ekf-slam")->number("ate_rmse_m");
