@@ -353,6 +353,11 @@ struct SmootherOptions {
   double window_s = 30.0;              ///< [s] poses older than this before the newest are marginalized, > 0
   int solve_every_n_frames = 1;        ///< a window solve every this many frames, >= 1
   int iterations_per_step = 3;         ///< Levenberg–Marquardt iterations per window solve, >= 1
+  /// The trajectory finish() returns: each pose as the window last estimated it, when it left the
+  /// window (the fixed-lag estimate, from the data up to window_s later; the poses still in the window
+  /// at the end from the final solve). false: nothing (the online estimate after each frame is the
+  /// trajectory).
+  bool lagged_trajectory = true;
 };
 
 /// One estimator to run: a registered name and its options.

@@ -14,7 +14,7 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 bool mapsBeacons(const std::string& name) {
-  return name == "ekf-slam" || name == "ekf-slam-b2b" || name == "ekf-improved-map" || name == "ekf-mds" || name == "rbpf";
+  return name == "ekf-slam" || name == "ekf-slam-b2b" || name == "ekf-improved-map" || name == "ekf-mds" || name == "rbpf" || name == "smoother-fixed-lag";
 }
 
 double find(const std::vector<std::pair<std::string, double>>& v, const std::string& key) {

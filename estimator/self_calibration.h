@@ -1,6 +1,8 @@
 #pragma once
 /// @file self_calibration.h
-/// @brief Self-calibration of the filters that map beacons (key slam.self_calibrate): the first
+/// @brief Self-calibration of the filters that map beacons and of smoother-fixed-lag (key
+/// slam.self_calibrate; "auto" resolves to on in ekf-slam, ekf-slam-b2b, ekf-improved-map, ekf-mds,
+/// rbpf and smoother-fixed-lag unless the user stated a calibration): the first
 /// minutes of a run are solved by the batch smoother (smoother.h), whose model selection says
 /// whether the ranges carry a scale/offset and the odometry a heading-rate drift; when it keeps
 /// either, the filter starts again from the first frame on corrected data and goes on online.
@@ -10,7 +12,10 @@
 /// slowly and can run away (Plaza1 ekf-slam diverged with them; djugash_replica's maps were ruined),
 /// and without them a 7 % range scale or a 5 mrad/s drift ruins the map. The batch solve sees every
 /// pose of the window at once and tests each state against the data (BIC), so where the data hold
-/// no bias nothing changes.
+/// no bias nothing changes. smoother-fixed-lag has online scale/offset/drift states of its own, but
+/// with unknown beacons a 30 s window cannot tell a range scale from the map's (quirk drive with
+/// ranges 7 % long: 0.513 m path without, 0.050 m with); an online consumer of it (rolab live)
+/// sees one pause at the end of the window while the kept frames are replayed (about 1 ms each).
 ///
 /// Contract:
 /// - Frames up to `window_s` after the first (SensorBiasOptions::self_calibration_window_s) go to

@@ -242,6 +242,8 @@ void SmootherFixedLag::reset(const EstimatorInit& init) {
   frames_since_solve_ = 0;
   newest_cov_ = Mat3::Constant(kNaN);
   beacon_cov_.clear();
+  frame_poses_.clear();
+  lagged_.clear();
   // The range σ as the filters fit it (range.adapt_sigma: on unless range.sigma_m is stated), and
   // only with smoother.estimate_range_noise, the batch's switch for the same fit.
   RangeNoiseAdaptationOptions adaptation = spec_.ekf.resolved(false).range_adaptation;
@@ -301,6 +303,8 @@ void SmootherFixedLag::reset(const EstimatorInit& init) {
     problem.SetParameterBlockConstant(first.x.data());  // the first pose defines the map frame
     newest_cov_ = Mat3::Zero();
   }
+  first.cov = newest_cov_;
+  frame_poses_.push_back({init.time_s, first.serial, {}, Mat3::Zero()});
   report_.max_window_poses = 1;
 }
 
@@ -489,6 +493,7 @@ StepResult SmootherFixedLag::process(const Frame& frame) {
     noise_->noise = SegmentNoise(spec_.ekf);
     travelled_ = turned_ = 0.0;
   }
+  frame_poses_.push_back({frame.time_s, poses_.back().serial, run_, run_.empty() ? Mat3::Zero() : Mat3(noise_->noise.cov())});
   placeBeacons();
   report_.max_window_poses = std::max(report_.max_window_poses, static_cast<int>(poses_.size()));
   bool solved = false;
@@ -514,12 +519,25 @@ void SmootherFixedLag::marginalizeOldest() {
   const MarginalizedPrior prior = marginalizeBlock(
       *problem_, poses_.front().x.data(), [&](const double* b) { return pose_blocks.contains(b); },
       [&](ceres::ResidualBlockId id) { return term_serial_.at(id); });
+  emitLagged(poses_.front(), frame_poses_, lagged_);
   for (ceres::ResidualBlockId id : prior.removed) term_serial_.erase(id);
   if (prior.id != nullptr) addTerm(prior.id);
   poses_.pop_front();
   ++report_.poses_marginalized;
   report_.prior_rows = prior.rows;
   report_.prior_columns = prior.columns;
+}
+
+void SmootherFixedLag::emitLagged(const PoseNode& node, std::deque<FramePose>& pending, std::vector<RevisedPose>& out) const {
+  while (!pending.empty() && pending.front().anchor == node.serial) {
+    const FramePose& f = pending.front();
+    double x = node.x[0], y = node.x[1], th = node.x[2];
+    composePieces(f.pieces, drift_, k_, x, y, th);
+    Mat3 R = Mat3::Identity();
+    R.topLeftCorner<2, 2>() = Eigen::Rotation2Dd(node.x[2]).toRotationMatrix();
+    out.push_back({f.time_s, Pose2(x, y, th), Mat3(node.cov + R * f.cov_from_anchor * R.transpose())});
+    pending.pop_front();
+  }
 }
 
 void SmootherFixedLag::solve(int max_iterations) {
@@ -549,8 +567,10 @@ void SmootherFixedLag::updateCovariance() {
   // at most two consecutive poses (the prior: the oldest one), as marginalsOf needs.
   ceres::Problem& problem = *problem_;
   ceres::Problem::EvaluateOptions eo;
+  std::vector<int> pose_column;  // per window pose: its index among the variable ones, or -1
   for (PoseNode& p : poses_) {
-    if (!problem.IsParameterBlockConstant(p.x.data())) eo.parameter_blocks.push_back(p.x.data());
+    pose_column.push_back(problem.IsParameterBlockConstant(p.x.data()) ? -1 : static_cast<int>(eo.parameter_blocks.size()));
+    if (pose_column.back() >= 0) eo.parameter_blocks.push_back(p.x.data());
   }
   const int np = static_cast<int>(eo.parameter_blocks.size());
   int m = 0;
@@ -576,6 +596,8 @@ void SmootherFixedLag::updateCovariance() {
   if (!M.ok) return;
   const bool newest_variable = !problem.IsParameterBlockConstant(poses_.back().x.data());
   newest_cov_ = newest_variable ? M.pose.back() : Mat3::Zero();
+  for (std::size_t i = 0; i < poses_.size(); ++i)
+    poses_[i].cov = pose_column[i] < 0 ? Mat3::Zero() : M.pose[static_cast<std::size_t>(pose_column[i])];
   for (const auto& [id, col] : beacon_column) {
     beacon_cov_[id] = col < 0 ? Mat2::Zero() : Mat2(M.other.block<2, 2>(col - 3 * np, col - 3 * np));
   }
@@ -616,7 +638,12 @@ std::optional<std::vector<RevisedPose>> SmootherFixedLag::finish() {
   solve(o.max_iterations);
   if (o.covariance) updateCovariance();
   report_.window_poses = static_cast<int>(poses_.size());
-  return std::nullopt;
+  if (!o.lagged_trajectory) return std::nullopt;
+  // The poses still in the window, from the final solve (on copies: the state stays as it is).
+  std::vector<RevisedPose> out = lagged_;
+  std::deque<FramePose> pending = frame_poses_;
+  for (const PoseNode& node : poses_) emitLagged(node, pending, out);
+  return out;
 }
 
 EstimatorReport SmootherFixedLag::report() const {

@@ -39,7 +39,13 @@
 /// placed beacon, with marginal covariances of the window's information (prior included) computed
 /// after each solve when smoother.covariance (else NaN). finish() solves the window once more to
 /// convergence (at most smoother.max_iterations) so that estimate() afterwards is the converged
-/// final pose and map, and returns nothing: a fixed-lag smoother's trajectory is its online one.
+/// final pose and map. It returns the fixed-lag trajectory (smoother.lagged_trajectory, default):
+/// the initial pose, then one pose per frame, each as the window estimated it when its pose unknown
+/// was marginalized (so from the data up to window_s after it; between keyframes composed from the
+/// keyframe by the odometry), the poses still in the window at the end from the final solve; its
+/// covariances are the window's marginals at the last update before (NaN without
+/// smoother.covariance). With lagged_trajectory false it returns nothing: the online estimate after
+/// each frame is the trajectory.
 /// Deterministic: one thread, no randomness of its own.
 #include <array>
 #include <cstdint>
@@ -106,6 +112,13 @@ class SmootherFixedLag final : public Estimator {
     double time_s = 0.0;
     long serial = 0;                 // counts pose unknowns from the start
     std::array<double, 3> x{};
+    Mat3 cov = Mat3::Constant(std::numeric_limits<double>::quiet_NaN());  // marginal at the last covariance update
+  };
+  struct FramePose {                 // a pose of the trajectory: its unknown, and the odometry since
+    double time_s = 0.0;
+    long anchor = 0;                 // serial of the pose unknown at or before it
+    std::vector<smoother_detail::Piece> pieces;
+    Mat3 cov_from_anchor = Mat3::Zero();
   };
   struct PendingRange {              // a robot range to a beacon not placed yet
     long anchor = 0;                 // serial of its pose unknown
@@ -130,6 +143,9 @@ class SmootherFixedLag final : public Estimator {
   /// Ranks a term (a ceres::ResidualBlockId) just added (see marginalizeBlock's `order`).
   void addTerm(const void* id) { term_serial_[id] = next_term_++; }
   void solve(int max_iterations);
+  /// Moves the trajectory poses anchored at `node` from the front of `pending` to `out`, composed
+  /// from its estimate now (smoother.lagged_trajectory).
+  void emitLagged(const PoseNode& node, std::deque<FramePose>& pending, std::vector<RevisedPose>& out) const;
   void updateCovariance();
 
   EstimatorSpec spec_;
@@ -160,6 +176,8 @@ class SmootherFixedLag final : public Estimator {
   // terms take the σ of their arrival).
   RangeNoiseAdapter range_noise_;
   std::map<BeaconId, Mat2> beacon_cov_;
+  std::deque<FramePose> frame_poses_;  // trajectory poses whose unknown is still in the window
+  std::vector<RevisedPose> lagged_;    // those whose unknown left it (smoother.lagged_trajectory)
   FixedLagReport report_;
   // SegmentNoise of the run (kept opaque here: smoother_internal.h).
   struct RunNoise;

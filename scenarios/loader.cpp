@@ -934,6 +934,8 @@ const Section<SmootherOptions>& smootherSection() {
           .doc("", "smoother-fixed-lag: a window solve every this many frames"),
       F::value("iterations_per_step", &O::iterations_per_step, detail::atLeast(1))
           .doc("", "smoother-fixed-lag: Levenberg–Marquardt iterations per window solve"),
+      F::value("lagged_trajectory", &O::lagged_trajectory)
+          .doc("", "smoother-fixed-lag: report each pose as estimated when it left the window"),
   });
   return section;
 }
@@ -992,7 +994,10 @@ void resolveAdaptation(const Cursor& at, EstimatorSpec& spec) {
   SensorBiasOptions& bias = spec.slam.bias;
   const bool calibration_stated = states(at, "range", "scale") || states(at, "range", "offset") ||
                                   states(at, "slam", "estimate_range_scale") || states(at, "slam", "estimate_range_offset") ||
-                                  states(at, "slam", "estimate_heading_drift");
+                                  states(at, "slam", "estimate_heading_drift") ||
+                                  (spec.name == "smoother-fixed-lag" &&
+                                   (states(at, "smoother", "estimate_range_scale") || states(at, "smoother", "estimate_range_offset") ||
+                                    states(at, "smoother", "estimate_heading_drift")));
   if (bias.self_calibrate == AutoSwitch::kAuto) {
     // Resolved to on or off here, as the noise fits are, so the dumped scenario (which states
     // range.scale) runs the same filter when it is loaded again.

@@ -159,16 +159,19 @@ EstimatorSpec circleSpec(double window_s) {
 }
 
 /// One noisy drive of the test circle (`steps` frames of 0.1 s, three ranges each) among three
-/// unknown beacons, through `est`; `each` is called after every frame.
+/// unknown beacons, through `est`; `each` is called after every frame. Returns finish()'s
+/// trajectory; `truths`, when given, receives the true pose of every frame.
 template <class Each>
-void driveThrough(Estimator& est, int steps, std::uint64_t seed, const EstimatorSpec& spec, Each&& each) {
+std::optional<std::vector<RevisedPose>> driveThrough(Estimator& est, int steps, std::uint64_t seed, const EstimatorSpec& spec,
+                                                     Each&& each, std::vector<Pose2>* truths = nullptr) {
   EstimatorInit init;
   init.initial_pose = Pose2(4.0, 0.0, M_PI / 2);
   init.robot_radio = RadioId(100);
   est.reset(init);
   Rng rng(seed);
   std::normal_distribution<double> unit(0.0, 1.0);
-  test::driveCircleFrames(steps, {}, [&](Frame& f, const Pose2& truth, int k) {
+  test::driveCircleFrames(steps, {}, [&](Frame& f, const Pose2& truth_pose, int k) {
+    const Pose2& truth = truth_pose;
     const Vec2 s = ArcMotion::incrementSigma(spec.ekf.motion, f.odometry, spec.ekf.motion_floor_m, spec.ekf.motion_floor_rad);
     f.odometry.distance_m += s(0) * unit(rng);
     f.odometry.dtheta_rad += s(1) * unit(rng);
@@ -177,15 +180,17 @@ void driveThrough(Estimator& est, int steps, std::uint64_t seed, const Estimator
       f.ranges.push_back(test::uwb(f.time_s, b, (b.position - truth.translation()).norm() + 0.1 * unit(rng)));
     }
     est.process(f);
+    if (truths) truths->push_back(truth_pose);
     each(k);
   });
-  est.finish();
+  return est.finish();
 }
 
-Estimate batchOf(EstimatorSpec spec, int steps, std::uint64_t seed) {
+Estimate batchOf(EstimatorSpec spec, int steps, std::uint64_t seed, std::optional<std::vector<RevisedPose>>* trajectory = nullptr) {
   spec.name = "smoother";
   Smoother sm(spec);
-  driveThrough(sm, steps, seed, spec, [](int) {});
+  auto revised = driveThrough(sm, steps, seed, spec, [](int) {});
+  if (trajectory) *trajectory = std::move(revised);
   return sm.estimate();
 }
 
@@ -202,10 +207,21 @@ TEST(SmootherFixedLag, AWindowOverTheWholeRunIsTheBatchSolution) {
   // ≈ 5e-4 of its σ; 1e-2 σ is the bound.
   const EstimatorSpec spec = circleSpec(1000.0);
   const int steps = 150;
-  const Estimate batch = batchOf(spec, steps, 7);
+  std::optional<std::vector<RevisedPose>> batch_path;
+  const Estimate batch = batchOf(spec, steps, 7, &batch_path);
   SmootherFixedLag lag(spec);
-  driveThrough(lag, steps, 7, spec, [](int) {});
+  const auto path = driveThrough(lag, steps, 7, spec, [](int) {});
   const Estimate e = lag.estimate();
+  // The fixed-lag trajectory (every pose still in the window) is the batch's, pose by pose.
+  ASSERT_TRUE(path && batch_path);
+  ASSERT_EQ(path->size(), static_cast<std::size_t>(steps) + 1);
+  ASSERT_EQ(batch_path->size(), path->size());
+  for (std::size_t k = 1; k < path->size(); ++k) {
+    const RevisedPose &a = (*path)[k], &b = (*batch_path)[k];
+    EXPECT_EQ(a.time_s, b.time_s);
+    const Vec3 dk(a.pose.x - b.pose.x, a.pose.y - b.pose.y, wrapAngle(a.pose.theta - b.pose.theta));
+    EXPECT_LT(sigmas<3>(dk, b.pose_cov), 1e-2) << "pose " << k << " off by " << dk.transpose();
+  }
   EXPECT_EQ(lag.lagReport().poses_marginalized, 0);
   ASSERT_EQ(e.beacons.size(), batch.beacons.size());
   ASSERT_EQ(e.beacons.size(), 3u);
@@ -276,6 +292,40 @@ TEST(SmootherFixedLag, AShortWindowStaysWithinTheBatchMarginals) {
   const Vec3 d(e.pose.x - batch.pose.x, e.pose.y - batch.pose.y, wrapAngle(e.pose.theta - batch.pose.theta));
   EXPECT_LT(sigmas<3>(d, batch.pose_cov), 3.0) << d.transpose();
   EXPECT_TRUE(e.pose_cov.allFinite());
+}
+
+TEST(SmootherFixedLag, ReportsEachPoseAsItLeftTheWindow) {
+  // smoother.lagged_trajectory: finish() returns the initial pose and one pose per frame; a pose
+  // that left the 3 s window is the window's estimate from the data up to 3 s after it, so nearer the
+  // truth than the online estimate at its own time, which had only the data before it (RMS over the
+  // drive: 0.057 against 0.085 m here, so the order is not a matter of the last digits). Its last
+  // pose is the final solve's. With the option off: nothing (the online estimate is the trajectory).
+  const EstimatorSpec spec = circleSpec(3.0);
+  const int steps = 300;
+  SmootherFixedLag lag(spec);
+  std::vector<Pose2> truth, online;
+  const auto path = driveThrough(lag, steps, 13, spec, [&](int) { online.push_back(lag.estimate().pose); }, &truth);
+  ASSERT_TRUE(path);
+  ASSERT_EQ(path->size(), static_cast<std::size_t>(steps) + 1);
+  ASSERT_EQ(truth.size(), static_cast<std::size_t>(steps));
+  double lagged2 = 0.0, online2 = 0.0;
+  for (int k = 0; k < steps; ++k) {
+    const RevisedPose& p = (*path)[static_cast<std::size_t>(k) + 1];
+    EXPECT_TRUE(p.pose_cov.allFinite()) << "pose " << k + 1;
+    lagged2 += (p.pose.translation() - truth[static_cast<std::size_t>(k)].translation()).squaredNorm();
+    online2 += (online[static_cast<std::size_t>(k)].translation() - truth[static_cast<std::size_t>(k)].translation()).squaredNorm();
+  }
+  std::printf("lagged RMS %.4f m, online RMS %.4f m\n", std::sqrt(lagged2 / steps), std::sqrt(online2 / steps));
+  EXPECT_LT(lagged2, online2);
+  const Estimate last = lag.estimate();
+  EXPECT_EQ(path->back().pose.x, last.pose.x);
+  EXPECT_EQ(path->back().pose.y, last.pose.y);
+  EXPECT_EQ(path->back().time_s, last.time_s);
+
+  EstimatorSpec off = spec;
+  off.smoother.lagged_trajectory = false;
+  SmootherFixedLag online_only(off);
+  EXPECT_FALSE(driveThrough(online_only, 50, 13, off, [](int) {}));
 }
 
 TEST(SmootherFixedLag, TheWindowNeverHoldsMorePosesThanItsSpanAllows) {
