@@ -183,6 +183,10 @@ TEST(Keys, TheSelfCalibrationRunsWhereNoCalibrationIsStated) {
   EXPECT_EQ(bias("ekf-mds", {}).self_calibrate, AutoSwitch::kOn);
   EXPECT_EQ(bias("ekf-loc", {}).self_calibrate, AutoSwitch::kOff);
   EXPECT_EQ(bias("smoother", {}).self_calibrate, AutoSwitch::kOff);
+  EXPECT_EQ(bias("smoother-fixed-lag", {}).self_calibrate, AutoSwitch::kOn);
+  EXPECT_EQ(bias("smoother-fixed-lag", {"smoother.estimate_range_scale=false"}).self_calibrate, AutoSwitch::kOff);
+  EXPECT_EQ(bias("smoother-fixed-lag", {"smoother.estimate_heading_drift=true"}).self_calibrate, AutoSwitch::kOff);
+  EXPECT_EQ(bias("ekf-slam", {"smoother.estimate_range_scale=false"}).self_calibrate, AutoSwitch::kOn);  // not its key
   EXPECT_EQ(bias("ekf-slam", {"range.scale=0.934"}).self_calibrate, AutoSwitch::kOff);
   EXPECT_EQ(bias("ekf-slam", {"range.offset=0.02"}).self_calibrate, AutoSwitch::kOff);
   EXPECT_EQ(bias("ekf-slam", {"slam.estimate_heading_drift=false"}).self_calibrate, AutoSwitch::kOff);
