@@ -3,6 +3,7 @@
 // same findings; bad input is reported as `rolab replay` reports it, and nothing is written then.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 
 #include <cmath>
