@@ -154,7 +154,24 @@ void EkfFilter::predict(EkfState& s, const Odometry& piece, double fraction, con
   Mat2 Q = Mat2::Zero();
   Q(0, 0) = s.motion_noise.factor(0) * var(0);
   Q(1, 1) = s.motion_noise.factor(1) * var(1);
+  if (s.rts) {
+    // The transition predictPose applies, for the smoothing pass: the arc's Jacobian at the pose
+    // before, and the drift's column (the turn is dθ − ω·Δt).
+    PredictRecord r{s.x, s.x, s.P, s.P};
+    const int di = s.bias.driftIndex();
+    const double dt = span_s * fraction;
+    Vec3 pose = s.x.head<3>();
+    Mat32 G;
+    arcPredict(pose, Odometry{piece.distance_m, piece.dtheta_rad - (di >= 0 ? s.x(di) : 0.0) * dt}, &r.F, &G);
+    if (di >= 0) r.Fb = -dt * G.col(1);
+    r.drift_index = di;
+    s.rts->push_back(std::move(r));
+  }
   predictPose(s.x, s.P, piece, Q, span_s * fraction, s.bias.driftIndex(), s.bias.driftWalk());
+  if (s.rts) {
+    s.rts->back().x_after = s.x;
+    s.rts->back().P_after = s.P;
+  }
 }
 
 void EkfFilter::observeStandstill(EkfState& s, const Frame& frame, double span_s) const {

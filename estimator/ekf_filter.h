@@ -30,6 +30,16 @@ namespace rolab {
 /// What an EKF of the family knows at a time: mean, covariance, where its bias states sit, and the
 /// ranges the last frame used. Estimators that keep more (a map) derive from it, so a second pass
 /// hands its whole state over with one assignment.
+/// One prediction of the filter, kept for a Rauch–Tung–Striebel pass: the state before and after
+/// it and the transition T (identity but for the robot rows: [F … Fb at the drift index …]).
+struct PredictRecord {
+  VecX x_before, x_after;
+  MatX P_before, P_after;
+  Mat3 F = Mat3::Identity();
+  Vec3 Fb = Vec3::Zero();
+  int drift_index = -1;
+};
+
 struct EkfState {
   double time_s = 0.0;  ///< [s] of the last frame processed (or of the initialization)
   VecX x = VecX::Zero(3);
@@ -39,6 +49,7 @@ struct EkfState {
   RangeNoiseAdapter range_noise;             ///< the robot ranges' σ now (fitted from the innovations)
   MotionNoiseAdapter motion_noise;           ///< the odometry noise factors now, and ∂P/∂factor
   NisCheck nis_check;                        ///< the innovations' self-check (disabled unless the estimator sets it)
+  std::vector<PredictRecord>* rts = nullptr; ///< when set, every prediction is appended (the owner keeps it alive)
 
   /// Pose mean and covariance at time_s (no beacons).
   Estimate poseEstimate() const;
@@ -98,7 +109,9 @@ StepResult EkfFilter::process(EkfState& s, const Frame& frame, OnRange&& on_rang
         if (frame.has_odometry) {
           predict(s, piece, fraction, frame_increment, span);
         } else {
+          if (s.rts) s.rts->push_back({s.x, s.x, s.P, s.P});
           addNoOdometryNoise(s.P, config_.no_odometry_sigma_mps, span, fraction);
+          if (s.rts) s.rts->back().P_after = s.P;
         }
       },
       [&](const RangeMeasurement& z) { on_range(z, result); });

@@ -1,9 +1,12 @@
 #include "estimator/ekf_localization.h"
 
 #include <cmath>
+
+#include <Eigen/Cholesky>
 #include <limits>
 #include <stdexcept>
 
+#include "core/pose2.h"
 #include "estimator/range_model.h"
 
 namespace rolab {
@@ -23,6 +26,12 @@ void EkfLocalization::reset(const EstimatorInit& init) {
   beacons_.clear();
   beacon_list_ = init.known_beacons;
   for (const auto& b : init.known_beacons) beacons_[b.id] = b.position;
+  records_.clear();
+  frame_end_.clear();
+  frame_time_.clear();
+  breaks_.clear();
+  t0_ = init.time_s;
+  if (filter_.config().smooth_trajectory) state_.rts = &records_;
 }
 
 bool EkfLocalization::updateRange(const RangeMeasurement& z, StepResult& result) {
@@ -52,6 +61,7 @@ StepResult EkfLocalization::process(const Frame& frame) {
   const StepResult r =
       filter_.process(state_, frame, [&](const RangeMeasurement& z, StepResult& res) { updateRange(z, res); });
   if (const std::optional<Pose2> found = reloc_.check()) {
+    if (state_.rts) breaks_[records_.size()] = {state_.x, state_.P};
     // Restart the pose from the search's answer with the uncertainty of its grid (the refined
     // grid's cell and heading step, widened 10×: it is a starting point, the ranges do the rest);
     // the biases keep their estimates, their correlation with the lost pose is dropped.
@@ -70,7 +80,57 @@ StepResult EkfLocalization::process(const Frame& frame) {
       state_.motion_noise.meanSensitivity(j, n).head<3>().setZero();
     }
   }
+  if (state_.rts) {
+    frame_end_.push_back(records_.size());
+    frame_time_.push_back(frame.time_s);
+  }
   return r;
+}
+
+std::optional<std::vector<RevisedPose>> EkfLocalization::finish() {
+  if (!state_.rts) return std::nullopt;
+  // Backward over the predictions: the smoothed state after prediction k is the smoothed state
+  // before prediction k + 1 (the updates between them do not move a smoothed estimate), restricted
+  // to the states that existed then (bias pairs enter at the end of the state). Then
+  //   C = P⁺ Tᵀ (P⁻)⁻¹,  x̂ = x⁺ + C (x̂_next − x⁻),  P̂ = P⁺ + C (P̂_next − P⁻) Cᵀ.
+  const std::size_t K = records_.size();
+  std::vector<Vec3> pose(K + 1);
+  std::vector<Mat3> cov(K + 1);
+  VecX xs = state_.x;
+  MatX Ps = state_.P;
+  pose[K] = xs.head<3>();
+  cov[K] = Ps.topLeftCorner<3, 3>();
+  for (std::size_t k = K; k-- > 0;) {
+    const PredictRecord& r = records_[k];
+    if (const auto b = breaks_.find(k + 1); b != breaks_.end()) {
+      xs = b->second.first;  // a re-localization: the chain before it ends at the state it replaced
+      Ps = b->second.second;
+    }
+    const int n = static_cast<int>(r.x_after.size());
+    MatX T = MatX::Identity(n, n);
+    T.topLeftCorner<3, 3>() = r.F;
+    if (r.drift_index >= 0) T.block<3, 1>(0, r.drift_index) += r.Fb;
+    const MatX C = r.P_after.ldlt().solve(T * r.P_before).transpose();
+    VecX dx = xs.head(n) - r.x_after;
+    dx(2) = wrapAngle(dx(2));
+    const MatX dP = Ps.topLeftCorner(n, n) - r.P_after;
+    xs = r.x_before + C * dx;
+    Ps = r.P_before + C * dP * C.transpose();
+    Ps = 0.5 * (Ps + Ps.transpose());
+    pose[k] = xs.head<3>();
+    cov[k] = Ps.topLeftCorner<3, 3>();
+  }
+  std::vector<RevisedPose> out;
+  out.reserve(frame_end_.size() + 1);
+  out.push_back({t0_, Pose2(pose[0](0), pose[0](1), pose[0](2)), cov[0]});
+  for (std::size_t i = 0; i < frame_end_.size(); ++i) {
+    const std::size_t j = frame_end_[i];
+    out.push_back({frame_time_[i], Pose2(pose[j](0), pose[j](1), pose[j](2)), cov[j]});
+  }
+  records_.clear();
+  records_.shrink_to_fit();
+  state_.rts = nullptr;
+  return out;
 }
 
 Estimate EkfLocalization::estimate() const {

@@ -37,6 +37,11 @@ class EkfLocalization final : public Estimator {
   /// Accessors for tests: recoveries so far.
   std::size_t recoveries() const { return reloc_.recoveryTimes().size(); }
   EstimatorReport report() const override;
+  /// With smooth_trajectory (EkfConfig): the Rauch–Tung–Striebel smoothed trajectory (the initial
+  /// pose, then the pose at the end of every frame), from the predictions the filter kept (state,
+  /// covariance and transition before and after each); a re-localization ends a smoothing chain
+  /// (the poses before it are smoothed from the state it replaced). Otherwise nothing.
+  std::optional<std::vector<RevisedPose>> finish() override;
   /// The odometry noise variance factor in use, j = 0 distance, 1 turn (noise_adaptation.h).
   double motionNoiseFactor(int j) const { return state_.motion_noise.factor(j); }
   /// [m] the robot ranges' σ in use.
@@ -64,6 +69,13 @@ class EkfLocalization final : public Estimator {
   std::vector<KnownBeacon> beacon_list_;
   RadioId robot_radio_;
   Relocalizer reloc_;
+  // smooth_trajectory: every prediction, the record index each frame ended before, and the state a
+  // re-localization replaced (by the index of the first record after it).
+  std::vector<PredictRecord> records_;
+  std::vector<std::size_t> frame_end_;
+  std::map<std::size_t, std::pair<VecX, MatX>> breaks_;
+  double t0_ = 0.0;
+  std::vector<double> frame_time_;
 };
 
 }  // namespace rolab

@@ -81,6 +81,10 @@ struct EkfConfig {
   double no_odometry_sigma_mps = 0.5;  ///< [m/s] random-walk speed std when a frame has no odometry
   double initial_sigma_xy_m = 0.0;     ///< [m] extra initial position std (0: use the caller's)
   double initial_sigma_theta_rad = 0.0;///< [rad] extra initial heading std
+  /// ekf-loc only (key smooth_trajectory): finish() returns the Rauch–Tung–Striebel smoothed
+  /// trajectory (each pose from every range, before and after it) instead of nothing (the online
+  /// estimate after each frame). Off by default: a filter's trajectory is its online one.
+  bool smooth_trajectory = false;
 };
 
 /// Options of the Rao-Blackwellized particle filter "rbpf" (range-only SLAM after Blanco et al.,

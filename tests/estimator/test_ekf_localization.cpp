@@ -2,7 +2,15 @@
 
 #include <Eigen/Eigenvalues>
 
+#include <cmath>
+#include <cstdio>
+#include <optional>
+#include <random>
+#include <vector>
+
 #include "core/rng.h"
+#include "estimator/motion_model.h"
+#include "tests/estimator/circle_drive.h"
 #include "tests/estimator/fixed_model.h"
 #include "estimator/ekf_localization.h"
 #include "estimator/range_model.h"
@@ -148,6 +156,86 @@ TEST(EkfLocalization, CovarianceStaysSymmetricPositiveDefiniteUnderHammering) {
     ASSERT_LT((P - P.transpose()).norm(), 1e-12 * std::max(1.0, P.norm()));
     ASSERT_GT(Eigen::SelfAdjointEigenSolver<Mat3>(P).eigenvalues().minCoeff(), 0.0) << "step " << k;
   }
+}
+
+// smooth_trajectory: a drive of the test circle among three known beacons with odometry noise
+// drawn from the α-model, ranges (σ 0.1 m) every frame but in frames [gap_from, gap_to).
+struct SmoothedDrive {
+  std::vector<Pose2> truth, online;
+  std::optional<std::vector<RevisedPose>> revised;
+  std::vector<Mat3> online_cov;
+};
+SmoothedDrive driveSmoothed(int steps, int gap_from, int gap_to, bool ranges, std::uint64_t seed) {
+  const std::vector<KnownBeacon> beacons = {{RadioId(1), {0.0, 0.0}}, {RadioId(2), {8.0, 0.0}}, {RadioId(3), {0.0, 8.0}}};
+  EkfConfig c = asConfigured(EkfConfig{});
+  c.smooth_trajectory = true;
+  EkfLocalization ekf(c, noBias(), "ekf-loc");
+  ekf.reset(initAt(Pose2(4.0, 0.0, M_PI / 2), Mat3::Identity() * 1e-6, beacons));
+  Rng rng(seed);
+  std::normal_distribution<double> unit(0.0, 1.0);
+  SmoothedDrive out;
+  test::driveCircleFrames(steps, {}, [&](Frame& f, const Pose2& truth, int k) {
+    const Vec2 s = ArcMotion::incrementSigma(c.motion, f.odometry, c.motion_floor_m, c.motion_floor_rad);
+    f.odometry.distance_m += s(0) * unit(rng);
+    f.odometry.dtheta_rad += s(1) * unit(rng);
+    if (ranges && (k < gap_from || k >= gap_to)) {
+      const KnownBeacon& b = test::beaconOfFrame(beacons, k);
+      f.ranges.push_back(test::uwb(f.time_s, b, (b.position - truth.translation()).norm() + 0.1 * unit(rng)));
+    }
+    ekf.process(f);
+    out.truth.push_back(truth);
+    out.online.push_back(Pose2(ekf.mean()(0), ekf.mean()(1), ekf.mean()(2)));
+    out.online_cov.push_back(ekf.covariance());
+  });
+  out.revised = ekf.finish();
+  return out;
+}
+
+TEST(EkfLocalization, TheSmoothedTrajectoryWithoutRangesIsTheFilteredOne) {
+  // With no update the smoothed state after a prediction is its prior, so every RTS correction
+  // is zero: the smoothed poses and covariances are the filtered ones (to rounding).
+  const SmoothedDrive d = driveSmoothed(200, 0, 0, false, 3);
+  ASSERT_TRUE(d.revised);
+  ASSERT_EQ(d.revised->size(), 201u);
+  for (std::size_t k = 0; k < 200; ++k) {
+    const RevisedPose& p = (*d.revised)[k + 1];
+    EXPECT_NEAR(p.pose.x, d.online[k].x, 1e-9) << k;
+    EXPECT_NEAR(p.pose.y, d.online[k].y, 1e-9) << k;
+    EXPECT_NEAR(wrapAngle(p.pose.theta - d.online[k].theta), 0.0, 1e-9) << k;
+    EXPECT_NEAR(p.pose_cov(0, 0), d.online_cov[k](0, 0), 1e-9 * (1.0 + d.online_cov[k](0, 0))) << k;
+  }
+}
+
+TEST(EkfLocalization, TheSmoothedTrajectoryUsesTheRangesAfterEachPose) {
+  // Ranges every frame but in a 20 s outage (frames 200–399). The online estimate through the
+  // outage is dead reckoning; the smoothed one is pinned at both ends of it, so its error there is
+  // far smaller (0.046 against 0.105 m RMS here; the bound is half), and over the whole drive it is
+  // below the online one. The
+  // last pose is the filter's own (nothing comes after it).
+  const SmoothedDrive d = driveSmoothed(600, 200, 400, true, 5);
+  ASSERT_TRUE(d.revised);
+  ASSERT_EQ(d.revised->size(), 601u);
+  double gap_online = 0.0, gap_smoothed = 0.0, all_online = 0.0, all_smoothed = 0.0;
+  for (std::size_t k = 0; k < 600; ++k) {
+    const Vec2 t = d.truth[k].translation();
+    const double eo = (d.online[k].translation() - t).squaredNorm();
+    const double es = ((*d.revised)[k + 1].pose.translation() - t).squaredNorm();
+    all_online += eo;
+    all_smoothed += es;
+    if (k >= 199 && k < 399) {
+      gap_online += eo;
+      gap_smoothed += es;
+    }
+    EXPECT_TRUE((*d.revised)[k + 1].pose_cov.allFinite());
+    // A smoothed covariance is never larger than the filtered one (more data).
+    EXPECT_LE((*d.revised)[k + 1].pose_cov.trace(), d.online_cov[k].trace() * (1.0 + 1e-9)) << k;
+  }
+  std::printf("outage RMS online %.4f m, smoothed %.4f m; whole drive %.4f / %.4f m\n", std::sqrt(gap_online / 200),
+              std::sqrt(gap_smoothed / 200), std::sqrt(all_online / 600), std::sqrt(all_smoothed / 600));
+  EXPECT_LT(gap_smoothed, 0.25 * gap_online);  // RMS below half
+  EXPECT_LT(all_smoothed, all_online);
+  EXPECT_EQ(d.revised->back().pose.x, d.online.back().x);
+  EXPECT_EQ(d.revised->back().pose.y, d.online.back().y);
 }
 
 TEST(EkfLocalization, NeedsKnownBeacons) {
