@@ -40,7 +40,9 @@ class EkfLocalization final : public Estimator {
   /// With smooth_trajectory (EkfConfig): the Rauch–Tung–Striebel smoothed trajectory (the initial
   /// pose, then the pose at the end of every frame), from the predictions the filter kept (state,
   /// covariance and transition before and after each); a re-localization ends a smoothing chain
-  /// (the poses before it are smoothed from the state it replaced). Otherwise nothing.
+  /// (the poses before it are smoothed from the state it replaced). Otherwise nothing. The records
+  /// grow with the run (about 1 kB per prediction with the three bias states: a prediction per
+  /// frame and one more per range; Plaza1's 33 minutes about 13 000), and are freed here.
   std::optional<std::vector<RevisedPose>> finish() override;
   /// The odometry noise variance factor in use, j = 0 distance, 1 turn (noise_adaptation.h).
   double motionNoiseFactor(int j) const { return state_.motion_noise.factor(j); }
