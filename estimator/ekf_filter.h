@@ -27,9 +27,6 @@
 
 namespace rolab {
 
-/// What an EKF of the family knows at a time: mean, covariance, where its bias states sit, and the
-/// ranges the last frame used. Estimators that keep more (a map) derive from it, so a second pass
-/// hands its whole state over with one assignment.
 /// One prediction of the filter, kept for a Rauch–Tung–Striebel pass: the state before and after
 /// it and the transition T (identity but for the robot rows: [F … Fb at the drift index …]).
 struct PredictRecord {
@@ -40,6 +37,9 @@ struct PredictRecord {
   int drift_index = -1;
 };
 
+/// What an EKF of the family knows at a time: mean, covariance, where its bias states sit, and the
+/// ranges the last frame used. Estimators that keep more (a map) derive from it, so a second pass
+/// hands its whole state over with one assignment.
 struct EkfState {
   double time_s = 0.0;  ///< [s] of the last frame processed (or of the initialization)
   VecX x = VecX::Zero(3);
