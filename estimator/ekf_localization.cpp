@@ -28,7 +28,6 @@ void EkfLocalization::reset(const EstimatorInit& init) {
   for (const auto& b : init.known_beacons) beacons_[b.id] = b.position;
   records_.clear();
   frame_end_.clear();
-  frame_time_.clear();
   breaks_.clear();
   t0_ = init.time_s;
   if (filter_.config().smooth_trajectory) state_.rts = &records_;
@@ -81,8 +80,7 @@ StepResult EkfLocalization::process(const Frame& frame) {
     }
   }
   if (state_.rts) {
-    frame_end_.push_back(records_.size());
-    frame_time_.push_back(frame.time_s);
+    frame_end_.emplace_back(frame.time_s, records_.size());
   }
   return r;
 }
@@ -123,10 +121,7 @@ std::optional<std::vector<RevisedPose>> EkfLocalization::finish() {
   std::vector<RevisedPose> out;
   out.reserve(frame_end_.size() + 1);
   out.push_back({t0_, Pose2(pose[0](0), pose[0](1), pose[0](2)), cov[0]});
-  for (std::size_t i = 0; i < frame_end_.size(); ++i) {
-    const std::size_t j = frame_end_[i];
-    out.push_back({frame_time_[i], Pose2(pose[j](0), pose[j](1), pose[j](2)), cov[j]});
-  }
+  for (const auto& [t, j] : frame_end_) out.push_back({t, Pose2(pose[j](0), pose[j](1), pose[j](2)), cov[j]});
   records_.clear();
   records_.shrink_to_fit();
   state_.rts = nullptr;

@@ -9,7 +9,10 @@
 /// ekf_filter.h. Update: residual ν = corrected(z) − ||b − p|| with σ = EkfConfig::range_sigma_m.
 /// Without bias states this is the plain 3-state filter (the bias options default to off).
 #include <map>
+#include <optional>
 #include <unordered_map>
+#include <utility>
+#include <vector>
 
 #include "core/estimator.h"
 #include "estimator/ekf_filter.h"
@@ -41,8 +44,8 @@ class EkfLocalization final : public Estimator {
   /// pose, then the pose at the end of every frame), from the predictions the filter kept (state,
   /// covariance and transition before and after each); a re-localization ends a smoothing chain
   /// (the poses before it are smoothed from the state it replaced). Otherwise nothing. The records
-  /// grow with the run (about 1 kB per prediction with the three bias states: a prediction per
-  /// frame and one more per range; Plaza1's 33 minutes about 13 000), and are freed here.
+  /// grow with the run (856 bytes of matrices per prediction with the three bias states: a prediction
+  /// per frame and one more per range; Plaza1's 33 minutes 13 183, 11 MB), and are freed here.
   std::optional<std::vector<RevisedPose>> finish() override;
   /// The odometry noise variance factor in use, j = 0 distance, 1 turn (noise_adaptation.h).
   double motionNoiseFactor(int j) const { return state_.motion_noise.factor(j); }
@@ -74,10 +77,9 @@ class EkfLocalization final : public Estimator {
   // smooth_trajectory: every prediction, the record index each frame ended before, and the state a
   // re-localization replaced (by the index of the first record after it).
   std::vector<PredictRecord> records_;
-  std::vector<std::size_t> frame_end_;
+  std::vector<std::pair<double, std::size_t>> frame_end_;  // per frame: its time, the record it ended before
   std::map<std::size_t, std::pair<VecX, MatX>> breaks_;
   double t0_ = 0.0;
-  std::vector<double> frame_time_;
 };
 
 }  // namespace rolab

@@ -304,7 +304,7 @@ void SmootherFixedLag::reset(const EstimatorInit& init) {
     newest_cov_ = Mat3::Zero();
   }
   first.cov = newest_cov_;
-  frame_poses_.push_back({init.time_s, first.serial, {}, Mat3::Zero()});
+  if (o.lagged_trajectory) frame_poses_.push_back({init.time_s, first.serial, {}, Mat3::Zero()});
   report_.max_window_poses = 1;
 }
 
@@ -493,7 +493,8 @@ StepResult SmootherFixedLag::process(const Frame& frame) {
     noise_->noise = SegmentNoise(spec_.ekf);
     travelled_ = turned_ = 0.0;
   }
-  frame_poses_.push_back({frame.time_s, poses_.back().serial, run_, run_.empty() ? Mat3::Zero() : Mat3(noise_->noise.cov())});
+  if (o.lagged_trajectory)  // the copy of the pieces is per frame: only when the trajectory is wanted
+    frame_poses_.push_back({frame.time_s, poses_.back().serial, run_, run_.empty() ? Mat3::Zero() : Mat3(noise_->noise.cov())});
   placeBeacons();
   report_.max_window_poses = std::max(report_.max_window_poses, static_cast<int>(poses_.size()));
   bool solved = false;

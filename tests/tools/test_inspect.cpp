@@ -134,6 +134,16 @@ void copyPlaza(const fs::path& dir) {
   for (const char* f : {"GT.txt", "DR.txt", "TD.txt", "TL.txt"}) fs::copy_file(kPlaza / f, dir / f);
 }
 
+/// `rolab replay DATASET --estimator E --no-profile --quiet --no-plots --out OUT FLAGS`: its path ATE
+/// (NaN, with a test failure, when the replay fails).
+double replayAte(const fs::path& dataset, const std::string& estimator, const std::string& flags, const fs::path& out) {
+  const Result r = rolab("replay " + dataset.string() + " --estimator " + estimator + " --no-profile --quiet --no-plots --out " +
+                         out.string() + flags);
+  EXPECT_EQ(r.status, 0) << r.err;
+  if (r.status != 0) return std::nan("");
+  return Json::parseFile(out / "metrics.json").find("estimators")->find(estimator)->number("ate_rmse_m");
+}
+
 struct Quirk {
   std::string name;
   std::string sets;                               ///< rolab run --set options
@@ -512,14 +522,8 @@ TEST(Inspect, TheSmootherWithGivenBeaconsSurvivesADriftingOdometryOnPlaza1) {
     std::snprintf(turn, sizeof turn, "%.9g", std::stod(f[2]) + 0.005 * dt);
     return f[0] + " " + f[1] + " " + turn;
   });
-  double ate[2];
-  for (int i = 0; i < 2; ++i) {
-    const fs::path out = tmp.path() / (i == 0 ? "as-recorded" : "drifting");
-    const Result r = rolab("replay " + (i == 0 ? kPlaza : drifted).string() +
-                           " --estimator smoother --beacons-known --no-profile --quiet --no-plots --out " + out.string());
-    ASSERT_EQ(r.status, 0) << r.err;
-    ate[i] = Json::parseFile(out / "metrics.json").find("estimators")->find("smoother")->number("ate_rmse_m");
-  }
+  const double ate[2] = {replayAte(kPlaza, "smoother", " --beacons-known", tmp.path() / "as-recorded"),
+                         replayAte(drifted, "smoother", " --beacons-known", tmp.path() / "drifting")};
   std::printf("plaza1 smoother --beacons-known: as recorded %.3f m, odometry drifting 5 mrad/s %.3f m\n", ate[0], ate[1]);
   EXPECT_LT(ate[1], 2.0 * ate[0]);
 }
@@ -533,14 +537,8 @@ TEST(Inspect, Plaza1WithItsHeadingTurnedByPiStartsAsRecorded) {
   const fs::path flipped = tmp.path() / "plaza1-flipped";
   copyPlaza(flipped);
   flipHeading(flipped);
-  double ate[2];
-  for (int i = 0; i < 2; ++i) {
-    const fs::path out = tmp.path() / (i == 0 ? "as-recorded" : "flipped");
-    const Result r = rolab("replay " + (i == 0 ? kPlaza : flipped).string() +
-                           " --estimator ekf-slam --no-profile --quiet --no-plots --out " + out.string());
-    ASSERT_EQ(r.status, 0) << r.err;
-    ate[i] = Json::parseFile(out / "metrics.json").find("estimators")->find("ekf-slam")->number("ate_rmse_m");
-  }
+  const double ate[2] = {replayAte(kPlaza, "ekf-slam", "", tmp.path() / "as-recorded"),
+                         replayAte(flipped, "ekf-slam", "", tmp.path() / "flipped")};
   EXPECT_NEAR(ate[1], ate[0], 1e-4);
 }
 
