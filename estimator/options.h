@@ -355,6 +355,9 @@ struct SmootherOptions {
   bool covariance = true;              ///< marginal covariances of the final poses and beacons
   // smoother-fixed-lag only (smoother_fixed_lag.h):
   double window_s = 30.0;              ///< [s] poses older than this before the newest are marginalized, > 0
+  /// [s] ... and once window_s of ranges follow them in the window, or once older than this; ≤ window_s:
+  /// on the clock alone (smoother_fixed_lag.h), >= 0
+  double window_max_s = 120.0;
   int solve_every_n_frames = 1;        ///< a window solve every this many frames, >= 1
   int iterations_per_step = 3;         ///< Levenberg–Marquardt iterations per window solve, >= 1
   /// The trajectory finish() returns: each pose as the window last estimated it, when it left the

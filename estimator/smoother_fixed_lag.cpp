@@ -243,6 +243,7 @@ void SmootherFixedLag::reset(const EstimatorInit& init) {
   newest_cov_ = Mat3::Constant(kNaN);
   beacon_cov_.clear();
   frame_poses_.clear();
+  range_anchor_times_.clear();
   lagged_.clear();
   // The range σ as the filters fit it (range.adapt_sigma: on unless range.sigma_m is stated), and
   // only with smoother.estimate_range_noise, the batch's switch for the same fit.
@@ -374,6 +375,7 @@ void SmootherFixedLag::addRange(const PendingRange& t) {
   addTerm(problem_->AddResidualBlock(new ceres::AutoDiffCostFunction<RangeFactor, 1, 3, 2, 2, 1, 1>(f),
                                      detail::makeCeresLoss(o.robust_loss, bend), a->x.data(), it->second.data(),
                                      calBlock(t.key), &drift_, &k_));
+  range_anchor_times_.insert(a->time_s);
   ++report_.range_terms;
 }
 
@@ -504,7 +506,7 @@ StepResult SmootherFixedLag::process(const Frame& frame) {
     solved = true;
   }
   // Marginalize at the estimate just solved.
-  while (poses_.size() >= 2 && poses_.front().time_s < poses_.back().time_s - o.window_s) marginalizeOldest();
+  while (poses_.size() >= 2 && leavesWindow(poses_.front())) marginalizeOldest();
   if (solved && o.covariance) updateCovariance();
   // The terms this frame added (ranges waiting for their beacon count when they enter); no gate,
   // no NIS: a robust loss weighs the ranges instead.
@@ -512,6 +514,25 @@ StepResult SmootherFixedLag::process(const Frame& frame) {
   result.ranges_used = static_cast<int>(report_.range_terms - terms_before);
   result.ranges_ignored = static_cast<int>(report_.ignored_ranges - ignored_before);
   return result;
+}
+
+bool SmootherFixedLag::leavesWindow(const PoseNode& node) const {
+  const SmootherOptions& o = spec_.smoother;
+  const double newest = poses_.back().time_s;
+  if (!(node.time_s < newest - o.window_s)) return false;
+  if (!(o.window_max_s > o.window_s)) return true;  // the plain clock lag
+  if (node.time_s < newest - o.window_max_s) return true;
+  // Before the first range term (no beacon placed yet) the clock's lag: keeping those poses let more
+  // of the start's ranges enter with the first beacons (at the first-guess filter's placement), and
+  // Plaza1 without known beacons went 0.737 → 0.791 m path, 0.728 → 0.832 m beacons (the simulated
+  // drives place their beacons within seconds: the same either way).
+  if (report_.range_terms == 0) return true;
+  // The lag counts from the first range after the pose: a pose in an outage stays until window_s
+  // of ranges after it are in the window. (A pose of the outage's middle that left on the clock had
+  // only odometry behind it: on a simulated drive with a 60 s outage its lagged error was 2.5× the
+  // clean drive's.) With ranges every few frames this is the clock lag plus those few frames.
+  const auto first = range_anchor_times_.lower_bound(node.time_s);
+  return first != range_anchor_times_.end() && *first < newest - o.window_s;
 }
 
 void SmootherFixedLag::marginalizeOldest() {
@@ -524,6 +545,7 @@ void SmootherFixedLag::marginalizeOldest() {
   for (ceres::ResidualBlockId id : prior.removed) term_serial_.erase(id);
   if (prior.id != nullptr) addTerm(prior.id);
   poses_.pop_front();
+  range_anchor_times_.erase(range_anchor_times_.begin(), range_anchor_times_.lower_bound(poses_.front().time_s));
   ++report_.poses_marginalized;
   report_.prior_rows = prior.rows;
   report_.prior_columns = prior.columns;

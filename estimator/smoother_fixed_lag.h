@@ -15,16 +15,21 @@
 ///   whole run);
 /// - every smoother.solve_every_n_frames frames, at most smoother.iterations_per_step
 ///   Levenberg–Marquardt iterations over the window, from the last solution;
-/// - a pose unknown older than window_s before the newest is marginalized: every term touching it
+/// - a pose unknown older than window_s before the newest is marginalized once the window holds
+///   window_s of ranges after it (its first robot range term at least window_s before the newest
+///   pose), and in any case once it is older than smoother.window_max_s (≤ window_s: the clock
+///   lag alone). So a pose in a range outage waits for the ranges after it; with ranges every few
+///   frames the lag is window_s and those frames; before the window's first range term (no beacon
+///   placed yet) it is the clock's (smoother_fixed_lag.cpp says why). Every term touching it
 ///   is linearized once, at the current estimate, the information of (that pose, its neighbours)
 ///   formed, and the pose eliminated by the Schur complement onto the neighbours (the next pose,
 ///   the beacons and calibration states it ranged). The result is one dense linear prior
 ///   ½‖U Δ + e‖² over those blocks (Δ: the difference to the linearization point, headings
 ///   wrapped; Uᵀe the gradient, so a linear problem is solved exactly). A prior touching the
 ///   marginalized pose is folded in the same way, so there is one prior, over the current separator.
-/// After a step the window holds at most window_s / Δt + 1 pose unknowns (Δt the frame period), one
-/// more during its solve (the pose about to leave): per-step work is bounded by the window and the
-/// number of beacons, not by the run length.
+/// After a step the window holds at most max(window_s, window_max_s) / Δt + 1 pose unknowns (Δt the
+/// frame period), one more during its solve (the pose about to leave): per-step work is bounded by
+/// the window and the number of beacons, not by the run length.
 ///
 /// Noise: the range σ fitted online as the filters fit it (RangeNoiseAdapter, noise_adaptation.h:
 /// range.adapt_sigma, on unless range.sigma_m is stated, and smoother.estimate_range_noise), from
@@ -54,6 +59,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -139,6 +145,8 @@ class SmootherFixedLag final : public Estimator {
   void addRange(const PendingRange& r);
   void addBeaconRange(const PendingBeaconRange& r);
   void placeBeacons();
+  /// Whether the oldest pose unknown leaves the window now (smoother.window_s, window_max_s).
+  bool leavesWindow(const PoseNode& node) const;
   void marginalizeOldest();
   /// Ranks a term (a ceres::ResidualBlockId) just added (see marginalizeBlock's `order`).
   void addTerm(const void* id) { term_serial_[id] = next_term_++; }
@@ -176,6 +184,7 @@ class SmootherFixedLag final : public Estimator {
   // terms take the σ of their arrival).
   RangeNoiseAdapter range_noise_;
   std::map<BeaconId, Mat2> beacon_cov_;
+  std::multiset<double> range_anchor_times_;  // [s] the anchor pose's time of each robot range term in the window
   std::deque<FramePose> frame_poses_;  // trajectory poses whose unknown is still in the window
   std::vector<RevisedPose> lagged_;    // those whose unknown left it (smoother.lagged_trajectory)
   FixedLagReport report_;

@@ -930,6 +930,8 @@ const Section<SmootherOptions>& smootherSection() {
       F::value("max_solver_time_s", &O::max_solver_time_s, positive()).doc("s", "time limit per solve"),
       F::value("covariance", &O::covariance).doc("", "marginal covariances of poses and beacons"),
       F::value("window_s", &O::window_s, positive()).doc("s", "smoother-fixed-lag: poses older than this are marginalized"),
+      F::value("window_max_s", &O::window_max_s, nonNegative())
+          .doc("s", "smoother-fixed-lag: a pose waits for window_s of ranges after it, up to this age; <= window_s: clock only"),
       F::value("solve_every_n_frames", &O::solve_every_n_frames, detail::atLeast(1))
           .doc("", "smoother-fixed-lag: a window solve every this many frames"),
       F::value("iterations_per_step", &O::iterations_per_step, detail::atLeast(1))

@@ -163,7 +163,8 @@ EstimatorSpec circleSpec(double window_s) {
 /// trajectory; `truths`, when given, receives the true pose of every frame.
 template <class Each>
 std::optional<std::vector<RevisedPose>> driveThrough(Estimator& est, int steps, std::uint64_t seed, const EstimatorSpec& spec,
-                                                     Each&& each, std::vector<Pose2>* truths = nullptr) {
+                                                     Each&& each, std::vector<Pose2>* truths = nullptr,
+                                                     std::pair<int, int> outage = {0, 0}) {
   EstimatorInit init;
   init.initial_pose = Pose2(4.0, 0.0, M_PI / 2);
   init.robot_radio = RadioId(100);
@@ -175,7 +176,7 @@ std::optional<std::vector<RevisedPose>> driveThrough(Estimator& est, int steps, 
     const Vec2 s = ArcMotion::incrementSigma(spec.ekf.motion, f.odometry, spec.ekf.motion_floor_m, spec.ekf.motion_floor_rad);
     f.odometry.distance_m += s(0) * unit(rng);
     f.odometry.dtheta_rad += s(1) * unit(rng);
-    for (int j = 0; j < 3; ++j) {
+    for (int j = 0; j < 3 && !(k >= outage.first && k < outage.second); ++j) {
       const KnownBeacon& b = kBeacons[static_cast<std::size_t>((k + j) % 3)];
       f.ranges.push_back(test::uwb(f.time_s, b, (b.position - truth.translation()).norm() + 0.1 * unit(rng)));
     }
@@ -347,6 +348,40 @@ TEST(SmootherFixedLag, TheWindowNeverHoldsMorePosesThanItsSpanAllows) {
   EXPECT_LE(most, lag.lagReport().max_window_poses);
   EXPECT_LE(lag.lagReport().max_window_poses, bound);
   EXPECT_EQ(lag.lagReport().poses_marginalized, 201 - lag.windowPoses());
+}
+
+TEST(SmootherFixedLag, APoseInARangeOutageWaitsForTheRangesAfterIt) {
+  // A 3 s window and a 12 s outage (frames 150–269 without ranges). On the clock alone a pose of the
+  // outage's middle leaves the window with only odometry after it; with smoother.window_max_s = 20 s
+  // it stays until 3 s of ranges follow it (at most 20 s), so its lagged estimate has the ranges
+  // after the outage as the batch's would. The window then grows past the clock's bound, never past
+  // window_max_s's. The bound on the ratio: dead reckoning from one end against a bridge between
+  // both has, for a random walk of the position alone, 1/√3 = 0.58 of its RMS, for the integrated
+  // walk of a heading error 0.17 (its variance t³(T−t)³/3T³ against t³/3); this drive's odometry has
+  // both, and measured 0.054 against 0.167 m (0.32): below ½ needs the heading part as well.
+  const int steps = 400;
+  const std::pair<int, int> outage{150, 270};
+  auto run = [&](double window_max_s, int* most) {
+    EstimatorSpec spec = circleSpec(3.0);
+    spec.smoother.window_max_s = window_max_s;
+    SmootherFixedLag lag(spec);
+    std::vector<Pose2> truth;
+    const auto path = driveThrough(lag, steps, 21, spec, [](int) {}, &truth, outage);
+    EXPECT_TRUE(path);
+    double e2 = 0.0;
+    for (int k = outage.first; k < outage.second; ++k)
+      e2 += ((*path)[static_cast<std::size_t>(k) + 1].pose.translation() - truth[static_cast<std::size_t>(k)].translation()).squaredNorm();
+    *most = lag.lagReport().max_window_poses;
+    return std::sqrt(e2 / (outage.second - outage.first));
+  };
+  int most_clock = 0, most_waiting = 0;
+  const double clock = run(0.0, &most_clock), waiting = run(20.0, &most_waiting);
+  std::printf("RMS inside the outage: %.4f m on the clock, %.4f m waiting; most poses %d, %d\n", clock, waiting,
+              most_clock, most_waiting);
+  EXPECT_LT(waiting, 0.5 * clock);
+  EXPECT_LE(most_clock, 3.0 / 0.1 + 2.0);
+  EXPECT_GT(most_waiting, 3.0 / 0.1 + 2.0);
+  EXPECT_LE(most_waiting, 20.0 / 0.1 + 2.0);
 }
 
 TEST(Smoother, FitsNoRangeScaleWhereTheRangesHaveNone) {

@@ -406,9 +406,11 @@ TEST_P(SlamFiltersWithNoFlag, StayWithinTwiceTheirCleanErrorOnEachQuirk) {
   const std::string estimator = GetParam();
   // The fixed-lag smoother costs 5 ms a frame on this drive (10 Hz, two ranges a frame: 300 poses
   // and 600 range terms in its window), about 6 times that under the sanitizers: it is held to the
-  // quirks its self-calibration is for (drift, range scale and offset) and the clean run. Its
-  // poses leave its 30 s window in the middle of the 60 s outage with only the odometry behind
-  // them, which is the window's limit, not the calibration's (README: 2.5× clean on the 400 s drive).
+  // quirks its self-calibration is for (drift, range scale and offset) and the clean run. Not the
+  // outage: 60 s of this 150 s drive without ranges is beyond 2× for any smoother (the batch
+  // smoother: 0.035 m clean, 0.091 m with it; the fixed-lag one 0.043 and 0.097 m). On the 400 s
+  // drive of the README it is 1.19× clean, its poses waiting for the ranges after the outage
+  // (smoother.window_max_s; test SmootherFixedLag.APoseInARangeOutageWaitsForTheRangesAfterIt).
   const bool lagged = estimator == "smoother-fixed-lag";
   std::vector<ReplayCase> cases = replayCases(true);
   if (lagged) {
