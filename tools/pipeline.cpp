@@ -476,6 +476,7 @@ PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> 
       throw std::runtime_error(r.label + ": revised trajectory has " + std::to_string(revised->size()) +
                                " poses, expected " + std::to_string(step + 1) + " (initial + one per frame)");
     }
+    r.online_trajectory = std::move(r.trajectory);
     r.trajectory.clear();
     r.pose_errors_csv.clear();
     r.nees_steps = r.nees_inside = 0;
@@ -514,6 +515,16 @@ PipelineResult runPipeline(MeasurementSource& source, std::vector<EstimatorRun> 
       m["xte_std_m"] = pm.xte_std_m;
       m["final_error_m"] = pm.final_error_m;
       m["pairs"] = static_cast<long>(pm.pairs);
+      if (!r.online_trajectory.empty()) {
+        // What the estimator knew at each frame, before finish() revised it (a smoother's, a second
+        // pass's or a smoothed filter's trajectory): the cost of being causal, from the same run.
+        const eval::PathMetrics po = eval::pathMetrics(r.online_trajectory, result.truth);
+        eval::Json& o = m["online"];
+        o = eval::Json::object();
+        o["ate_rmse_m"] = po.ate_rmse_m;
+        o["ate_rmse_aligned_m"] = po.ate_rmse_aligned_m;
+        o["final_error_m"] = po.final_error_m;
+      }
     }
     const bool map_given = r.beacons_known && !truth.beacons_at;
     if (!beacons_now.empty() && !map_given) {

@@ -84,6 +84,9 @@ struct EstimatorRun {
   /// was given, so the beacon metrics are null (not an estimate) and no beacon error series is written.
   bool beacons_known = false;
   std::vector<eval::TimedPose> trajectory;
+  /// The estimate after each frame, kept when finish() revised `trajectory` (else empty): its path
+  /// metrics are metrics.json's `online` block beside the revised ones.
+  std::vector<eval::TimedPose> online_trajectory;
   double ms_total = 0.0;
   long steps = 0;
   long ranges_used = 0, ranges_rejected = 0, ranges_ignored = 0;

@@ -10,6 +10,7 @@
 #include <sstream>
 #include <string>
 #include <vector>
+#include "eval/json.h"
 #include "tests/support/cli.h"
 
 namespace fs = std::filesystem;
@@ -83,6 +84,27 @@ TEST(Cli, SameSeedIsByteIdenticalDifferentSeedDiffers) {
     EXPECT_EQ(slurp(a / f), slurp(b / f)) << f;
   EXPECT_NE(slurp(a / "dataset/TD.txt"), slurp(c / "dataset/TD.txt"));
   EXPECT_NE(slurp(a / "estimates/ekf-loc.tum"), slurp(c / "estimates/ekf-loc.tum"));
+}
+
+TEST(Cli, ARevisedTrajectoryKeepsItsOnlineFiguresBesideIt) {
+  // The same filter twice, once smoothing its trajectory at the end (smooth_trajectory): the
+  // smoothed one's `online` block is the plain one's figures (the same filter, step for step), its
+  // own figures differ, and the plain one, which revises nothing, has no `online` block.
+  ScratchDir tmp;
+  const fs::path out = tmp.path() / "r";
+  const std::string loc = "name: ekf-loc, beacons_known: true, range: {sigma_m: 0.1}";
+  ASSERT_EQ(runCmd("run " + kShort + " --quiet --no-video --no-plots --out " + out.string() + " --set 'estimators=[{" + loc +
+                   "}, {" + loc + ", label: smoothed, smooth_trajectory: true}]'")
+                .status,
+            0);
+  const rolab::eval::Json m = rolab::eval::Json::parseFile(out / "metrics.json");
+  const rolab::eval::Json& plain = *m.find("estimators")->find("ekf-loc");
+  const rolab::eval::Json& smoothed = *m.find("estimators")->find("smoothed");
+  EXPECT_EQ(plain.find("online"), nullptr);
+  const rolab::eval::Json* online = smoothed.find("online");
+  ASSERT_NE(online, nullptr);
+  for (const char* k : {"ate_rmse_m", "ate_rmse_aligned_m", "final_error_m"}) EXPECT_EQ(online->number(k), plain.number(k)) << k;
+  EXPECT_NE(smoothed.number("ate_rmse_m"), plain.number("ate_rmse_m"));
 }
 
 TEST(Cli, BadScenarioExitsNonZeroAndWritesNothing) {
