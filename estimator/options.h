@@ -354,9 +354,9 @@ struct SmootherOptions {
   double max_solver_time_s = 60.0;     ///< [s] per solve, > 0
   bool covariance = true;              ///< marginal covariances of the final poses and beacons
   // smoother-fixed-lag only (smoother_fixed_lag.h):
-  double window_s = 30.0;              ///< [s] poses older than this before the newest are marginalized, > 0
-  /// [s] ... and once window_s of ranges follow them in the window, or once older than this; ≤ window_s:
-  /// on the clock alone (smoother_fixed_lag.h), >= 0
+  double window_s = 30.0;              ///< [s] poses older than this before the newest are marginalized (but see window_max_s), > 0
+  /// [s] A pose older than window_s leaves once window_s of ranges follow it in the window, or once
+  /// it is older than this; ≤ window_s: on the clock alone (smoother_fixed_lag.h), >= 0
   double window_max_s = 120.0;
   int solve_every_n_frames = 1;        ///< a window solve every this many frames, >= 1
   int iterations_per_step = 3;         ///< Levenberg–Marquardt iterations per window solve, >= 1
