@@ -1,10 +1,10 @@
 #include "estimator/ekf_localization.h"
 
 #include <cmath>
-
-#include <Eigen/Cholesky>
 #include <limits>
 #include <stdexcept>
+
+#include <Eigen/Cholesky>
 
 #include "core/pose2.h"
 #include "estimator/range_model.h"
@@ -122,8 +122,9 @@ std::optional<std::vector<RevisedPose>> EkfLocalization::finish() {
   out.reserve(frame_end_.size() + 1);
   out.push_back({t0_, Pose2(pose[0](0), pose[0](1), pose[0](2)), cov[0]});
   for (const auto& [t, j] : frame_end_) out.push_back({t, Pose2(pose[j](0), pose[j](1), pose[j](2)), cov[j]});
-  records_.clear();
-  records_.shrink_to_fit();
+  records_ = {};  // the records are the memory the option costs: freed, not kept for a second call
+  frame_end_ = {};
+  breaks_.clear();
   state_.rts = nullptr;
   return out;
 }

@@ -14,8 +14,9 @@
 /// pose of the window at once and tests each state against the data (BIC), so where the data hold
 /// no bias nothing changes. smoother-fixed-lag has online scale/offset/drift states of its own, but
 /// with unknown beacons a 30 s window cannot tell a range scale from the map's (quirk drive with
-/// ranges 7 % long: 0.513 m path without, 0.050 m with); an online consumer of it (rolab live)
-/// sees one pause at the end of the window while the kept frames are replayed (about 1 ms each).
+/// ranges 7 % long: its online estimate 0.513 m path without, 0.050 m with; its lagged trajectory
+/// 0.040 m with); an online consumer of it (rolab live) sees one pause at the end of the window
+/// while the kept frames are replayed (about 1 ms each).
 ///
 /// Contract:
 /// - Frames up to `window_s` after the first (SensorBiasOptions::self_calibration_window_s) go to

@@ -4,8 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <vector>
 #include <cstdio>
+#include <vector>
 
 #include "core/rng.h"
 #include "estimator/ekf_localization.h"

@@ -171,8 +171,7 @@ std::optional<std::vector<RevisedPose>> driveThrough(Estimator& est, int steps, 
   est.reset(init);
   Rng rng(seed);
   std::normal_distribution<double> unit(0.0, 1.0);
-  test::driveCircleFrames(steps, {}, [&](Frame& f, const Pose2& truth_pose, int k) {
-    const Pose2& truth = truth_pose;
+  test::driveCircleFrames(steps, {}, [&](Frame& f, const Pose2& truth, int k) {
     const Vec2 s = ArcMotion::incrementSigma(spec.ekf.motion, f.odometry, spec.ekf.motion_floor_m, spec.ekf.motion_floor_rad);
     f.odometry.distance_m += s(0) * unit(rng);
     f.odometry.dtheta_rad += s(1) * unit(rng);
@@ -181,7 +180,7 @@ std::optional<std::vector<RevisedPose>> driveThrough(Estimator& est, int steps, 
       f.ranges.push_back(test::uwb(f.time_s, b, (b.position - truth.translation()).norm() + 0.1 * unit(rng)));
     }
     est.process(f);
-    if (truths) truths->push_back(truth_pose);
+    if (truths) truths->push_back(truth);
     each(k);
   });
   return est.finish();
@@ -358,7 +357,7 @@ TEST(SmootherFixedLag, APoseInARangeOutageWaitsForTheRangesAfterIt) {
   // window_max_s's. The bound on the ratio: dead reckoning from one end against a bridge between
   // both has, for a random walk of the position alone, 1/√3 = 0.58 of its RMS, for the integrated
   // walk of a heading error 0.17 (its variance t³(T−t)³/3T³ against t³/3); this drive's odometry has
-  // both, and measured 0.054 against 0.167 m (0.32): below ½ needs the heading part as well.
+  // both, and measured 0.055 against 0.167 m (0.33): below ½ needs the heading part as well.
   const int steps = 400;
   const std::pair<int, int> outage{150, 270};
   auto run = [&](double window_max_s, int* most) {
@@ -369,8 +368,8 @@ TEST(SmootherFixedLag, APoseInARangeOutageWaitsForTheRangesAfterIt) {
     const auto path = driveThrough(lag, steps, 21, spec, [](int) {}, &truth, outage);
     EXPECT_TRUE(path);
     double e2 = 0.0;
-    for (int k = outage.first; k < outage.second; ++k)
-      e2 += ((*path)[static_cast<std::size_t>(k) + 1].pose.translation() - truth[static_cast<std::size_t>(k)].translation()).squaredNorm();
+    for (int k = outage.first; k < outage.second; ++k)  // frame k (from 1) is path[k], truth[k − 1]
+      e2 += ((*path)[static_cast<std::size_t>(k)].pose.translation() - truth[static_cast<std::size_t>(k) - 1].translation()).squaredNorm();
     *most = lag.lagReport().max_window_poses;
     return std::sqrt(e2 / (outage.second - outage.first));
   };

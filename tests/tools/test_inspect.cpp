@@ -422,55 +422,53 @@ TEST_P(SlamFiltersWithNoFlag, StayWithinTwiceTheirCleanErrorOnEachQuirk) {
     ASSERT_EQ(rolab("run " + kScenario + " --quiet --no-video --no-plots --out " + run.string() + c.sets).status, 0) << c.name;
     c.edit(run / "dataset");
   }
-  {
-    std::map<std::string, double> ate;
-    auto replay = [&](const std::string& name, const std::string& flags, const std::string& tag) {
-      const fs::path out = tmp.path() / (name + "-" + estimator + tag);
-      const Result r = rolab("replay " + (tmp.path() / name / "dataset").string() + " --estimator " + estimator +
-                             " --quiet --no-plots --out " + out.string() + flags);
-      EXPECT_EQ(r.status, 0) << r.err;
-      return out;
-    };
-    for (const ReplayCase& c : cases) {
-      const fs::path out = replay(c.name, "", "");
-      const Json m = Json::parseFile(out / "metrics.json");
-      const Json* e = m.find("estimators")->find(estimator);
-      ate[c.name] = e->number("ate_rmse_m");
-      const Json* d = e->find("details");
-      const bool biased_range = c.sets.find("uwb.scale") != std::string::npos;
-      const bool drifting = c.sets.find("heading_drift") != std::string::npos;
-      EXPECT_EQ(d->number("self_calibration_range_kept"), biased_range ? 1.0 : 0.0) << c.name;
-      EXPECT_EQ(d->number("self_calibration_drift_kept"), drifting ? 1.0 : 0.0) << c.name;
-      if (biased_range) {
-        EXPECT_NEAR(d->number("self_calibration_range_scale"), 1.0 / 1.07, 4.0 * d->number("self_calibration_range_scale_sigma")) << c.name;
-        EXPECT_NEAR(d->number("self_calibration_range_offset_m"), -0.2 / 1.07, 4.0 * d->number("self_calibration_range_offset_m_sigma"))
-            << c.name;
-      }
-      if (drifting) {
-        EXPECT_NEAR(d->number("self_calibration_drift_radps"), 0.005, 4.0 * d->number("self_calibration_drift_radps_sigma")) << c.name;
-      }
+  std::map<std::string, double> ate;
+  auto replay = [&](const std::string& name, const std::string& flags, const std::string& tag) {
+    const fs::path out = tmp.path() / (name + "-" + estimator + tag);
+    const Result r = rolab("replay " + (tmp.path() / name / "dataset").string() + " --estimator " + estimator +
+                           " --quiet --no-plots --out " + out.string() + flags);
+    EXPECT_EQ(r.status, 0) << r.err;
+    return out;
+  };
+  for (const ReplayCase& c : cases) {
+    const fs::path out = replay(c.name, "", "");
+    const Json m = Json::parseFile(out / "metrics.json");
+    const Json* e = m.find("estimators")->find(estimator);
+    ate[c.name] = e->number("ate_rmse_m");
+    const Json* d = e->find("details");
+    const bool biased_range = c.sets.find("uwb.scale") != std::string::npos;
+    const bool drifting = c.sets.find("heading_drift") != std::string::npos;
+    EXPECT_EQ(d->number("self_calibration_range_kept"), biased_range ? 1.0 : 0.0) << c.name;
+    EXPECT_EQ(d->number("self_calibration_drift_kept"), drifting ? 1.0 : 0.0) << c.name;
+    if (biased_range) {
+      EXPECT_NEAR(d->number("self_calibration_range_scale"), 1.0 / 1.07, 4.0 * d->number("self_calibration_range_scale_sigma")) << c.name;
+      EXPECT_NEAR(d->number("self_calibration_range_offset_m"), -0.2 / 1.07, 4.0 * d->number("self_calibration_range_offset_m_sigma"))
+          << c.name;
     }
-    // Nothing kept on clean data: the filter that ran is the one that runs without the self-calibration.
-    const fs::path off = replay("clean", " --set slam.self_calibrate=false", "-off");
-    EXPECT_EQ(rolab::test::readBytes(tmp.path() / ("clean-" + estimator) / "estimates" / (estimator + ".tum")),
-              rolab::test::readBytes(off / "estimates" / (estimator + ".tum")));
-    // Without it the biased data are beyond the bound.
-    for (const std::string q : {"range_scale_offset", "all"}) {
-      if (lagged && q == "all") continue;
-      const fs::path o = replay(q, " --set slam.self_calibrate=false", "-off");
-      const double uncalibrated = Json::parseFile(o / "metrics.json").find("estimators")->find(estimator)->number("ate_rmse_m");
-      EXPECT_GT(uncalibrated, 2.0 * ate["clean"]) << q << " uncalibrated: " << uncalibrated << " m";
+    if (drifting) {
+      EXPECT_NEAR(d->number("self_calibration_drift_radps"), 0.005, 4.0 * d->number("self_calibration_drift_radps_sigma")) << c.name;
     }
-    for (const auto& [name, value] : ate) std::printf("quirk %-18s %s ATE %.3f m\n", name.c_str(), estimator.c_str(), value);
-    ASSERT_EQ(ate.size(), lagged ? 3u : 7u);
-    for (const auto& [q, value] : ate) {
-      if (q != "clean") {
-        EXPECT_LT(value, 2.0 * ate["clean"]) << q << ": " << value << " m against " << ate["clean"] << " m clean";
-      }
+  }
+  // Nothing kept on clean data: the filter that ran is the one that runs without the self-calibration.
+  const fs::path off = replay("clean", " --set slam.self_calibrate=false", "-off");
+  EXPECT_EQ(rolab::test::readBytes(tmp.path() / ("clean-" + estimator) / "estimates" / (estimator + ".tum")),
+            rolab::test::readBytes(off / "estimates" / (estimator + ".tum")));
+  // Without it the biased data are beyond the bound.
+  for (const std::string q : {"range_scale_offset", "all"}) {
+    if (lagged && q == "all") continue;
+    const fs::path o = replay(q, " --set slam.self_calibrate=false", "-off");
+    const double uncalibrated = Json::parseFile(o / "metrics.json").find("estimators")->find(estimator)->number("ate_rmse_m");
+    EXPECT_GT(uncalibrated, 2.0 * ate["clean"]) << q << " uncalibrated: " << uncalibrated << " m";
+  }
+  for (const auto& [name, value] : ate) std::printf("quirk %-18s %s ATE %.3f m\n", name.c_str(), estimator.c_str(), value);
+  ASSERT_EQ(ate.size(), lagged ? 3u : 7u);
+  for (const auto& [q, value] : ate) {
+    if (q != "clean") {
+      EXPECT_LT(value, 2.0 * ate["clean"]) << q << ": " << value << " m against " << ate["clean"] << " m clean";
     }
-    if (!lagged) {
-      EXPECT_NEAR(ate["heading_flip"], ate["clean"], 1e-4);  // the same start (see the ekf-loc test)
-    }
+  }
+  if (!lagged) {
+    EXPECT_NEAR(ate["heading_flip"], ate["clean"], 1e-4);  // the same start (see the ekf-loc test)
   }
 }
 
