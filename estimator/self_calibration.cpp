@@ -34,8 +34,15 @@ bool selfCalibrates(const EstimatorSpec& spec) {
          b.estimate_heading_drift == AutoSwitch::kAuto;
 }
 
-SelfCalibratingFilter::SelfCalibratingFilter(const EstimatorSpec& spec) : spec_(spec) {
+SelfCalibratingFilter::SelfCalibratingFilter(const EstimatorSpec& spec) : spec_(spec), solve_spec_(spec) {
   spec_.slam.bias.self_calibrate = AutoSwitch::kOff;
+  solve_spec_.slam.bias.self_calibrate = AutoSwitch::kOff;
+  // The test decides the drift for the fixed-lag smoother too: a drift state of its own, with
+  // unknown beacons, trades against the map's rotation about the start, which only the
+  // marginalization prior holds, and its results became chaotic (Plaza1 unknown, 10 iterations
+  // per step: 4.97 m path with it, 0.64 m without; 2–10 iterations 1.15–4.97 m against
+  // 0.64–1.09 m); the quirk drives gained 10–25 % without it (README, "The batch smoother").
+  if (spec_.name == "smoother-fixed-lag") spec_.smoother.estimate_heading_drift = false;
   inner_ = makeEstimator(spec_);
   inner_name_ = inner_->name();
 }
@@ -104,7 +111,7 @@ void SelfCalibratingFilter::calibrate(bool last) {
   diagnostics_.clear();
   calibrated_ = true;
   if (kept_.empty()) return;
-  EstimatorSpec ss = spec_;
+  EstimatorSpec ss = solve_spec_;
   ss.name = "smoother";
   ss.label = "self-calibration";
   ss.smoother.covariance = false;  // the selections need the solve, not the final marginals

@@ -12,10 +12,10 @@
 /// slowly and can run away (Plaza1 ekf-slam diverged with them; djugash_replica's maps were ruined),
 /// and without them a 7 % range scale or a 5 mrad/s drift ruins the map. The batch solve sees every
 /// pose of the window at once and tests each state against the data (BIC), so where the data hold
-/// no bias nothing changes. smoother-fixed-lag has online scale/offset/drift states of its own, but
+/// no bias nothing changes. smoother-fixed-lag has online scale/offset states of its own, but
 /// with unknown beacons a 30 s window cannot tell a range scale from the map's (quirk drive with
 /// ranges 7 % long: its online estimate 0.513 m path without, 0.050 m with; its lagged trajectory
-/// 0.040 m with); an online consumer of it (rolab live) sees one pause at the end of the window
+/// 0.031 m with); an online consumer of it (rolab live) sees one pause at the end of the window
 /// while the kept frames are replayed (about 1 ms each).
 ///
 /// Contract:
@@ -26,8 +26,11 @@
 ///   keeps nothing the test runs again at twice the window, up to 16 times the configured one (a
 ///   run that starts standing still, or with few ranges, cannot decide early); the last test's
 ///   account is reported (detail self_calibration_attempts).
+/// - smoother-fixed-lag is wrapped without a drift state of its own
+///   (smoother.estimate_heading_drift off; the test's solve keeps it): the test decides the drift
+///   for it as for the filters (self_calibration.cpp says why).
 /// - Nothing kept: the filter goes on untouched (the run is the same, byte for byte, as without
-///   the self-calibration). Kept: a new filter of the same options, with range.scale and
+///   the self-calibration; for smoother-fixed-lag, as with smoother.estimate_heading_drift=false). Kept: a new filter of the same options, with range.scale and
 ///   range.offset set to the smoother's (when the range calibration was kept) and every frame's
 ///   reported turn corrected to dθ − b·Δt by the smoother's drift b (when kept; Δt the frame's
 ///   span), and, where the filter fits its range σ online, that fit started from the smoother's σ
@@ -79,7 +82,8 @@ class SelfCalibratingFilter final : public Estimator {
   /// Adds a restarted filter's step to the range counts the report gives.
   void count(const StepResult& r);
 
-  EstimatorSpec spec_;  // the filter's, self_calibrate off
+  EstimatorSpec spec_;        // the filter's, self_calibrate off (smoother-fixed-lag: no drift state)
+  EstimatorSpec solve_spec_;  // the test's batch solve: the options as given, self_calibrate off
   std::string inner_name_;
   std::unique_ptr<Estimator> inner_;
   EstimatorInit init_;

@@ -12,6 +12,7 @@
 #include "circle_drive.h"
 #include "core/rng.h"
 #include "estimator/motion_model.h"
+#include "estimator/registry.h"
 #include "estimator/smoother.h"
 #include "estimator/smoother_fixed_lag.h"
 #include "estimator/smoother_internal.h"
@@ -164,14 +165,14 @@ EstimatorSpec circleSpec(double window_s) {
 template <class Each>
 std::optional<std::vector<RevisedPose>> driveThrough(Estimator& est, int steps, std::uint64_t seed, const EstimatorSpec& spec,
                                                      Each&& each, std::vector<Pose2>* truths = nullptr,
-                                                     std::pair<int, int> outage = {0, 0}) {
+                                                     std::pair<int, int> outage = {0, 0}, const test::CircleDrive& how = {}) {
   EstimatorInit init;
   init.initial_pose = Pose2(4.0, 0.0, M_PI / 2);
   init.robot_radio = RadioId(100);
   est.reset(init);
   Rng rng(seed);
   std::normal_distribution<double> unit(0.0, 1.0);
-  test::driveCircleFrames(steps, {}, [&](Frame& f, const Pose2& truth, int k) {
+  test::driveCircleFrames(steps, how, [&](Frame& f, const Pose2& truth, int k) {
     const Vec2 s = ArcMotion::incrementSigma(spec.ekf.motion, f.odometry, spec.ekf.motion_floor_m, spec.ekf.motion_floor_rad);
     f.odometry.distance_m += s(0) * unit(rng);
     f.odometry.dtheta_rad += s(1) * unit(rng);
@@ -381,6 +382,64 @@ TEST(SmootherFixedLag, APoseInARangeOutageWaitsForTheRangesAfterIt) {
   EXPECT_LE(most_clock, 3.0 / 0.1 + 2.0);
   EXPECT_GT(most_waiting, 3.0 / 0.1 + 2.0);
   EXPECT_LE(most_waiting, 20.0 / 0.1 + 2.0);
+}
+
+double detail(const EstimatorReport& r, const std::string& key) {
+  for (const auto& [k, v] : r.details)
+    if (k == key) return v;
+  return std::nan("");
+}
+
+bool hasDetail(const EstimatorReport& r, const std::string& key) {
+  for (const auto& kv : r.details)
+    if (kv.first == key) return true;
+  return false;
+}
+
+TEST(SmootherFixedLag, TheSelfCalibrationDecidesItsHeadingDrift) {
+  // Wrapped by the self-calibration (slam.self_calibrate), the fixed-lag smoother has no drift state
+  // of its own: the test's batch solve decides the drift (it keeps it here, 0.02 rad/s reported on
+  // top of every turn) and the frames come corrected. So the lagged trajectory is as good as on the
+  // same drive without a drift (RMS 0.042 against 0.040 m; drift found 0.0193 rad/s), and without
+  // the test — no drift state, nothing corrected — the 0.8 rad of drift over the drive leave it
+  // ten times worse (0.418 m). Bounds 1.5× and 3× the clean run.
+  const test::CircleDrive drifting{1.0, 0.02, false};
+  const int steps = 400;
+  auto rms = [&](const std::optional<std::vector<RevisedPose>>& path, const std::vector<Pose2>& truth) {
+    double s2 = 0.0;
+    for (int k = 0; k < steps; ++k)
+      s2 += ((*path)[static_cast<std::size_t>(k) + 1].pose.translation() - truth[static_cast<std::size_t>(k)].translation()).squaredNorm();
+    return std::sqrt(s2 / steps);
+  };
+  EstimatorSpec spec = circleSpec(3.0);
+  spec.name = "smoother-fixed-lag";
+  spec.smoother.select_heading_drift = true;  // the test's solve selects it
+  spec.slam.bias.self_calibrate = AutoSwitch::kOn;
+  spec.slam.bias.self_calibration_window_s = 20.0;
+  std::unique_ptr<Estimator> calibrated = makeEstimator(spec);
+  std::vector<Pose2> truth;
+  const auto path = driveThrough(*calibrated, steps, 21, spec, [](int) {}, &truth, {0, 0}, drifting);
+  ASSERT_TRUE(path);
+  ASSERT_EQ(path->size(), static_cast<std::size_t>(steps) + 1);
+  const EstimatorReport rep = calibrated->report();
+  EXPECT_EQ(detail(rep, "self_calibration_drift_kept"), 1.0);
+  const double b = detail(rep, "self_calibration_drift_radps");
+  EXPECT_TRUE(std::isfinite(b));  // its accuracy shows in the trajectory below
+  EXPECT_FALSE(hasDetail(rep, "heading_drift_radps"));  // the fixed-lag smoother's own state: none
+
+  EstimatorSpec plain = spec;
+  plain.slam.bias.self_calibrate = AutoSwitch::kOff;
+  plain.smoother.estimate_heading_drift = false;
+  SmootherFixedLag clean_run(plain), uncorrected(plain);
+  std::vector<Pose2> clean_truth, drift_truth;
+  const auto clean_path = driveThrough(clean_run, steps, 21, plain, [](int) {}, &clean_truth);
+  const auto drift_path = driveThrough(uncorrected, steps, 21, plain, [](int) {}, &drift_truth, {0, 0}, drifting);
+  ASSERT_TRUE(clean_path && drift_path);
+  EXPECT_TRUE(hasDetail(SmootherFixedLag(spec).report(), "heading_drift_radps"));  // unwrapped, it has one
+  const double with = rms(path, truth), clean = rms(clean_path, clean_truth), without = rms(drift_path, drift_truth);
+  std::printf("calibrated %.4f m, no drift %.4f m, uncorrected %.4f m; drift %.5f rad/s\n", with, clean, without, b);
+  EXPECT_LT(with, 1.5 * clean);
+  EXPECT_GT(without, 3.0 * clean);
 }
 
 TEST(Smoother, FitsNoRangeScaleWhereTheRangesHaveNone) {

@@ -449,8 +449,10 @@ TEST_P(SlamFiltersWithNoFlag, StayWithinTwiceTheirCleanErrorOnEachQuirk) {
       EXPECT_NEAR(d->number("self_calibration_drift_radps"), 0.005, 4.0 * d->number("self_calibration_drift_radps_sigma")) << c.name;
     }
   }
-  // Nothing kept on clean data: the filter that ran is the one that runs without the self-calibration.
-  const fs::path off = replay("clean", " --set slam.self_calibrate=false", "-off");
+  // Nothing kept on clean data: the filter that ran is the one that runs without the self-calibration
+  // (the fixed-lag smoother: without its drift state, which the self-calibration decides for it).
+  const fs::path off =
+      replay("clean", std::string(" --set slam.self_calibrate=false") + (lagged ? " --set smoother.estimate_heading_drift=false" : ""), "-off");
   EXPECT_EQ(rolab::test::readBytes(tmp.path() / ("clean-" + estimator) / "estimates" / (estimator + ".tum")),
             rolab::test::readBytes(off / "estimates" / (estimator + ".tum")));
   // Without it the biased data are beyond the bound.
