@@ -307,7 +307,9 @@ struct SmootherOptions {
   /// that simpler solution is kept when its 2·cost is higher by less than k·ln(n) (the Bayesian
   /// information criterion: k the states' count, n the range terms). Both at the same fitted noise.
   bool select_range_calibration = true;
-  bool estimate_heading_drift = true;  ///< one constant odometry heading-rate drift [rad/s], prior N(0, σ²)
+  /// One constant odometry heading-rate drift [rad/s], prior N(0, σ²). smoother-fixed-lag wrapped by
+  /// the self-calibration runs without it (the test's solve decides the drift; self_calibration.h).
+  bool estimate_heading_drift = true;
   /// Keep the drift only where the data ask for it: solved again with it held at 0, and that kept
   /// when its 2·cost is higher by less than ln(n) (BIC, n the range and odometry terms).
   bool select_heading_drift = true;  ///< ... and the distance scale by the same rule
