@@ -30,12 +30,13 @@
 ///   (smoother.estimate_heading_drift off; the test's solve keeps it): the test decides the drift
 ///   for it as for the filters (self_calibration.cpp says why).
 /// - Nothing kept: the filter goes on untouched (the run is the same, byte for byte, as without
-///   the self-calibration; for smoother-fixed-lag, as with smoother.estimate_heading_drift=false). Kept: a new filter of the same options, with range.scale and
-///   range.offset set to the smoother's (when the range calibration was kept) and every frame's
-///   reported turn corrected to dθ − b·Δt by the smoother's drift b (when kept; Δt the frame's
-///   span), and, where the filter fits its range σ online, that fit started from the smoother's σ
-///   (detail self_calibration_range_sigma_m), is reset with the same EstimatorInit (same seed) and replays the kept frames, then
-///   takes every later frame (corrected the same way).
+///   the self-calibration; for smoother-fixed-lag, as with smoother.estimate_heading_drift=false).
+///   Kept: a new filter of the same options, with range.scale and range.offset set to the
+///   smoother's (when the range calibration was kept) and every frame's reported turn corrected to
+///   dθ − b·Δt by the smoother's drift b (when kept; Δt the frame's span), and, where the filter
+///   fits its range σ online, that fit started from the smoother's σ (detail
+///   self_calibration_range_sigma_m), is reset with the same EstimatorInit (same seed) and replays
+///   the kept frames, then takes every later frame (corrected the same way).
 /// - finish() returns the trajectory of the filter that ran last, from the start (its own
 ///   finish()'s when it revises, else its estimate after each frame: the replay of the window,
 ///   then online), so the evaluation scores the calibrated run; nothing when nothing was kept.
