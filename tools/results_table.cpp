@@ -15,16 +15,27 @@ struct Column {
   const char* key;
   const char* format;  ///< printf format of the value
   double scale;        ///< shown = value * scale
+  const char* block = nullptr;  ///< the key is inside this member (nullptr: the estimator's own)
 };
 
+// "online ATE": where finish() revised the trajectory (a smoother, smooth_trajectory, a
+// self-calibration's restart), the estimate as it ran, beside the revised one, so a table never
+// shows an offline figure alone as if it were the filter's.
 const Column kColumns[] = {{"ATE [m]", "ate_rmse_m", "%.3f", 1.0},
+                           {"online ATE [m]", "ate_rmse_m", "%.3f", 1.0, "online"},
                            {"aligned [m]", "ate_rmse_aligned_m", "%.3f", 1.0},
                            {"beacons [m]", "beacon_rmse_m", "%.3f", 1.0},
                            {"NEES in 95%", "nees_inside_95", "%.1f %%", 100.0},
                            {"ms/step", "ms_per_step_mean", "%.3g", 1.0}};
 
+double value(const eval::Json& m, const Column& c) {
+  if (c.block == nullptr) return m.number(c.key);
+  const eval::Json* b = m.find(c.block);
+  return b == nullptr ? std::nan("") : b->number(c.key);
+}
+
 std::string cell(const eval::Json& m, const Column& c) {
-  const double v = m.number(c.key);
+  const double v = value(m, c);
   if (!std::isfinite(v)) return "-";
   std::string s;
   appendFormat(s, c.format, v * c.scale);
@@ -41,7 +52,7 @@ std::string resultsTable(const eval::Json& metrics) {
   std::vector<const Column*> shown;
   for (const Column& c : kColumns) {
     bool any = false;
-    for (const auto& [name, m] : est->members()) any = any || std::isfinite(m.number(c.key));
+    for (const auto& [name, m] : est->members()) any = any || std::isfinite(value(m, c));
     if (any) shown.push_back(&c);
   }
   std::vector<std::vector<std::string>> rows;

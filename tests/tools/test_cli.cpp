@@ -105,6 +105,31 @@ TEST(Cli, ARevisedTrajectoryKeepsItsOnlineFiguresBesideIt) {
   ASSERT_NE(online, nullptr);
   for (const char* k : {"ate_rmse_m", "ate_rmse_aligned_m", "final_error_m"}) EXPECT_EQ(online->number(k), plain.number(k)) << k;
   EXPECT_NE(smoothed.number("ate_rmse_m"), plain.number("ate_rmse_m"));
+  // The results table (printed, and in report.html) shows the online ATE beside the revised one:
+  // the plain filter's figure in the smoothed row, "-" in the plain row.
+  const std::string report = slurp(out / "report.html");
+  const auto pre = report.find("<pre id=\"results\">");
+  ASSERT_NE(pre, std::string::npos);
+  std::istringstream table(report.substr(pre + 18, report.find("</pre>", pre) - pre - 18));
+  std::string line;
+  std::vector<std::vector<std::string>> rows;
+  while (std::getline(table, line)) {
+    std::istringstream words(line);
+    std::vector<std::string> w;
+    for (std::string x; words >> x;) w.push_back(x);
+    rows.push_back(w);
+  }
+  ASSERT_GE(rows.size(), 3u);
+  ASSERT_GE(rows[0].size(), 6u);
+  EXPECT_EQ(rows[0][3] + " " + rows[0][4] + " " + rows[0][5], "online ATE [m]");  // after "estimator ATE [m]"
+  char plain_ate[32];
+  std::snprintf(plain_ate, sizeof plain_ate, "%.3f", plain.number("ate_rmse_m"));
+  ASSERT_GE(rows[1].size(), 3u);
+  ASSERT_GE(rows[2].size(), 3u);
+  EXPECT_EQ(rows[1][0], "ekf-loc");
+  EXPECT_EQ(rows[1][2], "-");
+  EXPECT_EQ(rows[2][0], "smoothed");
+  EXPECT_EQ(rows[2][2], plain_ate);
 }
 
 TEST(Cli, BadScenarioExitsNonZeroAndWritesNothing) {
