@@ -37,12 +37,14 @@ bool selfCalibrates(const EstimatorSpec& spec) {
 SelfCalibratingFilter::SelfCalibratingFilter(const EstimatorSpec& spec) : spec_(spec), solve_spec_(spec) {
   spec_.slam.bias.self_calibrate = AutoSwitch::kOff;
   solve_spec_.slam.bias.self_calibrate = AutoSwitch::kOff;
-  // The test decides the drift for the fixed-lag smoother too: a drift state of its own, with
-  // unknown beacons, trades against the map's rotation about the start, which only the
-  // marginalization prior holds, and its results became chaotic (Plaza1 unknown, 10 iterations
-  // per step: 4.97 m path with it, 0.64 m without; 2–10 iterations 1.15–4.97 m against
-  // 0.64–1.09 m); the quirk drives gained 10–25 % without it (README, "The batch smoother").
-  if (spec_.name == "smoother-fixed-lag") spec_.smoother.estimate_heading_drift = false;
+  // The test decides the drift: the wrapped estimator has no drift state of its own. The SLAM
+  // filters have none by default ("auto"); smoother-fixed-lag's own, with unknown beacons, trades
+  // against the map's rotation about the start, which only the marginalization prior holds, and
+  // its results became chaotic (Plaza1 unknown, 10 iterations per step: 4.97 m path with it,
+  // 0.64 m without; 2–10 iterations 1.15–4.97 m against 0.64–1.09 m); the quirk drives gained
+  // 10–25 % without it (README, "The batch smoother").
+  spec_.slam.bias.estimate_heading_drift = AutoSwitch::kOff;
+  spec_.smoother.estimate_heading_drift = false;
   inner_ = makeEstimator(spec_);
   inner_name_ = inner_->name();
 }

@@ -26,9 +26,10 @@
 ///   keeps nothing the test runs again at twice the window, up to 16 times the configured one (a
 ///   run that starts standing still, or with few ranges, cannot decide early); the last test's
 ///   account is reported (detail self_calibration_attempts).
-/// - smoother-fixed-lag is wrapped without a drift state of its own
-///   (smoother.estimate_heading_drift off; the test's solve keeps it): the test decides the drift
-///   for it as for the filters (self_calibration.cpp says why).
+/// - The wrapped estimator has no drift state of its own (slam.estimate_heading_drift and
+///   smoother.estimate_heading_drift off; the test's solve keeps its options as given): the test
+///   decides the drift. The SLAM filters have none by default anyway; for smoother-fixed-lag
+///   self_calibration.cpp says why.
 /// - Nothing kept: the filter goes on untouched (the run is the same, byte for byte, as without
 ///   the self-calibration; for smoother-fixed-lag, as with smoother.estimate_heading_drift=false).
 ///   Kept: a new filter of the same options, with range.scale and range.offset set to the

@@ -11,6 +11,7 @@
 #include "estimator/ekf_localization.h"
 #include "estimator/range_model.h"
 #include "tests/estimator/circle_drive.h"
+#include "tests/support/report_details.h"
 
 namespace rolab {
 namespace {
@@ -75,11 +76,7 @@ DriveResult driveFrom(double heading_error_rad, bool relocalize = true, bool smo
   return out;
 }
 
-double detail(const EstimatorReport& r, const std::string& key) {
-  for (const auto& [k, v] : r.details)
-    if (k == key) return v;
-  return std::nan("");
-}
+using test::detail;
 
 TEST(Relocalization, TheSmoothedTrajectorySurvivesARelocalization) {
   // smooth_trajectory with a start off by π: the smoothing chain ends where the re-localization

@@ -16,6 +16,7 @@
 #include "estimator/smoother.h"
 #include "estimator/smoother_fixed_lag.h"
 #include "estimator/smoother_internal.h"
+#include "tests/support/report_details.h"
 
 namespace rolab {
 namespace {
@@ -384,17 +385,8 @@ TEST(SmootherFixedLag, APoseInARangeOutageWaitsForTheRangesAfterIt) {
   EXPECT_LE(most_waiting, 20.0 / 0.1 + 2.0);
 }
 
-double detail(const EstimatorReport& r, const std::string& key) {
-  for (const auto& [k, v] : r.details)
-    if (k == key) return v;
-  return std::nan("");
-}
-
-bool hasDetail(const EstimatorReport& r, const std::string& key) {
-  for (const auto& kv : r.details)
-    if (kv.first == key) return true;
-  return false;
-}
+using test::detail;
+using test::hasDetail;
 
 TEST(SmootherFixedLag, TheSelfCalibrationDecidesItsHeadingDrift) {
   // Wrapped by the self-calibration (slam.self_calibrate), the fixed-lag smoother has no drift state

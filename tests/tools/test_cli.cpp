@@ -108,9 +108,11 @@ TEST(Cli, ARevisedTrajectoryKeepsItsOnlineFiguresBesideIt) {
   // The results table (printed, and in report.html) shows the online ATE beside the revised one:
   // the plain filter's figure in the smoothed row, "-" in the plain row.
   const std::string report = slurp(out / "report.html");
-  const auto pre = report.find("<pre id=\"results\">");
+  const std::string open = "<pre id=\"results\">";
+  const auto pre = report.find(open);
   ASSERT_NE(pre, std::string::npos);
-  std::istringstream table(report.substr(pre + 18, report.find("</pre>", pre) - pre - 18));
+  const auto from = pre + open.size();
+  std::istringstream table(report.substr(from, report.find("</pre>", from) - from));
   std::string line;
   std::vector<std::vector<std::string>> rows;
   while (std::getline(table, line)) {
