@@ -394,7 +394,8 @@ TEST(SmootherFixedLag, TheSelfCalibrationDecidesItsHeadingDrift) {
   // top of every turn) and the frames come corrected. So the lagged trajectory is as good as on the
   // same drive without a drift (RMS 0.042 against 0.040 m; drift found 0.0193 rad/s), and without
   // the test — no drift state, nothing corrected — the 0.8 rad of drift over the drive leave it
-  // ten times worse (0.418 m). Bounds 1.5× and 3× the clean run.
+  // ten times worse (0.418 m). Bounds 1.5× and 3× the clean run: tighter than issue 17's 2× on the
+  // quirk the test is built for, and the uncorrected run must miss that 2× by a margin.
   const test::CircleDrive drifting{1.0, 0.02, false};
   const int steps = 400;
   auto rms = [&](const std::optional<std::vector<RevisedPose>>& path, const std::vector<Pose2>& truth) {
