@@ -21,6 +21,8 @@ void EkfState::reportNoise(EstimatorReport& r) const {
   const bool motion = motion_noise.enabled() && motion_noise.count() > 0;
   r.details.emplace_back("odometry_variance_factor_distance", motion ? motion_noise.factor(0) : nan);
   r.details.emplace_back("odometry_variance_factor_turn", motion ? motion_noise.factor(1) : nan);
+  r.details.emplace_back("odometry_spikes", static_cast<double>(spike_check.spikes()));
+  r.details.emplace_back("odometry_spike_largest_m", spike_check.spikes() > 0 ? spike_check.largestJump() : nan);
   if (motion && motion_noise.atUpperBound())
     r.diagnostics.push_back("the odometry noise the ranges ask for reached motion.adapt_max_factor: the odometry may be wrong (scale, drift) rather than noisy");
 }
@@ -48,6 +50,7 @@ EkfState EkfFilter::start(const EstimatorInit& init, const std::map<CalibrationK
   s.bias.reset(s.x, s.P, restart);
   s.range_noise = RangeNoiseAdapter(config_.range_adaptation, config_.range_sigma_m);
   s.motion_noise = MotionNoiseAdapter(config_.motion_adaptation);
+  s.spike_check = OdometrySpikeCheck(config_.spike_sigmas, config_.motion, config_.motion_floor_m, config_.motion_floor_rad);
   return s;
 }
 
@@ -168,6 +171,13 @@ void EkfFilter::predict(EkfState& s, const Odometry& piece, double fraction, con
     s.rts->push_back(std::move(r));
   }
   predictPose(s.x, s.P, piece, Q, span_s * fraction, s.bias.driftIndex(), s.bias.driftWalk());
+  if (s.spike_variance > 0.0) {
+    // The previous frame's spike (OdometrySpikeCheck): its displacement was known only to the
+    // jump, in any direction. It is past, so all of it goes in with this frame's first piece.
+    s.P(0, 0) += s.spike_variance;
+    s.P(1, 1) += s.spike_variance;
+    s.spike_variance = 0.0;
+  }
   if (s.rts) {
     s.rts->back().x_after = s.x;
     s.rts->back().P_after = s.P;

@@ -93,6 +93,8 @@ void RbpfSlam::reset(const EstimatorInit& init) {
   adaptation.min_samples = std::max(adaptation.min_samples, adaptation.window / 2);
   range_noise_ = RangeNoiseAdapter(adaptation, shared_.range_sigma_m);
   nis_check_ = NisCheck(shared_.self_check);
+  spike_check_ = OdometrySpikeCheck(shared_.spike_sigmas, shared_.motion, shared_.motion_floor_m, shared_.motion_floor_rad);
+  spike_sigma_m_ = 0.0;
   pdf_options_.sigma_m = shared_.range_sigma_m;
   time_s_ = init.time_s;
   robot_radio_ = init.robot_radio;
@@ -242,6 +244,12 @@ void RbpfSlam::stepParticle(std::size_t i, const Frame& frame, double span_s, co
   RbpfParticle& p = particles_[i];
   Rng& rng = rngs_[i];
   double log_w = 0.0;
+  if (spike_sigma_m_ > 0.0) {
+    // The previous frame's odometry spike: that frame's displacement is known only to the jump, in
+    // any direction, so each path draws where it went (the EKFs add the same variance).
+    p.pose.x += spike_sigma_m_ * gaussian(rng);
+    p.pose.y += spike_sigma_m_ * gaussian(rng);
+  }
   const FrameMotion motion = drawMotion(p, frame, span_s, ranges, rng, &log_w);
   // The walk after the frame's motion draws (see "Heading drift"): this frame used the drift as it
   // was, the next one the walked value.
@@ -342,6 +350,7 @@ StepResult RbpfSlam::process(const Frame& frame) {
   inlier_.assign(particles_.size() * ranges.size(), 0.0);
   predicted_.assign(2 * particles_.size() * ranges.size(), std::numeric_limits<double>::quiet_NaN());
   pdf_options_.sigma_m = range_noise_.sigma();  // read by every worker, set only here
+  spike_sigma_m_ = std::sqrt(spike_check_.observe(frame.has_odometry ? &frame.odometry : nullptr, span));
   const RngStreams streams(seed_);
   FrameRings rings(ranges, streams, ranges_seen_, pdf_options_, config_.representation);
   ranges_seen_ += ranges.size();
@@ -431,6 +440,9 @@ void RbpfSlam::spreadPoses(double factor) {
 EstimatorReport RbpfSlam::report() const {
   EstimatorReport r;
   range_noise_.report(r);
+  r.details.emplace_back("odometry_spikes", static_cast<double>(spike_check_.spikes()));
+  r.details.emplace_back("odometry_spike_largest_m",
+                         spike_check_.spikes() > 0 ? spike_check_.largestJump() : std::numeric_limits<double>::quiet_NaN());
   nis_check_.report(r, "the particles' pose spread");
   // A per-particle state's weighted mean and spread (the spread is no error bar: resampling narrows it).
   const auto meanAndSpread = [&](double RbpfParticle::*state, const char* mean_key, const char* spread_key) {

@@ -122,6 +122,7 @@
 #include "core/rng.h"
 #include "estimator/beacon_map.h"
 #include "estimator/beacon_pdf.h"
+#include "estimator/motion_model.h"
 #include "estimator/noise_adaptation.h"
 #include "estimator/options.h"
 #include "estimator/thread_pool.h"
@@ -220,6 +221,8 @@ class RbpfSlam final : public Estimator {
   // for beliefs that were Gaussian; NaN otherwise.
   std::vector<double> predicted_;
   RangeNoiseAdapter range_noise_;  // the ranges' σ now (pdf_options_.sigma_m follows it)
+  OdometrySpikeCheck spike_check_;  // single-frame odometry speed spikes (motion_model.h)
+  double spike_sigma_m_ = 0.0;      // [m] the previous frame's spike: every path's position jittered by it; set only in process()
   NisCheck nis_check_;             // the self-check (see "Self-check")
   double last_ess_ = 0.0;
   long resample_count_ = 0;

@@ -638,6 +638,8 @@ const Section<EkfConfig>& motionSection() {
              {F::value("floor_m", &EkfConfig::motion_floor_m, nonNegative()).doc("m", "least distance std per step"),
               F::value("floor_rad", &EkfConfig::motion_floor_rad, nonNegative())
                   .doc("rad", "least heading std per step"),
+              F::value("spike_sigmas", &EkfConfig::spike_sigmas, nonNegative())
+                  .doc("", "one-frame speed spike beyond this many distance σ: its jump is position noise; 0: off"),
               choice<EkfConfig>("adapt", &EkfConfig::adapt_motion, autoSwitchNames(), "motion.adapt value")
                   .doc("", "fit α variance factors; auto: ekf-loc, unless an alpha is given"),
               F::value("adapt_rate", [](auto& c) -> auto& { return c.motion_adaptation.rate; }, positive())

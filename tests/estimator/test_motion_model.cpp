@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <vector>
 
 #include "core/rng.h"
 #include "estimator/motion_model.h"
@@ -110,6 +111,79 @@ TEST(MotionModel, ParticleFormIsTheSameArc) {
   EXPECT_EQ(moved.theta, v(2));
   EXPECT_EQ(F1, F2);
   EXPECT_EQ(G1, G2);
+}
+
+
+// OdometrySpikeCheck (motion_model.h). Frames of 0.2 s with the α-model's distance σ α_dd·|d|
+// (α_dd 0.02, floor 1 mm): at 1 m/s one frame's σ is 4 mm, so a 4 m/s spike is 200σ.
+OdometryNoiseConfig spikeAlphas() { return {0.02, 0.0, 0.02, 0.01}; }
+
+std::vector<double> feedSpeeds(OdometrySpikeCheck& check, const std::vector<double>& speeds, double span = 0.2) {
+  std::vector<double> out;
+  for (double v : speeds) {
+    const Odometry u{v * span, 0.0};
+    out.push_back(check.observe(&u, span));
+  }
+  return out;
+}
+
+TEST(OdometrySpikeCheck, FlagsAOneFrameSpikeOneFrameLateWithItsJumpAsVariance) {
+  OdometrySpikeCheck check(5.0, spikeAlphas(), 0.001, 0.0005);
+  feedSpeeds(check, std::vector<double>(30, 1.0));  // a steady drive: the data's spread is 0, σ the α-model's
+  const std::vector<double> var = feedSpeeds(check, {1.0, 1.0, 5.0, 1.2, 1.0, 1.0});
+  // Frame 2 (5 m/s) left 1 m/s by 4 and came back by 3.8: the smaller jump, 3.8 m/s × 0.2 s.
+  const std::vector<double> want{0.0, 0.0, 0.0, 0.76 * 0.76, 0.0, 0.0};
+  ASSERT_EQ(var.size(), want.size());
+  for (std::size_t i = 0; i < var.size(); ++i) EXPECT_NEAR(var[i], want[i], 1e-12) << i;
+  EXPECT_EQ(check.spikes(), 1u);
+  EXPECT_NEAR(check.largestJump(), 0.76, 1e-12);
+}
+
+TEST(OdometrySpikeCheck, AStepChangeOfSpeedIsNoSpike) {
+  // A start, a stop and a reversal: each speed change is kept by the next frame.
+  OdometrySpikeCheck check(5.0, spikeAlphas(), 0.001, 0.0005);
+  for (double v : feedSpeeds(check, {0.0, 0.0, 1.5, 1.5, 1.5, 0.0, 0.0, -1.0, -1.0})) EXPECT_EQ(v, 0.0);
+  EXPECT_EQ(check.spikes(), 0u);
+}
+
+TEST(OdometrySpikeCheck, AFrameWithoutOdometryOrOffStartsAgain) {
+  OdometrySpikeCheck check(5.0, spikeAlphas(), 0.001, 0.0005);
+  const Odometry u{1.0, 0.0}, slow{0.2, 0.0};
+  check.observe(&slow, 0.2);
+  check.observe(&u, 0.2);              // a spike's first half …
+  EXPECT_EQ(check.observe(nullptr, 0.2), 0.0);  // … then no odometry: nothing to compare with
+  EXPECT_EQ(check.observe(&slow, 0.2), 0.0);
+  EXPECT_EQ(check.spikes(), 0u);
+  OdometrySpikeCheck off(0.0, spikeAlphas(), 0.001, 0.0005);
+  for (double v : feedSpeeds(off, {1.0, 1.0, 5.0, 1.0, 1.0})) EXPECT_EQ(v, 0.0);
+  EXPECT_EQ(off.spikes(), 0u);
+}
+
+TEST(OdometrySpikeCheck, ANoisierOdometryThanConfiguredIsJudgedByItsOwnSpread) {
+  // Distance noise 10× the configured α (σ 4 cm a frame, the α-model's 4 mm): judged by the α-model
+  // alone most frames would be "spikes"; by the data's own spread a flag needs a change > 5σ of the
+  // true noise, as in TheAlphaModelsOwnNoiseIsRarelyFlagged (≤ 12 of 10 000).
+  OdometrySpikeCheck check(5.0, spikeAlphas(), 0.001, 0.0005);
+  Rng rng = RngStreams(4).stream("test.spike.noisy");
+  for (int i = 0; i < 10000; ++i) {
+    const Odometry u{0.2 + 10 * 0.02 * 0.2 * gaussian(rng), 0.0};
+    check.observe(&u, 0.2);
+  }
+  EXPECT_LE(check.spikes(), 12u);
+}
+
+TEST(OdometrySpikeCheck, TheAlphaModelsOwnNoiseIsRarelyFlagged) {
+  // 10 000 frames at 1 m/s with the α-model's distance noise: a flag needs |v_i − v_{i−1}| > 5σ_d/Δt,
+  // a difference of two N(0, σ²) > 5σ (P = 2Φ(−5/√2) = 4.1e-4, the bound ignoring the second
+  // condition): at most 4.1 expected; 4.1 + 4·√4.1 = 12.2 is the bound of a Poisson count.
+  OdometrySpikeCheck check(5.0, spikeAlphas(), 0.001, 0.0005);
+  Rng rng = RngStreams(3).stream("test.spike.jitter");
+  for (int i = 0; i < 10000; ++i) {
+    const double d = 0.2 + 0.02 * 0.2 * gaussian(rng);
+    const Odometry u{d, 0.0};
+    check.observe(&u, 0.2);
+  }
+  EXPECT_LE(check.spikes(), 12u);
 }
 
 }  // namespace

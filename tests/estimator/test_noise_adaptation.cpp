@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "core/chi2.h"
 #include "core/rng.h"
@@ -121,6 +122,67 @@ TEST(MotionNoiseAdapter, LeavesAMatchedNoiseNearWhereItWas) {
   const DistanceNoiseRun matched = driveWithDistanceNoise(0.01, true);
   EXPECT_GT(matched.final_factor, 1.0 / 3.0);
   EXPECT_LT(matched.final_factor, 3.0) << matched.final_factor;
+}
+
+
+// The circle with single-frame odometry spikes (a wheel spin: one frame every 500 reports 0.6 m
+// more than it drove, six times 6 × the frame's distance), the α-model's own noise otherwise: the
+// spike check must flag each spike and the filter, its motion noise fitted, must localize better
+// than without the check and keep a smaller distance factor (measured: 0.039 against 0.397 m RMS —
+// without the check the 0.6 m jumps are 12 range σ's and the gate starves — and factor 0.40
+// against 33).
+struct SpikeRun {
+  double rms_m = 0.0;
+  double factor = 0.0;
+  double spikes = -1.0;
+};
+
+SpikeRun driveWithSpikes(double spike_sigmas) {
+  const std::vector<KnownBeacon> beacons{
+      {RadioId(1), Vec2(6, 2)}, {RadioId(2), Vec2(-5, 4)}, {RadioId(3), Vec2(1, -6)}, {RadioId(4), Vec2(-3, -5)}};
+  EkfConfig c;
+  c.range_sigma_m = 0.05;
+  c.motion = {0.01, 0.0, 0.01, 0.005};
+  c.range_adaptation.enabled = false;
+  c.adapt_motion = AutoSwitch::kOn;
+  c.spike_sigmas = spike_sigmas;
+  EkfLocalization ekf(c, test::noBias(), "ekf-loc");
+  EstimatorInit init;
+  init.initial_pose = Pose2(4.0, 0.0, M_PI / 2);
+  init.initial_cov = Mat3::Identity() * 1e-6;
+  init.robot_radio = RadioId(100);
+  init.known_beacons = beacons;
+  ekf.reset(init);
+  Rng rng = RngStreams(11).stream("test.noise.spikes");
+  double se = 0.0;
+  int n = 0;
+  const int steps = 3000;
+  test::driveCircleFrames(steps, {}, [&](Frame& f, const Pose2& truth, int k) {
+    f.odometry.distance_m += 0.01 * std::abs(f.odometry.distance_m) * gaussian(rng);
+    if (k % 500 == 250) f.odometry.distance_m += 0.6;
+    const KnownBeacon& b = beacons[static_cast<std::size_t>(k) % beacons.size()];
+    f.ranges = {{f.time_s, RadioId(100), b.id, RangeModel::range(truth, b.position) + 0.05 * gaussian(rng),
+                 SensorKind::kUwb, LinkKind::kRobotToBeacon}};
+    ekf.process(f);
+    const Estimate e = ekf.estimate();
+    se += std::pow(e.pose.x - truth.x, 2) + std::pow(e.pose.y - truth.y, 2);
+    ++n;
+  });
+  SpikeRun r{std::sqrt(se / n), ekf.motionNoiseFactor(0), -1.0};
+  for (const auto& [key, value] : ekf.report().details)
+    if (key == "odometry_spikes") r.spikes = value;
+  return r;
+}
+
+TEST(OdometrySpikeCheck, TheFilterFlagsEachSpikeAndLocalizesBetterForIt) {
+  const SpikeRun checked = driveWithSpikes(5.0);
+  const SpikeRun unchecked = driveWithSpikes(0.0);
+  std::printf("spikes: checked RMS %.4f m factor %.2f (%g flagged), unchecked %.4f m factor %.2f\n", checked.rms_m,
+              checked.factor, checked.spikes, unchecked.rms_m, unchecked.factor);
+  EXPECT_EQ(checked.spikes, 6.0);
+  EXPECT_EQ(unchecked.spikes, 0.0);
+  EXPECT_LT(checked.rms_m, unchecked.rms_m);
+  EXPECT_LT(checked.factor, unchecked.factor);
 }
 
 }  // namespace
