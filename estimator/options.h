@@ -82,7 +82,7 @@ struct EkfConfig {
   /// A single-frame odometry speed spike beyond this many of the frame's configured distance σ's
   /// gets its jump as position variance, one frame late (motion_model.h, OdometrySpikeCheck;
   /// key motion.spike_sigmas); 0: off. Every EKF method and the RBPF.
-  double spike_sigmas = 5.0;
+  double spike_sigmas = 10.0;
   double initial_sigma_xy_m = 0.0;     ///< [m] extra initial position std (0: use the caller's)
   double initial_sigma_theta_rad = 0.0;///< [rad] extra initial heading std
   /// ekf-loc only (key smooth_trajectory): finish() returns the Rauch–Tung–Striebel smoothed

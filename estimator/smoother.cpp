@@ -170,10 +170,21 @@ Layout layoutOf(const FrameLog& frames, const EstimatorInit& init, const Estimat
   SegmentNoise noise(spec.ekf, slip_per_m);
   double travelled = 0.0, turned = 0.0;
   double t_prev = init.time_s;
+  // Single-frame odometry spikes (motion_model.h), the filters' rule: the spiked frame's term gets
+  // the jump as position variance (the walk part, which no variance factor scales).
+  OdometrySpikeCheck spikes(spec.ekf.spike_sigmas, spec.ekf.motion, spec.ekf.motion_floor_m, spec.ekf.motion_floor_rad);
   for (std::size_t i = 0; i < n; ++i) {
     const Frame& f = frames[i];
     const double span = f.time_s - t_prev;
     const Odometry u = f.has_odometry ? f.odometry : Odometry{};
+    if (const double spike = spikes.observe(f.has_odometry ? &f.odometry : nullptr, span); spike > 0.0) {
+      if (!run.empty()) {
+        noise.addPositionVariance(spike);
+      } else if (!L.odometry.empty()) {
+        L.odometry.back().parts[SegmentNoise::kWalk](0, 0) += spike;
+        L.odometry.back().parts[SegmentNoise::kWalk](1, 1) += spike;
+      }
+    }
     // Ranges of this frame, each at its own time inside the frame (as stepThroughFrame places them).
     for (const RangeMeasurement& z : f.ranges) {
       if (!std::isfinite(z.range_m) || z.range_m < 0.0 || z.from == z.to) {

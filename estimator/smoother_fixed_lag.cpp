@@ -236,6 +236,9 @@ void SmootherFixedLag::reset(const EstimatorInit& init) {
   pending_b2b_.clear();
   run_.clear();
   noise_ = std::make_unique<RunNoise>(spec_.ekf);
+  spike_check_ = OdometrySpikeCheck(spec_.ekf.spike_sigmas, spec_.ekf.motion, spec_.ekf.motion_floor_m, spec_.ekf.motion_floor_rad);
+  last_odometry_ = nullptr;
+  last_odometry_cov_ = Mat3::Zero();
   travelled_ = turned_ = 0.0;
   t_prev_ = init.time_s;
   max_range_m_ = 1.0;
@@ -438,6 +441,17 @@ StepResult SmootherFixedLag::process(const Frame& frame) {
   const long terms_before = report_.range_terms, ignored_before = report_.ignored_ranges;
   const double span = frame.time_s - t_prev_;
   const Odometry u = frame.has_odometry ? frame.odometry : Odometry{};
+  if (const double spike = spike_check_.observe(frame.has_odometry ? &frame.odometry : nullptr, span); spike > 0.0) {
+    // The previous frame was a spike: its displacement is known only to the jump. It is in the
+    // segment still open, or it closed the newest odometry term (every frame a keyframe, the default).
+    if (!run_.empty()) {
+      noise_->noise.addPositionVariance(spike);
+    } else if (last_odometry_) {
+      last_odometry_cov_(0, 0) += spike;
+      last_odometry_cov_(1, 1) += spike;
+      last_odometry_->sqrt_info = sqrtInformation(last_odometry_cov_);
+    }
+  }
   const long anchor = poses_.back().serial;
   // The frame's ranges, each at its own time inside the frame (as the batch's layout places them).
   std::vector<PendingRange> robot;
@@ -486,8 +500,10 @@ StepResult SmootherFixedLag::process(const Frame& frame) {
     n.serial = next_serial_++;
     n.x = {x, y, th};
     problem_->AddParameterBlock(n.x.data(), 3);
-    const Mat3 U = sqrtInformation(noise_->noise.cov());
+    last_odometry_cov_ = noise_->noise.cov();
+    const Mat3 U = sqrtInformation(last_odometry_cov_);
     auto* f = new OdometryFactor{run_, U};
+    last_odometry_ = f;
     addTerm(problem_->AddResidualBlock(new ceres::AutoDiffCostFunction<OdometryFactor, 3, 3, 3, 1, 1>(f), nullptr,
                                        a_block, n.x.data(), &drift_, &k_));
     ++report_.poses_added;
@@ -507,6 +523,7 @@ StepResult SmootherFixedLag::process(const Frame& frame) {
   }
   // Marginalize at the estimate just solved.
   while (poses_.size() >= 2 && leavesWindow(poses_.front())) marginalizeOldest();
+  if (poses_.size() < 2) last_odometry_ = nullptr;  // its term went into the prior with its pose
   if (solved && o.covariance) updateCovariance();
   // The terms this frame added (ranges waiting for their beacon count when they enter); no gate,
   // no NIS: a robust loss weighs the ranges instead.

@@ -65,6 +65,7 @@
 #include <vector>
 
 #include "core/estimator.h"
+#include "estimator/motion_model.h"
 #include "estimator/noise_adaptation.h"
 #include "estimator/options.h"
 #include "estimator/smoother_factors.h"
@@ -161,6 +162,11 @@ class SmootherFixedLag final : public Estimator {
   EstimatorInit init_;
   std::unique_ptr<Estimator> guess_;
   std::unique_ptr<ceres::Problem> problem_;
+  // Single-frame odometry spikes (motion_model.h): flagged one frame late, the spiked frame's
+  // odometry term (the newest, or the segment still open) gets the jump as position variance.
+  OdometrySpikeCheck spike_check_;
+  smoother_detail::OdometryFactor* last_odometry_ = nullptr;  // owned by its cost function in problem_; null: none yet
+  Mat3 last_odometry_cov_ = Mat3::Zero();
   std::unordered_map<const void*, std::uint64_t> term_serial_;  // every term in problem_: when it was added
   std::uint64_t next_term_ = 0;
   std::deque<PoseNode> poses_;       // the window, oldest first (addresses stable: deque ends)

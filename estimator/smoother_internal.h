@@ -84,6 +84,12 @@ class SegmentNoise {
     const double slip = lateral_per_m_ * frame_u.distance_m;  // the frame's σ; a piece carries its share
     parts_[kSlip] += slip * slip * fraction * n * n.transpose();
   }
+  /// Adds var [m²] to both position axes (an odometry spike's jump: motion_model.h); isotropic, so
+  /// the later pieces' transitions leave it as it is.
+  void addPositionVariance(double var) {
+    parts_[kWalk](0, 0) += var;
+    parts_[kWalk](1, 1) += var;
+  }
   Mat3 cov(double lambda_d = 1.0, double lambda_theta = 1.0, double lambda_slip = 1.0) const {
     return lambda_d * parts_[kDistance] + lambda_theta * parts_[kTurn] + parts_[kWalk] + lambda_slip * parts_[kSlip];
   }

@@ -357,12 +357,15 @@ TEST(Smoother, DataSnoopingInflatesTheOdometrysGlitches) {
   // the ranges, every frame, correct a glitch within a second either way.)
   const std::vector<KnownBeacon> beacons{{BeaconId(1), {0.0, 0.0}}, {BeaconId(2), {7.0, 3.0}}, {BeaconId(3), {-6.0, 5.0}}};
   const std::vector<int> glitches{90, 200, 310, 420, 530};
-  auto runWith = [&](bool glitchy, bool snooping) {
+  auto runWith = [&](bool glitchy, bool snooping, double spike_sigmas = 0.0) {
     EstimatorSpec spec = circleSmootherSpec(0.1);
     spec.smoother.odometry_snooping = snooping;
     // The snooping alone: a distance scale state (on by default with given beacons) takes up a share
     // of five same-signed glitches on a 60 m drive as a 1.7 % scale (flagged 3, path 0.062 m).
     spec.smoother.estimate_distance_scale = AutoSwitch::kOff;
+    // And without the spike check unless asked, which finds these one-frame glitches before any
+    // solve (motion_model.h; then the snooping flags none of them).
+    spec.ekf.spike_sigmas = spike_sigmas;
     Smoother sm(spec);
     resetOnTheTestCircle(sm, beacons);
     Rng rng(17);
@@ -397,6 +400,12 @@ TEST(Smoother, DataSnoopingInflatesTheOdometrysGlitches) {
               with, without, clean_flags, clean);
   EXPECT_GE(flagged, 5);
   EXPECT_EQ(none, 0);
+  // The spike check alone (no snooping) helps as much: each glitch is one frame's speed spike, 0.2 m
+  // against the data's spread of a few mm.
+  const auto [spike_flags, spiked] = runWith(true, false, 10.0);
+  std::printf("glitches, spike check without snooping: %d flagged by snooping, path RMS %.4f m\n", spike_flags, spiked);
+  EXPECT_EQ(spike_flags, 0);
+  EXPECT_LT(spiked, without);
   EXPECT_LT(with, without);
   EXPECT_LE(clean_flags, 3);
 }
