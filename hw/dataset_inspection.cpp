@@ -9,12 +9,13 @@
 #include <utility>
 
 #include "core/format.h"
+#include "core/odometry_noise.h"
 #include "core/pose2.h"
 #include "hw/estimator_start.h"
 
 // Finding topics (Finding::topic), one per kind of sentence:
 //   overview, reader_note, time_order, repeated_stamps, range_gap, odometry_gap, truth_gap,
-//   stand_still, still_turn_rate, robot_id_collision, self_ranges, no_robot_ranges, unknown_ids,
+//   stand_still, odometry_spikes, still_turn_rate, robot_id_collision, self_ranges, no_robot_ranges, unknown_ids,
 //   no_survey, silent_beacon, no_truth, truth_not_overlapping, truth_positions_only,
 //   ranges_without_truth, range_calibration, range_outliers, beacon_calibration, truth_heading,
 //   truth_heading_is_odometry, turn_rate_bias, distance_scale, dead_reckoning.
@@ -480,6 +481,27 @@ DatasetInspection inspectDataset(const Dataset& ds, const InspectionOptions& opt
   const double start_s = !ds.dr.empty() || out.has_truth ? init.time_s : kNaN;
   const std::vector<Step> steps = odometrySteps(ds.dr, start_s);
 
+  // Single-frame speed spikes, from the odometry alone, as the estimators see them (one step a frame).
+  {
+    OdometrySpikeCheck check(kSpikeSigmas, OdometryNoiseConfig{}, kSpikeFloorM, kSpikeFloorRad);
+    OdometrySpikes& sp = out.odometry_spikes;
+    double prev_t1 = kNaN, prev_end = kNaN;
+    for (const Step& s : steps) {
+      // A step that does not follow the previous one (a gap in the rows) starts the history again.
+      if (std::isfinite(prev_end) && s.t0 != prev_end) check.observe(nullptr, 0.0);
+      const Odometry u{s.distance_m, s.dtheta_rad};
+      const double var = check.observe(&u, s.t1 - s.t0);
+      if (var > 0.0) {
+        const double jump = std::sqrt(var);
+        ++sp.count;
+        sp.total_m += jump;
+        if (std::isnan(sp.largest_m) || jump > sp.largest_m) sp.largest_m = jump, sp.largest_at_s = prev_t1;
+      }
+      prev_t1 = s.t1;
+      prev_end = s.t1;
+    }
+  }
+
   // Stand-still, from the odometry alone.
   {
     StandStill& st = out.stand_still;
@@ -721,6 +743,14 @@ DatasetInspection inspectDataset(const Dataset& ds, const InspectionOptions& opt
                format("no truth is interpolated across a step over %.1f s: nothing is scored there", kTruthMaxGapS));
   }
 
+  if (const OdometrySpikes& sp = out.odometry_spikes; sp.count > 0) {
+    found.info("odometry_spikes",
+               format("%s of the odometry %s a single-step speed spike (the speed leaves the steps around it and comes "
+                      "back, by over %.0f sigma): %.2f m in all, the largest %.3f m at %.3f s",
+                      plural(sp.count, "step", "steps").c_str(), sp.count == 1 ? "is" : "are", kSpikeSigmas, sp.total_m,
+                      sp.largest_m, sp.largest_at_s),
+               "the estimators take each spike's jump as position noise by default (motion.spike_sigmas; 0 turns it off)");
+  }
   {
     const StandStill& st = out.stand_still;
     if (st.periods > 0) {

@@ -119,6 +119,16 @@ struct StandStill {
   double turn_rate_se_radps = kNaN;   ///< [rad/s] its standard error
 };
 
+/// Single-frame odometry speed spikes, by the estimators' own rule (OdometrySpikeCheck,
+/// core/odometry_noise.h) with their default α-model, floors and motion.spike_sigmas (the k*
+/// constants below; a test holds them equal to EkfConfig's defaults).
+struct OdometrySpikes {
+  std::size_t count = 0;
+  double largest_m = kNaN;     ///< [m] the largest jump
+  double largest_at_s = kNaN;  ///< [s] the end time of its step
+  double total_m = 0.0;        ///< [m] the jumps summed
+};
+
 /// Range error against the truth for one group of ranges (a beacon's, or all).
 struct RangeError {
   std::size_t ranges = 0;               ///< with truth
@@ -197,6 +207,7 @@ struct DatasetInspection {
   StreamSummary odometry, robot_ranges, beacon_ranges, truth;
   TimeOrderStats range_file_order;  ///< TD.txt as a whole
   StandStill stand_still;
+  OdometrySpikes odometry_spikes;
   std::vector<BeaconSummary> beacons;  ///< by id
 
   bool robot_in_survey = false;
@@ -231,6 +242,9 @@ inline constexpr double kGapFactor = 20.0;       ///< gap: longer than this many
 inline constexpr double kStillSpeedMps = 0.005;  ///< [m/s] still step: slower than this
 inline constexpr double kStillTurnRadps = 0.05;  ///< [rad/s] and turning slower than this
 inline constexpr double kStillMinS = 1.0;        ///< [s] shortest stand-still period
+inline constexpr double kSpikeSigmas = 10.0;      ///< EkfConfig::spike_sigmas' default
+inline constexpr double kSpikeFloorM = 0.001;     ///< EkfConfig::motion_floor_m's default
+inline constexpr double kSpikeFloorRad = 0.0005;  ///< EkfConfig::motion_floor_rad's default
 inline constexpr double kTruthMaxGapS = 1.0;     ///< [s] no truth across a longer GT step
 inline constexpr double kOutlierSigmas = 5.0;    ///< outlier: |residual| > this many σ_MAD
 inline constexpr double kMinSigmaM = 1e-3;       ///< [m] floor of σ_MAD

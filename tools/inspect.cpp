@@ -221,6 +221,14 @@ eval::Json inspectionJson(const hw::DatasetInspection& in, const std::string& da
     st["turn_rate_radps"] = s.turn_rate_radps;
     st["turn_rate_se_radps"] = s.turn_rate_se_radps;
   }
+  {
+    const hw::OdometrySpikes& s = in.odometry_spikes;
+    eval::Json& sp = j["odometry_spikes"];
+    sp["count"] = s.count;
+    sp["total_m"] = s.total_m;
+    sp["largest_m"] = s.largest_m;
+    sp["largest_at_s"] = s.largest_at_s;
+  }
   eval::Json beacons = eval::Json::array();
   for (const hw::BeaconSummary& b : in.beacons) {
     eval::Json e = eval::Json::object();

@@ -6,6 +6,8 @@
 
 #include "core/rng.h"
 #include "estimator/motion_model.h"
+#include "estimator/options.h"
+#include "hw/dataset_inspection.h"
 #include "numeric_jacobian.h"
 
 namespace rolab {
@@ -125,6 +127,17 @@ std::vector<double> feedSpeeds(OdometrySpikeCheck& check, const std::vector<doub
     out.push_back(check.observe(&u, span));
   }
   return out;
+}
+
+TEST(OdometrySpikeCheck, TheInspectionUsesTheEstimatorsDefaults) {
+  // rolab inspect names the spikes the estimators will flag with no flag given.
+  const EkfConfig c;
+  EXPECT_EQ(hw::kSpikeSigmas, c.spike_sigmas);
+  EXPECT_EQ(hw::kSpikeFloorM, c.motion_floor_m);
+  EXPECT_EQ(hw::kSpikeFloorRad, c.motion_floor_rad);
+  const OdometryNoiseConfig inspected;
+  EXPECT_EQ(inspected.alpha_dd, c.motion.alpha_dd);
+  EXPECT_EQ(inspected.alpha_dt, c.motion.alpha_dt);
 }
 
 TEST(OdometrySpikeCheck, FlagsAOneFrameSpikeOneFrameLateWithItsJumpAsVariance) {

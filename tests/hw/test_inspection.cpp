@@ -157,6 +157,29 @@ TEST(Inspection, ACleanDriveHasNoWarnings) {
   EXPECT_EQ(in.dead_reckoning.pairs, 2000u);
 }
 
+// Single-step odometry spikes (a wheel spin: three rows report 0.5 m more than the 0.1 m driven)
+// are named with their count and the largest jump, by the estimators' rule; the clean drive's
+// distance noise (2 mm a step, 2 % of it) flags none.
+TEST(Inspection, OdometrySpikesAreNamedWithTheLargest) {
+  Drive d;
+  d.turn_sigma_rad = 0.001;
+  d.distance_sigma_m = 0.002;
+  const DatasetInspection clean = inspectDataset(build(d).ds, withEval());
+  EXPECT_EQ(clean.odometry_spikes.count, 0u);
+  EXPECT_EQ(findingOf(clean, "odometry_spikes"), nullptr);
+  Built b = build(d);
+  for (std::size_t k : {300u, 900u, 1500u}) b.ds.dr[k].distance_m += 0.5;
+  const DatasetInspection in = inspectDataset(b.ds, withEval());
+  EXPECT_EQ(in.odometry_spikes.count, 3u);
+  // The smaller of the two speed changes × 0.1 s: 0.5 m ± the neighbours' noise (2 mm each).
+  EXPECT_NEAR(in.odometry_spikes.largest_m, 0.5, 0.02);
+  EXPECT_NEAR(in.odometry_spikes.total_m, 1.5, 0.06);
+  const Finding* f = findingOf(in, "odometry_spikes");
+  ASSERT_NE(f, nullptr);
+  EXPECT_NE(f->text.find("3 steps"), std::string::npos) << f->text;
+  EXPECT_NE(f->hint.find("motion.spike_sigmas"), std::string::npos) << f->hint;
+}
+
 // The range model of the simulator, measured = 1.07·true + 0.2 + N(0, 0.1²), with 10 % of the
 // ranges U[1, 5] m long: the sensor fit recovers 1.07 and 0.2 within 4 of its standard errors,
 // the standard errors are the least-squares ones of σ and the spread of the true ranges, and the
@@ -432,6 +455,10 @@ TEST(InspectionPlaza1, ReproducesTheReadmeFacts) {
   EXPECT_TRUE(in.odometry_check.heading_is_odometry);   // "the ground-truth heading equals the integrated odometry heading"
   EXPECT_NE(findingOf(in, "truth_heading_is_odometry"), nullptr);
   EXPECT_NEAR(in.dead_reckoning.ate_rmse_m, 1.97, 0.005);  // "1.97 m RMS position error"
+  EXPECT_EQ(in.odometry_spikes.count, 16u);             // "16 steps are speed spikes, 2.98 m in all"
+  EXPECT_NEAR(in.odometry_spikes.total_m, 2.98, 0.005);
+  EXPECT_NEAR(in.odometry_spikes.largest_m, 0.689, 0.0005);  // "the largest 0.689 m at 4563.065 s"
+  EXPECT_NEAR(in.odometry_spikes.largest_at_s, 4563.065, 0.0005);
   // "TD.txt is not in time order: it jumps back twice (by 64.4 s ...)", and the replay's 198.
   EXPECT_EQ(in.range_file_order.backward_jumps, 2u);
   EXPECT_NEAR(in.range_file_order.max_jump_s, 64.4, 0.05);
