@@ -64,8 +64,50 @@ TEST(RangeNoiseAdapter, StaysWithinItsBoundsAndUsesTheConfiguredSigmaFirst) {
   EXPECT_DOUBLE_EQ(c.variance(), 0.01);
 }
 
-// The circle of circle_drive.h among four surveyed beacons, one range per frame (σ 0.05 m), with
-// odometry whose distance noise is `true_dd` per metre while the filter is told 0.01: the motion
+// The circle of circle_drive.h among four surveyed beacons, one range per frame (σ 0.05 m, as the
+// filter is told, not fitted), the filter told α's {0.01, 0, 0.01, 0.005}; `corrupt(f, k, rng)`
+// changes frame k's odometry. RMS position error over the frames after `from_k`.
+struct CircleRun {
+  double rms_m = 0.0;
+  double distance_factor = 0.0;  ///< the motion adaptation's, at the end
+  double spikes = -1.0;          ///< detail odometry_spikes
+};
+
+template <class Corrupt>
+CircleRun localizeOnCircle(EkfConfig c, int steps, int from_k, Rng rng, Corrupt&& corrupt) {
+  const std::vector<KnownBeacon> beacons{
+      {RadioId(1), Vec2(6, 2)}, {RadioId(2), Vec2(-5, 4)}, {RadioId(3), Vec2(1, -6)}, {RadioId(4), Vec2(-3, -5)}};
+  c.range_sigma_m = 0.05;
+  c.motion = {0.01, 0.0, 0.01, 0.005};
+  c.range_adaptation.enabled = false;
+  EkfLocalization ekf(c, test::noBias(), "ekf-loc");
+  EstimatorInit init;
+  init.initial_pose = Pose2(4.0, 0.0, M_PI / 2);
+  init.initial_cov = Mat3::Identity() * 1e-6;
+  init.robot_radio = RadioId(100);
+  init.known_beacons = beacons;
+  ekf.reset(init);
+  double se = 0.0;
+  int n = 0;
+  test::driveCircleFrames(steps, {}, [&](Frame& f, const Pose2& truth, int k) {
+    corrupt(f, k, rng);
+    const KnownBeacon& b = beacons[static_cast<std::size_t>(k) % beacons.size()];
+    f.ranges = {{f.time_s, RadioId(100), b.id, RangeModel::range(truth, b.position) + 0.05 * gaussian(rng),
+                 SensorKind::kUwb, LinkKind::kRobotToBeacon}};
+    ekf.process(f);
+    const Estimate e = ekf.estimate();
+    if (k > from_k) {
+      se += std::pow(e.pose.x - truth.x, 2) + std::pow(e.pose.y - truth.y, 2);
+      ++n;
+    }
+  });
+  CircleRun r{std::sqrt(se / n), ekf.motionNoiseFactor(0), -1.0};
+  for (const auto& [key, value] : ekf.report().details)
+    if (key == "odometry_spikes") r.spikes = value;
+  return r;
+}
+
+// Odometry whose distance noise is `true_dd` per metre while the filter is told 0.01: the motion
 // adaptation must raise the distance factor toward (true_dd / 0.01)² and localize better than the
 // same filter without it.
 struct DistanceNoiseRun {
@@ -74,37 +116,14 @@ struct DistanceNoiseRun {
 };
 
 DistanceNoiseRun driveWithDistanceNoise(double true_dd, bool adapt) {
-  const std::vector<KnownBeacon> beacons{
-      {RadioId(1), Vec2(6, 2)}, {RadioId(2), Vec2(-5, 4)}, {RadioId(3), Vec2(1, -6)}, {RadioId(4), Vec2(-3, -5)}};
   EkfConfig c;
-  c.range_sigma_m = 0.05;
-  c.motion = {0.01, 0.0, 0.01, 0.005};
-  c.range_adaptation.enabled = false;
   c.adapt_motion = adapt ? AutoSwitch::kOn : AutoSwitch::kOff;
-  EkfLocalization ekf(c, test::noBias(), "ekf-loc");
-  EstimatorInit init;
-  init.initial_pose = Pose2(4.0, 0.0, M_PI / 2);
-  init.initial_cov = Mat3::Identity() * 1e-6;
-  init.robot_radio = RadioId(100);
-  init.known_beacons = beacons;
-  ekf.reset(init);
-  Rng rng = RngStreams(9).stream("test.noise.motion");
-  double se = 0.0;
-  int n = 0;
   const int steps = 6000;
-  test::driveCircleFrames(steps, {}, [&](Frame& f, const Pose2& truth, int k) {
-    f.odometry.distance_m += true_dd * std::abs(f.odometry.distance_m) * gaussian(rng);
-    const KnownBeacon& b = beacons[static_cast<std::size_t>(k) % beacons.size()];
-    f.ranges = {{f.time_s, RadioId(100), b.id, RangeModel::range(truth, b.position) + 0.05 * gaussian(rng),
-                 SensorKind::kUwb, LinkKind::kRobotToBeacon}};
-    ekf.process(f);
-    const Estimate e = ekf.estimate();
-    if (k > steps / 2) {
-      se += std::pow(e.pose.x - truth.x, 2) + std::pow(e.pose.y - truth.y, 2);
-      ++n;
-    }
-  });
-  return {ekf.motionNoiseFactor(0), std::sqrt(se / n)};
+  const CircleRun r = localizeOnCircle(c, steps, steps / 2, RngStreams(9).stream("test.noise.motion"),
+                                       [&](Frame& f, int, Rng& rng) {
+                                         f.odometry.distance_m += true_dd * std::abs(f.odometry.distance_m) * gaussian(rng);
+                                       });
+  return {r.distance_factor, r.rms_m};
 }
 
 TEST(MotionNoiseAdapter, RaisesAnUnderstatedDistanceNoiseAndLocalizesBetter) {
@@ -131,58 +150,25 @@ TEST(MotionNoiseAdapter, LeavesAMatchedNoiseNearWhereItWas) {
 // than without the check and keep a smaller distance factor (measured: 0.039 against 0.397 m RMS —
 // without the check the 0.6 m jumps are 12 range σ's and the gate starves — and factor 0.40
 // against 33).
-struct SpikeRun {
-  double rms_m = 0.0;
-  double factor = 0.0;
-  double spikes = -1.0;
-};
-
-SpikeRun driveWithSpikes(double spike_sigmas) {
-  const std::vector<KnownBeacon> beacons{
-      {RadioId(1), Vec2(6, 2)}, {RadioId(2), Vec2(-5, 4)}, {RadioId(3), Vec2(1, -6)}, {RadioId(4), Vec2(-3, -5)}};
+CircleRun driveWithSpikes(double spike_sigmas) {
   EkfConfig c;
-  c.range_sigma_m = 0.05;
-  c.motion = {0.01, 0.0, 0.01, 0.005};
-  c.range_adaptation.enabled = false;
   c.adapt_motion = AutoSwitch::kOn;
   c.spike_sigmas = spike_sigmas;
-  EkfLocalization ekf(c, test::noBias(), "ekf-loc");
-  EstimatorInit init;
-  init.initial_pose = Pose2(4.0, 0.0, M_PI / 2);
-  init.initial_cov = Mat3::Identity() * 1e-6;
-  init.robot_radio = RadioId(100);
-  init.known_beacons = beacons;
-  ekf.reset(init);
-  Rng rng = RngStreams(11).stream("test.noise.spikes");
-  double se = 0.0;
-  int n = 0;
-  const int steps = 3000;
-  test::driveCircleFrames(steps, {}, [&](Frame& f, const Pose2& truth, int k) {
+  return localizeOnCircle(c, 3000, 0, RngStreams(11).stream("test.noise.spikes"), [](Frame& f, int k, Rng& rng) {
     f.odometry.distance_m += 0.01 * std::abs(f.odometry.distance_m) * gaussian(rng);
     if (k % 500 == 250) f.odometry.distance_m += 0.6;
-    const KnownBeacon& b = beacons[static_cast<std::size_t>(k) % beacons.size()];
-    f.ranges = {{f.time_s, RadioId(100), b.id, RangeModel::range(truth, b.position) + 0.05 * gaussian(rng),
-                 SensorKind::kUwb, LinkKind::kRobotToBeacon}};
-    ekf.process(f);
-    const Estimate e = ekf.estimate();
-    se += std::pow(e.pose.x - truth.x, 2) + std::pow(e.pose.y - truth.y, 2);
-    ++n;
   });
-  SpikeRun r{std::sqrt(se / n), ekf.motionNoiseFactor(0), -1.0};
-  for (const auto& [key, value] : ekf.report().details)
-    if (key == "odometry_spikes") r.spikes = value;
-  return r;
 }
 
 TEST(OdometrySpikeCheck, TheFilterFlagsEachSpikeAndLocalizesBetterForIt) {
-  const SpikeRun checked = driveWithSpikes(5.0);
-  const SpikeRun unchecked = driveWithSpikes(0.0);
+  const CircleRun checked = driveWithSpikes(10.0);
+  const CircleRun unchecked = driveWithSpikes(0.0);
   std::printf("spikes: checked RMS %.4f m factor %.2f (%g flagged), unchecked %.4f m factor %.2f\n", checked.rms_m,
-              checked.factor, checked.spikes, unchecked.rms_m, unchecked.factor);
+              checked.distance_factor, checked.spikes, unchecked.rms_m, unchecked.distance_factor);
   EXPECT_EQ(checked.spikes, 6.0);
   EXPECT_EQ(unchecked.spikes, 0.0);
   EXPECT_LT(checked.rms_m, unchecked.rms_m);
-  EXPECT_LT(checked.factor, unchecked.factor);
+  EXPECT_LT(checked.distance_factor, unchecked.distance_factor);
 }
 
 }  // namespace
