@@ -1,5 +1,6 @@
 #include "estimator/ekf_filter.h"
 
+#include <cmath>
 #include <limits>
 
 #include "core/chi2.h"
@@ -21,6 +22,8 @@ void EkfState::reportNoise(EstimatorReport& r) const {
   const bool motion = motion_noise.enabled() && motion_noise.count() > 0;
   r.details.emplace_back("odometry_variance_factor_distance", motion ? motion_noise.factor(0) : nan);
   r.details.emplace_back("odometry_variance_factor_turn", motion ? motion_noise.factor(1) : nan);
+  if (motion_noise.channels() > 2)
+    r.details.emplace_back("odometry_variance_factor_sideways", motion ? motion_noise.factor(2) : nan);
   r.details.emplace_back("odometry_spikes", static_cast<double>(spike_check.spikes()));
   r.details.emplace_back("odometry_spike_largest_m", spike_check.spikes() > 0 ? spike_check.largestJump() : nan);
   if (motion && motion_noise.atUpperBound())
@@ -55,6 +58,16 @@ EkfState EkfFilter::start(const EstimatorInit& init, const std::map<CalibrationK
 }
 
 namespace {
+// Adds var · n nᵀ to the position block of P, n = (−sin θ, cos θ) the direction across heading θ.
+void addSideways(MatX& P, double theta, double var) {
+  if (!(var > 0.0)) return;
+  const double nx = -std::sin(theta), ny = std::cos(theta);
+  P(0, 0) += var * nx * nx;
+  P(0, 1) += var * nx * ny;
+  P(1, 0) += var * nx * ny;
+  P(1, 1) += var * ny * ny;
+}
+
 // H M Hᵀ for a sparse row H.
 double quadratic(const MatX& M, const std::vector<SparseEntry>& H) {
   double q = 0.0;
@@ -86,7 +99,7 @@ bool EkfFilter::update(EkfState& s, double nu, const std::vector<SparseEntry>& H
     double S = R;
     for (const auto& e : H) S += e.value * PHt(e.index);
     const VecX K = PHt / S;
-    for (int j = 0; j < 2; ++j) {
+    for (int j = 0; j < s.motion_noise.channels(); ++j) {
       MatX& D = s.motion_noise.covarianceSensitivity(j, n);
       VecX& d = s.motion_noise.meanSensitivity(j, n);
       VecX DHt = VecX::Zero(n);
@@ -111,10 +124,10 @@ bool EkfFilter::updateRobotRange(EkfState& s, double nu, const std::vector<Spars
   // at the gate does not vote on its own acceptance.
   const double R = s.range_noise.variance();
   const double s0 = quadratic(s.P, H);
-  double hdh[2] = {0.0, 0.0}, hd[2] = {0.0, 0.0};
+  double hdh[MotionNoiseAdapter::kChannels] = {}, hd[MotionNoiseAdapter::kChannels] = {};
   if (s.motion_noise.enabled()) {
     const int n = static_cast<int>(s.x.size());
-    for (int j = 0; j < 2; ++j) {
+    for (int j = 0; j < s.motion_noise.channels(); ++j) {
       hdh[j] = quadratic(s.motion_noise.covarianceSensitivity(j, n), H);
       const VecX& d = s.motion_noise.meanSensitivity(j, n);
       for (const auto& e : H) hd[j] += e.value * d(e.index);
@@ -143,11 +156,17 @@ void EkfFilter::predict(EkfState& s, const Odometry& piece, double fraction, con
     Mat3 F;
     Mat32 G;
     arcPredict(pose, Odometry{piece.distance_m, piece.dtheta_rad - (di >= 0 ? s.x(di) : 0.0) * dt}, &F, &G);
-    for (int j = 0; j < 2; ++j) {
+    // The sideways channel: σ = lateral_per_m · |frame distance| across the heading after the
+    // piece, shared out by the time fraction like the others.
+    const double lat = s.motion_noise.lateralPerMetre() * std::abs(frame_increment.distance_m);
+    const double var_lat = lat * lat * fraction;
+    for (int j = 0; j < s.motion_noise.channels(); ++j) {
       VecX x = s.x;
       Mat2 Qj = Mat2::Zero();
-      Qj(j, j) = var(j);
-      predictPose(x, s.motion_noise.covarianceSensitivity(j, n), piece, Qj, dt, di, 0.0);
+      if (j < 2) Qj(j, j) = var(j);
+      MatX& Dj = s.motion_noise.covarianceSensitivity(j, n);
+      predictPose(x, Dj, piece, Qj, dt, di, 0.0);
+      if (j == 2) addSideways(Dj, x(2), var_lat);
       VecX& d = s.motion_noise.meanSensitivity(j, n);
       Vec3 top = F * d.head<3>();
       if (di >= 0) top += -dt * G.col(1) * d(di);
@@ -171,6 +190,10 @@ void EkfFilter::predict(EkfState& s, const Odometry& piece, double fraction, con
     s.rts->push_back(std::move(r));
   }
   predictPose(s.x, s.P, piece, Q, span_s * fraction, s.bias.driftIndex(), s.bias.driftWalk());
+  if (s.motion_noise.enabled() && s.motion_noise.channels() > 2) {
+    const double lat = s.motion_noise.lateralPerMetre() * std::abs(frame_increment.distance_m);
+    addSideways(s.P, s.x(2), s.motion_noise.factor(2) * lat * lat * fraction);
+  }
   if (s.spike_variance > 0.0) {
     // The previous frame's spike (OdometrySpikeCheck): its displacement was known only to the
     // jump, in any direction. It is past, so all of it goes in with this frame's first piece.

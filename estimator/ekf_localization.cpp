@@ -73,7 +73,7 @@ StepResult EkfLocalization::process(const Frame& frame) {
     const double sxy = filter_.config().relocalization.grid_m, sth = 2.0 * M_PI / std::max(4, filter_.config().relocalization.headings);
     state_.P(0, 0) = state_.P(1, 1) = sxy * sxy;
     state_.P(2, 2) = sth * sth;
-    for (int j = 0; j < 2 && state_.motion_noise.enabled(); ++j) {
+    for (int j = 0; j < state_.motion_noise.channels() && state_.motion_noise.enabled(); ++j) {
       state_.motion_noise.covarianceSensitivity(j, n).topRows(3).setZero();
       state_.motion_noise.covarianceSensitivity(j, n).leftCols(3).setZero();
       state_.motion_noise.meanSensitivity(j, n).head<3>().setZero();

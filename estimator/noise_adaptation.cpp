@@ -1,5 +1,7 @@
 #include "estimator/noise_adaptation.h"
 
+#include <Eigen/Cholesky>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -96,40 +98,48 @@ VecX& MotionNoiseAdapter::meanSensitivity(int j, int n) {
   return d;
 }
 
-void MotionNoiseAdapter::record(double nu, double S, const double hdh[2], const double hd[2]) {
+void MotionNoiseAdapter::record(double nu, double S, const double hdh[kChannels], const double hd[kChannels]) {
   if (!options_.enabled || !(S > 0.0) || !std::isfinite(nu)) return;
+  const int m = channels();
   // Clipped innovation: |ν| ≤ √(clip · S), so one outlier's score is bounded.
   const double c = std::sqrt(options_.nis_clip * S);
   const double v = std::clamp(nu, -c, c);
-  double g[2];
-  for (int j = 0; j < 2; ++j) {
-    g[j] = q_[static_cast<std::size_t>(j)] * (-0.5 * (1.0 / S - v * v / (S * S)) * hdh[j] + v / S * hd[j]);
-    if (!std::isfinite(g[j])) return;
+  Eigen::Vector3d g = Eigen::Vector3d::Zero();
+  for (int j = 0; j < m; ++j) {
+    g(j) = q_[static_cast<std::size_t>(j)] * (-0.5 * (1.0 / S - v * v / (S * S)) * hdh[j] + v / S * hd[j]);
+    if (!std::isfinite(g(j))) return;
   }
   const double gam = options_.rate;
   const double a = count_ == 0 ? 1.0 : gam;
-  f00_ += a * (g[0] * g[0] - f00_);
-  f01_ += a * (g[0] * g[1] - f01_);
-  f11_ += a * (g[1] * g[1] - f11_);
+  f_ += a * (g * g.transpose() - f_);
   ++count_;
   // A MAP step on θ = log q with the prior θ ~ N(0, prior_sigma²) worth one window (1/γ ranges):
   // Δθ = γ (F + γΛ₀)⁻¹ (g − γΛ₀ θ), F the running mean of g gᵀ (BHHH). Where the ranges say little
   // about a channel (F ≪ γΛ₀, e.g. a range σ far above one step's odometry noise) the factor stays
   // near 1 instead of wandering with the noise of its score; where they say much it follows them.
   const double l0 = gam / (options_.prior_sigma * options_.prior_sigma);
-  const double th0 = std::log(q_[0]), th1 = std::log(q_[1]);
-  const double A = f00_ + l0, B = f01_, C = f11_ + l0;
-  const double det = A * C - B * B;
-  if (!(det > 0.0)) return;
-  const double r0 = g[0] - l0 * th0, r1 = g[1] - l0 * th1;
-  const double d0 = gam * (C * r0 - B * r1) / det, d1 = gam * (A * r1 - B * r0) / det;
+  Eigen::MatrixXd A = f_.topLeftCorner(m, m);
+  A.diagonal().array() += l0;
+  Eigen::VectorXd r(m);
+  for (int j = 0; j < m; ++j) r(j) = g(j) - l0 * std::log(q_[static_cast<std::size_t>(j)]);
+  Eigen::VectorXd d(m);
+  if (m == 2) {
+    // Cramer's rule, as this step was written before the sideways channel (the same bytes).
+    const double det = A(0, 0) * A(1, 1) - A(0, 1) * A(0, 1);
+    if (!(det > 0.0)) return;
+    d << gam * (A(1, 1) * r(0) - A(0, 1) * r(1)) / det, gam * (A(0, 0) * r(1) - A(0, 1) * r(0)) / det;
+  } else {
+    const Eigen::LLT<Eigen::MatrixXd> llt(A);
+    if (llt.info() != Eigen::Success) return;
+    d = gam * llt.solve(r);
+  }
   const double lo = std::log(options_.min_factor), hi = std::log(options_.max_factor);
   const double step = 0.1;  // at most a factor e^0.1 per range
-  for (std::size_t j = 0; j < 2; ++j) {
-    const double d = std::clamp(j == 0 ? d0 : d1, -step, step);
-    q_[j] = std::exp(std::clamp(std::log(q_[j]) + d, lo, hi));
-    q_min_[j] = std::min(q_min_[j], q_[j]);
-    q_max_[j] = std::max(q_max_[j], q_[j]);
+  for (int j = 0; j < m; ++j) {
+    const auto k = static_cast<std::size_t>(j);
+    q_[k] = std::exp(std::clamp(std::log(q_[k]) + std::clamp(d(j), -step, step), lo, hi));
+    q_min_[k] = std::min(q_min_[k], q_[k]);
+    q_max_[k] = std::max(q_max_[k], q_[k]);
   }
 }
 

@@ -649,7 +649,9 @@ const Section<EkfConfig>& motionSection() {
               F::value("adapt_min_factor", [](auto& c) -> auto& { return c.motion_adaptation.min_factor; }, positive())
                   .doc("", "variance factor ≥ this"),
               F::value("adapt_max_factor", [](auto& c) -> auto& { return c.motion_adaptation.max_factor; }, positive())
-                  .doc("", "variance factor ≤ this")}));
+                  .doc("", "variance factor ≤ this"),
+              F::value("adapt_sideways_per_m", [](auto& c) -> auto& { return c.motion_adaptation.lateral_per_m; }, nonNegative())
+                  .doc("m/m", "nominal sideways σ per metre, a third fitted channel; 0: none")}));
   return section;
 }
 

@@ -126,6 +126,66 @@ DistanceNoiseRun driveWithDistanceNoise(double true_dd, bool adapt) {
   return {r.distance_factor, r.rms_m};
 }
 
+// The same circle's arcs reported exactly (and 1 % distance noise) while the robot also moves
+// across its heading by N(0, (slip·d)²) each frame, which no odometry sees: the sideways channel
+// must take it (factor toward (slip / 0.1)²) and localize better than the two-channel fit.
+CircleRun driveWithSideSlip(double slip_per_m, double lateral_per_m) {
+  EkfConfig c;
+  c.adapt_motion = AutoSwitch::kOn;
+  c.range_sigma_m = 0.05;
+  c.motion = {0.01, 0.0, 0.01, 0.005};
+  c.range_adaptation.enabled = false;
+  c.motion_adaptation.lateral_per_m = lateral_per_m;
+  const std::vector<KnownBeacon> beacons{
+      {RadioId(1), Vec2(6, 2)}, {RadioId(2), Vec2(-5, 4)}, {RadioId(3), Vec2(1, -6)}, {RadioId(4), Vec2(-3, -5)}};
+  EkfLocalization ekf(c, test::noBias(), "ekf-loc");
+  EstimatorInit init;
+  init.initial_pose = Pose2(4.0, 0.0, M_PI / 2);
+  init.initial_cov = Mat3::Identity() * 1e-6;
+  init.robot_radio = RadioId(100);
+  init.known_beacons = beacons;
+  ekf.reset(init);
+  Rng rng = RngStreams(13).stream("test.noise.sideways");
+  Vec3 truth(4.0, 0.0, M_PI / 2);
+  double se = 0.0;
+  int n = 0;
+  const int steps = 6000;
+  for (int k = 1; k <= steps; ++k) {
+    const Odometry u{0.1, 0.025};
+    arcPredict(truth, u);
+    const double side = slip_per_m * u.distance_m * gaussian(rng);
+    truth(0) += -std::sin(truth(2)) * side;
+    truth(1) += std::cos(truth(2)) * side;
+    Frame f;
+    f.time_s = 0.1 * k;
+    f.has_odometry = true;
+    f.odometry = {u.distance_m * (1.0 + 0.01 * gaussian(rng)), u.dtheta_rad};
+    const KnownBeacon& b = beacons[static_cast<std::size_t>(k) % beacons.size()];
+    const Pose2 t(truth(0), truth(1), truth(2));
+    f.ranges = {{f.time_s, RadioId(100), b.id, RangeModel::range(t, b.position) + 0.05 * gaussian(rng), SensorKind::kUwb,
+                 LinkKind::kRobotToBeacon}};
+    ekf.process(f);
+    const Estimate e = ekf.estimate();
+    if (k > steps / 2) {
+      se += std::pow(e.pose.x - truth(0), 2) + std::pow(e.pose.y - truth(1), 2);
+      ++n;
+    }
+  }
+  return {std::sqrt(se / n), ekf.motionNoiseFactor(2), -1.0};
+}
+
+TEST(MotionNoiseAdapter, TheSidewaysChannelTakesASideSlipAndNoMore) {
+  const CircleRun slipping = driveWithSideSlip(0.2, 0.1);
+  const CircleRun two_channel = driveWithSideSlip(0.2, 0.0);
+  const CircleRun straight = driveWithSideSlip(0.0, 0.1);
+  std::printf("side slip 0.2 m/m: sideways factor %.2f, RMS %.4f m (two channels %.4f m); no slip: factor %.2f, RMS %.4f m\n",
+              slipping.distance_factor, slipping.rms_m, two_channel.rms_m, straight.distance_factor, straight.rms_m);
+  // True factor (0.2 / 0.1)² = 4: at least half of the way in log terms; without slip below 1.
+  EXPECT_GT(slipping.distance_factor, 2.0);
+  EXPECT_LT(straight.distance_factor, 1.0);
+  EXPECT_LT(slipping.rms_m, two_channel.rms_m);
+}
+
 TEST(MotionNoiseAdapter, RaisesAnUnderstatedDistanceNoiseAndLocalizesBetter) {
   // True distance std 10× the configured one: variance factor 100 (measured: it ends at 85, and RMS
   // 0.031 m against 0.058 m without adaptation).
@@ -147,9 +207,9 @@ TEST(MotionNoiseAdapter, LeavesAMatchedNoiseNearWhereItWas) {
 // The circle with single-frame odometry spikes (a wheel spin: one frame every 500 reports 0.6 m
 // more than it drove, six times 6 × the frame's distance), the α-model's own noise otherwise: the
 // spike check must flag each spike and the filter, its motion noise fitted, must localize better
-// than without the check and keep a smaller distance factor (measured: 0.039 against 0.397 m RMS —
-// without the check the 0.6 m jumps are 12 range σ's and the gate starves — and factor 0.40
-// against 33).
+// than without the check and keep a smaller distance factor (measured: 0.040 against 0.244 m RMS —
+// without the check the 0.6 m jumps are 12 range σ's and the gate starves — and factor 0.56
+// against 128; 0.039 / 0.397 m and 0.40 / 33 without the sideways channel).
 CircleRun driveWithSpikes(double spike_sigmas) {
   EkfConfig c;
   c.adapt_motion = AutoSwitch::kOn;
