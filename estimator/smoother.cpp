@@ -1052,21 +1052,25 @@ std::optional<std::vector<RevisedPose>> Smoother::finish() {
     SlamOptions grid_options = spec_.slam.slam;
     grid_options.grid_resolution_m = std::max(grid_options.grid_resolution_m, 0.5 * sigma);
     for (const BeaconId id : suspects) {
-      std::unique_ptr<BeaconGrid> grid;
+      // The beacon's ranges from the smoothed path. The grid is laid out around the longest one:
+      // it holds every place that range allows, so the beacon too, whatever the others are — laid
+      // around the first range, a false short one (MRPT's outliers are U[0, 2) m) gave a grid of a
+      // few metres that could not hold the beacon (vs_mrpt_20_outliers seed 2: 5.7 m off, kept).
+      std::vector<std::pair<Vec2, double>> rays;
       for (const RangeTerm& t : L.ranges) {
         if (t.beacon != id) continue;
         const auto& a = best.poses[static_cast<std::size_t>(t.anchor)];
         double px = a[0], py = a[1], th = a[2];
         composePieces(t.pieces, best.drift, best.k, px, py, th);
         const auto& cal = t.key ? best.cal.at(*t.key) : best.fixed_cal;
-        const double c = cal[0] * t.z + cal[1];
-        if (!grid) {
-          grid = std::make_unique<BeaconGrid>(grid_options, Vec2(px, py), c, sigma);
-        } else {
-          grid->addRange(Vec2(px, py), c, sigma);
-        }
+        rays.emplace_back(Vec2(px, py), cal[0] * t.z + cal[1]);
       }
-      if (!grid) continue;
+      if (rays.empty()) continue;
+      const auto longest = std::max_element(rays.begin(), rays.end(),
+                                            [](const auto& x, const auto& y) { return x.second < y.second; });
+      auto grid = std::make_unique<BeaconGrid>(grid_options, longest->first, longest->second, sigma);
+      for (auto it = rays.begin(); it != rays.end(); ++it)
+        if (it != longest) grid->addRange(it->first, it->second, sigma);
       const auto samples = grid->samples(1u << 22);
       if (samples.empty()) continue;
       const auto peak = std::max_element(samples.begin(), samples.end(),

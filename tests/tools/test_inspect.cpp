@@ -530,6 +530,28 @@ TEST(Inspect, TheSmootherWithGivenBeaconsSurvivesADriftingOdometryOnPlaza1) {
   EXPECT_LT(ate[1], 2.0 * ate[0]);
 }
 
+// MRPT-style outliers (5 % of the ranges replaced by U[0, 2) m) with the batch smoother: on seed 2
+// of vs_mrpt_20_outliers its first-guess filter leaves beacon 3 in a wrong mode, half of whose
+// ranges the solution calls outliers; the re-placement grid, laid out around that beacon's first
+// range — a false short one — could not hold it, and the map ended 1.27 m off (0.061 m clean). Laid
+// out around its longest range, the beacon is placed again: the bound, beacon RMS within
+// 1.2× the outlier-free run's.
+TEST(Inspect, TheSmootherPlacesAgainABeaconAFalseShortRangeMisled) {
+  ScratchDir tmp;
+  double rms[2] = {0.0, 0.0};
+  const char* scenarios[2] = {"vs_mrpt_20", "vs_mrpt_20_outliers"};
+  for (int i = 0; i < 2; ++i) {
+    const fs::path out = tmp.path() / scenarios[i];
+    const Result r = rolab("run " + std::string(ROLAB_SOURCE_DIR) + "/scenarios/" + scenarios[i] +
+                           ".yaml --seed 2 --no-video --quiet --no-plots --out " + out.string() +
+                           " --set 'estimators=[{name: smoother, beacons_known: false}]'");
+    ASSERT_EQ(r.status, 0) << r.err;
+    rms[i] = Json::parseFile(out / "metrics.json").find("estimators")->find("smoother")->number("beacon_rmse_m");
+  }
+  std::printf("vs_mrpt_20 seed 2, smoother beacon RMS: clean %.4f m, 5 %% MRPT-style outliers %.4f m\n", rms[0], rms[1]);
+  EXPECT_LE(rms[1], 1.2 * rms[0]);
+}
+
 // Plaza1 with its truth's heading column turned by π: the replay sees a convention off by π and
 // starts from the recorded first heading less exactly π, so a SLAM run is the recorded one. (From
 // the direction of the first 0.3 m of travel, 0.027 rad off, ekf-slam ended 1.444 m off against
