@@ -48,16 +48,17 @@ struct EkfState {
   std::vector<RangeMeasurement> latest;      ///< ranges the last frame applied
   RangeNoiseAdapter range_noise;             ///< the robot ranges' σ now (fitted from the innovations)
   MotionNoiseAdapter motion_noise;           ///< the odometry noise factors now, and ∂P/∂factor
-  OdometrySpikeCheck spike_check;            ///< single-frame odometry speed spikes (motion_model.h)
-  double spike_variance = 0.0;               ///< [m²] the previous frame's spike, added over this frame's prediction
+  OdometrySpikeCheck spike_check;            ///< single-frame odometry speed spikes (core/odometry_noise.h)
+  double spike_variance = 0.0;               ///< [m²] the previous frame's spike, added with this frame's first prediction piece
   NisCheck nis_check;                        ///< the innovations' self-check (disabled unless the estimator sets it)
   std::vector<PredictRecord>* rts = nullptr; ///< when set, every prediction is appended (the owner keeps it alive)
 
   /// Pose mean and covariance at time_s (no beacons).
   Estimate poseEstimate() const;
   /// Adds the noise the adapters settled on to `r` (details range_sigma_m, range_sigma_min_m,
-  /// range_sigma_max_m, odometry_variance_factor_distance/_turn, NaN where an adapter is off;
-  /// odometry_spikes and odometry_spike_largest_m, NaN without a spike) and a
+  /// range_sigma_max_m, odometry_variance_factor_distance/_turn (and _sideways with that channel),
+  /// NaN where an adapter is off; odometry_spikes, and odometry_spike_largest_m, NaN without a
+  /// spike) and a
   /// diagnostic when one ended at a bound of its range (the data asked for more than it may give).
   void reportNoise(EstimatorReport& r) const;
 };

@@ -80,7 +80,7 @@ struct EkfConfig {
   double motion_floor_rad = 0.0005;    ///< [rad] per-step heading std floor
   double no_odometry_sigma_mps = 0.5;  ///< [m/s] random-walk speed std when a frame has no odometry
   /// A single-frame odometry speed spike beyond this many of the frame's configured distance σ's
-  /// gets its jump as position variance, one frame late (motion_model.h, OdometrySpikeCheck;
+  /// gets its jump as position variance, one frame late (core/odometry_noise.h, OdometrySpikeCheck;
   /// key motion.spike_sigmas); 0: off. Every EKF method and the RBPF.
   double spike_sigmas = 10.0;
   double initial_sigma_xy_m = 0.0;     ///< [m] extra initial position std (0: use the caller's)

@@ -221,7 +221,7 @@ class RbpfSlam final : public Estimator {
   // for beliefs that were Gaussian; NaN otherwise.
   std::vector<double> predicted_;
   RangeNoiseAdapter range_noise_;  // the ranges' σ now (pdf_options_.sigma_m follows it)
-  OdometrySpikeCheck spike_check_;  // single-frame odometry speed spikes (motion_model.h)
+  OdometrySpikeCheck spike_check_;  // single-frame odometry speed spikes (core/odometry_noise.h)
   double spike_sigma_m_ = 0.0;      // [m] the previous frame's spike: every path's position jittered by it; set only in process()
   NisCheck nis_check_;             // the self-check (see "Self-check")
   double last_ess_ = 0.0;

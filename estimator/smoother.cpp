@@ -170,7 +170,7 @@ Layout layoutOf(const FrameLog& frames, const EstimatorInit& init, const Estimat
   SegmentNoise noise(spec.ekf, slip_per_m);
   double travelled = 0.0, turned = 0.0;
   double t_prev = init.time_s;
-  // Single-frame odometry spikes (motion_model.h), the filters' rule: the spiked frame's term gets
+  // Single-frame odometry spikes (core/odometry_noise.h), the filters' rule: the spiked frame's term gets
   // the jump as position variance (the walk part, which no variance factor scales).
   OdometrySpikeCheck spikes(spec.ekf.spike_sigmas, spec.ekf.motion, spec.ekf.motion_floor_m, spec.ekf.motion_floor_rad);
   for (std::size_t i = 0; i < n; ++i) {

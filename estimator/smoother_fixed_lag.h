@@ -162,7 +162,7 @@ class SmootherFixedLag final : public Estimator {
   EstimatorInit init_;
   std::unique_ptr<Estimator> guess_;
   std::unique_ptr<ceres::Problem> problem_;
-  // Single-frame odometry spikes (motion_model.h): flagged one frame late, the spiked frame's
+  // Single-frame odometry spikes (core/odometry_noise.h): flagged one frame late, the spiked frame's
   // odometry term (the newest, or the segment still open) gets the jump as position variance.
   OdometrySpikeCheck spike_check_;
   smoother_detail::OdometryFactor* last_odometry_ = nullptr;  // owned by its cost function in problem_; null: none yet

@@ -84,7 +84,7 @@ class SegmentNoise {
     const double slip = lateral_per_m_ * frame_u.distance_m;  // the frame's σ; a piece carries its share
     parts_[kSlip] += slip * slip * fraction * n * n.transpose();
   }
-  /// Adds var [m²] to both position axes (an odometry spike's jump: motion_model.h); isotropic, so
+  /// Adds var [m²] to both position axes (an odometry spike's jump: core/odometry_noise.h); isotropic, so
   /// the later pieces' transitions leave it as it is.
   void addPositionVariance(double var) {
     parts_[kWalk](0, 0) += var;

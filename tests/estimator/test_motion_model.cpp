@@ -116,7 +116,7 @@ TEST(MotionModel, ParticleFormIsTheSameArc) {
 }
 
 
-// OdometrySpikeCheck (motion_model.h). Frames of 0.2 s with the α-model's distance σ α_dd·|d|
+// OdometrySpikeCheck (core/odometry_noise.h). Frames of 0.2 s with the α-model's distance σ α_dd·|d|
 // (α_dd 0.02, floor 1 mm): at 1 m/s one frame's σ is 4 mm, so a 4 m/s spike is 200σ.
 OdometryNoiseConfig spikeAlphas() { return {0.02, 0.0, 0.02, 0.01}; }
 
