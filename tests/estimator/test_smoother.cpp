@@ -364,7 +364,7 @@ TEST(Smoother, DataSnoopingInflatesTheOdometrysGlitches) {
     // of five same-signed glitches on a 60 m drive as a 1.7 % scale (flagged 3, path 0.062 m).
     spec.smoother.estimate_distance_scale = AutoSwitch::kOff;
     // And without the spike check unless asked, which finds these one-frame glitches before any
-    // solve (motion_model.h; then the snooping flags none of them).
+    // solve (core/odometry_noise.h; then the snooping flags none of them).
     spec.ekf.spike_sigmas = spike_sigmas;
     Smoother sm(spec);
     resetOnTheTestCircle(sm, beacons);
@@ -400,7 +400,7 @@ TEST(Smoother, DataSnoopingInflatesTheOdometrysGlitches) {
               with, without, clean_flags, clean);
   EXPECT_GE(flagged, 5);
   EXPECT_EQ(none, 0);
-  // The spike check alone (no snooping) helps as much: each glitch is one frame's speed spike, 0.2 m
+  // The spike check alone (no snooping) helps more (0.027 against 0.042 m): each glitch is one frame's speed spike, 0.2 m
   // against the data's spread of a few mm.
   const auto [spike_flags, spiked] = runWith(true, false, 10.0);
   std::printf("glitches, spike check without snooping: %d flagged by snooping, path RMS %.4f m\n", spike_flags, spiked);
