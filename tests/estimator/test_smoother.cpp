@@ -400,8 +400,8 @@ TEST(Smoother, DataSnoopingInflatesTheOdometrysGlitches) {
               with, without, clean_flags, clean);
   EXPECT_GE(flagged, 5);
   EXPECT_EQ(none, 0);
-  // The spike check alone (no snooping) helps more (0.027 against 0.042 m): each glitch is one frame's speed spike, 0.2 m
-  // against the data's spread of a few mm.
+  // The spike check alone (no snooping) helps more (0.027 against 0.042 m): each glitch is one
+  // frame's speed spike, 0.2 m against the data's spread of a few mm.
   const auto [spike_flags, spiked] = runWith(true, false, 10.0);
   std::printf("glitches, spike check without snooping: %d flagged by snooping, path RMS %.4f m\n", spike_flags, spiked);
   EXPECT_EQ(spike_flags, 0);
