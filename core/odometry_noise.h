@@ -22,14 +22,15 @@ Eigen::Vector2d incrementSigma(const OdometryNoiseConfig& alpha, const Odometry&
 /// rows reporting 4 m/s between rows at 0.7 m/s). The α-model's Gaussian per-frame noise cannot
 /// explain them, and a filter that meets one either trusts a displacement that did not happen or,
 /// with its noise fitted online, inflates the noise of every frame (Plaza1 `ekf-loc`: distance
-/// variance factor 358 with the spikes, 6.8 without; the whole-run batch fit gives 8.7).
+/// variance factor 358 with the spikes, 6.2 with them flagged and the two-channel fit; the
+/// whole-run batch fit gives 8.7).
 ///
 /// Fed every frame in time order, it flags frame i when frame i + 1 arrives: the speed of frame i
 /// jumped away from frame i − 1's and back at frame i + 1 (the two speed changes have opposite
 /// signs), each by more than `sigmas` × σ, where σ is the larger of frame i's distance σ under the
 /// configured α-model and what the data say of it: the robust spread (1.4826 × median) of the last
-/// kWindow (once there are kMinChanges) frame-to-frame changes of the displacement, (v_j − v_{j−1})·Δt_j, over √2 (each change is
-/// the difference of two frames' noise). So an odometry noisier than its configured α's is not
+/// kWindow (once there are kMinChanges) frame-to-frame changes of the displacement,
+/// (v_j − v_{j−1})·Δt_j, over √2 (each change is the difference of two frames' noise). So an odometry noisier than its configured α's is not
 /// mistaken for a string of spikes (that is for the noise fit to find), and a start, a stop or a
 /// reversal, which the next frame keeps, is none. The flagged frame's displacement is not known
 /// better than the smaller of the two jumps (× its span): `observe` returns that jump's square, the
