@@ -48,6 +48,8 @@ class OdometrySpikeCheck {
   /// [m²] of the previous frame's spike, 0 when it was none.
   double observe(const Odometry* u, double span_s);
 
+  /// False with sigmas ≤ 0: then no count exists (the reports write null, not 0).
+  bool enabled() const { return sigmas_ > 0.0; }
   std::size_t spikes() const { return spikes_; }
   /// [m] the largest jump flagged (0: none).
   double largestJump() const { return largest_m_; }

@@ -24,7 +24,7 @@ void EkfState::reportNoise(EstimatorReport& r) const {
   r.details.emplace_back("odometry_variance_factor_turn", motion ? motion_noise.factor(1) : nan);
   if (motion_noise.channels() > 2)
     r.details.emplace_back("odometry_variance_factor_sideways", motion ? motion_noise.factor(2) : nan);
-  r.details.emplace_back("odometry_spikes", static_cast<double>(spike_check.spikes()));
+  r.details.emplace_back("odometry_spikes", spike_check.enabled() ? static_cast<double>(spike_check.spikes()) : nan);
   r.details.emplace_back("odometry_spike_largest_m", spike_check.spikes() > 0 ? spike_check.largestJump() : nan);
   if (motion && motion_noise.atUpperBound())
     r.diagnostics.push_back("the odometry noise the ranges ask for reached motion.adapt_max_factor: the odometry may be wrong (scale, drift) rather than noisy");

@@ -440,7 +440,8 @@ void RbpfSlam::spreadPoses(double factor) {
 EstimatorReport RbpfSlam::report() const {
   EstimatorReport r;
   range_noise_.report(r);
-  r.details.emplace_back("odometry_spikes", static_cast<double>(spike_check_.spikes()));
+  r.details.emplace_back("odometry_spikes", spike_check_.enabled() ? static_cast<double>(spike_check_.spikes())
+                                                                   : std::numeric_limits<double>::quiet_NaN());
   r.details.emplace_back("odometry_spike_largest_m",
                          spike_check_.spikes() > 0 ? spike_check_.largestJump() : std::numeric_limits<double>::quiet_NaN());
   nis_check_.report(r, "the particles' pose spread");

@@ -64,6 +64,23 @@ TEST(RangeNoiseAdapter, StaysWithinItsBoundsAndUsesTheConfiguredSigmaFirst) {
   EXPECT_DOUBLE_EQ(c.variance(), 0.01);
 }
 
+// The four surveyed beacons of the circle runs below, and the start: the circle's first pose,
+// nearly certain, radio 100.
+const std::vector<KnownBeacon>& circleBeacons() {
+  static const std::vector<KnownBeacon> beacons{
+      {RadioId(1), Vec2(6, 2)}, {RadioId(2), Vec2(-5, 4)}, {RadioId(3), Vec2(1, -6)}, {RadioId(4), Vec2(-3, -5)}};
+  return beacons;
+}
+
+EstimatorInit circleStart() {
+  EstimatorInit init;
+  init.initial_pose = Pose2(4.0, 0.0, M_PI / 2);
+  init.initial_cov = Mat3::Identity() * 1e-6;
+  init.robot_radio = RadioId(100);
+  init.known_beacons = circleBeacons();
+  return init;
+}
+
 // The circle of circle_drive.h among four surveyed beacons, one range per frame (σ 0.05 m, as the
 // filter is told, not fitted), the filter told α's {0.01, 0, 0.01, 0.005}; `corrupt(f, k, rng)`
 // changes frame k's odometry. RMS position error over the frames after `from_k`.
@@ -75,18 +92,12 @@ struct CircleRun {
 
 template <class Corrupt>
 CircleRun localizeOnCircle(EkfConfig c, int steps, int from_k, Rng rng, Corrupt&& corrupt) {
-  const std::vector<KnownBeacon> beacons{
-      {RadioId(1), Vec2(6, 2)}, {RadioId(2), Vec2(-5, 4)}, {RadioId(3), Vec2(1, -6)}, {RadioId(4), Vec2(-3, -5)}};
+  const std::vector<KnownBeacon>& beacons = circleBeacons();
   c.range_sigma_m = 0.05;
   c.motion = {0.01, 0.0, 0.01, 0.005};
   c.range_adaptation.enabled = false;
   EkfLocalization ekf(c, test::noBias(), "ekf-loc");
-  EstimatorInit init;
-  init.initial_pose = Pose2(4.0, 0.0, M_PI / 2);
-  init.initial_cov = Mat3::Identity() * 1e-6;
-  init.robot_radio = RadioId(100);
-  init.known_beacons = beacons;
-  ekf.reset(init);
+  ekf.reset(circleStart());
   double se = 0.0;
   int n = 0;
   test::driveCircleFrames(steps, {}, [&](Frame& f, const Pose2& truth, int k) {
@@ -136,15 +147,9 @@ CircleRun driveWithSideSlip(double slip_per_m, double lateral_per_m) {
   c.motion = {0.01, 0.0, 0.01, 0.005};
   c.range_adaptation.enabled = false;
   c.motion_adaptation.lateral_per_m = lateral_per_m;
-  const std::vector<KnownBeacon> beacons{
-      {RadioId(1), Vec2(6, 2)}, {RadioId(2), Vec2(-5, 4)}, {RadioId(3), Vec2(1, -6)}, {RadioId(4), Vec2(-3, -5)}};
+  const std::vector<KnownBeacon>& beacons = circleBeacons();
   EkfLocalization ekf(c, test::noBias(), "ekf-loc");
-  EstimatorInit init;
-  init.initial_pose = Pose2(4.0, 0.0, M_PI / 2);
-  init.initial_cov = Mat3::Identity() * 1e-6;
-  init.robot_radio = RadioId(100);
-  init.known_beacons = beacons;
-  ekf.reset(init);
+  ekf.reset(circleStart());
   Rng rng = RngStreams(13).stream("test.noise.sideways");
   Vec3 truth(4.0, 0.0, M_PI / 2);
   double se = 0.0;
@@ -226,7 +231,7 @@ TEST(OdometrySpikeCheck, TheFilterFlagsEachSpikeAndLocalizesBetterForIt) {
   std::printf("spikes: checked RMS %.4f m factor %.2f (%g flagged), unchecked %.4f m factor %.2f\n", checked.rms_m,
               checked.distance_factor, checked.spikes, unchecked.rms_m, unchecked.distance_factor);
   EXPECT_EQ(checked.spikes, 6.0);
-  EXPECT_EQ(unchecked.spikes, 0.0);
+  EXPECT_TRUE(std::isnan(unchecked.spikes)) << unchecked.spikes;  // the check off: no count (null), not 0
   EXPECT_LT(checked.rms_m, unchecked.rms_m);
   EXPECT_LT(checked.distance_factor, unchecked.distance_factor);
 }
