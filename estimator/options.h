@@ -342,6 +342,11 @@ struct SmootherOptions {
   /// others, and the part exists only where it is (estimate_odometry_noise; so never in
   /// smoother-fixed-lag); 0: no slip part. >= 0.
   double lateral_slip_per_m = 0.1;
+  /// Whether the slip part is a hypothesis the data are asked about after the first solve (true:
+  /// kept only when the first solve's residuals ask for clearly more than the nominal slip) or a
+  /// decision already made (false: kept, its factor fitted; what `rolab calibrate` writes into a
+  /// profile, since the first solve's answer depends on the range σ it starts from).
+  bool test_slip = true;
   /// Fit the variance factors of the odometry's distance, turn and slip noise (λ_d, λ_θ, λ_s
   /// multiply the α-model's σ_d², σ_θ² and the slip's σ_s²) to the residuals by Förstner's
   /// variance-component estimator after each solve, and solve again (the same rounds as

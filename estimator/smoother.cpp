@@ -960,7 +960,7 @@ std::optional<std::vector<RevisedPose>> Smoother::finish() {
           // freedom at λ = 1 (an inverse-gamma prior), so the data decide once den ≫ kPriorDof.
           constexpr double kPriorDof = 20.0;
           double& lambda = noise.lambda(i);
-          if (i == 2 && !noise.slip_tested) {
+          if (i == 2 && !noise.slip_tested && o.test_slip) {
             // The slip part is a hypothesis: the first solve runs with the nominal slip so that a
             // sideways step can show itself in the residuals, and the part stays only when the data
             // alone ask for clearly more than the nominal: num/den, the estimate with no prior, above
@@ -968,6 +968,13 @@ std::optional<std::vector<RevisedPose>> Smoother::finish() {
             // slip) give 0.5–1.1 (redundancy 2–35) and drop it, so their solution is the α-model's;
             // Plaza1 gives 4.7–4.9 (redundancy 210). Kept on every drive with the prior at 1, the
             // simulated drives held λ_s ≈ 0.7 and lost accuracy (default scenario 0.014 → 0.021 m).
+            // The answer hangs on the range σ the first solve starts from: Plaza1 with unknown
+            // beacons keeps the part from the default 0.1 m and drops it from a stated 0.4 m or more
+            // (the turn part then takes the sideways steps; the path 0.18 against 3.4 m off, rotated
+            // about the start, the fitted σ 0.53 either way). Asked at the settled noise instead,
+            // Plaza1 gives 1.08 (redundancy 58), the simulated drives 0.57–0.69 (36–136): nothing
+            // tells them apart here, so the test stays where it was and `rolab calibrate` writes its
+            // decision into a profile (test_slip false, or lateral_slip_per_m 0).
             noise.slip_tested = true;
             if (num / den < 1.0 + 3.0 * std::sqrt(2.0 / den)) {
               lambda = 0.0;

@@ -925,6 +925,7 @@ const Section<SmootherOptions>& smootherSection() {
       F::value("estimate_range_noise", &O::estimate_range_noise).doc("", "fit range σ and outlier share (EM) between solves"),
       F::value("lateral_slip_per_m", &O::lateral_slip_per_m, nonNegative())
           .doc("m/m", "odometry sideways slip σ per metre driven (fitted); 0: none"),
+      F::value("test_slip", &O::test_slip).doc("", "keep the slip only if the first solve asks for it; false: keep it"),
       F::value("estimate_odometry_noise", &O::estimate_odometry_noise).doc("", "fit odometry variance factors between solves"),
       F::value("odometry_snooping", &O::odometry_snooping).doc("", "inflate odometry terms that fail the w-test"),
       F::value("snooping_critical", &O::snooping_critical, positive()).doc("", "the w-test's critical value"),
@@ -985,14 +986,21 @@ bool states(const Cursor& at, const char* section, const char* key) {
 // hand-made recipe or a calibrated profile is not re-fitted behind its back), and what is not
 // stated is fitted from the data. Resolved here, where the keys are seen, so that the dumped
 // scenario (which states every key) runs the same filter when it is run again.
+// An "auto" written out (range.adapt_sigma: auto, motion.adapt: auto) is the estimator's default
+// fit whatever noise is stated beside it, the stated values its start: what a profile of
+// `rolab calibrate` writes, so that a calibration is where the online fits begin, not where they
+// are frozen (Plaza1 ekf-loc with its profile: 0.276 m frozen, 0.260 m fitted from it; Labyrinth
+// 0.066 frozen, 0.054 fitted, as with no profile).
 void resolveAdaptation(const Cursor& at, EstimatorSpec& spec) {
   EkfConfig& ekf = spec.ekf;
   if (ekf.adapt_range_sigma == AutoSwitch::kAuto) {
-    ekf.adapt_range_sigma = states(at, "range", "sigma_m") ? AutoSwitch::kOff : AutoSwitch::kOn;
+    const bool stated = states(at, "range", "sigma_m") && !states(at, "range", "adapt_sigma");
+    ekf.adapt_range_sigma = stated ? AutoSwitch::kOff : AutoSwitch::kOn;
   }
   if (ekf.adapt_motion == AutoSwitch::kAuto) {
-    const bool stated = states(at, "motion", "alpha_dd") || states(at, "motion", "alpha_dt") ||
-                        states(at, "motion", "alpha_tt") || states(at, "motion", "alpha_td");
+    const bool stated = !states(at, "motion", "adapt") &&
+                        (states(at, "motion", "alpha_dd") || states(at, "motion", "alpha_dt") ||
+                         states(at, "motion", "alpha_tt") || states(at, "motion", "alpha_td"));
     // On by default in ekf-loc only, as EkfLocalization resolves it (estimator/options.h says why).
     ekf.adapt_motion = !stated && spec.name == "ekf-loc" ? AutoSwitch::kOn : AutoSwitch::kOff;
   }

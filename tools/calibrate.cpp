@@ -131,12 +131,17 @@ int calibrateCommand(const std::vector<std::string>& argv) {
                  "# alone: the batch smoother over %ld frames, %d range terms, %s beacons (the ground truth gives\n"
                  "# the start pose only). `rolab replay DATASET` reads it as DATASET/rolab.yaml.\n",
                  dataset_dir.c_str(), frames, r.range_terms, spec.beacons_known ? "surveyed" : "unknown");
+    // The smoother's own keys (smoother, smoother-fixed-lag), written last: its decisions, so that
+    // the smoothers reading the profile do not test again what this fit decided.
+    std::string smoother_keys;
     text += "range:\n";
     if ((o.estimate_range_scale || o.estimate_range_offset) && r.calibration_kept == 0.0) {
       // Dropped by the smoother's BIC test: no range.scale/offset state exists to report, and the
       // start values (range.scale, range.offset) are the calibration the data support.
       text += "  # scale, offset: none needed, the smoother dropped its range calibration states (BIC: 2 x cost gain " +
               g6(r.calibration_cost_gain) + " below " + g6(r.calibration_cost_threshold) + ")\n";
+      if (o.estimate_range_scale) smoother_keys += "  estimate_range_scale: false  # dropped by the BIC test above\n";
+      if (o.estimate_range_offset) smoother_keys += "  estimate_range_offset: false  # dropped by the BIC test above\n";
     } else if (per_key) {
       text += "  # range_calibration_per is not global: the per-key pairs are in the comments below; the global\n"
               "  # scale/offset keys keep their start values\n";
@@ -151,11 +156,13 @@ int calibrateCommand(const std::vector<std::string>& argv) {
     }
     text += "  sigma_m: " + g6(r.range_sigma_m) + "  # [m] EM fit of a Gaussian + uniform mixture to the range residuals; outlier share " +
             g6(r.outlier_share) + "\n";
+    text += "  adapt_sigma: auto  # the filters fit sigma online as by default, from sigma_m\n";
     if (o.estimate_odometry_noise) {
       // α scales with the standard deviation: √λ of the fitted variance factor.
       const double kd = std::sqrt(r.odometry_lambda_d), kt = std::sqrt(r.odometry_lambda_theta);
       const OdometryNoiseConfig& m = spec.ekf.motion;
-      text += "motion:\n";
+      text += "motion:\n"
+              "  adapt: auto  # ekf-loc fits the odometry noise online as by default, from these alphas\n";
       const std::string t_note = "  # start value x sqrt(" + g6(r.odometry_lambda_theta) +
                                  "), the variance factor of its turn noise (redundancy " + g6(r.odometry_redundancy_theta) + ")\n";
       if (spec.beacons_known) {
@@ -170,12 +177,16 @@ int calibrateCommand(const std::vector<std::string>& argv) {
       }
       text += "  alpha_tt: " + g6(m.alpha_tt * kt) + t_note;
       text += "  alpha_td: " + g6(m.alpha_td * kt) + t_note;
+      // The slip goes to the smoother's keys below (the filters' α-model has no slip term), with the
+      // decision made: the smoother's own test of it depends on the range σ it starts from, and a
+      // profile states that σ.
       if (o.lateral_slip_per_m > 0.0 && r.odometry_lambda_slip > 0.0)
-        text += "# sideways slip: " + g6(o.lateral_slip_per_m * std::sqrt(r.odometry_lambda_slip)) +
-                " m per metre driven (smoother.lateral_slip_per_m x sqrt(" + g6(r.odometry_lambda_slip) + "), redundancy " +
-                g6(r.odometry_redundancy_slip) + "); the filters' alpha-model has no slip term\n";
+        smoother_keys += "  lateral_slip_per_m: " + g6(o.lateral_slip_per_m * std::sqrt(r.odometry_lambda_slip)) +
+               "  # [m/m] nominal x sqrt(" + g6(r.odometry_lambda_slip) + "), the variance factor of the sideways slip (redundancy " +
+               g6(r.odometry_redundancy_slip) + "); the filters' alpha-model has no slip term\n"
+               "  test_slip: false  # the slip was tested here and kept\n";
       else if (o.lateral_slip_per_m > 0.0)
-        text += "# sideways slip: none (the data did not ask for more than the nominal; the smoother dropped it)\n";
+        smoother_keys += "  lateral_slip_per_m: 0  # the data did not ask for more than the nominal sideways slip; the smoother dropped it\n";
     } else {
       text += "# motion.alpha_*: not fitted (smoother.estimate_odometry_noise is false)\n";
     }
@@ -185,13 +196,16 @@ int calibrateCommand(const std::vector<std::string>& argv) {
     if (o.estimate_heading_drift && r.drift_kept == 0.0) {
       text += "slam:\n  estimate_heading_drift: false  # the smoother dropped its heading-rate drift (BIC: 2 x cost gain " +
               g6(r.drift_cost_gain) + " below ln(n) = " + g6(r.drift_cost_threshold) + ")\n";
+      smoother_keys += "  estimate_heading_drift: false  # as slam.estimate_heading_drift\n";
     } else if (o.estimate_heading_drift) {
       const double b = detail(r, "heading_drift_radps"), s = detail(r, "heading_drift_radps", true);
       const bool significant = std::isfinite(s) && std::abs(b) > 3.0 * s;
       text += "slam:\n  estimate_heading_drift: " + std::string(significant ? "true" : "false") +
               "  # the smoother's heading-rate drift: " + g6(b) + " rad/s" + sigmaNote(s) +
               (significant ? ", beyond 3 sigma: the EKFs estimate it online" : ", within 3 sigma of 0") + "\n";
+      smoother_keys += "  estimate_heading_drift: " + std::string(significant ? "true" : "false") + "  # as slam.estimate_heading_drift\n";
     }
+    if (!smoother_keys.empty()) text += "smoother:\n" + smoother_keys;
     // The profile is checked as rolab replay will read it.
     (void)scenarios::replayOptions("ekf-loc", {{out ? *out : std::string("profile"), text}}, {});
     if (!out) {

@@ -658,12 +658,13 @@ TEST(Smoother, KeyframesGiveOnePosePerFrameAndTheSameSolutionNearly) {
 /// The test circle (600 frames, 60 s) among three unknown beacons, smoothed; the robot is knocked
 /// 0.3 m sideways (outwards, without turning) at each frame of `knocks`, which the odometry does not
 /// see. Returns the beacons' RMS error in the frame of the start pose, and the fitted slip factor.
-std::pair<double, double> smoothKnockedCircle(const std::vector<int>& knocks, double lateral_slip_per_m) {
+std::pair<double, double> smoothKnockedCircle(const std::vector<int>& knocks, double lateral_slip_per_m, bool test_slip = true) {
   const double sigma = 0.05;
   const std::vector<KnownBeacon> beacons{{BeaconId(1), {0.0, 0.0}}, {BeaconId(2), {7.0, 3.0}}, {BeaconId(3), {-6.0, 5.0}}};
   EstimatorSpec spec = circleSmootherSpec(sigma);
   spec.smoother.estimate_heading_drift = false;
   spec.smoother.lateral_slip_per_m = lateral_slip_per_m;
+  spec.smoother.test_slip = test_slip;
   Smoother sm(spec);
   resetOnTheTestCircle(sm);
   Rng rng(5);
@@ -715,6 +716,17 @@ TEST(Smoother, ASidewaysKnockIsASlipNotATurn) {
               clean_plain);
   EXPECT_EQ(clean_lambda, 0.0);
   EXPECT_NEAR(clean_slip, clean_plain, 0.1 * clean_plain);
+  // A decision already made (smoother.test_slip false, as a profile of `rolab calibrate` states
+  // it): the part stays without the test, its factor fitted, below the nominal's where nothing
+  // slipped, and it still takes the knocks.
+  const auto [kept_clean, kept_clean_lambda] = smoothKnockedCircle({}, 0.1, false);
+  const auto [kept_knocked, kept_lambda] = smoothKnockedCircle(knocks, 0.1, false);
+  std::printf("slip kept untested: factor %.3g not knocked (RMS %.4f m), %.3g knocked (RMS %.3f m)\n", kept_clean_lambda,
+              kept_clean, kept_lambda, kept_knocked);
+  EXPECT_GT(kept_clean_lambda, 0.0);
+  EXPECT_LT(kept_clean_lambda, 1.0);
+  EXPECT_GT(kept_lambda, 1.0);
+  EXPECT_LT(kept_knocked, 0.5 * without);
 }
 
 }  // namespace

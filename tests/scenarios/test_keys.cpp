@@ -158,6 +158,10 @@ TEST(Keys, AStatedNoiseIsKeptAndAnUnstatedOneIsFitted) {
   EXPECT_EQ(ekf("ekf-loc", {"range.sigma_m=0.1", "range.adapt_sigma=true"}).adapt_range_sigma, AutoSwitch::kOn);
   EXPECT_EQ(ekf("ekf-loc", {"motion.alpha_dd=0.1", "motion.adapt=true"}).adapt_motion, AutoSwitch::kOn);
   EXPECT_EQ(ekf("ekf-loc", {"range.adapt_sigma=false"}).adapt_range_sigma, AutoSwitch::kOff);
+  // An "auto" written out is the estimator's default fit, the stated noise its start (a profile).
+  EXPECT_EQ(ekf("ekf-loc", {"range.sigma_m=0.5", "range.adapt_sigma=auto"}).adapt_range_sigma, AutoSwitch::kOn);
+  EXPECT_EQ(ekf("ekf-loc", {"motion.alpha_dd=0.1", "motion.adapt=auto"}).adapt_motion, AutoSwitch::kOn);
+  EXPECT_EQ(ekf("ekf-slam", {"motion.alpha_dd=0.1", "motion.adapt=auto"}).adapt_motion, AutoSwitch::kOff);
   // The filter each resolves to (estimator/options.h EkfConfig::resolved).
   EXPECT_FALSE(ekf("ekf-loc", {"range.sigma_m=0.1"}).resolved(true).range_adaptation.enabled);
   EXPECT_TRUE(ekf("ekf-loc", {}).resolved(true).range_adaptation.enabled);

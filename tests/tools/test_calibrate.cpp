@@ -87,6 +87,12 @@ TEST(Calibrate, ADatasetWithNoRangeBiasGetsAProfileWithoutOne) {
   EXPECT_NE(profile.find("the smoother dropped its range calibration states"), std::string::npos) << profile;
   EXPECT_TRUE(std::isnan(valueAndSigma(profile, "scale").first)) << profile;
   EXPECT_NE(profile.find("estimate_heading_drift: false  # the smoother dropped"), std::string::npos) << profile;
+  // Its decisions go to the smoothers' keys too, so that they do not test again what it decided,
+  // and its noise is where the filters' online fits start, not a frozen value.
+  EXPECT_NE(profile.find("smoother:\n  estimate_range_scale: false"), std::string::npos) << profile;
+  EXPECT_NE(profile.find("  lateral_slip_per_m: 0  #"), std::string::npos) << profile;
+  EXPECT_NE(profile.find("  adapt_sigma: auto  #"), std::string::npos) << profile;
+  EXPECT_NE(profile.find("  adapt: auto  #"), std::string::npos) << profile;
   const Result p = rolab("replay " + dataset.string() + " --estimator ekf-loc --beacons-known --quiet --no-plots --out " +
                          (tmp.path() / "replay").string());
   EXPECT_EQ(p.status, 0) << p.err;
