@@ -140,8 +140,10 @@ int calibrateCommand(const std::vector<std::string>& argv) {
       // start values (range.scale, range.offset) are the calibration the data support.
       text += "  # scale, offset: none needed, the smoother dropped its range calibration states (BIC: 2 x cost gain " +
               g6(r.calibration_cost_gain) + " below " + g6(r.calibration_cost_threshold) + ")\n";
-      if (o.estimate_range_scale) smoother_keys += "  estimate_range_scale: false  # dropped by the BIC test above\n";
-      if (o.estimate_range_offset) smoother_keys += "  estimate_range_offset: false  # dropped by the BIC test above\n";
+      // Not written as smoother.estimate_range_scale/offset: false: with unknown beacons an offset
+      // trades against the map, and a smoother given the beacons must still see it (Labyrinth: the
+      // unknown-beacon fit drops it, and with it stated off `smoother --beacons-known` was 0.109
+      // against 0.047 m; its own BIC test decides there).
     } else if (per_key) {
       text += "  # range_calibration_per is not global: the per-key pairs are in the comments below; the global\n"
               "  # scale/offset keys keep their start values\n";

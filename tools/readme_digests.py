@@ -31,8 +31,10 @@ ONLINE = ["--set", "slam.estimate_range_scale=true", "--set", "slam.estimate_ran
 GRID = ["--set", "slam.grid_resolution_m=0.5"]
 
 
-def replay(dataset, estimator, *extra):
-    return ["replay", dataset, "--estimator", estimator, "--no-plots", "--quiet", *extra]
+def replay(dataset, estimator, *extra, profile=False):
+    # The README's recipe rows are without the dataset's shipped profile (rolab.yaml), as they say.
+    return ["replay", dataset, *([] if profile else ["--no-profile"]), "--estimator", estimator, "--no-plots", "--quiet",
+            *extra]
 
 
 def run(scenario, *extra):
@@ -70,6 +72,9 @@ COMMANDS = [
                                              "--set", "rbpf.proposal=improved"), "full"),
     ("plaza_rbpf_sog_seed2", replay(PLAZA, "rbpf", "--seed", "2", *PLAZA_CAL, *PLAZA_NOISE,
                                     "--set", "rbpf.representation=sog"), "full"),
+    ("plaza_profile_loc", replay(PLAZA, "ekf-loc", "--beacons-known", profile=True), "quick"),
+    ("plaza_profile_slam", replay(PLAZA, "ekf-slam", profile=True), "full"),
+    ("labyrinth_profile_loc", replay(LAB, "ekf-loc", "--beacons-known", profile=True), "quick"),
     ("djugash_table_2", ["table", "scenarios/djugash_replica.yaml", "--seeds", "2"], "quick"),
     ("djugash_table_20", ["table", "scenarios/djugash_replica.yaml", "--seeds", "20"], "full"),
     ("blanco_replica", run("scenarios/blanco_replica.yaml", "--no-video"), "quick"),

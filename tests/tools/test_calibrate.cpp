@@ -89,13 +89,30 @@ TEST(Calibrate, ADatasetWithNoRangeBiasGetsAProfileWithoutOne) {
   EXPECT_NE(profile.find("estimate_heading_drift: false  # the smoother dropped"), std::string::npos) << profile;
   // Its decisions go to the smoothers' keys too, so that they do not test again what it decided,
   // and its noise is where the filters' online fits start, not a frozen value.
-  EXPECT_NE(profile.find("smoother:\n  estimate_range_scale: false"), std::string::npos) << profile;
-  EXPECT_NE(profile.find("  lateral_slip_per_m: 0  #"), std::string::npos) << profile;
+  EXPECT_NE(profile.find("smoother:\n  lateral_slip_per_m: 0  #"), std::string::npos) << profile;
+  EXPECT_EQ(profile.find("estimate_range_scale"), std::string::npos) << profile;
   EXPECT_NE(profile.find("  adapt_sigma: auto  #"), std::string::npos) << profile;
   EXPECT_NE(profile.find("  adapt: auto  #"), std::string::npos) << profile;
   const Result p = rolab("replay " + dataset.string() + " --estimator ekf-loc --beacons-known --quiet --no-plots --out " +
                          (tmp.path() / "replay").string());
   EXPECT_EQ(p.status, 0) << p.err;
+}
+
+TEST(Calibrate, TheShippedProfilesAreWhatCalibrateWritesNow) {
+  // tests/data/*/rolab.yaml are `rolab calibrate`'s output, not hand-made: a change to the fit or
+  // to the profile's layout must come with the profiles written again (README "Shipped profiles").
+  const std::string src = ROLAB_SOURCE_DIR;
+  for (const char* name : {"plaza1", "labyrinth-uwb"}) {
+    const std::string rel = std::string("tests/data/") + name;
+    const Result c = rolab::test::runCommand("cd " + src + " && " + kRolab + " calibrate " + rel);
+    ASSERT_EQ(c.status, 0) << c.err;
+    EXPECT_EQ(c.out, rolab::test::readBytes(fs::path(src) / rel / "rolab.yaml"))
+        << "write it again: build/bin/rolab calibrate " << rel << " --out " << rel << "/rolab.yaml --force";
+    if (std::string(name) == "plaza1") {
+      // Plaza1's range scale within 0.01 of the data README's fit against the truth, 0.934.
+      EXPECT_NEAR(valueAndSigma(c.out, "scale").first, 0.934, 0.01) << c.out;
+    }
+  }
 }
 
 TEST(Calibrate, BadInputIsRefusedAndNothingIsWritten) {

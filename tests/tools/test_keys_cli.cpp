@@ -205,7 +205,7 @@ TEST(Profile, ReplayReadsTheDatasetsRolabYamlAndRecordsIt) {
   const fs::path with = tmp.path() / "with", ref = tmp.path() / "ref", skipped = tmp.path() / "skipped",
                  plain = tmp.path() / "plain";
   ASSERT_EQ(runCmd("replay " + ds.string() + kReplay + with.string() + kNoise).status, 0);
-  ASSERT_EQ(runCmd("replay " + kPlaza.string() + kReplay + ref.string() + kNoise +
+  ASSERT_EQ(runCmd("replay " + kPlaza.string() + " --no-profile" + kReplay + ref.string() + kNoise +
                    " --set range.scale=0.934 --set range.offset=0.02 --set range.sigma_m=0.6")
                 .status,
             0);
@@ -218,7 +218,7 @@ TEST(Profile, ReplayReadsTheDatasetsRolabYamlAndRecordsIt) {
 
   // --no-profile: the defaults, as a replay of a folder without one.
   ASSERT_EQ(runCmd("replay " + ds.string() + kReplay + skipped.string() + kNoise + " --no-profile").status, 0);
-  ASSERT_EQ(runCmd("replay " + kPlaza.string() + kReplay + plain.string() + kNoise).status, 0);
+  ASSERT_EQ(runCmd("replay " + kPlaza.string() + " --no-profile" + kReplay + plain.string() + kNoise).status, 0);
   EXPECT_EQ(slurp(skipped / "estimates/ekf-loc.tum"), slurp(plain / "estimates/ekf-loc.tum"));
   EXPECT_NE(slurp(skipped / "estimates/ekf-loc.tum"), slurp(with / "estimates/ekf-loc.tum"));
   EXPECT_NE(slurp(skipped / "replay.json").find("\"profile\": null"), std::string::npos);
@@ -238,8 +238,8 @@ TEST(Profile, DefaultsThenProfileThenConfigThenSet) {
                 .status,
             0);
   const std::string rest = " --set range.offset=0.02 --set range.sigma_m=0.6";
-  ASSERT_EQ(runCmd("replay " + kPlaza.string() + kReplay + ref_config.string() + kNoise + rest + " --set range.scale=0.9").status, 0);
-  ASSERT_EQ(runCmd("replay " + kPlaza.string() + kReplay + ref_set.string() + kNoise + rest + " --set range.scale=0.934").status, 0);
+  ASSERT_EQ(runCmd("replay " + kPlaza.string() + " --no-profile" + kReplay + ref_config.string() + kNoise + rest + " --set range.scale=0.9").status, 0);
+  ASSERT_EQ(runCmd("replay " + kPlaza.string() + " --no-profile" + kReplay + ref_set.string() + kNoise + rest + " --set range.scale=0.934").status, 0);
   EXPECT_EQ(slurp(by_config / "estimates/ekf-loc.tum"), slurp(ref_config / "estimates/ekf-loc.tum"));
   EXPECT_EQ(slurp(by_set / "estimates/ekf-loc.tum"), slurp(ref_set / "estimates/ekf-loc.tum"));
   EXPECT_NE(slurp(by_config / "estimates/ekf-loc.tum"), slurp(by_set / "estimates/ekf-loc.tum"));
