@@ -83,6 +83,12 @@ struct EkfConfig {
   /// gets its jump as position variance, one frame late (core/odometry_noise.h, OdometrySpikeCheck;
   /// key motion.spike_sigmas); 0: off. Every EKF method and the RBPF.
   double spike_sigmas = 10.0;
+  /// [rad/s] A known heading-rate drift of the odometry (key motion.heading_drift_radps): every
+  /// reported turn is corrected to dθ − b·Δt (Δt the time since the previous frame) before the
+  /// estimator sees it, as the SLAM filters' self-calibration does with the drift it fits. Applied
+  /// once, outside the estimator (estimator/registry.h); what `rolab calibrate` writes into a
+  /// profile for a drift beyond 3σ. 0: none.
+  double heading_drift_radps = 0.0;
   double initial_sigma_xy_m = 0.0;     ///< [m] extra initial position std (0: use the caller's)
   double initial_sigma_theta_rad = 0.0;///< [rad] extra initial heading std
   /// ekf-loc only (key smooth_trajectory): finish() returns the Rauch–Tung–Striebel smoothed

@@ -13,7 +13,47 @@
 
 namespace rolab {
 
+namespace {
+
+/// An estimator fed frames whose turns are corrected by a known heading-rate drift
+/// (motion.heading_drift_radps): dθ − b·Δt, Δt the time since the previous frame (the reset's
+/// time for the first). Everything else is the wrapped estimator's.
+class TurnDriftCorrected final : public Estimator {
+ public:
+  TurnDriftCorrected(std::unique_ptr<Estimator> inner, double drift_radps) : inner_(std::move(inner)), drift_(drift_radps) {}
+  std::string name() const override { return inner_->name(); }
+  void reset(const EstimatorInit& init) override {
+    last_time_s_ = init.time_s;
+    inner_->reset(init);
+  }
+  StepResult process(const Frame& frame) override {
+    Frame f = frame;
+    const double span = frame.time_s - last_time_s_;
+    last_time_s_ = frame.time_s;
+    if (f.has_odometry && span > 0.0) f.odometry.dtheta_rad -= drift_ * span;
+    return inner_->process(f);
+  }
+  Estimate estimate() const override { return inner_->estimate(); }
+  BeliefSnapshot snapshot() const override { return inner_->snapshot(); }
+  std::optional<std::vector<RevisedPose>> finish() override { return inner_->finish(); }
+  EstimatorReport report() const override { return inner_->report(); }
+
+ private:
+  std::unique_ptr<Estimator> inner_;
+  double drift_;
+  double last_time_s_ = 0.0;
+};
+
+}  // namespace
+
 std::unique_ptr<Estimator> makeEstimator(const EstimatorSpec& spec) {
+  // A known drift is taken off the frames once, here, and the estimator inside (and whatever it
+  // builds from its spec: a self-calibration's restart, a smoother's first guess) sees none.
+  if (spec.ekf.heading_drift_radps != 0.0) {
+    EstimatorSpec inner = spec;
+    inner.ekf.heading_drift_radps = 0.0;
+    return std::make_unique<TurnDriftCorrected>(makeEstimator(inner), spec.ekf.heading_drift_radps);
+  }
   const std::string label = spec.label.empty() ? spec.name : spec.label;
   const EkfSlamConfig& s = spec.slam;
   if (selfCalibrates(spec)) return std::make_unique<SelfCalibratingFilter>(spec);

@@ -11,7 +11,10 @@
 
 namespace rolab {
 
-/// Throws std::invalid_argument for an unknown name.
+/// Throws std::invalid_argument for an unknown name. A spec with a known heading-rate drift
+/// (EkfConfig::heading_drift_radps, key motion.heading_drift_radps) gets its estimator wrapped:
+/// every frame's turn is corrected to dθ − b·Δt before the estimator, built with the drift at 0,
+/// sees it (so a self-calibration's restart or a smoother's first guess is not corrected twice).
 std::unique_ptr<Estimator> makeEstimator(const EstimatorSpec& spec);
 
 /// The one list of estimator names makeEstimator knows, in the order help texts show them. Inline,

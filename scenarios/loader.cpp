@@ -640,6 +640,8 @@ const Section<EkfConfig>& motionSection() {
                   .doc("rad", "least heading std per step"),
               F::value("spike_sigmas", &EkfConfig::spike_sigmas, nonNegative())
                   .doc("", "one-frame speed spike beyond this many distance σ: its jump is position noise; 0: off"),
+              F::value("heading_drift_radps", &EkfConfig::heading_drift_radps)
+                  .doc("rad/s", "known odometry heading-rate drift, taken off every reported turn"),
               choice<EkfConfig>("adapt", &EkfConfig::adapt_motion, autoSwitchNames(), "motion.adapt value")
                   .doc("", "fit α variance factors; auto: ekf-loc, unless an alpha is given"),
               F::value("adapt_rate", [](auto& c) -> auto& { return c.motion_adaptation.rate; }, positive())

@@ -159,12 +159,24 @@ int calibrateCommand(const std::vector<std::string>& argv) {
     text += "  sigma_m: " + g6(r.range_sigma_m) + "  # [m] EM fit of a Gaussian + uniform mixture to the range residuals; outlier share " +
             g6(r.outlier_share) + "\n";
     text += "  adapt_sigma: auto  # the filters fit sigma online as by default, from sigma_m\n";
+    // A drift beyond 3σ is taken off every reported turn (motion.heading_drift_radps), as the SLAM
+    // filters' self-calibration does, rather than estimated again by a state: on the simulated
+    // drive with every quirk the RBPF's per-particle drift state ended 1.66 m off where the
+    // self-calibration's correction gave 0.23 m.
+    const double drift_b = detail(r, "heading_drift_radps"), drift_s = detail(r, "heading_drift_radps", true);
+    const bool drift_fitted = o.estimate_heading_drift && r.drift_kept != 0.0;
+    const bool drift_significant = drift_fitted && std::isfinite(drift_s) && std::abs(drift_b) > 3.0 * drift_s;
+    const std::string drift_line =
+        drift_significant ? "  heading_drift_radps: " + g6(drift_b) + "  # [rad/s] the smoother's heading-rate drift" +
+                                sigmaNote(drift_s) + ", beyond 3 sigma: taken off every reported turn\n"
+                          : std::string();
     if (o.estimate_odometry_noise) {
       // α scales with the standard deviation: √λ of the fitted variance factor.
       const double kd = std::sqrt(r.odometry_lambda_d), kt = std::sqrt(r.odometry_lambda_theta);
       const OdometryNoiseConfig& m = spec.ekf.motion;
       text += "motion:\n"
               "  adapt: auto  # ekf-loc fits the odometry noise online as by default, from these alphas\n";
+      text += drift_line;
       const std::string t_note = "  # start value x sqrt(" + g6(r.odometry_lambda_theta) +
                                  "), the variance factor of its turn noise (redundancy " + g6(r.odometry_redundancy_theta) + ")\n";
       if (spec.beacons_known) {
@@ -191,6 +203,7 @@ int calibrateCommand(const std::vector<std::string>& argv) {
         smoother_keys += "  lateral_slip_per_m: 0  # the data did not ask for more than the nominal sideways slip; the smoother dropped it\n";
     } else {
       text += "# motion.alpha_*: not fitted (smoother.estimate_odometry_noise is false)\n";
+      if (!drift_line.empty()) text += "motion:\n" + drift_line;
     }
     if (const double k = detail(r, "distance_scale"); std::isfinite(k))
       text += "# odometry distance scale: " + g6(k) + sigmaNote(detail(r, "distance_scale", true)) +
@@ -200,12 +213,11 @@ int calibrateCommand(const std::vector<std::string>& argv) {
               g6(r.drift_cost_gain) + " below ln(n) = " + g6(r.drift_cost_threshold) + ")\n";
       smoother_keys += "  estimate_heading_drift: false  # as slam.estimate_heading_drift\n";
     } else if (o.estimate_heading_drift) {
-      const double b = detail(r, "heading_drift_radps"), s = detail(r, "heading_drift_radps", true);
-      const bool significant = std::isfinite(s) && std::abs(b) > 3.0 * s;
-      text += "slam:\n  estimate_heading_drift: " + std::string(significant ? "true" : "false") +
-              "  # the smoother's heading-rate drift: " + g6(b) + " rad/s" + sigmaNote(s) +
-              (significant ? ", beyond 3 sigma: the EKFs estimate it online" : ", within 3 sigma of 0") + "\n";
-      smoother_keys += "  estimate_heading_drift: " + std::string(significant ? "true" : "false") + "  # as slam.estimate_heading_drift\n";
+      text += "slam:\n  estimate_heading_drift: false  # the smoother's heading-rate drift: " + g6(drift_b) + " rad/s" +
+              sigmaNote(drift_s) +
+              (drift_significant ? ", beyond 3 sigma: corrected (motion.heading_drift_radps), no state" : ", within 3 sigma of 0") +
+              "\n";
+      smoother_keys += "  estimate_heading_drift: false  # as slam.estimate_heading_drift\n";
     }
     if (!smoother_keys.empty()) text += "smoother:\n" + smoother_keys;
     // The profile is checked as rolab replay will read it.

@@ -13,6 +13,7 @@
 #include "estimator/ekf_slam.h"
 #include "estimator/nis_check.h"
 #include "estimator/range_model.h"
+#include "estimator/registry.h"
 
 namespace rolab {
 namespace {
@@ -299,6 +300,42 @@ TEST(EkfSlam, EstimatesAHeadingDriftFromStandstills) {
   EXPECT_NEAR(slam.headingDrift(), kDrift, 4.0 * sigma);
   EXPECT_LT(sigma, 0.25 * kDrift);  // and it is actually resolved, not just inside a wide prior
   EXPECT_LT(std::abs(wrapAngle(slam.mean()(2) - truth.theta)), 0.05);
+}
+
+TEST(EkfSlam, AKnownHeadingDriftIsTakenOffEveryTurnBeforeTheFilter) {
+  // motion.heading_drift_radps = b (what a profile of `rolab calibrate` writes): the drive's
+  // odometry reports b more turn rate than the robot made, and the filter built with the key runs
+  // as the plain filter on the undrifted drive, to rounding; built without it, it drifts off.
+  constexpr double kDrift = 0.02;  // [rad/s]: 1.2 rad over the 60 s
+  EstimatorSpec spec;
+  spec.name = "ekf-slam";
+  spec.ekf = quietEkf();
+  spec.slam.bias.self_calibrate = AutoSwitch::kOff;
+  auto drive = [&](Estimator& e, double drift) {
+    e.reset(startOnCircle());
+    Rng rng = RngStreams(9).stream("test.slam");
+    std::vector<Pose2> poses;
+    test::driveCircleFrames(600, {1.0, drift, false}, [&](Frame& f, const Pose2& truth, int k) {
+      const KnownBeacon& b = test::beaconOfFrame(kBeacons, k);
+      f.ranges.push_back(test::uwb(f.time_s, b, RangeModel::range(truth, b.position) + 0.05 * gaussian(rng)));
+      e.process(f);
+      poses.push_back(e.estimate().pose);
+    });
+    return poses;
+  };
+  const auto plain = drive(*makeEstimator(spec), 0.0);
+  const auto uncorrected = drive(*makeEstimator(spec), kDrift);
+  EstimatorSpec corrected_spec = spec;
+  corrected_spec.ekf.heading_drift_radps = kDrift;
+  const auto corrected = drive(*makeEstimator(corrected_spec), kDrift);
+  ASSERT_EQ(plain.size(), corrected.size());
+  double worst = 0.0, worst_uncorrected = 0.0;
+  for (std::size_t k = 0; k < plain.size(); ++k) {
+    worst = std::max(worst, (corrected[k].translation() - plain[k].translation()).norm());
+    worst_uncorrected = std::max(worst_uncorrected, (uncorrected[k].translation() - plain[k].translation()).norm());
+  }
+  EXPECT_LT(worst, 1e-9);
+  EXPECT_GT(worst_uncorrected, 0.1);
 }
 
 TEST(EkfSlam, CovarianceStaysSymmetricPositiveDefinite) {

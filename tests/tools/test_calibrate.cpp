@@ -28,9 +28,9 @@ Result rolab(const std::string& args) { return rolab::test::runCommand(kRolab + 
 /// The value and the "±S (1 sigma)" of `key:` in the profile text (σ NaN when absent).
 std::pair<double, double> valueAndSigma(const std::string& text, const std::string& key) {
   std::smatch m;
-  const std::regex line("\\b" + key + ": ([-+0-9.eE]+)[^\\n]*?(±([-+0-9.eE]+) \\(1 sigma\\))?\\n");
+  const std::regex line("\\b" + key + ": ([-+0-9.eE]+)[^\\n]*?(?:±([-+0-9.eE]+) \\(1 sigma\\)[^\\n]*)?\\n");
   if (!std::regex_search(text, m, line)) return {std::nan(""), std::nan("")};
-  return {std::stod(m[1]), m[3].matched ? std::stod(m[3]) : std::nan("")};
+  return {std::stod(m[1]), m[2].matched ? std::stod(m[2]) : std::nan("")};
 }
 
 TEST(Calibrate, RecoversRangeScaleOffsetAndDriftWithinThreeOfItsSigma) {
@@ -53,7 +53,10 @@ TEST(Calibrate, RecoversRangeScaleOffsetAndDriftWithinThreeOfItsSigma) {
   ASSERT_TRUE(std::regex_search(c.out, m, std::regex(R"(heading-rate drift: ([-+0-9.eE]+) rad/s, ±([-+0-9.eE]+) \(1 sigma\))")))
       << c.out;
   EXPECT_NEAR(std::stod(m[1]), 0.005, 3.0 * std::stod(m[2])) << c.out;
-  EXPECT_NE(c.out.find("estimate_heading_drift: true"), std::string::npos) << c.out;
+  // Beyond 3σ it is a correction of every turn (motion.heading_drift_radps), not a state.
+  const auto [drift, d_sigma] = valueAndSigma(c.out, "heading_drift_radps");
+  EXPECT_NEAR(drift, 0.005, 3.0 * d_sigma) << c.out;
+  EXPECT_NE(c.out.find("estimate_heading_drift: false  # the smoother's heading-rate drift"), std::string::npos) << c.out;
   // The range σ is the simulator's 0.1 m, within what 3000-odd residuals allow (and the model's
   // small position errors): 10 %.
   EXPECT_NEAR(valueAndSigma(c.out, "sigma_m").first, 0.1, 0.01) << c.out;
