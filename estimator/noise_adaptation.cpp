@@ -123,7 +123,14 @@ void MotionNoiseAdapter::record(double nu, double S, const double hdh[kChannels]
   Eigen::VectorXd r(m);
   for (int j = 0; j < m; ++j) r(j) = g(j) - l0 * std::log(q_[static_cast<std::size_t>(j)]);
   Eigen::VectorXd d(m);
-  if (m == 2) {
+  if (!options_.fit_distance) {
+    // The distance channel held: the step of the others alone, on their block of the system.
+    const int n = m - 1;
+    const Eigen::LLT<Eigen::MatrixXd> llt(A.bottomRightCorner(n, n));
+    if (llt.info() != Eigen::Success) return;
+    d(0) = 0.0;
+    d.tail(n) = gam * llt.solve(r.tail(n));
+  } else if (m == 2) {
     // Cramer's rule, as this step was written before the sideways channel (the same bytes).
     const double det = A(0, 0) * A(1, 1) - A(0, 1) * A(0, 1);
     if (!(det > 0.0)) return;

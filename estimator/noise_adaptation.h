@@ -98,6 +98,11 @@ struct MotionNoiseAdaptationOptions {
   /// two; 0: no sideways channel (the two-channel fit of before, the same bytes). Plaza1 ekf-loc:
   /// q_s 0.97 (σ 0.10 m/m), path 0.321 → 0.300 m; a simulated drive without slip: q_s 0.17.
   double lateral_per_m = 0.1;
+  /// Whether the distance channel is fitted (false: q_d stays 1, the configured α's). Where the
+  /// beacons are mapped the odometry's distance is the map's only reference of scale, and the
+  /// innovations then prefer a loose odometry (Plaza1 ekf-slam: q_d 48); the turn and sideways
+  /// channels are fitted either way, as the batch smoother does. Set from EkfConfig::adapt_distance.
+  bool fit_distance = true;
 };
 
 class MotionNoiseAdapter {

@@ -56,11 +56,17 @@ struct EkfConfig {
   /// (the loader resolves it, scenarios/loader.cpp); kOn/kOff set range_adaptation.enabled in
   /// resolved(), kAuto leaves it as it is (true by default).
   AutoSwitch adapt_range_sigma = AutoSwitch::kAuto;
-  /// Whether motion_adaptation runs. "auto": on in ekf-loc, off where the beacons are mapped: with
-  /// the map in the state the innovations' likelihood prefers tight ranges and loose odometry,
-  /// which bends the path to the map (Plaza1 ekf-slam, two passes: 6.7 m with it, 0.42 m without).
-  /// The loader also turns "auto" off where any motion.alpha_* is stated, as for the range σ.
+  /// Whether motion_adaptation runs. The loader resolves "auto" (scenarios/loader.cpp) to on in
+  /// every EKF method unless a motion.alpha_* is stated, as for the range σ; where the beacons are
+  /// mapped without the distance channel (adapt_distance): with the map in the state the
+  /// innovations' likelihood prefers tight ranges and a loose odometry distance, which bends the
+  /// path to the map (Plaza1 ekf-slam, ten flags, two passes: 0.418 m without the fit, 3.97 m with
+  /// every channel, 0.376 m with turn and sideways only; no flag 0.641 → 0.511 m). In a spec built in
+  /// code "auto" is resolved() by the filter: on in ekf-loc, off in the mapping filters.
   AutoSwitch adapt_motion = AutoSwitch::kAuto;
+  /// Whether that fit includes the distance channel (key motion.adapt_distance). "auto": in ekf-loc
+  /// only: where the beacons are mapped the odometry's distance is the map's scale (noise_adaptation.h).
+  AutoSwitch adapt_distance = AutoSwitch::kAuto;
   /// ekf-loc's self-check and recovery (relocalization.h; key relocalize).
   RelocalizationOptions relocalization;
   /// The self-check and recovery of the filters that map beacons, ekf-slam(-b2b) and rbpf
@@ -73,6 +79,8 @@ struct EkfConfig {
     EkfConfig c = *this;
     c.adapt_motion = resolveSwitch(adapt_motion, auto_on);
     c.motion_adaptation.enabled = isOn(c.adapt_motion);
+    c.adapt_distance = resolveSwitch(adapt_distance, auto_on);
+    c.motion_adaptation.fit_distance = isOn(c.adapt_distance);
     if (adapt_range_sigma != AutoSwitch::kAuto) c.range_adaptation.enabled = isOn(adapt_range_sigma);
     return c;
   }

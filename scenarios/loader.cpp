@@ -644,6 +644,8 @@ const Section<EkfConfig>& motionSection() {
                   .doc("rad/s", "known odometry heading-rate drift, taken off every reported turn"),
               choice<EkfConfig>("adapt", &EkfConfig::adapt_motion, autoSwitchNames(), "motion.adapt value")
                   .doc("", "fit α variance factors; auto: ekf-loc, unless an alpha is given"),
+              choice<EkfConfig>("adapt_distance", &EkfConfig::adapt_distance, autoSwitchNames(), "motion.adapt_distance value")
+                  .doc("", "the fit includes the distance channel; auto: ekf-loc"),
               F::value("adapt_rate", [](auto& c) -> auto& { return c.motion_adaptation.rate; }, positive())
                   .doc("", "log-factor step size per range"),
               F::value("adapt_prior_sigma", [](auto& c) -> auto& { return c.motion_adaptation.prior_sigma; }, positive())
@@ -1003,9 +1005,13 @@ void resolveAdaptation(const Cursor& at, EstimatorSpec& spec) {
     const bool stated = !states(at, "motion", "adapt") &&
                         (states(at, "motion", "alpha_dd") || states(at, "motion", "alpha_dt") ||
                          states(at, "motion", "alpha_tt") || states(at, "motion", "alpha_td"));
-    // On by default in ekf-loc only, as EkfLocalization resolves it (estimator/options.h says why).
-    ekf.adapt_motion = !stated && spec.name == "ekf-loc" ? AutoSwitch::kOn : AutoSwitch::kOff;
+    // On by default in every EKF method, its distance channel in ekf-loc only (estimator/options.h
+    // says why); the RBPF and the smoothers have no such fit (the smoothers fit theirs in batch).
+    const bool ekf_method = spec.name == "ekf-loc" || spec.name == "ekf-slam" || spec.name == "ekf-slam-b2b" ||
+                            spec.name == "ekf-improved-map" || spec.name == "ekf-mds";
+    ekf.adapt_motion = !stated && ekf_method ? AutoSwitch::kOn : AutoSwitch::kOff;
   }
+  if (ekf.adapt_distance == AutoSwitch::kAuto) ekf.adapt_distance = spec.name == "ekf-loc" ? AutoSwitch::kOn : AutoSwitch::kOff;
   // A range calibration the user states is the user's (a recipe or a profile), and so is a stated
   // choice of the online bias states, on or off: the SLAM filters' self-calibration
   // (estimator/self_calibration.h) does not test them again behind the user's back.

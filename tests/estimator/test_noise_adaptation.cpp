@@ -140,9 +140,10 @@ DistanceNoiseRun driveWithDistanceNoise(double true_dd, bool adapt) {
 // The same circle's arcs reported exactly (and 1 % distance noise) while the robot also moves
 // across its heading by N(0, (slip·d)²) each frame, which no odometry sees: the sideways channel
 // must take it (factor toward (slip / 0.1)²) and localize better than the two-channel fit.
-CircleRun driveWithSideSlip(double slip_per_m, double lateral_per_m) {
+CircleRun driveWithSideSlip(double slip_per_m, double lateral_per_m, bool fit_distance = true, double* distance_factor = nullptr) {
   EkfConfig c;
   c.adapt_motion = AutoSwitch::kOn;
+  c.adapt_distance = fit_distance ? AutoSwitch::kOn : AutoSwitch::kOff;
   c.range_sigma_m = 0.05;
   c.motion = {0.01, 0.0, 0.01, 0.005};
   c.range_adaptation.enabled = false;
@@ -176,6 +177,7 @@ CircleRun driveWithSideSlip(double slip_per_m, double lateral_per_m) {
       ++n;
     }
   }
+  if (distance_factor) *distance_factor = ekf.motionNoiseFactor(0);
   return {std::sqrt(se / n), ekf.motionNoiseFactor(2), -1.0};
 }
 
@@ -189,6 +191,18 @@ TEST(MotionNoiseAdapter, TheSidewaysChannelTakesASideSlipAndNoMore) {
   EXPECT_GT(slipping.distance_factor, 2.0);
   EXPECT_LT(straight.distance_factor, 1.0);
   EXPECT_LT(slipping.rms_m, two_channel.rms_m);
+}
+
+TEST(MotionNoiseAdapter, AHeldDistanceChannelStaysAtOneAndTheOthersAreStillFitted) {
+  // motion.adapt_distance off (the mapping filters' default): the distance factor is the configured
+  // one to the bit, while the sideways channel still takes the side slip as with every channel.
+  double held = 0.0, free = 0.0;
+  const CircleRun slipping = driveWithSideSlip(0.2, 0.1, false, &held);
+  driveWithSideSlip(0.2, 0.1, true, &free);
+  std::printf("distance channel held: factor %.3f (fitted: %.3f), sideways %.2f\n", held, free, slipping.distance_factor);
+  EXPECT_EQ(held, 1.0);
+  EXPECT_NE(free, 1.0);
+  EXPECT_GT(slipping.distance_factor, 2.0);
 }
 
 TEST(MotionNoiseAdapter, RaisesAnUnderstatedDistanceNoiseAndLocalizesBetter) {

@@ -150,7 +150,13 @@ TEST(Keys, AStatedNoiseIsKeptAndAnUnstatedOneIsFitted) {
   EXPECT_EQ(ekf("ekf-loc", {}).adapt_range_sigma, AutoSwitch::kOn);
   EXPECT_EQ(ekf("ekf-loc", {}).adapt_motion, AutoSwitch::kOn);
   EXPECT_EQ(ekf("ekf-slam", {}).adapt_range_sigma, AutoSwitch::kOn);
-  EXPECT_EQ(ekf("ekf-slam", {}).adapt_motion, AutoSwitch::kOff);
+  EXPECT_EQ(ekf("ekf-slam", {}).adapt_motion, AutoSwitch::kOn);
+  // Its distance channel in ekf-loc only: where the beacons are mapped the distance is the map's scale.
+  EXPECT_EQ(ekf("ekf-loc", {}).adapt_distance, AutoSwitch::kOn);
+  EXPECT_EQ(ekf("ekf-slam", {}).adapt_distance, AutoSwitch::kOff);
+  EXPECT_FALSE(ekf("ekf-slam", {}).resolved(false).motion_adaptation.fit_distance);
+  EXPECT_TRUE(ekf("ekf-slam", {"motion.adapt_distance=true"}).resolved(false).motion_adaptation.fit_distance);
+  EXPECT_EQ(ekf("rbpf", {}).adapt_motion, AutoSwitch::kOff);  // no such fit there
   EXPECT_EQ(ekf("ekf-loc", {"range.sigma_m=0.1"}).adapt_range_sigma, AutoSwitch::kOff);
   EXPECT_EQ(ekf("ekf-loc", {"range.sigma_m=0.1"}).adapt_motion, AutoSwitch::kOn);
   EXPECT_EQ(ekf("ekf-loc", {"motion.alpha_td=0.01"}).adapt_motion, AutoSwitch::kOff);
@@ -161,7 +167,8 @@ TEST(Keys, AStatedNoiseIsKeptAndAnUnstatedOneIsFitted) {
   // An "auto" written out is the estimator's default fit, the stated noise its start (a profile).
   EXPECT_EQ(ekf("ekf-loc", {"range.sigma_m=0.5", "range.adapt_sigma=auto"}).adapt_range_sigma, AutoSwitch::kOn);
   EXPECT_EQ(ekf("ekf-loc", {"motion.alpha_dd=0.1", "motion.adapt=auto"}).adapt_motion, AutoSwitch::kOn);
-  EXPECT_EQ(ekf("ekf-slam", {"motion.alpha_dd=0.1", "motion.adapt=auto"}).adapt_motion, AutoSwitch::kOff);
+  EXPECT_EQ(ekf("ekf-slam", {"motion.alpha_dd=0.1", "motion.adapt=auto"}).adapt_motion, AutoSwitch::kOn);
+  EXPECT_EQ(ekf("ekf-slam", {"motion.alpha_dd=0.1"}).adapt_motion, AutoSwitch::kOff);
   // The filter each resolves to (estimator/options.h EkfConfig::resolved).
   EXPECT_FALSE(ekf("ekf-loc", {"range.sigma_m=0.1"}).resolved(true).range_adaptation.enabled);
   EXPECT_TRUE(ekf("ekf-loc", {}).resolved(true).range_adaptation.enabled);
@@ -239,7 +246,8 @@ TEST(Keys, DefaultsAreTheLoadersDefaults) {
   // Derived by the loader after reading: the file's stem, the estimator's name, and the "auto"
   // adaptation and self-calibration switches (resolved from the keys the estimator states).
   const std::set<std::string> derived = {"name", "estimators.N.label", "estimators.N.range.adapt_sigma",
-                                         "estimators.N.motion.adapt", "estimators.N.slam.self_calibrate"};
+                                         "estimators.N.motion.adapt", "estimators.N.motion.adapt_distance",
+                                         "estimators.N.slam.self_calibrate"};
   int compared = 0;
   for (const KeyDoc& d : scenarioKeys()) {
     const std::string path = d.path();
