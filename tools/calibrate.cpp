@@ -175,7 +175,7 @@ int calibrateCommand(const std::vector<std::string>& argv) {
       const double kd = std::sqrt(r.odometry_lambda_d), kt = std::sqrt(r.odometry_lambda_theta);
       const OdometryNoiseConfig& m = spec.ekf.motion;
       text += "motion:\n"
-              "  adapt: auto  # ekf-loc fits the odometry noise online as by default, from these alphas\n";
+              "  adapt: auto  # the EKF methods fit the odometry noise online as by default, from these alphas\n";
       text += drift_line;
       const std::string t_note = "  # start value x sqrt(" + g6(r.odometry_lambda_theta) +
                                  "), the variance factor of its turn noise (redundancy " + g6(r.odometry_redundancy_theta) + ")\n";

@@ -7,7 +7,7 @@ range:
   sigma_m: 0.528381  # [m] EM fit of a Gaussian + uniform mixture to the range residuals; outlier share 0.001
   adapt_sigma: auto  # the filters fit sigma online as by default, from sigma_m
 motion:
-  adapt: auto  # ekf-loc fits the odometry noise online as by default, from these alphas
+  adapt: auto  # the EKF methods fit the odometry noise online as by default, from these alphas
   # alpha_dd, alpha_dt: not fitted (needs --beacons-known: without surveyed beacons the odometry's
   # distance is the map's only reference of scale)
   alpha_tt: 0.0138561  # start value x sqrt(0.479981), the variance factor of its turn noise (redundancy 38.8458)
