@@ -178,6 +178,25 @@ void SelfCalibratingFilter::calibrate(bool last) {
   if (use_sigma) next.ekf.range_sigma_m = rep.range_sigma_m;
   details_.emplace_back("self_calibration_range_sigma_m", use_sigma ? rep.range_sigma_m : kNaN);
   drift_radps_ = use_drift ? drift : 0.0;
+  if (use_drift && next.name != "rbpf") {
+    // What the window left of the drift, a residual state with the solve's own σ as its prior (mean
+    // 0: the turns are corrected): a drift fitted over the first minutes is off by about that σ, and
+    // over a long run its error turns the map. Plaza1 with 5 mrad/s added to its odometry: the
+    // 120 s solve gives 6.1 ± 0.9 mrad/s, and without the state `ekf-slam` ended 2.77 m off
+    // (0.59 m with it), `smoother-fixed-lag` 2.61 m. Not in the RBPF: its per-particle drift state
+    // made that run worse (seed 1 2.97 → 5.62 m).
+    const double sigma = find(rep.calibration_sigma, "heading_drift_radps");
+    if (std::isfinite(sigma) && sigma > 0.0) {
+      if (next.name == "smoother-fixed-lag") {
+        next.smoother.estimate_heading_drift = true;
+        next.smoother.heading_drift_sigma_radps = sigma;
+      } else {
+        next.slam.bias.estimate_heading_drift = AutoSwitch::kOn;
+        next.slam.bias.heading_drift_sigma_radps = sigma;
+      }
+      details_.emplace_back("self_calibration_residual_drift_sigma_radps", sigma);
+    }
+  }
   inner_ = makeEstimator(next);
   inner_->reset(init_);
   restarted_ = true;

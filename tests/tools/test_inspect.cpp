@@ -446,7 +446,17 @@ TEST_P(SlamFiltersWithNoFlag, StayWithinTwiceTheirCleanErrorOnEachQuirk) {
           << c.name;
     }
     if (drifting) {
-      EXPECT_NEAR(d->number("self_calibration_drift_radps"), 0.005, 4.0 * d->number("self_calibration_drift_radps_sigma")) << c.name;
+      const double b_sigma = d->number("self_calibration_drift_radps_sigma");
+      EXPECT_NEAR(d->number("self_calibration_drift_radps"), 0.005, 4.0 * b_sigma) << c.name;
+      // What the window left of the drift is a residual state with the solve's σ as its prior
+      // (not in the RBPF); the fixed-lag smoother's ends within 4 of that σ of 0.005 − the fit.
+      if (estimator == std::string("rbpf")) {
+        EXPECT_TRUE(std::isnan(d->number("self_calibration_residual_drift_sigma_radps"))) << c.name;
+      } else {
+        EXPECT_EQ(d->number("self_calibration_residual_drift_sigma_radps"), b_sigma) << c.name;
+        if (lagged)  // the fixed-lag smoother reports its drift state (the EKFs do not)
+          EXPECT_NEAR(d->number("heading_drift_radps"), 0.005 - d->number("self_calibration_drift_radps"), 4.0 * b_sigma) << c.name;
+      }
     }
   }
   // Nothing kept on clean data: the filter that ran is the one that runs without the self-calibration
