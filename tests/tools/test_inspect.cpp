@@ -454,8 +454,9 @@ TEST_P(SlamFiltersWithNoFlag, StayWithinTwiceTheirCleanErrorOnEachQuirk) {
         EXPECT_TRUE(std::isnan(d->number("self_calibration_residual_drift_sigma_radps"))) << c.name;
       } else {
         EXPECT_EQ(d->number("self_calibration_residual_drift_sigma_radps"), b_sigma) << c.name;
-        if (lagged)  // the fixed-lag smoother reports its drift state (the EKFs do not)
+        if (lagged) {  // the fixed-lag smoother reports its drift state (the EKFs do not)
           EXPECT_NEAR(d->number("heading_drift_radps"), 0.005 - d->number("self_calibration_drift_radps"), 4.0 * b_sigma) << c.name;
+        }
       }
     }
   }
