@@ -27,11 +27,9 @@ class TurnDriftCorrected final : public Estimator {
     inner_->reset(init);
   }
   StepResult process(const Frame& frame) override {
-    Frame f = frame;
     const double span = frame.time_s - last_time_s_;
     last_time_s_ = frame.time_s;
-    if (f.has_odometry && span > 0.0) f.odometry.dtheta_rad -= drift_ * span;
-    return inner_->process(f);
+    return inner_->process(withTurnDriftTakenOff(frame, drift_, span));
   }
   Estimate estimate() const override { return inner_->estimate(); }
   BeliefSnapshot snapshot() const override { return inner_->snapshot(); }

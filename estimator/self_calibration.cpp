@@ -68,12 +68,16 @@ void SelfCalibratingFilter::reset(const EstimatorInit& init) {
   counts_ = {};
 }
 
-Frame SelfCalibratingFilter::corrected(const Frame& f, double span_s) const {
+Frame withTurnDriftTakenOff(const Frame& f, double drift_radps, double span_s) {
   Frame c = f;
   // The reported turn less the drift's share of this frame: what the smoother's model says the
-  // robot turned (dθ − b·Δt), so the filter needs no drift state of its own.
-  if (c.has_odometry && drift_radps_ != 0.0 && span_s > 0.0) c.odometry.dtheta_rad -= drift_radps_ * span_s;
+  // robot turned (dθ − b·Δt), so the filter needs no drift state for it.
+  if (c.has_odometry && drift_radps != 0.0 && span_s > 0.0) c.odometry.dtheta_rad -= drift_radps * span_s;
   return c;
+}
+
+Frame SelfCalibratingFilter::corrected(const Frame& f, double span_s) const {
+  return withTurnDriftTakenOff(f, drift_radps_, span_s);
 }
 
 StepResult SelfCalibratingFilter::process(const Frame& frame) {
@@ -149,14 +153,16 @@ void SelfCalibratingFilter::calibrate(bool last) {
   }
   const bool use_range = usable && range_kept && std::isfinite(scale) && std::isfinite(offset) && scale > 0.5 && scale < 2.0;
   const bool use_drift = usable && drift_kept && std::isfinite(drift);
+  const double drift_sigma = find(rep.calibration_sigma, "heading_drift_radps");
   details_.emplace_back("self_calibration_range_scale", use_range ? scale : kNaN);
   details_.emplace_back("self_calibration_range_offset_m", use_range ? offset : kNaN);
   details_.emplace_back("self_calibration_drift_radps", use_drift ? drift : kNaN);
   details_.emplace_back("self_calibration_range_scale_sigma", use_range ? find(rep.calibration_sigma, "range_scale") : kNaN);
   details_.emplace_back("self_calibration_range_offset_m_sigma", use_range ? find(rep.calibration_sigma, "range_offset_m") : kNaN);
-  details_.emplace_back("self_calibration_drift_radps_sigma", use_drift ? find(rep.calibration_sigma, "heading_drift_radps") : kNaN);
+  details_.emplace_back("self_calibration_drift_radps_sigma", use_drift ? drift_sigma : kNaN);
   if (!use_range && !use_drift) {
     details_.emplace_back("self_calibration_range_sigma_m", kNaN);
+    details_.emplace_back("self_calibration_residual_drift_sigma_radps", kNaN);
     if (!last) {
       calibrated_ = false;  // keep the frames; test again at twice the window
       window_s_ *= 2.0;
@@ -178,25 +184,21 @@ void SelfCalibratingFilter::calibrate(bool last) {
   if (use_sigma) next.ekf.range_sigma_m = rep.range_sigma_m;
   details_.emplace_back("self_calibration_range_sigma_m", use_sigma ? rep.range_sigma_m : kNaN);
   drift_radps_ = use_drift ? drift : 0.0;
-  if (use_drift && next.name != "rbpf") {
-    // What the window left of the drift, a residual state with the solve's own σ as its prior (mean
-    // 0: the turns are corrected): a drift fitted over the first minutes is off by about that σ, and
-    // over a long run its error turns the map. Plaza1 with 5 mrad/s added to its odometry: the
-    // 120 s solve gives 6.1 ± 0.9 mrad/s, and without the state `ekf-slam` ended 2.77 m off
-    // (0.59 m with it), `smoother-fixed-lag` 2.61 m. Not in the RBPF: its per-particle drift state
-    // made that run worse (seed 1 2.97 → 5.62 m).
-    const double sigma = find(rep.calibration_sigma, "heading_drift_radps");
-    if (std::isfinite(sigma) && sigma > 0.0) {
-      if (next.name == "smoother-fixed-lag") {
-        next.smoother.estimate_heading_drift = true;
-        next.smoother.heading_drift_sigma_radps = sigma;
-      } else {
-        next.slam.bias.estimate_heading_drift = AutoSwitch::kOn;
-        next.slam.bias.heading_drift_sigma_radps = sigma;
-      }
-      details_.emplace_back("self_calibration_residual_drift_sigma_radps", sigma);
-    }
+  // What the window left of the drift, a residual state with the solve's own σ as its prior (mean
+  // 0: the turns are corrected): a drift fitted over the first minutes is off by about that σ, and
+  // over a long run its error turns the map. Plaza1 with 5 mrad/s added to its odometry: the
+  // 120 s solve gives 6.1 ± 0.9 mrad/s, and without the state `ekf-slam` ended 2.77 m off
+  // (0.59 m with it), `smoother-fixed-lag` 2.61 m. Not in the RBPF: its per-particle drift state
+  // made that run worse (seed 1 2.97 → 5.62 m).
+  const bool residual = use_drift && next.name != "rbpf" && std::isfinite(drift_sigma) && drift_sigma > 0.0;
+  if (residual && next.name == "smoother-fixed-lag") {
+    next.smoother.estimate_heading_drift = true;
+    next.smoother.heading_drift_sigma_radps = drift_sigma;
+  } else if (residual) {
+    next.slam.bias.estimate_heading_drift = AutoSwitch::kOn;
+    next.slam.bias.heading_drift_sigma_radps = drift_sigma;
   }
+  details_.emplace_back("self_calibration_residual_drift_sigma_radps", residual ? drift_sigma : kNaN);
   inner_ = makeEstimator(next);
   inner_->reset(init_);
   restarted_ = true;

@@ -64,6 +64,11 @@ namespace rolab {
 /// Whether slam.self_calibrate (resolved) wraps estimator `spec.name`.
 bool selfCalibrates(const EstimatorSpec& spec);
 
+/// `f` with its reported turn corrected by a known heading-rate drift: dθ − b·Δt, Δt the frame's
+/// span (a copy; a frame without odometry, or with no span, unchanged). The one correction the
+/// self-calibration and motion.heading_drift_radps (estimator/registry.h) both apply.
+Frame withTurnDriftTakenOff(const Frame& f, double drift_radps, double span_s);
+
 class SelfCalibratingFilter final : public Estimator {
  public:
   /// `spec`: the filter's; it is built (makeEstimator) with slam.self_calibrate off.

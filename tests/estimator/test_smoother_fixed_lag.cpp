@@ -419,6 +419,9 @@ TEST(SmootherFixedLag, TheSelfCalibrationDecidesItsHeadingDrift) {
   const double b = detail(rep, "self_calibration_drift_radps");
   EXPECT_TRUE(std::isfinite(b));  // its accuracy shows in the trajectory below
   EXPECT_FALSE(hasDetail(rep, "heading_drift_radps"));  // the fixed-lag smoother's own state: none
+  // (This solve reports no σ of the drift, so no residual drift state either: the quirk test
+  // Inspect/SlamFiltersWithNoFlag covers the residual.)
+  EXPECT_TRUE(std::isnan(detail(rep, "self_calibration_residual_drift_sigma_radps")));
 
   EstimatorSpec plain = spec;
   plain.slam.bias.self_calibrate = AutoSwitch::kOff;
