@@ -55,6 +55,9 @@ class EkfSlam final : public Estimator {
 
   const VecX& mean() const { return state_.x; }
   const MatX& covariance() const { return state_.P; }
+  /// The odometry noise variance factor of channel j (0 distance, 1 turn, 2 sideways; 1 while
+  /// not fitted: noise_adaptation.h, MotionNoiseAdapter).
+  double motionNoiseFactor(int j) const { return state_.motion_noise.enabled() ? state_.motion_noise.factor(j) : 1.0; }
   /// Estimated heading-rate drift [rad/s] (0 when not estimated) and its state index (or -1).
   double headingDrift() const { return state_.bias.drift(state_.x); }
   int headingDriftIndex() const { return state_.bias.driftIndex(); }

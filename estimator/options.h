@@ -145,6 +145,11 @@ struct RbpfConfig {
   /// scales drawn at reset (slam.range_scale_sigma) to a few, the walk lets them move on
   /// (estimator/rbpf_slam.h, "Range scale").
   double range_scale_walk = 3e-4;
+  /// [rad/s] Not a scenario key: set by the self-calibration (estimator/self_calibration.h) when
+  /// it kept a heading drift. > 0: the odometry EKF beside the particles (rbpf_slam.h, "Odometry
+  /// noise and residual drift") carries a residual drift state with this prior σ, and its
+  /// estimate corrects every particle's turn alike. 0: none.
+  double residual_drift_sigma_radps = 0.0;
   int threads = 0;                    ///< worker threads; 0: one per core. Results do not depend on it
   int snapshot_particles = 200;       ///< at most this many particles in a belief snapshot
   int snapshot_samples = 400;         ///< at most this many samples (and modes) per beacon in a snapshot

@@ -11,6 +11,7 @@
 #include <optional>
 #include <stdexcept>
 
+#include "estimator/ekf_slam.h"
 #include "estimator/motion_model.h"
 #include "estimator/range_model.h"
 #include "estimator/resampling.h"
@@ -65,9 +66,10 @@ struct RbpfSlam::FrameMotion {
 };
 
 RbpfSlam::RbpfSlam(const EkfConfig& shared, const RbpfConfig& config, const SensorBiasOptions& bias,
-                   std::string name)
+                   std::string name, const SlamOptions& companion_slam)
     : shared_(shared),
       config_(config),
+      companion_slam_(companion_slam),
       bias_(bias.resolved(false)),
       name_(std::move(name)),
       pdf_options_(BeaconPdfOptions::from(shared, config)),
@@ -84,7 +86,43 @@ RbpfSlam::RbpfSlam(const EkfConfig& shared, const RbpfConfig& config, const Sens
     throw std::invalid_argument(name_ + ": slam.range_scale_sigma, rbpf.range_scale_walk must be >= 0 and range.scale > 0");
 }
 
+RbpfSlam::~RbpfSlam() = default;
+
+void RbpfSlam::readCompanion() {
+  turn_variance_factor_ = companion_->motionNoiseFactor(1);
+  turn_sigma_factor_ = std::sqrt(turn_variance_factor_);
+  residual_drift_radps_ = companion_->headingDrift();
+}
+
+void RbpfSlam::lookAhead(const FrameLog& frames) {
+  if (!companion_) return;
+  for (const Frame& f : frames) companion_->process(f);
+  readCompanion();
+  primed_frames_ += frames.size();
+}
+
 void RbpfSlam::reset(const EstimatorInit& init) {
+  companion_.reset();
+  primed_frames_ = 0;
+  turn_variance_factor_ = turn_sigma_factor_ = 1.0;
+  residual_drift_radps_ = 0.0;
+  if (shared_.resolved(false).motion_adaptation.enabled) {
+    // The odometry EKF: the distance channel stays at the α's (where the beacons are mapped the
+    // odometry's distance is the map's scale, options.h), no second pass, and only the residual
+    // drift state the self-calibration asks for (the particles carry their own bias states).
+    EkfConfig c = shared_;
+    c.adapt_motion = AutoSwitch::kOn;
+    c.adapt_distance = AutoSwitch::kOff;
+    SlamOptions slam = companion_slam_;
+    slam.passes = 1;
+    slam.beacon_to_beacon = false;
+    SensorBiasOptions b;
+    b.estimate_range_scale = b.estimate_range_offset = AutoSwitch::kOff;
+    b.estimate_heading_drift = config_.residual_drift_sigma_radps > 0.0 ? AutoSwitch::kOn : AutoSwitch::kOff;
+    b.heading_drift_sigma_radps = config_.residual_drift_sigma_radps;
+    companion_ = std::make_unique<EkfSlam>(c, slam, b, name_ + " odometry EKF");
+    companion_->reset(init);
+  }
   // The fit waits for half a window here: a Gaussian that a false range started feeds it up to
   // reinit_gaussian_after_outliers gross innovations before it re-enters as a ring, and the median
   // rule holds only while they are a minority (RbpfSlamRun.AGaussianStartedByAFalseShortRange…
@@ -194,10 +232,12 @@ RbpfSlam::FrameMotion RbpfSlam::drawMotion(const RbpfParticle& p, const Frame& f
     m.walk = Vec3(q * a, q * b, span_s * c);
     return m;
   }
-  // The drift turns the reported heading change: the particle's own b (0 when not estimated).
-  const Vec2 u0(frame.odometry.distance_m, frame.odometry.dtheta_rad - p.drift_radps * span_s);
-  const Vec2 sigma = ArcMotion::incrementSigma(shared_.motion, frame.odometry, shared_.motion_floor_m,
-                                               shared_.motion_floor_rad);
+  // The drift turns the reported heading change: the particle's own b (0 when not estimated) and
+  // the odometry EKF's residual, common to all (0 without it).
+  const Vec2 u0(frame.odometry.distance_m, frame.odometry.dtheta_rad - (p.drift_radps + residual_drift_radps_) * span_s);
+  Vec2 sigma = ArcMotion::incrementSigma(shared_.motion, frame.odometry, shared_.motion_floor_m,
+                                         shared_.motion_floor_rad);
+  sigma(1) *= turn_sigma_factor_;
   const Mat2 Q = sigma.array().square().max(kMinIncrementVariance).matrix().asDiagonal();
 
   Vec2 mean = u0;
@@ -347,6 +387,12 @@ StepResult RbpfSlam::process(const Frame& frame) {
     const double f = span > 0.0 ? std::clamp((z.time_s - t0) / span, 0.0, 1.0) : 1.0;
     ranges.push_back({z.to, f, RangeModel::corrected(z.range_m, shared_.range), z.range_m, k});
   }
+  if (companion_ && primed_frames_ > 0) {
+    --primed_frames_;  // the odometry EKF has seen this frame already (lookAhead)
+  } else if (companion_) {
+    companion_->process(frame);
+    readCompanion();
+  }
   inlier_.assign(particles_.size() * ranges.size(), 0.0);
   predicted_.assign(2 * particles_.size() * ranges.size(), std::numeric_limits<double>::quiet_NaN());
   pdf_options_.sigma_m = range_noise_.sigma();  // read by every worker, set only here
@@ -445,6 +491,9 @@ EstimatorReport RbpfSlam::report() const {
   r.details.emplace_back("odometry_spike_largest_m",
                          spike_check_.spikes() > 0 ? spike_check_.largestJump() : std::numeric_limits<double>::quiet_NaN());
   nis_check_.report(r, "the particles' pose spread");
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  r.details.emplace_back("odometry_variance_factor_turn", companion_ ? turn_variance_factor_ : nan);
+  r.details.emplace_back("residual_heading_drift_radps", companion_ && companion_->headingDriftIndex() >= 0 ? residual_drift_radps_ : nan);
   // A per-particle state's weighted mean and spread (the spread is no error bar: resampling narrows it).
   const auto meanAndSpread = [&](double RbpfParticle::*state, const char* mean_key, const char* spread_key) {
     double mean = 0.0, second = 0.0;

@@ -81,6 +81,24 @@
 /// by √factor (positions and headings; the particles' own maps stay), the particle filter's form of
 /// the EKF's P ← D P D on the pose block; the means do not move. Off by default, as in ekf-slam.
 ///
+/// Odometry noise and residual drift (key motion.adapt; the loader's "auto" is on unless a
+/// motion.alpha_* is stated, as in the EKF family; in a spec built in code "auto" is off). A
+/// particle filter has no pose covariance whose innovations could score the odometry noise (its
+/// spread is the noise drawn, then cut by resampling; an EM over the weighted paths stayed near
+/// the configured α's on Plaza1, where the EKF fits a turn variance a tenth of them). So the
+/// filter runs one EKF-SLAM (ekf_slam.h, the same range and motion options, `companion_slam`'s
+/// initialization, one pass, its odometry noise fit without the distance channel) over the same
+/// frames, before the particles, and each frame's turn σ of every particle is the α-model's times
+/// √q_t, q_t that EKF's turn variance factor after the frame's ranges (noise_adaptation.h; 1 until
+/// fitted). The odometry noise is a property of the odometry, not of the filter that reads it.
+/// With RbpfConfig::residual_drift_sigma_radps > 0 (set by the self-calibration when it kept a
+/// drift) that EKF also carries a heading-drift state with that prior σ, and its estimate b is
+/// taken off every particle's turn alike (dθ − b·Δt): a drift fitted over the first minutes is off
+/// by about its σ, which over a long run turns the map, and a per-particle drift state made that
+/// run worse (Plaza1 + 5 mrad/s, seed 1: 2.97 → 5.62 m). Deterministic (the EKF has no randomness);
+/// the particles' draws are the same numbers, scaled. Details odometry_variance_factor_turn
+/// (NaN when not fitted) and residual_heading_drift_radps (NaN without the state).
+///
 /// Heading drift (slam.estimate_heading_drift; "auto" is off here, as in the EKFs that map the
 /// beacons). Each particle carries its own odometry heading-rate drift b [rad/s], drawn at reset
 /// from N(0, heading_drift_sigma_radps²) and walking by N(0, heading_drift_walk_radps²·Δt) each
@@ -125,9 +143,12 @@
 #include "estimator/motion_model.h"
 #include "estimator/noise_adaptation.h"
 #include "estimator/options.h"
+#include "estimator/replay.h"
 #include "estimator/thread_pool.h"
 
 namespace rolab {
+
+class EkfSlam;
 
 struct RbpfParticle {
   Pose2 pose;               ///< world_T_robot at the latest frame
@@ -143,8 +164,11 @@ class RbpfSlam final : public Estimator {
   /// spread. Throws std::invalid_argument for an option the loader would have rejected.
   /// `bias`: the heading-drift and range-scale switches (auto resolved to off), their priors and the
   /// drift's walk (see "Heading drift" and "Range scale" above); the offset state is not used.
+  /// `companion_slam`: the initialization of the odometry EKF (see "Odometry noise and residual
+  /// drift"; used only when the motion noise is fitted).
   RbpfSlam(const EkfConfig& shared, const RbpfConfig& config, const SensorBiasOptions& bias = {},
-           std::string name = "rbpf");
+           std::string name = "rbpf", const SlamOptions& companion_slam = {});
+  ~RbpfSlam() override;
 
   std::string name() const override { return name_; }
   /// Particles start at init.initial_pose spread by init.initial_cov (+ EkfConfig::initial_*);
@@ -162,6 +186,14 @@ class RbpfSlam final : public Estimator {
   /// range scale estimated, range_scale and range_scale_spread (the same).
   EstimatorReport report() const override;
 
+  /// Runs the odometry EKF over `frames` now (a no-op without it): the next frames.size() calls
+  /// of process() must be these frames, in order, and draw with the turn noise factor and drift
+  /// the EKF fitted at their end instead of at each frame. For a restart that replays frames
+  /// already in hand (the self-calibration's window, self_calibration.h), whose motion is then
+  /// drawn with what the whole window says rather than with the α's the EKF starts from (Plaza1:
+  /// the factor is still 0.9 when the first beacon enters the EKF 70 s in, 0.41 at the window's
+  /// end; rbpf.h, "Odometry noise and residual drift").
+  void lookAhead(const FrameLog& frames);
   const std::vector<RbpfParticle>& particles() const { return particles_; }
   double lastEffectiveSampleSize() const { return last_ess_; }
   long resampleCount() const { return resample_count_; }
@@ -203,6 +235,13 @@ class RbpfSlam final : public Estimator {
 
   EkfConfig shared_;
   RbpfConfig config_;
+  SlamOptions companion_slam_;
+  std::unique_ptr<EkfSlam> companion_;  // the odometry EKF (see "Odometry noise and residual drift"), or null
+  double turn_variance_factor_ = 1.0;   // q_t, the odometry EKF's turn factor for this frame; set only in process()
+  double turn_sigma_factor_ = 1.0;      // √q_t for this frame's draws
+  double residual_drift_radps_ = 0.0;   // the odometry EKF's drift for this frame's turns; set only in process()
+  std::size_t primed_frames_ = 0;       // frames the odometry EKF has seen ahead of process() (lookAhead)
+  void readCompanion();
   SensorBiasOptions bias_;  // resolved: estimate_heading_drift is on or off
   std::string name_;
   BeaconPdfOptions pdf_options_;

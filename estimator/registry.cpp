@@ -72,7 +72,7 @@ std::unique_ptr<Estimator> makeEstimator(const EstimatorSpec& spec) {
       throw std::invalid_argument("smoother.init_filter must name a filter, not a smoother");
     return std::make_unique<SmootherFixedLag>(spec);
   }
-  if (spec.name == "rbpf") return std::make_unique<RbpfSlam>(spec.ekf, spec.rbpf, s.bias, label);
+  if (spec.name == "rbpf") return std::make_unique<RbpfSlam>(spec.ekf, spec.rbpf, s.bias, label, s.slam);
   throw std::invalid_argument("unknown estimator '" + spec.name + "'");
 }
 

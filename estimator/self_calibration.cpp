@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "core/format.h"
+#include "estimator/rbpf_slam.h"
 #include "estimator/registry.h"
 #include "estimator/smoother.h"
 
@@ -190,8 +191,11 @@ void SelfCalibratingFilter::calibrate(bool last) {
   // 120 s solve gives 6.1 ± 0.9 mrad/s, and without the state `ekf-slam` ended 2.77 m off
   // (0.59 m with it), `smoother-fixed-lag` 2.61 m. Not in the RBPF: its per-particle drift state
   // made that run worse (seed 1 2.97 → 5.62 m).
-  const bool residual = use_drift && next.name != "rbpf" && std::isfinite(drift_sigma) && drift_sigma > 0.0;
-  if (residual && next.name == "smoother-fixed-lag") {
+  const bool residual = use_drift && std::isfinite(drift_sigma) && drift_sigma > 0.0 &&
+                        (next.name != "rbpf" || next.ekf.resolved(false).motion_adaptation.enabled);
+  if (residual && next.name == "rbpf") {
+    next.rbpf.residual_drift_sigma_radps = drift_sigma;  // its odometry EKF's state (rbpf_slam.h)
+  } else if (residual && next.name == "smoother-fixed-lag") {
     next.smoother.estimate_heading_drift = true;
     next.smoother.heading_drift_sigma_radps = drift_sigma;
   } else if (residual) {
@@ -204,10 +208,19 @@ void SelfCalibratingFilter::calibrate(bool last) {
   restarted_ = true;
   const Estimate e0 = inner_->estimate();
   revised_.push_back({e0.time_s, e0.pose, e0.pose_cov});
+  FrameLog replay;
+  replay.reserve(kept_.size());
   double previous = init_.time_s;
   for (const Frame& f : kept_) {
-    count(inner_->process(corrected(f, f.time_s - previous)));
+    replay.push_back(corrected(f, f.time_s - previous));
     previous = f.time_s;
+  }
+  kept_.clear();
+  // The RBPF's odometry EKF sees the whole window first, so the replayed particles draw with the
+  // noise it fits over it (rbpf_slam.h, lookAhead; Plaza1 median path of seeds 1–5 1.13 → 0.39 m).
+  if (auto* pf = dynamic_cast<RbpfSlam*>(inner_.get())) pf->lookAhead(replay);
+  for (const Frame& f : replay) {
+    count(inner_->process(f));
     const Estimate e = inner_->estimate();
     revised_.push_back({e.time_s, e.pose, e.pose_cov});
   }

@@ -8,10 +8,12 @@
 #include <map>
 #include <memory>
 #include <set>
+#include <string>
 #include <stdexcept>
 
 #include "core/rng.h"
 #include "estimator/beacon_map.h"
+#include "estimator/ekf_slam.h"
 #include "estimator/motion_model.h"
 #include "estimator/range_model.h"
 #include "estimator/rbpf_slam.h"
@@ -488,6 +490,32 @@ TEST(RbpfSlamRun, FitsTheRangeSigmaOfTheData) {
 // near the prior's 0; the particles' reported spread is no error bar: resampling narrows it to
 // 4e-4 rad/s, far below its 7e-3 error), and a final pose error below half of the run without the
 // state. Off, no drift is reported.
+// A figure eight whose odometry turns `drift` [rad/s] too far to the left: circleFrames, but
+// every 63 frames (a whole lap at 1 rad/s) the turn changes side (a turn-rate bias on a circle
+// only changes its radius, which the map absorbs); the truth is re-integrated, the ranges and
+// odometry noise kept, one range per beacon a second.
+std::vector<Frame> driftingFigureEight(const std::vector<Vec2>& beacons, double drift, std::vector<Pose2>* truth_out) {
+  std::vector<Pose2> truth;
+  std::vector<Frame> frames = circleFrames(beacons, 800, 0.1, 7, &truth);
+  const std::vector<Pose2> circle = truth;
+  Pose2 x = truth.front();
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    const double side = (k / 63) % 2 == 0 ? 1.0 : -1.0;
+    Frame& f = frames[k];
+    const double noise = f.odometry.dtheta_rad - 0.1;
+    x = ArcMotion::apply(x, {0.3, side * 0.1});
+    truth[k + 1] = x;
+    f.odometry.dtheta_rad = side * 0.1 + noise + drift * 0.1;
+    if (k % 10 != 9) f.ranges.clear();
+    for (RangeMeasurement& z : f.ranges) {
+      const Vec2& b = beacons[z.to.value - 1];
+      z.range_m += RangeModel::range(x, b) - RangeModel::range(circle[k + 1], b);
+    }
+  }
+  *truth_out = truth;
+  return frames;
+}
+
 TEST(RbpfSlamRun, EstimatesTheOdometryHeadingDrift) {
   const std::vector<Vec2> beacons{Vec2(4, 4), Vec2(-4, 3), Vec2(0, -5), Vec2(5, -2)};
   std::vector<Pose2> truth;
@@ -533,6 +561,82 @@ TEST(RbpfSlamRun, EstimatesTheOdometryHeadingDrift) {
     }
   }
   EXPECT_LT(error[0], 0.5 * error[1]) << "with the drift " << error[0] << " m, without " << error[1] << " m";
+}
+
+// The odometry EKF beside the particles (rbpf_slam.h, "Odometry noise and residual drift") on
+// the drifting figure eight (0.05 rad/s), with a residual drift state of prior σ 0.05 rad/s (as
+// the self-calibration sets it) and motion.adapt on: it is an ekf-slam over the same frames (the
+// same turn factor and drift, bit for bit, as one built here with those options), its drift is
+// the truth within 4 of that EKF's own σ, and every particle turns by it: the final pose error
+// below half of the run without it (motion.adapt off: no EKF, the α's, no correction).
+TEST(RbpfSlamRun, ItsOdometryEkfFitsTheTurnNoiseAndTheDriftEveryParticleTakesOff) {
+  const std::vector<Vec2> beacons{Vec2(4, 4), Vec2(-4, 3), Vec2(0, -5), Vec2(5, -2)};
+  std::vector<Pose2> truth;
+  const std::vector<Frame> frames = driftingFigureEight(beacons, 0.05, &truth);
+  double error[2] = {0.0, 0.0};
+  for (const bool on : {true, false}) {
+    EkfConfig shared;
+    shared.range_sigma_m = 0.1;
+    shared.adapt_motion = on ? AutoSwitch::kOn : AutoSwitch::kOff;
+    RbpfConfig cfg;
+    cfg.particles = 100;
+    cfg.residual_drift_sigma_radps = 0.05;
+    RbpfSlam pf(shared, cfg);
+    pf.reset(initAt(truth.front()));
+    for (const Frame& f : frames) pf.process(f);
+    error[on ? 0 : 1] = (pf.estimate().pose.translation() - truth.back().translation()).norm();
+    std::map<std::string, double> d;
+    for (const auto& [name, value] : pf.report().details) d[name] = value;
+    if (!on) {
+      EXPECT_TRUE(std::isnan(d.at("odometry_variance_factor_turn")));
+      EXPECT_TRUE(std::isnan(d.at("residual_heading_drift_radps")));
+      continue;
+    }
+    EkfConfig c = shared;
+    c.adapt_distance = AutoSwitch::kOff;
+    SensorBiasOptions bias;
+    bias.estimate_range_scale = bias.estimate_range_offset = AutoSwitch::kOff;
+    bias.estimate_heading_drift = AutoSwitch::kOn;
+    bias.heading_drift_sigma_radps = 0.05;
+    EkfSlam ekf(c, SlamOptions{}, bias, "reference");
+    ekf.reset(initAt(truth.front()));
+    for (const Frame& f : frames) ekf.process(f);
+    EXPECT_EQ(d.at("odometry_variance_factor_turn"), ekf.motionNoiseFactor(1));
+    EXPECT_NE(ekf.motionNoiseFactor(1), 1.0);  // fitted
+    EXPECT_EQ(d.at("residual_heading_drift_radps"), ekf.headingDrift());
+    const int k = ekf.headingDriftIndex();
+    ASSERT_GE(k, 0);
+    EXPECT_NEAR(ekf.headingDrift(), 0.05, 4.0 * std::sqrt(ekf.covariance()(k, k)));
+  }
+  EXPECT_LT(error[0], 0.5 * error[1]) << "with the odometry EKF " << error[0] << " m, without " << error[1] << " m";
+}
+
+// lookAhead: the odometry EKF sees the first 300 frames before the particles do, and the
+// particles draw those frames with its factor at their end. Afterwards the EKF has seen the same
+// frames in the same order as without the look-ahead (the same factor, bit for bit), while the
+// particles, whose early turn draws were scaled differently, are elsewhere.
+TEST(RbpfSlamRun, LookAheadDrawsTheFramesInHandWithTheFactorAtTheirEnd) {
+  const std::vector<Vec2> beacons{Vec2(4, 4), Vec2(-4, 3), Vec2(0, -5), Vec2(5, -2)};
+  std::vector<Pose2> truth;
+  const std::vector<Frame> frames = driftingFigureEight(beacons, 0.0, &truth);
+  EkfConfig shared;
+  shared.range_sigma_m = 0.1;
+  shared.adapt_motion = AutoSwitch::kOn;
+  RbpfConfig cfg;
+  cfg.particles = 30;
+  double factor[2];
+  Pose2 pose[2];
+  for (int ahead = 0; ahead < 2; ++ahead) {
+    RbpfSlam pf(shared, cfg);
+    pf.reset(initAt(truth.front()));
+    if (ahead) pf.lookAhead(FrameLog(frames.begin(), frames.begin() + 300));
+    for (const Frame& f : frames) pf.process(f);
+    for (const auto& [name, value] : pf.report().details)
+      if (name == "odometry_variance_factor_turn") factor[ahead] = value;
+    pose[ahead] = pf.estimate().pose;
+  }
+  EXPECT_EQ(factor[0], factor[1]);
+  EXPECT_NE(pose[0].x, pose[1].x);
 }
 
 // Ranges read 5 % long (z = 1.05·h), four unknown beacons, σ 0.05 m, 60 s on the circle. With

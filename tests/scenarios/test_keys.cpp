@@ -156,7 +156,10 @@ TEST(Keys, AStatedNoiseIsKeptAndAnUnstatedOneIsFitted) {
   EXPECT_EQ(ekf("ekf-slam", {}).adapt_distance, AutoSwitch::kOff);
   EXPECT_FALSE(ekf("ekf-slam", {}).resolved(false).motion_adaptation.fit_distance);
   EXPECT_TRUE(ekf("ekf-slam", {"motion.adapt_distance=true"}).resolved(false).motion_adaptation.fit_distance);
-  EXPECT_EQ(ekf("rbpf", {}).adapt_motion, AutoSwitch::kOff);  // no such fit there
+  EXPECT_EQ(ekf("rbpf", {}).adapt_motion, AutoSwitch::kOn);  // its odometry EKF's fit (rbpf_slam.h)
+  EXPECT_EQ(ekf("rbpf", {}).adapt_distance, AutoSwitch::kOff);
+  EXPECT_EQ(ekf("rbpf", {"motion.alpha_tt=0.01"}).adapt_motion, AutoSwitch::kOff);
+  EXPECT_EQ(ekf("smoother", {}).adapt_motion, AutoSwitch::kOff);  // fitted in batch there
   EXPECT_EQ(ekf("ekf-loc", {"range.sigma_m=0.1"}).adapt_range_sigma, AutoSwitch::kOff);
   EXPECT_EQ(ekf("ekf-loc", {"range.sigma_m=0.1"}).adapt_motion, AutoSwitch::kOn);
   EXPECT_EQ(ekf("ekf-loc", {"motion.alpha_td=0.01"}).adapt_motion, AutoSwitch::kOff);

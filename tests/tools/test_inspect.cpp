@@ -448,15 +448,16 @@ TEST_P(SlamFiltersWithNoFlag, StayWithinTwiceTheirCleanErrorOnEachQuirk) {
     if (drifting) {
       const double b_sigma = d->number("self_calibration_drift_radps_sigma");
       EXPECT_NEAR(d->number("self_calibration_drift_radps"), 0.005, 4.0 * b_sigma) << c.name;
-      // What the window left of the drift is a residual state with the solve's σ as its prior
-      // (not in the RBPF); the fixed-lag smoother's ends within 4 of that σ of 0.005 − the fit.
+      // What the window left of the drift is a residual state with the solve's σ as its prior (in
+      // the RBPF, its odometry EKF's); the fixed-lag smoother's and the RBPF's end within 4 of that
+      // σ of 0.005 − the fit (the EKFs do not report theirs).
+      EXPECT_EQ(d->number("self_calibration_residual_drift_sigma_radps"), b_sigma) << c.name;
+      const double left = 0.005 - d->number("self_calibration_drift_radps");
+      if (lagged) {
+        EXPECT_NEAR(d->number("heading_drift_radps"), left, 4.0 * b_sigma) << c.name;
+      }
       if (estimator == std::string("rbpf")) {
-        EXPECT_TRUE(std::isnan(d->number("self_calibration_residual_drift_sigma_radps"))) << c.name;
-      } else {
-        EXPECT_EQ(d->number("self_calibration_residual_drift_sigma_radps"), b_sigma) << c.name;
-        if (lagged) {  // the fixed-lag smoother reports its drift state (the EKFs do not)
-          EXPECT_NEAR(d->number("heading_drift_radps"), 0.005 - d->number("self_calibration_drift_radps"), 4.0 * b_sigma) << c.name;
-        }
+        EXPECT_NEAR(d->number("residual_heading_drift_radps"), left, 4.0 * b_sigma) << c.name;
       }
     }
   }
