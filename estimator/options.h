@@ -57,7 +57,8 @@ struct EkfConfig {
   /// resolved(), kAuto leaves it as it is (true by default).
   AutoSwitch adapt_range_sigma = AutoSwitch::kAuto;
   /// Whether motion_adaptation runs. The loader resolves "auto" (scenarios/loader.cpp) to on in
-  /// every EKF method unless a motion.alpha_* is stated, as for the range σ; where the beacons are
+  /// every EKF method and the RBPF (whose odometry EKF fits it for the particles, rbpf_slam.h)
+  /// unless a motion.alpha_* is stated, as for the range σ; where the beacons are
   /// mapped without the distance channel (adapt_distance): with the map in the state the
   /// innovations' likelihood prefers tight ranges and a loose odometry distance, which bends the
   /// path to the map (Plaza1 ekf-slam, ten flags, two passes: 0.418 m without the fit, 3.97 m with

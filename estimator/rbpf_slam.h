@@ -192,7 +192,7 @@ class RbpfSlam final : public Estimator {
   /// already in hand (the self-calibration's window, self_calibration.h), whose motion is then
   /// drawn with what the whole window says rather than with the α's the EKF starts from (Plaza1:
   /// the factor is still 0.9 when the first beacon enters the EKF 70 s in, 0.41 at the window's
-  /// end; rbpf.h, "Odometry noise and residual drift").
+  /// end; above, "Odometry noise and residual drift").
   void lookAhead(const FrameLog& frames);
   const std::vector<RbpfParticle>& particles() const { return particles_; }
   double lastEffectiveSampleSize() const { return last_ess_; }

@@ -189,8 +189,10 @@ void SelfCalibratingFilter::calibrate(bool last) {
   // 0: the turns are corrected): a drift fitted over the first minutes is off by about that σ, and
   // over a long run its error turns the map. Plaza1 with 5 mrad/s added to its odometry: the
   // 120 s solve gives 6.1 ± 0.9 mrad/s, and without the state `ekf-slam` ended 2.77 m off
-  // (0.59 m with it), `smoother-fixed-lag` 2.61 m. Not in the RBPF: its per-particle drift state
-  // made that run worse (seed 1 2.97 → 5.62 m).
+  // (0.59 m with it), `smoother-fixed-lag` 2.61 m. In the RBPF the state is its odometry EKF's,
+  // whose estimate every particle takes off its turns (rbpf_slam.h; median of seeds 1–5 3.26 →
+  // 1.00 m): a per-particle drift state made that run worse (seed 1 2.97 → 5.62 m). An RBPF
+  // without that EKF (an α stated) gets none.
   const bool residual = use_drift && std::isfinite(drift_sigma) && drift_sigma > 0.0 &&
                         (next.name != "rbpf" || next.ekf.resolved(false).motion_adaptation.enabled);
   if (residual && next.name == "rbpf") {

@@ -36,10 +36,12 @@
 ///   smoother's (when the range calibration was kept) and every frame's reported turn corrected to
 ///   dθ − b·Δt by the smoother's drift b (when kept; Δt the frame's span), and, where the filter
 ///   fits its range σ online, that fit started from the smoother's σ (detail
-///   self_calibration_range_sigma_m), and, when the drift was kept and the filter is not the RBPF,
-///   a residual drift state of its own (prior mean 0, prior σ the smoother's σ of b; detail
-///   self_calibration_residual_drift_sigma_radps), is reset with the same EstimatorInit (same
-///   seed) and replays the kept frames, then takes every later frame (corrected the same way).
+///   self_calibration_range_sigma_m), and, when the drift was kept, a residual drift state of its
+///   own (prior mean 0, prior σ the smoother's σ of b; detail
+///   self_calibration_residual_drift_sigma_radps; in the RBPF its odometry EKF's, none when that
+///   EKF is off), is reset with the same EstimatorInit (same seed) and replays the kept frames,
+///   then takes every later frame (corrected the same way). The RBPF's odometry EKF sees the
+///   kept frames first (RbpfSlam::lookAhead).
 /// - finish() returns the trajectory of the filter that ran last, from the start (its own
 ///   finish()'s when it revises, else its estimate after each frame: the replay of the window,
 ///   then online), so the evaluation scores the calibrated run; nothing when nothing was kept.
