@@ -182,6 +182,10 @@ const std::vector<std::string>& robustLossNames();
 /// 1.84 m), but on djugash_replica, whose ranges the scenario already corrects, they make every map
 /// far worse (SLAM1 rigid beacon RMS 0.037 → 0.293 m, 20 seeds): with the beacons unknown a range
 /// scale trades against the map's scale, so they stay off there unless asked for.
+/// [s] The scenario loader's self_calibration_window_s for rbpf when the key is not stated
+/// (scenarios/loader.cpp says why); a spec built in code keeps SensorBiasOptions' 120 s.
+inline constexpr double kRbpfSelfCalibrationWindowS = 240.0;
+
 struct SensorBiasOptions {
   AutoSwitch estimate_range_scale = AutoSwitch::kAuto;  ///< add range scale factor(s) to the state
   AutoSwitch estimate_range_offset = AutoSwitch::kAuto; ///< add range offset(s) [m] to the state
@@ -209,7 +213,7 @@ struct SensorBiasOptions {
   /// of the three states above not "auto", or range.scale / range.offset stated: the loader
   /// resolves that); never in ekf-loc (its states are on) or the smoothers.
   AutoSwitch self_calibrate = AutoSwitch::kAuto;
-  double self_calibration_window_s = 120.0;       ///< [s] of frames the batch calibration sees
+  double self_calibration_window_s = 120.0;       ///< [s] of frames the batch calibration sees (the loader's default for rbpf: kRbpfSelfCalibrationWindowS)
 
   /// These options with every kAuto resolved to `auto_on`.
   SensorBiasOptions resolved(bool auto_on) const {

@@ -95,7 +95,9 @@
 /// drift) that EKF also carries a heading-drift state with that prior σ, and its estimate b is
 /// taken off every particle's turn alike (dθ − b·Δt): a drift fitted over the first minutes is off
 /// by about its σ, which over a long run turns the map, and a per-particle drift state made that
-/// run worse (Plaza1 + 5 mrad/s, seed 1: 2.97 → 5.62 m). Deterministic (the EKF has no randomness);
+/// run worse (Plaza1 + 5 mrad/s, seed 1: 2.97 → 5.62 m). Where the self-calibration restarts the
+/// filter, the EKF first sees the whole window (lookAhead below), which is why the loader gives
+/// the RBPF a longer window (kRbpfSelfCalibrationWindowS, options.h). Deterministic (the EKF has no randomness);
 /// the particles' draws are the same numbers, scaled. Details odometry_variance_factor_turn
 /// (NaN when not fitted) and residual_heading_drift_radps (NaN without the state).
 ///

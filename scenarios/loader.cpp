@@ -1028,6 +1028,13 @@ void resolveAdaptation(const Cursor& at, EstimatorSpec& spec) {
     // range.scale) runs the same filter when it is loaded again.
     bias.self_calibrate = !calibration_stated && selfCalibrates(spec) ? AutoSwitch::kOn : AutoSwitch::kOff;
   }
+  // The RBPF's window is twice the EKFs' unless stated: its odometry EKF sees the window before
+  // the particles replay it (rbpf_slam.h, lookAhead), so a longer window hands them a settled turn
+  // noise and drift. Plaza1, no flag, seeds 1–10: median path 0.435 → 0.417 m (worst 1.84 → 0.58),
+  // beacons 0.504 → 0.482; with 5 mrad/s added to its odometry, seeds 1–5 1.00 → 0.44 m; the
+  // simulated quirk drives stay within 2× of clean (drift 0.085 → 0.143 m). ekf-slam has no such
+  // trend (Plaza1 0.511 / 0.608 / 0.532 m at 120 / 240 / 360 s), so its window stays.
+  if (spec.name == "rbpf" && !states(at, "slam", "self_calibration_window_s")) bias.self_calibration_window_s = kRbpfSelfCalibrationWindowS;
 }
 
 void finishEstimator(const Reader&, const Cursor& at, EstimatorSpec& spec) {

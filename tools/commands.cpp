@@ -170,7 +170,7 @@ const char* kReplayHelpTemplate =
     "headings against the direction of travel.\n"
     "With no range calibration stated (range.scale, range.offset, slam.estimate_*), the SLAM filters (ekf-slam,\n"
     "ekf-slam-b2b, ekf-improved-map, ekf-mds, rbpf) and smoother-fixed-lag calibrate themselves: a batch solve of\n"
-    "the first 120 s tests a range scale/offset and a heading drift, and where it keeps one the estimator restarts\n"
+    "the first 120 s (rbpf: 240 s) tests a range scale/offset and a heading drift, and where it keeps one the estimator restarts\n"
     "from the first frame on corrected data (slam.self_calibrate, slam.self_calibration_window_s; details\n"
     "self_calibration_* in metrics.json).\n"
     "\n"

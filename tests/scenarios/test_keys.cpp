@@ -208,6 +208,13 @@ TEST(Keys, TheSelfCalibrationRunsWhereNoCalibrationIsStated) {
   EXPECT_EQ(bias("ekf-slam", {"range.scale=0.934", "slam.self_calibrate=true"}).self_calibrate, AutoSwitch::kOn);
   EXPECT_EQ(replayOptions("ekf-slam", {}, {}).estimator.slam.bias.self_calibrate, AutoSwitch::kOn);
   EXPECT_EQ(replayOptions("ekf-slam", {}, {"range.scale=0.934"}).estimator.slam.bias.self_calibrate, AutoSwitch::kOff);
+  // The RBPF's window is kRbpfSelfCalibrationWindowS unless stated (its odometry EKF looks ahead
+  // over it, scenarios/loader.cpp); every other filter keeps the struct's.
+  EXPECT_EQ(bias("rbpf", {}).self_calibration_window_s, kRbpfSelfCalibrationWindowS);
+  EXPECT_EQ(bias("rbpf", {"slam.self_calibration_window_s=90"}).self_calibration_window_s, 90.0);
+  EXPECT_EQ(bias("ekf-slam", {}).self_calibration_window_s, SensorBiasOptions{}.self_calibration_window_s);
+  EXPECT_NE(kRbpfSelfCalibrationWindowS, SensorBiasOptions{}.self_calibration_window_s);
+  EXPECT_EQ(replayOptions("rbpf", {}, {}).estimator.slam.bias.self_calibration_window_s, kRbpfSelfCalibrationWindowS);
 }
 
 TEST(Keys, EstimatorKeysAreAcceptedWithoutTheirPrefix) {
