@@ -151,6 +151,10 @@ struct RbpfConfig {
   /// noise and residual drift") carries a residual drift state with this prior σ, and its
   /// estimate corrects every particle's turn alike. 0: none.
   double residual_drift_sigma_radps = 0.0;
+  /// Not a scenario key: whether makeEstimator wraps an RBPF with its odometry EKF for the
+  /// restart after the window (estimator/self_calibration.h, looksAhead); false in the filter
+  /// that wrapper builds, which must not be wrapped again.
+  bool look_ahead = true;
   int threads = 0;                    ///< worker threads; 0: one per core. Results do not depend on it
   int snapshot_particles = 200;       ///< at most this many particles in a belief snapshot
   int snapshot_samples = 400;         ///< at most this many samples (and modes) per beacon in a snapshot

@@ -55,6 +55,9 @@ std::unique_ptr<Estimator> makeEstimator(const EstimatorSpec& spec) {
   const std::string label = spec.label.empty() ? spec.name : spec.label;
   const EkfSlamConfig& s = spec.slam;
   if (selfCalibrates(spec)) return std::make_unique<SelfCalibratingFilter>(spec);
+  // An RBPF with its odometry EKF restarts once after the window even with nothing to calibrate
+  // (estimator/self_calibration.h), so its particles draw the window with the noise fitted over it.
+  if (looksAhead(spec)) return std::make_unique<SelfCalibratingFilter>(spec, false);
   if (spec.name == "ekf-loc") return std::make_unique<EkfLocalization>(spec.ekf, s.bias, label);
   if (spec.name == "ekf-slam" || spec.name == "ekf-slam-b2b") {
     SlamOptions slam = s.slam;

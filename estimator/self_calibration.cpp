@@ -35,9 +35,21 @@ bool selfCalibrates(const EstimatorSpec& spec) {
          b.estimate_heading_drift == AutoSwitch::kAuto;
 }
 
-SelfCalibratingFilter::SelfCalibratingFilter(const EstimatorSpec& spec) : spec_(spec), solve_spec_(spec) {
+bool looksAhead(const EstimatorSpec& spec) {
+  return spec.name == "rbpf" && spec.rbpf.look_ahead && spec.ekf.resolved(false).motion_adaptation.enabled;
+}
+
+SelfCalibratingFilter::SelfCalibratingFilter(const EstimatorSpec& spec, bool solve)
+    : spec_(spec), solve_spec_(spec), solve_(solve), look_ahead_(looksAhead(spec)) {
   spec_.slam.bias.self_calibrate = AutoSwitch::kOff;
+  spec_.rbpf.look_ahead = false;  // this wrapper does it
   solve_spec_.slam.bias.self_calibrate = AutoSwitch::kOff;
+  if (!solve_) {
+    // No test: the options as given, and the only restart the RBPF's look-ahead.
+    inner_ = makeEstimator(spec_);
+    inner_name_ = inner_->name();
+    return;
+  }
   // The test decides the drift: the wrapped estimator has no drift state of its own. The SLAM
   // filters have none by default ("auto"); smoother-fixed-lag's own, with unknown beacons, trades
   // against the map's rotation about the start, which only the marginalization prior holds, and
@@ -84,17 +96,16 @@ Frame SelfCalibratingFilter::corrected(const Frame& f, double span_s) const {
 StepResult SelfCalibratingFilter::process(const Frame& frame) {
   const double span = frame.time_s - last_time_s_;
   last_time_s_ = frame.time_s;
-  if (!calibrated_) {
-    kept_.push_back(frame);
-    const StepResult r = inner_->process(frame);
-    if (frame.time_s - init_.time_s >= window_s_) calibrate(false);
-    return r;
+  if (!calibrated_) kept_.push_back(frame);
+  // A restarted filter (calibrated, or the RBPF's look-ahead while a longer test is pending) takes
+  // the frames corrected by the drift in use (none: the same frames).
+  const StepResult r = inner_->process(restarted_ ? corrected(frame, span) : frame);
+  if (restarted_) {
+    count(r);
+    const Estimate e = inner_->estimate();
+    revised_.push_back({e.time_s, e.pose, e.pose_cov});
   }
-  if (!restarted_) return inner_->process(frame);
-  const StepResult r = inner_->process(corrected(frame, span));
-  count(r);
-  const Estimate e = inner_->estimate();
-  revised_.push_back({e.time_s, e.pose, e.pose_cov});
+  if (!calibrated_ && frame.time_s - init_.time_s >= window_s_) calibrate(false);
   return r;
 }
 
@@ -112,11 +123,17 @@ void SelfCalibratingFilter::calibrate(bool last) {
   // last test's account is the one reported.
   constexpr double kMaxWindows = 16.0;
   last = last || 2.0 * window_s_ > kMaxWindows * spec_.slam.bias.self_calibration_window_s;
-  ++attempts_;
   solved_frames_ = kept_.size();
+  calibrated_ = true;
+  if (!solve_) {
+    // No test: the RBPF restarts once, its odometry EKF having seen the window.
+    if (!kept_.empty()) restart(spec_);
+    kept_.clear();
+    return;
+  }
+  ++attempts_;
   details_.clear();
   diagnostics_.clear();
-  calibrated_ = true;
   if (kept_.empty()) return;
   EstimatorSpec ss = solve_spec_;
   ss.name = "smoother";
@@ -164,6 +181,9 @@ void SelfCalibratingFilter::calibrate(bool last) {
   if (!use_range && !use_drift) {
     details_.emplace_back("self_calibration_range_sigma_m", kNaN);
     details_.emplace_back("self_calibration_residual_drift_sigma_radps", kNaN);
+    // The RBPF restarts anyway at the first test, its odometry EKF having seen the window (the
+    // frames are still kept for a longer test, which restarts it again if it keeps something).
+    if (look_ahead_ && !restarted_) restart(spec_);
     if (!last) {
       calibrated_ = false;  // keep the frames; test again at twice the window
       window_s_ *= 2.0;
@@ -205,9 +225,16 @@ void SelfCalibratingFilter::calibrate(bool last) {
     next.slam.bias.heading_drift_sigma_radps = drift_sigma;
   }
   details_.emplace_back("self_calibration_residual_drift_sigma_radps", residual ? drift_sigma : kNaN);
+  restart(next);
+  kept_.clear();
+}
+
+void SelfCalibratingFilter::restart(const EstimatorSpec& next) {
   inner_ = makeEstimator(next);
   inner_->reset(init_);
   restarted_ = true;
+  revised_.clear();
+  counts_ = {};
   const Estimate e0 = inner_->estimate();
   revised_.push_back({e0.time_s, e0.pose, e0.pose_cov});
   FrameLog replay;
@@ -217,7 +244,6 @@ void SelfCalibratingFilter::calibrate(bool last) {
     replay.push_back(corrected(f, f.time_s - previous));
     previous = f.time_s;
   }
-  kept_.clear();
   // The RBPF's odometry EKF sees the whole window first, so the replayed particles draw with the
   // noise it fits over it (rbpf_slam.h, lookAhead; Plaza1 median path of seeds 1–5 1.13 → 0.39 m).
   if (auto* pf = dynamic_cast<RbpfSlam*>(inner_.get())) pf->lookAhead(replay);
@@ -226,7 +252,6 @@ void SelfCalibratingFilter::calibrate(bool last) {
     const Estimate e = inner_->estimate();
     revised_.push_back({e.time_s, e.pose, e.pose_cov});
   }
-  kept_.clear();
 }
 
 std::optional<std::vector<RevisedPose>> SelfCalibratingFilter::finish() {

@@ -31,7 +31,13 @@
 ///   decides the drift. The SLAM filters have none by default anyway; for smoother-fixed-lag
 ///   self_calibration.cpp says why.
 /// - Nothing kept: the filter goes on untouched (the run is the same, byte for byte, as without
-///   the self-calibration; for smoother-fixed-lag, as with smoother.estimate_heading_drift=false).
+///   the self-calibration; for smoother-fixed-lag, as with smoother.estimate_heading_drift=false),
+///   but for the RBPF with its odometry EKF (looksAhead): at the first test it restarts on the
+///   same frames, its EKF having seen the window (RbpfSlam::lookAhead), and goes on from there;
+///   a later test that keeps something restarts it again. Without the self-calibration (a stated
+///   calibration, or slam.self_calibrate off) such an RBPF is wrapped all the same, with no test:
+///   one restart at the end of the window (or of a shorter run), the same as after a test that
+///   kept nothing, byte for byte.
 ///   Kept: a new filter of the same options, with range.scale and range.offset set to the
 ///   smoother's (when the range calibration was kept) and every frame's reported turn corrected to
 ///   dθ − b·Δt by the smoother's drift b (when kept; Δt the frame's span), and, where the filter
@@ -65,6 +71,9 @@ namespace rolab {
 
 /// Whether slam.self_calibrate (resolved) wraps estimator `spec.name`.
 bool selfCalibrates(const EstimatorSpec& spec);
+/// Whether `spec` is an RBPF with its odometry EKF (motion.adapt on, rbpf_slam.h), which restarts
+/// once at the end of the window whether or not anything is calibrated (see the contract above).
+bool looksAhead(const EstimatorSpec& spec);
 
 /// `f` with its reported turn corrected by a known heading-rate drift: dθ − b·Δt, Δt the frame's
 /// span (a copy; a frame without odometry, or with no span, unchanged). The one correction the
@@ -73,8 +82,9 @@ Frame withTurnDriftTakenOff(const Frame& f, double drift_radps, double span_s);
 
 class SelfCalibratingFilter final : public Estimator {
  public:
-  /// `spec`: the filter's; it is built (makeEstimator) with slam.self_calibrate off.
-  explicit SelfCalibratingFilter(const EstimatorSpec& spec);
+  /// `spec`: the filter's; it is built (makeEstimator) with slam.self_calibrate off. `solve`
+  /// false: no test, only the RBPF's look-ahead restart (looksAhead(spec) must hold).
+  explicit SelfCalibratingFilter(const EstimatorSpec& spec, bool solve = true);
   ~SelfCalibratingFilter() override;
 
   std::string name() const override { return inner_name_; }
@@ -88,6 +98,9 @@ class SelfCalibratingFilter final : public Estimator {
  private:
   /// Solves the kept frames; restarts the filter when a state was kept.
   void calibrate(bool last);
+  /// A new filter of `next` (reset with init_) replays the kept frames, corrected by the drift in
+  /// use; the RBPF's odometry EKF sees them first.
+  void restart(const EstimatorSpec& next);
   /// `f` with its turn corrected by the drift in use (a copy).
   Frame corrected(const Frame& f, double span_s) const;
   /// Adds a restarted filter's step to the range counts the report gives.
@@ -95,6 +108,8 @@ class SelfCalibratingFilter final : public Estimator {
 
   EstimatorSpec spec_;        // the filter's, self_calibrate off (smoother-fixed-lag: no drift state)
   EstimatorSpec solve_spec_;  // the test's batch solve: the options as given, self_calibrate off
+  bool solve_ = true;          // false: no test, the look-ahead restart only
+  bool look_ahead_ = false;    // looksAhead(spec)
   std::string inner_name_;
   std::unique_ptr<Estimator> inner_;
   EstimatorInit init_;
