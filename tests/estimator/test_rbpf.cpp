@@ -17,6 +17,7 @@
 #include "estimator/motion_model.h"
 #include "estimator/range_model.h"
 #include "estimator/rbpf_slam.h"
+#include "estimator/registry.h"
 #include "estimator/resampling.h"
 
 namespace rolab {
@@ -637,6 +638,47 @@ TEST(RbpfSlamRun, LookAheadDrawsTheFramesInHandWithTheFactorAtTheirEnd) {
   }
   EXPECT_EQ(factor[0], factor[1]);
   EXPECT_NE(pose[0].x, pose[1].x);
+}
+
+// An RBPF with its odometry EKF and nothing to calibrate (self-calibration off, as with a stated
+// calibration) is still wrapped by makeEstimator and restarts once at the end of its window: its
+// finish() is, pose for pose and bit for bit, an RBPF whose EKF looked ahead over the window's
+// frames and then took every frame; a plain RBPF (motion.adapt off) is not wrapped (no revision).
+TEST(RbpfSlamRun, WithItsOdometryEkfItRestartsOnceAfterTheWindowEvenWithNothingToCalibrate) {
+  const std::vector<Vec2> beacons{Vec2(4, 4), Vec2(-4, 3), Vec2(0, -5), Vec2(5, -2)};
+  std::vector<Pose2> truth;
+  const std::vector<Frame> frames = driftingFigureEight(beacons, 0.0, &truth);
+  EstimatorSpec spec;
+  spec.name = "rbpf";
+  spec.ekf.range_sigma_m = 0.1;
+  spec.ekf.adapt_motion = AutoSwitch::kOn;
+  spec.rbpf.particles = 30;
+  spec.slam.bias.self_calibrate = AutoSwitch::kOff;
+  spec.slam.bias.self_calibration_window_s = 20.0;
+  auto wrapped = makeEstimator(spec);
+  wrapped->reset(initAt(truth.front()));
+  for (const Frame& f : frames) wrapped->process(f);
+  const auto revised = wrapped->finish();
+  ASSERT_TRUE(revised.has_value());
+  ASSERT_EQ(revised->size(), frames.size() + 1);
+
+  std::size_t window = 0;  // the frames up to the first one 20 s after the start, as the wrapper keeps them
+  while (frames[window].time_s < 20.0) ++window;  // initAt starts at t = 0
+  EstimatorSpec inner = spec;
+  inner.rbpf.look_ahead = false;
+  RbpfSlam pf(inner.ekf, inner.rbpf, inner.slam.bias, "rbpf", inner.slam.slam);
+  pf.reset(initAt(truth.front()));
+  pf.lookAhead(FrameLog(frames.begin(), frames.begin() + static_cast<long>(window) + 1));
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    pf.process(frames[k]);
+    EXPECT_EQ((*revised)[k + 1].pose.x, pf.estimate().pose.x) << k;
+    EXPECT_EQ((*revised)[k + 1].pose.theta, pf.estimate().pose.theta) << k;
+  }
+  spec.ekf.adapt_motion = AutoSwitch::kOff;
+  auto plain = makeEstimator(spec);
+  plain->reset(initAt(truth.front()));
+  for (const Frame& f : frames) plain->process(f);
+  EXPECT_FALSE(plain->finish().has_value());
 }
 
 // Ranges read 5 % long (z = 1.05·h), four unknown beacons, σ 0.05 m, 60 s on the circle. With
