@@ -72,6 +72,7 @@ void SelfCalibratingFilter::reset(const EstimatorInit& init) {
   calibrated_ = restarted_ = false;
   window_s_ = spec_.slam.bias.self_calibration_window_s;
   attempts_ = 0;
+  refining_ = false;
   solved_frames_ = 0;
   last_time_s_ = init.time_s;
   drift_radps_ = 0.0;
@@ -132,6 +133,17 @@ void SelfCalibratingFilter::calibrate(bool last) {
     return;
   }
   ++attempts_;
+  // A refinement (a second test after a kept drift, below) that keeps nothing leaves the filter
+  // and its account as the first test made them.
+  const auto previous_details = details_;
+  const auto previous_diagnostics = diagnostics_;
+  const auto keepPrevious = [&] {
+    details_ = previous_details;
+    diagnostics_ = previous_diagnostics;
+    for (auto& [k, v] : details_)
+      if (k == "self_calibration_attempts") v = attempts_;
+    kept_.clear();
+  };
   details_.clear();
   diagnostics_.clear();
   if (kept_.empty()) return;
@@ -147,6 +159,7 @@ void SelfCalibratingFilter::calibrate(bool last) {
     sm.finish();
     rep = sm.solveReport();
   } catch (const std::exception& e) {
+    if (refining_) return keepPrevious();
     diagnostics_.push_back(std::string("the self-calibration's batch solve failed (") + e.what() + "); the filter ran uncalibrated");
     kept_.clear();
     return;
@@ -178,6 +191,7 @@ void SelfCalibratingFilter::calibrate(bool last) {
   details_.emplace_back("self_calibration_range_scale_sigma", use_range ? find(rep.calibration_sigma, "range_scale") : kNaN);
   details_.emplace_back("self_calibration_range_offset_m_sigma", use_range ? find(rep.calibration_sigma, "range_offset_m") : kNaN);
   details_.emplace_back("self_calibration_drift_radps_sigma", use_drift ? drift_sigma : kNaN);
+  if (refining_ && !use_range && !use_drift) return keepPrevious();
   if (!use_range && !use_drift) {
     details_.emplace_back("self_calibration_range_sigma_m", kNaN);
     details_.emplace_back("self_calibration_residual_drift_sigma_radps", kNaN);
@@ -226,6 +240,19 @@ void SelfCalibratingFilter::calibrate(bool last) {
   }
   details_.emplace_back("self_calibration_residual_drift_sigma_radps", residual ? drift_sigma : kNaN);
   restart(next);
+  // A kept drift is tested once more on twice the frames (the frames are kept): what the window
+  // leaves of it turns the map for the rest of the run (σ·t), and the σ of a drift fitted from
+  // the headings falls faster than the window grows. Plaza1 with 5 mrad/s added: the 120 s solve
+  // 6.1 ± 0.9 mrad/s; ekf-slam 0.592 → 0.528 m at 240 s, smoother-fixed-lag 1.112 → 0.627 m.
+  // Where no drift is kept (Plaza1 itself, Labyrinth) nothing changes. Not the RBPF, whose window
+  // is already twice the others' (scenarios/loader.cpp): at 480 s the drifted Plaza1 went only
+  // 0.441 → 0.430 m (median of seeds 1–5) and the simulated all-quirks drive 0.213 → 0.224 m.
+  if (use_drift && !refining_ && !last && next.name != "rbpf") {
+    refining_ = true;
+    calibrated_ = false;
+    window_s_ *= 2.0;
+    return;
+  }
   kept_.clear();
 }
 

@@ -48,6 +48,11 @@
 ///   EKF is off), is reset with the same EstimatorInit (same seed) and replays the kept frames,
 ///   then takes every later frame (corrected the same way). The RBPF's odometry EKF sees the
 ///   kept frames first (RbpfSlam::lookAhead).
+/// - A kept drift is tested once more (not in the RBPF: self_calibration.cpp says why), on twice the window (the frames are still kept; a run that
+///   ends first: at finish() on all of them): when that test keeps something the filter restarts
+///   again from the first frame with its values (and its account is reported); when it keeps
+///   nothing (or fails) the first test's filter and account stay (self_calibration_attempts
+///   counts both).
 /// - finish() returns the trajectory of the filter that ran last, from the start (its own
 ///   finish()'s when it revises, else its estimate after each frame: the replay of the window,
 ///   then online), so the evaluation scores the calibrated run; nothing when nothing was kept.
@@ -109,6 +114,7 @@ class SelfCalibratingFilter final : public Estimator {
   EstimatorSpec spec_;        // the filter's, self_calibrate off (smoother-fixed-lag: no drift state)
   EstimatorSpec solve_spec_;  // the test's batch solve: the options as given, self_calibrate off
   bool solve_ = true;          // false: no test, the look-ahead restart only
+  bool refining_ = false;      // a drift was kept: one more test at twice the window
   bool look_ahead_ = false;    // looksAhead(spec)
   std::string inner_name_;
   std::unique_ptr<Estimator> inner_;

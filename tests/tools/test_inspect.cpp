@@ -453,6 +453,12 @@ TEST_P(SlamFiltersWithNoFlag, StayWithinTwiceTheirCleanErrorOnEachQuirk) {
       // the RBPF, its odometry EKF's); the fixed-lag smoother's and the RBPF's end within 4 of that
       // σ of 0.005 − the fit (the EKFs do not report theirs).
       EXPECT_EQ(d->number("self_calibration_residual_drift_sigma_radps"), b_sigma) << c.name;
+      // A kept drift is tested again on twice the window (here: at the end of the 150 s run) and
+      // what is reported is that test's (not in the RBPF, whose window is the run's 150 s anyway).
+      if (estimator != std::string("rbpf")) {
+        EXPECT_EQ(d->number("self_calibration_attempts"), 2.0) << c.name;
+        EXPECT_GT(d->number("self_calibration_time_s"), 120.0) << c.name;
+      }
       const double left = 0.005 - d->number("self_calibration_drift_radps");
       if (lagged) {
         EXPECT_NEAR(d->number("heading_drift_radps"), left, 4.0 * b_sigma) << c.name;
