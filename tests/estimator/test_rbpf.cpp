@@ -482,15 +482,6 @@ TEST(RbpfSlamRun, FitsTheRangeSigmaOfTheData) {
   }
 }
 
-// The odometry reports every turn 0.05 rad/s too far to the left (a gyro bias; 4 rad over the
-// 80 s), the beacons are unknown, one range per beacon a second. The particles' own heading
-// spread grows by about 16 mrad/√s while the bias adds 50 mrad each second, so without a drift
-// state the path leaves the particle cloud. With slam.estimate_heading_drift (prior σ = the true
-// drift) each particle carries its own drift and the weights choose it with the path. Expected:
-// the reported drift within a quarter of the truth of it (an estimate that learned nothing stays
-// near the prior's 0; the particles' reported spread is no error bar: resampling narrows it to
-// 4e-4 rad/s, far below its 7e-3 error), and a final pose error below half of the run without the
-// state. Off, no drift is reported.
 // A figure eight whose odometry turns `drift` [rad/s] too far to the left: circleFrames, but
 // every 63 frames (a whole lap at 1 rad/s) the turn changes side (a turn-rate bias on a circle
 // only changes its radius, which the map absorbs); the truth is re-integrated, the ranges and
@@ -517,29 +508,21 @@ std::vector<Frame> driftingFigureEight(const std::vector<Vec2>& beacons, double 
   return frames;
 }
 
+// The odometry reports every turn 0.05 rad/s too far to the left (a gyro bias; 4 rad over the
+// 80 s), the beacons are unknown, one range per beacon a second. The particles' own heading
+// spread grows by about 16 mrad/√s while the bias adds 50 mrad each second, so without a drift
+// state the path leaves the particle cloud. With slam.estimate_heading_drift (prior σ = the true
+// drift) each particle carries its own drift and the weights choose it with the path (the
+// frames: driftingFigureEight). Expected:
+// the reported drift within a quarter of the truth of it (an estimate that learned nothing stays
+// near the prior's 0; the particles' reported spread is no error bar: resampling narrows it to
+// 4e-4 rad/s, far below its 7e-3 error), and a final pose error below half of the run without the
+// state. Off, no drift is reported.
 TEST(RbpfSlamRun, EstimatesTheOdometryHeadingDrift) {
   const std::vector<Vec2> beacons{Vec2(4, 4), Vec2(-4, 3), Vec2(0, -5), Vec2(5, -2)};
   std::vector<Pose2> truth;
-  std::vector<Frame> frames = circleFrames(beacons, 800, 0.1, 7, &truth);
-  // A figure eight instead of the circle (a turn-rate bias on a circle only changes its radius,
-  // which the map absorbs): every 63 frames (a whole lap at 1 rad/s) the turn changes side; the
-  // truth is re-integrated, the ranges and odometry noise kept.
   const double drift = 0.05;
-  const std::vector<Pose2> circle = truth;
-  Pose2 x = truth.front();
-  for (std::size_t k = 0; k < frames.size(); ++k) {
-    const double side = (k / 63) % 2 == 0 ? 1.0 : -1.0;
-    Frame& f = frames[k];
-    const double noise = f.odometry.dtheta_rad - 0.1;
-    x = ArcMotion::apply(x, {0.3, side * 0.1});
-    truth[k + 1] = x;
-    f.odometry.dtheta_rad = side * 0.1 + noise + drift * 0.1;
-    if (k % 10 != 9) f.ranges.clear();  // one range per beacon a second
-    for (RangeMeasurement& z : f.ranges) {
-      const Vec2& b = beacons[z.to.value - 1];
-      z.range_m += RangeModel::range(x, b) - RangeModel::range(circle[k + 1], b);
-    }
-  }
+  const std::vector<Frame> frames = driftingFigureEight(beacons, drift, &truth);
   double error[2] = {0.0, 0.0};
   for (const bool on : {true, false}) {
     EkfConfig shared;
