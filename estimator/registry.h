@@ -26,4 +26,11 @@ inline const std::vector<std::string>& estimatorNames() {
   return names;
 }
 
+/// Whether motion.adapt "auto" fits the odometry noise in estimator `name` (unless an α is
+/// stated): the EKF methods and the RBPF (through its odometry EKF, rbpf_slam.h); not the
+/// smoothers, which fit theirs in batch. Inline, as estimatorNames().
+inline bool fitsOdometryNoiseByDefault(const std::string& name) {
+  return name == "ekf-loc" || name == "ekf-slam" || name == "ekf-slam-b2b" || name == "ekf-improved-map" ||
+         name == "ekf-mds" || name == "rbpf";
+}
 }  // namespace rolab

@@ -1005,12 +1005,9 @@ void resolveAdaptation(const Cursor& at, EstimatorSpec& spec) {
     const bool stated = !states(at, "motion", "adapt") &&
                         (states(at, "motion", "alpha_dd") || states(at, "motion", "alpha_dt") ||
                          states(at, "motion", "alpha_tt") || states(at, "motion", "alpha_td"));
-    // On by default in every EKF method and the RBPF (whose odometry EKF fits it for the particles,
-    // rbpf_slam.h), its distance channel in ekf-loc only (estimator/options.h says why); the
-    // smoothers fit theirs in batch.
-    const bool ekf_method = spec.name == "ekf-loc" || spec.name == "ekf-slam" || spec.name == "ekf-slam-b2b" ||
-                            spec.name == "ekf-improved-map" || spec.name == "ekf-mds" || spec.name == "rbpf";
-    ekf.adapt_motion = !stated && ekf_method ? AutoSwitch::kOn : AutoSwitch::kOff;
+    // On by default in every EKF method and the RBPF (fitsOdometryNoiseByDefault, registry.h), its
+    // distance channel in ekf-loc only (estimator/options.h says why).
+    ekf.adapt_motion = !stated && fitsOdometryNoiseByDefault(spec.name) ? AutoSwitch::kOn : AutoSwitch::kOff;
   }
   if (ekf.adapt_distance == AutoSwitch::kAuto) ekf.adapt_distance = spec.name == "ekf-loc" ? AutoSwitch::kOn : AutoSwitch::kOff;
   // A range calibration the user states is the user's (a recipe or a profile), and so is a stated
