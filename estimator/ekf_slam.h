@@ -58,6 +58,8 @@ class EkfSlam final : public Estimator {
   /// The odometry noise variance factor of channel j (0 distance, 1 turn, 2 sideways; 1 while
   /// not fitted: noise_adaptation.h, MotionNoiseAdapter).
   double motionNoiseFactor(int j) const { return state_.motion_noise.enabled() ? state_.motion_noise.factor(j) : 1.0; }
+  /// True when a fitted factor in use is its upper bound (MotionNoiseAdapter::atUpperBound).
+  bool motionNoiseAtUpperBound() const { return state_.motion_noise.enabled() && state_.motion_noise.atUpperBound(); }
   /// Estimated heading-rate drift [rad/s] (0 when not estimated) and its state index (or -1).
   double headingDrift() const { return state_.bias.drift(state_.x); }
   int headingDriftIndex() const { return state_.bias.driftIndex(); }

@@ -494,6 +494,9 @@ EstimatorReport RbpfSlam::report() const {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   r.details.emplace_back("odometry_variance_factor_turn", companion_ ? turn_variance_factor_ : nan);
   r.details.emplace_back("residual_heading_drift_radps", companion_ && companion_->headingDriftIndex() >= 0 ? residual_drift_radps_ : nan);
+  // The particles drew with that EKF's factor: at its bound it says the odometry is wrong, as in the EKFs.
+  if (companion_ && companion_->motionNoiseAtUpperBound())
+    r.diagnostics.push_back("the odometry noise the ranges ask for (the RBPF's odometry EKF) reached motion.adapt_max_factor: the odometry may be wrong (scale, drift) rather than noisy");
   // A per-particle state's weighted mean and spread (the spread is no error bar: resampling narrows it).
   const auto meanAndSpread = [&](double RbpfParticle::*state, const char* mean_key, const char* spread_key) {
     double mean = 0.0, second = 0.0;

@@ -99,7 +99,8 @@
 /// filter, the EKF first sees the whole window (lookAhead below), which is why the loader gives
 /// the RBPF a longer window (kRbpfSelfCalibrationWindowS, options.h). Deterministic (the EKF has no randomness);
 /// the particles' draws are the same numbers, scaled. Details odometry_variance_factor_turn
-/// (NaN when not fitted) and residual_heading_drift_radps (NaN without the state).
+/// (NaN when not fitted) and residual_heading_drift_radps (NaN without the state), and the EKFs'
+/// diagnostic when that factor sits at motion.adapt_max_factor.
 ///
 /// Heading drift (slam.estimate_heading_drift; "auto" is off here, as in the EKFs that map the
 /// beacons). Each particle carries its own odometry heading-rate drift b [rad/s], drawn at reset
@@ -193,8 +194,8 @@ class RbpfSlam final : public Estimator {
   /// the EKF fitted at their end instead of at each frame. For a restart that replays frames
   /// already in hand (the self-calibration's window, self_calibration.h), whose motion is then
   /// drawn with what the whole window says rather than with the α's the EKF starts from (Plaza1:
-  /// the factor is still 0.9 when the first beacon enters the EKF 70 s in, 0.41 at the window's
-  /// end; above, "Odometry noise and residual drift").
+  /// the factor is still 0.9 when the first beacon enters the EKF 70 s in, 0.41 at 120 s; above,
+  /// "Odometry noise and residual drift").
   void lookAhead(const FrameLog& frames);
   const std::vector<RbpfParticle>& particles() const { return particles_; }
   double lastEffectiveSampleSize() const { return last_ess_; }

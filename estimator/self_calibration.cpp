@@ -272,7 +272,8 @@ void SelfCalibratingFilter::restart(const EstimatorSpec& next) {
     previous = f.time_s;
   }
   // The RBPF's odometry EKF sees the whole window first, so the replayed particles draw with the
-  // noise it fits over it (rbpf_slam.h, lookAhead; Plaza1 median path of seeds 1–5 1.13 → 0.39 m).
+  // noise it fits over it (rbpf_slam.h, lookAhead; Plaza1 no flag, median path of seeds 1–5: 1.13 m with the EKF online
+  // only, 0.494 m with the look-ahead at 120 s, 0.413 m at the RBPF's 240 s window).
   if (auto* pf = dynamic_cast<RbpfSlam*>(inner_.get())) pf->lookAhead(replay);
   for (const Frame& f : replay) {
     count(inner_->process(f));

@@ -595,6 +595,33 @@ TEST(RbpfSlamRun, ItsOdometryEkfFitsTheTurnNoiseAndTheDriftEveryParticleTakesOff
   EXPECT_LT(error[0], 0.5 * error[1]) << "with the odometry EKF " << error[0] << " m, without " << error[1] << " m";
 }
 
+// The particles draw with the odometry EKF's factor, so where it reaches its bound (an uncorrected
+// 0.05 rad/s drift, which only a turn noise far above the α's explains, bound 4) the RBPF says so
+// as the EKFs do; on the same drive without the drift, nothing.
+TEST(RbpfSlamRun, SaysWhenItsOdometryEkfsNoiseFactorReachesItsBound) {
+  const std::vector<Vec2> beacons{Vec2(4, 4), Vec2(-4, 3), Vec2(0, -5), Vec2(5, -2)};
+  for (const double drift : {0.05, 0.0}) {
+    std::vector<Pose2> truth;
+    const std::vector<Frame> frames = driftingFigureEight(beacons, drift, &truth);
+    EkfConfig shared;
+    shared.range_sigma_m = 0.1;
+    shared.adapt_motion = AutoSwitch::kOn;
+    shared.motion_adaptation.max_factor = 4.0;
+    RbpfConfig cfg;
+    cfg.particles = 30;
+    RbpfSlam pf(shared, cfg);
+    pf.reset(initAt(truth.front()));
+    for (const Frame& f : frames) pf.process(f);
+    const EstimatorReport r = pf.report();
+    bool said = false;
+    for (const std::string& d : r.diagnostics) said = said || d.find("adapt_max_factor") != std::string::npos;
+    double q = 0.0;
+    for (const auto& [name, value] : r.details)
+      if (name == "odometry_variance_factor_turn") q = value;
+    EXPECT_EQ(said, drift > 0.0) << "turn factor " << q;
+  }
+}
+
 // lookAhead: the odometry EKF sees the first 300 frames before the particles do, and the
 // particles draw those frames with its factor at their end. Afterwards the EKF has seen the same
 // frames in the same order as without the look-ahead (the same factor, bit for bit), while the
