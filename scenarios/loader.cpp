@@ -643,7 +643,7 @@ const Section<EkfConfig>& motionSection() {
               F::value("heading_drift_radps", &EkfConfig::heading_drift_radps)
                   .doc("rad/s", "known odometry heading-rate drift, taken off every reported turn"),
               choice<EkfConfig>("adapt", &EkfConfig::adapt_motion, autoSwitchNames(), "motion.adapt value")
-                  .doc("", "fit α variance factors; auto: every EKF method, unless an alpha is given"),
+                  .doc("", "fit α variance factors; auto: every EKF method and rbpf, unless an alpha is given"),
               choice<EkfConfig>("adapt_distance", &EkfConfig::adapt_distance, autoSwitchNames(), "motion.adapt_distance value")
                   .doc("", "the fit includes the distance channel; auto: ekf-loc"),
               F::value("adapt_rate", [](auto& c) -> auto& { return c.motion_adaptation.rate; }, positive())
