@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <optional>
+#include <stdexcept>
 #include <string>
 
 #include <Eigen/Eigenvalues>
@@ -33,6 +34,22 @@ void EkfSlam::addBeaconPrior(BeaconId id, const Gaussian2& g) {
   if (state_.beacons.contains(id)) return;
   state_.pending.erase(id);
   addBeacon(id, g);
+}
+
+void EkfSlam::addMapPrior(const std::vector<BeaconId>& ids, const VecX& mean, const MatX& cov) {
+  std::vector<int> at;
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    const int k = static_cast<int>(2 * i);
+    if (state_.beacons.contains(ids[i])) throw std::invalid_argument("EkfSlam::addMapPrior: a beacon already in the state");
+    state_.pending.erase(ids[i]);
+    addBeacon(ids[i], Gaussian2{mean.segment<2>(k), cov.block<2, 2>(k, k), 1.0});
+    at.push_back(state_.beacons.at(ids[i]));
+  }
+  for (std::size_t i = 0; i < at.size(); ++i) {
+    for (std::size_t j = 0; j < at.size(); ++j) {
+      if (i != j) state_.P.block<2, 2>(at[i], at[j]) = cov.block<2, 2>(static_cast<int>(2 * i), static_cast<int>(2 * j));
+    }
+  }
 }
 
 void EkfSlam::addBeacon(BeaconId id, const Gaussian2& g) {
@@ -210,17 +227,47 @@ BeliefSnapshot EkfSlam::snapshot() const {
 
 std::optional<std::vector<RevisedPose>> EkfSlam::finish() {
   if (slam_.passes != 2) return std::nullopt;
+  // The beacons this filter mapped (known ones are in every pass's state from the start).
+  std::vector<BeaconId> mapped;
+  for (const BeaconId id : state_.order) {
+    const bool known = std::any_of(init_.known_beacons.begin(), init_.known_beacons.end(),
+                                   [id](const KnownBeacon& b) { return b.id == id; });
+    if (!known) mapped.push_back(id);
+  }
+  if (mapped.empty()) return std::nullopt;  // nothing to place again: the one pass stands
   SlamOptions one = slam_;
   one.passes = 1;
   // The calibration states (when estimated) restart from the first pass's values.
   EkfSlam second(filter_.config(), one, bias_, name_);
   second.setCalibrationRestart(calibrations());
   second.reset(init_);
+  // The map prior (kMap): the first pass's map with its joint covariance, plus one shift of the
+  // whole map, N(0, σ² I), common to every beacon. Why the shift only: the first pass fixed where
+  // its map sits from the robot's dead-reckoned position when the first beacons entered, so an
+  // odometry error before then (Plaza1: 0.8 m between 45 and 55 s, where the batch smoother is
+  // 0.02 m off) moves the whole map and every later pose with it; from the start, with the map in
+  // the state, the ranges place it again (Plaza1 stands 47 s at its start). The rotation is not
+  // freed: while the robot stands its ranges cannot tell a rotation of the map about it, and the
+  // first metres of motion would decide it alone (Plaza1 with the rotation free as well, σ 0.1
+  // rad: 1.1° off, 0.77 m path). Nor the shape, which the whole first pass made.
+  const bool whole = slam_.second_pass_prior == SecondPassPrior::kMap;
+  const int m = static_cast<int>(mapped.size());
+  VecX mean(2 * m);
+  MatX cov = MatX::Zero(2 * m, 2 * m);
   const double var = slam_.second_pass_sigma_m * slam_.second_pass_sigma_m;
-  for (const BeaconId id : state_.order) {
-    if (second.beaconIndex(id) >= 0) continue;  // a known beacon, already in its state
-    second.addBeaconPrior(id, Gaussian2{state_.x.segment<2>(state_.beacons.at(id)), var * Mat2::Identity(), 1.0});
+  for (int i = 0; i < m; ++i) {
+    const int a = state_.beacons.at(mapped[static_cast<std::size_t>(i)]);
+    mean.segment<2>(2 * i) = state_.x.segment<2>(a);
+    for (int j = 0; j < m; ++j) {
+      const int b = state_.beacons.at(mapped[static_cast<std::size_t>(j)]);
+      if (whole) {
+        cov.block<2, 2>(2 * i, 2 * j) = state_.P.block<2, 2>(a, b) + var * Mat2::Identity();
+      } else if (i == j) {
+        cov.block<2, 2>(2 * i, 2 * i) = var * Mat2::Identity();
+      }
+    }
   }
+  second.addMapPrior(mapped, mean, cov);
   std::vector<RevisedPose> revised = replayFrames(second, log());
   // Take the second pass's state whole (configuration stays: slam_.passes = 2, the filter's as given).
   state_ = std::move(second.state_);

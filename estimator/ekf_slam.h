@@ -76,6 +76,11 @@ class EkfSlam final : public Estimator {
   /// initialization, e.g. MDS); ranges gathered in its grid so far are dropped. No-op when the
   /// beacon is already in the state.
   void addBeaconPrior(BeaconId id, const Gaussian2& g);
+  /// Puts the beacons `ids` (none of them in the state yet) into the state at once with one joint
+  /// prior: `mean` (2 per beacon, in the order of ids, world frame [m]) and `cov` (its 2n × 2n
+  /// covariance [m²], symmetric positive semi-definite), uncorrelated with the robot and the
+  /// calibration states; their grids are dropped. The second pass's map (SlamOptions::passes).
+  void addMapPrior(const std::vector<BeaconId>& ids, const VecX& mean, const MatX& cov);
 
  private:
   /// A beacon not yet in the state: its grid, the robot position covariance summed over the

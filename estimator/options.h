@@ -269,6 +269,12 @@ struct MdsOptions {
 /// implies with the current state, M P_pp⁻¹ P_p•, M = P̄ / √max(1, λ) (λ the largest generalized
 /// eigenvalue of P̄ against P_pp, so the joint stays positive semi-definite when the robot has been
 /// corrected since). False: P_bb = G and no cross-covariance, as in Djugash et al. 2006.
+/// How EKF-SLAM's second pass starts from the first pass's map (SlamOptions::second_pass_prior).
+enum class SecondPassPrior : std::uint8_t {
+  kMap,      ///< "map": the map whole, with its joint covariance, free to shift
+  kBeacons,  ///< "beacons": each beacon on its own, σ = second_pass_sigma_m
+};
+
 struct SlamOptions {
   double grid_resolution_m = 0.25;  ///< [m]
   double grid_outlier_nats = 8.0;   ///< per-range cap on the log-likelihood penalty
@@ -280,13 +286,24 @@ struct SlamOptions {
   bool init_path_correlation = true;
   bool beacon_to_beacon = false;    ///< use beacon-to-beacon ranges as EKF updates (ekf-slam-b2b sets it)
   double b2b_sigma_m = 0.1;         ///< [m] σ of a beacon-to-beacon range
-  /// 2: after the run, EKF-SLAM runs again over the same frames from the initial pose with every
-  /// beacon of the first pass in the state from the start, each with σ = second_pass_sigma_m
-  /// around its first-pass position (finish() returns the second pass's trajectory). The first
-  /// pass fixes its map frame from dead reckoning at initialization time; the second anchors the
-  /// map to the start, where the robot pose is known. 1: one online pass.
-  int passes = 1;
-  double second_pass_sigma_m = 4.0;  ///< [m]
+  /// 2 (the default): after the run, EKF-SLAM runs again over the same frames from the initial
+  /// pose with the first pass's map in the state from the start (second_pass_prior says how), and
+  /// finish() returns the second pass's trajectory. The first pass fixes where its map sits from
+  /// the dead-reckoned pose when the first beacons enter; the second places it again from the
+  /// start, where the robot pose is known. Nothing is run again when every beacon was given.
+  /// 1: one online pass. Not in the smoothers' first-guess filters (one pass is a first guess).
+  int passes = 2;
+  /// The second pass's map prior. kMap (the default): the first pass's means and joint covariance
+  /// (its shape and rotation, as that pass knew them) plus one shift of the whole map, σ =
+  /// second_pass_sigma_m in x and y (ekf_slam.cpp says why the shift alone is freed). Plaza1 with
+  /// no flag 0.511 / 0.539 m (path / beacons, one pass) → 0.367 / 0.394 m; with its profile 0.433 /
+  /// 0.369 → 0.302 / 0.237 m; djugash_replica (20 seeds, `rolab table`) SLAM1 ATE 0.220 → 0.176 m.
+  /// kBeacons: each first-pass beacon on its own, σ = second_pass_sigma_m around its position, the
+  /// shape learnt again; better where the first pass's map itself is poor (Plaza1 with online
+  /// scale/offset states and the README's hand noise: 1.722 m with kMap, 0.418 m with kBeacons),
+  /// worse where it is good (Plaza1 no flag 1.198 m; djugash_replica SLAM1 rigid 0.036 → 0.84 m).
+  SecondPassPrior second_pass_prior = SecondPassPrior::kMap;
+  double second_pass_sigma_m = 4.0;  ///< [m] σ of the second pass's shift of the whole map (kMap) or of each beacon (kBeacons), > 0
 };
 
 /// Everything under the scenario key `slam`: the options of each EKF-based method, side by side

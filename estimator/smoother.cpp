@@ -782,6 +782,7 @@ void Smoother::reset(const EstimatorInit& init) {
     // The smoother fits the calibration itself: its first guess is the plain filter (and a
     // self-calibrating one would run a smoother of its own).
     inner.slam.bias.self_calibrate = AutoSwitch::kOff;
+    inner.slam.slam.passes = 1;  // a first guess: the online pass is enough
     guess_ = makeEstimator(inner);
     guess_->reset(init);
   }

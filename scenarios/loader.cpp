@@ -775,6 +775,11 @@ const Names<RangeCalibrationScope>& calibrationScopeNames() {
   return names;
 }
 
+const Names<SecondPassPrior>& secondPassPriorNames() {
+  static const Names<SecondPassPrior> names = {{"map", SecondPassPrior::kMap}, {"beacons", SecondPassPrior::kBeacons}};
+  return names;
+}
+
 const Names<RobustLoss>& robustLossChoices() {
   // Spelled by core's one list (parseRobustLoss), so the loader and the optimizer agree.
   static const Names<RobustLoss> names = [] {
@@ -850,9 +855,11 @@ const Section<EkfSlamConfig>& slamSection() {
                {"1 or 2", [](const int& v) {
                   return v == 1 || v == 2 ? std::string() : "must be 1 or 2, got " + std::to_string(v);
                 }})
-          .doc("", "2: rerun with pass 1's map"),
+          .doc("", "2: rerun from the start with pass 1's map, its placement freed"),
+      choice<S>("second_pass_prior", in(&S::slam, &L::second_pass_prior), secondPassPriorNames(), "second pass prior")
+          .doc("", "map: pass 1's map whole, free to shift; beacons: each alone"),
       F::value("second_pass_sigma_m", in(&S::slam, &L::second_pass_sigma_m), positive())
-          .doc("m", "beacon σ when pass 2 starts"),
+          .doc("m", "σ of pass 2's shift of the map (or of each beacon)"),
       F::value("map_prior_b2b", in(&S::improved_map, &I::map_prior_b2b))
           .doc("", "improved map: prior from SLAM2"),
       choice<S>("map_robust_loss", in(&S::improved_map, &I::map_robust_loss), robustLossChoices(), "robust loss")

@@ -236,16 +236,17 @@ TEST(EkfSlam, EstimatesAGlobalRangeScale) {
 
 // Odometry that reads 10 % long and a wide motion model: by the time the first pass initializes
 // its beacons the dead-reckoned pose is off, and its map sits in that offset frame. The second
-// pass has every beacon from the start (σ = 4 m around the first pass's map) while the pose is
-// still known, so its map is anchored to the start: its unaligned beacon error must be smaller.
+// pass (the default) has the first pass's map from the start, its placement free, while the pose
+// is still known, so its map is anchored to the start: its unaligned beacon error must be smaller.
 TEST(EkfSlam, SecondPassAnchorsTheMapToTheStart) {
   EkfConfig e = quietEkf();
   e.motion = {0.1, 0.0, 0.05, 0.01};
-  EkfSlamConfig one;
-  one.slam.init_min_ranges = 30;
-  one.slam.init_min_baseline_m = 6.0;
-  EkfSlamConfig two = one;
-  two.slam.passes = 2;
+  EkfSlamConfig two;
+  two.slam.init_min_ranges = 30;
+  two.slam.init_min_baseline_m = 6.0;
+  EXPECT_EQ(two.slam.passes, 2);
+  EkfSlamConfig one = two;
+  one.slam.passes = 1;
   EkfSlam a(e, one.slam, one.bias, "ekf-slam"), b(e, two.slam, two.bias, "ekf-slam");
   // The same frames for both.
   a.reset(startOnCircle());
@@ -275,6 +276,44 @@ TEST(EkfSlam, SecondPassAnchorsTheMapToTheStart) {
   EXPECT_LT(rms(b), rms(a)) << "first pass " << rms(a) << " m, second " << rms(b) << " m";
   // The second pass's state is the filter's now: its last pose is the revised trajectory's.
   EXPECT_NEAR(revised->back().pose.x, b.mean()(0), 1e-12);
+}
+
+// addMapPrior puts the beacons in with the joint covariance it is given (the second pass's map
+// prior: the first pass's covariance plus one shift common to all), uncorrelated with the robot.
+TEST(EkfSlam, AMapPriorEntersWithItsJointCovariance) {
+  EkfSlam slam(quietEkf(), SlamOptions{}, SensorBiasOptions{}, "ekf-slam");
+  slam.reset(startOnCircle());
+  const std::vector<BeaconId> ids{RadioId(1), RadioId(2)};
+  VecX mean(4);
+  mean << 6.0, 2.0, -5.0, 4.0;
+  MatX cov(4, 4);
+  cov << 0.5, 0.1, 0.4, 0.0,  //
+      0.1, 0.6, 0.0, 0.4,     //
+      0.4, 0.0, 0.7, 0.2,     //
+      0.0, 0.4, 0.2, 0.8;
+  slam.addMapPrior(ids, mean, cov);
+  const int i = slam.beaconIndex(ids[0]), j = slam.beaconIndex(ids[1]);
+  ASSERT_GE(i, 3);
+  ASSERT_GE(j, 3);
+  EXPECT_EQ(slam.mean().segment<2>(i), mean.head<2>());
+  EXPECT_EQ(slam.mean().segment<2>(j), mean.tail<2>());
+  EXPECT_EQ(MatX(slam.covariance().block<2, 2>(i, j)), MatX(cov.block<2, 2>(0, 2)));
+  EXPECT_EQ(MatX(slam.covariance().block<2, 2>(j, i)), MatX(cov.block<2, 2>(2, 0)));
+  EXPECT_EQ(MatX(slam.covariance().block<2, 2>(j, j)), MatX(cov.block<2, 2>(2, 2)));
+  EXPECT_EQ(MatX(slam.covariance().block<3, 2>(0, i)), MatX::Zero(3, 2));
+  EXPECT_THROW(slam.addMapPrior({RadioId(1)}, mean.head<2>(), cov.topLeftCorner<2, 2>()), std::invalid_argument);
+}
+
+// With every beacon given there is no map to place again: the second pass is not run.
+TEST(EkfSlam, NoSecondPassWhenEveryBeaconWasGiven) {
+  EkfSlamConfig c;
+  ASSERT_EQ(c.slam.passes, 2);
+  EkfSlam slam(quietEkf(), c.slam, c.bias, "ekf-slam");
+  EstimatorInit init = startOnCircle();
+  init.known_beacons = kBeacons;
+  slam.reset(init);
+  driveCircle(slam, kBeacons, 100);
+  EXPECT_FALSE(slam.finish().has_value());
 }
 
 // A gyro that drifts 0.02 rad/s: the reported turn is the true one plus 0.02·Δt. The robot drives
