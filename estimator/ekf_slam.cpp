@@ -249,7 +249,7 @@ std::optional<std::vector<RevisedPose>> EkfSlam::finish() {
   // the state, the ranges place it again (Plaza1 stands 47 s at its start). The rotation is not
   // freed: while the robot stands its ranges cannot tell a rotation of the map about it, and the
   // first metres of motion would decide it alone (Plaza1 with the rotation free as well, σ 0.1
-  // rad: 1.1° off, 0.77 m path). Nor the shape, which the whole first pass made.
+  // rad: 1.1° off, 0.75 m path). Nor the shape, which the whole first pass made.
   const bool whole = slam_.second_pass_prior == SecondPassPrior::kMap;
   const int m = static_cast<int>(mapped.size());
   VecX mean(2 * m);
