@@ -248,6 +248,12 @@ struct MdsOptions {
   double mds_init_sigma_m = 0.3;         ///< [m] floor of the σ an MDS-placed beacon enters with
 };
 
+/// How EKF-SLAM's second pass starts from the first pass's map (SlamOptions::second_pass_prior).
+enum class SecondPassPrior : std::uint8_t {
+  kMap,      ///< "map": the map whole, with its joint covariance, free to shift
+  kBeacons,  ///< "beacons": each beacon on its own, σ = second_pass_sigma_m
+};
+
 /// Options of EKF range-only SLAM ("ekf-slam", "ekf-slam-b2b"; Djugash et al. 2006):
 /// beacons start in a 2-D probability grid and enter the EKF state when the grid has one dominant
 /// peak (key slam).
@@ -269,12 +275,6 @@ struct MdsOptions {
 /// implies with the current state, M P_pp⁻¹ P_p•, M = P̄ / √max(1, λ) (λ the largest generalized
 /// eigenvalue of P̄ against P_pp, so the joint stays positive semi-definite when the robot has been
 /// corrected since). False: P_bb = G and no cross-covariance, as in Djugash et al. 2006.
-/// How EKF-SLAM's second pass starts from the first pass's map (SlamOptions::second_pass_prior).
-enum class SecondPassPrior : std::uint8_t {
-  kMap,      ///< "map": the map whole, with its joint covariance, free to shift
-  kBeacons,  ///< "beacons": each beacon on its own, σ = second_pass_sigma_m
-};
-
 struct SlamOptions {
   double grid_resolution_m = 0.25;  ///< [m]
   double grid_outlier_nats = 8.0;   ///< per-range cap on the log-likelihood penalty
