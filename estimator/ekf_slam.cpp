@@ -248,8 +248,10 @@ std::optional<std::vector<RevisedPose>> EkfSlam::finish() {
   // 0.02 m off) moves the whole map and every later pose with it; from the start, with the map in
   // the state, the ranges place it again (Plaza1 stands 47 s at its start). The rotation is not
   // freed: while the robot stands its ranges cannot tell a rotation of the map about it, and the
-  // first metres of motion would decide it alone (Plaza1 with the rotation free as well, σ 0.1
-  // rad: 1.1° off, 0.75 m path). Nor the shape, which the whole first pass made.
+  // first metres of motion would decide it alone (with the rotation free as well, σ 0.1 rad about
+  // the map's centre: Plaza1 0.350 m path against 0.337, its 5 mrad/s drifted copy 0.526 against
+  // 0.318, the simulated clean drive of tools/experiments/quirks.sh 0.459 against 0.164). Nor the
+  // shape, which the whole first pass made.
   const bool whole = slam_.second_pass_prior == SecondPassPrior::kMap;
   const int m = static_cast<int>(mapped.size());
   VecX mean(2 * m);
@@ -268,6 +270,13 @@ std::optional<std::vector<RevisedPose>> EkfSlam::finish() {
     }
   }
   second.addMapPrior(mapped, mean, cov);
+  // The odometry noise the first pass fitted over the whole run, where the second starts (as the
+  // RBPF's look-ahead, rbpf_slam.h): otherwise the frames before the first beacon, the ones that
+  // place the map, are drawn with the α's again (Plaza1's turn factor ends at 0.07). Plaza1 with
+  // no flag 0.367 / 0.394 → 0.337 / 0.349 m, with its profile 0.302 / 0.237 → 0.257 / 0.120 m; the
+  // simulated clean drive 0.180 → 0.164 m. The range σ is not handed over as well: Plaza1 0.314 m
+  // with it, but that drive 0.182 m.
+  if (state_.motion_noise.enabled()) second.state_.motion_noise = state_.motion_noise.fitOnly();
   std::vector<RevisedPose> revised = replayFrames(second, log());
   // Take the second pass's state whole (configuration stays: slam_.passes = 2, the filter's as given).
   state_ = std::move(second.state_);

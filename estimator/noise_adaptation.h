@@ -133,6 +133,14 @@ class MotionNoiseAdapter {
       if (q_[static_cast<std::size_t>(j)] >= options_.max_factor * (1.0 - 1e-9)) return true;
     return false;
   }
+  /// This adapter's fit (factors, score statistics, count) with no sensitivities: where a new
+  /// pass over the same frames starts (EkfSlam's second pass).
+  MotionNoiseAdapter fitOnly() const {
+    MotionNoiseAdapter a = *this;
+    for (auto& D : a.D_) D.resize(0, 0);
+    for (auto& d : a.d_) d.resize(0);
+    return a;
+  }
   /// Channels in use: 2, or 3 with the sideways one.
   int channels() const { return options_.lateral_per_m > 0.0 ? 3 : 2; }
   double lateralPerMetre() const { return options_.lateral_per_m; }

@@ -295,13 +295,15 @@ struct SlamOptions {
   int passes = 2;
   /// The second pass's map prior. kMap (the default): the first pass's means and joint covariance
   /// (its shape and rotation, as that pass knew them) plus one shift of the whole map, σ =
-  /// second_pass_sigma_m in x and y (ekf_slam.cpp says why the shift alone is freed). Plaza1 with
-  /// no flag 0.511 / 0.539 m (path / beacons, one pass) → 0.367 / 0.394 m; with its profile 0.433 /
-  /// 0.369 → 0.302 / 0.237 m; djugash_replica (20 seeds, `rolab table`) SLAM1 ATE 0.220 → 0.176 m.
+  /// second_pass_sigma_m in x and y (ekf_slam.cpp says why the shift alone is freed), the
+  /// odometry noise starting where the first pass's fit ended. Plaza1 with no flag 0.511 / 0.539 m
+  /// (path / beacons, one pass) → 0.337 / 0.349 m; with its profile 0.433 / 0.369 → 0.257 / 0.120
+  /// m; djugash_replica (20 seeds, `rolab table`) SLAM1 ATE 0.220 → 0.176 m.
   /// kBeacons: each first-pass beacon on its own, σ = second_pass_sigma_m around its position, the
   /// shape learnt again; better where the first pass's map itself is poor (Plaza1 with online
   /// scale/offset states and the README's hand noise: 1.722 m with kMap, 0.418 m with kBeacons),
-  /// worse where it is good (Plaza1 no flag 1.198 m; djugash_replica SLAM1 rigid 0.036 → 0.84 m).
+  /// worse where it is good (Plaza1 no flag 0.400 m against 0.337; djugash_replica, 20 seeds,
+  /// SLAM1 rigid map error 0.841 m against 0.033).
   SecondPassPrior second_pass_prior = SecondPassPrior::kMap;
   double second_pass_sigma_m = 4.0;  ///< [m] σ of the second pass's shift of the whole map (kMap) or of each beacon (kBeacons), > 0
 };

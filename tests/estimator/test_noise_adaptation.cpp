@@ -250,5 +250,28 @@ TEST(OdometrySpikeCheck, TheFilterFlagsEachSpikeAndLocalizesBetterForIt) {
   EXPECT_LT(checked.distance_factor, unchecked.distance_factor);
 }
 
+// fitOnly() is where a second pass over the same frames starts (EkfSlam::finish): the factors and
+// the fit's statistics as they are, the sensitivities ∂P/∂q, ∂x/∂q (of the first pass's state)
+// gone, so that they restart at zero in the new pass's state.
+TEST(MotionNoiseAdapter, FitOnlyKeepsTheFactorsAndDropsTheSensitivities) {
+  MotionNoiseAdaptationOptions o;
+  MotionNoiseAdapter a(o);
+  a.covarianceSensitivity(1, 4).setConstant(0.5);
+  a.meanSensitivity(1, 4).setConstant(0.25);
+  const double hdh[MotionNoiseAdapter::kChannels] = {0.0, 0.2, 0.0};
+  const double hd[MotionNoiseAdapter::kChannels] = {0.0, 0.0, 0.0};
+  // Innovations far beyond their predicted variance: the turn factor must rise from 1.
+  for (int k = 0; k < 200; ++k) a.record(k % 2 == 0 ? 2.0 : -2.0, 1.0, hdh, hd);
+  ASSERT_GT(a.factor(1), 1.0);
+  MotionNoiseAdapter b = a.fitOnly();
+  for (int j = 0; j < MotionNoiseAdapter::kChannels; ++j) EXPECT_EQ(b.factor(j), a.factor(j)) << j;
+  EXPECT_EQ(b.count(), a.count());
+  EXPECT_EQ(b.factorMax(), a.factorMax());
+  EXPECT_EQ(b.covarianceSensitivity(1, 4), MatX::Zero(4, 4));
+  EXPECT_EQ(b.meanSensitivity(1, 4), VecX::Zero(4));
+  // The original keeps its own.
+  EXPECT_EQ(a.covarianceSensitivity(1, 4)(0, 0), 0.5);
+}
+
 }  // namespace
 }  // namespace rolab
