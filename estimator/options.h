@@ -102,8 +102,11 @@ struct EkfConfig {
   double initial_sigma_theta_rad = 0.0;///< [rad] extra initial heading std
   /// ekf-loc only (key smooth_trajectory): finish() returns the Rauch–Tung–Striebel smoothed
   /// trajectory (each pose from every range, before and after it) instead of nothing (the online
-  /// estimate after each frame). Off by default: a filter's trajectory is its online one.
-  bool smooth_trajectory = false;
+  /// estimate after each frame, which stays the per-frame estimate and metrics.json's `online`).
+  /// On by default since 2026-12-25, as EKF-SLAM's second pass: a range outage is bridged from
+  /// both sides instead of being dead reckoning (the 60 s outage: 3.9× the clean error
+  /// online, 1.4× smoothed). Costs 856 bytes per prediction with three bias states, freed by finish().
+  bool smooth_trajectory = true;
 };
 
 /// Options of the Rao-Blackwellized particle filter "rbpf" (range-only SLAM after Blanco et al.,

@@ -975,7 +975,7 @@ std::vector<detail::Field<EstimatorSpec>> estimatorFields() {
           .doc("m/s", "speed std of a frame without odometry"),
       F::section("initial", &EstimatorSpec::ekf, initialSection()),
       F::value("smooth_trajectory", [](auto& e) -> auto& { return e.ekf.smooth_trajectory; })
-          .doc("", "ekf-loc: score the RTS-smoothed trajectory, not the online one"),
+          .doc("", "ekf-loc: report the RTS-smoothed trajectory (default); false: the online one"),
       F::section("relocalize", &EstimatorSpec::ekf, relocalizeSection()),
       F::section("self_check", &EstimatorSpec::ekf, selfCheckSection()),
       F::section("rbpf", &EstimatorSpec::rbpf, rbpfSection()),

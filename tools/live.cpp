@@ -73,6 +73,11 @@ class PrintingEstimator final : public Estimator {
   }
   Estimate estimate() const override { return inner_->estimate(); }
   BeliefSnapshot snapshot() const override { return inner_->snapshot(); }
+  // The end of the run and the estimator's own account of it go through too: the revised
+  // trajectory (ekf-loc's smoothing, EKF-SLAM's second pass) and the details and diagnostics
+  // metrics.json carries, as `rolab replay` of the recording writes them.
+  std::optional<std::vector<RevisedPose>> finish() override { return inner_->finish(); }
+  EstimatorReport report() const override { return inner_->report(); }
 
  private:
   std::unique_ptr<Estimator> inner_;

@@ -29,6 +29,8 @@ PLAZA_NOISE = ["--set", "range.sigma_m=0.6", "--set", "motion.alpha_dd=0.15",
 PLAZA_CAL = ["--set", "range.scale=0.934", "--set", "range.offset=0.02"]
 ONLINE = ["--set", "slam.estimate_range_scale=true", "--set", "slam.estimate_range_offset=true"]
 GRID = ["--set", "slam.grid_resolution_m=0.5"]
+# The README's ekf-loc recipe rows are the filter's trajectory (smoothed by default since 2026-12-25).
+FILTER = ["--set", "smooth_trajectory=false"]
 
 
 def replay(dataset, estimator, *extra, profile=False):
@@ -46,16 +48,16 @@ COMMANDS = [
     ("default", run("scenarios/default.yaml", "--no-video"), "quick"),
     ("default_seed8_sigma03", run("scenarios/default.yaml", "--seed", "8", "--no-video",
                                   "--set", "sensors.uwb.sigma_m=0.3"), "quick"),
-    ("plaza_loc_calibrated", replay(PLAZA, "ekf-loc", "--beacons-known", *PLAZA_CAL, *PLAZA_NOISE), "quick"),
+    ("plaza_loc_calibrated", replay(PLAZA, "ekf-loc", "--beacons-known", *FILTER, *PLAZA_CAL, *PLAZA_NOISE), "quick"),
     ("plaza_loc_uncalibrated", replay(PLAZA, "ekf-loc", "--beacons-known"), "quick"),
-    ("plaza_loc_online_pair", replay(PLAZA, "ekf-loc", "--beacons-known", *PLAZA_NOISE, *ONLINE), "quick"),
-    ("plaza_loc_online_per_beacon", replay(PLAZA, "ekf-loc", "--beacons-known", *PLAZA_NOISE, *ONLINE,
+    ("plaza_loc_online_pair", replay(PLAZA, "ekf-loc", "--beacons-known", *FILTER, *PLAZA_NOISE, *ONLINE), "quick"),
+    ("plaza_loc_online_per_beacon", replay(PLAZA, "ekf-loc", "--beacons-known", *FILTER, *PLAZA_NOISE, *ONLINE,
                                            "--set", "slam.range_calibration_per=beacon"), "quick"),
-    ("plaza_loc_drift", replay(PLAZA, "ekf-loc", "--beacons-known", *PLAZA_CAL, *PLAZA_NOISE,
+    ("plaza_loc_drift", replay(PLAZA, "ekf-loc", "--beacons-known", *FILTER, *PLAZA_CAL, *PLAZA_NOISE,
                                "--set", "slam.estimate_heading_drift=true"), "quick"),
-    ("labyrinth_loc_offset", replay(LAB, "ekf-loc", "--beacons-known", "--set", "range.sigma_m=0.15",
+    ("labyrinth_loc_offset", replay(LAB, "ekf-loc", "--beacons-known", *FILTER, "--set", "range.sigma_m=0.15",
                                     "--set", "range.offset=-0.12"), "quick"),
-    ("labyrinth_loc_raw", replay(LAB, "ekf-loc", "--beacons-known", "--set", "range.sigma_m=0.15"), "quick"),
+    ("labyrinth_loc_raw", replay(LAB, "ekf-loc", "--beacons-known", *FILTER, "--set", "range.sigma_m=0.15"), "quick"),
     ("plaza_slam_calibrated", replay(PLAZA, "ekf-slam", *PLAZA_NOISE, *GRID, *PLAZA_CAL,
                                      "--set", "slam.passes=1"), "quick"),
     ("plaza_slam_calibrated_2pass", replay(PLAZA, "ekf-slam", *PLAZA_NOISE, *GRID, *PLAZA_CAL,

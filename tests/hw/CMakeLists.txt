@@ -9,5 +9,5 @@ rolab_add_test(hw_inspection SOURCES test_inspection.cpp DEPS rolab::hw rolab::e
 rolab_add_test(hw_device SOURCES test_device.cpp DEPS rolab::hw rolab::estimator)
 target_link_libraries(test_hw_device PRIVATE util)
 # `rolab live` through the real binary.
-rolab_add_test(hw_live SOURCES test_live_cli.cpp DEPS rolab::hw)
+rolab_add_test(hw_live SOURCES test_live_cli.cpp DEPS rolab::hw rolab::eval)
 add_dependencies(test_hw_live rolab)

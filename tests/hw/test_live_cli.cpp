@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "eval/json.h"
 #include "hw/transport.h"
 #include "test_util.h"
 #include "tests/support/cli.h"
@@ -69,6 +70,16 @@ TEST(LiveCli, RecordThenReplayGivesTheSameEstimates) {
   ASSERT_EQ(replay.status, 0) << replay.err;
   const std::string live_tum = test::readBytes(rec / "estimates/ekf-loc.tum");
   EXPECT_EQ(test::readBytes(dir / "replay/estimates/ekf-loc.tum"), live_tum);
+  // The estimator's end of run goes through live as through replay: the smoothed trajectory above
+  // (no truth here, so no `online` figures) and the estimator's own details, the same in both.
+  const rolab::eval::Json live_metrics = rolab::eval::Json::parseFile(rec / "metrics.json");
+  const rolab::eval::Json* live_loc = live_metrics.find("estimators")->find("ekf-loc");
+  ASSERT_NE(live_loc, nullptr);
+  ASSERT_NE(live_loc->find("details"), nullptr);
+  EXPECT_NE(live_loc->find("details")->find("range_sigma_m"), nullptr);
+  // Timings differ run to run: compare the details and the online figures, not the whole block.
+  EXPECT_EQ(live_loc->find("details")->dump(), rolab::eval::Json::parseFile(dir / "replay/metrics.json")
+                                                    .find("estimators")->find("ekf-loc")->find("details")->dump());
   // 151 poses: the start and one per frame; the last is near the tag's true last position.
   EXPECT_EQ(std::count(live_tum.begin(), live_tum.end(), '\n'), 1 + 151);
 

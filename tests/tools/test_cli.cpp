@@ -87,14 +87,15 @@ TEST(Cli, SameSeedIsByteIdenticalDifferentSeedDiffers) {
 }
 
 TEST(Cli, ARevisedTrajectoryKeepsItsOnlineFiguresBesideIt) {
-  // The same filter twice, once smoothing its trajectory at the end (smooth_trajectory): the
-  // smoothed one's `online` block is the plain one's figures (the same filter, step for step), its
-  // own figures differ, and the plain one, which revises nothing, has no `online` block.
+  // The same filter twice, once as it is by default (smoothing its trajectory at the end,
+  // smooth_trajectory) and once with the smoothing off: the smoothed one's `online` block is the
+  // plain one's figures (the same filter, step for step), its own figures differ, and the plain
+  // one, which revises nothing, has no `online` block.
   ScratchDir tmp;
   const fs::path out = tmp.path() / "r";
   const std::string loc = "name: ekf-loc, beacons_known: true, range: {sigma_m: 0.1}";
   ASSERT_EQ(runCmd("run " + kShort + " --quiet --no-video --no-plots --out " + out.string() + " --set 'estimators=[{" + loc +
-                   "}, {" + loc + ", label: smoothed, smooth_trajectory: true}]'")
+                   ", smooth_trajectory: false}, {" + loc + ", label: smoothed}]'")
                 .status,
             0);
   const rolab::eval::Json m = rolab::eval::Json::parseFile(out / "metrics.json");

@@ -354,7 +354,9 @@ TEST(Inspect, IsInTheTopLevelHelpAndHasItsOwn) {
 // the clean dataset"): ekf-loc with surveyed beacons must find the drift, the range scale and
 // offset and the outliers itself (its defaults: bias states, noise fitted online), and start from
 // the truth's first heading less π when its heading column is off by π (the clean run's start). The 60 s outage (of a 150 s run)
-// is dead reckoning by definition: there the bar is the run's own dead-reckoning error.
+// is dead reckoning online: there the bar is the run's own dead-reckoning error (the smoothed
+// trajectory, the default, bridges it from both sides: 0.074 m against 0.023 m clean; 1.38× on
+// the README's 400 s drive).
 TEST(Inspect, ReplayWithNoFlagStaysWithinTwiceItsCleanErrorOnEachQuirk) {
   const std::vector<ReplayCase> cases = replayCases(false);
   ScratchDir tmp;

@@ -62,14 +62,19 @@ def main():
                         "--beacons-known", "--no-plots", "--quiet", "--out", plaza], check=True,
                        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         with open(os.path.join(plaza, "metrics.json")) as f:
-            ms = json.load(f)["estimators"]["ekf-loc"]["ms_per_step_mean"]
+            loc = json.load(f)["estimators"]["ekf-loc"]
+            ms, fin = loc["ms_per_step_mean"], loc.get("finish_ms")
         figs = figures_of(plot_run, plaza)
         pose = figs.get("ekf-loc_pose.png")
         check(pose is not None, "Plaza1: a pose plot")
         if pose is not None:
             axes = pose.get_axes()
-            check(axes[2].get_title() == f"mean {ms:.3g} ms per step",
-                  f"Plaza1: the title's mean is metrics.json's {ms:.3g} ms (got {axes[2].get_title()!r})")
+            # ekf-loc smooths its trajectory in finish() (its default): the title says that time too.
+            title = f"mean {ms:.3g} ms per step"
+            if fin is not None and fin >= 1.0:
+                title += f", finish() {fin / 1000.0:.3g} s" if fin >= 1000.0 else f", finish() {fin:.3g} ms"
+            check(axes[2].get_title() == title,
+                  f"Plaza1: the title is metrics.json's {title!r} (got {axes[2].get_title()!r})")
             check("(start at 3856.857 s)" in axes[2].get_xlabel(), f"Plaza1: the x label names the start ({axes[2].get_xlabel()!r})")
             # The first frame is 0.196 s after the start pose (3857.053 - 3856.857).
             x0 = axes[0].get_lines()[0].get_xdata()[0]

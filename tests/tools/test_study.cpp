@@ -195,11 +195,18 @@ TEST(Study, TheDefaultScenarioAndEkfSlamAreConsistent) {
                          " --jobs 2 --no-plots --quiet");
   ASSERT_EQ(d.status, 0) << d.err;
   auto def = summaryCsv(tmp.path() / "d");
-  ASSERT_EQ(def.count("nominal"), 1u);
-  EXPECT_EQ(def["nominal"]["finished"], "50");
-  EXPECT_GT(std::stod(def["nominal"]["anees_pose_mean"]), std::stod(def["nominal"]["anees_pose_lower"]));
-  EXPECT_LT(std::stod(def["nominal"]["anees_pose_mean"]), std::stod(def["nominal"]["anees_pose_upper"]));
-  EXPECT_GE(std::stod(def["nominal"]["anees_pose_inside"]), 0.90);
+  // "filter": the online estimate, >= 90 % of its steps inside; "nominal", the default (smoothed)
+  // trajectory: its ANEES inside the bounds (87 % of the steps inside, README).
+  for (const char* v : {"nominal", "filter"}) {
+    SCOPED_TRACE(v);
+    ASSERT_EQ(def.count(v), 1u);
+    EXPECT_EQ(def[v]["finished"], "50");
+    EXPECT_GT(std::stod(def[v]["anees_pose_mean"]), std::stod(def[v]["anees_pose_lower"]));
+    EXPECT_LT(std::stod(def[v]["anees_pose_mean"]), std::stod(def[v]["anees_pose_upper"]));
+  }
+  EXPECT_GE(std::stod(def["filter"]["anees_pose_inside"]), 0.90);
+  // The smoothed path is the better one: its mean error below the filter's.
+  EXPECT_LT(std::stod(def["nominal"]["path_error_mean_m"]), std::stod(def["filter"]["path_error_mean_m"]));
 
   for (const std::string study : {"ekf_slam", "ekf_slam_b2b"}) {
     SCOPED_TRACE(study);
