@@ -211,7 +211,10 @@ std::vector<double> headingsFromTravel(const std::vector<GroundTruthRow>& gt, do
   return out;
 }
 
-std::uint32_t inferRobotRadio(const std::vector<RangeRow>& td, const std::vector<BeaconRow>& tl) {
+std::uint32_t inferRobotRadio(const std::vector<RangeRow>& td, const std::vector<BeaconRow>& tl, std::string* why) {
+  const auto say = [&](const char* reason) {
+    if (why) *why = reason;
+  };
   std::set<std::uint32_t> beacons;
   for (const BeaconRow& b : tl) beacons.insert(b.id);
   // std::map iterates in id order, so the first maximum found is the smallest id among ties.
@@ -224,7 +227,10 @@ std::uint32_t inferRobotRadio(const std::vector<RangeRow>& td, const std::vector
   for (const auto& [id, n] : count) {
     if (n > best_count) best = id, best_count = n;
   }
-  if (best) return *best;
+  if (best) {
+    say("inferred: the most frequent sender that is not a beacon of TL.txt");
+    return *best;
+  }
   // Every sender is a TL beacon. The most frequent one is the robot when it ranges to its own id:
   // only another radio with the same id, a beacon, can answer (separateRobotFromSurvey renames it).
   std::map<std::uint32_t, std::size_t> sent, self;
@@ -237,7 +243,22 @@ std::uint32_t inferRobotRadio(const std::vector<RangeRow>& td, const std::vector
   for (const auto& [id, n] : sent) {
     if (n > top_count) top = id, top_count = n;
   }
-  if (top && self.contains(*top)) return *top;
+  if (top && self.contains(*top)) {
+    say("inferred: the most frequent sender, which ranges to its own id");
+    return *top;
+  }
+  // A radio in (nearly) every range is the robot whose id TL.txt lists too: beacon-to-beacon
+  // ranges spread over the pairs of the network. 90 % leaves room for a few ranges between other
+  // radios; 10 ranges, so that two or three rows do not decide it.
+  if (top && td.size() >= 10) {
+    std::size_t party = 0;
+    for (const RangeRow& r : td) party += (r.sender == *top || r.receiver == *top) ? 1 : 0;
+    if (10 * party >= 9 * td.size()) {
+      say("inferred: a party to nearly every range");
+      return *top;
+    }
+  }
+  say("none inferred: every sender is a beacon of TL.txt");
   std::set<std::uint32_t> used = beacons;
   for (const RangeRow& r : td) used.insert({r.sender, r.receiver});
   std::uint32_t id = 0;
@@ -261,8 +282,9 @@ Dataset readPlazaFolder(const fs::path& dir) {
     ds.robot_radio_given = true;
     separateRobotFromSurvey(ds, "robot.txt");
   } else {
-    ds.robot_radio = inferRobotRadio(ds.td, ds.tl);
-    separateRobotFromSurvey(ds, "inferred: the most frequent sender, which ranges to its own id");
+    std::string why;
+    ds.robot_radio = inferRobotRadio(ds.td, ds.tl, &why);
+    separateRobotFromSurvey(ds, why);
   }
   sortGroundTruth(ds, "GT.txt");
   return ds;

@@ -101,9 +101,12 @@ std::vector<double> headingsFromTravel(const std::vector<GroundTruthRow>& gt, do
 /// beacon in `tl` (ties: the smaller id). With an empty `tl` (TL.txt absent) that is simply the
 /// most frequent sender. When every sender is a TL beacon: the most frequent sender if it also
 /// ranges to its own id (two radios sharing an id, the robot and a beacon: Dataset's
-/// collision_renamed_to); otherwise (or when `td` is empty) the smallest id that is neither a TL
-/// beacon nor used in `td`, so that no range is taken for a robot range.
-std::uint32_t inferRobotRadio(const std::vector<RangeRow>& td, const std::vector<BeaconRow>& tl);
+/// collision_renamed_to), or if it is a party to at least 90 % of at least 10 ranges (the robot,
+/// whose id TL.txt also lists: a beacon network's ranges do not all go through one radio);
+/// otherwise (or when `td` is empty) the smallest id that is neither a TL beacon nor used in `td`,
+/// so that no range is taken for a robot range. `why`, when given, gets the reason in a few words.
+std::uint32_t inferRobotRadio(const std::vector<RangeRow>& td, const std::vector<BeaconRow>& tl,
+                              std::string* why = nullptr);
 
 /// Reads a Plaza-layout folder: DR.txt and TD.txt required; GT.txt, TL.txt and robot.txt optional.
 /// Any other file (e.g. Plaza's DRp.txt) is ignored. format = "plaza".

@@ -171,6 +171,44 @@ TEST(InferRobotRadio, MostFrequentSenderOutsideTl) {
   EXPECT_EQ(inferRobotRadio({{0, 2, 2, 1}, {0, 2, 0, 1}, {0, 0, 2, 1}}, {{0, 0, 0}, {2, 0, 0}}), 2u);
   // ... and a beacon that ranges to itself is not taken for the robot when it is not the top sender.
   EXPECT_EQ(inferRobotRadio({{0, 0, 0, 1}, {0, 2, 0, 1}, {0, 2, 0, 1}}, {{0, 0, 0}, {2, 0, 0}}), 1u);
+  // Only beacon senders, no self range, but one radio is a party to at least 90 % of at least 10
+  // ranges: the robot, whose id TL.txt lists too. 9 of 10 is enough, 8 of 10 or 9 rows are not.
+  const std::vector<BeaconRow> tl = {{0, 0, 0}, {1, 5, 0}, {2, 1, 1}};
+  const auto rows = [](int robot_rows, int b2b_rows) {
+    std::vector<RangeRow> td;
+    for (int i = 0; i < robot_rows; ++i) td.push_back({double(i), 2, std::uint32_t(i % 2), 3.0});
+    for (int i = 0; i < b2b_rows; ++i) td.push_back({double(i), 0, 1, 5.0});
+    return td;
+  };
+  std::string why;
+  EXPECT_EQ(inferRobotRadio(rows(10, 0), tl, &why), 2u);
+  EXPECT_EQ(why, "inferred: a party to nearly every range");
+  EXPECT_EQ(inferRobotRadio(rows(9, 1), tl), 2u);
+  EXPECT_EQ(inferRobotRadio(rows(8, 2), tl, &why), 3u);
+  EXPECT_EQ(why, "none inferred: every sender is a beacon of TL.txt");
+  EXPECT_EQ(inferRobotRadio(rows(9, 0), tl), 3u);
+}
+
+TEST(ReadPlaza, ARobotIdThatTlAlsoListsIsInferredWhenItIsInNearlyEveryRange) {
+  // The robot's radio 2 is also a TL.txt beacon and there is no robot.txt (ids that collide):
+  // the reader takes 2 for the robot, leaves it out of the survey and says so; the ranges are
+  // the robot's.
+  test::ScratchDir dir;
+  dir.write("DR.txt", "1 0.1 0\n");
+  std::string td;
+  for (int i = 0; i < 12; ++i) td += std::to_string(1 + i) + " 2 " + std::to_string(i % 2) + " 4.0\n";
+  dir.write("TD.txt", td);
+  dir.write("TL.txt", "0 0 0\n1 5 0\n2 1 1\n");
+  const Dataset ds = readPlazaFolder(dir.path());
+  EXPECT_EQ(ds.robot_radio, 2u);
+  EXPECT_FALSE(ds.robot_radio_given);
+  EXPECT_TRUE(ds.robot_in_survey);
+  ASSERT_EQ(ds.tl.size(), 2u);
+  EXPECT_EQ(ds.tl[0].id, 0u);
+  EXPECT_EQ(ds.tl[1].id, 1u);
+  ASSERT_EQ(ds.notes.size(), 1u);
+  EXPECT_EQ(ds.notes[0], "TL.txt: radio 2 is the robot (inferred: a party to nearly every range) and also a beacon in TL.txt; "
+                         "its ranges are taken as the robot's and beacon 2 is left out of the survey");
 }
 
 // A robot whose radio id is also a beacon's (ids that collide): a radio cannot range itself, so

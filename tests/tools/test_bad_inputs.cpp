@@ -133,9 +133,11 @@ INSTANTIATE_TEST_SUITE_P(
                     {{"beacon_rmse_m", "beacon_rmse_aligned_m"},
                      {"involves the robot's radio 7", "ekf-loc: used none of its 3529 ranges"}}},
         DatasetCase{"RobotIdAlsoABeaconWithoutRobotFile",
+                    // The robot's id 2 is also a TL.txt beacon and there is no robot.txt: radio 2 is a party to
+                    // every range, so it is taken for the robot (said), not every range for a beacon-to-beacon one.
                     [](const fs::path& d) { std::ofstream(d / "TL.txt", std::ios::app) << "2 0 0\n"; }, kLoc, 0,
-                    "every sender is a beacon of TL.txt",
-                    {{}, {"the most frequent sender is radio 2", "ekf-loc: used none of its"}}},
+                    "radio 2 is the robot (inferred: a party to nearly every range) and also a beacon in TL.txt",
+                    {{}, {"beacon 2 is left out of the survey"}}},
         DatasetCase{"RangesToAnUnsurveyedRadio",
                     [](const fs::path& d) {
                       rewriteRows(d / "TD.txt", [](std::vector<std::string>& f, std::size_t i) {
