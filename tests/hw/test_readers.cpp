@@ -175,10 +175,10 @@ TEST(InferRobotRadio, MostFrequentSenderOutsideTl) {
   // ranges: the robot, whose id TL.txt lists too. 9 of 10 is enough, 8 of 10 or 9 rows are not.
   const std::vector<BeaconRow> tl = {{0, 0, 0}, {1, 5, 0}, {2, 1, 1}};
   const auto rows = [](int robot_rows, int b2b_rows) {
-    std::vector<RangeRow> td;
-    for (int i = 0; i < robot_rows; ++i) td.push_back({double(i), 2, std::uint32_t(i % 2), 3.0});
-    for (int i = 0; i < b2b_rows; ++i) td.push_back({double(i), 0, 1, 5.0});
-    return td;
+    std::vector<RangeRow> out;
+    for (int i = 0; i < robot_rows; ++i) out.push_back({double(i), 2, std::uint32_t(i % 2), 3.0});
+    for (int i = 0; i < b2b_rows; ++i) out.push_back({double(i), 0, 1, 5.0});
+    return out;
   };
   std::string why;
   EXPECT_EQ(inferRobotRadio(rows(10, 0), tl, &why), 2u);
