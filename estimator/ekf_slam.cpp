@@ -41,8 +41,7 @@ void EkfSlam::addMapPrior(const std::vector<BeaconId>& ids, const VecX& mean, co
   for (std::size_t i = 0; i < ids.size(); ++i) {
     const int k = static_cast<int>(2 * i);
     if (state_.beacons.contains(ids[i])) throw std::invalid_argument("EkfSlam::addMapPrior: a beacon already in the state");
-    state_.pending.erase(ids[i]);
-    addBeacon(ids[i], Gaussian2{mean.segment<2>(k), cov.block<2, 2>(k, k), 1.0});
+    addBeaconPrior(ids[i], Gaussian2{mean.segment<2>(k), cov.block<2, 2>(k, k), 1.0});
     at.push_back(state_.beacons.at(ids[i]));
   }
   for (std::size_t i = 0; i < at.size(); ++i) {
@@ -227,20 +226,17 @@ BeliefSnapshot EkfSlam::snapshot() const {
 
 std::optional<std::vector<RevisedPose>> EkfSlam::finish() {
   if (slam_.passes != 2) return std::nullopt;
-  // The beacons this filter mapped (known ones are in every pass's state from the start).
-  std::vector<BeaconId> mapped;
-  for (const BeaconId id : state_.order) {
-    const bool known = std::any_of(init_.known_beacons.begin(), init_.known_beacons.end(),
-                                   [id](const KnownBeacon& b) { return b.id == id; });
-    if (!known) mapped.push_back(id);
-  }
-  if (mapped.empty()) return std::nullopt;  // nothing to place again: the one pass stands
   SlamOptions one = slam_;
   one.passes = 1;
   // The calibration states (when estimated) restart from the first pass's values.
   EkfSlam second(filter_.config(), one, bias_, name_);
   second.setCalibrationRestart(calibrations());
   second.reset(init_);
+  // The beacons this filter mapped: the known ones are in the new pass's state from its reset.
+  std::vector<BeaconId> mapped;
+  for (const BeaconId id : state_.order)
+    if (second.beaconIndex(id) < 0) mapped.push_back(id);
+  if (mapped.empty()) return std::nullopt;  // nothing to place again: the one pass stands
   // The map prior (kMap): the first pass's map with its joint covariance, plus one shift of the
   // whole map, N(0, σ² I), common to every beacon. Why the shift only: the first pass fixed where
   // its map sits from the robot's dead-reckoned position when the first beacons entered, so an

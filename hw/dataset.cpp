@@ -280,12 +280,11 @@ Dataset readPlazaFolder(const fs::path& dir) {
   if (optionalFile(robot)) {
     ds.robot_radio = parseRobotFile(TextTable::read(robot));
     ds.robot_radio_given = true;
-    separateRobotFromSurvey(ds, "robot.txt");
+    ds.robot_radio_from = "robot.txt";
   } else {
-    std::string why;
-    ds.robot_radio = inferRobotRadio(ds.td, ds.tl, &why);
-    separateRobotFromSurvey(ds, why);
+    ds.robot_radio = inferRobotRadio(ds.td, ds.tl, &ds.robot_radio_from);
   }
+  separateRobotFromSurvey(ds, ds.robot_radio_from);
   sortGroundTruth(ds, "GT.txt");
   return ds;
 }

@@ -74,6 +74,9 @@ struct Dataset {
   /// (no robot.txt), readers infer it with inferRobotRadio().
   std::uint32_t robot_radio = 0;
   bool robot_radio_given = false;  ///< stated by the folder (robot.txt), not inferred
+  /// How the Plaza reader chose robot_radio, in a few words ("robot.txt", or inferRobotRadio's
+  /// reason); empty for the other layouts.
+  std::string robot_radio_from;
   /// TL.txt listed the robot's radio (robot.txt) as a beacon too; that row is left out of `tl`
   /// (and a note says so).
   bool robot_in_survey = false;

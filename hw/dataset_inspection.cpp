@@ -793,8 +793,8 @@ DatasetInspection inspectDataset(const Dataset& ds, const InspectionOptions& opt
   }
   if (out.robot_in_survey) {
     found.warn("robot_id_collision",
-               format("radio %u is the robot's (%s) and also a beacon in %s", robot,
-                      ds.robot_radio_given ? "robot.txt" : "inferred: a party to nearly every range", file.survey.c_str()),
+               format("radio %u is the robot's (%s) and also a beacon in %s", robot, ds.robot_radio_from.c_str(),
+                      file.survey.c_str()),
                ds.robot_radio_given ? "rolab takes its ranges as the robot's and leaves that beacon out of the survey: correct robot.txt "
                                       "or TL.txt"
                                     : "rolab takes its ranges as the robot's and leaves that beacon out of the survey: write the "
