@@ -144,6 +144,12 @@ struct RbpfConfig {
   /// reported beacon and pose covariances (estimator/rbpf_slam.h, "Frame uncertainty"); means and
   /// particles are unchanged.
   bool frame_uncertainty = true;
+  /// Rerun the particles from the start with the first pass's map turned to the frame of a batch
+  /// solve of the look-ahead window, its placement freed (estimator/rbpf_slam.h, "Second pass").
+  /// "auto" (resolved by the scenario loader): on where the calibration is stated (range.scale,
+  /// range.offset or a bias state, as a dataset profile states them), off otherwise; a spec built
+  /// in code reads "auto" as off.
+  AutoSwitch second_pass = AutoSwitch::kAuto;
   /// [1/√s] With slam.estimate_range_scale on (auto: off in the RBPF), the random walk of each
   /// particle's range scale, s += walk·√Δt·N(0, 1) per frame: after resampling has narrowed the
   /// scales drawn at reset (slam.range_scale_sigma) to a few, the walk lets them move on

@@ -99,9 +99,16 @@ void RbpfSlam::lookAhead(const FrameLog& frames) {
   for (const Frame& f : frames) companion_->process(f);
   readCompanion();
   primed_frames_ += frames.size();
+  looked_ahead_ += frames.size();
 }
 
 void RbpfSlam::reset(const EstimatorInit& init) {
+  init_ = init;
+  kept_.clear();
+  looked_ahead_ = 0;
+  frame_reference_.clear();
+  second_.reset();
+  second_pass_details_.clear();
   companion_.reset();
   primed_frames_ = 0;
   turn_variance_factor_ = turn_sigma_factor_ = 1.0;
@@ -370,6 +377,7 @@ void RbpfSlam::stepParticle(std::size_t i, const Frame& frame, double span_s, co
 }
 
 StepResult RbpfSlam::process(const Frame& frame) {
+  if (isOn(config_.second_pass) && init_.known_beacons.empty()) kept_.push_back(frame);
   StepResult result;
   // A particle filter has no single innovation variance per range: no NIS (metrics.json null).
   result.nis_sum = std::numeric_limits<double>::quiet_NaN();
@@ -484,7 +492,13 @@ void RbpfSlam::spreadPoses(double factor) {
 }
 
 EstimatorReport RbpfSlam::report() const {
+  if (second_) {
+    EstimatorReport r = second_->report();
+    for (const auto& d : second_pass_details_) r.details.push_back(d);
+    return r;
+  }
   EstimatorReport r;
+  for (const auto& d : second_pass_details_) r.details.push_back(d);
   range_noise_.report(r);
   r.details.emplace_back("odometry_spikes", spike_check_.enabled() ? static_cast<double>(spike_check_.spikes())
                                                                    : std::numeric_limits<double>::quiet_NaN());
@@ -650,7 +664,106 @@ void RbpfSlam::computeEstimate(bool beacons_changed) {
   estimate_ = std::move(e);
 }
 
+void RbpfSlam::seedMap(const std::vector<BeaconEstimate>& prior, const Mat2& shift_cov) {
+  const RngStreams streams(seed_);
+  const Mat2 L = sqrtPsd<2>(shift_cov);
+  for (std::size_t i = 0; i < particles_.size(); ++i) {
+    Rng rng = streams.stream("rbpf.second_pass_shift", i);
+    const Vec2 d = L * standardNormal2(rng);
+    for (const BeaconEstimate& b : prior) particles_[i].map.set(b.id, BeaconPdf::gaussian(b.mean + d, b.cov));
+  }
+  computeEstimate(true);
+}
+
+std::optional<std::vector<RevisedPose>> RbpfSlam::finish() {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  second_pass_details_.clear();
+  if (!isOn(config_.second_pass) || !init_.known_beacons.empty()) return std::nullopt;  // given beacons fix the frame
+  double ran = 0.0, psi = nan, sigma = nan;
+  const auto account = [&] {
+    second_pass_details_ = {{"rbpf_second_pass", ran}, {"rbpf_second_pass_rotation_rad", psi},
+                            {"rbpf_second_pass_rotation_sigma_rad", sigma}};
+  };
+  if (kept_.empty() || frame_reference_.empty()) return std::nullopt;  // no reference: not asked of this run, no detail
+  account();
+  if (!frame_max_) return std::nullopt;
+  // The first pass's map: each beacon's particle mixture (mean, W + B: the frame share is what the
+  // second pass re-places) where it is compact.
+  std::vector<BeaconEstimate> prior;
+  for (const BeaconMap::Entry& entry : particles_.front().map.entries()) {
+    double w_sum = 0.0;
+    Vec2 mean = Vec2::Zero();
+    for (std::size_t i = 0; i < particles_.size(); ++i) {
+      if (const BeaconPdf* b = particles_[i].map.find(entry.first)) {
+        w_sum += weights_[i];
+        mean += weights_[i] * b->mean();
+      }
+    }
+    if (!(w_sum > 0.0)) continue;
+    mean /= w_sum;
+    Mat2 cov = Mat2::Zero();
+    for (std::size_t i = 0; i < particles_.size(); ++i) {
+      if (const BeaconPdf* b = particles_[i].map.find(entry.first)) {
+        const Vec2 d = b->mean() - mean;
+        cov += weights_[i] * (b->cov() + d * d.transpose());
+      }
+    }
+    cov /= w_sum;
+    const Eigen::SelfAdjointEigenSolver<Mat2> eig(cov);
+    if (eig.eigenvalues().maxCoeff() < config_.gaussian_std_m * config_.gaussian_std_m) prior.push_back({entry.first, mean, cov});
+  }
+  // The rotation about the common beacons' centre that fits the mixtures' means best onto the
+  // reference's (the 2-D Procrustes angle; the shift is left to the second pass).
+  Vec2 ca = Vec2::Zero(), cb = Vec2::Zero();
+  std::vector<std::pair<Vec2, Vec2>> pairs;
+  for (const BeaconEstimate& b : prior)
+    for (const BeaconEstimate& r : frame_reference_)
+      if (r.id == b.id && std::isfinite(r.mean.x()) && std::isfinite(r.mean.y())) pairs.emplace_back(b.mean, r.mean);
+  if (pairs.size() < 2) return std::nullopt;
+  for (const auto& [a, b] : pairs) {
+    ca += a;
+    cb += b;
+  }
+  ca /= static_cast<double>(pairs.size());
+  cb /= static_cast<double>(pairs.size());
+  double dot = 0.0, cross = 0.0;
+  for (const auto& [a, b] : pairs) {
+    const Vec2 p = a - ca, q = b - cb;
+    dot += p.dot(q);
+    cross += p.x() * q.y() - p.y() * q.x();
+  }
+  psi = std::atan2(cross, dot);
+  sigma = std::sqrt(std::max(frame_max_->pose_cov(2, 2), 0.0));
+  // χ²₁(0.999): a reference turned further than the particles' own heading spread allows is not
+  // taken for theirs (see "Second pass").
+  constexpr double kRotationGate = 3.29;
+  if (!(std::abs(psi) <= kRotationGate * sigma)) {
+    account();
+    return std::nullopt;
+  }
+  const Mat2 R = Eigen::Rotation2Dd(psi).toRotationMatrix();
+  for (BeaconEstimate& b : prior) {
+    b.mean = ca + R * (b.mean - ca);
+    b.cov = R * b.cov * R.transpose();
+  }
+  RbpfConfig one = config_;
+  one.second_pass = AutoSwitch::kOff;
+  second_ = std::make_unique<RbpfSlam>(shared_, one, bias_, name_, companion_slam_);
+  second_->reset(init_);
+  // Its odometry EKF looks ahead over the window this one did, so its particles draw the window
+  // as the first pass's restart did.
+  if (looked_ahead_ > 0) second_->lookAhead(FrameLog(kept_.begin(), kept_.begin() + static_cast<std::ptrdiff_t>(std::min(looked_ahead_, kept_.size()))));
+  second_->seedMap(prior, frame_max_->pose_cov.block<2, 2>(0, 0));
+  std::vector<RevisedPose> revised = replayFrames(*second_, kept_);
+  kept_.clear();
+  kept_.shrink_to_fit();
+  ran = 1.0;
+  account();
+  return revised;
+}
+
 BeliefSnapshot RbpfSlam::snapshot() const {
+  if (second_) return second_->snapshot();
   BeliefSnapshot snap;
   snap.estimator = name_;
   snap.estimate = estimate_;

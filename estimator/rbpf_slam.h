@@ -124,6 +124,37 @@
 /// in the units of the range corrected at range.scale. Off, nothing of this runs or draws.
 /// Measured (README, "Range scale in the RBPF"): the simulated scale quirk 1.46 → 0.15 m.
 ///
+/// Second pass (rbpf.second_pass; "auto": on where the calibration is stated, as a dataset profile
+/// states it; only with unknown beacons, and only where the filter was given a frame reference,
+/// below). A rigid motion of the whole map and path changes no
+/// range, so where the map sits and how it is turned come from the odometry and the start alone;
+/// resampling leaves the particles one draw of that frame, not its mean (see "Frame uncertainty"):
+/// on Plaza1 with its profile the maps of seeds 1–10 are turned by −0.008 to +0.011 rad, up to
+/// 0.5 m at the beacons. The batch smoother's solve of the window the filter looked ahead over
+/// (setFrameReference; the self-calibration's wrapper gives it, self_calibration.h, with the
+/// restarted filter's options, its calibration held) is the mode over those frames. At finish():
+/// each beacon whose particle mixture is compact (W + B, its largest std below gaussian_std_m) is
+/// turned about the centre of the beacons both maps hold (at least two) by the rotation ψ that
+/// fits the mixtures' means best onto the reference's (2-D Procrustes), then a new filter of the
+/// same options is reset as this one was, its odometry EKF looks ahead over the same window, every
+/// particle i starts with those beacons as Gaussians (mean, W + B) all moved by one shift of its
+/// own, d_i ~ N(0, Σ*_xy) from stream("rbpf.second_pass_shift", i) (Σ* the frame record of
+/// "Frame uncertainty": what the first pass's spread said of the placement), and every frame is
+/// replayed from the first; the start's ranges select the shift, as EKF-SLAM's second pass frees
+/// its map's (ekf_slam.cpp). Beacons not compact enter as rings again. Its trajectory is what
+/// finish() returns; estimate(), snapshot() and report() are the second pass's from then on.
+/// Skipped (one pass) when ψ exceeds 3.29 σ_θ (χ²₁ at 0.999, σ_θ the frame record's heading std:
+/// the reference disagrees with what the particles knew; Plaza1 with no profile, whose window
+/// solve with the default α's is turned 0.1 rad, 6–7 σ_θ), when no beacon is
+/// compact or the reference shares fewer than two. Details: rbpf_second_pass (1 ran, 0 skipped),
+/// rbpf_second_pass_rotation_rad (ψ) and _rotation_sigma_rad (σ_θ; NaN where not computed); none
+/// without a reference (the pass not asked for, known beacons, or no odometry EKF: no look-ahead).
+/// Why only where the calibration is stated: the reference is only as good as its solve's model.
+/// With a profile (fitted by `rolab calibrate` over the whole run) it is the run's; without, only
+/// the window's: Plaza1's solve with the default α's is turned 0.1 rad (skipped by the gate), and
+/// on the simulated quirk drives the particles' σ_θ is too small (ψ up to 5 σ_θ) for the gate to
+/// take the reference everywhere it is right (README, "The Blanco RBPF").
+///
 /// Randomness: particle slot i draws its motion only from RngStreams(seed).stream("rbpf.particle",
 /// i), resampling only from stream("rbpf.resample") (outside the parallel loop), and the ring shape
 /// of the k-th usable range since reset only from stream("rbpf.ring", k), seed =
@@ -178,7 +209,7 @@ class RbpfSlam final : public Estimator {
   /// known beacons, if any, enter every map as Gaussians with zero covariance (localization).
   void reset(const EstimatorInit& init) override;
   StepResult process(const Frame& frame) override;
-  Estimate estimate() const override { return estimate_; }
+  Estimate estimate() const override { return second_ ? second_->estimate() : estimate_; }
   /// At most snapshot_particles particles (evenly strided) and, per beacon, the belief of the
   /// heaviest particle: at most snapshot_samples samples (strided) and modes (heaviest).
   BeliefSnapshot snapshot() const override;
@@ -188,6 +219,12 @@ class RbpfSlam final : public Estimator {
   /// heading_drift_sigma_radps (the particles' weighted mean and spread at the end); with the
   /// range scale estimated, range_scale and range_scale_spread (the same).
   EstimatorReport report() const override;
+  /// With rbpf.second_pass: the second pass (see "Second pass") and its trajectory from the start,
+  /// or nothing when it did not run.
+  std::optional<std::vector<RevisedPose>> finish() override;
+  /// The map whose rotation the second pass takes (see "Second pass"): beacons of a batch solve
+  /// of the frames given to lookAhead. Without one, no second pass.
+  void setFrameReference(std::vector<BeaconEstimate> beacons) { frame_reference_ = std::move(beacons); }
 
   /// Runs the odometry EKF over `frames` now (a no-op without it): the next frames.size() calls
   /// of process() must be these frames, in order, and draw with the turn noise factor and drift
@@ -197,6 +234,7 @@ class RbpfSlam final : public Estimator {
   /// the factor is still 0.9 when the first beacon enters the EKF 70 s in, 0.41 at 120 s; above,
   /// "Odometry noise and residual drift").
   void lookAhead(const FrameLog& frames);
+  /// The first pass's particles (also after a second pass).
   const std::vector<RbpfParticle>& particles() const { return particles_; }
   double lastEffectiveSampleSize() const { return last_ess_; }
   long resampleCount() const { return resample_count_; }
@@ -245,6 +283,15 @@ class RbpfSlam final : public Estimator {
   double residual_drift_radps_ = 0.0;   // the odometry EKF's drift for this frame's turns; set only in process()
   std::size_t primed_frames_ = 0;       // frames the odometry EKF has seen ahead of process() (lookAhead)
   void readCompanion();
+  /// Every particle's map gains `prior`'s beacons as Gaussians, all moved by the particle's own
+  /// shift N(0, shift_cov) (see "Second pass").
+  void seedMap(const std::vector<BeaconEstimate>& prior, const Mat2& shift_cov);
+  EstimatorInit init_;
+  FrameLog kept_;                                 // rbpf.second_pass: every frame, for the second pass
+  std::size_t looked_ahead_ = 0;                  // frames given to lookAhead since reset
+  std::vector<BeaconEstimate> frame_reference_;   // see "Second pass"
+  std::unique_ptr<RbpfSlam> second_;              // the second pass, once it ran
+  std::vector<std::pair<std::string, double>> second_pass_details_;
   SensorBiasOptions bias_;  // resolved: estimate_heading_drift is on or off
   std::string name_;
   BeaconPdfOptions pdf_options_;

@@ -274,7 +274,31 @@ void SelfCalibratingFilter::restart(const EstimatorSpec& next) {
   // The RBPF's odometry EKF sees the whole window first, so the replayed particles draw with the
   // noise it fits over it (rbpf_slam.h, lookAhead; Plaza1 no flag, median path of seeds 1–5: 1.13 m with the EKF online
   // only, 0.494 m with the look-ahead at 120 s, 0.413 m at the RBPF's 240 s window).
-  if (auto* pf = dynamic_cast<RbpfSlam*>(inner_.get())) pf->lookAhead(replay);
+  if (auto* pf = dynamic_cast<RbpfSlam*>(inner_.get())) {
+    pf->lookAhead(replay);
+    // The frame reference of its second pass (rbpf_slam.h, "Second pass"): the batch smoother over
+    // the same frames with the options the restarted filter runs (its calibration fixed, the turns
+    // already corrected), used only when it explains its data (as the test above asks).
+    if (isOn(next.rbpf.second_pass) && init_.known_beacons.empty()) {
+      EstimatorSpec ss = next;
+      ss.name = "smoother";
+      ss.label = "frame reference";
+      ss.slam.bias.self_calibrate = AutoSwitch::kOff;
+      ss.smoother.covariance = false;
+      ss.smoother.estimate_range_scale = ss.smoother.estimate_range_offset = false;
+      ss.smoother.estimate_heading_drift = false;
+      try {
+        Smoother sm(ss);
+        sm.reset(init_);
+        for (const Frame& f : replay) sm.process(f);
+        sm.finish();
+        const SmootherReport rep = sm.solveReport();
+        if (rep.expected_cost > 0.0 && rep.final_cost / rep.expected_cost < 2.0) pf->setFrameReference(sm.estimate().beacons);
+      } catch (const std::exception&) {
+        // No reference: the RBPF runs one pass (its details say the second did not run).
+      }
+    }
+  }
   for (const Frame& f : replay) {
     count(inner_->process(f));
     const Estimate e = inner_->estimate();

@@ -764,6 +764,8 @@ const Section<RbpfConfig>& rbpfSection() {
           .doc("", "copy maps at resampling (more memory)"),
       F::value("frame_uncertainty", &R::frame_uncertainty)
           .doc("", "add the map's frame error that resampling hides to the covariances"),
+      choice<R>("second_pass", &R::second_pass, autoSwitchNames(), "rbpf.second_pass value")
+          .doc("", "rerun with pass 1's map in the window solve's rotation; auto: calibration stated"),
   });
   return section;
 }
@@ -1032,6 +1034,12 @@ void resolveAdaptation(const Cursor& at, EstimatorSpec& spec) {
     // range.scale) runs the same filter when it is loaded again.
     bias.self_calibrate = !calibration_stated && selfCalibrates(spec) ? AutoSwitch::kOn : AutoSwitch::kOff;
   }
+  // The RBPF's second pass takes its map's rotation from a batch solve of its window with the
+  // options it runs (rbpf_slam.h, "Second pass"): where the calibration is stated (a profile, which
+  // `rolab calibrate` fits over the whole run), that solve's model is the run's; where it is not,
+  // only the window's, and Plaza1 with no profile showed that solve turned 0.1 rad.
+  if (spec.rbpf.second_pass == AutoSwitch::kAuto)
+    spec.rbpf.second_pass = spec.name == "rbpf" && calibration_stated ? AutoSwitch::kOn : AutoSwitch::kOff;
   // The RBPF's window is twice the EKFs' unless stated: its odometry EKF sees the window before
   // the particles replay it (rbpf_slam.h, lookAhead), so a longer window hands them a settled turn
   // noise and drift. Plaza1, no flag, seeds 1–10: median path 0.435 → 0.417 m (worst 1.84 → 0.58),

@@ -208,6 +208,18 @@ TEST(Keys, TheSelfCalibrationRunsWhereNoCalibrationIsStated) {
   EXPECT_EQ(bias("ekf-slam", {"range.scale=0.934", "slam.self_calibrate=true"}).self_calibrate, AutoSwitch::kOn);
   EXPECT_EQ(replayOptions("ekf-slam", {}, {}).estimator.slam.bias.self_calibrate, AutoSwitch::kOn);
   EXPECT_EQ(replayOptions("ekf-slam", {}, {"range.scale=0.934"}).estimator.slam.bias.self_calibrate, AutoSwitch::kOff);
+  // The RBPF's second pass, "auto": on where the calibration is stated (its reference solve then
+  // runs the stated model, rbpf_slam.h "Second pass"), off where the self-calibration decides it.
+  const auto rbpf = [](const Overrides& o) {
+    return loadScenarioString(kEveryList + "  - name: rbpf\n    label: second\n", "t.yaml", o).estimators.at(1).rbpf.second_pass;
+  };
+  EXPECT_EQ(rbpf({}), AutoSwitch::kOff);
+  EXPECT_EQ(rbpf({"range.scale=0.934"}), AutoSwitch::kOn);
+  EXPECT_EQ(rbpf({"slam.estimate_heading_drift=false"}), AutoSwitch::kOn);
+  EXPECT_EQ(rbpf({"slam.self_calibrate=false"}), AutoSwitch::kOff);  // nothing stated: the window's model only
+  EXPECT_EQ(rbpf({"range.scale=0.934", "rbpf.second_pass=false"}), AutoSwitch::kOff);
+  EXPECT_EQ(rbpf({"rbpf.second_pass=true"}), AutoSwitch::kOn);
+  EXPECT_EQ(replayOptions("rbpf", {}, {"range.scale=0.934"}).estimator.rbpf.second_pass, AutoSwitch::kOn);
   // The RBPF's window is kRbpfSelfCalibrationWindowS unless stated (its odometry EKF looks ahead
   // over it, scenarios/loader.cpp); every other filter keeps the struct's.
   EXPECT_EQ(bias("rbpf", {}).self_calibration_window_s, kRbpfSelfCalibrationWindowS);
@@ -254,10 +266,11 @@ TEST(Keys, DefaultsAreTheLoadersDefaults) {
                                          "beacons", "beacons.N.id", "beacons.N.position", "estimators",
                                          "estimators.N.name"};
   // Derived by the loader after reading: the file's stem, the estimator's name, and the "auto"
-  // adaptation and self-calibration switches (resolved from the keys the estimator states).
+  // adaptation, self-calibration and RBPF second-pass switches (resolved from the keys the
+  // estimator states).
   const std::set<std::string> derived = {"name", "estimators.N.label", "estimators.N.range.adapt_sigma",
                                          "estimators.N.motion.adapt", "estimators.N.motion.adapt_distance",
-                                         "estimators.N.slam.self_calibrate"};
+                                         "estimators.N.slam.self_calibrate", "estimators.N.rbpf.second_pass"};
   int compared = 0;
   for (const KeyDoc& d : scenarioKeys()) {
     const std::string path = d.path();

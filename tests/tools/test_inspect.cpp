@@ -597,4 +597,72 @@ TEST(Inspect, Plaza1WithItsHeadingTurnedByPiStartsAsRecorded) {
   EXPECT_NEAR(ate[1], ate[0], 1e-4);
 }
 
+// The RBPF's second pass (estimator/rbpf_slam.h, "Second pass"; rbpf.second_pass "auto": on where
+// the calibration is stated, as by the profile `rolab calibrate` writes). On the 150 s drive with
+// ranges 7 % long and 0.2 m offset, profiled by `rolab calibrate`: a run whose reference rotation
+// is within 3.29 σ_θ of the particles' reruns and ends with a better map (measured: seed 2 beacons
+// 0.254 → 0.082 m, seed 3 0.134 → 0.042 m); one beyond it is skipped and is the one-pass run to the
+// byte (seed 1: ψ 0.022 rad, 3.9 σ_θ). Without the profile the self-calibration runs and "auto" is
+// off: no second pass, no detail.
+TEST(Inspect, TheRbpfSecondPassReplacesItsMapWhereTheCalibrationIsStated) {
+  ScratchDir tmp;
+  const fs::path run = tmp.path() / "biased";
+  ASSERT_EQ(rolab("run " + kScenario + " --quiet --no-video --no-plots --out " + run.string() + range).status, 0);
+  const fs::path dataset = run / "dataset";
+  ASSERT_EQ(rolab("calibrate " + dataset.string() + " --out " + (dataset / "rolab.yaml").string()).status, 0);
+  auto replay = [&](int seed, const std::string& flags, const std::string& tag) {
+    const fs::path out = tmp.path() / ("rbpf-" + std::to_string(seed) + tag);
+    const Result r = rolab("replay " + dataset.string() + " --estimator rbpf --seed " + std::to_string(seed) +
+                           " --quiet --no-plots --out " + out.string() + flags);
+    EXPECT_EQ(r.status, 0) << r.err;
+    return out;
+  };
+  int ran = 0;
+  for (int seed = 1; seed <= 3; ++seed) {
+    SCOPED_TRACE(seed);
+    const fs::path two = replay(seed, "", ""), one = replay(seed, " --set rbpf.second_pass=false", "-one");
+    const Json m2 = Json::parseFile(two / "metrics.json"), m1 = Json::parseFile(one / "metrics.json");
+    const Json& e2 = at(m2, "estimators", "rbpf");
+    const Json& e1 = at(m1, "estimators", "rbpf");
+    const Json* d = e2.find("details");
+    const double psi = d->number("rbpf_second_pass_rotation_rad"), sigma = d->number("rbpf_second_pass_rotation_sigma_rad");
+    ASSERT_TRUE(std::isfinite(psi) && sigma > 0.0);
+    const bool within = std::abs(psi) <= 3.29 * sigma;
+    EXPECT_EQ(d->number("rbpf_second_pass"), within ? 1.0 : 0.0) << psi << " rad, sigma " << sigma;
+    EXPECT_EQ(e1.find("details")->find("rbpf_second_pass"), nullptr);
+    const std::string tum = "estimates/rbpf.tum";
+    if (within) {
+      ++ran;
+      std::printf("seed %d: beacons %.3f -> %.3f m (psi %.4f rad, sigma %.4f)\n", seed, e1.number("beacon_rmse_m"),
+                  e2.number("beacon_rmse_m"), psi, sigma);
+      EXPECT_LT(e2.number("beacon_rmse_m"), e1.number("beacon_rmse_m"));
+      EXPECT_NE(rolab::test::readBytes(two / tum), rolab::test::readBytes(one / tum));
+    } else {
+      EXPECT_EQ(rolab::test::readBytes(two / tum), rolab::test::readBytes(one / tum));
+    }
+  }
+  EXPECT_GE(ran, 1);
+  const fs::path plain = replay(2, " --no-profile", "-no-profile");
+  const Json m = Json::parseFile(plain / "metrics.json");
+  EXPECT_EQ(at(m, "estimators", "rbpf").find("details")->find("rbpf_second_pass"), nullptr);
+}
+
+// Asked for where the self-calibration runs (Plaza1 with no profile), the window's reference solve
+// has only the window's model (the default α's) and is turned 0.1 rad against the particles' map
+// (6–7 σ_θ): the pass is skipped, the run is the one-pass run to the byte.
+TEST(Inspect, TheRbpfSecondPassIsSkippedWhereItsReferenceDisagreesWithTheParticles) {
+  ScratchDir tmp;
+  const fs::path two = tmp.path() / "two", one = tmp.path() / "one";
+  for (const auto& [out, flag] : {std::pair{two, "true"}, std::pair{one, "false"}}) {
+    const Result r = rolab("replay " + kPlaza.string() + " --no-profile --estimator rbpf --quiet --no-plots --out " + out.string() +
+                           " --set rbpf.second_pass=" + flag);
+    ASSERT_EQ(r.status, 0) << r.err;
+  }
+  const Json m = Json::parseFile(two / "metrics.json");
+  const Json* d = at(m, "estimators", "rbpf").find("details");
+  EXPECT_EQ(d->number("rbpf_second_pass"), 0.0);
+  EXPECT_GT(std::abs(d->number("rbpf_second_pass_rotation_rad")), 3.29 * d->number("rbpf_second_pass_rotation_sigma_rad"));
+  EXPECT_EQ(rolab::test::readBytes(two / "estimates/rbpf.tum"), rolab::test::readBytes(one / "estimates/rbpf.tum"));
+}
+
 }  // namespace
