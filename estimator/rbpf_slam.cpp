@@ -664,7 +664,13 @@ void RbpfSlam::computeEstimate(bool beacons_changed) {
   estimate_ = std::move(e);
 }
 
-void RbpfSlam::seedMap(const std::vector<BeaconEstimate>& prior, const Mat2& shift_cov) {
+void RbpfSlam::seedMap(const std::vector<BeaconEstimate>& prior, const Mat2& shift_cov, const RbpfSlam& first) {
+  // The first pass's frame records stay: the pass re-places the map from the start, but how well
+  // its frame is known is still what the first pass's spread said (with the pass's own, smaller,
+  // records the beacon NEES on Plaza1 was 35–114).
+  frame_max_ = first.frame_max_;
+  for (const BeaconEstimate& b : prior)
+    if (const auto it = first.frame_records_.find(b.id); it != first.frame_records_.end()) frame_records_.insert(*it);
   const RngStreams streams(seed_);
   const Mat2 L = sqrtPsd<2>(shift_cov);
   for (std::size_t i = 0; i < particles_.size(); ++i) {
@@ -753,7 +759,7 @@ std::optional<std::vector<RevisedPose>> RbpfSlam::finish() {
   // Its odometry EKF looks ahead over the window this one did, so its particles draw the window
   // as the first pass's restart did.
   if (looked_ahead_ > 0) second_->lookAhead(FrameLog(kept_.begin(), kept_.begin() + static_cast<std::ptrdiff_t>(std::min(looked_ahead_, kept_.size()))));
-  second_->seedMap(prior, frame_max_->pose_cov.block<2, 2>(0, 0));
+  second_->seedMap(prior, frame_max_->pose_cov.block<2, 2>(0, 0), *this);
   std::vector<RevisedPose> revised = replayFrames(*second_, kept_);
   kept_.clear();
   kept_.shrink_to_fit();

@@ -141,7 +141,9 @@
 /// own, d_i ~ N(0, Σ*_xy) from stream("rbpf.second_pass_shift", i) (Σ* the frame record of
 /// "Frame uncertainty": what the first pass's spread said of the placement), and every frame is
 /// replayed from the first; the start's ranges select the shift, as EKF-SLAM's second pass frees
-/// its map's (ekf_slam.cpp). Beacons not compact enter as rings again. Its trajectory is what
+/// its map's (ekf_slam.cpp). The first pass's frame records are kept for the covariances (the
+/// pass's own, taken at its start, made the beacon NEES 35–114 on Plaza1). Beacons not compact
+/// enter as rings again. Its trajectory is what
 /// finish() returns; estimate(), snapshot() and report() are the second pass's from then on.
 /// Skipped (one pass) when ψ exceeds 3.29 σ_θ (χ²₁ at 0.999, σ_θ the frame record's heading std:
 /// the reference disagrees with what the particles knew; Plaza1 with no profile, whose window
@@ -284,8 +286,8 @@ class RbpfSlam final : public Estimator {
   std::size_t primed_frames_ = 0;       // frames the odometry EKF has seen ahead of process() (lookAhead)
   void readCompanion();
   /// Every particle's map gains `prior`'s beacons as Gaussians, all moved by the particle's own
-  /// shift N(0, shift_cov) (see "Second pass").
-  void seedMap(const std::vector<BeaconEstimate>& prior, const Mat2& shift_cov);
+  /// shift N(0, shift_cov), and keeps `first`'s frame records (see "Second pass").
+  void seedMap(const std::vector<BeaconEstimate>& prior, const Mat2& shift_cov, const RbpfSlam& first);
   EstimatorInit init_;
   FrameLog kept_;                                 // rbpf.second_pass: every frame, for the second pass
   std::size_t looked_ahead_ = 0;                  // frames given to lookAhead since reset
