@@ -377,7 +377,8 @@ void RbpfSlam::stepParticle(std::size_t i, const Frame& frame, double span_s, co
 }
 
 StepResult RbpfSlam::process(const Frame& frame) {
-  if (isOn(config_.second_pass) && init_.known_beacons.empty()) kept_.push_back(frame);
+  // Only a filter with its odometry EKF is given a reference (its look-ahead window's solve).
+  if (isOn(config_.second_pass) && companion_ && init_.known_beacons.empty()) kept_.push_back(frame);
   StepResult result;
   // A particle filter has no single innovation variance per range: no NIS (metrics.json null).
   result.nis_sum = std::numeric_limits<double>::quiet_NaN();
