@@ -47,7 +47,11 @@
 ///   self_calibration_residual_drift_sigma_radps; in the RBPF its odometry EKF's, none when that
 ///   EKF is off), is reset with the same EstimatorInit (same seed) and replays the kept frames,
 ///   then takes every later frame (corrected the same way). The RBPF's odometry EKF sees the
-///   kept frames first (RbpfSlam::lookAhead).
+///   kept frames first (RbpfSlam::lookAhead), and with rbpf.second_pass on (and no given beacons)
+///   the batch smoother solves the same frames with the restarted filter's options (its range
+///   calibration held, no drift state, no covariance); when that solve explains its data (2·cost
+///   below 2× its expectation) its beacons are the RBPF's frame reference
+///   (RbpfSlam::setFrameReference, rbpf_slam.h "Second pass"), on every restart.
 /// - A kept drift is tested once more (not in the RBPF: self_calibration.cpp says why), on twice the window (the frames are still kept; a run that
 ///   ends first: at finish() on all of them): when that test keeps something the filter restarts
 ///   again from the first frame with its values (and its account is reported); when it keeps
