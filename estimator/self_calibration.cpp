@@ -295,7 +295,7 @@ void SelfCalibratingFilter::restart(const EstimatorSpec& next) {
         const SmootherReport rep = sm.solveReport();
         if (rep.expected_cost > 0.0 && rep.final_cost / rep.expected_cost < 2.0) pf->setFrameReference(sm.estimate().beacons);
       } catch (const std::exception&) {
-        // No reference: the RBPF runs one pass (its details say the second did not run).
+        // No reference: the RBPF runs one pass (and reports no second-pass detail).
       }
     }
   }
