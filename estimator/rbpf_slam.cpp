@@ -11,6 +11,7 @@
 #include <optional>
 #include <stdexcept>
 
+#include "core/align2d.h"
 #include "estimator/ekf_slam.h"
 #include "estimator/motion_model.h"
 #include "estimator/range_model.h"
@@ -48,6 +49,42 @@ Eigen::Matrix<double, N, N> sqrtPsd(const Eigen::Matrix<double, N, N>& P) {
 Vec2 standardNormal2(Rng& rng) {
   const double a = gaussian(rng);
   return {a, gaussian(rng)};
+}
+
+/// One beacon's particle mixture (see "Estimates"): mean = Σ w_i m_i, cov = W + B and its
+/// between-particle part B, over the particles whose belief is not null (`w_sum` their weight).
+struct Mixture {
+  double w_sum = 0.0;
+  Vec2 mean = Vec2::Zero();
+  Mat2 cov = Mat2::Zero();
+  Mat2 between = Mat2::Zero();
+};
+
+Mixture mixtureOf(const std::vector<const BeaconPdf*>& beliefs, const std::vector<double>& weights) {
+  Mixture m;
+  for (std::size_t i = 0; i < beliefs.size(); ++i) {
+    if (beliefs[i] == nullptr) continue;
+    m.w_sum += weights[i];
+    m.mean += weights[i] * beliefs[i]->mean();
+  }
+  if (!(m.w_sum > 0.0)) return m;
+  m.mean /= m.w_sum;
+  for (std::size_t i = 0; i < beliefs.size(); ++i) {
+    if (beliefs[i] == nullptr) continue;
+    const Vec2 d = beliefs[i]->mean() - m.mean;
+    m.cov += weights[i] * (beliefs[i]->cov() + d * d.transpose());
+    m.between += weights[i] * d * d.transpose();
+  }
+  m.between /= m.w_sum;
+  m.cov /= m.w_sum;
+  return m;
+}
+
+/// Compact: the test that turns one particle's belief Gaussian (largest std below std_m), on a
+/// mixture's covariance.
+bool compact(const Mat2& cov, double std_m) {
+  const Eigen::SelfAdjointEigenSolver<Mat2> eig(cov);
+  return eig.eigenvalues().maxCoeff() < std_m * std_m;
 }
 
 }  // namespace
@@ -107,6 +144,7 @@ void RbpfSlam::reset(const EstimatorInit& init) {
   kept_.clear();
   looked_ahead_ = 0;
   frame_reference_.clear();
+  frame_reference_failure_.clear();
   second_.reset();
   second_pass_details_.clear();
   companion_.reset();
@@ -500,6 +538,7 @@ EstimatorReport RbpfSlam::report() const {
   }
   EstimatorReport r;
   for (const auto& d : second_pass_details_) r.details.push_back(d);
+  for (const auto& d : second_pass_diagnostics_) r.diagnostics.push_back(d);
   range_noise_.report(r);
   r.details.emplace_back("odometry_spikes", spike_check_.enabled() ? static_cast<double>(spike_check_.spikes())
                                                                    : std::numeric_limits<double>::quiet_NaN());
@@ -566,9 +605,7 @@ Mat2 RbpfSlam::frameShare(BeaconId id, const Vec2& mean, const Mat2& cov, const 
                           const Vec2& robot) {
   auto it = frame_records_.find(id);
   if (it == frame_records_.end()) {
-    // Compact: the same test that turns one particle's belief Gaussian, on the mixture.
-    const Eigen::SelfAdjointEigenSolver<Mat2> eig(cov);
-    if (!(eig.eigenvalues().maxCoeff() < config_.gaussian_std_m * config_.gaussian_std_m)) return Mat2::Zero();
+    if (!compact(cov, config_.gaussian_std_m)) return Mat2::Zero();
     if (!frame_max_ || pose_cov.block<2, 2>(0, 0).trace() > frame_max_->pose_cov.block<2, 2>(0, 0).trace()) {
       frame_max_ = FrameRecord{pose_cov, robot};
     }
@@ -629,27 +666,10 @@ void RbpfSlam::computeEstimate(bool beacons_changed) {
     for (std::size_t j = 0; j < ids.size(); ++j) {
       for (std::size_t i = 0; i < particles_.size(); ++i)
         beliefs[i] = aligned ? particles_[i].map.entries()[j].second.get() : particles_[i].map.find(ids[j]);
-      double w_sum = 0.0;
-      Vec2 mean = Vec2::Zero();
-      for (std::size_t i = 0; i < particles_.size(); ++i) {
-        if (beliefs[i] == nullptr) continue;
-        w_sum += weights_[i];
-        mean += weights_[i] * beliefs[i]->mean();
-      }
-      if (!(w_sum > 0.0)) continue;
-      mean /= w_sum;
-      Mat2 cov = Mat2::Zero();
-      Mat2 between = Mat2::Zero();
-      for (std::size_t i = 0; i < particles_.size(); ++i) {
-        if (beliefs[i] == nullptr) continue;
-        const Vec2 d = beliefs[i]->mean() - mean;
-        cov += weights_[i] * (beliefs[i]->cov() + d * d.transpose());
-        between += weights_[i] * d * d.transpose();
-      }
-      between /= w_sum;
-      cov /= w_sum;
-      if (config_.frame_uncertainty) cov += frameShare(ids[j], mean, cov, between, P, e.pose.translation());
-      beacon_estimates_.push_back({ids[j], mean, cov});
+      Mixture m = mixtureOf(beliefs, weights_);
+      if (!(m.w_sum > 0.0)) continue;
+      if (config_.frame_uncertainty) m.cov += frameShare(ids[j], m.mean, m.cov, m.between, P, e.pose.translation());
+      beacon_estimates_.push_back({ids[j], m.mean, m.cov});
     }
   }
   e.beacons = beacon_estimates_;
@@ -685,61 +705,44 @@ void RbpfSlam::seedMap(const std::vector<BeaconEstimate>& prior, const Mat2& shi
 std::optional<std::vector<RevisedPose>> RbpfSlam::finish() {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   second_pass_details_.clear();
+  second_pass_diagnostics_.clear();
   if (!isOn(config_.second_pass) || !init_.known_beacons.empty()) return std::nullopt;  // given beacons fix the frame
   double ran = 0.0, psi = nan, sigma = nan;
   const auto account = [&] {
     second_pass_details_ = {{"rbpf_second_pass", ran}, {"rbpf_second_pass_rotation_rad", psi},
                             {"rbpf_second_pass_rotation_sigma_rad", sigma}};
   };
-  if (kept_.empty() || frame_reference_.empty()) return std::nullopt;  // no reference: not asked of this run, no detail
+  if (kept_.empty() || (frame_reference_.empty() && frame_reference_failure_.empty())) return std::nullopt;  // not asked of this run: no detail
   account();
+  if (frame_reference_.empty()) {
+    second_pass_diagnostics_.push_back("the second pass did not run: " + frame_reference_failure_);
+    return std::nullopt;
+  }
   if (!frame_max_) return std::nullopt;
   // The first pass's map: each beacon's particle mixture (mean, W + B: the frame share is what the
   // second pass re-places) where it is compact.
   std::vector<BeaconEstimate> prior;
+  std::vector<const BeaconPdf*> beliefs(particles_.size());
   for (const BeaconMap::Entry& entry : particles_.front().map.entries()) {
-    double w_sum = 0.0;
-    Vec2 mean = Vec2::Zero();
-    for (std::size_t i = 0; i < particles_.size(); ++i) {
-      if (const BeaconPdf* b = particles_[i].map.find(entry.first)) {
-        w_sum += weights_[i];
-        mean += weights_[i] * b->mean();
-      }
-    }
-    if (!(w_sum > 0.0)) continue;
-    mean /= w_sum;
-    Mat2 cov = Mat2::Zero();
-    for (std::size_t i = 0; i < particles_.size(); ++i) {
-      if (const BeaconPdf* b = particles_[i].map.find(entry.first)) {
-        const Vec2 d = b->mean() - mean;
-        cov += weights_[i] * (b->cov() + d * d.transpose());
-      }
-    }
-    cov /= w_sum;
-    const Eigen::SelfAdjointEigenSolver<Mat2> eig(cov);
-    if (eig.eigenvalues().maxCoeff() < config_.gaussian_std_m * config_.gaussian_std_m) prior.push_back({entry.first, mean, cov});
+    for (std::size_t i = 0; i < particles_.size(); ++i) beliefs[i] = particles_[i].map.find(entry.first);
+    const Mixture m = mixtureOf(beliefs, weights_);
+    if (m.w_sum > 0.0 && compact(m.cov, config_.gaussian_std_m)) prior.push_back({entry.first, m.mean, m.cov});
   }
-  // The rotation about the common beacons' centre that fits the mixtures' means best onto the
-  // reference's (the 2-D Procrustes angle; the shift is left to the second pass).
-  Vec2 ca = Vec2::Zero(), cb = Vec2::Zero();
-  std::vector<std::pair<Vec2, Vec2>> pairs;
+  // The rotation that fits the mixtures' means best onto the reference's (the one rigid aligner,
+  // core/align2d.h), applied about their centre; the shift is left to the second pass.
+  std::vector<Vec2> from, onto;
   for (const BeaconEstimate& b : prior)
     for (const BeaconEstimate& r : frame_reference_)
-      if (r.id == b.id && std::isfinite(r.mean.x()) && std::isfinite(r.mean.y())) pairs.emplace_back(b.mean, r.mean);
-  if (pairs.size() < 2) return std::nullopt;
-  for (const auto& [a, b] : pairs) {
-    ca += a;
-    cb += b;
-  }
-  ca /= static_cast<double>(pairs.size());
-  cb /= static_cast<double>(pairs.size());
-  double dot = 0.0, cross = 0.0;
-  for (const auto& [a, b] : pairs) {
-    const Vec2 p = a - ca, q = b - cb;
-    dot += p.dot(q);
-    cross += p.x() * q.y() - p.y() * q.x();
-  }
-  psi = std::atan2(cross, dot);
+      if (r.id == b.id && std::isfinite(r.mean.x()) && std::isfinite(r.mean.y())) {
+        from.push_back(b.mean);
+        onto.push_back(r.mean);
+      }
+  if (from.size() < 2) return std::nullopt;
+  Vec2 centre = Vec2::Zero();
+  for (const Vec2& p : from) centre += p;
+  centre /= static_cast<double>(from.size());
+  const Mat2 R = fitRigid2d(from, onto).R;
+  psi = std::atan2(R(1, 0), R(0, 0));
   sigma = std::sqrt(std::max(frame_max_->pose_cov(2, 2), 0.0));
   // χ²₁(0.999): a reference turned further than the particles' own heading spread allows is not
   // taken for theirs (see "Second pass").
@@ -748,9 +751,8 @@ std::optional<std::vector<RevisedPose>> RbpfSlam::finish() {
     account();
     return std::nullopt;
   }
-  const Mat2 R = Eigen::Rotation2Dd(psi).toRotationMatrix();
   for (BeaconEstimate& b : prior) {
-    b.mean = ca + R * (b.mean - ca);
+    b.mean = centre + R * (b.mean - centre);
     b.cov = R * b.cov * R.transpose();
   }
   RbpfConfig one = config_;

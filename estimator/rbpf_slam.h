@@ -149,8 +149,9 @@
 /// the reference disagrees with what the particles knew; Plaza1 with no profile, whose window
 /// solve with the default α's is turned 0.1 rad, 6–7 σ_θ), when no beacon is
 /// compact or the reference shares fewer than two. Details: rbpf_second_pass (1 ran, 0 skipped),
-/// rbpf_second_pass_rotation_rad (ψ) and _rotation_sigma_rad (σ_θ; NaN where not computed); none
-/// without a reference (the pass not asked for, known beacons, or no odometry EKF: no look-ahead).
+/// rbpf_second_pass_rotation_rad (ψ) and _rotation_sigma_rad (σ_θ; NaN where not computed), and a
+/// diagnostic when the reference's solve failed or did not fit its data; none of these where no
+/// reference was asked for (the pass off, known beacons, or no odometry EKF: no look-ahead).
 /// Why only where the calibration is stated: the reference is only as good as its solve's model.
 /// With a profile (fitted by `rolab calibrate` over the whole run) it is the run's; without, only
 /// the window's: Plaza1's solve with the default α's is turned 0.1 rad (skipped by the gate), and
@@ -227,6 +228,9 @@ class RbpfSlam final : public Estimator {
   /// The map whose rotation the second pass takes (see "Second pass"): beacons of a batch solve
   /// of the frames given to lookAhead. Without one, no second pass.
   void setFrameReference(std::vector<BeaconEstimate> beacons) { frame_reference_ = std::move(beacons); }
+  /// The reference's solve could not be used (`why`, a phrase): the second pass does not run, and
+  /// report() says so (detail rbpf_second_pass 0 and a diagnostic).
+  void setFrameReferenceFailed(std::string why) { frame_reference_failure_ = std::move(why); }
 
   /// Runs the odometry EKF over `frames` now (a no-op without it): the next frames.size() calls
   /// of process() must be these frames, in order, and draw with the turn noise factor and drift
@@ -292,6 +296,8 @@ class RbpfSlam final : public Estimator {
   FrameLog kept_;                                 // rbpf.second_pass: every frame, for the second pass
   std::size_t looked_ahead_ = 0;                  // frames given to lookAhead since reset
   std::vector<BeaconEstimate> frame_reference_;   // see "Second pass"
+  std::string frame_reference_failure_;           // why there is none, when its solve failed
+  std::vector<std::string> second_pass_diagnostics_;
   std::unique_ptr<RbpfSlam> second_;              // the second pass, once it ran
   std::vector<std::pair<std::string, double>> second_pass_details_;
   SensorBiasOptions bias_;  // resolved: estimate_heading_drift is on or off

@@ -18,6 +18,14 @@ bool mapsBeacons(const std::string& name) {
   return name == "ekf-slam" || name == "ekf-slam-b2b" || name == "ekf-improved-map" || name == "ekf-mds" || name == "rbpf" || name == "smoother-fixed-lag";
 }
 
+/// Runs `frames` through the batch smoother `sm` from `init` and returns its solve's account.
+SmootherReport solveFrames(Smoother& sm, const EstimatorInit& init, const FrameLog& frames) {
+  sm.reset(init);
+  for (const Frame& f : frames) sm.process(f);
+  sm.finish();
+  return sm.solveReport();
+}
+
 double find(const std::vector<std::pair<std::string, double>>& v, const std::string& key) {
   for (const auto& [k, x] : v)
     if (k == key) return x;
@@ -154,10 +162,7 @@ void SelfCalibratingFilter::calibrate(bool last) {
   SmootherReport rep;
   try {
     Smoother sm(ss);
-    sm.reset(init_);
-    for (const Frame& f : kept_) sm.process(f);
-    sm.finish();
-    rep = sm.solveReport();
+    rep = solveFrames(sm, init_, kept_);
   } catch (const std::exception& e) {
     if (refining_) return keepPrevious();
     diagnostics_.push_back(std::string("the self-calibration's batch solve failed (") + e.what() + "); the filter ran uncalibrated");
@@ -289,13 +294,17 @@ void SelfCalibratingFilter::restart(const EstimatorSpec& next) {
       ss.smoother.estimate_heading_drift = false;
       try {
         Smoother sm(ss);
-        sm.reset(init_);
-        for (const Frame& f : replay) sm.process(f);
-        sm.finish();
-        const SmootherReport rep = sm.solveReport();
-        if (rep.expected_cost > 0.0 && rep.final_cost / rep.expected_cost < 2.0) pf->setFrameReference(sm.estimate().beacons);
-      } catch (const std::exception&) {
-        // No reference: the RBPF runs one pass (and reports no second-pass detail).
+        const SmootherReport rep = solveFrames(sm, init_, replay);
+        const double ratio = rep.expected_cost > 0.0 ? rep.final_cost / rep.expected_cost : kNaN;
+        if (std::isfinite(ratio) && ratio < 2.0) {
+          pf->setFrameReference(sm.estimate().beacons);
+        } else {
+          std::string why;
+          appendFormat(why, "the batch solve of its window did not fit its data (2·cost %.1f× its expectation)", ratio);
+          pf->setFrameReferenceFailed(why);
+        }
+      } catch (const std::exception& e) {
+        pf->setFrameReferenceFailed(std::string("the batch solve of its window failed (") + e.what() + ")");
       }
     }
   }

@@ -795,10 +795,8 @@ DatasetInspection inspectDataset(const Dataset& ds, const InspectionOptions& opt
     found.warn("robot_id_collision",
                format("radio %u is the robot's (%s) and also a beacon in %s", robot, ds.robot_radio_from.c_str(),
                       file.survey.c_str()),
-               ds.robot_radio_given ? "rolab takes its ranges as the robot's and leaves that beacon out of the survey: correct robot.txt "
-                                      "or TL.txt"
-                                    : "rolab takes its ranges as the robot's and leaves that beacon out of the survey: write the "
-                                      "robot's id in robot.txt, or correct TL.txt");
+               std::string("rolab takes its ranges as the robot's and leaves that beacon out of the survey: ") +
+                   (ds.robot_radio_given ? "correct robot.txt or TL.txt" : "write the robot's id in robot.txt, or correct TL.txt"));
   }
   if (out.self_ranges > 0) {
     std::set<std::uint32_t> ids;
